@@ -1,0 +1,166 @@
+"""Thesis-style figures of the non-fixed grasp (Figs. 3.8–3.11 and F.1–F.5), PNG via Agg.
+
+Every function takes a trajectory-like object exposing the engine's arrays (attributes or
+mapping keys): ``t`` (n+1), ``q`` (n+1 × 7), and per step and contact ``lambda_n``,
+``lambda_t``, ``gamma_n``, ``gamma_t`` (n × 2). Per-step quantities are drawn at the
+step midpoints ``t_M``. Impulses are the per-step totals Λ (N·s) the thesis plots
+(spec §11 #17), with the friction bounds ±μΛ_N drawn so rolling (|Λ_T| < μΛ_N) and
+sliding (|Λ_T| = μΛ_N) can be read off.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from numpy.typing import NDArray  # noqa: E402
+
+_JOINT_LABELS = (r"$\theta_{11}$", r"$\theta_{12}$", r"$\theta_{31}$", r"$\theta_{32}$")
+_JOINTS = (0, 1, 5, 6)
+
+
+def _get(traj: object, name: str) -> NDArray[np.float64]:
+    if isinstance(traj, dict):
+        return np.asarray(traj[name])
+    try:
+        return np.asarray(traj[name])  # npz files and mappings
+    except (TypeError, KeyError, IndexError):
+        return np.asarray(getattr(traj, name))
+
+
+def _midpoints(t: NDArray[np.float64]) -> NDArray[np.float64]:
+    return 0.5 * (t[:-1] + t[1:])
+
+
+def joints_figure(
+    traj: object, reference: Callable[[NDArray[np.float64]], NDArray[np.float64]]
+) -> Figure:
+    """Reference and actual joint angles (Figs. 3.8, F.1); ``reference(t)`` → (len t, 4)."""
+    t, q = _get(traj, "t"), _get(traj, "q")
+    qref = reference(t)
+    fig, axes = plt.subplots(2, 2, figsize=(9, 5.5), sharex=True)
+    for a, (ax, j, lab) in enumerate(zip(axes.flat, _JOINTS, _JOINT_LABELS, strict=True)):
+        ax.plot(t, q[:, j], label="actual")
+        ax.plot(t, qref[:, a], "--", label="reference")
+        ax.set_ylabel(lab + " (rad)")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(loc="best", fontsize=8)
+    for ax in axes[1]:
+        ax.set_xlabel("t (s)")
+    fig.suptitle("Reference and actual robot motions")
+    fig.tight_layout()
+    return fig
+
+
+def object_figure(traj: object) -> Figure:
+    """Object position and orientation x, y, φ (Figs. 3.9, F.2)."""
+    t, q = _get(traj, "t"), _get(traj, "q")
+    fig, axes = plt.subplots(3, 1, figsize=(7, 6.5), sharex=True)
+    for ax, j, lab in zip(axes, (2, 3, 4), ("x (m)", "y (m)", r"$\phi$ (rad)"), strict=True):
+        ax.plot(t, q[:, j])
+        ax.set_ylabel(lab)
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("t (s)")
+    fig.suptitle("Object position and orientation")
+    fig.tight_layout()
+    return fig
+
+
+def velocities_figure(traj: object, window: tuple[float, float] | None = None) -> Figure:
+    """Normal and tangential contact velocities γ_N, γ_T (Figs. 3.10, F.3; zoomed F.5)."""
+    t = _midpoints(_get(traj, "t"))
+    gN, gT = _get(traj, "gamma_n"), _get(traj, "gamma_t")
+    sel = slice(None)
+    if window is not None:
+        sel = (t >= window[0]) & (t <= window[1])
+    fig, axes = plt.subplots(2, 2, figsize=(9, 5.5), sharex=True)
+    for k in (0, 1):
+        axes[0, k].plot(t[sel], gN[sel, k], lw=0.8)
+        axes[0, k].set_ylabel(rf"$\gamma_{{N_{k + 1}}}$ (m/s)")
+        axes[1, k].plot(t[sel], gT[sel, k], lw=0.8, color="C1")
+        axes[1, k].set_ylabel(rf"$\gamma_{{T_{k + 1}}}$ (m/s)")
+        axes[1, k].set_xlabel("t (s)")
+        axes[0, k].set_title(f"contact {k + 1}")
+        for ax in axes[:, k]:
+            ax.grid(alpha=0.3)
+    title = "Normal and tangential contact velocities"
+    fig.suptitle(title + (" (zoomed)" if window is not None else ""))
+    fig.tight_layout()
+    return fig
+
+
+def impulses_figure(traj: object, mu: float) -> Figure:
+    """Normal and tangential contact impulses Λ_N, Λ_T with ±μΛ_N (Figs. 3.11, F.4)."""
+    t = _midpoints(_get(traj, "t"))
+    LN, LT = _get(traj, "lambda_n"), _get(traj, "lambda_t")
+    fig, axes = plt.subplots(2, 2, figsize=(9, 5.5), sharex=True)
+    for k in (0, 1):
+        axes[0, k].plot(t, LN[:, k], lw=0.8)
+        axes[0, k].set_ylabel(rf"$\Lambda_{{N_{k + 1}}}$ (N s)")
+        axes[0, k].set_title(f"contact {k + 1}")
+        axes[1, k].plot(t, LT[:, k], lw=0.8, color="C1", label=r"$\Lambda_T$")
+        axes[1, k].plot(t, mu * LN[:, k], "k--", lw=0.6, label=r"$\pm\mu\Lambda_N$")
+        axes[1, k].plot(t, -mu * LN[:, k], "k--", lw=0.6)
+        axes[1, k].set_ylabel(rf"$\Lambda_{{T_{k + 1}}}$ (N s)")
+        axes[1, k].set_xlabel("t (s)")
+        for ax in axes[:, k]:
+            ax.grid(alpha=0.3)
+    axes[1, 0].legend(loc="best", fontsize=8)
+    fig.suptitle("Normal and tangential contact impulses")
+    fig.tight_layout()
+    return fig
+
+
+def bounce_window(traj: object, margin: float = 0.01) -> tuple[float, float] | None:
+    """Time window from the first closing to the last opening of any contact, or None.
+
+    Openings/closings are read from ``lambda_n`` switching between zero and positive.
+    """
+    t = _midpoints(_get(traj, "t"))
+    LN = _get(traj, "lambda_n")
+    active = LN > 0.0
+    switches = np.flatnonzero(np.any(active[1:] != active[:-1], axis=1))
+    if switches.size == 0:
+        return None
+    first = t[switches[0]]
+    last_open = [s for s in switches if np.any(active[s] & ~active[s + 1])]
+    last = t[last_open[-1] + 1] if last_open else t[switches[-1]]
+    return (max(t[0], first - margin), min(t[-1], last + margin))
+
+
+def save_grasp_figures(
+    traj: object,
+    reference: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+    mu: float,
+    out_dir: str | Path,
+    zoom: bool = False,
+) -> list[Path]:
+    """Write the scene's figures as PNG into ``out_dir``; returns the paths.
+
+    ``zoom=True`` adds the zoomed bounce view of Fig. F.5 (S2).
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    figs: list[tuple[str, Figure]] = [
+        ("joints.png", joints_figure(traj, reference)),
+        ("object.png", object_figure(traj)),
+        ("contact_velocities.png", velocities_figure(traj)),
+        ("contact_impulses.png", impulses_figure(traj, mu)),
+    ]
+    if zoom:
+        window = bounce_window(traj)
+        if window is not None:
+            figs.append(("contact_velocities_zoom.png", velocities_figure(traj, window)))
+    paths = []
+    for name, fig in figs:
+        path = out / name
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths
