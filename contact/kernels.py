@@ -1,0 +1,744 @@
+"""Compiled hot-path kernels for the planar per-step contact problem.
+
+All kernels work on the dense planar layout of :class:`contact.ContactProblem`,
+unknowns ordered ``[bilateral (n_bil)..., normals (n_c)..., tangents (n_c)...]``,
+with ``xi = G @ lam + c`` (the impulse-level velocities ξ of thesis (D.32)–(D.34),
+spec nonsmooth-contact §5.2). The law is
+
+* bilateral rows: ``xi_B = 0``, ``lam_B`` free;
+* Signorini (D.15)–(D.17): ``0 <= lam_N  ⊥  xi_N >= 0``;
+* Coulomb (D.18): ``-lam_T ∈ mu lam_N Sign(xi_T)`` (friction opposes ξ_T).
+
+The kernels are numba ``@njit(cache=True)`` functions that write into the arrays
+they are given (``lam`` is the warm start in and the solution out, ``xi`` receives
+``G @ lam + c``) and return plain integers/floats, so the engine can call them once per
+time step without Python-level work.  Their readable twins are
+:mod:`contact.prox`, :mod:`contact.lemke` and :mod:`contact.residual`; the test suite
+compares them against plain-numpy reference implementations.
+
+Status codes
+------------
+``prox_planar``: 0 converged, 1 ``max_iter`` reached, 2 non-finite / diverged.
+``lemke_planar``: 0 solved, 1 ray termination, 2 ``max_pivots`` reached, 3 numerical failure.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = [
+    "lemke_planar",
+    "natural_map_residual_planar",
+    "natural_map_residual_spatial",
+    "prox_planar",
+    "prox_spatial",
+]
+
+PROX_CONVERGED = 0
+PROX_MAX_ITER = 1
+PROX_DIVERGED = 2
+
+LEMKE_SOLVED = 0
+LEMKE_RAY = 1
+LEMKE_MAX_PIVOTS = 2
+LEMKE_NUMERICAL = 3
+
+# prox: number of consecutive growing sweeps before alpha is halved (spec §5.3)
+_GROW_SWEEPS = 10
+# prox: smallest relaxation factor tried before the run is declared diverged
+_ALPHA_MIN = 1.0 / 1024.0
+
+
+# ---------------------------------------------------------------------------
+# residuals
+# ---------------------------------------------------------------------------
+@njit(cache=True)
+def natural_map_residual_planar(G, c, mu, n_bil, lam, xi):
+    """Natural-map residual of the full planar law; writes ``xi = G @ lam + c``.
+
+    Parameters
+    ----------
+    G : (m, m) float64 array
+        Delassus matrix (spec §5.2).
+    c : (m,) float64 array
+        Free velocity term.
+    mu : (n_c,) float64 array
+        Friction coefficients.
+    n_bil : int
+        Number of bilateral (equality) rows, placed first.
+    lam : (m,) float64 array
+        Impulse ``[lam_B, lam_N, lam_T]``.
+    xi : (m,) float64 array
+        Output, overwritten with ``G @ lam + c``.
+
+    Returns
+    -------
+    float
+        ``max`` over the rows of ``|xi_B|``, ``|lam_N - max(0, lam_N - xi_N)|`` and
+        ``|lam_T - clip(lam_T - xi_T, -mu lam_N^+, mu lam_N^+)|`` (spec §5.3), i.e. zero
+        exactly at solutions of (D.15)–(D.18) with bilateral rows; ``inf`` if any entry
+        is not finite.
+    """
+    m = G.shape[0]
+    nc = (m - n_bil) // 2
+    for i in range(m):
+        s = c[i]
+        for j in range(m):
+            s += G[i, j] * lam[j]
+        xi[i] = s
+    res = 0.0
+    for i in range(n_bil):
+        r = abs(xi[i])
+        if not (r <= res):  # also catches NaN
+            res = r
+    for k in range(nc):
+        i = n_bil + k
+        ln = lam[i]
+        v = ln - xi[i]
+        if v < 0.0:
+            v = 0.0
+        r = abs(ln - v)
+        if not (r <= res):
+            res = r
+        t = n_bil + nc + k
+        bnd = mu[k] * ln if ln > 0.0 else 0.0
+        lt = lam[t]
+        v = lt - xi[t]
+        if v > bnd:
+            v = bnd
+        elif v < -bnd:
+            v = -bnd
+        r = abs(lt - v)
+        if not (r <= res):
+            res = r
+    if not np.isfinite(res):
+        return np.inf
+    return res
+
+
+@njit(cache=True)
+def natural_map_residual_spatial(G, c, mu, n_bil, lam, xi):
+    """Spatial (dim = 3) twin of :func:`natural_map_residual_planar`.
+
+    Layout ``[bilateral..., normals (n_c)..., tangents (2 n_c)...]`` with the two
+    tangent components of contact ``k`` at ``n_bil + n_c + 2k`` and ``+1``.  The
+    tangential part of the residual is the Euclidean norm of
+    ``lam_T - proj_D(lam_T - xi_T)``, ``D = {|lam_T| <= mu lam_N}`` (D.13), (D.18).
+    """
+    m = G.shape[0]
+    nc = (m - n_bil) // 3
+    for i in range(m):
+        s = c[i]
+        for j in range(m):
+            s += G[i, j] * lam[j]
+        xi[i] = s
+    res = 0.0
+    for i in range(n_bil):
+        r = abs(xi[i])
+        if not (r <= res):
+            res = r
+    for k in range(nc):
+        i = n_bil + k
+        ln = lam[i]
+        v = ln - xi[i]
+        if v < 0.0:
+            v = 0.0
+        r = abs(ln - v)
+        if not (r <= res):
+            res = r
+        t = n_bil + nc + 2 * k
+        bnd = mu[k] * ln if ln > 0.0 else 0.0
+        v1 = lam[t] - xi[t]
+        v2 = lam[t + 1] - xi[t + 1]
+        nv = np.sqrt(v1 * v1 + v2 * v2)
+        if nv > bnd:
+            s = bnd / nv
+            v1 *= s
+            v2 *= s
+        d1 = lam[t] - v1
+        d2 = lam[t + 1] - v2
+        r = np.sqrt(d1 * d1 + d2 * d2)
+        if not (r <= res):
+            res = r
+    if not np.isfinite(res):
+        return np.inf
+    return res
+
+
+# ---------------------------------------------------------------------------
+# projected / prox Gauss–Seidel (spec §5.3)
+# ---------------------------------------------------------------------------
+@njit(cache=True)
+def _row_dot(G, c, lam, i, m):
+    s = c[i]
+    for j in range(m):
+        s += G[i, j] * lam[j]
+    return s
+
+
+@njit(cache=True)
+def _diag_floor(G, m):
+    dmax = 0.0
+    for i in range(m):
+        if G[i, i] > dmax:
+            dmax = G[i, i]
+    if dmax > 0.0:
+        return 1e-12 * dmax
+    return 1.0
+
+
+@njit(cache=True)
+def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
+    """Projected (prox) Gauss–Seidel with r-factors, spec §5.3, in place.
+
+    One sweep visits the bilateral rows as free (unprojected) Gauss–Seidel rows
+    ``lam_B <- lam_B - r xi_B``, then every contact ``k``:
+    ``lam_N <- max(0, lam_N - r_N xi_N)`` and
+    ``lam_T <- clip(lam_T - r_T xi_T, -mu lam_N, mu lam_N)`` (the prox forms of §3.4),
+    with ``r_X = alpha / G_XX`` and ``alpha = 1``.  If the sweep-to-sweep change
+    ``||lam - lam_old||_inf`` grows for 10 consecutive sweeps, ``alpha`` is halved and
+    the iteration restarts from ``lam = 0``.
+
+    Parameters
+    ----------
+    G, c, mu, n_bil
+        Problem data (see :func:`natural_map_residual_planar`).
+    lam : (m,) float64 array
+        Warm start in, solution out.
+    xi : (m,) float64 array
+        Output ``G @ lam + c`` at the returned ``lam``.
+    tol : float
+        Convergence when ``||lam - lam_old||_inf < tol`` **and** the natural-map
+        residual ``<= tol`` (thesis tolerance 1e-9, §3.4.2).
+    max_iter : int
+        Maximum number of sweeps (all restarts included).
+
+    Returns
+    -------
+    iterations : int
+        Sweeps performed.
+    status : int
+        0 converged, 1 ``max_iter`` reached, 2 non-finite / diverged.
+    """
+    m = G.shape[0]
+    nc = (m - n_bil) // 2
+    if m == 0:
+        return 0, PROX_CONVERGED
+    dfloor = _diag_floor(G, m)
+    alpha = 1.0
+    grow = 0
+    prev = np.inf
+    it = 0
+    while it < max_iter:
+        it += 1
+        delta = 0.0
+        for i in range(n_bil):
+            s = _row_dot(G, c, lam, i, m)
+            gii = G[i, i] if G[i, i] > dfloor else dfloor
+            new = lam[i] - (alpha / gii) * s
+            d = abs(new - lam[i])
+            if not (d <= delta):
+                delta = d
+            lam[i] = new
+        for k in range(nc):
+            i = n_bil + k
+            s = _row_dot(G, c, lam, i, m)
+            gii = G[i, i] if G[i, i] > dfloor else dfloor
+            new = lam[i] - (alpha / gii) * s
+            if new < 0.0:
+                new = 0.0
+            d = abs(new - lam[i])
+            if not (d <= delta):
+                delta = d
+            lam[i] = new
+            t = n_bil + nc + k
+            s = _row_dot(G, c, lam, t, m)
+            gtt = G[t, t] if G[t, t] > dfloor else dfloor
+            bnd = mu[k] * new
+            v = lam[t] - (alpha / gtt) * s
+            if v > bnd:
+                v = bnd
+            elif v < -bnd:
+                v = -bnd
+            d = abs(v - lam[t])
+            if not (d <= delta):
+                delta = d
+            lam[t] = v
+        if not np.isfinite(delta):
+            natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
+            return it, PROX_DIVERGED
+        if delta < tol:
+            res = natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
+            if res <= tol:
+                return it, PROX_CONVERGED
+        if delta > prev:
+            grow += 1
+        else:
+            grow = 0
+        prev = delta
+        if grow >= _GROW_SWEEPS:
+            alpha *= 0.5
+            if alpha < _ALPHA_MIN:
+                natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
+                return it, PROX_DIVERGED
+            for i in range(m):
+                lam[i] = 0.0
+            grow = 0
+            prev = np.inf
+    natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
+    return it, PROX_MAX_ITER
+
+
+@njit(cache=True)
+def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
+    """Spatial (dim = 3) twin of :func:`prox_planar`.
+
+    Per contact the normal row is projected on ``R_+`` and the two tangent rows are
+    updated together, ``lam_T <- proj_D(lam_T - r_T xi_T)`` with the radial projection on
+    the disk ``D = {|lam_T| <= mu lam_N}`` (spec §3.4) and ``r_T = alpha / max(G_T1T1,
+    G_T2T2)``.  Same stopping rule, restarts and status codes as :func:`prox_planar`.
+    """
+    m = G.shape[0]
+    nc = (m - n_bil) // 3
+    if m == 0:
+        return 0, PROX_CONVERGED
+    dfloor = _diag_floor(G, m)
+    alpha = 1.0
+    grow = 0
+    prev = np.inf
+    it = 0
+    while it < max_iter:
+        it += 1
+        delta = 0.0
+        for i in range(n_bil):
+            s = _row_dot(G, c, lam, i, m)
+            gii = G[i, i] if G[i, i] > dfloor else dfloor
+            new = lam[i] - (alpha / gii) * s
+            d = abs(new - lam[i])
+            if not (d <= delta):
+                delta = d
+            lam[i] = new
+        for k in range(nc):
+            i = n_bil + k
+            s = _row_dot(G, c, lam, i, m)
+            gii = G[i, i] if G[i, i] > dfloor else dfloor
+            new = lam[i] - (alpha / gii) * s
+            if new < 0.0:
+                new = 0.0
+            d = abs(new - lam[i])
+            if not (d <= delta):
+                delta = d
+            lam[i] = new
+            t = n_bil + nc + 2 * k
+            s1 = _row_dot(G, c, lam, t, m)
+            s2 = _row_dot(G, c, lam, t + 1, m)
+            gtt = G[t, t] if G[t, t] > G[t + 1, t + 1] else G[t + 1, t + 1]
+            if gtt < dfloor:
+                gtt = dfloor
+            r = alpha / gtt
+            v1 = lam[t] - r * s1
+            v2 = lam[t + 1] - r * s2
+            bnd = mu[k] * new
+            nv = np.sqrt(v1 * v1 + v2 * v2)
+            if nv > bnd:
+                sc = bnd / nv
+                v1 *= sc
+                v2 *= sc
+            d = max(abs(v1 - lam[t]), abs(v2 - lam[t + 1]))
+            if not (d <= delta):
+                delta = d
+            lam[t] = v1
+            lam[t + 1] = v2
+        if not np.isfinite(delta):
+            natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)
+            return it, PROX_DIVERGED
+        if delta < tol:
+            res = natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)
+            if res <= tol:
+                return it, PROX_CONVERGED
+        if delta > prev:
+            grow += 1
+        else:
+            grow = 0
+        prev = delta
+        if grow >= _GROW_SWEEPS:
+            alpha *= 0.5
+            if alpha < _ALPHA_MIN:
+                natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)
+                return it, PROX_DIVERGED
+            for i in range(m):
+                lam[i] = 0.0
+            grow = 0
+            prev = np.inf
+    natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)
+    return it, PROX_MAX_ITER
+
+
+# ---------------------------------------------------------------------------
+# Lemke's complementary pivoting (spec §6)
+# ---------------------------------------------------------------------------
+@njit(cache=True)
+def _solve_dense(A, b, x):
+    """Gaussian elimination with partial pivoting, in place on copies; False if singular."""
+    n = A.shape[0]
+    M = A.copy()
+    y = b.copy()
+    scale = 0.0
+    for i in range(n):
+        for j in range(n):
+            if abs(M[i, j]) > scale:
+                scale = abs(M[i, j])
+    if scale == 0.0:
+        return n == 0
+    for k in range(n):
+        p = k
+        big = abs(M[k, k])
+        for i in range(k + 1, n):
+            if abs(M[i, k]) > big:
+                big = abs(M[i, k])
+                p = i
+        if big <= 1e-14 * scale:
+            return False
+        if p != k:
+            for j in range(n):
+                tmp = M[k, j]
+                M[k, j] = M[p, j]
+                M[p, j] = tmp
+            tmp = y[k]
+            y[k] = y[p]
+            y[p] = tmp
+        for i in range(k + 1, n):
+            f = M[i, k] / M[k, k]
+            if f != 0.0:
+                for j in range(k, n):
+                    M[i, j] -= f * M[k, j]
+                y[i] -= f * y[k]
+    for i in range(n - 1, -1, -1):
+        s = y[i]
+        for j in range(i + 1, n):
+            s -= M[i, j] * x[j]
+        x[i] = s / M[i, i]
+    return True
+
+
+@njit(cache=True)
+def _pivot(T, r, j):
+    n, ncol = T.shape
+    p = T[r, j]
+    for k in range(ncol):
+        T[r, k] /= p
+    for i in range(n):
+        if i != r:
+            f = T[i, j]
+            if f != 0.0:
+                for k in range(ncol):
+                    T[i, k] -= f * T[r, k]
+            T[i, j] = 0.0
+    T[r, j] = 1.0
+
+
+@njit(cache=True)
+def _lex_ratio(T, j, n, rhs, cand, z0_var, basis):
+    """Lexicographic minimum-ratio row for entering column ``j`` (-1 = ray)."""
+    dmax = 0.0
+    for i in range(n):
+        if abs(T[i, j]) > dmax:
+            dmax = abs(T[i, j])
+    eps = 1e-11 * max(1.0, dmax)
+    nc = 0
+    for i in range(n):
+        if T[i, j] > eps:
+            cand[nc] = i
+            nc += 1
+    if nc == 0:
+        return -1
+    # ratio on the right-hand side, then on the columns of B^-1 (lexicographic rule)
+    col = rhs
+    level = 0
+    while True:
+        best = np.inf
+        for a in range(nc):
+            i = cand[a]
+            v = T[i, col] / T[i, j]
+            if v < best:
+                best = v
+        thr = best + 1e-12 * max(1.0, abs(best))
+        k = 0
+        for a in range(nc):
+            i = cand[a]
+            if T[i, col] / T[i, j] <= thr:
+                cand[k] = i
+                k += 1
+        nc = k
+        if level == 0:
+            # the artificial variable leaves whenever it ties: that ends the run
+            for a in range(nc):
+                if basis[cand[a]] == z0_var:
+                    return cand[a]
+        if nc == 1 or level == n:
+            return cand[0]
+        col = level
+        level += 1
+
+
+@njit(cache=True)
+def _lemke_core(A, b, z, max_pivots):
+    """Lemke's method with a lexicographic ratio test on ``w = A z + b``.
+
+    Returns ``(pivots, status)``; on status 0 ``z`` holds a solution, refined by a
+    re-solve of the final basic system in the original data.
+    """
+    n = A.shape[0]
+    for i in range(n):
+        z[i] = 0.0
+    if n == 0:
+        return 0, LEMKE_SOLVED
+    bmin = 0.0
+    r = -1
+    for i in range(n):
+        if b[i] < bmin or (b[i] == bmin and r >= 0):
+            if b[i] < bmin:
+                bmin = b[i]
+            r = i  # largest index among the most negative (keeps the tableau lex-positive)
+    if r < 0:
+        return 0, LEMKE_SOLVED
+    ncol = 2 * n + 2
+    rhs = 2 * n + 1
+    z0_var = 2 * n
+    T = np.zeros((n, ncol))
+    for i in range(n):
+        T[i, i] = 1.0
+        for j in range(n):
+            T[i, n + j] = -A[i, j]
+        T[i, z0_var] = -1.0
+        T[i, rhs] = b[i]
+    basis = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        basis[i] = i
+    cand = np.empty(n, dtype=np.int64)
+    _pivot(T, r, z0_var)
+    leaving = basis[r]
+    basis[r] = z0_var
+    pivots = 1
+    status = LEMKE_MAX_PIVOTS
+    while pivots < max_pivots:
+        entering = leaving + n if leaving < n else leaving - n
+        r = _lex_ratio(T, entering, n, rhs, cand, z0_var, basis)
+        if r < 0:
+            # a ray; but if the artificial variable already sits at zero the current
+            # point is complementary: pivot z0 out (a degenerate pivot) and stop
+            r0 = -1
+            for i in range(n):
+                if basis[i] == z0_var:
+                    r0 = i
+            if r0 >= 0 and abs(T[r0, rhs]) <= 1e-13 * (1.0 + abs(bmin)):
+                if abs(T[r0, entering]) > 1e-11:
+                    _pivot(T, r0, entering)
+                    pivots += 1
+                    basis[r0] = entering
+                    status = LEMKE_SOLVED
+                else:
+                    status = LEMKE_SOLVED
+                    for i in range(n):
+                        v = basis[i]
+                        if v >= n and v < 2 * n:
+                            z[v - n] = T[i, rhs] if T[i, rhs] > 0.0 else 0.0
+                    return pivots, status
+                break
+            status = LEMKE_RAY
+            break
+        _pivot(T, r, entering)
+        pivots += 1
+        leaving = basis[r]
+        basis[r] = entering
+        if not np.isfinite(T[r, rhs]):
+            status = LEMKE_NUMERICAL
+            break
+        if leaving == z0_var:
+            status = LEMKE_SOLVED
+            break
+    for i in range(n):
+        v = basis[i]
+        if v >= n and v < 2 * n:
+            z[v - n] = T[i, rhs] if T[i, rhs] > 0.0 else 0.0
+    if status != LEMKE_SOLVED:
+        return pivots, status
+    # refinement: re-solve the final complementary basis  B x_B = b  in the original data
+    Bm = np.zeros((n, n))
+    for k in range(n):
+        v = basis[k]
+        if v < n:
+            Bm[v, k] = 1.0
+        else:
+            for i in range(n):
+                Bm[i, k] = -A[i, v - n]
+    xb = np.empty(n)
+    if _solve_dense(Bm, b, xb):
+        ok = True
+        scale = 1.0
+        for k in range(n):
+            if abs(T[k, rhs]) > scale:
+                scale = abs(T[k, rhs])
+        for k in range(n):
+            if not np.isfinite(xb[k]) or xb[k] < -1e-9 * scale:
+                ok = False
+        if ok:
+            for i in range(n):
+                z[i] = 0.0
+            for k in range(n):
+                v = basis[k]
+                if v >= n:
+                    z[v - n] = xb[k] if xb[k] > 0.0 else 0.0
+    return pivots, status
+
+
+@njit(cache=True)
+def _schur_bilateral(G, c, n_bil):
+    """Eliminate the bilateral unknowns: ``lam_B = -P (c_B + G_BU lam_U)``, P = pinv(G_BB).
+
+    Returns ``(Gr, cr, P)`` with ``Gr = G_UU - G_UB P G_BU``, ``cr = c_U - G_UB P c_B``.
+    The pseudo-inverse (eigen-decomposition, relative cut 1e-12) keeps redundant
+    bilateral rows solvable when they are consistent; inconsistent ones show up in the
+    residual.
+    """
+    m = G.shape[0]
+    nb = n_bil
+    nu = m - nb
+    GBB = np.empty((nb, nb))
+    for i in range(nb):
+        for j in range(nb):
+            GBB[i, j] = 0.5 * (G[i, j] + G[j, i])
+    w, V = np.linalg.eigh(GBB)
+    wmax = 0.0
+    for k in range(nb):
+        if w[k] > wmax:
+            wmax = w[k]
+    cut = 1e-12 * wmax * nb
+    P = np.zeros((nb, nb))
+    for k in range(nb):
+        if w[k] > cut and w[k] > 0.0:
+            inv = 1.0 / w[k]
+            for i in range(nb):
+                for j in range(nb):
+                    P[i, j] += V[i, k] * V[j, k] * inv
+    S = np.zeros((nu, nb))  # G_UB P
+    for i in range(nu):
+        for j in range(nb):
+            s = 0.0
+            for k in range(nb):
+                s += G[nb + i, k] * P[k, j]
+            S[i, j] = s
+    Gr = np.empty((nu, nu))
+    cr = np.empty(nu)
+    for i in range(nu):
+        s = c[nb + i]
+        for k in range(nb):
+            s -= S[i, k] * c[k]
+        cr[i] = s
+        for j in range(nu):
+            s = G[nb + i, nb + j]
+            for k in range(nb):
+                s -= S[i, k] * G[k, nb + j]
+            Gr[i, j] = s
+    for i in range(nu):
+        for j in range(i + 1, nu):
+            a = 0.5 * (Gr[i, j] + Gr[j, i])
+            Gr[i, j] = a
+            Gr[j, i] = a
+    return Gr, cr, P
+
+
+@njit(cache=True)
+def lemke_planar(G, c, mu, n_bil, lam, xi, max_pivots):
+    """Lemke's method on the two-sided-tangent LCP of spec §6, in place.
+
+    Bilateral unknowns are eliminated first by a Schur complement,
+    ``lam_B = -pinv(G_BB) (c_B + G_BU lam_U)``; the reduced (still PSD) unilateral
+    problem ``(Gr, cr)`` is written as the LCP in ``z = [lam_N; beta+; beta-; sigma]``
+    with ``lam_T = beta+ - beta-``,
+
+    ``A = [[Gnn, Gnt, -Gnt, 0], [Gtn, Gtt, -Gtt, I], [-Gtn, -Gtt, Gtt, I], [diag(mu), -I, -I, 0]]``,
+    ``b = [cn; ct; -ct; 0]``,
+
+    and solved by complementary pivoting with covering vector ``e`` and a
+    lexicographic minimum-ratio test (degenerate pivots cannot cycle).  On success the
+    final basic system is re-solved in the original data to remove the round-off
+    accumulated by the tableau updates.
+
+    Parameters
+    ----------
+    G, c, mu, n_bil
+        Problem data (see :func:`natural_map_residual_planar`).
+    lam : (m,) float64 array
+        Output impulse (its input value is ignored: pivoting starts from ``z = 0``).
+    xi : (m,) float64 array
+        Output ``G @ lam + c``.
+    max_pivots : int
+        Pivot budget.
+
+    Returns
+    -------
+    pivots : int
+        Pivots performed.
+    status : int
+        0 solved, 1 ray termination, 2 ``max_pivots`` reached, 3 numerical failure.
+    """
+    m = G.shape[0]
+    nb = n_bil
+    nc = (m - nb) // 2
+    if nb > 0:
+        Gr, cr, P = _schur_bilateral(G, c, nb)
+    else:
+        Gr = G
+        cr = c
+        P = np.zeros((0, 0))
+    n = 4 * nc
+    A = np.zeros((n, n))
+    b = np.zeros(n)
+    for i in range(nc):
+        b[i] = cr[i]
+        b[nc + i] = cr[nc + i]
+        b[2 * nc + i] = -cr[nc + i]
+        for j in range(nc):
+            gnn = Gr[i, j]
+            gnt = Gr[i, nc + j]
+            gtn = Gr[nc + i, j]
+            gtt = Gr[nc + i, nc + j]
+            A[i, j] = gnn
+            A[i, nc + j] = gnt
+            A[i, 2 * nc + j] = -gnt
+            A[nc + i, j] = gtn
+            A[nc + i, nc + j] = gtt
+            A[nc + i, 2 * nc + j] = -gtt
+            A[2 * nc + i, j] = -gtn
+            A[2 * nc + i, nc + j] = -gtt
+            A[2 * nc + i, 2 * nc + j] = gtt
+        A[nc + i, 3 * nc + i] = 1.0
+        A[2 * nc + i, 3 * nc + i] = 1.0
+        A[3 * nc + i, i] = mu[i]
+        A[3 * nc + i, nc + i] = -1.0
+        A[3 * nc + i, 2 * nc + i] = -1.0
+    for i in range(n):
+        if not np.isfinite(b[i]):
+            for k in range(m):
+                lam[k] = np.nan
+                xi[k] = np.nan
+            return 0, LEMKE_NUMERICAL
+    z = np.empty(n)
+    pivots, status = _lemke_core(A, b, z, max_pivots)
+    for i in range(nc):
+        lam[nb + i] = z[i]
+        lam[nb + nc + i] = z[nc + i] - z[2 * nc + i]
+    for i in range(nb):
+        s = c[i]
+        for j in range(nb, m):
+            s += G[i, j] * lam[j]
+        xi[i] = s  # c_B + G_BU lam_U
+    for i in range(nb):
+        s = 0.0
+        for j in range(nb):
+            s -= P[i, j] * xi[j]
+        lam[i] = s
+    natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
+    return pivots, status
