@@ -11,6 +11,10 @@ The reference is piecewise constant in time: a base value plus steps that switch
 given times (the "step reference on the second link of the first manipulator" of §3.4.2).
 The engine calls the controller once per step at the midpoint ``t_M`` (zero-order hold,
 spec §11 #13), so a step at ``t_s`` acts from the first step with ``t_M ≥ t_s``.
+
+Hot path: with a :class:`StepReference` and gravity given as planar chains, a call is one
+numba kernel (:func:`pd_gravity_kernel`) on preallocated arrays — a few µs from Python,
+and callable from compiled code through :meth:`PDGravityController.kernel_args`.
 """
 
 from __future__ import annotations
@@ -19,9 +23,11 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from nsmb.control.base import Sensors
+from nsmb.robots.planar import planar_gravity
 
 _Arr = NDArray[np.float64]
 
@@ -93,6 +99,61 @@ def _gain_matrix(name: str, K: ArrayLike, n: int) -> _Arr:
     return K
 
 
+@njit(cache=True)
+def pd_gravity_kernel(t, q, u, fp, ip, out):
+    """(3.136) with a step reference and planar-chain gravity, written into ``out``.
+
+    All data sit in two flat arrays (few arguments keep numba's dispatch cheap, ~0.5 µs):
+
+    - ``ip = [n_j, n_s, n_ch, n_max, joints (n_j), step_j (n_s), ch_off (n_ch), ch_n (n_ch)]``
+      — actuated coordinates, the position in ``joints`` each step applies to, the first
+      coordinate and joint count of each gravity-compensated planar chain;
+    - ``fp = [g, Kp (n_j²), Kd (n_j²), q_ref0 (n_j), step_t (n_s), step_d (n_s),
+      lengths, com, masses (n_ch·n_max each), scratch (n_j + n_max)]``.
+
+    ``q_ref(t) = q_ref0 + Σ_{t ≥ step_t} step_d`` on ``joints[step_j]``, ``q̇_ref = 0``;
+    ``out`` (n_u) receives ``τ``, zero on unactuated coordinates.
+    """
+    nj, ns, nch, nmax = ip[0], ip[1], ip[2], ip[3]
+    i_j = 4
+    i_sj = i_j + nj
+    i_co = i_sj + ns
+    i_cn = i_co + nch
+    f_kp = 1
+    f_kd = f_kp + nj * nj
+    f_q0 = f_kd + nj * nj
+    f_st = f_q0 + nj
+    f_sd = f_st + ns
+    f_len = f_sd + ns
+    f_com = f_len + nch * nmax
+    f_mass = f_com + nch * nmax
+    f_w = f_mass + nch * nmax
+    g = fp[0]
+    for i in range(out.shape[0]):
+        out[i] = 0.0
+    for a in range(nj):
+        fp[f_w + a] = fp[f_q0 + a]
+    for s in range(ns):
+        if t >= fp[f_st + s]:
+            fp[f_w + ip[i_sj + s]] += fp[f_sd + s]
+    for a in range(nj):
+        acc = 0.0
+        for b in range(nj):
+            jb = ip[i_j + b]
+            acc += (fp[f_kp + a * nj + b] * (fp[f_w + b] - q[jb])
+                    - fp[f_kd + a * nj + b] * u[jb])
+        out[ip[i_j + a]] = acc
+    for c in range(nch):
+        o = ip[i_co + c]
+        n = ip[i_cn + c]
+        r = c * nmax
+        gv = fp[f_w + nj:f_w + nj + n]
+        planar_gravity(fp[f_len + r:f_len + r + n], fp[f_com + r:f_com + r + n],
+                       fp[f_mass + r:f_mass + r + n], g, q[o:o + n], gv)
+        for k in range(n):
+            out[o + k] += gv[k]
+
+
 class PDGravityController:
     """PD + gravity compensation (3.136) on the actuated joints of a larger model.
 
@@ -108,8 +169,12 @@ class PDGravityController:
     reference : callable ``t -> (q_ref, q̇_ref)``
         Joint reference over ``joints``, e.g. a :class:`StepReference`.
     gravity : callable ``q -> g`` or None
-        Gravity torques over ``joints`` for the full coordinate vector ``q``; ``None``
-        turns the compensation off (plain PD).
+        Gravity torques over ``joints`` for the full coordinate vector ``q`` (generic,
+        Python path).
+    planar_chains : sequence of (offset, PlanarChain) or None
+        Gravity compensation ``g_i(q_i)`` of each planar chain whose joints start at
+        ``q[offset]`` (:func:`nsmb.robots.planar.planar_gravity`; compiled path). With
+        neither ``gravity`` nor ``planar_chains`` the law is plain PD.
 
     Notes
     -----
@@ -124,6 +189,7 @@ class PDGravityController:
         Kd: ArrayLike,
         reference: Callable[[float], tuple[_Arr, _Arr]],
         gravity: Callable[[_Arr], _Arr] | None = None,
+        planar_chains: Sequence[tuple[int, object]] | None = None,
     ) -> None:
         self.n_u = int(n_u)
         self.joints = np.asarray(joints, dtype=np.int64)
@@ -137,6 +203,8 @@ class PDGravityController:
         self.Kp = _gain_matrix("Kp", Kp, n)
         self.Kd = _gain_matrix("Kd", Kd, n)
         self.reference = reference
+        if gravity is not None and planar_chains is not None:
+            raise ValueError("give gravity either as a callable or as planar_chains, not both")
         self.gravity = gravity
         q_ref, dq_ref = reference(0.0)
         if np.shape(q_ref) != (n,) or np.shape(dq_ref) != (n,):
@@ -144,12 +212,68 @@ class PDGravityController:
                 f"reference must return two arrays of length {n}, got "
                 f"{np.shape(q_ref)} and {np.shape(dq_ref)}"
             )
+        self._chains = self._chain_arrays(planar_chains or ())
+        self._fast = isinstance(reference, StepReference) and gravity is None
+        self._out = np.zeros(self.n_u)
+        if self._fast:
+            self._fp, self._ip = self._pack(reference)
+
+    def _pack(self, ref: StepReference) -> tuple[_Arr, NDArray[np.int64]]:
+        ch_off, ch_n, L, C, Mk, g = self._chains
+        nj, ns, nch = self.joints.size, len(ref.steps), ch_off.size
+        nmax = L.shape[1]
+        ip = np.concatenate([[nj, ns, nch, nmax], self.joints,
+                             [s[1] for s in ref.steps], ch_off, ch_n]).astype(np.int64)
+        fp = np.concatenate([[g], self.Kp.ravel(), self.Kd.ravel(), ref.q0,
+                             [s[0] for s in ref.steps], [s[2] for s in ref.steps],
+                             L.ravel(), C.ravel(), Mk.ravel(), np.zeros(nj + nmax)])
+        return fp.astype(np.float64), ip
+
+    def _chain_arrays(self, chains: Sequence[tuple[int, object]]) -> tuple:
+        offs, ns = [], []
+        for off, ch in chains:
+            nlk = int(np.asarray(ch.lengths).size)
+            if not (0 <= int(off) and int(off) + nlk <= self.n_u):
+                raise ValueError(f"planar chain at offset {off!r} does not fit n_u={self.n_u}")
+            idx = set(range(int(off), int(off) + nlk))
+            if not idx <= set(self.joints.tolist()):
+                raise ValueError(f"planar chain at offset {off!r} has joints outside `joints`")
+            offs.append(int(off))
+            ns.append(nlk)
+        nmax = max(ns, default=1)
+        L = np.zeros((len(ns), nmax))
+        C = np.zeros_like(L)
+        Mk = np.zeros_like(L)
+        grav = 0.0
+        for r, (_, ch) in enumerate(chains):
+            L[r, :ns[r]] = ch.lengths
+            C[r, :ns[r]] = ch.com
+            Mk[r, :ns[r]] = ch.masses
+            gr = float(getattr(ch, "gravity", 9.81))
+            if r and gr != grav:
+                raise ValueError("planar_chains must share one gravity magnitude")
+            grav = gr
+        return (np.array(offs, dtype=np.int64), np.array(ns, dtype=np.int64), L, C, Mk, grav)
+
+    def kernel_args(self) -> tuple[_Arr, NDArray[np.int64], _Arr]:
+        """``(fp, ip, out)`` for :func:`pd_gravity_kernel` ``(t, q, u, fp, ip, out)``.
+
+        Only for the compiled path (a :class:`StepReference` and gravity as
+        ``planar_chains`` or none); raises ``ValueError`` otherwise.
+        """
+        if not self._fast:
+            raise ValueError("kernel_args needs a StepReference and gravity as planar_chains")
+        return self._fp, self._ip, self._out
 
     def reset(self) -> None:
         """Stateless controller: nothing to clear."""
 
     def __call__(self, t: float, q: _Arr, u: _Arr, sensors: Sensors | None = None) -> _Arr:
         """Generalized actuation ``τ`` (length ``n_u``, zero on unactuated coordinates)."""
+        if self._fast:
+            out = np.empty(self.n_u)
+            pd_gravity_kernel(float(t), q, u, self._fp, self._ip, out)
+            return out
         q_ref, dq_ref = self.reference(t)
         qj = q[self.joints]
         uj = u[self.joints]
@@ -158,4 +282,11 @@ class PDGravityController:
             tau_j = tau_j + self.gravity(q)
         tau = np.zeros(self.n_u)
         tau[self.joints] = tau_j
+        ch_off, ch_n, L, C, Mk, g = self._chains
+        for r in range(ch_off.size):
+            o, nlk = int(ch_off[r]), int(ch_n[r])
+            gv = np.empty(nlk)
+            planar_gravity(L[r, :nlk], C[r, :nlk], Mk[r, :nlk], g,
+                           np.ascontiguousarray(q[o:o + nlk], dtype=float), gv)
+            tau[o:o + nlk] += gv
         return tau

@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
-import numpy as np
-from numpy.typing import NDArray
-
 from nsmb.control.pd import PDGravityController, StepReference
-from nsmb.scenes.nonfixed_grasp_kinematics import arm_gravity
+from nsmb.robots.planar import PlanarChain, planar_rr
 from nsmb.scenes.nonfixed_grasp_params import ARM_JOINTS, GraspParams, reference_joints
 
 #: Actuated joints in ``q`` (manipulator 1, then manipulator 3).
 JOINTS: tuple[int, int, int, int] = (*ARM_JOINTS[0], *ARM_JOINTS[1])
+
+
+def grasp_arms(p: GraspParams) -> tuple[PlanarChain, PlanarChain]:
+    """Manipulators 1 and 3 as :func:`nsmb.robots.planar.planar_rr` chains (§8.3, §8.5)."""
+    kw = dict(lc1=p.lc1, lc2=p.lc2, I1=p.I1, I2=p.I2, gravity=p.g)
+    return (planar_rr(p.l1, p.l2, p.m1, p.m2, base=p.base1, name="manipulator 1", **kw),
+            planar_rr(p.l1, p.l2, p.m1, p.m2, base=p.base3, name="manipulator 3", **kw))
 
 
 def grasp_reference(p: GraspParams) -> StepReference:
@@ -22,10 +26,10 @@ def grasp_reference(p: GraspParams) -> StepReference:
 
 
 def grasp_controller(p: GraspParams) -> PDGravityController:
-    """PD + gravity compensation (3.136) with ``K_p = Kp·I₂``, ``K_d = Kd·I₂`` on each arm."""
-    i1, i3 = list(ARM_JOINTS[0]), list(ARM_JOINTS[1])
+    """PD + gravity compensation (3.136), ``K_p = Kp·I₂``, ``K_d = Kd·I₂`` on each arm.
 
-    def gravity(q: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.concatenate([arm_gravity(p, q[i1]), arm_gravity(p, q[i3])])
-
-    return PDGravityController(7, JOINTS, p.Kp, p.Kd, grasp_reference(p), gravity)
+    ``g_i`` is each arm's own gravity torque (the disk's weight is not compensated).
+    """
+    arm1, arm3 = grasp_arms(p)
+    chains = ((ARM_JOINTS[0][0], arm1), (ARM_JOINTS[1][0], arm3))
+    return PDGravityController(7, JOINTS, p.Kp, p.Kd, grasp_reference(p), planar_chains=chains)

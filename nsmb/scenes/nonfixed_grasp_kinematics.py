@@ -165,3 +165,45 @@ def delassus(p: GraspParams, q: _Arr) -> _Arr:
 def kinetic_energy(p: GraspParams, q: _Arr, u: _Arr) -> float:
     """``T = ½ uᵀ M(q) u``."""
     return 0.5 * float(u @ mass_matrix(p, q) @ u)
+
+
+def contact_kinematics_batch(p: GraspParams, Q: _Arr) -> tuple[_Arr, _Arr, _Arr]:
+    """Vectorized gaps and force directions for many configurations (post-processing).
+
+    Parameters
+    ----------
+    Q : ndarray, shape (n, 7)
+
+    Returns
+    -------
+    gN : ndarray (n, 2)
+    WN, WT : ndarray (n, 7, 2)
+        Same as :func:`contact_jacobians` per row.
+    """
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    n = Q.shape[0]
+    gN = np.empty((n, 2))
+    WN = np.zeros((n, 7, 2))
+    WT = np.zeros((n, 7, 2))
+    for k in (0, 1):
+        i, j = ARM_JOINTS[k]
+        base = p.base1 if k == 0 else p.base3
+        t1, t12 = Q[:, i], Q[:, i] + Q[:, j]
+        s1, c1, s12, c12 = np.sin(t1), np.cos(t1), np.sin(t12), np.cos(t12)
+        tip_x = base[0] + p.l1 * c1 + p.l2 * c12
+        tip_y = base[1] + p.l1 * s1 + p.l2 * s12
+        dx, dy = Q[:, 2] - tip_x, Q[:, 3] - tip_y
+        dist = np.hypot(dx, dy)
+        gN[:, k] = dist - p.R - p.r_f
+        nx, ny = dx / dist, dy / dist
+        tx, ty = -ny, nx
+        # J_f columns: d tip / d θ1 and d tip / d θ2
+        J1x, J1y = -p.l1 * s1 - p.l2 * s12, p.l1 * c1 + p.l2 * c12
+        J2x, J2y = -p.l2 * s12, p.l2 * c12
+        WN[:, 2, k], WN[:, 3, k] = nx, ny
+        WN[:, i, k] = -(J1x * nx + J1y * ny)
+        WN[:, j, k] = -(J2x * nx + J2y * ny)
+        WT[:, 2, k], WT[:, 3, k], WT[:, 4, k] = tx, ty, -p.R
+        WT[:, i, k] = -(J1x * tx + J1y * ty) - p.r_f
+        WT[:, j, k] = -(J2x * tx + J2y * ty) - p.r_f
+    return gN, WN, WT

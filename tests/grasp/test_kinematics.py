@@ -78,3 +78,41 @@ def test_mass_matrix_symmetric_positive_definite():
         M = mass_matrix(p, q)
         np.testing.assert_array_equal(M, M.T)
         assert np.linalg.eigvalsh(M).min() > 0
+
+
+def test_batch_kinematics_equals_pointwise():
+    from nsmb.scenes.nonfixed_grasp_kinematics import contact_kinematics_batch
+
+    states = list(_random_states(10, seed=19))
+    p = states[0][0]
+    Q = np.array([q for _, q, _ in states])
+    gN, WN, WT = contact_kinematics_batch(p, Q)
+    for r, (_, q, _) in enumerate(states):
+        g1, _, _ = contact_frames(p, q)
+        W1N, W1T = contact_jacobians(p, q)
+        np.testing.assert_allclose(gN[r], g1, atol=1e-15)
+        np.testing.assert_allclose(WN[r], W1N, atol=1e-15)
+        np.testing.assert_allclose(WT[r], W1T, atol=1e-15)
+
+
+def test_closed_form_arm_model_equals_robots_planar_rr():
+    """Spec §8.3 closed forms vs nsmb.robots (Kane's form): M, C u̇ + g, g, J_f."""
+    from nsmb.scenes.nonfixed_grasp_control import grasp_arms
+    from nsmb.scenes.nonfixed_grasp_kinematics import (
+        arm_coriolis,
+        arm_gravity,
+        arm_points,
+        fingertip_jacobian,
+    )
+
+    for p, q, u in _random_states(10, seed=23):
+        for arm, chain in zip((0, 1), grasp_arms(p), strict=True):
+            idx = [0, 1] if arm == 0 else [5, 6]
+            th, dth = q[idx], u[idx]
+            np.testing.assert_allclose(chain.mass_matrix(th), arm_mass(p, th[1]), atol=1e-14)
+            np.testing.assert_allclose(chain.bias(th, dth),
+                                       arm_coriolis(p, th, dth) + arm_gravity(p, th), atol=1e-13)
+            np.testing.assert_allclose(chain.gravity_torque(th), arm_gravity(p, th), atol=1e-13)
+            np.testing.assert_allclose(chain.jacobian(th), fingertip_jacobian(p, q, arm),
+                                       atol=1e-14)
+            np.testing.assert_allclose(chain.point(th), arm_points(p, q, arm)[1], atol=1e-14)

@@ -62,3 +62,22 @@ def test_bad_inputs():
         StepReference((0.0, 0.0), ((0.1, 2, 0.1),))
     with pytest.raises(ValueError, match="reference"):
         PDGravityController(3, [0, 1, 2], 1.0, 1.0, ref)
+
+
+def test_compiled_and_python_paths_agree():
+    """The numba kernel (StepReference + planar chains) equals the generic Python path."""
+    from nsmb.scenes.nonfixed_grasp_control import grasp_arms
+
+    p = s1_params()
+    fast = grasp_controller(p)
+    ref = grasp_reference(p)
+    slow = PDGravityController(7, JOINTS, p.Kp, p.Kd, lambda t: ref(t),
+                               planar_chains=((0, grasp_arms(p)[0]), (5, grasp_arms(p)[1])))
+    assert fast._fast and not slow._fast
+    rng = np.random.default_rng(1)
+    q0, _ = initial_state(p)
+    for t in (0.0, 0.19999, 0.2, 0.7):
+        q = q0 + rng.normal(scale=0.2, size=7)
+        u = rng.normal(size=7)
+        np.testing.assert_allclose(fast(t, q, u, Sensors()), slow(t, q, u, Sensors()), rtol=1e-13,
+                                   atol=1e-13)
