@@ -48,7 +48,7 @@ def joint_friction_kernel(viscous, coulomb, offset, smoothing, offset_at_rest, u
         out[i] = coulomb[i] * s + off + viscous[i] * v
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class JointFriction:
     """Per-joint viscous + (asymmetric) Coulomb friction, joint side (Sec. 2.7).
 

@@ -248,7 +248,7 @@ def planar_gravity(lengths, com, masses, g, q, out_g):
 
 
 # ----------------------------------------------------------------------------- model
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PlanarChain:
     """A planar revolute chain (immutable, picklable); arrays are read-only float64.
 

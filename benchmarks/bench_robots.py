@@ -1,0 +1,112 @@
+"""µs per evaluation of M and h = C qd + g for the Puma 560, the fixed-grasp arm and a planar RR.
+
+Run: ``python benchmarks/bench_robots.py [--repeat N]``. Reports warm figures (numba
+compile/cache-load time is reported separately) for
+
+* the compiled kernels called directly with preallocated outputs (what an engine's hot
+  loop pays), and
+* the validated Python API (``crba``, ``bias``, ``mass_bias``) including argument checks.
+
+Target (issue #4): Puma M + h <= 50 µs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
+
+from nsmb.robots import coop_arm, planar_rr, puma560  # noqa: E402
+from nsmb.robots import dynamics as D  # noqa: E402
+from nsmb.robots.kernels import serial_crba, serial_mass_bias, serial_rnea  # noqa: E402
+from nsmb.robots.planar import planar_bias, planar_mass_matrix  # noqa: E402
+
+
+def per_call_us(fn, repeat: int) -> float:
+    """Best-of-5 mean wall time per call, µs."""
+    best = np.inf
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for _ in range(repeat):
+            fn()
+        best = min(best, (time.perf_counter() - t0) / repeat)
+    return best * 1e6
+
+
+def bench_serial(ch, repeat: int) -> dict[str, float]:
+    rng = np.random.default_rng(0)
+    q = rng.uniform(-np.pi, np.pi, ch.n)
+    qd = rng.normal(0, 1, ch.n)
+    zero = np.zeros(ch.n)
+    M = np.empty((ch.n, ch.n))
+    b = np.empty(ch.n)
+    args = (ch.dh, ch.modified, ch.base, ch.links, ch.armature)
+    t0 = time.perf_counter()
+    serial_mass_bias(*args, ch.gravity, q, qd, M, b)
+    serial_crba(*args, q, M)
+    serial_rnea(*args, ch.gravity, q, qd, zero, b)
+    first = time.perf_counter() - t0
+    return {
+        "first call (compile or cache load), s": first,
+        "kernel M (serial_crba)": per_call_us(lambda: serial_crba(*args, q, M), repeat),
+        "kernel h (serial_rnea, qdd=0)": per_call_us(
+            lambda: serial_rnea(*args, ch.gravity, q, qd, zero, b), repeat),
+        "kernel M + h (serial_mass_bias)": per_call_us(
+            lambda: serial_mass_bias(*args, ch.gravity, q, qd, M, b), repeat),
+        "API crba(model, q)": per_call_us(lambda: D.crba(ch, q), repeat),
+        "API bias(model, q, qd)": per_call_us(lambda: D.bias(ch, q, qd), repeat),
+        "API mass_bias(model, q, qd)": per_call_us(lambda: D.mass_bias(ch, q, qd, M, b),
+                                                   repeat),
+    }
+
+
+def bench_planar(repeat: int) -> dict[str, float]:
+    ch = planar_rr()
+    q = np.array([-1.777901, 0.972123])
+    u = np.array([0.3, -0.2])
+    M = np.empty((2, 2))
+    b = np.empty(2)
+    t0 = time.perf_counter()
+    planar_mass_matrix(ch.lengths, ch.com, ch.masses, ch.inertias, q, M)
+    planar_bias(ch.lengths, ch.com, ch.masses, ch.inertias, ch.gravity, q, u, b)
+    first = time.perf_counter() - t0
+
+    def both():
+        planar_mass_matrix(ch.lengths, ch.com, ch.masses, ch.inertias, q, M)
+        planar_bias(ch.lengths, ch.com, ch.masses, ch.inertias, ch.gravity, q, u, b)
+
+    return {
+        "first call (compile or cache load), s": first,
+        "kernel M (planar_mass_matrix)": per_call_us(
+            lambda: planar_mass_matrix(ch.lengths, ch.com, ch.masses, ch.inertias, q, M), repeat),
+        "kernel h (planar_bias)": per_call_us(
+            lambda: planar_bias(ch.lengths, ch.com, ch.masses, ch.inertias, ch.gravity, q, u, b),
+            repeat),
+        "kernel M + h (both)": per_call_us(both, repeat),
+        "API mass_matrix + bias": per_call_us(lambda: (ch.mass_matrix(q), ch.bias(q, u)),
+                                              repeat),
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=20000)
+    args = ap.parse_args()
+    for title, res in (("Puma 560 (6R, standard DH, armature)", bench_serial(puma560(),
+                                                                          args.repeat)),
+                       ("fixed-grasp arm (6R, spec coop §9.2)", bench_serial(coop_arm(1),
+                                                                          args.repeat)),
+                       ("planar RR (spec §8.5)", bench_planar(args.repeat))):
+        print(title)
+        for k, v in res.items():
+            unit = "" if k.startswith("first") else " µs"
+            print(f"  {k:42s} {v:9.3f}{unit}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,388 @@
+"""Numba kernels for spatial serial chains of revolute joints (thesis (2.14), (2.15), (2.32)).
+
+Everything is computed in the world frame (the frame the chain's ``base`` transform maps
+into). Model data are packed into a few arrays (built by :class:`nsmb.robots.SerialChain`):
+
+* ``dh`` (n, 4): ``[a, alpha, d, offset]`` per link. Standard DH: link ``i``'s frame is
+  ``T_i = T_{i-1} Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)`` and joint ``i`` turns about
+  ``z_{i-1}``. Modified (Craig) DH: row ``i`` holds ``(a_{i-1}, alpha_{i-1}, d_i, offset_i)``,
+  ``T_i = T_{i-1} Rx(alpha_{i-1}) Tx(a_{i-1}) Rz(theta_i) Tz(d_i)`` and joint ``i`` turns
+  about ``z_i``. ``theta_i = q_i + offset_i``.
+* ``links`` (n, 13): ``[m, c_x, c_y, c_z, I_xx, I_xy, I_xz, I_yx, ..., I_zz]`` — mass, centre
+  of mass in the link frame, centroidal inertia tensor in the link frame (row-major).
+* ``armature`` (n,): rotor inertia reflected to the joint (``J_m G^2``), added to ``M``'s
+  diagonal and to ``tau`` as ``armature * qdd`` (Corke's convention).
+* ``base`` (4, 4), ``gravity`` (3,).
+
+Frames are numbered ``0..n`` (``0`` = base); links and joints are numbered ``0..n-1`` in
+the code (link ``k`` is attached to frame ``k + 1``). The kernels allocate only small
+scratch arrays inside compiled code.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def serial_fk(dh, modified, base, q, out_T):
+    """All link frames ``out_T`` (n + 1, 4, 4) in the world; ``out_T[0] = base``."""
+    n = dh.shape[0]
+    out_T[0, :, :] = base
+    A = np.zeros((4, 4))
+    A[3, 3] = 1.0
+    for i in range(n):
+        a = dh[i, 0]
+        ca = np.cos(dh[i, 1])
+        sa = np.sin(dh[i, 1])
+        d = dh[i, 2]
+        th = q[i] + dh[i, 3]
+        ct = np.cos(th)
+        st = np.sin(th)
+        if modified:
+            A[0, 0] = ct
+            A[0, 1] = -st
+            A[0, 2] = 0.0
+            A[0, 3] = a
+            A[1, 0] = st * ca
+            A[1, 1] = ct * ca
+            A[1, 2] = -sa
+            A[1, 3] = -d * sa
+            A[2, 0] = st * sa
+            A[2, 1] = ct * sa
+            A[2, 2] = ca
+            A[2, 3] = d * ca
+        else:
+            A[0, 0] = ct
+            A[0, 1] = -st * ca
+            A[0, 2] = st * sa
+            A[0, 3] = a * ct
+            A[1, 0] = st
+            A[1, 1] = ct * ca
+            A[1, 2] = -ct * sa
+            A[1, 3] = a * st
+            A[2, 0] = 0.0
+            A[2, 1] = sa
+            A[2, 2] = ca
+            A[2, 3] = d
+        P = out_T[i]
+        for r in range(3):
+            for c in range(4):
+                s = 0.0
+                for k in range(4):
+                    s += P[r, k] * A[k, c]
+                out_T[i + 1, r, c] = s
+        out_T[i + 1, 3, 0] = 0.0
+        out_T[i + 1, 3, 1] = 0.0
+        out_T[i + 1, 3, 2] = 0.0
+        out_T[i + 1, 3, 3] = 1.0
+
+
+@njit(cache=True)
+def _geometry(dh, modified, base, links, q, T, z, o, c, Iw):
+    """Frames, joint axes ``z`` and axis points ``o``, world CoMs ``c`` and inertias ``Iw``."""
+    n = dh.shape[0]
+    serial_fk(dh, modified, base, q, T)
+    for i in range(n):
+        f = i + 1 if modified else i
+        for r in range(3):
+            z[i, r] = T[f, r, 2]
+            o[i, r] = T[f, r, 3]
+        R = T[i + 1]
+        for r in range(3):
+            c[i, r] = (R[r, 3] + R[r, 0] * links[i, 1] + R[r, 1] * links[i, 2]
+                       + R[r, 2] * links[i, 3])
+        # Iw = R I R^T
+        for r in range(3):
+            for s in range(3):
+                acc = 0.0
+                for k in range(3):
+                    for m in range(3):
+                        acc += R[r, k] * links[i, 4 + 3 * k + m] * R[s, m]
+                Iw[i, r, s] = acc
+
+
+@njit(cache=True)
+def _cross(a0, a1, a2, b0, b1, b2):
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@njit(cache=True)
+def _forward_pass(n_links, z, o, qd, qdd, w, wd, ao):
+    """Angular velocity/acceleration of each link and acceleration of its joint point o_i."""
+    w0 = 0.0
+    w1 = 0.0
+    w2 = 0.0
+    wd0 = 0.0
+    wd1 = 0.0
+    wd2 = 0.0
+    a0 = 0.0
+    a1 = 0.0
+    a2 = 0.0
+    for i in range(n_links):
+        if i > 0:
+            # o_i is fixed in link i-1: a_oi = a_o(i-1) + wd x r + w x (w x r)
+            r0 = o[i, 0] - o[i - 1, 0]
+            r1 = o[i, 1] - o[i - 1, 1]
+            r2 = o[i, 2] - o[i - 1, 2]
+            t0, t1, t2 = _cross(wd0, wd1, wd2, r0, r1, r2)
+            u0, u1, u2 = _cross(w0, w1, w2, r0, r1, r2)
+            v0, v1, v2 = _cross(w0, w1, w2, u0, u1, u2)
+            a0 += t0 + v0
+            a1 += t1 + v1
+            a2 += t2 + v2
+        zq0 = z[i, 0] * qd[i]
+        zq1 = z[i, 1] * qd[i]
+        zq2 = z[i, 2] * qd[i]
+        x0, x1, x2 = _cross(w0, w1, w2, zq0, zq1, zq2)
+        wd0 += z[i, 0] * qdd[i] + x0
+        wd1 += z[i, 1] * qdd[i] + x1
+        wd2 += z[i, 2] * qdd[i] + x2
+        w0 += zq0
+        w1 += zq1
+        w2 += zq2
+        w[i, 0] = w0
+        w[i, 1] = w1
+        w[i, 2] = w2
+        wd[i, 0] = wd0
+        wd[i, 1] = wd1
+        wd[i, 2] = wd2
+        ao[i, 0] = a0
+        ao[i, 1] = a1
+        ao[i, 2] = a2
+
+
+@njit(cache=True)
+def _rnea_geom(z, o, c, Iw, links, armature, gravity, qd, qdd, out_tau):
+    """Recursive Newton–Euler on precomputed geometry (world frame, moments about o_i)."""
+    n = z.shape[0]
+    w = np.empty((n, 3))
+    wd = np.empty((n, 3))
+    ao = np.empty((n, 3))
+    _forward_pass(n, z, o, qd, qdd, w, wd, ao)
+    F0 = 0.0
+    F1 = 0.0
+    F2 = 0.0
+    N0 = 0.0
+    N1 = 0.0
+    N2 = 0.0
+    for i in range(n - 1, -1, -1):
+        m = links[i, 0]
+        # moment of the outboard force about o_i: N += (o_{i+1} - o_i) x F_{i+1}
+        if i < n - 1:
+            r0 = o[i + 1, 0] - o[i, 0]
+            r1 = o[i + 1, 1] - o[i, 1]
+            r2 = o[i + 1, 2] - o[i, 2]
+            t0, t1, t2 = _cross(r0, r1, r2, F0, F1, F2)
+            N0 += t0
+            N1 += t1
+            N2 += t2
+        # CoM acceleration
+        r0 = c[i, 0] - o[i, 0]
+        r1 = c[i, 1] - o[i, 1]
+        r2 = c[i, 2] - o[i, 2]
+        t0, t1, t2 = _cross(wd[i, 0], wd[i, 1], wd[i, 2], r0, r1, r2)
+        u0, u1, u2 = _cross(w[i, 0], w[i, 1], w[i, 2], r0, r1, r2)
+        v0, v1, v2 = _cross(w[i, 0], w[i, 1], w[i, 2], u0, u1, u2)
+        f0 = m * (ao[i, 0] + t0 + v0 - gravity[0])
+        f1 = m * (ao[i, 1] + t1 + v1 - gravity[1])
+        f2 = m * (ao[i, 2] + t2 + v2 - gravity[2])
+        F0 += f0
+        F1 += f1
+        F2 += f2
+        t0, t1, t2 = _cross(r0, r1, r2, f0, f1, f2)
+        # Euler: Iw wd + w x (Iw w)
+        I = Iw[i]
+        e0 = I[0, 0] * wd[i, 0] + I[0, 1] * wd[i, 1] + I[0, 2] * wd[i, 2]
+        e1 = I[1, 0] * wd[i, 0] + I[1, 1] * wd[i, 1] + I[1, 2] * wd[i, 2]
+        e2 = I[2, 0] * wd[i, 0] + I[2, 1] * wd[i, 1] + I[2, 2] * wd[i, 2]
+        h0 = I[0, 0] * w[i, 0] + I[0, 1] * w[i, 1] + I[0, 2] * w[i, 2]
+        h1 = I[1, 0] * w[i, 0] + I[1, 1] * w[i, 1] + I[1, 2] * w[i, 2]
+        h2 = I[2, 0] * w[i, 0] + I[2, 1] * w[i, 1] + I[2, 2] * w[i, 2]
+        g0, g1, g2 = _cross(w[i, 0], w[i, 1], w[i, 2], h0, h1, h2)
+        N0 += t0 + e0 + g0
+        N1 += t1 + e1 + g1
+        N2 += t2 + e2 + g2
+        out_tau[i] = z[i, 0] * N0 + z[i, 1] * N1 + z[i, 2] * N2 + armature[i] * qdd[i]
+
+
+@njit(cache=True)
+def _crba_geom(z, o, c, Iw, links, armature, out_M):
+    """Composite-rigid-body mass matrix, spatial inertias about the world origin."""
+    n = z.shape[0]
+    IC = np.zeros((6, 6))
+    S = np.empty((n, 6))
+    for i in range(n):
+        S[i, 0] = z[i, 0]
+        S[i, 1] = z[i, 1]
+        S[i, 2] = z[i, 2]
+        # linear part at the origin: o x z
+        x0, x1, x2 = _cross(o[i, 0], o[i, 1], o[i, 2], z[i, 0], z[i, 1], z[i, 2])
+        S[i, 3] = x0
+        S[i, 4] = x1
+        S[i, 5] = x2
+    F = np.empty(6)
+    for j in range(n - 1, -1, -1):
+        m = links[j, 0]
+        cx = c[j, 0]
+        cy = c[j, 1]
+        cz = c[j, 2]
+        # rotational block about the origin: Iw + m (|c|^2 1 - c c^T)
+        cc = cx * cx + cy * cy + cz * cz
+        for r in range(3):
+            for s in range(3):
+                IC[r, s] += Iw[j, r, s] - m * c[j, r] * c[j, s]
+            IC[r, r] += m * cc
+        # coupling m S(c) (top-right) and m S(c)^T (bottom-left); mass block m 1
+        IC[0, 4] += -m * cz
+        IC[0, 5] += m * cy
+        IC[1, 3] += m * cz
+        IC[1, 5] += -m * cx
+        IC[2, 3] += -m * cy
+        IC[2, 4] += m * cx
+        IC[4, 0] += -m * cz
+        IC[5, 0] += m * cy
+        IC[3, 1] += m * cz
+        IC[5, 1] += -m * cx
+        IC[3, 2] += -m * cy
+        IC[4, 2] += m * cx
+        IC[3, 3] += m
+        IC[4, 4] += m
+        IC[5, 5] += m
+        for r in range(6):
+            acc = 0.0
+            for s in range(6):
+                acc += IC[r, s] * S[j, s]
+            F[r] = acc
+        for i in range(j + 1):
+            acc = 0.0
+            for r in range(6):
+                acc += S[i, r] * F[r]
+            out_M[i, j] = acc
+            out_M[j, i] = acc
+        out_M[j, j] += armature[j]
+
+
+@njit(cache=True)
+def serial_rnea(dh, modified, base, links, armature, gravity, q, qd, qdd, out_tau):
+    """Inverse dynamics ``tau = M qdd + C qd + g`` (RNEA; friction excluded)."""
+    n = dh.shape[0]
+    T = np.empty((n + 1, 4, 4))
+    z = np.empty((n, 3))
+    o = np.empty((n, 3))
+    c = np.empty((n, 3))
+    Iw = np.empty((n, 3, 3))
+    _geometry(dh, modified, base, links, q, T, z, o, c, Iw)
+    _rnea_geom(z, o, c, Iw, links, armature, gravity, qd, qdd, out_tau)
+
+
+@njit(cache=True)
+def serial_crba(dh, modified, base, links, armature, q, out_M):
+    """Mass matrix ``M(q)`` by the composite-rigid-body algorithm (armature included)."""
+    n = dh.shape[0]
+    T = np.empty((n + 1, 4, 4))
+    z = np.empty((n, 3))
+    o = np.empty((n, 3))
+    c = np.empty((n, 3))
+    Iw = np.empty((n, 3, 3))
+    _geometry(dh, modified, base, links, q, T, z, o, c, Iw)
+    _crba_geom(z, o, c, Iw, links, armature, out_M)
+
+
+@njit(cache=True)
+def serial_mass_bias(dh, modified, base, links, armature, gravity, q, qd, out_M, out_b):
+    """``M(q)`` and ``b = C(q, qd) qd + g(q)`` sharing one kinematics pass (engine hot path)."""
+    n = dh.shape[0]
+    T = np.empty((n + 1, 4, 4))
+    z = np.empty((n, 3))
+    o = np.empty((n, 3))
+    c = np.empty((n, 3))
+    Iw = np.empty((n, 3, 3))
+    zero = np.zeros(n)
+    _geometry(dh, modified, base, links, q, T, z, o, c, Iw)
+    _crba_geom(z, o, c, Iw, links, armature, out_M)
+    _rnea_geom(z, o, c, Iw, links, armature, gravity, qd, zero, out_b)
+
+
+@njit(cache=True)
+def _point_world(T, link, r_local, p):
+    R = T[link + 1]
+    for r in range(3):
+        p[r] = R[r, 3] + R[r, 0] * r_local[0] + R[r, 1] * r_local[1] + R[r, 2] * r_local[2]
+
+
+@njit(cache=True)
+def serial_point_jacobian(dh, modified, base, q, link, r_local, out_J):
+    """Geometric Jacobian (6 x n), rows ``[v_p; omega]`` in the world frame ((2.14)).
+
+    ``p`` is the point ``r_local`` (frame of link ``link``) fixed to that link; columns of
+    joints beyond ``link`` are zero.
+    """
+    n = dh.shape[0]
+    T = np.empty((n + 1, 4, 4))
+    serial_fk(dh, modified, base, q, T)
+    p = np.empty(3)
+    _point_world(T, link, r_local, p)
+    for j in range(n):
+        if j <= link:
+            f = j + 1 if modified else j
+            z0 = T[f, 0, 2]
+            z1 = T[f, 1, 2]
+            z2 = T[f, 2, 2]
+            x0, x1, x2 = _cross(z0, z1, z2, p[0] - T[f, 0, 3], p[1] - T[f, 1, 3],
+                                p[2] - T[f, 2, 3])
+            out_J[0, j] = x0
+            out_J[1, j] = x1
+            out_J[2, j] = x2
+            out_J[3, j] = z0
+            out_J[4, j] = z1
+            out_J[5, j] = z2
+        else:
+            for r in range(6):
+                out_J[r, j] = 0.0
+
+
+@njit(cache=True)
+def serial_point_jdot_qdot(dh, modified, base, links, q, qd, link, r_local, out_a):
+    """``J'(q, qd) qd`` (6,) of a point fixed to ``link``, i.e. its acceleration at ``qdd = 0``.
+
+    Rows ``[a_p; omega_dot]`` in the world frame, the drift term of (2.15) / (3.2).
+    """
+    n = dh.shape[0]
+    T = np.empty((n + 1, 4, 4))
+    z = np.empty((n, 3))
+    o = np.empty((n, 3))
+    c = np.empty((n, 3))
+    Iw = np.empty((n, 3, 3))
+    _geometry(dh, modified, base, links, q, T, z, o, c, Iw)
+    w = np.empty((n, 3))
+    wd = np.empty((n, 3))
+    ao = np.empty((n, 3))
+    zero = np.zeros(n)
+    _forward_pass(link + 1, z, o, qd, zero, w, wd, ao)
+    p = np.empty(3)
+    _point_world(T, link, r_local, p)
+    r0 = p[0] - o[link, 0]
+    r1 = p[1] - o[link, 1]
+    r2 = p[2] - o[link, 2]
+    t0, t1, t2 = _cross(wd[link, 0], wd[link, 1], wd[link, 2], r0, r1, r2)
+    u0, u1, u2 = _cross(w[link, 0], w[link, 1], w[link, 2], r0, r1, r2)
+    v0, v1, v2 = _cross(w[link, 0], w[link, 1], w[link, 2], u0, u1, u2)
+    out_a[0] = ao[link, 0] + t0 + v0
+    out_a[1] = ao[link, 1] + t1 + v1
+    out_a[2] = ao[link, 2] + t2 + v2
+    out_a[3] = wd[link, 0]
+    out_a[4] = wd[link, 1]
+    out_a[5] = wd[link, 2]
+
+
+@njit(cache=True)
+def serial_com_positions(dh, modified, base, links, q, out_c):
+    """World positions (n, 3) of the link centres of mass (for the potential energy)."""
+    n = dh.shape[0]
+    T = np.empty((n + 1, 4, 4))
+    z = np.empty((n, 3))
+    o = np.empty((n, 3))
+    Iw = np.empty((n, 3, 3))
+    _geometry(dh, modified, base, links, q, T, z, o, out_c, Iw)
