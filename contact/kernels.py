@@ -48,6 +48,9 @@ LEMKE_NUMERICAL = 3
 _GROW_SWEEPS = 10
 # prox: smallest relaxation factor tried before the run is declared diverged
 _ALPHA_MIN = 1.0 / 1024.0
+# prox: stagnation window; if the largest change over a window of this many sweeps is not
+# smaller than over the previous window (cycling), alpha is halved and the sweeps continue
+_STALL_WINDOW = 50
 
 
 # ---------------------------------------------------------------------------
@@ -87,6 +90,9 @@ def natural_map_residual_planar(G, c, mu, n_bil, lam, xi):
         for j in range(m):
             s += G[i, j] * lam[j]
         xi[i] = s
+    for i in range(m):
+        if not np.isfinite(xi[i]) or not np.isfinite(lam[i]):
+            return np.inf
     res = 0.0
     for i in range(n_bil):
         r = abs(xi[i])
@@ -133,6 +139,9 @@ def natural_map_residual_spatial(G, c, mu, n_bil, lam, xi):
         for j in range(m):
             s += G[i, j] * lam[j]
         xi[i] = s
+    for i in range(m):
+        if not np.isfinite(xi[i]) or not np.isfinite(lam[i]):
+            return np.inf
     res = 0.0
     for i in range(n_bil):
         r = abs(xi[i])
@@ -198,7 +207,10 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
     ``lam_T <- clip(lam_T - r_T xi_T, -mu lam_N, mu lam_N)`` (the prox forms of §3.4),
     with ``r_X = alpha / G_XX`` and ``alpha = 1``.  If the sweep-to-sweep change
     ``||lam - lam_old||_inf`` grows for 10 consecutive sweeps, ``alpha`` is halved and
-    the iteration restarts from ``lam = 0``.
+    the iteration restarts from ``lam = 0`` (spec §5.3).  In addition (not in the spec),
+    if the largest change over a window of 50 sweeps is not below the previous window's
+    (the non-associated friction law can make the sweeps cycle), ``alpha`` is halved and
+    the sweeps continue from the current iterate; ``alpha`` never goes below 1/1024.
 
     Parameters
     ----------
@@ -229,6 +241,9 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
     alpha = 1.0
     grow = 0
     prev = np.inf
+    wmax = 0.0
+    pwmax = np.inf
+    wcount = 0
     it = 0
     while it < max_iter:
         it += 1
@@ -272,13 +287,27 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
             res = natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
             if res <= tol:
                 return it, PROX_CONVERGED
+            if res == np.inf:
+                return it, PROX_DIVERGED
         if delta > prev:
             grow += 1
         else:
             grow = 0
         prev = delta
+        if delta > wmax:
+            wmax = delta
+        wcount += 1
+        if wcount == _STALL_WINDOW:
+            if wmax >= pwmax and alpha > _ALPHA_MIN:
+                alpha *= 0.5
+            pwmax = wmax
+            wmax = 0.0
+            wcount = 0
         if grow >= _GROW_SWEEPS:
             alpha *= 0.5
+            wmax = 0.0
+            pwmax = np.inf
+            wcount = 0
             if alpha < _ALPHA_MIN:
                 natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
                 return it, PROX_DIVERGED
@@ -307,6 +336,9 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
     alpha = 1.0
     grow = 0
     prev = np.inf
+    wmax = 0.0
+    pwmax = np.inf
+    wcount = 0
     it = 0
     while it < max_iter:
         it += 1
@@ -357,13 +389,27 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
             res = natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)
             if res <= tol:
                 return it, PROX_CONVERGED
+            if res == np.inf:
+                return it, PROX_DIVERGED
         if delta > prev:
             grow += 1
         else:
             grow = 0
         prev = delta
+        if delta > wmax:
+            wmax = delta
+        wcount += 1
+        if wcount == _STALL_WINDOW:
+            if wmax >= pwmax and alpha > _ALPHA_MIN:
+                alpha *= 0.5
+            pwmax = wmax
+            wmax = 0.0
+            wcount = 0
         if grow >= _GROW_SWEEPS:
             alpha *= 0.5
+            wmax = 0.0
+            pwmax = np.inf
+            wcount = 0
             if alpha < _ALPHA_MIN:
                 natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)
                 return it, PROX_DIVERGED

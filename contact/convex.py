@@ -1,0 +1,380 @@
+"""Convex (QP / SOCP) routes to the contact problem: OSQP and Clarabel (spec §7).
+
+Coulomb's law is non-associated, so the exact problem is not one convex program
+(spec §7.2). Three routes are implemented, all on the dual (impulse) variables
+``min ½ ΛᵀGΛ + cᵀΛ``:
+
+``osqp_tresca`` (method ``"osqp"``)
+    Frictionless / bilateral problems are one QP (spec §7.1: ``Λ_N >= 0``, ``Λ_T = 0``,
+    ``Λ_B`` free). With friction: the Tresca fixed point (spec §7.2 route 1), a sequence of
+    box QPs ``Λ_N >= 0, |Λ_T| <= s_k`` with ``s_{k+1} = μ Λ_N^{k+1}``, re-solved warm with
+    ``OSQP.update``. Fixed points are exact Coulomb solutions; convergence is not
+    guaranteed for large ``μ``. Planar only.
+``osqp_desaxce`` (method ``"osqp-desaxce"``)
+    The De Saxcé fixed point (route 3): the Anitescu QP with ``c_N`` shifted by
+    ``μ |ξ_T^k|``, iterated. Planar only (linear cone rows ``μΛ_N ± Λ_T >= 0``).
+``clarabel_ccp`` (method ``"clarabel"``)
+    Anitescu's cone complementarity relaxation (route 2), one conic program:
+    ``Λ ∈ K`` with ``K = {|Λ_T| <= μ Λ_N}`` per contact: two linear rows in the planar
+    case, ``SecondOrderConeT(3)`` on ``(μΛ_N, Λ_T1, Λ_T2)`` in the spatial case. Its KKT
+    conditions are ``K ∋ Λ ⊥ ξ ∈ K*``, which in **sliding** give ``ξ_N = μ|ξ_T| > 0``
+    instead of Signorini's ``ξ_N = 0``: an artificial separating normal velocity
+    proportional to the slip speed. It coincides with Coulomb for frictionless contacts
+    and for sticking or open ones. Because ``contact`` measures the residual of the exact
+    law, a CCP answer with sliding is reported ``success=False`` (status ``"relaxed"``).
+``clarabel_desaxce`` (method ``"clarabel-desaxce"``)
+    The De Saxcé fixed point on the CCP with Clarabel, planar and spatial.
+
+Backend gotchas handled here (see ``shared/notes/ecosystem.md``): OSQP and Clarabel
+need sparse CSC ``P``/``A``; OSQP 1.x is called with ``raise_error=False`` and its
+``status_val`` is checked before ``x`` is used (``x`` is garbage on failure); Clarabel
+returns Python lists. Neither backend's status is taken as proof: the caller computes
+the natural-map residual.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import clarabel
+import numpy as np
+import osqp
+import scipy.sparse as sp
+from numpy.typing import ArrayLike, NDArray
+
+from contact.problem import ContactProblem
+from contact.residual import natural_map_residual
+
+__all__ = [
+    "ConvexResult",
+    "DEFAULT_MAX_OUTER",
+    "clarabel_ccp",
+    "clarabel_desaxce",
+    "osqp_desaxce",
+    "osqp_tresca",
+]
+
+DEFAULT_MAX_OUTER = 200
+_OSQP_EPS = 1e-10
+_OSQP_MAX_ITER = 20_000
+_CLARABEL_TOL = 1e-12
+_OSQP_OK = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
+
+
+@dataclass(frozen=True)
+class ConvexResult:
+    """Outcome of a convex route, before ``contact`` measures the residual.
+
+    Attributes
+    ----------
+    impulse : ndarray
+        ``Λ`` (NaN-filled when the backend failed before producing one).
+    iterations : int
+        Outer (fixed-point) iterations; 1 for a single convex program.
+    inner_iterations : int
+        Backend iterations summed over all solves.
+    backend_ok : bool
+        The backend reported success on every solve and the outer loop converged.
+    status : str
+        ``"converged"``, ``"max_iter"`` (outer loop) or ``"backend_failed"``.
+    message : str
+        Backend status strings and counts.
+    """
+
+    impulse: NDArray[np.float64]
+    iterations: int
+    inner_iterations: int
+    backend_ok: bool
+    status: str
+    message: str
+
+
+def _fixed_point_done(problem: ContactProblem, x, change: float, tol: float, k: int) -> bool:
+    """Outer-loop stop: the exact law is met (residual <= tol), or the iterates stalled.
+
+    A change below ``tol`` alone is not enough: the fixed points converge linearly, so
+    the residual can sit well above the change; a stall (change < tol/100) ends the loop
+    and the caller's residual reports the accuracy reached.
+    """
+    if k < 2:
+        return False
+    return change < 1e-2 * tol or (change < tol and natural_map_residual(problem, x) <= tol)
+
+
+def _require_planar(problem: ContactProblem, method: str) -> None:
+    if problem.dim != 2:
+        raise ValueError(
+            f"method {method!r} needs a planar problem (dim = 2); got dim = {problem.dim}"
+        )
+
+
+def _P(problem: ContactProblem) -> sp.csc_matrix:
+    return sp.triu(sp.csc_matrix(np.asarray(problem.G)), format="csc")
+
+
+def _nan_result(problem, it, inner, message) -> ConvexResult:
+    return ConvexResult(np.full(problem.size, np.nan), it, inner, False, "backend_failed", message)
+
+
+# ---------------------------------------------------------------------------- OSQP
+def _osqp(P, q, A, l, u):
+    prob = osqp.OSQP()
+    prob.setup(
+        P,
+        q,
+        A,
+        l,
+        u,
+        verbose=False,
+        eps_abs=_OSQP_EPS,
+        eps_rel=_OSQP_EPS,
+        polishing=True,
+        max_iter=_OSQP_MAX_ITER,
+    )
+    return prob
+
+
+def osqp_tresca(
+    problem: ContactProblem,
+    tol: float = 1e-9,
+    max_outer: int = DEFAULT_MAX_OUTER,
+    warm_start: ArrayLike | None = None,
+) -> ConvexResult:
+    """Frictionless QP (spec §7.1) or Tresca fixed point of box QPs (§7.2 route 1) with OSQP.
+
+    The friction bounds start from ``μ Λ_N`` of ``warm_start`` (zero if absent); the
+    loop stops when ``||Λ^{k+1} - Λ^k||_inf < tol`` and the natural-map residual is
+    ``<= tol``, or when the iterates stall (change < tol/100).
+    """
+    _require_planar(problem, "osqp")
+    m, nc = problem.size, problem.n_contacts
+    sn, st = problem.normal_slice, problem.tangent_slice
+    l = np.full(m, -np.inf)
+    u = np.full(m, np.inf)
+    l[sn] = 0.0
+    x = np.zeros(m) if warm_start is None else np.array(warm_start, dtype=float)
+    s = problem.mu * np.maximum(x[sn], 0.0)
+    l[st], u[st] = -s, s
+    prob = _osqp(_P(problem), np.asarray(problem.c), sp.identity(m, format="csc"), l, u)
+    if warm_start is not None:
+        prob.warm_start(x=x)
+    frictionless = not np.any(problem.mu > 0) or nc == 0
+    inner = 0
+    for k in range(1, max_outer + 1):
+        res = prob.solve(raise_error=False)
+        inner += int(res.info.iter)
+        if res.info.status_val not in [int(v) for v in _OSQP_OK]:
+            return _nan_result(problem, k, inner, f"OSQP status {res.info.status!r} on QP {k}")
+        x_new = np.array(res.x, dtype=float)
+        if frictionless:
+            return ConvexResult(
+                x_new,
+                1,
+                inner,
+                True,
+                "converged",
+                f"one QP; OSQP status {res.info.status!r}, {inner} iterations",
+            )
+        change = np.max(np.abs(x_new - x)) if m else 0.0
+        x = x_new
+        if _fixed_point_done(problem, x, change, tol, k):
+            return ConvexResult(
+                x,
+                k,
+                inner,
+                True,
+                "converged",
+                f"Tresca fixed point: {k} QPs, {inner} OSQP iterations, "
+                f"last status {res.info.status!r}",
+            )
+        s = problem.mu * np.maximum(x[sn], 0.0)
+        l[st], u[st] = -s, s
+        prob.update(l=l, u=u)
+        prob.warm_start(x=x, y=res.y)
+    return ConvexResult(
+        x,
+        max_outer,
+        inner,
+        False,
+        "max_iter",
+        f"Tresca fixed point not converged in {max_outer} QPs (last change {change:.3e})",
+    )
+
+
+def _cone_rows(problem: ContactProblem) -> sp.csc_matrix:
+    """Rows ``[I; μ e_N - e_T; μ e_N + e_T]`` (planar) for ``>= 0`` constraints."""
+    nb, nc, m = problem.n_bilateral, problem.n_contacts, problem.size
+    rows, cols, vals = [], [], []
+    for k in range(nc):
+        n_i, t_i = nb + k, nb + nc + k
+        for r, sgn in ((2 * k, -1.0), (2 * k + 1, 1.0)):
+            rows += [r, r]
+            cols += [n_i, t_i]
+            vals += [problem.mu[k], sgn]
+    C = sp.csc_matrix((vals, (rows, cols)), shape=(2 * nc, m))
+    return sp.vstack([sp.identity(m, format="csc"), C], format="csc")
+
+
+def osqp_desaxce(
+    problem: ContactProblem,
+    tol: float = 1e-9,
+    max_outer: int = DEFAULT_MAX_OUTER,
+    warm_start: ArrayLike | None = None,
+) -> ConvexResult:
+    """De Saxcé fixed point (spec §7.2 route 3) of Anitescu QPs with OSQP (planar)."""
+    _require_planar(problem, "osqp-desaxce")
+    m, nc = problem.size, problem.n_contacts
+    sn, st = problem.normal_slice, problem.tangent_slice
+    A = _cone_rows(problem)
+    l = np.concatenate([np.full(m, -np.inf), np.zeros(2 * nc)])
+    l[sn] = 0.0
+    u = np.full(m + 2 * nc, np.inf)
+    x = np.zeros(m) if warm_start is None else np.array(warm_start, dtype=float)
+    c = np.asarray(problem.c)
+    q = c.copy()
+    q[sn] += problem.mu * np.abs((problem.G @ x + c)[st])
+    prob = _osqp(_P(problem), q, A, l, u)
+    if warm_start is not None:
+        prob.warm_start(x=x)
+    inner = 0
+    change = np.inf
+    for k in range(1, max_outer + 1):
+        res = prob.solve(raise_error=False)
+        inner += int(res.info.iter)
+        if res.info.status_val not in [int(v) for v in _OSQP_OK]:
+            return _nan_result(problem, k, inner, f"OSQP status {res.info.status!r} on QP {k}")
+        x_new = np.array(res.x, dtype=float)
+        change = np.max(np.abs(x_new - x)) if m else 0.0
+        x = x_new
+        if not np.any(problem.mu > 0) or _fixed_point_done(problem, x, change, tol, k):
+            return ConvexResult(
+                x,
+                k,
+                inner,
+                True,
+                "converged",
+                f"De Saxcé fixed point: {k} QPs, {inner} OSQP iterations",
+            )
+        q = c.copy()
+        q[sn] += problem.mu * np.abs((problem.G @ x + c)[st])
+        prob.update(q=q)
+        prob.warm_start(x=x, y=res.y)
+    return ConvexResult(
+        x,
+        max_outer,
+        inner,
+        False,
+        "max_iter",
+        f"De Saxcé fixed point not converged in {max_outer} QPs (last change {change:.3e})",
+    )
+
+
+# ------------------------------------------------------------------------ Clarabel
+def _clarabel_cones(problem: ContactProblem):
+    """``A``, ``b`` and cones with ``A x + s = b``, ``s ∈ K`` encoding ``Λ ∈ K_μ``."""
+    nb, nc, m, dim = problem.n_bilateral, problem.n_contacts, problem.size, problem.dim
+    zero_rows, nonneg_rows, soc_blocks = [], [], []
+    for k in range(nc):
+        n_i = nb + k
+        t_i = [nb + nc + (dim - 1) * k + j for j in range(dim - 1)]
+        mu = float(problem.mu[k])
+        if mu == 0.0:
+            nonneg_rows.append({n_i: 1.0})
+            zero_rows += [{t: 1.0} for t in t_i]
+        elif dim == 2:
+            nonneg_rows += [{n_i: mu, t_i[0]: -1.0}, {n_i: mu, t_i[0]: 1.0}]
+        else:
+            soc_blocks.append([{n_i: mu}, {t_i[0]: 1.0}, {t_i[1]: 1.0}])
+    all_rows = zero_rows + nonneg_rows + [r for blk in soc_blocks for r in blk]
+    rows, cols, vals = [], [], []
+    for r, d in enumerate(all_rows):
+        for col, v in d.items():
+            rows.append(r)
+            cols.append(col)
+            vals.append(-v)  # A = -C for C x >= 0 (s = C x)
+    A = sp.csc_matrix((vals, (rows, cols)), shape=(len(all_rows), m))
+    cones = []
+    if zero_rows:
+        cones.append(clarabel.ZeroConeT(len(zero_rows)))
+    if nonneg_rows:
+        cones.append(clarabel.NonnegativeConeT(len(nonneg_rows)))
+    cones += [clarabel.SecondOrderConeT(3) for _ in soc_blocks]
+    return A, np.zeros(len(all_rows)), cones
+
+
+def _clarabel_solve(P, q, A, b, cones):
+    st = clarabel.DefaultSettings()
+    st.verbose = False
+    st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = _CLARABEL_TOL
+    st.presolve_enable = False  # keep every row, so the cone layout stays ours
+    sol = clarabel.DefaultSolver(P, q, A, b, cones, st).solve()
+    ok = sol.status in (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved)
+    return np.asarray(sol.x, dtype=float), ok, int(sol.iterations), str(sol.status)
+
+
+def clarabel_ccp(problem: ContactProblem) -> ConvexResult:
+    """Anitescu's convex relaxation (spec §7.2 route 2) as one Clarabel conic program.
+
+    Differs from Coulomb in sliding: the solution has ``ξ_N = μ|ξ_T|`` (see module
+    docstring); the caller's residual flags it.
+    """
+    A, b, cones = _clarabel_cones(problem)
+    if problem.size == 0:
+        return ConvexResult(np.zeros(0), 1, 0, True, "converged", "empty problem")
+    x, ok, it, status = _clarabel_solve(_P(problem), np.asarray(problem.c), A, b, cones)
+    if not ok:
+        return ConvexResult(x, 1, it, False, "backend_failed", f"Clarabel status {status}")
+    return ConvexResult(
+        x, 1, it, True, "converged", f"Anitescu CCP, Clarabel status {status}, {it} iterations"
+    )
+
+
+def clarabel_desaxce(
+    problem: ContactProblem,
+    tol: float = 1e-9,
+    max_outer: int = DEFAULT_MAX_OUTER,
+    warm_start: ArrayLike | None = None,
+) -> ConvexResult:
+    """De Saxcé fixed point (spec §7.2 route 3) of Anitescu CCPs with Clarabel.
+
+    ``c_N`` is shifted by ``μ ||ξ_T^k||`` with ``ξ^k = G Λ^k + c``, starting from
+    ``warm_start`` (zero if absent); fixed points satisfy the exact Coulomb law.
+    """
+    A, b, cones = _clarabel_cones(problem)
+    m = problem.size
+    sn, st = problem.normal_slice, problem.tangent_slice
+    dim, nc = problem.dim, problem.n_contacts
+    c = np.asarray(problem.c)
+    P = _P(problem)
+    x = np.zeros(m) if warm_start is None else np.array(warm_start, dtype=float)
+    inner = 0
+    change = np.inf
+    for k in range(1, max_outer + 1):
+        xi_t = (problem.G @ x + c)[st].reshape(nc, dim - 1)
+        q = c.copy()
+        q[sn] += problem.mu * np.linalg.norm(xi_t, axis=1)
+        x_new, ok, it, status = _clarabel_solve(P, q, A, b, cones)
+        inner += it
+        if not ok:
+            return ConvexResult(
+                x_new, k, inner, False, "backend_failed", f"Clarabel status {status} on CCP {k}"
+            )
+        change = np.max(np.abs(x_new - x)) if m else 0.0
+        x = x_new
+        if not np.any(problem.mu > 0) or _fixed_point_done(problem, x, change, tol, k):
+            return ConvexResult(
+                x,
+                k,
+                inner,
+                True,
+                "converged",
+                f"De Saxcé fixed point: {k} CCPs, {inner} Clarabel iterations",
+            )
+    return ConvexResult(
+        x,
+        max_outer,
+        inner,
+        False,
+        "max_iter",
+        f"De Saxcé fixed point not converged in {max_outer} CCPs (last change {change:.3e})",
+    )

@@ -1,0 +1,283 @@
+"""The per-step contact problem as plain, validated, savable data.
+
+One Moreau step (spec nonsmooth-contact §5.2, thesis (3.39)–(3.41), (D.28)–(D.34))
+reduces to: find the impulse ``Λ`` with velocity ``ξ = G Λ + c`` such that
+
+* bilateral rows: ``ξ_B = 0`` (``Λ_B`` free);
+* Signorini on impulse level (D.15)–(D.17): ``0 <= Λ_N ⊥ ξ_N >= 0``;
+* Coulomb on impulse level (D.18): ``-Λ_T ∈ μ Λ_N Sign(ξ_T)`` (planar) or
+  ``-Λ_T ∈ ∂Ψ*_{C_T(Λ_N)}(ξ_T)`` with the disk ``|Λ_T| <= μ Λ_N`` (spatial, (D.13)).
+
+``G = W^T M^{-1} W`` is the Delassus matrix (symmetric positive semidefinite) and ``c``
+the free velocity term. Unknowns are ordered ``[bilateral..., normals (n_c)...,
+tangents...]``; in the spatial case (``dim = 3``) the two tangent components of contact
+``k`` are at ``n_bilateral + n_c + 2k`` and ``+ 1``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = ["ContactProblem"]
+
+_FORMAT = "contact.ContactProblem/1"
+# relative tolerances of the symmetry and semidefiniteness checks (round-off of W^T M^-1 W)
+_SYM_RTOL = 1e-9
+_PSD_RTOL = 1e-9
+
+
+def _as_float_array(name: str, value: ArrayLike, ndim: int) -> NDArray[np.float64]:
+    try:
+        a = np.array(value, dtype=np.float64, copy=True)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a real array; got {value!r}") from exc
+    if a.ndim != ndim:
+        raise ValueError(f"{name} must be {ndim}-dimensional; got shape {a.shape}")
+    bad = ~np.isfinite(a)
+    if bad.any():
+        idx = tuple(int(i) for i in np.argwhere(bad)[0])
+        idx_s = idx[0] if ndim == 1 else idx
+        raise ValueError(f"{name} must be finite; {name}[{idx_s}] = {a[idx]}")
+    a.setflags(write=False)
+    return a
+
+
+def _check_psd(G: NDArray[np.float64]) -> None:
+    m = G.shape[0]
+    if m == 0:
+        return
+    scale = max(1.0, float(np.max(np.abs(G))))
+    asym = np.abs(G - G.T)
+    if asym.max() > _SYM_RTOL * scale:
+        i, j = np.unravel_index(int(np.argmax(asym)), asym.shape)
+        raise ValueError(
+            f"G must be symmetric; G[{i}, {j}] = {float(G[i, j])!r} "
+            f"but G[{j}, {i}] = {float(G[j, i])!r}"
+        )
+    # cheap test first (Cholesky of a slightly shifted G), eigenvalues only to report
+    shift = _PSD_RTOL * scale * m
+    try:
+        np.linalg.cholesky(G + shift * np.eye(m))
+        return
+    except np.linalg.LinAlgError:
+        pass
+    lam_min = float(np.linalg.eigvalsh(0.5 * (G + G.T))[0])
+    if lam_min < -shift:
+        raise ValueError(f"G must be positive semidefinite; its smallest eigenvalue is {lam_min!r}")
+
+
+def _broadcast_mu(G: ArrayLike, mu: ArrayLike, n_bilateral: object, dim: int) -> ArrayLike:
+    """A scalar ``mu`` applies to every contact; anything else is validated as given."""
+    if np.ndim(mu) != 0 or np.ndim(G) != 2 or not isinstance(n_bilateral, int | np.integer):
+        return mu
+    n_c = max(0, (np.shape(G)[0] - int(n_bilateral)) // dim)
+    return np.full(n_c, mu, dtype=np.float64)
+
+
+@dataclass(frozen=True, eq=False)
+class ContactProblem:
+    """Velocity-level contact problem ``ξ = G Λ + c`` of one time step.
+
+    Validated on construction; the arrays are stored as read-only float64 copies.
+
+    Attributes
+    ----------
+    G : (m, m) ndarray
+        Delassus matrix ``W^T M^{-1} W`` (spec §5.2), symmetric positive semidefinite.
+    c : (m,) ndarray
+        Free term ``W^T u_free + E W^T u_A``.
+    mu : (n_c,) ndarray
+        Friction coefficient of each contact, ``>= 0``.
+    n_bilateral : int
+        Number of bilateral (equality, free-multiplier) rows, placed first.
+    dim : int
+        Contact dimension: 2 (planar: 1 normal + 1 tangent) or 3 (spatial: 1 + 2).
+    label : str
+        Free-form description (scene, step, time); saved with the problem.
+
+    Raises
+    ------
+    ValueError
+        Naming the field and the offending value, for a non-square, non-symmetric or
+        non-PSD ``G``, mismatched lengths, ``mu < 0``, non-finite entries, a bad
+        ``dim`` or ``n_bilateral``.
+    """
+
+    G: NDArray[np.float64]
+    c: NDArray[np.float64]
+    mu: NDArray[np.float64]
+    n_bilateral: int = 0
+    dim: int = 2
+    label: str = ""
+
+    def __post_init__(self) -> None:
+        G = _as_float_array("G", self.G, 2)
+        if G.shape[0] != G.shape[1]:
+            raise ValueError(f"G must be square; got shape {G.shape}")
+        m = G.shape[0]
+        c = _as_float_array("c", self.c, 1)
+        if c.shape[0] != m:
+            raise ValueError(f"c must have length {m} (the size of G); got length {c.shape[0]}")
+        mu = _as_float_array("mu", self.mu, 1)
+        if isinstance(self.dim, bool) or not isinstance(self.dim, int | np.integer):
+            raise ValueError(f"dim must be 2 or 3; got {self.dim!r}")
+        dim = int(self.dim)
+        if dim not in (2, 3):
+            raise ValueError(f"dim must be 2 (planar) or 3 (spatial); got {dim}")
+        nb = self.n_bilateral
+        if isinstance(nb, bool) or not isinstance(nb, int | np.integer):
+            raise ValueError(f"n_bilateral must be a non-negative integer; got {nb!r}")
+        nb = int(nb)
+        if nb < 0 or nb > m:
+            raise ValueError(f"n_bilateral must be in [0, {m}]; got {nb}")
+        if (m - nb) % dim:
+            raise ValueError(
+                f"G has {m} rows, {nb} bilateral: the remaining {m - nb} are not a multiple "
+                f"of dim = {dim}"
+            )
+        n_c = (m - nb) // dim
+        if mu.shape[0] != n_c:
+            raise ValueError(
+                f"mu must have one entry per contact ({n_c}); got length {mu.shape[0]}"
+            )
+        if (mu < 0).any():
+            k = int(np.argmax(mu < 0))
+            raise ValueError(f"mu must be >= 0; mu[{k}] = {mu[k]}")
+        if not isinstance(self.label, str):
+            raise ValueError(f"label must be a str; got {self.label!r}")
+        _check_psd(G)
+        object.__setattr__(self, "G", G)
+        object.__setattr__(self, "c", c)
+        object.__setattr__(self, "mu", mu)
+        object.__setattr__(self, "n_bilateral", nb)
+        object.__setattr__(self, "dim", dim)
+
+    # -- constructors -----------------------------------------------------------------
+    @classmethod
+    def planar(
+        cls, G: ArrayLike, c: ArrayLike, mu: ArrayLike, n_bilateral: int = 0, label: str = ""
+    ) -> ContactProblem:
+        """Planar problem, unknowns ``[bilateral..., normals (n_c)..., tangents (n_c)...]``.
+
+        ``mu`` may be a scalar (same coefficient for every contact).
+        """
+        return cls(
+            G, c, _broadcast_mu(G, mu, n_bilateral, 2), n_bilateral=n_bilateral, dim=2, label=label
+        )
+
+    @classmethod
+    def spatial(
+        cls, G: ArrayLike, c: ArrayLike, mu: ArrayLike, n_bilateral: int = 0, label: str = ""
+    ) -> ContactProblem:
+        """Spatial problem, ``[bilateral..., normals (n_c)..., (t1, t2) per contact...]``."""
+        return cls(
+            G, c, _broadcast_mu(G, mu, n_bilateral, 3), n_bilateral=n_bilateral, dim=3, label=label
+        )
+
+    # -- sizes and views --------------------------------------------------------------
+    @property
+    def size(self) -> int:
+        """Number of unknowns ``m``."""
+        return int(self.G.shape[0])
+
+    @property
+    def n_contacts(self) -> int:
+        """Number of unilateral frictional contacts ``n_c``."""
+        return (self.size - self.n_bilateral) // self.dim
+
+    @property
+    def bilateral_slice(self) -> slice:
+        return slice(0, self.n_bilateral)
+
+    @property
+    def normal_slice(self) -> slice:
+        return slice(self.n_bilateral, self.n_bilateral + self.n_contacts)
+
+    @property
+    def tangent_slice(self) -> slice:
+        return slice(self.n_bilateral + self.n_contacts, self.size)
+
+    def split(self, x: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
+        """Split a vector of length ``m`` into ``(x_B, x_N, x_T)``; ``x_T`` is (n_c, dim-1)."""
+        x = np.asarray(x)
+        if x.shape != (self.size,):
+            raise ValueError(f"x must have shape ({self.size},); got {x.shape}")
+        return (
+            x[self.bilateral_slice],
+            x[self.normal_slice],
+            x[self.tangent_slice].reshape(self.n_contacts, self.dim - 1),
+        )
+
+    def velocity(self, impulse: ArrayLike) -> NDArray[np.float64]:
+        """``ξ = G Λ + c``."""
+        return self.G @ np.asarray(impulse, dtype=np.float64) + self.c
+
+    # -- persistence ------------------------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        """Write the problem to ``path`` (.npz, lossless: float64 arrays stored bit-exact)."""
+        path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_name(path.name + ".npz")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        header = json.dumps(
+            {
+                "format": _FORMAT,
+                "n_bilateral": self.n_bilateral,
+                "dim": self.dim,
+                "label": self.label,
+            }
+        )
+        np.savez(
+            path,
+            G=np.asarray(self.G),
+            c=np.asarray(self.c),
+            mu=np.asarray(self.mu),
+            header=np.array(header),
+        )
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> ContactProblem:
+        """Read a problem written by :meth:`save` (validated again)."""
+        with np.load(Path(path), allow_pickle=False) as data:
+            try:
+                header = json.loads(str(data["header"]))
+                G, c, mu = data["G"], data["c"], data["mu"]
+            except KeyError as exc:
+                raise ValueError(f"path {str(path)!r} is not a saved ContactProblem") from exc
+        if header.get("format") != _FORMAT:
+            raise ValueError(f"path {str(path)!r}: unknown format {header.get('format')!r}")
+        return cls(
+            G,
+            c,
+            mu,
+            n_bilateral=int(header["n_bilateral"]),
+            dim=int(header["dim"]),
+            label=str(header.get("label", "")),
+        )
+
+    # -- comparison -------------------------------------------------------------------
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, ContactProblem):
+            return NotImplemented
+        return (
+            self.n_bilateral == other.n_bilateral
+            and self.dim == other.dim
+            and self.label == other.label
+            and np.array_equal(self.G, other.G)
+            and np.array_equal(self.c, other.c)
+            and np.array_equal(self.mu, other.mu)
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return (
+            f"ContactProblem(n_contacts={self.n_contacts}, n_bilateral={self.n_bilateral}, "
+            f"dim={self.dim}, label={self.label!r})"
+        )

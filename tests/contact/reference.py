@@ -1,0 +1,115 @@
+"""Plain-numpy reference implementations the compiled kernels are checked against.
+
+Deliberately simple and slow: a Python-loop prox Gauss–Seidel sweep (same arithmetic as
+``contact.kernels.prox_planar`` before any relaxation change) and a brute-force
+enumeration of contact modes that finds *all* solutions of a small planar problem.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+
+def gs_sweeps(G, c, mu, n_bil, lam, sweeps):
+    """``sweeps`` prox Gauss–Seidel sweeps with alpha = 1 (spec §5.3), plain Python."""
+    m = G.shape[0]
+    nc = (m - n_bil) // 2
+    lam = np.array(lam, dtype=float)
+    for _ in range(sweeps):
+        for i in range(n_bil):
+            lam[i] -= (c[i] + G[i] @ lam) / G[i, i]
+        for k in range(nc):
+            i, t = n_bil + k, n_bil + nc + k
+            lam[i] = max(0.0, lam[i] - (c[i] + G[i] @ lam) / G[i, i])
+            b = mu[k] * lam[i]
+            lam[t] = min(b, max(-b, lam[t] - (c[t] + G[t] @ lam) / G[t, t]))
+    return lam
+
+
+def residual(G, c, mu, n_bil, lam):
+    """Natural-map residual (spec §5.3), numpy, planar."""
+    nc = (G.shape[0] - n_bil) // 2
+    xi = G @ lam + c
+    ln, lt = lam[n_bil : n_bil + nc], lam[n_bil + nc :]
+    xb, xn, xt = xi[:n_bil], xi[n_bil : n_bil + nc], xi[n_bil + nc :]
+    bnd = mu * np.maximum(ln, 0)
+    parts = [
+        np.abs(xb),
+        np.abs(ln - np.maximum(0, ln - xn)),
+        np.abs(lt - np.clip(lt - xt, -bnd, bnd)),
+    ]
+    return max((float(np.max(p)) for p in parts if p.size), default=0.0)
+
+
+def enumerate_solutions(G, c, mu, n_bil, feas_tol=1e-10, dedupe_tol=1e-7):
+    """All solutions of a small planar problem, by enumerating the contact modes.
+
+    Each contact is open (Λ = 0), sticking (ξ_N = ξ_T = 0), or sliding in the positive
+    or negative direction (ξ_N = 0, Λ_T = ∓μΛ_N); bilateral rows always have ξ_B = 0.
+    Each mode is a square linear system; its solution is kept if it satisfies the
+    mode's inequalities. Isolated solutions only (the generic case for random data).
+    """
+    m = G.shape[0]
+    nc = (m - n_bil) // 2
+    sols = []
+    for modes in itertools.product(range(4), repeat=nc):
+        rows = []
+        rhs = []
+        for i in range(n_bil):
+            rows.append(G[i])
+            rhs.append(-c[i])
+        for k, mode in enumerate(modes):
+            n, t = n_bil + k, n_bil + nc + k
+            e_n, e_t = np.eye(m)[n], np.eye(m)[t]
+            if mode == 0:  # open
+                rows += [e_n, e_t]
+                rhs += [0.0, 0.0]
+            elif mode == 1:  # stick
+                rows += [G[n], G[t]]
+                rhs += [-c[n], -c[t]]
+            else:  # slide: xi_T > 0 -> Lambda_T = -mu Lambda_N (mode 2), < 0 -> +mu (mode 3)
+                s = 1.0 if mode == 2 else -1.0
+                rows += [G[n], e_t + s * mu[k] * e_n]
+                rhs += [-c[n], 0.0]
+        A = np.array(rows)
+        if np.linalg.matrix_rank(A) < m:
+            continue
+        lam = np.linalg.solve(A, np.array(rhs))
+        xi = G @ lam + c
+        ok = True
+        for k, mode in enumerate(modes):
+            n, t = n_bil + k, n_bil + nc + k
+            if mode == 0:
+                ok &= xi[n] >= -feas_tol
+            elif mode == 1:
+                ok &= lam[n] >= -feas_tol and abs(lam[t]) <= mu[k] * lam[n] + feas_tol
+            else:
+                s = 1.0 if mode == 2 else -1.0
+                ok &= lam[n] >= -feas_tol and s * xi[t] >= -feas_tol
+        if ok and residual(G, c, mu, n_bil, lam) < 1e-8:
+            if not any(np.max(np.abs(lam - q)) < dedupe_tol for q in sols):
+                sols.append(lam)
+    return sols
+
+
+def random_problem(rng, n_c, n_bil=0, mu_max=1.5, extra_dof=(0, 4), rank_deficit=0):
+    """A physical planar problem: G = Wᵀ M⁻¹ W, c = Wᵀ v with random W, M, v.
+
+    ``n_dof = m + extra - rank_deficit`` generalized velocities; ``rank_deficit > 0`` gives a
+    singular G (redundant contacts) that is still consistent (c in range(Wᵀ)).
+    """
+    m = n_bil + 2 * n_c
+    n_dof = (
+        max(1, m + int(rng.integers(*extra_dof)) - rank_deficit)
+        if extra_dof[1] > extra_dof[0]
+        else max(1, m - rank_deficit)
+    )
+    W = rng.normal(size=(n_dof, m))
+    Minv = np.diag(rng.uniform(0.2, 5.0, n_dof))
+    G = W.T @ Minv @ W
+    G = 0.5 * (G + G.T)
+    c = W.T @ rng.normal(size=n_dof)
+    mu = rng.uniform(0.0, mu_max, n_c)
+    return G, c, mu
