@@ -1,0 +1,18 @@
+"""Bilateral teleoperation with IMPACT time-delay compensation (Denasi 2015, ch. 4).
+
+Modules, one job each:
+
+* :mod:`nsmb.teleop.models` — 1-DOF plants (4.3)–(4.10), local controllers by model
+  inversion (4.13)–(4.19), Tustin / exact ZOH discretisation, Coulomb compensation (4.52)–(4.53).
+* :mod:`nsmb.teleop.filters` — discrete filters as second-order sections (spec §5.5, check 11).
+* :mod:`nsmb.teleop.design` — the disturbance-estimator design (4.25)–(4.38).
+* :mod:`nsmb.teleop.transfer` — closed-loop transfer functions (4.21)–(4.24), (4.44) and the
+  frequency-domain solution of the reconstructed IMPACT signal flow (spec §5.2).
+* :mod:`nsmb.teleop.robustness` — β(ω) (4.45), |l_a(jω)|, margins, Nyquist (Sec. 4.3.3).
+* :mod:`nsmb.teleop.channel` — the delayed packet channel (constant / time-varying / dropouts).
+* :mod:`nsmb.teleop.simulate` — the compiled per-sample loop of spec §5.5 (IMPACT, Smith, PERR).
+* :mod:`nsmb.teleop.interface` — per-sample master/slave objects of spec §10.
+* :mod:`nsmb.teleop.scattering` — wave-variable (scattering) baseline of spec §7.3.
+* :mod:`nsmb.teleop.reference` — the App. G constant-jerk point-to-point profile.
+* :mod:`nsmb.teleop.plots` — thesis-style figures (Agg backend).
+"""
