@@ -93,12 +93,13 @@ def _fixed_point_done(problem: ContactProblem, x, change: float, tol: float, k: 
     """Outer-loop stop: the exact law is met (residual <= tol), or the iterates stalled.
 
     A change below ``tol`` alone is not enough: the fixed points converge linearly, so
-    the residual can sit well above the change; a stall (change < tol/100) ends the loop
+    the residual can sit well above the change; and with redundant contacts the iterates
+    may keep moving inside a set of solutions. A stall (change < tol/100) ends the loop
     and the caller's residual reports the accuracy reached.
     """
     if k < 2:
         return False
-    return change < 1e-2 * tol or (change < tol and natural_map_residual(problem, x) <= tol)
+    return change < 1e-2 * tol or natural_map_residual(problem, x) <= tol
 
 
 def _require_planar(problem: ContactProblem, method: str) -> None:
@@ -143,8 +144,8 @@ def osqp_tresca(
     """Frictionless QP (spec §7.1) or Tresca fixed point of box QPs (§7.2 route 1) with OSQP.
 
     The friction bounds start from ``μ Λ_N`` of ``warm_start`` (zero if absent); the
-    loop stops when ``||Λ^{k+1} - Λ^k||_inf < tol`` and the natural-map residual is
-    ``<= tol``, or when the iterates stall (change < tol/100).
+    loop stops when the natural-map residual is ``<= tol``, or when the iterates stall
+    (change < tol/100).
     """
     _require_planar(problem, "osqp")
     m, nc = problem.size, problem.n_contacts

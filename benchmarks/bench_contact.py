@@ -1,0 +1,193 @@
+"""µs per contact solve, per method, at 1, 2, 4, 8, 64 and 256 planar contacts.
+
+Run from the repository root::
+
+    python benchmarks/bench_contact.py            # full table (a few minutes on 2 cores)
+    python benchmarks/bench_contact.py --quick    # 1, 2, 4, 8 contacts only
+
+Problems are grasp-like: for 2 contacts the Delassus matrix of the non-fixed grasp at S1's
+``q(0)`` (spec nonsmooth-contact §8.6, order N1, N2, T1, T2) with a free term for which both
+contacts slip, ``c = (-0.5, -0.4, 0.3, -0.2)``; for 1 contact its (N1, T1) block; for
+``n_c >= 4`` ``n_c / 2`` copies of that grasp, coupled by a random positive semidefinite term
+(bodies shared between grasps), with the slip free term plus a small seeded perturbation.
+``μ = 0.3`` everywhere.
+
+Reported: the numba kernels called from Python with preallocated arrays (what the engine's
+hot loop does; prox both cold-started and warm-started from the previous solution), and
+``contact.solve()`` for every method (validation-free call on an already-built problem; the
+difference to the kernel is the wrapper overhead). Numba figures are warm (compiled code);
+compile time with an empty cache and load time from the on-disk cache are measured
+separately in fresh subprocesses. Figures on this shared 2-core machine move by 10–50 %
+between runs: compare inside one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from contact import METHODS, ContactProblem, solve  # noqa: E402
+from contact.fixtures.handmade import G_GRASP  # noqa: E402
+from contact.kernels import lemke_planar, prox_planar  # noqa: E402
+
+C_SLIP = np.array([-0.5, -0.4, 0.3, -0.2])
+MU = 0.3
+
+
+def grasp_like(n_c: int, seed: int = 0) -> ContactProblem:
+    """The benchmark problem with ``n_c`` contacts (see module docstring)."""
+    if n_c == 1:
+        idx = [0, 2]
+        return ContactProblem.planar(G_GRASP[np.ix_(idx, idx)], C_SLIP[idx], MU)
+    if n_c == 2:
+        return ContactProblem.planar(G_GRASP, C_SLIP, MU)
+    if n_c % 2:
+        raise ValueError(f"n_c must be 1 or even; got {n_c}")
+    rng = np.random.default_rng(seed)
+    n_g = n_c // 2
+    m = 2 * n_c
+    G = np.zeros((m, m))
+    c = np.zeros(m)
+    for g in range(n_g):
+        # grasp g owns normals (2g, 2g+1) and tangents (n_c+2g, n_c+2g+1)
+        idx = [2 * g, 2 * g + 1, n_c + 2 * g, n_c + 2 * g + 1]
+        G[np.ix_(idx, idx)] += G_GRASP
+        c[idx] = C_SLIP + 0.05 * rng.normal(size=4)
+    B = rng.normal(size=(m, max(1, m // 4))) / np.sqrt(m)
+    G += B @ B.T
+    return ContactProblem.planar(0.5 * (G + G.T), c, MU)
+
+
+def _time(fn, min_total: float = 0.2, max_reps: int = 200_000, min_reps: int = 3) -> float:
+    """Seconds per call: the best batch mean (robust to load from other processes)."""
+    fn()
+    t0 = time.perf_counter()
+    fn()
+    one = max(time.perf_counter() - t0, 1e-7)
+    batch = max(1, min(max_reps, int(0.05 / one)))
+    samples = []
+    start = time.perf_counter()
+    while len(samples) < min_reps or (
+        time.perf_counter() - start < min_total and len(samples) < 20
+    ):
+        t0 = time.perf_counter()
+        for _ in range(batch):
+            fn()
+        samples.append((time.perf_counter() - t0) / batch)
+        if one > 1.0:
+            break
+    return min(samples)
+
+
+def kernel_rows(p: ContactProblem, tol: float) -> dict[str, float]:
+    G = np.ascontiguousarray(p.G.copy())
+    c = p.c.copy()
+    mu = p.mu.copy()
+    lam = np.zeros(p.size)
+    xi = np.zeros(p.size)
+    budget = max(100, 200 * p.n_contacts)
+
+    def prox_cold():
+        lam[:] = 0.0
+        prox_planar(G, c, mu, 0, lam, xi, tol, 10_000)
+
+    def prox_warm():  # lam keeps the previous solution: a persistent-contact step
+        prox_planar(G, c, mu, 0, lam, xi, tol, 10_000)
+
+    def lemke():
+        lemke_planar(G, c, mu, 0, lam, xi, budget)
+
+    out = {"kernel prox (cold)": _time(prox_cold)}
+    lam[:] = 0.0
+    it, st = prox_planar(G, c, mu, 0, lam, xi, tol, 10_000)
+    out["kernel prox (warm)"] = _time(prox_warm)
+    out["_prox_sweeps"] = it
+    out["_prox_status"] = st
+    out["kernel lemke"] = _time(lemke)
+    piv, st = lemke_planar(G, c, mu, 0, lam, xi, budget)
+    out["_lemke_pivots"] = piv
+    out["_lemke_status"] = st
+    return out
+
+
+def solve_rows(p: ContactProblem, tol: float, methods) -> dict[str, tuple[float, bool]]:
+    out = {}
+    for m in methods:
+        s = solve(p, m, tol=tol)
+        out[f"solve {m}"] = (_time(lambda m=m: solve(p, m, tol=tol), min_total=0.1), s.success)
+    return out
+
+
+def compile_times() -> tuple[float, float]:
+    """(compile with an empty cache, load from cache) in fresh interpreters, seconds."""
+    code = (
+        "import time, numpy as np; t=time.perf_counter();"
+        "from contact.kernels import prox_planar, lemke_planar, natural_map_residual_planar;"
+        "G=np.eye(4); c=-np.ones(4); mu=np.ones(2)*0.3; l=np.zeros(4); x=np.zeros(4);"
+        "prox_planar(G,c,mu,0,l,x,1e-9,100); lemke_planar(G,c,mu,0,l,x,100);"
+        "natural_map_residual_planar(G,c,mu,0,l,x); print(time.perf_counter()-t)"
+    )
+    with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ, NUMBA_CACHE_DIR=d, PYTHONPATH=str(ROOT))
+        run = [sys.executable, "-c", code]
+        cold = float(
+            subprocess.run(
+                run, env=env, capture_output=True, text=True, check=True, cwd=ROOT
+            ).stdout
+        )
+        warm = float(
+            subprocess.run(
+                run, env=env, capture_output=True, text=True, check=True, cwd=ROOT
+            ).stdout
+        )
+    return cold, warm
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="only 1, 2, 4, 8 contacts")
+    ap.add_argument("--tol", type=float, default=1e-9)
+    args = ap.parse_args(argv)
+    sizes = [1, 2, 4, 8] if args.quick else [1, 2, 4, 8, 64, 256]
+    cold, warm = compile_times()
+    print(
+        f"numba kernels: compile {cold:.1f} s with an empty cache, {warm:.2f} s to import "
+        "and load from the cache (fresh interpreter, imports included)\n"
+    )
+    rows: dict[str, dict[int, str]] = {}
+    notes: dict[int, str] = {}
+    for n in sizes:
+        p = grasp_like(n)
+        k = kernel_rows(p, args.tol)
+        notes[n] = (
+            f"prox {k.pop('_prox_sweeps')} sweeps (status {k.pop('_prox_status')}), "
+            f"lemke {k.pop('_lemke_pivots')} pivots (status {k.pop('_lemke_status')})"
+        )
+        for name, t in k.items():
+            rows.setdefault(name, {})[n] = f"{t * 1e6:.2f}"
+        methods = METHODS if n <= 64 else [m for m in METHODS if m != "osqp-desaxce"]
+        for name, (t, ok) in solve_rows(p, args.tol, methods).items():
+            rows.setdefault(name, {})[n] = f"{t * 1e6:.1f}" + ("" if ok else " ✗")
+        print(f"  done n_c = {n}: {notes[n]}", file=sys.stderr)
+    head = "| µs per solve | " + " | ".join(f"n_c = {n}" for n in sizes) + " |"
+    print(head)
+    print("|" + "---|" * (len(sizes) + 1))
+    for name, vals in rows.items():
+        print(f"| {name} | " + " | ".join(vals.get(n, "—") for n in sizes) + " |")
+    print("\n✗ = success=False (residual above tol; e.g. the Anitescu relaxation in slip)")
+    for n in sizes:
+        print(f"n_c = {n}: {notes[n]}")
+
+
+if __name__ == "__main__":
+    main()
