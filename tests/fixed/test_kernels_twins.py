@@ -1,0 +1,29 @@
+"""The numba kernels agree with their plain-numpy twins (controller step, closed-chain solve)."""
+
+import numpy as np
+
+from nsmb.control.cooperative import CascadeController
+from nsmb.cooperative.closed_chain import FixedGraspSystem, simulate_joint_space
+from nsmb.cooperative.object import KelvinVoigtPlane, SphereObject
+from nsmb.cooperative.setup import CHI_O0, R_O0, initial_joints
+from nsmb.cooperative.task import FixedGraspTask
+
+
+def _run(arm_pair, use_kernel, t_final=0.01):
+    env = KelvinVoigtPlane()
+    task = FixedGraspTask(x_env_z=env.x_env_z)
+    q0 = initial_joints()
+    system = FixedGraspSystem(tuple(arm_pair), SphereObject(), env, q0, CHI_O0, R_O0)
+    ctrl = CascadeController(
+        arm_pair, q0, CHI_O0, R_O0, task.commanded, task.squeeze, use_kernel=use_kernel
+    )
+    return simulate_joint_space(
+        system, ctrl, h=1e-4, t_final=t_final, record_every=5, use_kernel=use_kernel
+    )
+
+
+def test_kernel_and_numpy_paths_agree(arm_pair):
+    a, b = _run(arm_pair, True), _run(arm_pair, False)
+    assert a.status == b.status == "ok"
+    for key in ("q", "u", "chi_o", "nu_o", "h", "h_s", "h_I", "x_od"):
+        np.testing.assert_allclose(getattr(a, key), getattr(b, key), rtol=1e-9, atol=1e-11)
