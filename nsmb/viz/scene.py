@@ -1,0 +1,325 @@
+"""The visual description of a scene: bodies with shapes, poses from q, contact frames.
+
+A :class:`VisualScene` is what the replay needs from a model and nothing more:
+for each body its visual shapes (:mod:`nsmb.viz.shapes`) and a *pose source*
+that maps the generalized coordinates ``q`` to the body's world pose; for each
+contact a *contact geometry* that maps ``q`` to the contact point, the normal
+``n`` and the tangent(s). It is built from an engine model by
+:func:`nsmb.viz.from_model.visual_scene` and can also be written by hand.
+
+Force convention for the impulse arrows: contact ``k`` between body ``a`` and
+body ``b`` has its normal pointing from ``b`` towards ``a``, and the contact
+impulse acting on ``a`` is ``Λ_N n + Λ_T t`` (thesis (3.39): ``W_N Λ_N + W_T Λ_T``
+restricted to body ``a``); planar tangents are ``t = R_90 n`` (spec §8.4).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nsmb.viz.shapes import Shape
+from nsmb.viz.transforms import planar_pose, quat_to_matrix
+
+F64 = NDArray[np.float64]
+
+
+def _idx(name: str, value, nq: int) -> None:
+    if value is None:
+        return
+    for i in np.atleast_1d(value):
+        if not (0 <= int(i) < nq):
+            raise ValueError(f"{name} index {int(i)} is out of range for q of length {nq}")
+
+
+# --------------------------------------------------------------------------- poses
+@dataclass(frozen=True, eq=False)
+class FixedPose:
+    """A constant world pose (obstacles, walls, the ceiling)."""
+
+    T: F64 = field(default_factory=lambda: np.eye(4))
+
+    def __post_init__(self):
+        T = np.asarray(self.T, dtype=np.float64)
+        if T.shape != (4, 4):
+            raise ValueError(f"FixedPose.T must be 4x4, got shape {T.shape}")
+        object.__setattr__(self, "T", T)
+
+    def pose(self, q: F64) -> F64:
+        return self.T
+
+    def check(self, nq: int) -> None:
+        return None
+
+
+@dataclass(frozen=True)
+class PlanarPose:
+    """Planar rigid body with position ``q[ix], q[iy]`` and angle ``q[iphi]`` (or none)."""
+
+    ix: int
+    iy: int
+    iphi: int | None = None
+
+    def pose(self, q: F64) -> F64:
+        phi = 0.0 if self.iphi is None else q[self.iphi]
+        return planar_pose(q[self.ix], q[self.iy], phi)
+
+    def check(self, nq: int) -> None:
+        _idx("PlanarPose", [self.ix, self.iy], nq)
+        _idx("PlanarPose.iphi", self.iphi, nq)
+
+
+@dataclass(frozen=True)
+class PlanarChainPose:
+    """Frame of link ``link`` of a planar revolute chain with relative joint angles.
+
+    The chain starts at ``base`` with the first joint angle measured from +x
+    (plus ``base_angle``); ``q_index[j]`` is the coordinate of joint ``j``. The
+    link frame sits at joint ``link`` with x along the link (robots contract:
+    ``planar_fk``).
+    """
+
+    base: tuple[float, float]
+    lengths: tuple[float, ...]
+    q_index: tuple[int, ...]
+    link: int
+    base_angle: float = 0.0
+
+    def __post_init__(self):
+        if len(self.lengths) != len(self.q_index):
+            raise ValueError(f"lengths ({len(self.lengths)}) and q_index ({len(self.q_index)}) "
+                             "must have the same length")
+        if not 0 <= self.link < len(self.lengths):
+            raise ValueError(f"link must be in [0, {len(self.lengths)}), got {self.link}")
+
+    def pose(self, q: F64) -> F64:
+        x, y = float(self.base[0]), float(self.base[1])
+        th = self.base_angle
+        for j in range(self.link):
+            th += q[self.q_index[j]]
+            x += self.lengths[j] * np.cos(th)
+            y += self.lengths[j] * np.sin(th)
+        th += q[self.q_index[self.link]]
+        return planar_pose(x, y, th)
+
+    def check(self, nq: int) -> None:
+        _idx("PlanarChainPose.q_index", list(self.q_index), nq)
+
+
+@dataclass(frozen=True)
+class SpatialPose:
+    """Spatial rigid body: position ``q[ipos]`` and unit quaternion ``q[iquat]`` (w, x, y, z)."""
+
+    ipos: tuple[int, int, int]
+    iquat: tuple[int, int, int, int] | None = None
+
+    def pose(self, q: F64) -> F64:
+        T = np.eye(4)
+        T[:3, 3] = q[list(self.ipos)]
+        if self.iquat is not None:
+            T[:3, :3] = quat_to_matrix(q[list(self.iquat)])
+        return T
+
+    def check(self, nq: int) -> None:
+        _idx("SpatialPose.ipos", list(self.ipos), nq)
+        _idx("SpatialPose.iquat", None if self.iquat is None else list(self.iquat), nq)
+
+
+@dataclass(frozen=True, eq=False)
+class FunctionPose:
+    """Any pose map ``fn(q) -> 4×4`` (e.g. forward kinematics of a 6-DOF arm's link)."""
+
+    fn: Callable[[F64], ArrayLike]
+
+    def pose(self, q: F64) -> F64:
+        return np.asarray(self.fn(q), dtype=np.float64)
+
+    def check(self, nq: int) -> None:
+        return None
+
+
+PoseSource = FixedPose | PlanarPose | PlanarChainPose | SpatialPose | FunctionPose
+
+
+# --------------------------------------------------------------------------- bodies
+@dataclass(frozen=True, eq=False)
+class Visual:
+    """One shape attached to a body, at ``offset`` (4×4, body frame), with a colour."""
+
+    shape: Shape
+    color: int = 0x8899AA
+    offset: F64 = field(default_factory=lambda: np.eye(4))
+    opacity: float = 1.0
+
+    def __post_init__(self):
+        off = np.asarray(self.offset, dtype=np.float64)
+        if off.shape != (4, 4):
+            raise ValueError(f"Visual.offset must be 4x4, got shape {off.shape}")
+        object.__setattr__(self, "offset", off)
+        if not 0.0 < self.opacity <= 1.0:
+            raise ValueError(f"opacity must be in (0, 1], got {self.opacity}")
+
+
+@dataclass(frozen=True, eq=False)
+class VisualBody:
+    """A named body: its visuals and where it is for a given ``q``.
+
+    ``frame_camera=False`` leaves the body out of the camera framing (large
+    static surfaces such as the ground).
+    """
+
+    name: str
+    visuals: tuple[Visual, ...]
+    source: PoseSource
+    frame_camera: bool = True
+
+    def __post_init__(self):
+        if not self.name or "/" in self.name:
+            raise ValueError(f"body name must be non-empty and contain no '/', got {self.name!r}")
+
+
+# --------------------------------------------------------------------------- contacts
+@dataclass(frozen=True, eq=False)
+class PointPlaneContact:
+    """A point (or sphere/disk of ``radius``) on body ``a`` against a plane on body ``b``.
+
+    ``point`` is in ``a``'s frame; ``plane_point`` and ``plane_normal`` in ``b``'s
+    frame (``b=None``: the world). Normal: the plane normal (from ``b`` to ``a``).
+    """
+
+    a: str
+    b: str | None
+    point: tuple[float, float, float]
+    plane_point: tuple[float, float, float]
+    plane_normal: tuple[float, float, float]
+    radius: float = 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class CircleCircleContact:
+    """Two circles/spheres: centre ``center_a`` (radius ``radius_a``) on ``a`` and one on ``b``.
+
+    Normal from ``b``'s centre to ``a``'s centre; the point is on ``b``'s surface.
+    """
+
+    a: str
+    b: str | None
+    center_a: tuple[float, float, float]
+    radius_a: float
+    center_b: tuple[float, float, float]
+    radius_b: float
+
+
+ContactGeometry = PointPlaneContact | CircleCircleContact
+
+
+@dataclass(frozen=True, eq=False)
+class VisualScene:
+    """Everything the replay draws: bodies, contact geometry, planar or spatial.
+
+    Parameters
+    ----------
+    name : str
+        Scene (problem) name, shown in the viewer.
+    bodies : tuple of VisualBody
+    contacts : tuple of contact geometries, ordered as the trajectory's contact columns.
+    planar : bool
+        Planar scenes are drawn in the x–y plane, viewed from +z with y up.
+    contact_names : tuple of str, optional
+    """
+
+    name: str
+    bodies: tuple[VisualBody, ...]
+    contacts: tuple[ContactGeometry, ...] = ()
+    planar: bool = True
+    contact_names: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        names = [b.name for b in self.bodies]
+        if len(set(names)) != len(names):
+            raise ValueError(f"body names must be unique, got {names}")
+        for k, c in enumerate(self.contacts):
+            for end in (c.a, c.b):
+                if end is not None and end not in names:
+                    raise ValueError(f"contact {k} refers to unknown body {end!r}")
+        if self.contact_names and len(self.contact_names) != len(self.contacts):
+            raise ValueError(f"contact_names has {len(self.contact_names)} entries for "
+                             f"{len(self.contacts)} contacts")
+        if not self.contact_names:
+            object.__setattr__(self, "contact_names",
+                               tuple(f"contact{k}" for k in range(len(self.contacts))))
+
+    @property
+    def n_contacts(self) -> int:
+        return len(self.contacts)
+
+    def check(self, nq: int) -> None:
+        """Raise ``ValueError`` if a pose source indexes outside ``q`` of length ``nq``."""
+        for b in self.bodies:
+            b.source.check(nq)
+
+    def poses(self, q: ArrayLike) -> F64:
+        """World poses (n_bodies, 4, 4) at ``q``."""
+        q = np.asarray(q, dtype=np.float64)
+        return np.stack([b.source.pose(q) for b in self.bodies]) if self.bodies else \
+            np.zeros((0, 4, 4))
+
+    def contact_frames(self, q: ArrayLike, poses: F64 | None = None) -> tuple[F64, F64, F64]:
+        """Contact points, normals and tangents, each (n_contacts, 3), at ``q``.
+
+        Planar tangents are ``R_90 n``; spatial contacts get the tangent
+        ``n × e`` with ``e`` the world axis least aligned with ``n`` (the second
+        tangent is ``n × t``).
+        """
+        if poses is None:
+            poses = self.poses(q)
+        index = {b.name: i for i, b in enumerate(self.bodies)}
+        nc = len(self.contacts)
+        P, N, T = np.zeros((nc, 3)), np.zeros((nc, 3)), np.zeros((nc, 3))
+        eye = np.eye(4)
+        for k, c in enumerate(self.contacts):
+            Ta = poses[index[c.a]]
+            Tb = eye if c.b is None else poses[index[c.b]]
+            if isinstance(c, PointPlaneContact):
+                pa = Ta[:3, :3] @ np.asarray(c.point, float) + Ta[:3, 3]
+                n = Tb[:3, :3] @ np.asarray(c.plane_normal, float)
+                n = n / np.linalg.norm(n)
+                P[k] = pa - c.radius * n
+            else:
+                ca = Ta[:3, :3] @ np.asarray(c.center_a, float) + Ta[:3, 3]
+                cb = Tb[:3, :3] @ np.asarray(c.center_b, float) + Tb[:3, 3]
+                d = ca - cb
+                nd = np.linalg.norm(d)
+                n = d / nd if nd > 0 else np.array([0.0, 1.0, 0.0])
+                P[k] = cb + c.radius_b * n
+            N[k] = n
+            if self.planar:
+                T[k] = (-n[1], n[0], 0.0)
+            else:
+                e = np.eye(3)[int(np.argmin(np.abs(n)))]
+                t = np.cross(n, e)
+                T[k] = t / np.linalg.norm(t)
+        return P, N, T
+
+
+def scene_bounds(scene: VisualScene, poses: F64) -> tuple[F64, F64]:
+    """World axis-aligned bounds (lo, hi) of the camera-framed bodies over poses (K, n_b, 4, 4)."""
+    pts = []
+    signs = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+    for j, body in enumerate(scene.bodies):
+        if not body.frame_camera:
+            continue
+        for vis in body.visuals:
+            b = vis.shape.bounds()
+            corners = np.where(signs == 0, b[0], b[1])
+            local = corners @ vis.offset[:3, :3].T + vis.offset[:3, 3]
+            P = poses[:, j]
+            pts.append((np.einsum("kij,nj->kni", P[:, :3, :3], local)
+                        + P[:, None, :3, 3]).reshape(-1, 3))
+    if not pts:
+        return np.full(3, -1.0), np.full(3, 1.0)
+    allp = np.vstack(pts)
+    return allp.min(axis=0), allp.max(axis=0)
