@@ -13,11 +13,13 @@ Target (issue #4): Puma M + h <= 50 µs.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
 
@@ -34,6 +36,23 @@ def per_call_us(fn, repeat: int) -> float:
         t0 = time.perf_counter()
         for _ in range(repeat):
             fn()
+        best = min(best, (time.perf_counter() - t0) / repeat)
+    return best * 1e6
+
+
+@njit(cache=True)
+def _inner_loop(dh, modified, base, links, armature, gravity, q, qd, M, b, count):
+    for _ in range(count):
+        serial_mass_bias(dh, modified, base, links, armature, gravity, q, qd, M, b)
+
+
+def inner_us(fn, repeat: int) -> float:
+    """Best-of-5 µs per iteration of a compiled loop of ``repeat`` iterations."""
+    fn(1)
+    best = np.inf
+    for _ in range(5):
+        t0 = time.perf_counter()
+        fn(repeat)
         best = min(best, (time.perf_counter() - t0) / repeat)
     return best * 1e6
 
@@ -58,6 +77,8 @@ def bench_serial(ch, repeat: int) -> dict[str, float]:
             lambda: serial_rnea(*args, ch.gravity, q, qd, zero, b), repeat),
         "kernel M + h (serial_mass_bias)": per_call_us(
             lambda: serial_mass_bias(*args, ch.gravity, q, qd, M, b), repeat),
+        "M + h inside a compiled loop (no dispatch)": inner_us(
+            lambda k: _inner_loop(*args, ch.gravity, q, qd, M, b, k), repeat),
         "API crba(model, q)": per_call_us(lambda: D.crba(ch, q), repeat),
         "API bias(model, q, qd)": per_call_us(lambda: D.bias(ch, q, qd), repeat),
         "API mass_bias(model, q, qd)": per_call_us(lambda: D.mass_bias(ch, q, qd, M, b),
@@ -97,6 +118,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=20000)
     args = ap.parse_args()
+    print(f"load average before the run: {os.getloadavg()[0]:.2f} (2-core machine)")
     for title, res in (("Puma 560 (6R, standard DH, armature)", bench_serial(puma560(),
                                                                           args.repeat)),
                        ("fixed-grasp arm (6R, spec coop §9.2)", bench_serial(coop_arm(1),

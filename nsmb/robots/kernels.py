@@ -93,14 +93,13 @@ def _geometry(dh, modified, base, links, q, T, z, o, c, Iw):
         for r in range(3):
             c[i, r] = (R[r, 3] + R[r, 0] * links[i, 1] + R[r, 1] * links[i, 2]
                        + R[r, 2] * links[i, 3])
-        # Iw = R I R^T
+        # Iw = (R I) R^T
         for r in range(3):
+            a0 = R[r, 0] * links[i, 4] + R[r, 1] * links[i, 7] + R[r, 2] * links[i, 10]
+            a1 = R[r, 0] * links[i, 5] + R[r, 1] * links[i, 8] + R[r, 2] * links[i, 11]
+            a2 = R[r, 0] * links[i, 6] + R[r, 1] * links[i, 9] + R[r, 2] * links[i, 12]
             for s in range(3):
-                acc = 0.0
-                for k in range(3):
-                    for m in range(3):
-                        acc += R[r, k] * links[i, 4 + 3 * k + m] * R[s, m]
-                Iw[i, r, s] = acc
+                Iw[i, r, s] = a0 * R[s, 0] + a1 * R[s, 1] + a2 * R[s, 2]
 
 
 @njit(cache=True)

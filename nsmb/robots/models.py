@@ -7,7 +7,8 @@ import numpy as np
 from nsmb.robots.friction import JointFriction
 from nsmb.robots.serial import SerialChain
 
-__all__ = ["puma560", "PUMA560_TORQUE_LIMITS", "coop_arm", "coop_arm_pair"]
+__all__ = ["puma560", "PUMA560_TORQUE_LIMITS", "PUMA560_CONFIGURATIONS", "coop_arm",
+           "coop_arm_pair", "perturb"]
 
 _PI2 = np.pi / 2
 
@@ -134,3 +135,46 @@ def coop_arm(index: int = 1, *, base: tuple[float, float, float] | None = None,
 def coop_arm_pair() -> tuple[SerialChain, SerialChain]:
     """The two identical 6R arms of the fixed grasp (spec coop §9.2), bases ``(0, ∓0.40, 0.60)``."""
     return coop_arm(1), coop_arm(2)
+
+
+def perturb(model: SerialChain, rng: np.random.Generator | None = None, spread: float = 0.5, *,
+            scale: float | None = None, com: bool = True) -> SerialChain:
+    """Controller-side model with uncertain link parameters (spec ch2 §6.2 [R]).
+
+    Each link's mass, each component of its centre of mass (if ``com``) and its inertia
+    tensor are multiplied by independent factors ``s ~ U[1 - spread, 1 + spread]`` drawn
+    from ``rng``; ``scale`` instead uses one deterministic factor for all (e.g. ``1.5``, the
+    regression mode). Armature, friction and kinematics are not perturbed.
+
+    Parameters
+    ----------
+    model : SerialChain
+        The nominal (plant) model; it is not modified.
+    rng : numpy.random.Generator, optional
+        Seeded generator (required unless ``scale`` is given).
+    spread : float
+        Half-width of the uniform factor interval, in ``[0, 1)``.
+    scale : float, optional
+        Deterministic factor (``> 0``) replacing the random draws.
+    com : bool
+        Also perturb the centre-of-mass components (Corke's ``perturb`` does not).
+    """
+    n = model.n
+    if scale is not None:
+        if not (np.isfinite(scale) and scale > 0):
+            raise ValueError(f"scale must be finite and > 0, got {scale!r}")
+        fm = np.full(n, float(scale))
+        fc = np.full((n, 3), float(scale))
+        fi = np.full(n, float(scale))
+    else:
+        if rng is None or not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be a numpy.random.Generator, got {rng!r}")
+        if not (0.0 <= spread < 1.0):
+            raise ValueError(f"spread must be in [0, 1), got {spread!r}")
+        fm = rng.uniform(1 - spread, 1 + spread, n)
+        fc = rng.uniform(1 - spread, 1 + spread, (n, 3))
+        fi = rng.uniform(1 - spread, 1 + spread, n)
+    return model.replace(masses=model.masses * fm,
+                         com=model.com * fc if com else model.com,
+                         inertia=model.inertia * fi[:, None, None],
+                         name=f"{model.name}_perturbed")

@@ -240,3 +240,27 @@ def test_bad_call_input(puma):
         D.forward_dynamics(puma, np.zeros(6), np.zeros(6), np.zeros(6), wrench=np.zeros(3))
     with pytest.raises(ValueError, match="index"):
         coop_arm(3)
+
+
+def test_perturb_is_seeded_and_leaves_kinematics(puma):
+    from nsmb.robots import perturb
+
+    a = perturb(puma, np.random.default_rng(3))
+    b = perturb(puma, np.random.default_rng(3))
+    np.testing.assert_array_equal(a.masses, b.masses)
+    ratio = a.masses[1:] / puma.masses[1:]
+    assert np.all((ratio >= 0.5) & (ratio <= 1.5)) and np.ptp(ratio) > 0
+    q = puma.configuration("qn")
+    np.testing.assert_array_equal(D.ee_pose(a, q), D.ee_pose(puma, q))
+    np.testing.assert_array_equal(a.armature, puma.armature)
+    assert not np.allclose(D.crba(a, q), D.crba(puma, q))
+    s = perturb(puma, scale=1.5, com=False)  # m and I scaled, r_c kept: g and M_links scale
+    np.testing.assert_allclose(D.gravity_torque(s, q), 1.5 * D.gravity_torque(puma, q),
+                               rtol=1e-12)
+    arm = np.diag(puma.armature)
+    np.testing.assert_allclose(D.crba(s, q) - arm, 1.5 * (D.crba(puma, q) - arm), rtol=1e-12,
+                               atol=1e-14)
+    with pytest.raises(ValueError, match="rng"):
+        perturb(puma)
+    with pytest.raises(ValueError, match="spread"):
+        perturb(puma, np.random.default_rng(0), spread=1.2)
