@@ -229,7 +229,8 @@ def simulate_joint_space(
         ps = [R_o @ Roi @ pl for Roi, pl in zip(R_oi, p_loc, strict=True)]
         h_ext, sig = _hext(system, chi_o, nu_o)
         if k == n_steps:
-            # final record only
+            # final record only (controller logs refreshed to time t)
+            _refresh_log(controller, t)
             _record(
                 rec,
                 system,
@@ -308,6 +309,98 @@ def simulate_joint_space(
             "tau_f": system.tau_f,
         },
     )
+
+
+def _refresh_log(ctrl: CascadeController, t: float) -> None:
+    lg = ctrl.log
+    lg.x_oc, lg.xd_oc, _ = ctrl.commanded(t)
+    lg.x_od = ctrl.x_od.copy()
+
+
+def simulate_task_space(
+    system: FixedGraspSystem,
+    controller: CascadeController,
+    *,
+    h: float = 1e-4,
+    t_final: float = 0.1,
+    record_every: int = 10,
+) -> FixedGraspResult:
+    """Reduced task-space form of spec §7 (check B12): object + sensors, arms slaved to the object.
+
+    With exact inverse dynamics each arm obeys ``ν̇_i = u_i + Λ_i⁻¹(h_s,i − h_i)``; eliminating
+    ``h_i`` with ``ν_i = J_oi ν_o`` gives the object equation
+    ``(M_o + Σ J_oiᵀ Λ_i J_oi) ν̇_o = Σ J_oiᵀ (h_s,i + Λ_i(u_i − J̇_oi ν_o)) + w_o``. The joints are
+    carried along by ``q̇_i = J_i⁻¹ J_oi ν_o`` only to evaluate ``Λ_i(q)`` and the controller.
+    """
+    import time
+
+    if not (np.isfinite(h) and h > 0):
+        raise ValueError(f"h must be > 0, got {h}")
+    arms = system.arms
+    n = len(arms)
+    sl = [slice(6 * i, 6 * i + 6) for i in range(n)]
+    q = np.concatenate(system.q0).astype(float)
+    chi_o = np.asarray(system.chi_o0, dtype=float).copy()
+    R_o = np.asarray(system.R_o0, dtype=float).copy()
+    nu_o = np.zeros(6)
+    p_loc, R_oi = system.grasp_constants()
+    ps = [R_o @ Roi @ pl for Roi, pl in zip(R_oi, p_loc, strict=True)]
+    h_s = initial_sensor_wrench(system, ps)
+    h_act = h_s.copy()
+    beta = min(h / system.tau_f, 1.0)
+    controller.reset()
+    n_steps = int(round(t_final / h))
+    rec = _Recorder(n_steps // record_every + 2, 6 * n, 6 * n)
+    sensors = Sensors(h=h, extra={})
+    t0 = time.perf_counter()
+    k = 0
+    for k in range(n_steps + 1):
+        t = k * h
+        ps = [R_o @ Roi @ pl for Roi, pl in zip(R_oi, p_loc, strict=True)]
+        Jois = [J_oi(p) for p in ps]
+        u = np.zeros(6 * n)
+        evals = []
+        for i, a in enumerate(arms):
+            ev0 = a.evaluate(q[sl[i]], u[sl[i]])
+            u[sl[i]] = np.linalg.solve(ev0.J, Jois[i] @ nu_o)
+            evals.append(a.evaluate(q[sl[i]], u[sl[i]]))
+        h_ext, sig = _hext(system, chi_o, nu_o)
+        if k == n_steps:
+            _refresh_log(controller, t)
+            _record(rec, system, controller, t, q, u, chi_o, R_o, nu_o, h_act, h_s, h_ext, sig,
+                    evals, ps, p_loc, R_oi, None)  # fmt: skip
+            break
+        sensors.extra["wrench"] = h_s
+        sensors.extra["arm_eval"] = evals
+        controller(t, q, u, sensors)
+        u_task = controller.log.u_task
+        M_o = system.obj.mass_matrix(R_o)
+        w_o = system.obj.free_wrench(R_o, nu_o[3:], h_ext, system.gravity)
+        Ma = M_o.copy()
+        rhs = w_o.copy()
+        Lams, jds = [], []
+        for i, ev in enumerate(evals):
+            Lam = np.linalg.inv(ev.J @ np.linalg.solve(ev.M, ev.J.T))
+            jd = J_oi_dot(ps[i], nu_o[3:]) @ nu_o
+            Lams.append(Lam)
+            jds.append(jd)
+            Ma += Jois[i].T @ Lam @ Jois[i]
+            rhs += Jois[i].T @ (h_s[sl[i]] + Lam @ (u_task[i] - jd))
+        nud_o = np.linalg.solve(Ma, rhs)
+        for i in range(n):
+            h_act[sl[i]] = h_s[sl[i]] - Lams[i] @ (Jois[i] @ nud_o + jds[i] - u_task[i])
+        if k % record_every == 0:
+            _record(rec, system, controller, t, q, u, chi_o, R_o, nu_o, h_act, h_s, h_ext, sig,
+                    evals, ps, p_loc, R_oi, nud_o)  # fmt: skip
+        h_s = h_s + beta * (h_act - h_s)
+        nu_o = nu_o + h * nud_o
+        chi_o = chi_o + h * nu_o[:3]
+        R_o = exp_so3(nu_o[3:] * h) @ R_o
+        for i, ev in enumerate(evals):
+            q[sl[i]] = q[sl[i]] + h * np.linalg.solve(ev.J, J_oi(ps[i]) @ nu_o)
+    wall = time.perf_counter() - t0
+    return rec.result(status="ok", steps=k, loop_wall_s=wall,
+                      meta={"h": h, "t_final": t_final, "form": "task-space"})  # fmt: skip
 
 
 def constrained_numpy(system, evals, taus, u, sl, chi_o, R_o, nu_o, p_loc, R_oi, h_ext):

@@ -1,0 +1,240 @@
+"""Scene ``fixed-grasp``: thesis §3.4.1 — two 6-DOF arms squeeze, move and press a sphere.
+
+0–0.5 s the object is rotated (ϑ about y_w, 0 → 30°) and lowered to a Kelvin–Voigt surface
+(z_env = 0.4 m, s_env = 1e4 N/m, b_env = 1 N s/m) while squeezed with 5 N; from the contact at
+≈ 0.5 s a 5 N contact force is commanded. Cascade controller of §3.3 with the thesis gains; the
+closed chain is integrated by the acceleration-level constrained dynamics of spec §7 (the
+engine's welds are planar and cannot close a spatial chain).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nsmb.control.cooperative import CascadeController, CascadeGains
+from nsmb.cooperative.closed_chain import (
+    FixedGraspResult,
+    FixedGraspSystem,
+    simulate_joint_space,
+    simulate_task_space,
+)
+from nsmb.cooperative.object import KelvinVoigtPlane, SphereObject
+from nsmb.cooperative.setup import CHI_O0, R_O0, dh_arm_pair, initial_joints
+from nsmb.cooperative.so3 import euler_zyx_from_R
+from nsmb.cooperative.task import FixedGraspTask
+
+NAME = "fixed-grasp"
+DEFAULTS: dict[str, Any] = {
+    "h": 1e-4,
+    "t_final": 1.0,
+    "record_every": 10,
+    "tau_f": 1e-3,
+    "baumgarte": 200.0,
+    "z_env": 0.4,
+    "s_env": 1e4,
+    "b_env": 1.0,
+    "clamp_env": False,
+    "f_squeeze": 5.0,
+    "f_contact": 5.0,
+    "theta_deg": 30.0,
+    "grasp": "tilted",
+    "internal_force_sign": "normative",
+    "arms": "robots",
+    "form": "joint-space",
+}
+
+
+def _params(overrides: dict[str, Any]) -> dict[str, Any]:
+    unknown = set(overrides) - set(DEFAULTS)
+    if unknown:
+        raise ValueError(f"unknown fixed-grasp parameter(s): {sorted(unknown)}")
+    p = dict(DEFAULTS)
+    for k, v in overrides.items():
+        p[k] = type(DEFAULTS[k])(v) if not isinstance(DEFAULTS[k], bool) else _as_bool(k, v)
+    for k in ("arms", "form"):
+        allowed = {"arms": ("robots", "dh"), "form": ("joint-space", "task-space")}[k]
+        if p[k] not in allowed:
+            raise ValueError(f"{k} must be one of {allowed}, got {p[k]!r}")
+    return p
+
+
+def _as_bool(name: str, v: Any) -> bool:
+    if isinstance(v, bool):
+        return v
+    if str(v).lower() in ("1", "true", "yes"):
+        return True
+    if str(v).lower() in ("0", "false", "no"):
+        return False
+    raise ValueError(f"{name} must be a boolean, got {v!r}")
+
+
+def build(**overrides: Any) -> tuple[FixedGraspSystem, CascadeController, FixedGraspTask, dict]:
+    """System, controller and task of §3.4.1 with the spec §9.2 proposals; ``overrides`` by name."""
+    p = _params(overrides)
+    if p["arms"] == "robots":
+        from nsmb.cooperative.arm_adapters import robots_arm_pair
+
+        arms = robots_arm_pair()
+    else:
+        arms = dh_arm_pair()
+    obj = SphereObject()
+    env = KelvinVoigtPlane(
+        z_env=p["z_env"], stiffness=p["s_env"], damping=p["b_env"], radius=obj.radius,
+        clamp=p["clamp_env"],
+    )  # fmt: skip
+    task = FixedGraspTask(
+        x_env_z=env.x_env_z, s_env=p["s_env"], f_contact=p["f_contact"],
+        f_squeeze=p["f_squeeze"], theta1=np.deg2rad(p["theta_deg"]),
+    )  # fmt: skip
+    q0 = initial_joints(p["grasp"])
+    system = FixedGraspSystem(
+        tuple(arms), obj, env, q0, CHI_O0, R_O0, baumgarte=p["baumgarte"], tau_f=p["tau_f"]
+    )
+    ctrl = CascadeController(
+        arms, q0, CHI_O0, R_O0, task.commanded, task.squeeze, gains=CascadeGains(),
+        internal_force_sign=p["internal_force_sign"],
+    )  # fmt: skip
+    return system, ctrl, task, p
+
+
+def simulate(**overrides: Any) -> tuple[FixedGraspResult, dict]:
+    """Run the scene; returns the recorded result and the parameters used."""
+    system, ctrl, _, p = build(**overrides)
+    sim = simulate_joint_space if p["form"] == "joint-space" else simulate_task_space
+    kw = {"h": p["h"], "t_final": p["t_final"], "record_every": p["record_every"]}
+    res = sim(system, ctrl, **kw)
+    res.meta.update(
+        params=p,
+        lemma35={
+            "rank_Gamma": ctrl.lemma35.rank_Gamma,
+            "sv_Gamma": ctrl.lemma35.sv_Gamma.tolist(),
+            "rank_Psi": ctrl.lemma35.rank_Psi,
+            "sv_Psi": ctrl.lemma35.sv_Psi.tolist(),
+        },
+    )
+    return res, p
+
+
+def errors(res: FixedGraspResult) -> dict[str, np.ndarray]:
+    """Signals of figs. 3.6–3.7: motion errors x_oc − x_o and internal wrench errors h_I − h_Iid."""
+    phi_o = np.array([euler_zyx_from_R(R) for R in res.R_o])
+    return {
+        "phi_o": phi_o,
+        "dchi": res.x_oc[:, :3] - res.chi_o,
+        "dphi": res.x_oc[:, 3:] - phi_o,
+        "df_I": np.concatenate(
+            [res.h_I[:, 0:3] - res.h_Iid[:, 0:3], res.h_I[:, 6:9] - res.h_Iid[:, 6:9]], axis=1
+        ),  # fmt: skip
+        "dmu_I": np.concatenate(
+            [res.h_I[:, 3:6] - res.h_Iid[:, 3:6], res.h_I[:, 9:12] - res.h_Iid[:, 9:12]], axis=1
+        ),  # fmt: skip
+    }
+
+
+def summarize(res: FixedGraspResult, f_contact: float = 5.0, b_env: float = 1.0) -> dict:
+    """Settling figures of check B9 (all max-norms; times in s, forces in N, moments in N m)."""
+    e = errors(res)
+    t = res.t
+    out: dict[str, Any] = {"status": res.status, "t_end": float(t[-1])}
+    contact = np.nonzero(res.sigma > 0)[0]
+    out["first_contact_t"] = float(t[contact[0]]) if len(contact) else None
+    end = -1
+    out["end_dchi"] = float(np.abs(e["dchi"][end]).max())
+    out["end_dphi"] = float(np.abs(e["dphi"][end]).max())
+    out["end_df_I"] = float(np.abs(e["df_I"][end]).max())
+    out["end_dmu_I"] = float(np.abs(e["dmu_I"][end]).max())
+    out["end_h_ext_z"] = float(res.h_ext[end, 2])
+    out["end_contact_force_error"] = float(abs(abs(res.h_ext[end, 2]) - f_contact))
+    free = (t >= 0.15) & (t <= 0.5)
+    out["free_max_df_I"] = float(np.abs(e["df_I"][free]).max()) if free.any() else None
+    ramp_done = t >= 0.1
+    out["free_squeeze_N"] = (
+        float(np.mean(np.linalg.norm(res.h_I[(t > 0.15) & (t < 0.5), 0:3], axis=1)))
+        if free.any() else None
+    )  # fmt: skip
+    moving = t < 0.5
+    win = moving & ramp_done
+    out["motion_max_dchi"] = float(np.abs(e["dchi"][win]).max()) if win.any() else None
+    out["motion_max_dphi"] = float(np.abs(e["dphi"][win]).max()) if win.any() else None
+    if len(contact):
+        k0 = contact[0]
+        post = slice(k0, None)
+        out["contact_max_df_I"] = float(np.abs(e["df_I"][post]).max())
+        out["contact_max_dmu_I"] = float(np.abs(e["dmu_I"][post]).max())
+        bad = np.nonzero(np.abs(np.abs(res.h_ext[post, 2]) - f_contact) > 0.01 * f_contact)[0]
+        out["contact_force_1pct_settled_t"] = (
+            float(t[k0 + bad[-1] + 1]) if len(bad) and k0 + bad[-1] + 1 < len(t) else
+            (float(t[k0]) if not len(bad) else None)
+        )  # fmt: skip
+        out["contact_jump_N"] = float(abs(res.h_ext[k0, 2]))
+        out["contact_jump_expected_N"] = float(b_env * abs(res.nu_o[k0, 2]))
+    out["max_closure_e_p"] = float(res.e_p.max())
+    out["max_closure_e_R"] = float(res.e_R.max())
+    out["max_newton_euler_residual"] = float(res.newton_euler_residual.max())
+    out["steps"] = int(res.steps)
+    out["loop_wall_s"] = float(res.loop_wall_s)
+    out["us_per_step"] = float(1e6 * res.loop_wall_s / max(res.steps, 1))
+    return out
+
+
+def save_trajectory(res: FixedGraspResult, out: Path, params: dict) -> None:
+    """Run files: ``trajectory.npz`` + ``visual.json`` (meshcat replay, see
+    :mod:`nsmb.scenes.fixed_grasp_replay`), ``scene.json`` (arm geometry), ``stats.json``,
+    ``events.json``."""
+    from nsmb.scenes.fixed_grasp_replay import write_replay_files
+
+    out.mkdir(parents=True, exist_ok=True)
+    write_replay_files(res, out, params["z_env"], 0.1)
+    from nsmb.robots.models import coop_arm_pair
+
+    scene = {
+        "name": NAME,
+        "q_layout": "arm joints (12), object position (3), quaternion w,x,y,z (4), then the poses "
+        "(position, quaternion) of 6 arm segments for drawing",
+        "arms": [
+            {"dh_a": c.a.tolist(), "dh_alpha": c.alpha.tolist(), "dh_d": c.d.tolist(),
+             "convention": "standard", "base": c.base.tolist()}
+            for c in coop_arm_pair()
+        ],
+        "object": {"shape": "sphere", "radius": 0.1},
+        "environment": {"shape": "plane", "z": params["z_env"]},
+    }  # fmt: skip
+    (out / "scene.json").write_text(json.dumps(scene, indent=1))
+    stats = {
+        "steps": int(res.steps),
+        "loop_wall_s": float(res.loop_wall_s),
+        "us_per_step": float(1e6 * res.loop_wall_s / max(res.steps, 1)),
+        "status": res.status,
+    }
+    (out / "stats.json").write_text(json.dumps(stats, indent=1))
+    (out / "events.json").write_text(json.dumps(_events(res), indent=1))
+
+
+def _events(res: FixedGraspResult) -> list[dict]:
+    ev = []
+    s = res.sigma
+    for k in np.nonzero(np.diff(s) != 0)[0]:
+        kind = "contact_close" if s[k + 1] > s[k] else "contact_open"
+        ev.append({"t": float(res.t[k + 1]), "kind": kind, "contact": "sphere-plane",
+                   "v_n": float(res.nu_o[k + 1, 2])})  # fmt: skip
+    return ev
+
+
+def run(out: str | Path, **overrides: Any) -> dict:
+    """Simulate, write trajectory/scene/stats/summary files and figures 3.6–3.7 into ``out``."""
+    from nsmb.scenes.fixed_grasp_figures import fig_3_6, fig_3_7
+
+    out = Path(out)
+    res, p = simulate(**overrides)
+    save_trajectory(res, out, p)
+    summary = summarize(res, f_contact=p["f_contact"], b_env=p["b_env"])
+    summary["lemma35"] = res.meta["lemma35"]
+    summary["params"] = p
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    fig_3_6(res).savefig(out / "fig_3_6_motion.png", dpi=120)
+    fig_3_7(res, p["f_contact"]).savefig(out / "fig_3_7_forces.png", dpi=120)
+    return summary

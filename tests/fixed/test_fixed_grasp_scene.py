@@ -1,0 +1,112 @@
+"""§3.4.1 outcomes (B5, B9, B11, B12) of the fixed-grasp scene, plus the 6-D sign test.
+
+One full 1 s run (h = 1e-4, the thesis gains) is shared by the module; tolerances are the spec's
+B9 values unless stated.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from nsmb.cooperative.closed_chain import simulate_joint_space, simulate_task_space
+from nsmb.scenes.fixed_grasp import build, errors, run, simulate, summarize
+
+
+@pytest.fixture(scope="module")
+def full_run():
+    res, p = simulate(t_final=1.0, record_every=5)
+    return res, summarize(res, f_contact=p["f_contact"], b_env=p["b_env"])
+
+
+def test_B9_motion_and_internal_errors_converge(full_run):
+    res, s = full_run
+    assert res.status == "ok"
+    assert s["end_dchi"] < 1e-5  # m, at t = 1 s
+    assert s["end_dphi"] < 1e-5  # rad
+    assert s["end_df_I"] < 1e-3  # N
+    assert s["end_dmu_I"] < 1e-3  # N m
+    e = errors(res)
+    late = res.t >= 0.9  # converged, not just at one instant
+    assert np.abs(e["dchi"][late]).max() < 2e-6
+    assert np.abs(e["df_I"][late]).max() < 1e-3
+
+
+def test_B9_internal_force_is_5N_in_free_motion(full_run):
+    res, s = full_run
+    free = (res.t >= 0.15) & (res.t < 0.5)
+    assert s["free_max_df_I"] < 3e-3
+    for i in (0, 1):
+        f = res.h_I[free, 6 * i : 6 * i + 3]
+        np.testing.assert_allclose(np.linalg.norm(f, axis=1), 5.0, atol=3e-3)
+    # compression: arm 1 (at −y) pushes +y, arm 2 pushes −y
+    assert np.all(res.h_I[free, 1] > 4.99) and np.all(res.h_I[free, 7] < -4.99)
+
+
+def test_B9_contact_time_jump_and_force_settling(full_run):
+    res, s = full_run
+    assert 0.5 <= s["first_contact_t"] <= 0.52
+    k0 = int(np.argmax(res.sigma > 0))
+    assert res.h_ext[k0 - 1, 2] == 0.0
+    b, k_env, dt_rec = 1.0, 1e4, res.t[1] - res.t[0]
+    vz = abs(res.nu_o[k0, 2])
+    assert b * vz * 0.95 <= abs(res.h_ext[k0, 2]) <= b * vz + k_env * vz * dt_rec * 1.05
+    assert s["contact_max_df_I"] < 0.1  # transient at contact visible but bounded
+    assert s["contact_max_df_I"] > 1e-3
+    assert s["end_contact_force_error"] < 0.05
+    assert s["contact_force_1pct_settled_t"] < 0.65
+    after = res.t >= 0.7
+    np.testing.assert_allclose(-res.h_ext[after, 2], 5.0, atol=0.01)
+    np.testing.assert_allclose(-res.h_ext_c[after, 2], 5.0, atol=1e-9)
+
+
+def test_B5_constraint_violation_and_newton_euler(full_run):
+    res, s = full_run
+    assert s["max_closure_e_p"] < 1e-6  # m (measured 5.7e-8 at h = 1e-4)
+    assert s["max_closure_e_R"] < 1e-6  # rad (measured 6.2e-7; O(h), halves with h)
+    assert s["max_newton_euler_residual"] < 1e-9
+
+
+def test_B12_joint_space_vs_reduced_task_space():
+    system, c1, _, _ = build()
+    a = simulate_joint_space(system, c1, h=1e-4, t_final=0.1, record_every=10)
+    system, c2, _, _ = build()
+    b = simulate_task_space(system, c2, h=1e-4, t_final=0.1, record_every=10)
+    assert np.abs(a.chi_o - b.chi_o).max() < 1e-6
+    assert np.abs(a.h_I - b.h_I).max() < 1e-3
+
+
+def test_B8_literal_sign_diverges_in_6d():
+    res, _ = simulate(t_final=0.1, internal_force_sign="thesis", record_every=10)
+    assert res.status.startswith("diverged")
+    assert res.t[-1] < 0.05
+
+
+def test_run_writes_files(tmp_path):
+    s = run(tmp_path, t_final=0.02, record_every=20)
+    for f in ("trajectory.npz", "scene.json", "stats.json", "events.json", "summary.json",
+              "fig_3_6_motion.png", "fig_3_7_forces.png"):  # fmt: skip
+        assert (tmp_path / f).exists(), f
+    d = np.load(tmp_path / "trajectory.npz")
+    assert d["q"].shape[1] == 12 + 3 + 4
+    np.testing.assert_allclose(np.linalg.norm(d["q"][:, 15:], axis=1), 1.0, atol=1e-12)
+    assert json.loads((tmp_path / "stats.json").read_text())["steps"] == 200
+    assert s["status"] == "ok"
+
+
+def test_unknown_parameter_rejected():
+    with pytest.raises(ValueError, match="unknown"):
+        build(stiffness=3)
+    with pytest.raises(ValueError, match="arms"):
+        build(arms="ur5")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("tau_f", [1e-4, 5e-3])  # Δt = 1e-4 doubles as the one-step delay
+def test_B11_sensor_bandwidth_robustness(tau_f):
+    res, _ = simulate(t_final=1.0, record_every=10, tau_f=tau_f)
+    s = summarize(res)
+    assert s["end_dchi"] < 1e-5 and s["end_dphi"] < 1e-5
+    assert s["end_df_I"] < 1e-3 and s["end_dmu_I"] < 1e-3
+    assert s["end_contact_force_error"] < 0.05
+    assert 0.5 <= s["first_contact_t"] <= 0.52
