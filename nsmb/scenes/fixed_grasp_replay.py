@@ -66,10 +66,9 @@ def replay_arrays(res: FixedGraspResult, z_env: float, radius: float) -> dict[st
 
 def visual_scene(z_env: float, radius: float):
     """VisualScene: six arm segments, the sphere, the compliant plane; one contact."""
+    from nsmb.robots.models import coop_arm_pair
     from nsmb.viz import scene as sc
     from nsmb.viz import shapes as sh
-
-    from nsmb.robots.models import coop_arm_pair
 
     lengths = []
     for c in coop_arm_pair():

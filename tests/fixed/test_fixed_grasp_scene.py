@@ -84,12 +84,26 @@ def test_B8_literal_sign_diverges_in_6d():
 
 def test_run_writes_files(tmp_path):
     s = run(tmp_path, t_final=0.02, record_every=20)
-    for f in ("trajectory.npz", "scene.json", "stats.json", "events.json", "summary.json",
-              "fig_3_6_motion.png", "fig_3_7_forces.png"):  # fmt: skip
+    files = ("trajectory.npz", "visual.json", "scene.json", "stats.json", "events.json",
+             "summary.json", "fig_3_6_motion.png", "fig_3_7_forces.png")  # fmt: skip
+    for f in files:
         assert (tmp_path / f).exists(), f
     d = np.load(tmp_path / "trajectory.npz")
-    assert d["q"].shape[1] == 12 + 3 + 4
-    np.testing.assert_allclose(np.linalg.norm(d["q"][:, 15:], axis=1), 1.0, atol=1e-12)
+    assert d["q"].shape[1] == 12 + 7 + 6 * 7
+    np.testing.assert_allclose(np.linalg.norm(d["q"][:, 15:19], axis=1), 1.0, atol=1e-12)
+    # meshcat-ready: the replay reader accepts the run and the hand segments end at the grasps
+    from nsmb.viz.replay_data import load_replay
+    from nsmb.viz.resolve import resolve_scene
+
+    data = load_replay(tmp_path)
+    scene = resolve_scene(data)
+    poses = scene.poses(data.q[-1])
+    names = [b.name for b in scene.bodies]
+    for arm, L in ((1, 0.10), (2, 0.10)):
+        T = poses[names.index(f"arm{arm}_hand")]
+        tip = T[:3, 3] + L * T[:3, 2]
+        obj = data.q[-1, 12:15]
+        assert abs(np.linalg.norm(tip - obj) - 0.1) < 1e-6  # grasp points on the sphere
     assert json.loads((tmp_path / "stats.json").read_text())["steps"] == 200
     assert s["status"] == "ok"
 
