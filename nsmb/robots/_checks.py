@@ -3,7 +3,17 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
+
+
+@njit(cache=True)
+def _all_finite(x):
+    """``np.isfinite(x).all()`` for a 1-D float array, without numpy's per-call overhead."""
+    for i in range(x.shape[0]):
+        if not np.isfinite(x[i]):
+            return False
+    return True
 
 
 def as_vector(name: str, value: ArrayLike, n: int | None = None, *, nonneg: bool = False,
@@ -58,7 +68,7 @@ def state_vector(name: str, value: ArrayLike, n: int) -> NDArray[np.float64]:
     arr = np.ascontiguousarray(value, dtype=np.float64)
     if arr.shape != (n,):
         raise ValueError(f"{name} must have shape ({n},), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not _all_finite(arr):
         raise ValueError(f"{name} must be finite, got {arr.tolist()}")
     return arr
 

@@ -127,7 +127,13 @@ def crba(model: SerialChain, q: ArrayLike) -> NDArray[np.float64]:
 
 def bias(model: SerialChain, q: ArrayLike, qd: ArrayLike) -> NDArray[np.float64]:
     """``C(q, qd) qd + g(q)`` (friction excluded)."""
-    return rnea(model, q, qd, np.zeros(model.n))
+    n = model.n
+    q = state_vector("q", q, n)
+    qd = state_vector("qd", qd, n)
+    out = np.empty(n)
+    serial_rnea(model.dh, model.modified, model.base, model.links, model.armature,
+                model.gravity, q, qd, np.zeros(n), out)
+    return out
 
 
 def coriolis(model: SerialChain, q: ArrayLike, qd: ArrayLike) -> NDArray[np.float64]:
