@@ -34,7 +34,7 @@ _PUMA = [
 
 #: Named Puma configurations (rad): Corke's qz/qr/qs/qn and the spec's Study-1 start.
 PUMA560_CONFIGURATIONS = {
-    "qz": np.zeros(6),                                  # zero angles, arm straight up/out
+    "qz": np.zeros(6),                                  # zero angles, "L"-shaped pose
     "qr": np.array([0.0, _PI2, -_PI2, 0.0, 0.0, 0.0]),  # "ready": arm straight up
     "qs": np.array([0.0, 0.0, -_PI2, 0.0, 0.0, 0.0]),   # "stretch": arm horizontal
     "qn": np.array([0.0, np.pi / 4, np.pi, 0.0, np.pi / 4, 0.0]),  # "nominal": a dextrous pose
@@ -69,7 +69,10 @@ def puma560(*, friction: bool = True, smoothing: float = 0.0, offset_at_rest: bo
     moment), and link 3's moments violate the triangle inequality
     (0.066 + 0.0125 < 0.086). The model is therefore built with ``inertia_check="psd"``.
     Torque limits: :data:`PUMA560_TORQUE_LIMITS`; named configurations
-    ``qz, qr, qs, qn, study1``.
+    ``qz, qr, qs, qn, study1``. The shoulder height is ``d_1 = 0`` (base frame at the
+    shoulder, as in MATLAB ``mdl_puma560`` and the spec); some roboticstoolbox-python versions
+    use ``d_1 = 0.672`` (mounting surface to shoulder), which would move every Cartesian
+    position by 0.672 m in ``z``.
     """
     rows = np.array([[r[0], r[1], r[2], r[3]] for r in _PUMA])
     Jm = np.array([r[6] for r in _PUMA])
