@@ -11,6 +11,11 @@ import numpy as np
 from matplotlib.figure import Figure
 
 
+def _dec(n: int, max_points: int = 20000) -> slice:
+    """Plot every k-th sample so a figure has at most ``max_points`` per line."""
+    return slice(None, None, max(1, n // max_points))
+
+
 def new_figure(rows: int, cols: int, size: tuple[float, float]) -> Figure:
     """A Figure not attached to pyplot (thread-safe, Agg canvas on save)."""
     fig = Figure(figsize=size, layout="constrained")
@@ -22,20 +27,21 @@ def teleop_figure(res, title: str = "", d_scale: float = 0.01, unit: str = "rad"
     """2×2 thesis-style figure from a :class:`nsmb.teleop.simulate.TeleopResult`."""
     fig = new_figure(2, 2, (9.0, 6.0))
     (a, b), (c, e) = fig.axes[0:2], fig.axes[2:4]
-    t = res.t
-    a.plot(t, res.qref, "k--", lw=1.0, label=r"$q_{ref}$")
-    a.plot(t, res.qm, "b-", lw=1.0, label=r"$q_m$")
+    k = _dec(len(res.t))
+    t = res.t[k]
+    a.plot(t, res.qref[k], "k--", lw=1.0, label=r"$q_{ref}$")
+    a.plot(t, res.qm[k], "b-", lw=1.0, label=r"$q_m$")
     a.set_ylabel(f"master [{unit}]")
     a.legend(loc="best", fontsize=8)
-    b.plot(t, res.qref - res.qm, "b-", lw=1.0)
+    b.plot(t, (res.qref - res.qm)[k], "b-", lw=1.0)
     b.set_ylabel(r"$q_{ref}-q_m$" + f" [{unit}]")
-    c.plot(t, res.qref_delayed, "k--", lw=1.0, label=r"$q_{ref}(t-T_1)$")
-    c.plot(t, res.qs, "r-", lw=1.0, label=r"$q_s$")
+    c.plot(t, res.qref_delayed[k], "k--", lw=1.0, label=r"$q_{ref}(t-T_1)$")
+    c.plot(t, res.qs[k], "r-", lw=1.0, label=r"$q_s$")
     if np.any(res.d != 0.0):
-        c.plot(t, d_scale * res.d, "g-.", lw=1.0, label=f"{d_scale:g}" + r"$\,d$")
+        c.plot(t, d_scale * res.d[k], "g-.", lw=1.0, label=f"{d_scale:g}" + r"$\,d$")
     c.set_ylabel(f"slave [{unit}]")
     c.legend(loc="best", fontsize=8)
-    e.plot(t, res.qref_delayed - res.qs, "r-", lw=1.0)
+    e.plot(t, (res.qref_delayed - res.qs)[k], "r-", lw=1.0)
     e.set_ylabel(r"$q_{ref}(t-T_1)-q_s$" + f" [{unit}]")
     for ax in fig.axes:
         ax.set_xlabel("t [s]")
@@ -50,13 +56,15 @@ def comparison_figure(results: dict, title: str = "", unit: str = "m") -> Figure
     (a, b), (c, e) = fig.axes[0:2], fig.axes[2:4]
     styles = ["--", "-", "-.", ":"]
     first = next(iter(results.values()))
-    a.plot(first.t, first.qref, "k:", lw=0.8, label=r"$q_{ref}$")
-    c.plot(first.t, first.qref_delayed, "k:", lw=0.8, label=r"$q_{ref}(t-T_1)$")
+    k = _dec(len(first.t))
+    a.plot(first.t[k], first.qref[k], "k:", lw=0.8, label=r"$q_{ref}$")
+    c.plot(first.t[k], first.qref_delayed[k], "k:", lw=0.8, label=r"$q_{ref}(t-T_1)$")
     for st, (label, r) in zip(styles, results.items(), strict=False):
-        a.plot(r.t, r.qm, st, lw=1.0, label=label)
-        b.plot(r.t, r.qref - r.qm, st, lw=1.0, label=label)
-        c.plot(r.t, r.qs, st, lw=1.0, label=label)
-        e.plot(r.t, r.qref_delayed - r.qs, st, lw=1.0, label=label)
+        k = _dec(len(r.t))
+        a.plot(r.t[k], r.qm[k], st, lw=1.0, label=label)
+        b.plot(r.t[k], (r.qref - r.qm)[k], st, lw=1.0, label=label)
+        c.plot(r.t[k], r.qs[k], st, lw=1.0, label=label)
+        e.plot(r.t[k], (r.qref_delayed - r.qs)[k], st, lw=1.0, label=label)
     a.set_ylabel(f"master [{unit}]")
     b.set_ylabel(f"master error [{unit}]")
     c.set_ylabel(f"slave [{unit}]")
@@ -73,8 +81,9 @@ def control_figure(results: dict, title: str = "") -> Figure:
     """Fig. 4.18 layout: master (top) and slave (bottom) control inputs."""
     fig = new_figure(2, 1, (8.0, 5.0))
     for st, (label, r) in zip(["--", "-", "-.", ":"], results.items(), strict=False):
-        fig.axes[0].plot(r.t, r.tau_m, st, lw=1.0, label=label)
-        fig.axes[1].plot(r.t, r.tau_s, st, lw=1.0, label=label)
+        k = _dec(len(r.t))
+        fig.axes[0].plot(r.t[k], r.tau_m[k], st, lw=1.0, label=label)
+        fig.axes[1].plot(r.t[k], r.tau_s[k], st, lw=1.0, label=label)
     fig.axes[0].set_ylabel(r"$\tau_m$")
     fig.axes[1].set_ylabel(r"$\tau_s$")
     for ax in fig.axes:

@@ -1,0 +1,82 @@
+"""The two problems run from python and from their scripts, with --set overrides."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nsmb.scenes import teleop_delay, teleop_robots
+from nsmb.teleop.problem import parse_sets
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_teleop_delay_script(tmp_path):
+    out = tmp_path / "td"
+    cmd = [sys.executable, "problems/teleop_delay.py", "--out", str(out), "--set", "case=fig4.8",
+           "--set", "horizon=250", "--set", "Td=1.0", "--set", "eps=0.25"]
+    subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, timeout=300)
+    s = json.loads((out / "summary.json").read_text())
+    assert (out / "fig4_8.png").stat().st_size > 10_000
+    assert s["fig4.8"]["impact_slave_residual"] < 1e-5
+    assert s["fig4.8"]["smith_slave_residual"] > 10.0
+    assert s["params"]["horizon"] == 250.0
+
+
+def test_teleop_delay_overrides_reach_the_design():
+    res = teleop_delay.run(dict(case="fig4.9", horizon=300.0, a0="interpolate", n=6, T0=2.5))
+    s = res.summary["fig4.9"]
+    assert s["n"] == 6 and s["T0"] == 2.5 and len(s["A0"]) == 4
+    assert s["impact_slave_residual"] < 1e-4 < s["smith_slave_residual"]
+    assert set(res.figures) == {"fig4_9", "fig4_9_compare"}
+
+
+def test_teleop_delay_robustness_part():
+    res = teleop_delay.run(dict(case="robustness"))
+    r = res.summary["robustness"]
+    assert r["fig4_10 n=3 T0=1"]["min_beta_over_la"] == pytest.approx(0.77, abs=0.01)
+    assert {"fig4_10", "fig4_11", "nyquist_n3_T0_1"} <= set(res.figures)
+
+
+def test_teleop_robots_parts():
+    res = teleop_robots.run(dict(part="ramp"))
+    assert res.summary["ramp"]["impact_slave_residual_80_100"] < 1e-5
+    res = teleop_robots.run(dict(part="experiment", cycles=3))
+    e = res.summary["experiment"]
+    assert all(v["stable"] for v in e.values())
+    assert e["fig4_21"]["slave_max_abs_error_m"] > 2 * e["fig4_22"]["slave_max_abs_error_m"]
+    res = teleop_robots.run(dict(part="compare", cycles=2, Td=0.25))
+    c = res.summary["compare"]
+    assert c["Td"] == 0.25 and np.isfinite(c["scattering"]["slave_max_abs_error"])
+    assert {"fig4_17", "fig4_18"} <= set(res.figures)
+
+
+def test_teleop_robots_script(tmp_path):
+    out = tmp_path / "tr"
+    cmd = [sys.executable, "problems/teleop_robots.py", "--out", str(out), "--set",
+           "part=robustness", "--set", "eps=0.03"]
+    subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, timeout=300)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["robustness"]["fig4_14 n=3 T0=0.15"]["min_beta_over_la"] == pytest.approx(1.90,
+                                                                                       abs=0.01)
+
+
+def test_bad_sets():
+    with pytest.raises(ValueError, match="unknown parameter 'delay'"):
+        parse_sets(["delay=1"], teleop_delay.DEFAULTS)
+    with pytest.raises(ValueError, match="key=value"):
+        parse_sets(["Td"], teleop_delay.DEFAULTS)
+    with pytest.raises(ValueError, match="Td must be a number"):
+        parse_sets(["Td=abc"], teleop_delay.DEFAULTS)
+    with pytest.raises(ValueError, match="T must|Td|delay"):
+        teleop_delay.run(dict(case="fig4.8", Td=-1.0, horizon=10.0))
+    with pytest.raises(ValueError, match="eps"):
+        teleop_robots.run(dict(part="ramp", eps=0.0))
+    with pytest.raises(ValueError, match="part"):
+        teleop_robots.run(dict(part="nope"))
+    r = subprocess.run([sys.executable, "problems/teleop_delay.py", "--set", "bogus=1"], cwd=ROOT,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0 and "bogus" in r.stderr
