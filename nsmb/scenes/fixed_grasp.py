@@ -149,11 +149,12 @@ def summarize(res: FixedGraspResult, f_contact: float = 5.0, b_env: float = 1.0)
     out["end_dmu_I"] = float(np.abs(e["dmu_I"][end]).max())
     out["end_h_ext_z"] = float(res.h_ext[end, 2])
     out["end_contact_force_error"] = float(abs(abs(res.h_ext[end, 2]) - f_contact))
-    free = (t >= 0.15) & (t <= 0.5)
+    t_c = out["first_contact_t"] if out["first_contact_t"] is not None else 0.5
+    free = (t >= 0.15) & (t < min(t_c, 0.5))
     out["free_max_df_I"] = float(np.abs(e["df_I"][free]).max()) if free.any() else None
     ramp_done = t >= 0.1
     out["free_squeeze_N"] = (
-        float(np.mean(np.linalg.norm(res.h_I[(t > 0.15) & (t < 0.5), 0:3], axis=1)))
+        float(np.mean(np.linalg.norm(res.h_I[free, 0:3], axis=1)))
         if free.any() else None
     )  # fmt: skip
     moving = t < 0.5

@@ -124,3 +124,18 @@ def test_B11_sensor_bandwidth_robustness(tau_f):
     assert s["end_df_I"] < 1e-3 and s["end_dmu_I"] < 1e-3
     assert s["end_contact_force_error"] < 0.05
     assert 0.5 <= s["first_contact_t"] <= 0.52
+
+
+def test_problem_script_runs(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    out = tmp_path / "run"
+    r = subprocess.run(
+        [sys.executable, "problems/fixed_grasp.py", str(out), "t_final=0.01", "record_every=20"],
+        cwd=root, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert json.loads((out / "summary.json").read_text())["status"] == "ok"
