@@ -4,6 +4,7 @@ Run from the repository root::
 
     python benchmarks/bench_contact.py            # full table (a few minutes on 2 cores)
     python benchmarks/bench_contact.py --quick    # 1, 2, 4, 8 contacts only
+    python benchmarks/bench_contact.py --robustness 3000   # failure counts on random problems
 
 Problems are grasp-like: for 2 contacts the Delassus matrix of the non-fixed grasp at S1's
 ``q(0)`` (spec nonsmooth-contact §8.6, order N1, N2, T1, T2) with a free term for which both
@@ -153,11 +154,54 @@ def compile_times() -> tuple[float, float]:
     return cold, warm
 
 
+def robustness(n: int, seed: int = 0) -> None:
+    """Run lemke and prox on ``n`` random physical problems (G = Wᵀ M⁻¹ W, c = Wᵀ v,
+    1–16 contacts, 0–2 bilateral rows, μ ~ U[0, 1.5]), full-rank and rank-deficient, and
+    print how many did not reach ``success`` (residual ≤ 1e-9)."""
+    rng = np.random.default_rng(seed)
+    for full in (True, False):
+        fails = {"lemke": 0, "prox": 0}
+        sweeps = []
+        for _ in range(n):
+            n_c, n_b = int(rng.integers(1, 17)), int(rng.integers(0, 3))
+            m = n_b + 2 * n_c
+            n_dof = m + int(rng.integers(0, 4)) if full else max(1, m - int(rng.integers(1, m)))
+            W = rng.normal(size=(n_dof, m))
+            G = W.T @ np.diag(rng.uniform(0.2, 5.0, n_dof)) @ W
+            p = ContactProblem.planar(
+                0.5 * (G + G.T),
+                W.T @ rng.normal(size=n_dof),
+                rng.uniform(0, 1.5, n_c),
+                n_bilateral=n_b,
+            )
+            for method in fails:
+                s = solve(p, method)
+                fails[method] += not s.success
+                if method == "prox" and s.success:
+                    sweeps.append(s.iterations)
+        kind = "full-rank G" if full else "rank-deficient G (n_dof < m)"
+        q = np.percentile(sweeps, [50, 90, 99, 100]).astype(int).tolist()
+        print(
+            f"{kind}: {n} problems; not solved: lemke {fails['lemke']}, prox {fails['prox']}; "
+            f"prox sweeps p50/p90/p99/max = {q}"
+        )
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="only 1, 2, 4, 8 contacts")
     ap.add_argument("--tol", type=float, default=1e-9)
+    ap.add_argument(
+        "--robustness",
+        type=int,
+        metavar="N",
+        default=0,
+        help="instead of timing, solve N random problems with lemke and prox",
+    )
     args = ap.parse_args(argv)
+    if args.robustness:
+        robustness(args.robustness)
+        return
     sizes = [1, 2, 4, 8] if args.quick else [1, 2, 4, 8, 64, 256]
     cold, warm = compile_times()
     print(
@@ -175,8 +219,7 @@ def main(argv: list[str] | None = None) -> None:
         )
         for name, t in k.items():
             rows.setdefault(name, {})[n] = f"{t * 1e6:.2f}"
-        methods = METHODS if n <= 64 else [m for m in METHODS if m != "osqp-desaxce"]
-        for name, (t, ok) in solve_rows(p, args.tol, methods).items():
+        for name, (t, ok) in solve_rows(p, args.tol, METHODS).items():
             rows.setdefault(name, {})[n] = f"{t * 1e6:.1f}" + ("" if ok else " ✗")
         print(f"  done n_c = {n}: {notes[n]}", file=sys.stderr)
     head = "| µs per solve | " + " | ".join(f"n_c = {n}" for n in sizes) + " |"

@@ -143,6 +143,10 @@ def solve(
             f"method {method!r} needs a planar problem (dim = 2); got dim = {problem.dim}"
         )
     t0 = time.perf_counter()
+    if problem.size == 0:  # no active contact this step: nothing to solve
+        e = np.zeros(0)
+        return ContactSolution(e, e.copy(), True, "solved", "empty problem", 0, 0.0,
+                               time.perf_counter() - t0, method)
     if method == "prox":
         n = DEFAULT_MAX_SWEEPS if max_iter is None else int(max_iter)
         lam, xi, it, code = prox_gauss_seidel(problem, tol, n, w)

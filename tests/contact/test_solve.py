@@ -187,3 +187,14 @@ def test_bad_solve_arguments(kwargs, match):
         solve(murty(), **kwargs)
     with pytest.raises(ValueError, match="problem must be a ContactProblem"):
         solve(np.eye(2))
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_pure_bilateral_and_empty_problems(method):
+    G = np.array([[2.0, 0.5], [0.5, 1.0]])
+    c = np.array([1.0, -2.0])
+    s = solve(ContactProblem.planar(G, c, np.zeros(0), n_bilateral=2), method)
+    assert s.success, s.message
+    np.testing.assert_allclose(s.impulse, np.linalg.solve(G, -c), atol=1e-8)
+    e = solve(ContactProblem.planar(np.zeros((0, 0)), np.zeros(0), np.zeros(0)), method)
+    assert e.success and e.impulse.shape == (0,) and e.residual == 0.0
