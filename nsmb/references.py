@@ -297,6 +297,30 @@ class Study2Reference:
         return (self.r_t1 + a * (1.0 - np.cos(d)) * one, a * np.sin(d) * one,
                 a * np.cos(d) * one)
 
+    def table(self, times: ArrayLike) -> Array:
+        """All references on ``times`` as rows ``[r_d (3), ṙ_d (3), r̈_d (3), f_d (3), q_d (4),
+        ω_d (3), ω̇_d (3)]`` (task order ``[n, t1, t2]``, normal entries 0)."""
+        t = np.asarray(times, dtype=np.float64)
+        if t.max(initial=0.0) > self.t_final + 1e-9:
+            raise ValueError(f"times must be <= t_final = {self.t_final}, got {t.max()}")
+        out = np.zeros((t.size, 22))
+        r, rd, rdd = quintic(t, self.t1, self.r_t0, self.r_t1)
+        d = (t - self.t1)[:, None]
+        late = (t > self.t1)[:, None]
+        a = self.amplitude
+        out[:, 1:3] = np.where(late, self.r_t1 + a * (1.0 - np.cos(d)), r)
+        out[:, 4:6] = np.where(late, a * np.sin(d), rd)
+        out[:, 7:9] = np.where(late, a * np.cos(d), rdd)
+        out[:, 9] = self.f0 * (1.0 + 0.5 * np.sin(t))
+        out[:, 12:16] = self._q_sol(np.maximum(t, 0.0)).T
+        s = 1.0 - np.exp(-0.1 * t**3)
+        sd = 0.3 * t**2 * np.exp(-0.1 * t**3)
+        w = np.stack((0.2 * np.cos(0.5 * t), 0.1 * np.sin(0.5 * t), 0 * t), axis=1)
+        wd = np.stack((-0.1 * np.sin(0.5 * t), 0.05 * np.cos(0.5 * t), 0 * t), axis=1)
+        out[:, 16:19] = s[:, None] * w
+        out[:, 19:22] = sd[:, None] * w + s[:, None] * wd
+        return out
+
     def force(self, t: float) -> float:
         """``f_d,n(t) = f0 (1 + 0.5 sin t)``."""
         return self.f0 * (1.0 + 0.5 * np.sin(t))
