@@ -100,6 +100,29 @@ def _gain_matrix(name: str, K: ArrayLike, n: int) -> _Arr:
 
 
 @njit(cache=True)
+def _chain_gravity(lengths, com, masses, g, q, o, n, xs, out, off):
+    """Gravity torques of a planar chain (joints ``q[o:o+n]``) added to ``out[off:off+n]``.
+
+    ``g_j = Σ_{k≥j} m_k g (x_c,k − x_j)`` with ``x_c,k`` the x of link k's centre of mass and
+    ``x_j`` that of joint j (y up, gravity −y); ``xs`` is scratch (2n). Allocation-free twin
+    of :func:`nsmb.robots.planar.planar_gravity` (the tests hold them equal).
+    """
+    phi = 0.0
+    x = 0.0
+    for k in range(n):
+        phi += q[o + k]
+        c = np.cos(phi)
+        xs[k] = x                     # joint k
+        xs[n + k] = x + com[k] * c    # centre of mass of link k
+        x += lengths[k] * c
+    for j in range(n):
+        acc = 0.0
+        for k in range(j, n):
+            acc += masses[k] * g * (xs[n + k] - xs[j])
+        out[off + j] += acc
+
+
+@njit(cache=True)
 def pd_gravity_kernel(t, q, u, fp, ip, out):
     """(3.136) with a step reference and planar-chain gravity, written into ``out``.
 
@@ -109,7 +132,7 @@ def pd_gravity_kernel(t, q, u, fp, ip, out):
       — actuated coordinates, the position in ``joints`` each step applies to, the first
       coordinate and joint count of each gravity-compensated planar chain;
     - ``fp = [g, Kp (n_j²), Kd (n_j²), q_ref0 (n_j), step_t (n_s), step_d (n_s),
-      lengths, com, masses (n_ch·n_max each), scratch (n_j + n_max)]``.
+      lengths, com, masses (n_ch·n_max each), scratch (n_j + 2 n_max)]``.
 
     ``q_ref(t) = q_ref0 + Σ_{t ≥ step_t} step_d`` on ``joints[step_j]``, ``q̇_ref = 0``;
     ``out`` (n_u) receives ``τ``, zero on unactuated coordinates.
@@ -147,11 +170,9 @@ def pd_gravity_kernel(t, q, u, fp, ip, out):
         o = ip[i_co + c]
         n = ip[i_cn + c]
         r = c * nmax
-        gv = fp[f_w + nj:f_w + nj + n]
-        planar_gravity(fp[f_len + r:f_len + r + n], fp[f_com + r:f_com + r + n],
-                       fp[f_mass + r:f_mass + r + n], g, q[o:o + n], gv)
-        for k in range(n):
-            out[o + k] += gv[k]
+        _chain_gravity(fp[f_len + r:f_len + r + n], fp[f_com + r:f_com + r + n],
+                       fp[f_mass + r:f_mass + r + n], g, q, o, n,
+                       fp[f_w + nj:f_w + nj + 2 * n], out, o)
 
 
 class PDGravityController:
@@ -179,7 +200,11 @@ class PDGravityController:
     Notes
     -----
     ``sensors`` is not used: (3.136) feeds back joint positions and velocities only.
+    For a compiled caller, ``kernel(t, q, u, *kernel_args())`` is the same law as
+    ``__call__`` without Python in the loop (:func:`pd_gravity_kernel`).
     """
+
+    kernel = staticmethod(pd_gravity_kernel)
 
     def __init__(
         self,
@@ -226,7 +251,7 @@ class PDGravityController:
                              [s[1] for s in ref.steps], ch_off, ch_n]).astype(np.int64)
         fp = np.concatenate([[g], self.Kp.ravel(), self.Kd.ravel(), ref.q0,
                              [s[0] for s in ref.steps], [s[2] for s in ref.steps],
-                             L.ravel(), C.ravel(), Mk.ravel(), np.zeros(nj + nmax)])
+                             L.ravel(), C.ravel(), Mk.ravel(), np.zeros(nj + 2 * nmax)])
         return fp.astype(np.float64), ip
 
     def _chain_arrays(self, chains: Sequence[tuple[int, object]]) -> tuple:
