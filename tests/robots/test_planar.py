@@ -135,14 +135,16 @@ def test_bias_is_lagrangian():
 
 
 def test_energy_conserved_rk4():
-    """Unforced, frictionless 3-link chain: RK4 at h = 1 ms keeps E to 1e-6 relative over 5 s."""
+    """Unforced, frictionless 3-link chain: RK4 at h = 1 ms keeps E over 5 s to 1e-6 of the
+    largest kinetic energy reached (observed 1.5e-7; the potential's zero is arbitrary)."""
     ch = three_link()
     q = np.array([0.3, -0.8, 1.2])
     u = np.array([1.0, -2.0, 0.5])
     tau = np.zeros(3)
     E0 = ch.energy(q, u)
-    scale = abs(E0) + 0.5 * u @ ch.mass_matrix(q) @ u
     h = 1e-3
+    worst = 0.0
+    kin_max = 0.0
 
     def f(q, u):
         return u, ch.forward_dynamics(q, u, tau)
@@ -154,7 +156,11 @@ def test_energy_conserved_rk4():
         k4q, k4u = f(q + h * k3q, u + h * k3u)
         q = q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
         u = u + h / 6 * (k1u + 2 * k2u + 2 * k3u + k4u)
-    assert abs(ch.energy(q, u) - E0) / scale < 1e-6
+        E = ch.energy(q, u)
+        kin_max = max(kin_max, E - ch.energy(q, 0 * u))
+        worst = max(worst, abs(E - E0))
+    assert kin_max > 5.0  # the chain really swings
+    assert worst / kin_max < 1e-6
 
 
 def test_raw_kernels_write_outputs():
