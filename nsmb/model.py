@@ -1,0 +1,669 @@
+"""Frozen, picklable descriptions of planar multibody systems with contact.
+
+A :class:`Model` holds bodies (rigid planar bodies and planar serial chains), fixed
+obstacles, unilateral contact pairs with Coulomb friction and Newton restitution,
+bilateral constraints (pins and welds) and Kelvin–Voigt compliant contacts. It holds
+no state; :class:`State` carries ``(t, q, u)``. :meth:`Model.flatten` turns the
+description into the flat arrays the compiled step (:mod:`nsmb.stepping`) works on.
+
+Coordinates: a rigid body contributes ``(x, y, phi)`` of its centre of mass in a world
+frame with y up; a planar chain contributes its relative joint angles. Gravity acts
+along ``-y`` by default (spec nonsmooth-contact §8.5).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+WORLD = "world"
+
+
+def _check_pos(name: str, value: float) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and v > 0.0):
+        raise ValueError(f"{name} must be a finite positive number, got {value!r}")
+    return v
+
+
+def _check_nonneg(name: str, value: float) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and v >= 0.0):
+        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    return v
+
+
+def _check_unit(name: str, value: float) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and 0.0 <= v <= 1.0):
+        raise ValueError(f"{name} must lie in [0, 1], got {value!r}")
+    return v
+
+
+def _vec2(name: str, value: Any) -> tuple[float, float]:
+    a = np.asarray(value, dtype=float).reshape(-1)
+    if a.shape != (2,) or not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be a finite 2-vector, got {value!r}")
+    return (float(a[0]), float(a[1]))
+
+
+# --------------------------------------------------------------------------- shapes
+@dataclass(frozen=True)
+class Disk:
+    """A disk (or the circular cross-section of a ball) of radius ``radius`` (m)."""
+
+    radius: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "radius", _check_pos("Disk.radius", self.radius))
+
+    def points(self) -> list[tuple[tuple[float, float], float]]:
+        """Contact features as ``(local centre, radius)``: the centre with the radius."""
+        return [((0.0, 0.0), self.radius)]
+
+
+@dataclass(frozen=True)
+class Box:
+    """A rectangle with half extents ``half_width`` (local x) and ``half_height`` (local y).
+
+    Contacts of a box with an obstacle are vertex–surface contacts at its four corners
+    (radius 0), exact for a box on flat or convex obstacles.
+    """
+
+    half_width: float
+    half_height: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "half_width", _check_pos("Box.half_width", self.half_width))
+        object.__setattr__(self, "half_height", _check_pos("Box.half_height", self.half_height))
+
+    def points(self) -> list[tuple[tuple[float, float], float]]:
+        a, b = self.half_width, self.half_height
+        return [((-a, -b), 0.0), ((a, -b), 0.0), ((a, b), 0.0), ((-a, b), 0.0)]
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A segment of half length ``half_length`` along local x, thickened by ``radius``
+    (a capsule; ``radius = 0`` is a thin rod). Contacts act at its two end circles."""
+
+    half_length: float
+    radius: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "half_length", _check_pos("Segment.half_length", self.half_length))
+        object.__setattr__(self, "radius", _check_nonneg("Segment.radius", self.radius))
+
+    def points(self) -> list[tuple[tuple[float, float], float]]:
+        a = self.half_length
+        return [((-a, 0.0), self.radius), ((a, 0.0), self.radius)]
+
+
+Shape = Disk | Box | Segment
+
+
+# --------------------------------------------------------------------------- bodies
+@dataclass(frozen=True)
+class RigidBody:
+    """A planar rigid body with coordinates ``(x, y, phi)`` of its centre of mass.
+
+    Parameters
+    ----------
+    name : str
+        Unique name, used by contacts and constraints.
+    mass, inertia : float
+        Mass (kg) and centroidal moment of inertia (kg m²); ``M = diag(m, m, I)`` (3.33).
+    shape : Disk | Box | Segment | None
+        Contact geometry (``None``: no contact features).
+    """
+
+    name: str
+    mass: float
+    inertia: float
+    shape: Shape | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mass", _check_pos(f"{self.name}.mass", self.mass))
+        object.__setattr__(self, "inertia", _check_pos(f"{self.name}.inertia", self.inertia))
+
+    @property
+    def n_dof(self) -> int:
+        return 3
+
+
+@dataclass(frozen=True)
+class ChainBody:
+    """A planar serial revolute chain (e.g. an RR arm) as a body of the model.
+
+    Its coordinates are the relative joint angles; the dynamics ``M(q)``, ``C(q,u)u + g(q)``
+    come from :mod:`nsmb.robots.planar` (thesis (3.33)). A circular fingertip of radius
+    ``tip_radius`` centred at ``tip_offset`` in the last link's frame (x along the link,
+    origin at the last joint) is its contact feature; the default offset is the link tip.
+
+    Parameters
+    ----------
+    name : str
+    chain : PlanarChain
+        Any object with ``lengths, com, masses, inertias, base`` (and optionally
+        ``friction``, a :class:`nsmb.robots.friction.JointFriction`), e.g.
+        :func:`nsmb.robots.planar.planar_rr`. Its ``gravity`` must match the model's.
+    tip_radius : float
+        Fingertip radius (m), spec §8.4 (0.02 m).
+    tip_offset : (float, float) or None
+        Fingertip centre in the last link frame; ``None`` = ``(l_n, 0)``.
+    """
+
+    name: str
+    chain: Any
+    tip_radius: float = 0.0
+    tip_offset: tuple[float, float] | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "tip_radius", _check_nonneg(f"{self.name}.tip_radius",
+                                                             self.tip_radius))
+        L = np.asarray(self.chain.lengths, dtype=float)
+        for attr in ("lengths", "com", "masses", "inertias"):
+            a = np.asarray(getattr(self.chain, attr), dtype=float)
+            if a.shape != L.shape:
+                raise ValueError(f"{self.name}.chain.{attr} must have {L.size} entries, "
+                                 f"got shape {a.shape}")
+            if attr == "lengths" and not np.all(a > 0):
+                raise ValueError(f"{self.name}.chain.lengths must be positive, got {a.tolist()}")
+            if attr in ("masses", "inertias") and not np.all(a >= 0):
+                raise ValueError(f"{self.name}.chain.{attr} must be >= 0, got {a.tolist()}")
+        if self.tip_offset is not None:
+            object.__setattr__(self, "tip_offset", _vec2(f"{self.name}.tip_offset",
+                                                         self.tip_offset))
+
+    @property
+    def n_dof(self) -> int:
+        return int(np.asarray(self.chain.lengths).size)
+
+    def friction_arrays(self) -> tuple[NDArray, NDArray, NDArray, float, bool]:
+        """``(viscous, coulomb, offset, smoothing, offset_at_rest)`` of the chain's
+        :class:`nsmb.robots.friction.JointFriction` (zeros if frictionless)."""
+        n = self.n_dof
+        fr = getattr(self.chain, "friction", None)
+        if fr is None:
+            return np.zeros(n), np.zeros(n), np.zeros(n), 0.0, True
+        off = np.zeros(n) if fr.offset is None else np.asarray(fr.offset, dtype=float)
+        return (np.asarray(fr.viscous, dtype=float), np.asarray(fr.coulomb, dtype=float),
+                off, float(fr.smoothing), bool(fr.offset_at_rest))
+
+
+Body = RigidBody | ChainBody
+
+
+# --------------------------------------------------------------------------- obstacles
+@dataclass(frozen=True)
+class HalfPlane:
+    """The fixed half-plane ``{x : n·(x - point) <= 0}``; ``normal`` is its outward normal."""
+
+    name: str
+    point: tuple[float, float] = (0.0, 0.0)
+    normal: tuple[float, float] = (0.0, 1.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "point", _vec2(f"{self.name}.point", self.point))
+        n = np.asarray(_vec2(f"{self.name}.normal", self.normal))
+        nn = float(np.linalg.norm(n))
+        if nn == 0.0:
+            raise ValueError(f"{self.name}.normal must be nonzero, got {self.normal!r}")
+        object.__setattr__(self, "normal", (float(n[0] / nn), float(n[1] / nn)))
+
+    @staticmethod
+    def incline(name: str, theta: float) -> HalfPlane:
+        """Ground through the origin rising at angle ``theta`` (rad) in +x."""
+        return HalfPlane(name, (0.0, 0.0), (-math.sin(theta), math.cos(theta)))
+
+
+@dataclass(frozen=True)
+class FixedCircle:
+    """A fixed solid circle (a peg) of centre ``center`` and radius ``radius``."""
+
+    name: str
+    center: tuple[float, float]
+    radius: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "center", _vec2(f"{self.name}.center", self.center))
+        object.__setattr__(self, "radius", _check_nonneg(f"{self.name}.radius", self.radius))
+
+
+Obstacle = HalfPlane | FixedCircle
+
+
+# --------------------------------------------------------------------------- interactions
+@dataclass(frozen=True)
+class Contact:
+    """A unilateral frictional contact pair between ``a`` and ``b`` (names).
+
+    ``a`` must be a body; ``b`` a body or an obstacle. The normal points from ``b`` into
+    ``a`` (spec §2, convention 1), so ``Lambda_N > 0`` pushes ``a`` away from ``b``. A box
+    or segment expands into one contact point per corner / end circle.
+
+    Parameters
+    ----------
+    mu : float
+        Coulomb coefficient (D.11), >= 0.
+    e_N, e_T : float
+        Newton normal and tangential restitution (D.14), (D.18), in [0, 1].
+    """
+
+    a: str
+    b: str
+    mu: float = 0.0
+    e_N: float = 0.0
+    e_T: float = 0.0
+
+    def __post_init__(self) -> None:
+        tag = f"contact {self.a}/{self.b}"
+        object.__setattr__(self, "mu", _check_nonneg(f"{tag} mu", self.mu))
+        object.__setattr__(self, "e_N", _check_unit(f"{tag} e_N", self.e_N))
+        object.__setattr__(self, "e_T", _check_unit(f"{tag} e_T", self.e_T))
+
+
+@dataclass(frozen=True)
+class CompliantContact:
+    """A Kelvin–Voigt contact: normal force ``max(0, k δ + d δ̇)`` on the penetration
+    ``δ = -g_N`` (a smooth force in the step, added to ``h``), between ``a`` and ``b``
+    with the geometry of :class:`Contact`."""
+
+    a: str
+    b: str
+    k: float
+    d: float = 0.0
+
+    def __post_init__(self) -> None:
+        tag = f"compliant contact {self.a}/{self.b}"
+        object.__setattr__(self, "k", _check_nonneg(f"{tag} k", self.k))
+        object.__setattr__(self, "d", _check_nonneg(f"{tag} d", self.d))
+
+
+@dataclass(frozen=True)
+class Pin:
+    """A revolute joint: point ``a_point`` of ``a`` coincides with ``b_point`` of ``b``.
+
+    Points are in each body's frame (rigid body: centre of mass frame; chain: last link
+    frame with origin at the last joint; ``"world"``: world coordinates). Two bilateral rows.
+    """
+
+    a: str
+    b: str
+    a_point: tuple[float, float] = (0.0, 0.0)
+    b_point: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "a_point", _vec2("Pin.a_point", self.a_point))
+        object.__setattr__(self, "b_point", _vec2("Pin.b_point", self.b_point))
+
+
+@dataclass(frozen=True)
+class Weld(Pin):
+    """A weld (the fixed grasp): a :class:`Pin` plus ``phi_a - phi_b = angle``. Three rows."""
+
+    angle: float = 0.0
+
+
+Constraint = Pin | Weld
+
+
+# --------------------------------------------------------------------------- state
+@dataclass(frozen=True)
+class State:
+    """The state ``(t, q, u)``; ``u = dq/dt`` almost everywhere (spec §2)."""
+
+    t: float
+    q: NDArray[np.float64]
+    u: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        q = np.array(self.q, dtype=float).reshape(-1)
+        u = np.array(self.u, dtype=float).reshape(-1)
+        object.__setattr__(self, "t", float(self.t))
+        object.__setattr__(self, "q", q)
+        object.__setattr__(self, "u", u)
+        if not math.isfinite(self.t):
+            raise ValueError(f"State.t must be finite, got {self.t!r}")
+        if not np.all(np.isfinite(q)):
+            raise ValueError(f"State.q must be finite, got {q.tolist()}")
+        if not np.all(np.isfinite(u)):
+            raise ValueError(f"State.u must be finite, got {u.tolist()}")
+
+
+# --------------------------------------------------------------------------- flat model
+class FlatModel(NamedTuple):
+    """The model as flat arrays for the compiled kernels (see :mod:`nsmb.geometry`).
+
+    Frames: kind 0 = rigid body (owner = body row), kind 1 = chain link (owner = chain
+    row, link index). Points: a frame index (-1 = world) with a local offset and radius.
+    Contacts: kind 0 = point vs half-plane, kind 1 = point vs point (circle–circle).
+    """
+
+    n_u: int
+    rb_off: NDArray[np.int64]
+    rb_mass: NDArray[np.float64]
+    rb_inertia: NDArray[np.float64]
+    ch_off: NDArray[np.int64]
+    ch_n: NDArray[np.int64]
+    ch_len: NDArray[np.float64]
+    ch_com: NDArray[np.float64]
+    ch_mass: NDArray[np.float64]
+    ch_inertia: NDArray[np.float64]
+    ch_base: NDArray[np.float64]
+    ch_visc: NDArray[np.float64]
+    ch_coul: NDArray[np.float64]
+    ch_fofs: NDArray[np.float64]
+    ch_smooth: NDArray[np.float64]
+    ch_rest: NDArray[np.int64]
+    fr_kind: NDArray[np.int64]
+    fr_owner: NDArray[np.int64]
+    fr_link: NDArray[np.int64]
+    pt_frame: NDArray[np.int64]
+    pt_local: NDArray[np.float64]
+    pt_radius: NDArray[np.float64]
+    hp_point: NDArray[np.float64]
+    hp_normal: NDArray[np.float64]
+    ct_kind: NDArray[np.int64]
+    ct_a: NDArray[np.int64]
+    ct_b: NDArray[np.int64]
+    ct_mu: NDArray[np.float64]
+    ct_eN: NDArray[np.float64]
+    ct_eT: NDArray[np.float64]
+    kv_kind: NDArray[np.int64]
+    kv_a: NDArray[np.int64]
+    kv_b: NDArray[np.int64]
+    kv_k: NDArray[np.float64]
+    kv_d: NDArray[np.float64]
+    pin_a: NDArray[np.int64]
+    pin_b: NDArray[np.int64]
+    ang_a: NDArray[np.int64]
+    ang_b: NDArray[np.int64]
+    ang_val: NDArray[np.float64]
+    gravity: NDArray[np.float64]
+
+
+def _i(a: list) -> NDArray[np.int64]:
+    return np.asarray(a, dtype=np.int64).reshape(-1)
+
+
+def _f(a: list, cols: int = 0) -> NDArray[np.float64]:
+    arr = np.asarray(a, dtype=np.float64)
+    if cols:
+        arr = arr.reshape(-1, cols)
+    return arr.reshape(-1) if not cols else arr
+
+
+@dataclass(frozen=True)
+class Model:
+    """A planar multibody system with contacts (frozen, picklable; no state).
+
+    Parameters
+    ----------
+    bodies : tuple of RigidBody | ChainBody
+        In coordinate order.
+    obstacles : tuple of HalfPlane | FixedCircle
+    contacts : tuple of Contact
+    compliant : tuple of CompliantContact
+    constraints : tuple of Pin | Weld
+    gravity : (float, float)
+        Gravitational acceleration vector (m/s²), default ``(0, -9.81)``.
+    name : str
+        Free-form label recorded in trajectory metadata.
+    """
+
+    bodies: tuple[Body, ...]
+    obstacles: tuple[Obstacle, ...] = ()
+    contacts: tuple[Contact, ...] = ()
+    compliant: tuple[CompliantContact, ...] = ()
+    constraints: tuple[Constraint, ...] = ()
+    gravity: tuple[float, float] = (0.0, -9.81)
+    name: str = ""
+    _flat: Any = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        for attr in ("bodies", "obstacles", "contacts", "compliant", "constraints"):
+            object.__setattr__(self, attr, tuple(getattr(self, attr)))
+        object.__setattr__(self, "gravity", _vec2("gravity", self.gravity))
+        if not self.bodies:
+            raise ValueError("bodies must contain at least one body, got ()")
+        names = [b.name for b in self.bodies] + [o.name for o in self.obstacles]
+        seen: set[str] = set()
+        for n in names:
+            if n in seen or n == WORLD:
+                raise ValueError(f"body/obstacle name {n!r} is duplicated or reserved")
+            seen.add(n)
+        object.__setattr__(self, "_flat", self._build_flat())
+
+    def __getstate__(self) -> dict:
+        d = dict(self.__dict__)
+        d["_flat"] = None
+        return d
+
+    def __setstate__(self, d: dict) -> None:
+        self.__dict__.update(d)
+        object.__setattr__(self, "_flat", self._build_flat())
+
+    # ----------------------------------------------------------------- layout queries
+    @property
+    def n_q(self) -> int:
+        """Number of generalized coordinates (= number of velocities, planar)."""
+        return sum(b.n_dof for b in self.bodies)
+
+    n_u = n_q
+
+    def body_slice(self, name: str) -> slice:
+        """Slice of ``q`` (and ``u``) holding the coordinates of body ``name``."""
+        off = 0
+        for b in self.bodies:
+            if b.name == name:
+                return slice(off, off + b.n_dof)
+            off += b.n_dof
+        raise ValueError(f"unknown body name {name!r}")
+
+    def body(self, name: str) -> Body:
+        for b in self.bodies:
+            if b.name == name:
+                return b
+        raise ValueError(f"unknown body name {name!r}")
+
+    @property
+    def contact_labels(self) -> list[str]:
+        """One label per contact point (``a/b#k`` for expanded box/segment corners)."""
+        return list(self._labels)
+
+    @property
+    def n_contacts(self) -> int:
+        return len(self._labels)
+
+    @property
+    def n_bilateral(self) -> int:
+        return sum(3 if isinstance(c, Weld) else 2 for c in self.constraints)
+
+    def flatten(self) -> FlatModel:
+        """The flat-array form used by the compiled kernels."""
+        return self._flat
+
+    # ----------------------------------------------------------------- flattening
+    def _build_flat(self) -> FlatModel:
+        rb_off, rb_mass, rb_inertia = [], [], []
+        ch_rows: list[ChainBody] = []
+        ch_off = []
+        fr_kind, fr_owner, fr_link = [], [], []
+        body_frame: dict[str, int] = {}
+        body_points: dict[str, list[int]] = {}
+        pt_frame, pt_local, pt_radius = [], [], []
+
+        def add_point(frame: int, local: tuple[float, float], radius: float) -> int:
+            pt_frame.append(frame)
+            pt_local.append(local)
+            pt_radius.append(radius)
+            return len(pt_frame) - 1
+
+        off = 0
+        for b in self.bodies:
+            if isinstance(b, RigidBody):
+                rb_off.append(off)
+                rb_mass.append(b.mass)
+                rb_inertia.append(b.inertia)
+                fr_kind.append(0)
+                fr_owner.append(len(rb_off) - 1)
+                fr_link.append(0)
+                f = len(fr_kind) - 1
+                body_frame[b.name] = f
+                body_points[b.name] = ([add_point(f, loc, r) for loc, r in b.shape.points()]
+                                       if b.shape is not None else [])
+            elif isinstance(b, ChainBody):
+                ch_rows.append(b)
+                ch_off.append(off)
+                n = b.n_dof
+                for link in range(n):
+                    fr_kind.append(1)
+                    fr_owner.append(len(ch_rows) - 1)
+                    fr_link.append(link)
+                f = len(fr_kind) - 1
+                body_frame[b.name] = f
+                L = np.asarray(b.chain.lengths, dtype=float)
+                tip = b.tip_offset if b.tip_offset is not None else (float(L[-1]), 0.0)
+                body_points[b.name] = [add_point(f, tip, b.tip_radius)]
+            else:
+                raise ValueError(f"unsupported body type {type(b).__name__} for {b!r}")
+            off += b.n_dof
+
+        nmax = max([b.n_dof for b in ch_rows], default=1)
+        ch_len = np.zeros((len(ch_rows), nmax))
+        ch_com = np.zeros_like(ch_len)
+        ch_mass = np.zeros_like(ch_len)
+        ch_inertia = np.zeros_like(ch_len)
+        ch_visc = np.zeros_like(ch_len)
+        ch_coul = np.zeros_like(ch_len)
+        ch_fofs = np.zeros_like(ch_len)
+        ch_smooth = np.zeros(len(ch_rows))
+        ch_rest = np.ones(len(ch_rows), dtype=np.int64)
+        ch_base = np.zeros((len(ch_rows), 2))
+        for i, b in enumerate(ch_rows):
+            n = b.n_dof
+            ch_len[i, :n] = np.asarray(b.chain.lengths, dtype=float)
+            ch_com[i, :n] = np.asarray(b.chain.com, dtype=float)
+            ch_mass[i, :n] = np.asarray(b.chain.masses, dtype=float)
+            ch_inertia[i, :n] = np.asarray(b.chain.inertias, dtype=float)
+            v, cu, of, sm, rest = b.friction_arrays()
+            ch_visc[i, :n], ch_coul[i, :n], ch_fofs[i, :n] = v, cu, of
+            ch_smooth[i], ch_rest[i] = sm, int(rest)
+            cg = getattr(b.chain, "gravity", None)
+            if cg is not None and (abs(float(cg) + self.gravity[1]) > 1e-12
+                                   or self.gravity[0] != 0.0):
+                raise ValueError(f"{b.name}.chain.gravity={cg!r} differs from the model "
+                                 f"gravity {self.gravity!r} (chains use the model's gravity)")
+            ch_base[i] = _vec2(f"{b.name}.chain.base", b.chain.base)
+
+        hp_point, hp_normal = [], []
+        obstacle_ref: dict[str, tuple[str, int]] = {}
+        for o in self.obstacles:
+            if isinstance(o, HalfPlane):
+                hp_point.append(o.point)
+                hp_normal.append(o.normal)
+                obstacle_ref[o.name] = ("plane", len(hp_point) - 1)
+            elif isinstance(o, FixedCircle):
+                obstacle_ref[o.name] = ("point", add_point(-1, o.center, o.radius))
+            else:
+                raise ValueError(f"unsupported obstacle type {type(o).__name__}")
+
+        def pairs(a: str, b: str, what: str) -> list[tuple[int, int, int, str]]:
+            if a not in body_points:
+                raise ValueError(f"{what} {a}/{b}: a={a!r} is not a body name")
+            pa = body_points[a]
+            if not pa:
+                raise ValueError(f"{what} {a}/{b}: body {a!r} has no contact shape")
+            if b in obstacle_ref:
+                kind_s, idx = obstacle_ref[b]
+                kind = 0 if kind_s == "plane" else 1
+                pbs = [idx]
+            elif b in body_points:
+                if b == a:
+                    raise ValueError(f"{what} {a}/{b}: a body cannot contact itself")
+                kind = 1
+                pbs = body_points[b]
+                if len(pbs) != 1 or pt_radius[pbs[0]] <= 0.0:
+                    raise ValueError(f"{what} {a}/{b}: b={b!r} must be a disk/fingertip "
+                                     "(circle–circle) or an obstacle")
+            else:
+                raise ValueError(f"{what} {a}/{b}: b={b!r} is not a body or obstacle name")
+            out = []
+            for k, p in enumerate(pa):
+                for q in pbs:
+                    label = f"{a}/{b}" if len(pa) == 1 else f"{a}/{b}#{k}"
+                    out.append((kind, p, q, label))
+            return out
+
+        ct_kind, ct_a, ct_b, ct_mu, ct_eN, ct_eT, labels = [], [], [], [], [], [], []
+        for c in self.contacts:
+            for kind, p, q, label in pairs(c.a, c.b, "contact"):
+                ct_kind.append(kind)
+                ct_a.append(p)
+                ct_b.append(q)
+                ct_mu.append(c.mu)
+                ct_eN.append(c.e_N)
+                ct_eT.append(c.e_T)
+                labels.append(label)
+        object.__setattr__(self, "_labels", tuple(labels))
+
+        kv_kind, kv_a, kv_b, kv_k, kv_d, kv_labels = [], [], [], [], [], []
+        for c in self.compliant:
+            for kind, p, q, label in pairs(c.a, c.b, "compliant contact"):
+                kv_kind.append(kind)
+                kv_a.append(p)
+                kv_b.append(q)
+                kv_k.append(c.k)
+                kv_d.append(c.d)
+                kv_labels.append(label)
+        object.__setattr__(self, "_kv_labels", tuple(kv_labels))
+
+        def frame_of(name: str) -> int:
+            if name == WORLD:
+                return -1
+            if name not in body_frame:
+                raise ValueError(f"constraint body {name!r} is not a body name (or 'world')")
+            return body_frame[name]
+
+        pin_a, pin_b, ang_a, ang_b, ang_val = [], [], [], [], []
+        for c in self.constraints:
+            fa, fb = frame_of(c.a), frame_of(c.b)
+            if fa == fb:
+                raise ValueError(f"constraint {c.a}/{c.b} joins a body to itself")
+            pin_a.append(add_point(fa, c.a_point, 0.0))
+            pin_b.append(add_point(fb, c.b_point, 0.0))
+            if isinstance(c, Weld):
+                ang_a.append(fa)
+                ang_b.append(fb)
+                ang_val.append(float(c.angle))
+
+        return FlatModel(
+            n_u=int(off),
+            rb_off=_i(rb_off), rb_mass=_f(rb_mass), rb_inertia=_f(rb_inertia),
+            ch_off=_i(ch_off), ch_n=_i([b.n_dof for b in ch_rows]),
+            ch_len=ch_len, ch_com=ch_com, ch_mass=ch_mass, ch_inertia=ch_inertia,
+            ch_base=ch_base, ch_visc=ch_visc, ch_coul=ch_coul, ch_fofs=ch_fofs,
+            ch_smooth=ch_smooth, ch_rest=ch_rest,
+            fr_kind=_i(fr_kind), fr_owner=_i(fr_owner), fr_link=_i(fr_link),
+            pt_frame=_i(pt_frame), pt_local=_f(pt_local, 2), pt_radius=_f(pt_radius),
+            hp_point=_f(hp_point, 2), hp_normal=_f(hp_normal, 2),
+            ct_kind=_i(ct_kind), ct_a=_i(ct_a), ct_b=_i(ct_b),
+            ct_mu=_f(ct_mu), ct_eN=_f(ct_eN), ct_eT=_f(ct_eT),
+            kv_kind=_i(kv_kind), kv_a=_i(kv_a), kv_b=_i(kv_b), kv_k=_f(kv_k), kv_d=_f(kv_d),
+            pin_a=_i(pin_a), pin_b=_i(pin_b),
+            ang_a=_i(ang_a), ang_b=_i(ang_b), ang_val=_f(ang_val),
+            gravity=np.asarray(self.gravity, dtype=np.float64),
+        )
+
+    # ----------------------------------------------------------------- convenience
+    def validate_state(self, state: State) -> None:
+        """Raise ``ValueError`` if ``state`` does not fit this model."""
+        if state.q.shape != (self.n_q,):
+            raise ValueError(f"State.q must have {self.n_q} entries, got {state.q.size}")
+        if state.u.shape != (self.n_u,):
+            raise ValueError(f"State.u must have {self.n_u} entries, got {state.u.size}")

@@ -1,0 +1,136 @@
+"""What a scene is: a name, a description, a defaults dict and a builder.
+
+Every parameter a scene leaves open is a key of ``defaults`` (the spec's value), settable with
+``nsmb run NAME --set key=value`` and recorded in the trajectory metadata. ``build(params)``
+returns a :class:`SceneSetup` (model, initial state, optional controller and extra
+:func:`nsmb.simulate.simulate` keywords); a scene with its own loop may give ``run`` instead.
+"""
+
+from __future__ import annotations
+
+import ast
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from nsmb.model import Model, State
+
+
+@dataclass
+class SceneSetup:
+    """The result of a scene's ``build``: what :func:`nsmb.simulate.simulate` needs."""
+
+    model: Model
+    state0: State
+    controller: Any = None
+    simulate_kwargs: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A runnable problem.
+
+    Parameters
+    ----------
+    name : str
+        CLI name (``nsmb run NAME``), lowercase with dashes.
+    description : str
+        One line for ``nsmb problems``.
+    defaults : mapping
+        Every scene parameter with its default; the type of the default fixes how
+        ``--set key=value`` is parsed (float, int, bool, str, tuple).
+    build : callable
+        ``build(params: dict) -> SceneSetup``.
+    h, t_final : float
+        Default step and duration (``--h``, ``--t-final``).
+    run : callable, optional
+        ``run(params, *, h, t_final, solver, progress) -> Trajectory`` for scenes that need
+        more than one :func:`simulate` call; overrides ``build``.
+    """
+
+    name: str
+    description: str
+    defaults: Mapping[str, Any]
+    build: Callable[[dict[str, Any]], SceneSetup] | None = None
+    h: float = 1e-4
+    t_final: float = 1.0
+    run: Callable[..., Any] | None = None
+
+    def params(self, overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
+        """Defaults updated with ``overrides``; unknown keys raise ``ValueError``."""
+        p = dict(self.defaults)
+        for k, v in (overrides or {}).items():
+            if k not in p:
+                raise ValueError(f"unknown parameter {k!r} for problem {self.name!r}; "
+                                 f"valid keys: {', '.join(sorted(p))}")
+            p[k] = v
+        return p
+
+
+def _parse_value(key: str, text: str, default: Any) -> Any:
+    if isinstance(default, bool):
+        low = text.strip().lower()
+        if low in ("1", "true", "yes", "on"):
+            return True
+        if low in ("0", "false", "no", "off"):
+            return False
+        raise ValueError(f"--set {key}={text!r}: expected a boolean")
+    if isinstance(default, int):
+        try:
+            return int(text)
+        except ValueError:
+            raise ValueError(f"--set {key}={text!r}: expected an integer") from None
+    if isinstance(default, float):
+        try:
+            return float(text)
+        except ValueError:
+            raise ValueError(f"--set {key}={text!r}: expected a number") from None
+    if isinstance(default, tuple | list):
+        try:
+            v = ast.literal_eval(text)
+        except (ValueError, SyntaxError):
+            raise ValueError(f"--set {key}={text!r}: expected a tuple like (1, 2)") from None
+        return tuple(v) if isinstance(v, tuple | list) else (v,)
+    return text
+
+
+def parse_overrides(scene: Scene, items: list[str] | None) -> dict[str, Any]:
+    """Parse ``["key=value", ...]`` against ``scene.defaults`` (typed by the defaults)."""
+    out: dict[str, Any] = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ValueError(f"--set expects key=value, got {item!r}")
+        key, text = item.split("=", 1)
+        key = key.strip()
+        if key not in scene.defaults:
+            raise ValueError(f"unknown parameter {key!r} for problem {scene.name!r}; "
+                             f"valid keys: {', '.join(sorted(scene.defaults))}")
+        out[key] = _parse_value(key, text, scene.defaults[key])
+    return out
+
+
+def run_scene(scene: Scene | str, overrides: Mapping[str, Any] | None = None, *,
+              h: float | None = None, t_final: float | None = None, solver: str = "prox",
+              progress: bool = False, **simulate_kwargs: Any):
+    """Build and simulate a scene; the trajectory's metadata records problem and parameters."""
+    from nsmb.simulate import simulate
+
+    if isinstance(scene, str):
+        from nsmb.scenes import get_scene
+
+        scene = get_scene(scene)
+    params = scene.params(overrides)
+    h = scene.h if h is None else h
+    t_final = scene.t_final if t_final is None else t_final
+    if scene.run is not None:
+        traj = scene.run(params, h=h, t_final=t_final, solver=solver, progress=progress)
+    else:
+        setup = scene.build(params)
+        kw = dict(setup.simulate_kwargs)
+        kw.update(simulate_kwargs)
+        traj = simulate(setup.model, setup.state0, h=h, t_final=t_final,
+                        controller=setup.controller, solver=solver, progress=progress, **kw)
+    traj.metadata["problem"] = scene.name
+    traj.metadata["parameters"] = {k: (list(v) if isinstance(v, tuple) else v)
+                                   for k, v in params.items()}
+    return traj

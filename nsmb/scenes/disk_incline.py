@@ -1,0 +1,34 @@
+"""``disk-incline``: a uniform disk released at rest on an incline of angle ``theta_deg``.
+
+Analytic answer: for ``tan(theta) <= 3 mu`` it rolls without slipping, ``a = (2/3) g sin(theta)``;
+otherwise it slides and spins, ``a = g (sin(theta) - mu cos(theta))``,
+``dω/dt = 2 mu g cos(theta) / r``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from nsmb.model import Contact, Disk, HalfPlane, Model, RigidBody, State
+from nsmb.scenes.base import Scene, SceneSetup
+
+DEFAULTS = {"mu": 0.3, "theta_deg": 30.0, "r": 0.1, "m": 1.0, "e": 0.0, "g": 9.81}
+
+
+def build(p: dict) -> SceneSetup:
+    th = math.radians(p["theta_deg"])
+    if not 0.0 <= p["theta_deg"] < 90.0:
+        raise ValueError(f"theta_deg must lie in [0, 90), got {p['theta_deg']!r}")
+    disk = RigidBody("disk", p["m"], 0.5 * p["m"] * p["r"] ** 2, Disk(p["r"]))
+    plane = HalfPlane.incline("incline", th)
+    model = Model(bodies=(disk,), obstacles=(plane,),
+                  contacts=(Contact("disk", "incline", mu=p["mu"], e_N=p["e"]),),
+                  gravity=(0.0, -p["g"]), name="disk-incline")
+    c = p["r"] * np.asarray(plane.normal)
+    return SceneSetup(model, State(0.0, [c[0], c[1], 0.0], [0.0, 0.0, 0.0]))
+
+
+SCENE = Scene("disk-incline", "uniform disk on an incline (rolls iff tan θ ≤ 3μ)", DEFAULTS,
+              build, h=1e-3, t_final=1.0)

@@ -1,0 +1,140 @@
+"""Simulation results: :class:`Trajectory` (named arrays, per-step solver stats, events).
+
+Array layout (the ``trajectory.npz`` contract of COORDINATION.md): ``t`` (n+1), ``q``, ``u``
+(n+1 × n_q); per step and contact (n × n_contacts): ``lambda_n``, ``lambda_t`` (impulses
+``Lambda_N``, ``Lambda_T`` of the step, N·s), ``gap`` (``g_N(q_M)``, m), ``gamma_n``,
+``gamma_t`` (``W^T u_E``, m/s), ``gamma_n_pre`` (``W_N^T u_A``); per step (n): ``residual``
+(natural-map residual), ``iterations``, ``method`` (0 none, 1 prox, 2 lemke, 3 external),
+``status`` (0 solved, 1 unconverged and flagged, 2 non-finite, 3 non-SPD mass matrix),
+``n_active``; ``lambda_b`` (n × n_bilateral) and ``kv_force`` (n × n_compliant).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+METHOD_NAMES = ("none", "prox", "lemke", "external")
+ARRAYS = ("t", "q", "u", "lambda_n", "lambda_t", "gap", "gamma_n", "gamma_t", "gamma_n_pre",
+          "lambda_b", "kv_force", "residual", "iterations", "method", "status", "n_active")
+
+
+@dataclass
+class Trajectory:
+    """The result of :func:`nsmb.simulate.simulate`.
+
+    Attributes are the arrays listed in the module docstring plus ``events`` (list of dicts,
+    see :mod:`nsmb.events`), ``metadata`` (dict: problem, parameters, versions, timing),
+    ``contact_labels`` (one per contact column) and, in memory only, ``model``.
+    """
+
+    t: NDArray[np.float64]
+    q: NDArray[np.float64]
+    u: NDArray[np.float64]
+    lambda_n: NDArray[np.float64]
+    lambda_t: NDArray[np.float64]
+    gap: NDArray[np.float64]
+    gamma_n: NDArray[np.float64]
+    gamma_t: NDArray[np.float64]
+    gamma_n_pre: NDArray[np.float64]
+    lambda_b: NDArray[np.float64]
+    kv_force: NDArray[np.float64]
+    residual: NDArray[np.float64]
+    iterations: NDArray[np.int64]
+    method: NDArray[np.int64]
+    status: NDArray[np.int64]
+    n_active: NDArray[np.int64]
+    events: list[dict[str, Any]] = field(default_factory=list)
+    metadata: dict[str, Any] = field(default_factory=dict)
+    contact_labels: list[str] = field(default_factory=list)
+    model: Any = field(default=None, repr=False, compare=False)
+
+    # ------------------------------------------------------------------ summaries
+    @property
+    def n_steps(self) -> int:
+        return int(self.t.shape[0] - 1)
+
+    @property
+    def h(self) -> float:
+        return float(self.metadata.get("h", self.t[1] - self.t[0] if self.n_steps else 0.0))
+
+    @property
+    def n_unconverged(self) -> int:
+        """Number of steps flagged as not solved (``status != 0``)."""
+        return int(np.count_nonzero(self.status))
+
+    def stats(self) -> dict[str, Any]:
+        """Solver statistics and timing (the content of ``stats.json``)."""
+        its = self.iterations
+        return {
+            "steps": self.n_steps,
+            "loop_wall_s": float(self.metadata.get("loop_wall_s", float("nan"))),
+            "us_per_step": float(self.metadata.get("us_per_step", float("nan"))),
+            "compile_s": float(self.metadata.get("compile_s", 0.0)),
+            "unconverged_steps": self.n_unconverged,
+            "steps_with_contact_problem": int(np.count_nonzero(self.method)),
+            "lemke_steps": int(np.count_nonzero(self.method == 2)),
+            "max_iterations": int(its.max()) if its.size else 0,
+            "mean_iterations": float(its[self.method > 0].mean()) if np.any(self.method > 0)
+            else 0.0,
+            "max_residual": float(self.residual.max()) if self.residual.size else 0.0,
+            "min_gap": float(self.gap.min()) if self.gap.size else None,
+            "n_events": len(self.events),
+        }
+
+    def kinetic_energy(self, model: Any = None) -> NDArray[np.float64]:
+        """``T_k = 1/2 u_k^T M(q_k) u_k`` at every stored state."""
+        from nsmb.energy import kinetic_energy
+
+        return kinetic_energy(model or self.model, self.q, self.u)
+
+    def energy(self, model: Any = None) -> NDArray[np.float64]:
+        """Kinetic + gravitational potential energy at every stored state."""
+        from nsmb.energy import total_energy
+
+        return total_energy(model or self.model, self.q, self.u)
+
+    # ------------------------------------------------------------------ files
+    def save(self, path: str | Path) -> Path:
+        """Write a lossless ``.npz`` (arrays verbatim; events/metadata/labels as JSON)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        arrays = {k: getattr(self, k) for k in ARRAYS}
+        arrays["events_json"] = np.array(json.dumps(self.events))
+        arrays["metadata_json"] = np.array(json.dumps(self.metadata, default=_jsonable))
+        arrays["contact_labels_json"] = np.array(json.dumps(list(self.contact_labels)))
+        with open(path, "wb") as fh:
+            np.savez(fh, **arrays)
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> Trajectory:
+        """Read a file written by :meth:`save`."""
+        with np.load(Path(path), allow_pickle=False) as z:
+            kw = {k: z[k] for k in ARRAYS}
+            events = json.loads(str(z["events_json"]))
+            meta = json.loads(str(z["metadata_json"]))
+            labels = json.loads(str(z["contact_labels_json"]))
+        return cls(**kw, events=events, metadata=meta, contact_labels=labels)
+
+    def write_dir(self, out: str | Path) -> Path:
+        """Write ``trajectory.npz``, ``events.json``, ``stats.json`` into directory ``out``."""
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        self.save(out / "trajectory.npz")
+        (out / "events.json").write_text(json.dumps(self.events, indent=1))
+        (out / "stats.json").write_text(json.dumps(self.stats(), indent=1))
+        return out
+
+
+def _jsonable(o: Any) -> Any:
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    return repr(o)
