@@ -33,12 +33,18 @@ def _parser() -> argparse.ArgumentParser:
                    help="time-stepping scheme (default: the problem's, normally midpoint)")
     r.add_argument("--progress", action="store_true", help="show a progress bar")
     r.add_argument("--plots", action="store_true", help="also write PNG figures")
+    from nsmb.viz import cli as viz_cli
+
+    viz_cli.add_run_options(r)
+    viz_cli.add_parser(sub)
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``nsmb`` console script; returns the exit status."""
     args = _parser().parse_args(argv)
+    if args.command == "replay":
+        return args.func(args)
     from nsmb.scenes import all_scenes, get_scene, parse_overrides, run_scene
 
     if args.command == "problems":
@@ -61,10 +67,13 @@ def main(argv: list[str] | None = None) -> int:
         from nsmb.plots import save_standard_figures
 
         save_standard_figures(traj, out)
+    from nsmb.viz import cli as viz_cli
+
+    rc = viz_cli.after_run(args, out)
     st = traj.stats()
     print(json.dumps({k: st[k] for k in ("steps", "loop_wall_s", "us_per_step",
                                            "unconverged_steps", "n_events")}))
-    return 0
+    return rc
 
 
 if __name__ == "__main__":  # pragma: no cover
