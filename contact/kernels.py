@@ -44,11 +44,10 @@ LEMKE_RAY = 1
 LEMKE_MAX_PIVOTS = 2
 LEMKE_NUMERICAL = 3
 
-# prox: number of consecutive growing sweeps before alpha is halved (spec §5.3)
+# prox: number of consecutive growing sweeps before alpha is halved (spec §5.3), counted
+# only once the change exceeds every change seen since the (re)start: Gauss–Seidel has
+# transient rises of the change (non-normal iteration matrix), which are not divergence
 _GROW_SWEEPS = 10
-# prox: ... and only if the change grew by more than this factor over that run (a slow
-# transient rise, common in the first sweeps from a cold start, is not divergence)
-_GROW_FACTOR = 2.0
 # prox: smallest relaxation factor tried before the run is declared diverged
 _ALPHA_MIN = 1.0 / 1024.0
 # prox: stagnation window; if the largest change over a window of this many sweeps is not
@@ -217,8 +216,8 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
     ``lam_N <- max(0, lam_N - r_N xi_N)`` and
     ``lam_T <- clip(lam_T - r_T xi_T, -mu lam_N, mu lam_N)`` (the prox forms of §3.4),
     with ``r_X = alpha / G_XX`` and ``alpha = 1``.  If the sweep-to-sweep change
-    ``||lam - lam_old||_inf`` grows for 10 consecutive sweeps (by more than a factor 2
-    over the run: slow transient rises are not divergence), ``alpha`` is halved and
+    ``||lam - lam_old||_inf`` grows for 10 consecutive sweeps and beyond every change
+    seen since the (re)start (transient rises are not divergence), ``alpha`` is halved and
     the iteration restarts from ``lam = 0`` (spec §5.3).  In addition (not in the spec),
     if the largest change over a window of 50 sweeps is not below the previous window's
     (the non-associated friction law can make the sweeps cycle), ``alpha`` is halved and
@@ -253,6 +252,7 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
     alpha = 1.0
     grow = 0
     grow_from = np.inf
+    peak = 0.0
     prev = np.inf
     wmax = 0.0
     pwmax = np.inf
@@ -304,11 +304,13 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
                 return it, PROX_DIVERGED
         if delta > prev:
             if grow == 0:
-                grow_from = prev
+                grow_from = peak
             grow += 1
         else:
             grow = 0
         prev = delta
+        if delta > peak:
+            peak = delta
         if delta > wmax:
             wmax = delta
         wcount += 1
@@ -318,7 +320,7 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
             pwmax = wmax
             wmax = 0.0
             wcount = 0
-        if grow >= _GROW_SWEEPS and delta > _GROW_FACTOR * grow_from:
+        if grow >= _GROW_SWEEPS and delta > grow_from:
             alpha *= 0.5
             wmax = 0.0
             pwmax = np.inf
@@ -329,6 +331,7 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
             for i in range(m):
                 lam[i] = 0.0
             grow = 0
+            peak = 0.0
             prev = np.inf
     natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
     return it, PROX_MAX_ITER
@@ -351,6 +354,7 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
     alpha = 1.0
     grow = 0
     grow_from = np.inf
+    peak = 0.0
     prev = np.inf
     wmax = 0.0
     pwmax = np.inf
@@ -409,11 +413,13 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
                 return it, PROX_DIVERGED
         if delta > prev:
             if grow == 0:
-                grow_from = prev
+                grow_from = peak
             grow += 1
         else:
             grow = 0
         prev = delta
+        if delta > peak:
+            peak = delta
         if delta > wmax:
             wmax = delta
         wcount += 1
@@ -423,7 +429,7 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
             pwmax = wmax
             wmax = 0.0
             wcount = 0
-        if grow >= _GROW_SWEEPS and delta > _GROW_FACTOR * grow_from:
+        if grow >= _GROW_SWEEPS and delta > grow_from:
             alpha *= 0.5
             wmax = 0.0
             pwmax = np.inf
@@ -434,6 +440,7 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
             for i in range(m):
                 lam[i] = 0.0
             grow = 0
+            peak = 0.0
             prev = np.inf
     natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)
     return it, PROX_MAX_ITER

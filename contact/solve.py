@@ -75,6 +75,15 @@ def _residual(problem: ContactProblem, lam: NDArray, xi: NDArray) -> float:
     return float(kernel(problem.G, problem.c, problem.mu, problem.n_bilateral, lam, xi))
 
 
+def _ccp_sliding(problem: ContactProblem, lam: NDArray, xi: NDArray, tol: float) -> bool:
+    """Does a CCP answer show the relaxation's signature: a sliding contact (|ξ_T| > tol,
+    μ > 0) with a separating normal velocity ξ_N > tol while Λ_N > 0?"""
+    _, ln, _ = problem.split(lam)
+    _, xn, xt = problem.split(xi)
+    slide = np.linalg.norm(xt, axis=1) > tol
+    return bool(np.any(slide & (problem.mu > 0) & (xn > tol) & (ln > tol)))
+
+
 def _check_args(problem, method, tol, max_iter, warm_start):
     if not isinstance(problem, ContactProblem):
         raise ValueError(f"problem must be a ContactProblem; got {type(problem).__name__}")
@@ -145,8 +154,9 @@ def solve(
     t0 = time.perf_counter()
     if problem.size == 0:  # no active contact this step: nothing to solve
         e = np.zeros(0)
-        return ContactSolution(e, e.copy(), True, "solved", "empty problem", 0, 0.0,
-                               time.perf_counter() - t0, method)
+        return ContactSolution(
+            e, e.copy(), True, "solved", "empty problem", 0, 0.0, time.perf_counter() - t0, method
+        )
     if method == "prox":
         n = DEFAULT_MAX_SWEEPS if max_iter is None else int(max_iter)
         lam, xi, it, code = prox_gauss_seidel(problem, tol, n, w)
@@ -178,7 +188,7 @@ def solve(
     if finished:
         if success:
             status = "solved"
-        elif method == "clarabel":
+        elif method == "clarabel" and _ccp_sliding(problem, lam, xi, tol):
             status = "relaxed"
             msg += "; Anitescu relaxation is not Coulomb in sliding (ξ_N = μ|ξ_T|)"
         else:

@@ -145,3 +145,41 @@ def test_prox_spatial_reduces_to_planar_when_second_tangent_is_decoupled():
     assert lemke_planar(G2, c2, mu, 0, lam2, np.empty(4), 1000)[1] == 0
     np.testing.assert_allclose(lam3[idx], lam2, atol=1e-9)
     assert abs(lam3[3]) < 1e-12 and abs(lam3[5]) < 1e-12
+
+
+def test_lemke_highly_degenerate_duplicated_contacts():
+    """Eight copies of one contact (identical W columns): every ratio test ties; the
+    lexicographic rule must still terminate with a solution."""
+    rng = np.random.default_rng(15)
+    for trial in range(5):
+        w = rng.normal(size=(3, 2))
+        n_c = 8
+        W = np.column_stack([w[:, 0]] * n_c + [w[:, 1]] * n_c)
+        G = W.T @ W
+        G = 0.5 * (G + G.T)
+        v = rng.normal(size=3)
+        v -= 2 * abs(w[:, 0] @ v) * w[:, 0] / (w[:, 0] @ w[:, 0])  # approaching
+        c = W.T @ v
+        mu = np.full(n_c, 0.5) if trial % 2 else np.zeros(n_c)
+        lam, xi = np.zeros(2 * n_c), np.empty(2 * n_c)
+        piv, st = lemke_planar(G, c, mu, 0, lam, xi, 10_000)
+        assert st == 0, (trial, piv)
+        assert natural_map_residual_planar(G, c, mu, 0, lam, xi) < 1e-10
+
+
+def test_prox_relaxation_rescues_a_cycling_single_contact():
+    """With α = 1 the spec's sweeps cycle on this single contact (|Λ_T| hits μΛ_N and
+    bounces); the kernel's α-halving (spec §5.3 plus the stall window) converges to the
+    unique solution found by Lemke."""
+    G = np.array([[0.477545, 0.554313], [0.554313, 0.660262]])
+    c = np.array([-0.193803, -1.694992])
+    mu = np.array([0.9694])
+    plain = gs_sweeps(G, c, mu, 0, np.zeros(2), 2000)
+    assert residual(G, c, mu, 0, plain) > 1e-2
+    lam, xi = np.zeros(2), np.empty(2)
+    it, st = prox_planar(G, c, mu, 0, lam, xi, 1e-9, 10_000)
+    assert st == 0 and it > 50
+    ref = np.zeros(2)
+    assert lemke_planar(G, c, mu, 0, ref, np.empty(2), 100)[1] == 0
+    assert len(enumerate_solutions(G, c, mu, 0)) == 1
+    np.testing.assert_allclose(lam, ref, atol=1e-8)

@@ -198,3 +198,12 @@ def test_pure_bilateral_and_empty_problems(method):
     np.testing.assert_allclose(s.impulse, np.linalg.solve(G, -c), atol=1e-8)
     e = solve(ContactProblem.planar(np.zeros((0, 0)), np.zeros(0), np.zeros(0)), method)
     assert e.success and e.impulse.shape == (0,) and e.residual == 0.0
+
+
+def test_backend_solved_but_residual_above_tol_is_not_success():
+    """Clarabel reports Solved on Murty's problem, but an interior point does not reach a
+    residual of 1e-15: contact says so."""
+    s = solve(murty(), "clarabel", tol=1e-15)
+    assert "Clarabel status Solved" in s.message or "AlmostSolved" in s.message
+    assert s.residual > 1e-15
+    assert not s.success and s.status == "inaccurate"
