@@ -14,6 +14,8 @@ SCENE_MODULES: list[str] = [
     "nsmb.scenes.block_incline",
     "nsmb.scenes.disk_incline",
     "nsmb.scenes.newtons_cradle",
+    "nsmb.scenes.ft_impedance_setpoint",
+    "nsmb.scenes.ft_impedance_tracking",
     # one line per scene: "nsmb.scenes.<module>",
 ]
 
