@@ -19,9 +19,11 @@ Coulomb's law is non-associated, so the exact problem is not one convex program
     case, ``SecondOrderConeT(3)`` on ``(μΛ_N, Λ_T1, Λ_T2)`` in the spatial case. Its KKT
     conditions are ``K ∋ Λ ⊥ ξ ∈ K*``, which in **sliding** give ``ξ_N = μ|ξ_T| > 0``
     instead of Signorini's ``ξ_N = 0``: an artificial separating normal velocity
-    proportional to the slip speed. It coincides with Coulomb for frictionless contacts
-    and for sticking or open ones. Because ``contact`` measures the residual of the exact
-    law, a CCP answer with sliding is reported ``success=False`` (status ``"relaxed"``).
+    proportional to the slip speed. It coincides with Coulomb when the Coulomb solution
+    has ``ξ_N >= μ|ξ_T|`` at every contact: frictionless and sticking contacts, and open
+    ones that separate faster than ``μ`` times their slip speed. Because ``contact``
+    measures the residual of the exact law, a CCP answer with sliding is reported
+    ``success=False`` (status ``"relaxed"``).
 ``clarabel_desaxce`` (method ``"clarabel-desaxce"``)
     The De Saxcé fixed point on the CCP with Clarabel, planar and spatial.
 
