@@ -134,3 +134,13 @@ def test_n4_force_tracking_unknown_wall(k_e, a4):
     assert np.abs(res.e_f[k:]).max() < 1e-8
     np.testing.assert_allclose(res.r[-1, 0] - phi0, -10.0 / k_e, rtol=1e-8)
     assert 1 <= res.contact_onsets().size <= 10
+
+
+@pytest.mark.parametrize("gains,v_term", [(FT, 0.440), (LIN, 1.000)])
+def test_n4_terminal_approach_speed(gains, v_term):
+    """Free motion with k_d,n = 0: b sig(v)^α2 = k_f (e_f + sig(e_f)^α1), e_f = 10 N (spec §3.4)."""
+    res = simulate_taskspace(gains, r0=(1.5, 0.17, 0.014), t_final=1.2, h=1e-4, every=10)
+    assert np.all(res.f_n == 0.0)  # still in free space
+    v_exact = ((10.0 + 10.0 ** gains.alpha1) / 20.0) ** (1.0 / gains.alpha2)
+    assert v_exact == pytest.approx(v_term, abs=1e-3)
+    assert -res.r_dot[-1, 0] == pytest.approx(v_exact, rel=1e-6)

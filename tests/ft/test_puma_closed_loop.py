@@ -88,6 +88,14 @@ def test_n2_n5_finite_time_on_the_arm(nominal):
     np.testing.assert_allclose(ft.q_e[-1], ft.q_d[-1], atol=1e-8)
     assert np.abs(np.diff(ft.q_e, axis=0)).max() < 0.05
     assert ft.guard_count == 0 and lin.guard_count == 0
+    # the spec §6.3 IK branch stays away from singularities on the nominal path (N5)
+    from nsmb.robots import puma560
+    from nsmb.robots.dynamics import jacobian
+
+    ch = puma560(friction=False)
+    for r in (ft, lin):
+        smin = min(np.linalg.svd(jacobian(ch, q))[1].min() for q in r.q[::25])
+        assert smin >= 0.2
 
 
 def test_n8_linear_loop_is_the_analytic_critically_damped_one(nominal):
