@@ -16,6 +16,7 @@ SCENE_MODULES: list[str] = [
     "nsmb.scenes.newtons_cradle",
     "nsmb.scenes.ft_impedance_setpoint",
     "nsmb.scenes.ft_impedance_tracking",
+    "nsmb.scenes.fixed_grasp",
     # one line per scene: "nsmb.scenes.<module>",
 ]
 

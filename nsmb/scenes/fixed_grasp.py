@@ -182,16 +182,21 @@ def summarize(res: FixedGraspResult, f_contact: float = 5.0, b_env: float = 1.0)
     return out
 
 
-def save_trajectory(res: FixedGraspResult, out: Path, params: dict) -> None:
-    """Run files: ``trajectory.npz`` + ``visual.json`` (meshcat replay, see
-    :mod:`nsmb.scenes.fixed_grasp_replay`), ``scene.json`` (arm geometry), ``stats.json``,
-    ``events.json``."""
-    from nsmb.scenes.fixed_grasp_replay import write_replay_files
-
-    out.mkdir(parents=True, exist_ok=True)
-    write_replay_files(res, out, params["z_env"], 0.1)
+def save_trajectory(res: FixedGraspResult, out: Path, params: dict) -> Path:
+    """Run files: ``trajectory.npz`` (engine file contract, see
+    :mod:`nsmb.scenes.fixed_grasp_replay`), ``events.json``, ``stats.json``, ``visual.json``
+    (meshcat replay), ``signals.npz`` (all recorded signals), ``scene.json`` (arm geometry)."""
     from nsmb.robots.models import coop_arm_pair
+    from nsmb.scenes.fixed_grasp_replay import as_trajectory, write_replay_files
 
+    out = Path(out)
+    traj = as_trajectory(res, params["z_env"], 0.1, {"problem": NAME, "parameters": params})
+    traj.events = _events(res)
+    traj.write_dir(out)
+    st = json.loads((out / "stats.json").read_text())
+    st.update(steps=int(res.steps), recorded_states=len(res.t), status=res.status)
+    (out / "stats.json").write_text(json.dumps(st, indent=1))
+    write_replay_files(res, out, params["z_env"], 0.1)
     scene = {
         "name": NAME,
         "q_layout": "arm joints (12), object position (3), quaternion w,x,y,z (4), then the poses "
@@ -205,14 +210,7 @@ def save_trajectory(res: FixedGraspResult, out: Path, params: dict) -> None:
         "environment": {"shape": "plane", "z": params["z_env"]},
     }  # fmt: skip
     (out / "scene.json").write_text(json.dumps(scene, indent=1))
-    stats = {
-        "steps": int(res.steps),
-        "loop_wall_s": float(res.loop_wall_s),
-        "us_per_step": float(1e6 * res.loop_wall_s / max(res.steps, 1)),
-        "status": res.status,
-    }
-    (out / "stats.json").write_text(json.dumps(stats, indent=1))
-    (out / "events.json").write_text(json.dumps(_events(res), indent=1))
+    return out
 
 
 def _events(res: FixedGraspResult) -> list[dict]:
@@ -232,10 +230,68 @@ def run(out: str | Path, **overrides: Any) -> dict:
     out = Path(out)
     res, p = simulate(**overrides)
     save_trajectory(res, out, p)
-    summary = summarize(res, f_contact=p["f_contact"], b_env=p["b_env"])
-    summary["lemma35"] = res.meta["lemma35"]
-    summary["params"] = p
-    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    summary = _write_summary(res, out, p)
     fig_3_6(res).savefig(out / "fig_3_6_motion.png", dpi=120)
     fig_3_7(res, p["f_contact"]).savefig(out / "fig_3_7_forces.png", dpi=120)
     return summary
+
+
+def _cli_run(params: dict, *, h: float, t_final: float, solver: str, progress: bool):
+    """``nsmb run fixed-grasp``: simulate and return a Trajectory whose ``write_dir`` also
+    writes the figures, ``summary.json`` and the replay files (``solver`` is not used: the
+    closure is solved by the acceleration-level Cholesky solve of spec §7)."""
+    res, p = simulate(h=h, t_final=t_final, **params)
+    return _RunTrajectory.wrap(res, p)
+
+
+class _RunTrajectoryMixin:
+    def write_dir(self, out):  # type: ignore[override]
+        from nsmb.scenes.fixed_grasp_figures import fig_3_6, fig_3_7
+
+        out = save_trajectory(self._res, Path(out), self._params)
+        _write_summary(self._res, out, self._params)
+        fig_3_6(self._res).savefig(out / "fig_3_6_motion.png", dpi=120)
+        fig_3_7(self._res, self._params["f_contact"]).savefig(out / "fig_3_7_forces.png", dpi=120)
+        return out
+
+    def stats(self):  # type: ignore[override]
+        st = super().stats()  # type: ignore[misc]
+        st["steps"] = int(self._res.steps)
+        return st
+
+
+def _write_summary(res: FixedGraspResult, out: Path, p: dict) -> dict:
+    summary = summarize(res, f_contact=p["f_contact"], b_env=p["b_env"])
+    summary["lemma35"] = res.meta.get("lemma35")
+    summary["params"] = p
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    return summary
+
+
+class _RunTrajectory:
+    @staticmethod
+    def wrap(res: FixedGraspResult, p: dict):
+        from nsmb.scenes.fixed_grasp_replay import as_trajectory
+        from nsmb.trajectory import Trajectory
+
+        cls = type("FixedGraspTrajectory", (_RunTrajectoryMixin, Trajectory), {})
+        base = as_trajectory(res, p["z_env"], 0.1, {"problem": NAME, "parameters": p})
+        traj = cls(**{f: getattr(base, f) for f in base.__dataclass_fields__})
+        traj._res, traj._params = res, p
+        traj.events = _events(res)
+        return traj
+
+
+def _scene():
+    from nsmb.scenes.base import Scene
+
+    defaults = {k: v for k, v in DEFAULTS.items() if k not in ("h", "t_final")}
+    return Scene(
+        name=NAME,
+        description="thesis §3.4.1: two 6-DOF arms squeeze, move and press a sphere "
+        "(cascade impedance control, figs 3.6-3.7)",
+        defaults=defaults, h=DEFAULTS["h"], t_final=DEFAULTS["t_final"], run=_cli_run,
+    )  # fmt: skip
+
+
+SCENE = _scene()

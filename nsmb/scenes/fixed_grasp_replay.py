@@ -2,7 +2,7 @@
 
 ``trajectory.npz`` follows the engine's file contract (``t``, ``q``, ``u``, per-interval
 ``lambda_n``, ``lambda_t``, ``gap``, ``gamma_n``, ``gamma_t`` for the one sphere–plane contact).
-``q`` holds the generalized coordinates first — arm joints (12), object position (3) and
+``q`` holds the coordinates first — arm joints (12), object position (3) and
 quaternion w, x, y, z (4) — then, for drawing, the world pose (position + quaternion) of each arm
 segment (upper arm, forearm, hand; 6 bodies), so that ``visual.json`` needs only data pose sources.
 """
@@ -53,7 +53,11 @@ def replay_arrays(res: FixedGraspResult, z_env: float, radius: float) -> dict[st
                 seg[k, 7 * j + 3 : 7 * j + 7] = _quat(_align_z(p1 - p0))
                 j += 1
     q = np.concatenate([*cols, seg], axis=1)
-    u = np.concatenate([res.u, res.nu_o], axis=1)
+    # u = dq/dt column by column (engine contract): exact for joints and object position, a
+    # central difference for the quaternion and the drawing poses (the twist is in signals.npz)
+    u = np.gradient(q, res.t, axis=0) if n1 > 1 else np.zeros_like(q)
+    u[:, :12] = res.u
+    u[:, 12:15] = res.nu_o[:, :3]
     dt = np.diff(res.t)
     gap = (res.chi_o[:-1, 2] - radius - z_env)[:, None]
     lam_n = (np.maximum(-res.h_ext[:-1, 2], 0.0) * dt)[:, None]
@@ -103,10 +107,38 @@ def visual_scene(z_env: float, radius: float):
 
 
 def write_replay_files(res: FixedGraspResult, out: Path, z_env: float, radius: float) -> None:
-    """``trajectory.npz`` (engine contract + all recorded signals) and ``visual.json``."""
+    """``signals.npz`` (every recorded signal of the run) and ``visual.json`` (replay scene)."""
     from nsmb.viz.serialize import save_scene
 
-    arrays = replay_arrays(res, z_env, radius)
-    extra = {f"rec_{k}": v for k, v in res.__dict__.items() if isinstance(v, np.ndarray)}
-    np.savez(out / "trajectory.npz", **arrays, **extra)
+    arrays = {k: v for k, v in res.__dict__.items() if isinstance(v, np.ndarray)}
+    np.savez(out / "signals.npz", **arrays)
     save_scene(visual_scene(z_env, radius), out / "visual.json")
+
+
+def as_trajectory(res: FixedGraspResult, z_env: float, radius: float, metadata: dict):
+    """The run as an engine :class:`nsmb.trajectory.Trajectory` (what ``nsmb run`` writes).
+
+    Per-interval arrays describe the sphere–plane contact; ``kv_force`` is the Kelvin–Voigt
+    force |h_ext,z| (N); ``lambda_b`` is empty (the grasp closure is not an engine weld).
+    """
+    from nsmb.trajectory import Trajectory
+
+    a = replay_arrays(res, z_env, radius)
+    n = len(res.t) - 1
+    kv = np.maximum(-res.h_ext[:-1, 2], 0.0)[:, None]
+    ok = res.status == "ok"
+    meta = {
+        "h": float(res.meta.get("h", 0.0)), "loop_wall_s": float(res.loop_wall_s),
+        "us_per_step": float(1e6 * res.loop_wall_s / max(res.steps, 1)),
+        "sim_steps": int(res.steps), "record_every": int(metadata.get("record_every", 1)),
+        "status": res.status, **metadata,
+    }  # fmt: skip
+    return Trajectory(
+        t=a["t"], q=a["q"], u=a["u"], lambda_n=a["lambda_n"], lambda_t=a["lambda_t"],
+        gap=a["gap"], gamma_n=a["gamma_n"], gamma_t=a["gamma_t"], gamma_n_pre=a["gamma_n"],
+        lambda_b=np.zeros((n, 0)), kv_force=kv, residual=a["residual"],
+        iterations=a["iterations"], method=np.full(n, 3, dtype=np.int64),
+        status=np.zeros(n, dtype=np.int64) if ok else np.ones(n, dtype=np.int64),
+        n_active=(res.sigma[:-1] > 0).astype(np.int64), metadata=meta,
+        contact_labels=["object/environment"],
+    )  # fmt: skip

@@ -84,7 +84,8 @@ def test_B8_literal_sign_diverges_in_6d():
 
 def test_run_writes_files(tmp_path):
     s = run(tmp_path, t_final=0.02, record_every=20)
-    files = ("trajectory.npz", "visual.json", "scene.json", "stats.json", "events.json",
+    files = ("trajectory.npz", "signals.npz", "visual.json", "scene.json", "stats.json",
+             "events.json",
              "summary.json", "fig_3_6_motion.png", "fig_3_7_forces.png")  # fmt: skip
     for f in files:
         assert (tmp_path / f).exists(), f
@@ -139,3 +140,31 @@ def test_problem_script_runs(tmp_path):
     )  # fmt: skip
     assert r.returncode == 0, r.stderr
     assert json.loads((out / "summary.json").read_text())["status"] == "ok"
+
+
+def test_cli_run_fixed_grasp(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    out = tmp_path / "cli"
+    r = subprocess.run(
+        [sys.executable, "-m", "nsmb", "run", "fixed-grasp", "--out", str(out), "--t-final",
+         "0.01", "--set", "record_every=20", "--set", "tau_f=0.002"],
+        cwd=root, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    st = json.loads(r.stdout.strip().splitlines()[-1])
+    assert st["steps"] == 100 and st["unconverged_steps"] == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["params"]["tau_f"] == 0.002
+    from nsmb.trajectory import Trajectory
+
+    tr = Trajectory.load(out / "trajectory.npz")
+    assert tr.metadata["problem"] == "fixed-grasp"
+    bad = subprocess.run(
+        [sys.executable, "-m", "nsmb", "run", "fixed-grasp", "--out", str(out), "--set",
+         "stiffnes=1"], cwd=root, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert bad.returncode == 2 and "stiffnes" in bad.stderr
