@@ -88,7 +88,8 @@ class GraspParams:
         ``"rigid"`` (unilateral Signorini–Coulomb, the thesis's model) or ``"kelvin-voigt"``
         (compliant, force ``max(0, kδ + bδ̇)``) [P].
     k, b : float
-        Kelvin–Voigt stiffness (N/m) and damping (N s/m) [P 1e5, 500].
+        Kelvin–Voigt stiffness (N/m) and damping (N s/m) [P 1e5, 200 ≈ 0.7 of critical
+        for the ≈ 0.2 kg effective contact mass 1/G_NN].
     solver : str
         Per-step contact solver method [P "prox"].
     """
@@ -129,7 +130,7 @@ class GraspParams:
     gap0: float = 0.0
     contact: str = "rigid"
     k: float = 1e5
-    b: float = 500.0
+    b: float = 200.0
     solver: str = "prox"
     scenario: str = field(default="S1", compare=False)
 
