@@ -17,6 +17,8 @@ SCENE_MODULES: list[str] = [
     "nsmb.scenes.ft_impedance_setpoint",
     "nsmb.scenes.ft_impedance_tracking",
     "nsmb.scenes.fixed_grasp",
+    "nsmb.scenes.nonfixed_grasp",
+    "nsmb.scenes.nonfixed_grasp_impact",
     # one line per scene: "nsmb.scenes.<module>",
 ]
 
