@@ -730,10 +730,12 @@ def lemke_planar(G, c, mu, n_bil, lam, xi, max_pivots):
     with ``lam_T = beta+ - beta-``,
 
     ``A = [[Gnn, Gnt, -Gnt, 0], [Gtn, Gtt, -Gtt, I], [-Gtn, -Gtt, Gtt, I], [diag(mu), -I, -I, 0]]``,
-    ``b = [cn; ct; -ct; 0]``,
+    ``b = [cn; ct; -ct; 0]``
 
-    and solved by complementary pivoting with covering vector ``e`` and a
-    lexicographic minimum-ratio test (degenerate pivots cannot cycle).  On success the
+    (contacts with ``mu = 0`` keep only their normal row and get ``lam_T = 0``: the
+    spec's frictionless bookkeeping, which also drops their degenerate rows), and solved
+    by complementary pivoting with covering vector ``e`` and a lexicographic
+    minimum-ratio test (degenerate pivots cannot cycle).  On success the
     final basic system is re-solved in the original data to remove the round-off
     accumulated by the tableau updates.
 
@@ -764,32 +766,47 @@ def lemke_planar(G, c, mu, n_bil, lam, xi, max_pivots):
         Gr = G
         cr = c
         P = np.zeros((0, 0))
-    n = 4 * nc
+    # frictionless contacts (mu = 0) keep only their normal row: Lambda_T = 0 (spec §6,
+    # "frictionless bookkeeping"); the others get beta+, beta-, sigma
+    fidx = np.empty(nc, dtype=np.int64)
+    nf = 0
+    for k in range(nc):
+        if mu[k] > 0.0:
+            fidx[nf] = k
+            nf += 1
+    n = nc + 3 * nf
     A = np.zeros((n, n))
     b = np.zeros(n)
+    p1 = nc  # beta+ block
+    p2 = nc + nf  # beta- block
+    p3 = nc + 2 * nf  # sigma block
     for i in range(nc):
         b[i] = cr[i]
-        b[nc + i] = cr[nc + i]
-        b[2 * nc + i] = -cr[nc + i]
         for j in range(nc):
-            gnn = Gr[i, j]
-            gnt = Gr[i, nc + j]
-            gtn = Gr[nc + i, j]
-            gtt = Gr[nc + i, nc + j]
-            A[i, j] = gnn
-            A[i, nc + j] = gnt
-            A[i, 2 * nc + j] = -gnt
-            A[nc + i, j] = gtn
-            A[nc + i, nc + j] = gtt
-            A[nc + i, 2 * nc + j] = -gtt
-            A[2 * nc + i, j] = -gtn
-            A[2 * nc + i, nc + j] = -gtt
-            A[2 * nc + i, 2 * nc + j] = gtt
-        A[nc + i, 3 * nc + i] = 1.0
-        A[2 * nc + i, 3 * nc + i] = 1.0
-        A[3 * nc + i, i] = mu[i]
-        A[3 * nc + i, nc + i] = -1.0
-        A[3 * nc + i, 2 * nc + i] = -1.0
+            A[i, j] = Gr[i, j]
+        for a in range(nf):
+            gnt = Gr[i, nc + fidx[a]]
+            A[i, p1 + a] = gnt
+            A[i, p2 + a] = -gnt
+    for a in range(nf):
+        k = fidx[a]
+        b[p1 + a] = cr[nc + k]
+        b[p2 + a] = -cr[nc + k]
+        for j in range(nc):
+            gtn = Gr[nc + k, j]
+            A[p1 + a, j] = gtn
+            A[p2 + a, j] = -gtn
+        for e in range(nf):
+            gtt = Gr[nc + k, nc + fidx[e]]
+            A[p1 + a, p1 + e] = gtt
+            A[p1 + a, p2 + e] = -gtt
+            A[p2 + a, p1 + e] = -gtt
+            A[p2 + a, p2 + e] = gtt
+        A[p1 + a, p3 + a] = 1.0
+        A[p2 + a, p3 + a] = 1.0
+        A[p3 + a, k] = mu[k]
+        A[p3 + a, p1 + a] = -1.0
+        A[p3 + a, p2 + a] = -1.0
     for i in range(n):
         if not np.isfinite(b[i]):
             for k in range(m):
@@ -800,7 +817,9 @@ def lemke_planar(G, c, mu, n_bil, lam, xi, max_pivots):
     pivots, status = _lemke_core(A, b, z, max_pivots)
     for i in range(nc):
         lam[nb + i] = z[i]
-        lam[nb + nc + i] = z[nc + i] - z[2 * nc + i]
+        lam[nb + nc + i] = 0.0
+    for a in range(nf):
+        lam[nb + nc + fidx[a]] = z[p1 + a] - z[p2 + a]
     for i in range(nb):
         s = c[i]
         for j in range(nb, m):

@@ -11,7 +11,8 @@ zᵀw = 0`` in ``z = [Λ_N; β⁺; β⁻; σ]`` with
 (semi)definite ``G`` Lemke's method with a lexicographic ratio test finds a solution
 when one is reachable, and otherwise ends on a ray, which is reported (never hidden).
 Bilateral rows (the mixed problem) are eliminated first by a Schur complement with
-the pseudo-inverse of ``G_BB``.  The pivoting runs in
+the pseudo-inverse of ``G_BB``; frictionless contacts (``μ = 0``) keep only their normal
+row (``Λ_T = 0``, spec §6 "frictionless bookkeeping"). The pivoting runs in
 :func:`contact.kernels.lemke_planar`.
 """
 
@@ -29,12 +30,14 @@ STATUS = {0: "solved", 1: "ray", 2: "max_pivots", 3: "numerical"}
 
 
 def default_max_pivots(problem: ContactProblem) -> int:
-    """Pivot budget: ``max(100, 50 n)`` for the LCP of size ``n = 4 n_c``."""
+    """Pivot budget: ``max(100, 200 n_c)`` (50 per row of the full LCP of size ``4 n_c``)."""
     return max(100, 50 * 4 * problem.n_contacts)
 
 
 def lcp_matrices(problem: ContactProblem) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The LCP ``(A, b)`` of spec §6 for a planar problem without bilateral rows."""
+    """The full LCP ``(A, b)`` of spec §6 (all ``4 n_c`` rows) for a planar problem
+    without bilateral rows; :func:`lemke` solves the same LCP, minus the rows of
+    frictionless contacts."""
     if problem.dim != 2 or problem.n_bilateral:
         raise ValueError("problem must be planar without bilateral rows for lcp_matrices")
     n = problem.n_contacts

@@ -183,3 +183,26 @@ def test_prox_relaxation_rescues_a_cycling_single_contact():
     assert lemke_planar(G, c, mu, 0, ref, np.empty(2), 100)[1] == 0
     assert len(enumerate_solutions(G, c, mu, 0)) == 1
     np.testing.assert_allclose(lam, ref, atol=1e-8)
+
+
+def test_lemke_reduced_frictionless_rows_match_full_lcp():
+    """Contacts with μ = 0 are pivoted on their normal row only; the answer must solve the
+    full spec §6 LCP as well (checked by Lemke on the full matrix)."""
+    rng = np.random.default_rng(16)
+    for _ in range(20):
+        n_c = int(rng.integers(2, 7))
+        G, c, mu = random_problem(rng, n_c, extra_dof=(1, 4))
+        mu[rng.random(n_c) < 0.5] = 0.0
+        p = ContactProblem.planar(G, c, mu)
+        lam, xi = np.zeros(2 * n_c), np.empty(2 * n_c)
+        assert lemke_planar(G, c, mu, 0, lam, xi, 1000)[1] == 0
+        assert natural_map_residual_planar(G, c, mu, 0, lam, xi) < 1e-10
+        assert np.all(lam[n_c:][mu == 0] == 0.0)
+        A, b = lcp_matrices(p)
+        z, _, st = solve_lcp(A, b)
+        assert st == 0
+        full = np.concatenate([z[:n_c], z[n_c : 2 * n_c] - z[2 * n_c : 3 * n_c]])
+        xi_full = np.empty(2 * n_c)
+        assert natural_map_residual_planar(G, c, mu, 0, full, xi_full) < 1e-9
+        if len(enumerate_solutions(G, c, mu, 0)) == 1:
+            np.testing.assert_allclose(lam, full, atol=1e-8)
