@@ -258,6 +258,7 @@ def write_outputs(res: ArmRun, cfg: FTImpedanceConfig, out: Path) -> dict:
     res.save(str(out / "trajectory.npz"))
     steps = int(round(cfg.duration / cfg.h))
     stats = {"steps": steps, "loop_wall_s": res.wall_s, "us_per_step": 1e6 * res.wall_s / steps,
+             "compile_s": float(res.meta.get("compile_s", 0.0)),
              "guard_count": res.guard_count, "friction_unconverged": res.friction_unconverged,
              "saturated_fraction": float(res.saturated.mean())}
     (out / "stats.json").write_text(json.dumps(stats, indent=2))

@@ -355,11 +355,10 @@ def simulate_arm_compiled(
     z = np.zeros(n)
     tau_max = np.full(n, np.inf) if controller.tau_max is None else controller.tau_max
     q_e0 = controller.q_e0 if controller.q_e0 is not None else np.array([1.0, 0, 0, 0])
-    t0 = time.perf_counter()
     def w(x) -> Array:  # one writable float64 copy -> one compiled signature
         return np.array(x, dtype=np.float64, order="C", copy=True)
 
-    guards, unconv, failed = _loop(
+    args = (
         w(chain.dh), chain.modified, w(chain.base), w(chain.links), w(model_chain.links),
         w(chain.armature), w(chain.gravity), w(chain.tool[:3, 3]),
         w(fr.viscous if fr_on else z), w(fr.coulomb if fr_on else z),
@@ -368,9 +367,19 @@ def simulate_arm_compiled(
         w(wall.n_vec), float(wall.a4), float(wall.k_e), float(wall.damping),
         w(controller.gains.packed), w(controller.frame.J_r),
         float(controller.frame.a4), float(controller.eta_min), w(tau_max), w(q_e0), w(refs),
-        1 if scheme == "rk4" else 0, float(h), n_steps, every, w(q0), w(u0), float(friction_tol),
-        int(friction_max_iter), rec["q"], rec["u"], rec["tau"], rec["tau_cmd"], rec["F_e"],
-        rec["r_e"], f_n, rec["q_e"], rec["q_de"], xi, sat)
+        1 if scheme == "rk4" else 0, float(h))
+    tail = (w(q0), w(u0), float(friction_tol), int(friction_max_iter))
+    # compile (or load from cache) outside the timed loop: one stage on throw-away records
+    t0 = time.perf_counter()
+    scratch = [np.zeros((1,) + a.shape[1:], dtype=a.dtype) for a in
+               (rec["q"], rec["u"], rec["tau"], rec["tau_cmd"], rec["F_e"], rec["r_e"], f_n,
+                rec["q_e"], rec["q_de"], xi, sat)]
+    _loop(*args, 0, 1, *tail, *scratch)
+    compile_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    guards, unconv, failed = _loop(*args, n_steps, every, *tail, rec["q"], rec["u"], rec["tau"],
+                                   rec["tau_cmd"], rec["F_e"], rec["r_e"], f_n, rec["q_e"],
+                                   rec["q_de"], xi, sat)
     wall_s = time.perf_counter() - t0
     if failed >= 0:
         raise FloatingPointError(f"closed loop diverged at step {failed} (t = {failed * h:.6f} s)")
@@ -379,4 +388,4 @@ def simulate_arm_compiled(
                   f_n=f_n, f_d=rows[:, _FD].copy(), q_d=rows[:, _QD:_QD + 4].copy(), xi=xi,
                   saturated=sat, guard_count=int(guards), friction_unconverged=int(unconv),
                   wall_s=wall_s, meta={"scheme": scheme, "h": h, "t_final": t_final,
-                                       "compiled": True})
+                                       "compiled": True, "compile_s": compile_s})

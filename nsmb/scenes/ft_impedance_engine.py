@@ -65,6 +65,7 @@ def to_trajectory(res: ArmRun, cfg: FTImpedanceConfig) -> FTTrajectory:
     i0 = np.zeros(n, dtype=np.int64)
     meta: dict[str, Any] = {
         "h": h, "loop_wall_s": res.wall_s, "us_per_step": 1e6 * res.wall_s / max(n, 1),
+        "compile_s": float(res.meta.get("compile_s", 0.0)),
         "integrator": cfg.scheme, "loop": cfg.loop, "guard_count": res.guard_count,
         "friction_unconverged": res.friction_unconverged, "table_2_1": metrics(res),
     }
