@@ -28,7 +28,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a problem parameter (repeatable)")
     r.add_argument("--solver", default="prox",
-                   help="per-step solver: prox (default), lemke, osqp, clarabel")
+                   help="per-step solver: prox (default), lemke, osqp, osqp-desaxce, "
+                        "clarabel (Anitescu CCP: flagged in slip), clarabel-desaxce")
     r.add_argument("--scheme", default=None, choices=["midpoint", "theta"],
                    help="time-stepping scheme (default: the problem's, normally midpoint)")
     r.add_argument("--progress", action="store_true", help="show a progress bar")

@@ -5,19 +5,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from nsmb.forces import mass_matrix
+from nsmb.forces import flat_mass_matrix
 from nsmb.model import ChainBody, Model, RigidBody
 
 
 def mass_matrix_at(model: Model, q: NDArray[np.float64]) -> NDArray[np.float64]:
     """``M(q)`` as a dense array."""
-    from nsmb.stepping import make_work
-
-    fm = model.flatten()
-    w = make_work(fm)
-    M = np.zeros((fm.n_u, fm.n_u))
-    mass_matrix(fm, np.ascontiguousarray(q, dtype=float), M, w.s)
-    return M
+    return flat_mass_matrix(model.flatten(), q)
 
 
 def kinetic_energy(model: Model, q: NDArray[np.float64], u: NDArray[np.float64]

@@ -13,6 +13,11 @@ Compiled kernels over :class:`nsmb.model.FlatModel`:
 * Kelvin–Voigt contacts: ``f = max(0, k δ + d δ̇)`` for penetration ``δ = -g_N > 0``, acting as
   ``+w_N f`` (a smooth force, like a spring).
 
+Kernels take explicit arrays (see :mod:`nsmb.geometry` for why); ``cs`` is an (n_max + 1, 8)
+chain scratch array (columns: joint position x/y, CoM x/y, link angle, link rate, CoM
+Jacobian x/y). :func:`flat_mass_matrix` and :func:`flat_smooth_forces` are the plain-call
+forms over a :class:`~nsmb.model.FlatModel`.
+
 The mass matrix is block diagonal (one block per body); :func:`mass_factor` /
 :func:`mass_solve` exploit that (diagonal rigid blocks, a Cholesky factor per chain block).
 """
@@ -21,82 +26,78 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from nsmb.geometry import pair_kinematics
 
 
 @njit(cache=True)
-def _zero2(A):
-    for i in range(A.shape[0]):
-        for j in range(A.shape[1]):
-            A[i, j] = 0.0
-
-
-@njit(cache=True)
-def _chain_com_kinematics(fm, c, q, u, s):
-    """Fill ``s.jp`` (joint positions), ``s.cp`` (link CoMs), ``s.ph`` (link angles),
-    ``s.om`` (link angular velocities) of chain ``c``."""
-    off = fm.ch_off[c]
-    n = fm.ch_n[c]
-    x = fm.ch_base[c, 0]
-    y = fm.ch_base[c, 1]
+def _chain_com_kinematics(ch_off, ch_n, ch_len, ch_com, ch_base, c, q, u, cs):
+    """Fill ``cs`` with joint positions, link CoMs, link angles and rates of chain ``c``."""
+    off = ch_off[c]
+    n = ch_n[c]
+    x = ch_base[c, 0]
+    y = ch_base[c, 1]
     phi = 0.0
     om = 0.0
     for i in range(n):
         phi += q[off + i]
         om += u[off + i]
-        s.jp[i, 0] = x
-        s.jp[i, 1] = y
-        s.ph[i] = phi
-        s.om[i] = om
+        cs[i, 0] = x
+        cs[i, 1] = y
+        cs[i, 4] = phi
+        cs[i, 5] = om
         ca = math.cos(phi)
         sa = math.sin(phi)
-        s.cp[i, 0] = x + fm.ch_com[c, i] * ca
-        s.cp[i, 1] = y + fm.ch_com[c, i] * sa
-        x += fm.ch_len[c, i] * ca
-        y += fm.ch_len[c, i] * sa
-    s.jp[n, 0] = x
-    s.jp[n, 1] = y
+        cs[i, 2] = x + ch_com[c, i] * ca
+        cs[i, 3] = y + ch_com[c, i] * sa
+        x += ch_len[c, i] * ca
+        y += ch_len[c, i] * sa
+    cs[n, 0] = x
+    cs[n, 1] = y
 
 
 @njit(cache=True)
-def mass_matrix(fm, q, M, s):
-    """Dense block-diagonal ``M(q)`` (n_u, n_u), symmetric positive definite."""
-    _zero2(M)
-    for b in range(fm.rb_off.shape[0]):
-        o = fm.rb_off[b]
-        M[o, o] = fm.rb_mass[b]
-        M[o + 1, o + 1] = fm.rb_mass[b]
-        M[o + 2, o + 2] = fm.rb_inertia[b]
-    for c in range(fm.ch_off.shape[0]):
-        off = fm.ch_off[c]
-        n = fm.ch_n[c]
-        _chain_com_kinematics(fm, c, q, q, s)
+def mass_matrix(rb_off, rb_mass, rb_inertia, ch_off, ch_n, ch_len, ch_com, ch_mass,
+                ch_inertia, ch_base, q, M, cs):
+    """Dense block-diagonal ``M(q)`` (n_u, n_u), symmetric positive definite (3.33)."""
+    for i in range(M.shape[0]):
+        for j in range(M.shape[1]):
+            M[i, j] = 0.0
+    for b in range(rb_off.shape[0]):
+        o = rb_off[b]
+        M[o, o] = rb_mass[b]
+        M[o + 1, o + 1] = rb_mass[b]
+        M[o + 2, o + 2] = rb_inertia[b]
+    for c in range(ch_off.shape[0]):
+        off = ch_off[c]
+        n = ch_n[c]
+        _chain_com_kinematics(ch_off, ch_n, ch_len, ch_com, ch_base, c, q, q, cs)
         for i in range(n):
-            m = fm.ch_mass[c, i]
-            inertia = fm.ch_inertia[c, i]
+            m = ch_mass[c, i]
+            inertia = ch_inertia[c, i]
             for j in range(i + 1):
                 # CoM Jacobian column j: R90 (c_i - p_j)
-                s.jc[0, j] = -(s.cp[i, 1] - s.jp[j, 1])
-                s.jc[1, j] = s.cp[i, 0] - s.jp[j, 0]
+                cs[j, 6] = -(cs[i, 3] - cs[j, 1])
+                cs[j, 7] = cs[i, 2] - cs[j, 0]
             for j in range(i + 1):
                 for k in range(i + 1):
-                    M[off + j, off + k] += m * (s.jc[0, j] * s.jc[0, k]
-                                                + s.jc[1, j] * s.jc[1, k]) + inertia
+                    M[off + j, off + k] += m * (cs[j, 6] * cs[k, 6]
+                                                + cs[j, 7] * cs[k, 7]) + inertia
 
 
 @njit(cache=True)
-def mass_factor(fm, M, L):
+def mass_factor(rb_off, ch_off, ch_n, M, L):
     """Cholesky factors of the chain blocks of ``M`` into ``L``; returns False if a block
     (or a rigid diagonal) is not positive definite."""
-    for b in range(fm.rb_off.shape[0]):
-        o = fm.rb_off[b]
+    for b in range(rb_off.shape[0]):
+        o = rb_off[b]
         if not (M[o, o] > 0.0 and M[o + 2, o + 2] > 0.0):
             return False
-    for c in range(fm.ch_off.shape[0]):
-        off = fm.ch_off[c]
-        n = fm.ch_n[c]
+    for c in range(ch_off.shape[0]):
+        off = ch_off[c]
+        n = ch_n[c]
         for j in range(n):
             d = M[off + j, off + j]
             for k in range(j):
@@ -114,16 +115,16 @@ def mass_factor(fm, M, L):
 
 
 @njit(cache=True)
-def mass_solve(fm, M, L, x):
+def mass_solve(rb_off, ch_off, ch_n, M, L, x):
     """Overwrite ``x`` with ``M^{-1} x`` using the factors of :func:`mass_factor`."""
-    for b in range(fm.rb_off.shape[0]):
-        o = fm.rb_off[b]
+    for b in range(rb_off.shape[0]):
+        o = rb_off[b]
         x[o] /= M[o, o]
         x[o + 1] /= M[o + 1, o + 1]
         x[o + 2] /= M[o + 2, o + 2]
-    for c in range(fm.ch_off.shape[0]):
-        off = fm.ch_off[c]
-        n = fm.ch_n[c]
+    for c in range(ch_off.shape[0]):
+        off = ch_off[c]
+        n = ch_n[c]
         for i in range(n):
             v = x[off + i]
             for k in range(i):
@@ -137,60 +138,104 @@ def mass_solve(fm, M, L, x):
 
 
 @njit(cache=True)
-def smooth_forces(fm, q, u, pose, J, out_h, kv_f, s):
-    """``h(q, u)`` without actuation into ``out_h``; Kelvin–Voigt normal forces into ``kv_f``.
-
-    ``pose``, ``J`` must be the frames at ``q`` (:func:`nsmb.geometry.compute_frames`).
-    """
-    gx = fm.gravity[0]
-    gy = fm.gravity[1]
+def rigid_gravity(rb_off, rb_mass, gravity, out_h):
+    """``out_h = 0`` except ``(m g_x, m g_y, 0)`` on every rigid body."""
     for k in range(out_h.shape[0]):
         out_h[k] = 0.0
-    for b in range(fm.rb_off.shape[0]):
-        o = fm.rb_off[b]
-        out_h[o] = fm.rb_mass[b] * gx
-        out_h[o + 1] = fm.rb_mass[b] * gy
-    for c in range(fm.ch_off.shape[0]):
-        off = fm.ch_off[c]
-        n = fm.ch_n[c]
-        _chain_com_kinematics(fm, c, q, u, s)
+    for b in range(rb_off.shape[0]):
+        o = rb_off[b]
+        out_h[o] = rb_mass[b] * gravity[0]
+        out_h[o + 1] = rb_mass[b] * gravity[1]
+
+
+@njit(cache=True)
+def chain_forces(ch_off, ch_n, ch_len, ch_com, ch_mass, ch_base, ch_visc, ch_coul, ch_fofs,
+                 ch_smooth, ch_rest, gravity, q, u, out_h, cs):
+    """Add ``-C(q,u)u - g(q) - tau_f(u)`` of every chain to ``out_h``."""
+    gx = gravity[0]
+    gy = gravity[1]
+    for c in range(ch_off.shape[0]):
+        off = ch_off[c]
+        n = ch_n[c]
+        _chain_com_kinematics(ch_off, ch_n, ch_len, ch_com, ch_base, c, q, u, cs)
         for i in range(n):
-            m = fm.ch_mass[c, i]
+            m = ch_mass[c, i]
             # velocity-product acceleration of CoM i
             ax = 0.0
             ay = 0.0
             for j in range(i):
-                w2 = s.om[j] * s.om[j] * fm.ch_len[c, j]
-                ax -= w2 * math.cos(s.ph[j])
-                ay -= w2 * math.sin(s.ph[j])
-            w2 = s.om[i] * s.om[i] * fm.ch_com[c, i]
-            ax -= w2 * math.cos(s.ph[i])
-            ay -= w2 * math.sin(s.ph[i])
+                w2 = cs[j, 5] * cs[j, 5] * ch_len[c, j]
+                ax -= w2 * math.cos(cs[j, 4])
+                ay -= w2 * math.sin(cs[j, 4])
+            w2 = cs[i, 5] * cs[i, 5] * ch_com[c, i]
+            ax -= w2 * math.cos(cs[i, 4])
+            ay -= w2 * math.sin(cs[i, 4])
             fx = m * (gx - ax)
             fy = m * (gy - ay)
             for j in range(i + 1):
-                jx = -(s.cp[i, 1] - s.jp[j, 1])
-                jy = s.cp[i, 0] - s.jp[j, 0]
+                jx = -(cs[i, 3] - cs[j, 1])
+                jy = cs[i, 2] - cs[j, 0]
                 out_h[off + j] += jx * fx + jy * fy
         for i in range(n):
             v = u[off + i]
-            if fm.ch_smooth[c] > 0.0:
-                sg = math.tanh(fm.ch_smooth[c] * v)
+            if ch_smooth[c] > 0.0:
+                sg = math.tanh(ch_smooth[c] * v)
             else:
                 sg = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-            fo = fm.ch_fofs[c, i] if fm.ch_rest[c] != 0 else fm.ch_fofs[c, i] * abs(sg)
-            out_h[off + i] -= fm.ch_coul[c, i] * sg + fo + fm.ch_visc[c, i] * v
-    for i in range(fm.kv_kind.shape[0]):
-        g = pair_kinematics(fm, fm.kv_kind[i], fm.kv_a[i], fm.kv_b[i], pose, J,
-                            s.kn, s.kt, s)
+            fo = ch_fofs[c, i] if ch_rest[c] != 0 else ch_fofs[c, i] * abs(sg)
+            out_h[off + i] -= ch_coul[c, i] * sg + fo + ch_visc[c, i] * v
+
+
+@njit(cache=True)
+def kv_forces(kv_kind, kv_a, kv_b, kv_k, kv_d, pt_frame, pt_local, pt_radius, hp_point,
+              hp_normal, pose, J, u, out_h, kv_f, wN, wT, sc):
+    """Add the Kelvin–Voigt forces ``w_N max(0, k δ + d δ̇)`` (δ = -g_N > 0) to ``out_h``;
+    their magnitudes go to ``kv_f``. ``pose``, ``J`` are the frames at the force's ``q``."""
+    for i in range(kv_kind.shape[0]):
+        g = pair_kinematics(pt_frame, pt_local, pt_radius, hp_point, hp_normal, kv_kind[i],
+                            kv_a[i], kv_b[i], pose, J, wN, wT, sc)
         f = 0.0
         if g < 0.0:
             gdot = 0.0
             for k in range(u.shape[0]):
-                gdot += s.kn[k] * u[k]
-            f = fm.kv_k[i] * (-g) + fm.kv_d[i] * (-gdot)
+                gdot += wN[k] * u[k]
+            f = kv_k[i] * (-g) + kv_d[i] * (-gdot)
             if f < 0.0:
                 f = 0.0
             for k in range(u.shape[0]):
-                out_h[k] += s.kn[k] * f
+                out_h[k] += wN[k] * f
         kv_f[i] = f
+
+
+# --------------------------------------------------------------------------- plain calls
+def chain_scratch(fm) -> np.ndarray:
+    """The (n_max + 1, 8) chain scratch array for ``fm``."""
+    return np.zeros((fm.ch_len.shape[1] + 1, 8))
+
+
+def flat_mass_matrix(fm, q: np.ndarray) -> np.ndarray:
+    """``M(q)`` of a flat model (dense)."""
+    M = np.zeros((fm.n_u, fm.n_u))
+    mass_matrix(fm.rb_off, fm.rb_mass, fm.rb_inertia, fm.ch_off, fm.ch_n, fm.ch_len, fm.ch_com,
+                fm.ch_mass, fm.ch_inertia, fm.ch_base, np.ascontiguousarray(q, dtype=float), M,
+                chain_scratch(fm))
+    return M
+
+
+def flat_smooth_forces(fm, q: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(h(q, u), kv_force)`` of a flat model, actuation excluded."""
+    from nsmb.geometry import frames, scratch
+
+    q = np.ascontiguousarray(q, dtype=float)
+    u = np.ascontiguousarray(u, dtype=float)
+    out = np.zeros(fm.n_u)
+    kv = np.zeros(fm.kv_kind.shape[0])
+    rigid_gravity(fm.rb_off, fm.rb_mass, fm.gravity, out)
+    chain_forces(fm.ch_off, fm.ch_n, fm.ch_len, fm.ch_com, fm.ch_mass, fm.ch_base, fm.ch_visc,
+                 fm.ch_coul, fm.ch_fofs, fm.ch_smooth, fm.ch_rest, fm.gravity, q, u, out,
+                 chain_scratch(fm))
+    pose, J = frames(fm, q)
+    kv_forces(fm.kv_kind, fm.kv_a, fm.kv_b, fm.kv_k, fm.kv_d, fm.pt_frame, fm.pt_local,
+              fm.pt_radius, fm.hp_point, fm.hp_normal, pose, J, u, out, kv,
+              np.zeros(fm.n_u), np.zeros(fm.n_u), scratch(fm.n_u))
+    return out, kv

@@ -12,6 +12,12 @@ relative to that of ``b`` (D.23):
 
     w_N = (J_a - J_b)^T n,    w_T = (J_a - J_b)^T t - r_a J_{omega,a} - r_b J_{omega,b}.
 
+Kernels take explicit arrays (not the :class:`~nsmb.model.FlatModel` tuple): numba passes a
+tuple argument as its flattened members, which costs ~1 µs per non-inlined call for a
+40-array tuple; explicit arrays keep a call at tens of nanoseconds. ``sc`` is an (8, n)
+scratch array, ``n >= max(n_u, 2)``: rows 0/1 positions of points a/b, 2–3 and 4–5 their
+point Jacobians, 6/7 their angular Jacobians.
+
 Frames: a rigid body's frame is its centre-of-mass frame ``(x, y, phi)``; chain link ``i``
 has its origin at joint ``i`` and angle ``phi_i = q_1 + ... + q_i`` (x along the link).
 """
@@ -25,25 +31,20 @@ from numba import njit
 
 
 @njit(cache=True)
-def compute_frames(fm, q, pose, J):
+def compute_frames(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_base, ch_len, q, pose, J):
     """Poses ``(x, y, phi)`` and Jacobians ``d(x, y, phi)/du`` of every frame at ``q``.
 
-    Parameters
-    ----------
-    fm : FlatModel
-    q : (n_u,) array
-    pose : (n_frames, 3) array, out
-    J : (n_frames, 3, n_u) array, out (fully overwritten)
+    ``pose`` (n_frames, 3) and ``J`` (n_frames, 3, n_u) are overwritten.
     """
-    nf = fm.fr_kind.shape[0]
-    for f in range(J.shape[0]):
+    nf = fr_kind.shape[0]
+    n_u = J.shape[2]
+    for f in range(nf):
         for i in range(3):
-            for k in range(J.shape[2]):
+            for k in range(n_u):
                 J[f, i, k] = 0.0
     for f in range(nf):
-        kind = fm.fr_kind[f]
-        if kind == 0:
-            off = fm.rb_off[fm.fr_owner[f]]
+        if fr_kind[f] == 0:
+            off = rb_off[fr_owner[f]]
             pose[f, 0] = q[off]
             pose[f, 1] = q[off + 1]
             pose[f, 2] = q[off + 2]
@@ -51,90 +52,89 @@ def compute_frames(fm, q, pose, J):
             J[f, 1, off + 1] = 1.0
             J[f, 2, off + 2] = 1.0
         else:
-            c = fm.fr_owner[f]
-            link = fm.fr_link[f]
-            off = fm.ch_off[c]
+            c = fr_owner[f]
+            link = fr_link[f]
+            off = ch_off[c]
             # origin of link `link` = base + sum_{j<link} l_j e(phi_j)
-            x = fm.ch_base[c, 0]
-            y = fm.ch_base[c, 1]
+            x = ch_base[c, 0]
+            y = ch_base[c, 1]
             phi = 0.0
             for j in range(link):
                 phi += q[off + j]
-                x += fm.ch_len[c, j] * math.cos(phi)
-                y += fm.ch_len[c, j] * math.sin(phi)
+                x += ch_len[c, j] * math.cos(phi)
+                y += ch_len[c, j] * math.sin(phi)
             phi += q[off + link]
             pose[f, 0] = x
             pose[f, 1] = y
             pose[f, 2] = phi
             # d origin / d q_j = R90 (origin - p_j) for j < link, p_j = joint j position
-            px = fm.ch_base[c, 0]
-            py = fm.ch_base[c, 1]
+            px = ch_base[c, 0]
+            py = ch_base[c, 1]
             ph = 0.0
             for j in range(link + 1):
                 if j < link:
                     J[f, 0, off + j] = -(y - py)
                     J[f, 1, off + j] = x - px
                     ph += q[off + j]
-                    px += fm.ch_len[c, j] * math.cos(ph)
-                    py += fm.ch_len[c, j] * math.sin(ph)
+                    px += ch_len[c, j] * math.cos(ph)
+                    py += ch_len[c, j] * math.sin(ph)
                 J[f, 2, off + j] = 1.0
 
 
 @njit(cache=True)
-def point_kinematics(fm, p, pose, J, pos, Jp, Jw):
-    """Position of point ``p`` and its Jacobians: ``Jp`` (2, n_u) and angular ``Jw`` (n_u,).
+def point_kinematics(pt_frame, pt_local, pt_radius, p, pose, J, sc, row):
+    """Position of point ``p`` into ``sc[row, :2]``, its Jacobian into ``sc[row+2]``,
+    ``sc[row+3]`` and the angular Jacobian into ``sc[row+6]`` (``row`` 0 or 1).
 
     Returns the point's radius. World points (frame -1) have zero Jacobians.
     """
-    f = fm.pt_frame[p]
-    lx = fm.pt_local[p, 0]
-    ly = fm.pt_local[p, 1]
+    f = pt_frame[p]
+    lx = pt_local[p, 0]
+    ly = pt_local[p, 1]
+    jr = 2 + 2 * row
+    n_u = J.shape[2]
     if f < 0:
-        pos[0] = lx
-        pos[1] = ly
-        for k in range(Jw.shape[0]):
-            Jp[0, k] = 0.0
-            Jp[1, k] = 0.0
-            Jw[k] = 0.0
-        return fm.pt_radius[p]
+        sc[row, 0] = lx
+        sc[row, 1] = ly
+        for k in range(n_u):
+            sc[jr, k] = 0.0
+            sc[jr + 1, k] = 0.0
+            sc[6 + row, k] = 0.0
+        return pt_radius[p]
     ca = math.cos(pose[f, 2])
     sa = math.sin(pose[f, 2])
     rx = ca * lx - sa * ly
     ry = sa * lx + ca * ly
-    pos[0] = pose[f, 0] + rx
-    pos[1] = pose[f, 1] + ry
-    n_u = Jw.shape[0]
+    sc[row, 0] = pose[f, 0] + rx
+    sc[row, 1] = pose[f, 1] + ry
     for k in range(n_u):
         jphi = J[f, 2, k]
-        Jp[0, k] = J[f, 0, k] - ry * jphi
-        Jp[1, k] = J[f, 1, k] + rx * jphi
-        Jw[k] = jphi
-    return fm.pt_radius[p]
+        sc[jr, k] = J[f, 0, k] - ry * jphi
+        sc[jr + 1, k] = J[f, 1, k] + rx * jphi
+        sc[6 + row, k] = jphi
+    return pt_radius[p]
 
 
 @njit(cache=True)
-def pair_kinematics(fm, kind, a, b, pose, J, wN, wT, s):
-    """Gap of one contact pair; writes ``w_N``, ``w_T`` (n_u,).
+def pair_kinematics(pt_frame, pt_local, pt_radius, hp_point, hp_normal, kind, a, b, pose, J,
+                    wN, wT, sc):
+    """Gap of one contact pair; writes ``w_N``, ``w_T`` (n_u,). Returns ``g_N``.
 
     ``kind`` 0: point ``a`` vs half-plane ``b``; 1: point ``a`` vs point ``b``.
-    ``s`` is scratch: ``s.pa, s.pb`` (2,), ``s.Ja, s.Jb`` (2, n_u), ``s.wa, s.wb`` (n_u,).
-    Returns ``g_N``.
     """
-    ra = point_kinematics(fm, a, pose, J, s.pa, s.Ja, s.wa)
+    ra = point_kinematics(pt_frame, pt_local, pt_radius, a, pose, J, sc, 0)
     n_u = wN.shape[0]
     if kind == 0:
-        nx = fm.hp_normal[b, 0]
-        ny = fm.hp_normal[b, 1]
-        g = nx * (s.pa[0] - fm.hp_point[b, 0]) + ny * (s.pa[1] - fm.hp_point[b, 1]) - ra
-        tx = -ny
-        ty = nx
+        nx = hp_normal[b, 0]
+        ny = hp_normal[b, 1]
+        g = nx * (sc[0, 0] - hp_point[b, 0]) + ny * (sc[0, 1] - hp_point[b, 1]) - ra
         for k in range(n_u):
-            wN[k] = s.Ja[0, k] * nx + s.Ja[1, k] * ny
-            wT[k] = s.Ja[0, k] * tx + s.Ja[1, k] * ty - ra * s.wa[k]
+            wN[k] = sc[2, k] * nx + sc[3, k] * ny
+            wT[k] = -sc[2, k] * ny + sc[3, k] * nx - ra * sc[6, k]
         return g
-    rb = point_kinematics(fm, b, pose, J, s.pb, s.Jb, s.wb)
-    dx = s.pa[0] - s.pb[0]
-    dy = s.pa[1] - s.pb[1]
+    rb = point_kinematics(pt_frame, pt_local, pt_radius, b, pose, J, sc, 1)
+    dx = sc[0, 0] - sc[1, 0]
+    dy = sc[0, 1] - sc[1, 1]
     d = math.sqrt(dx * dx + dy * dy)
     if d > 0.0:
         nx = dx / d
@@ -142,26 +142,26 @@ def pair_kinematics(fm, kind, a, b, pose, J, wN, wT, s):
     else:
         nx = 0.0
         ny = 1.0
-    tx = -ny
-    ty = nx
     for k in range(n_u):
-        jx = s.Ja[0, k] - s.Jb[0, k]
-        jy = s.Ja[1, k] - s.Jb[1, k]
+        jx = sc[2, k] - sc[4, k]
+        jy = sc[3, k] - sc[5, k]
         wN[k] = jx * nx + jy * ny
-        wT[k] = jx * tx + jy * ty - ra * s.wa[k] - rb * s.wb[k]
+        wT[k] = -jx * ny + jy * nx - ra * sc[6, k] - rb * sc[7, k]
     return d - ra - rb
 
 
 @njit(cache=True)
-def all_contacts(fm, pose, J, gaps, WN, WT, s):
+def all_contacts(ct_kind, ct_a, ct_b, pt_frame, pt_local, pt_radius, hp_point, hp_normal,
+                 pose, J, gaps, WN, WT, sc):
     """Gaps and force directions of every unilateral contact (rows of ``WN``, ``WT``)."""
-    for i in range(fm.ct_kind.shape[0]):
-        gaps[i] = pair_kinematics(fm, fm.ct_kind[i], fm.ct_a[i], fm.ct_b[i], pose, J,
-                                  WN[i], WT[i], s)
+    for i in range(ct_kind.shape[0]):
+        gaps[i] = pair_kinematics(pt_frame, pt_local, pt_radius, hp_point, hp_normal,
+                                  ct_kind[i], ct_a[i], ct_b[i], pose, J, WN[i], WT[i], sc)
 
 
 @njit(cache=True)
-def bilateral_kinematics(fm, pose, J, gB, WB, s):
+def bilateral_kinematics(pt_frame, pt_local, pt_radius, pin_a, pin_b, ang_a, ang_b, ang_val,
+                         pose, J, gB, WB, sc):
     """Constraint violations ``g_B`` and rows ``W_B^T`` of the pins and weld angles.
 
     Row order: for each pin ``(x, y)`` of ``p_a - p_b``, then one row ``phi_a - phi_b - angle``
@@ -169,21 +169,21 @@ def bilateral_kinematics(fm, pose, J, gB, WB, s):
     """
     r = 0
     n_u = WB.shape[1]
-    for i in range(fm.pin_a.shape[0]):
-        point_kinematics(fm, fm.pin_a[i], pose, J, s.pa, s.Ja, s.wa)
-        point_kinematics(fm, fm.pin_b[i], pose, J, s.pb, s.Jb, s.wb)
-        gB[r] = s.pa[0] - s.pb[0]
-        gB[r + 1] = s.pa[1] - s.pb[1]
+    for i in range(pin_a.shape[0]):
+        point_kinematics(pt_frame, pt_local, pt_radius, pin_a[i], pose, J, sc, 0)
+        point_kinematics(pt_frame, pt_local, pt_radius, pin_b[i], pose, J, sc, 1)
+        gB[r] = sc[0, 0] - sc[1, 0]
+        gB[r + 1] = sc[0, 1] - sc[1, 1]
         for k in range(n_u):
-            WB[r, k] = s.Ja[0, k] - s.Jb[0, k]
-            WB[r + 1, k] = s.Ja[1, k] - s.Jb[1, k]
+            WB[r, k] = sc[2, k] - sc[4, k]
+            WB[r + 1, k] = sc[3, k] - sc[5, k]
         r += 2
-    for i in range(fm.ang_a.shape[0]):
-        fa = fm.ang_a[i]
-        fb = fm.ang_b[i]
+    for i in range(ang_a.shape[0]):
+        fa = ang_a[i]
+        fb = ang_b[i]
         pa = pose[fa, 2] if fa >= 0 else 0.0
         pb = pose[fb, 2] if fb >= 0 else 0.0
-        gB[r] = pa - pb - fm.ang_val[i]
+        gB[r] = pa - pb - ang_val[i]
         for k in range(n_u):
             ja = J[fa, 2, k] if fa >= 0 else 0.0
             jb = J[fb, 2, k] if fb >= 0 else 0.0
@@ -191,13 +191,40 @@ def bilateral_kinematics(fm, pose, J, gB, WB, s):
         r += 1
 
 
-def point_positions(fm, q: np.ndarray) -> np.ndarray:
-    """World positions of all feature points at ``q`` (plain numpy; for plots/replay)."""
-    from nsmb.stepping import make_work
+# --------------------------------------------------------------------------- Python helpers
+def frames(fm, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(pose, J)`` of every frame at ``q`` (plain call; for tests, plots and replay)."""
+    nf = fm.fr_kind.shape[0]
+    pose = np.zeros((nf, 3))
+    J = np.zeros((nf, 3, fm.n_u))
+    compute_frames(fm.fr_kind, fm.fr_owner, fm.fr_link, fm.rb_off, fm.ch_off, fm.ch_base,
+                   fm.ch_len, np.ascontiguousarray(q, dtype=float), pose, J)
+    return pose, J
 
-    w = make_work(fm)
-    compute_frames(fm, np.ascontiguousarray(q, dtype=float), w.pose, w.J)
+
+def scratch(n_u: int) -> np.ndarray:
+    """The (8, max(n_u, 2)) scratch array of the point kernels."""
+    return np.zeros((8, max(int(n_u), 2)))
+
+
+def contact_kinematics(fm, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(g_N, W_N^T, W_T^T)`` of every contact at ``q`` (rows per contact)."""
+    pose, J = frames(fm, q)
+    nc = fm.ct_kind.shape[0]
+    g = np.zeros(nc)
+    WN = np.zeros((nc, fm.n_u))
+    WT = np.zeros((nc, fm.n_u))
+    all_contacts(fm.ct_kind, fm.ct_a, fm.ct_b, fm.pt_frame, fm.pt_local, fm.pt_radius,
+                 fm.hp_point, fm.hp_normal, pose, J, g, WN, WT, scratch(fm.n_u))
+    return g, WN, WT
+
+
+def point_positions(fm, q: np.ndarray) -> np.ndarray:
+    """World positions of all feature points at ``q``."""
+    pose, J = frames(fm, q)
+    sc = scratch(fm.n_u)
     out = np.zeros((fm.pt_frame.shape[0], 2))
     for p in range(out.shape[0]):
-        point_kinematics(fm, p, w.pose, w.J, out[p], w.s.Ja, w.s.wa)
+        point_kinematics(fm.pt_frame, fm.pt_local, fm.pt_radius, p, pose, J, sc, 0)
+        out[p] = sc[0, :2]
     return out

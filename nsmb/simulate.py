@@ -21,27 +21,25 @@ import numpy as np
 from nsmb import __version__
 from nsmb.control.base import Sensors
 from nsmb.events import detect_events
-from nsmb.forces import mass_factor, mass_matrix
+from nsmb.forces import flat_mass_matrix
 from nsmb.model import Model, State
 from nsmb.progress import ProgressBar
 from nsmb.stepping import (
     _CONTROLLER_SLOT,
-    METHOD_EXTERNAL,
+    _SOLVER_SLOT,
     SCHEME_MIDPOINT,
     SCHEME_THETA,
+    SOLVER_CAPTURE,
+    SOLVER_EXTERNAL,
     SOLVER_LEMKE,
     SOLVER_PROX,
-    STATUS_OK,
-    STATUS_UNCONVERGED,
     make_work,
     run_steps,
-    step_assemble,
-    step_finish,
 )
 from nsmb.trajectory import Trajectory
 
 COMPILED_SOLVERS = {"prox": SOLVER_PROX, "lemke": SOLVER_LEMKE}
-EXTERNAL_SOLVERS = ("osqp", "clarabel")
+EXTERNAL_SOLVERS = ("osqp", "osqp-desaxce", "clarabel", "clarabel-desaxce")
 SCHEMES = {"midpoint": SCHEME_MIDPOINT, "theta": SCHEME_THETA}
 
 
@@ -80,12 +78,11 @@ def _check_inputs(model: Model, state0: State, h: float, t_final: float, solver:
         raise ValueError("controller must have reset() and __call__(t, q, u, sensors), got "
                          f"{type(controller).__name__}")
     model.validate_state(state0)
-    fm = model.flatten()
-    w = make_work(fm)
-    mass_matrix(fm, state0.q, w.M, w.s)
-    if not (np.allclose(w.M, w.M.T) and mass_factor(fm, w.M, w.L)):
+    M0 = flat_mass_matrix(model.flatten(), state0.q)
+    ev = np.linalg.eigvalsh(0.5 * (M0 + M0.T))
+    if not (np.allclose(M0, M0.T) and ev.size and ev.min() > 0.0):
         raise ValueError(f"mass matrix M(q0) is not symmetric positive definite: "
-                         f"eigenvalues {np.linalg.eigvalsh(0.5 * (w.M + w.M.T)).tolist()}")
+                         f"eigenvalues {ev.tolist()}")
     # number of steps: t_final rounded to the step grid
     n = int(math.floor(tf / h + 1e-9))
     if abs(n * h - tf) > 1e-9 * max(1.0, tf):
@@ -98,7 +95,8 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
              max_iter: int = 10_000, max_pivots: int | None = None,
              scheme: str = "midpoint", theta: float = 0.5, bilateral_beta: float = 1.0,
              progress: bool = False, metadata: dict | None = None,
-             slip_tol: float = 1e-6, impact_tol: float = 1e-6) -> Trajectory:
+             slip_tol: float = 1e-6, impact_tol: float = 1e-6,
+             gap_tol: float = 1e-9) -> Trajectory:
     """Integrate ``model`` from ``state0`` with Moreau's scheme (spec §5.2).
 
     Parameters
@@ -113,8 +111,11 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
         ``reset()`` and ``__call__(t, q, u, sensors) -> tau`` (n_u,), called once per step at
         the midpoint and held (ZOH); ``sensors`` is a :class:`nsmb.control.base.Sensors`
         with the previous step's impulses and gaps (``extra``: ``Lambda_B``, ``kv_force``).
-    solver : {"prox", "lemke", "osqp", "clarabel"}
-        Per-step solver (prox/lemke compiled, each falling back to the other).
+    solver : {"prox", "lemke", "osqp", "osqp-desaxce", "clarabel", "clarabel-desaxce"}
+        Per-step solver (prox/lemke compiled, each falling back to the other; the others
+        through :func:`contact.solve`, needing a symmetric ``G``: midpoint scheme or
+        state-independent forces). Steps whose natural-map residual exceeds
+        ``max(tol, 1e-8)`` are flagged (``status = 1``), never passed off as solved.
     tol : float
         Solver tolerance (thesis: 1e-9, §3.4.2).
     max_iter, max_pivots : int
@@ -131,6 +132,12 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
         Extra metadata (problem name, parameters) merged into ``Trajectory.metadata``.
     slip_tol, impact_tol : float
         Thresholds of the event log (:func:`nsmb.events.detect_events`).
+    gap_tol : float
+        Activation threshold: a contact enters the step problem when ``g_N(q_M) <= gap_tol``
+        (m). Default 1e-9 m [P]: bodies placed exactly in contact (gaps ±1e-17 by round-off)
+        start closed, and a closed contact is not reopened by the O(1e-10 m/s) velocity
+        residue the 1e-9 solver tolerance leaves (which would make a sticking body creep by
+        a free-fall step now and then).
 
     Returns
     -------
@@ -177,30 +184,27 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
 
     args_tail = (tau, Q, U, LN, LT, LB, GAP, GN, GT, GNPRE, KV, RES, ITS, METH, STAT, NACT)
     compile_s = 0.0
-    if solver in COMPILED_SOLVERS:
-        # warm-up on a scratch copy so compilation / cache loading is not timed
-        tc = time.perf_counter()
-        _warm_up(fm, scheme_i, theta, stdep, COMPILED_SOLVERS[solver], tol, max_iter, mp,
-                 bilateral_beta, state0, h)
-        compile_s = time.perf_counter() - tc
+    solver_i = COMPILED_SOLVERS.get(solver, SOLVER_EXTERNAL)
+    tc = time.perf_counter()
+    _warm_up(fm, scheme_i, theta, stdep, solver_i, tol, max_iter, mp, bilateral_beta, gap_tol,
+             state0, h, _cb is not None)
+    compile_s = time.perf_counter() - tc
+    ext = _external_solver(solver, tol) if solver_i == SOLVER_EXTERNAL else None
     chunk = n if not progress else max(1, min(n, 20_000))
     done = 0
     wall = 0.0
     stop = None
-    prev_slot = _CONTROLLER_SLOT[0]
+    prev = (_CONTROLLER_SLOT[0], _SOLVER_SLOT[0])
     _CONTROLLER_SLOT[0] = _cb
+    _SOLVER_SLOT[0] = ext
     try:
         with ProgressBar(n, enabled=progress) as bar:
             while done < n:
                 k1 = min(n, done + chunk)
                 t_s = time.perf_counter()
-                if solver in COMPILED_SOLVERS:
-                    last = run_steps(fm, w, done, k1, t0, h, scheme_i, theta, stdep,
-                                     COMPILED_SOLVERS[solver], tol, max_iter, mp,
-                                     bilateral_beta, _cb is not None, *args_tail)
-                else:
-                    last = _run_external(fm, w, done, k1, t0, h, scheme_i, theta, stdep,
-                                         solver, tol, bilateral_beta, _cb, *args_tail)
+                last = run_steps(fm, w, done, k1, t0, h, scheme_i, theta, stdep, solver_i, tol,
+                                 max_iter, mp, bilateral_beta, gap_tol, _cb is not None,
+                                 *args_tail)
                 wall += time.perf_counter() - t_s
                 bar.update(k1)
                 if last < k1:
@@ -213,7 +217,7 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
                     break
                 done = k1
     finally:
-        _CONTROLLER_SLOT[0] = prev_slot
+        _CONTROLLER_SLOT[0], _SOLVER_SLOT[0] = prev
 
     n_done = min(n, Q.shape[0] - 1)
     t = t0 + h * np.arange(n_done + 1)
@@ -223,7 +227,7 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     meta = {
         "model": model.name, "h": h, "t_final": float(t_final), "t0": t0, "steps": n_done,
         "scheme": scheme, "theta": theta, "solver": solver, "tol": tol,
-        "max_iter": max_iter, "bilateral_beta": bilateral_beta,
+        "max_iter": max_iter, "bilateral_beta": bilateral_beta, "gap_tol": gap_tol,
         "controller": type(controller).__name__ if controller is not None else None,
         "loop_wall_s": wall, "us_per_step": 1e6 * wall / max(n_done, 1),
         "compile_s": compile_s, "nsmb_version": __version__, "numpy": np.__version__,
@@ -245,8 +249,12 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
                       events=events, metadata=meta, contact_labels=labels, model=model)
 
 
-def _warm_up(fm, scheme_i, theta, stdep, solver_i, tol, max_iter, mp, beta, state0, h) -> None:
-    """Run one step on scratch arrays so numba compiles / loads its cache before timing."""
+def _warm_up(fm, scheme_i, theta, stdep, solver_i, tol, max_iter, mp, beta, gap_tol, state0,
+             h, has_ctrl) -> None:
+    """Compile / load the cached kernels on scratch arrays so that is not timed.
+
+    Runs zero steps (``k0 = k1``), so no controller or Python solver is called.
+    """
     w = make_work(fm)
     nu, nc = fm.n_u, fm.ct_kind.shape[0]
     nb = w.gB.shape[0]
@@ -255,63 +263,36 @@ def _warm_up(fm, scheme_i, theta, stdep, solver_i, tol, max_iter, mp, beta, stat
     U = np.zeros((2, nu))
     Q[0], U[0] = state0.q, state0.u
     z = np.zeros
-    run_steps(fm, w, 0, 1, state0.t, h, scheme_i, theta, stdep, solver_i, tol, max_iter, mp,
-              beta, False, z(nu), Q, U, z((1, nc)), z((1, nc)), z((1, nb)), z((1, nc)),
+    run_steps(fm, w, 0, 0, state0.t, h, scheme_i, theta, stdep, solver_i, tol, max_iter, mp,
+              beta, gap_tol, has_ctrl, z(nu), Q, U, z((1, nc)), z((1, nc)), z((1, nb)), z((1, nc)),
               z((1, nc)), z((1, nc)), z((1, nc)), z((1, nkv)), z(1),
               *(np.zeros(1, dtype=np.int64) for _ in range(4)))
 
 
-def _run_external(fm, w, k0, k1, t0, h, scheme_i, theta, stdep, solver, tol, beta, cb,
-                  tau, Q, U, LN, LT, LB, GAP, GN, GT, GNPRE, KV, RES, ITS, METH, STAT,
-                  NACT) -> int:
-    """Python loop: compiled assembly, :func:`contact.solve`, compiled update."""
+def _external_solver(method: str, tol: float):
+    """The Python hook for :func:`contact.solve` methods (info: iterations, status)."""
     import contact
-    from contact.kernels import natural_map_residual_planar
 
-    nb = w.gB.shape[0]
-    for k in range(k0, k1):
-        t_A = t0 + k * h
-        if cb is not None:
-            cb(k, t_A + 0.5 * h, Q[k] + 0.5 * h * U[k], U[k], tau)
-        m, na, ok = step_assemble(fm, w, t_A, Q[k], U[k], tau, h, scheme_i, theta, stdep,
-                                  beta)
-        if not ok:
-            STAT[k] = 3
-            return k
-        if m > 0:
-            G = w.Gbuf[: m * m].reshape(m, m).copy()
-            prob = contact.ContactProblem.planar(G, w.c[:m].copy(), w.mu_a[:na].copy(),
-                                                 n_bilateral=nb)
-            sol = contact.solve(prob, method=solver, tol=tol, warm_start=w.lam[:m].copy())
-            w.lam[:m] = sol.impulse
-            res = natural_map_residual_planar(G, w.c[:m], w.mu_a[:na], nb, w.lam[:m],
-                                              w.xi[:m])
-            METH[k] = METHOD_EXTERNAL
-            ITS[k] = int(sol.iterations)
-            RES[k] = res
-            STAT[k] = STATUS_OK if (sol.success and res <= max(tol, 1e-8)) \
-                else STATUS_UNCONVERGED
-        step_finish(fm, w, Q[k], U[k], m, na, h, scheme_i, theta, Q[k + 1], U[k + 1])
-        NACT[k] = na
-        LN[k] = w.warmN
-        LT[k] = w.warmT
-        GAP[k] = w.gaps
-        GN[k] = w.WN @ U[k + 1]
-        GT[k] = w.WT @ U[k + 1]
-        GNPRE[k] = w.WN @ U[k]
-        LB[k] = w.warmB
-        KV[k] = w.kv_f
-    return k1
+    def hook(k, G, c, mu, nb, lam, xi, info):
+        prob = contact.ContactProblem.planar(np.array(G), np.array(c), np.array(mu),
+                                             n_bilateral=int(nb))
+        sol = contact.solve(prob, method=method, tol=tol, warm_start=np.array(lam))
+        lam[:] = sol.impulse
+        info[0] = sol.iterations
+        info[1] = 0 if sol.success else 1
+
+    return hook
 
 
 def step_problem(model: Model, state: State, h: float, *, tau: np.ndarray | None = None,
-                 scheme: str = "midpoint", theta: float = 0.5, bilateral_beta: float = 1.0):
+                 scheme: str = "midpoint", theta: float = 0.5, bilateral_beta: float = 1.0,
+                 gap_tol: float = 1e-9):
     """The per-step contact problem of the step starting at ``state`` (for fixtures).
 
     Returns ``(problem, active)``: a :class:`contact.ContactProblem` (unknowns
     ``[bilateral, normals, tangents]`` of the active contacts) and the indices of the
-    active contacts; ``problem`` is ``None`` when no contact is active and there are no
-    bilateral constraints. Warm start: zero.
+    active contacts, or ``(None, [])`` when nothing is active and there are no bilateral
+    constraints. Built by the same compiled code as :func:`simulate` (actuation ``tau``).
     """
     import contact
 
@@ -319,15 +300,36 @@ def step_problem(model: Model, state: State, h: float, *, tau: np.ndarray | None
     _finite_pos("h", h)
     fm = model.flatten()
     w = make_work(fm)
-    tau = np.zeros(fm.n_u) if tau is None else np.asarray(tau, dtype=float)
-    stdep = bool(fm.ch_off.shape[0] > 0 or fm.kv_kind.shape[0] > 0)
-    m, na, ok = step_assemble(fm, w, state.t, state.q, state.u, tau, float(h),
-                              SCHEMES[scheme], theta, stdep, bilateral_beta)
-    if not ok:
+    nu, nc = fm.n_u, fm.ct_kind.shape[0]
+    nb, nkv = w.gB.shape[0], fm.kv_kind.shape[0]
+    tau = np.zeros(nu) if tau is None else np.asarray(tau, dtype=float).copy()
+    stdep = bool(fm.ch_off.shape[0] > 0 or nkv > 0)
+    got: list = []
+
+    def capture(k, G, c, mu, n_bil, lam, xi, info):
+        got.append(contact.ContactProblem.planar(np.array(G), np.array(c), np.array(mu),
+                                                 n_bilateral=int(n_bil)))
+        lam[:] = 0.0
+
+    Q = np.zeros((2, nu))
+    U = np.zeros((2, nu))
+    Q[0], U[0] = state.q, state.u
+    z = np.zeros
+    NACT = np.zeros(1, dtype=np.int64)
+    prev = _SOLVER_SLOT[0]
+    _SOLVER_SLOT[0] = capture
+    try:
+        last = run_steps(fm, w, 0, 1, state.t, float(h), SCHEMES[scheme], theta, stdep,
+                         SOLVER_CAPTURE, 1e-9, 1, 1, bilateral_beta, gap_tol, False, tau, Q,
+                         U,
+                         z((1, nc)), z((1, nc)), z((1, nb)), z((1, nc)), z((1, nc)),
+                         z((1, nc)), z((1, nc)), z((1, nkv)), z(1),
+                         np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64),
+                         np.zeros(1, dtype=np.int64), NACT)
+    finally:
+        _SOLVER_SLOT[0] = prev
+    if last < 1:
         raise ValueError("mass matrix at the step's midpoint is not positive definite")
-    if m == 0:
+    if not got:
         return None, np.zeros(0, dtype=np.int64)
-    G = w.Gbuf[: m * m].reshape(m, m).copy()
-    prob = contact.ContactProblem.planar(G, w.c[:m].copy(), w.mu_a[:na].copy(),
-                                         n_bilateral=w.gB.shape[0])
-    return prob, w.act[:na].copy()
+    return got[0], w.act[: int(NACT[0])].copy()

@@ -4,7 +4,10 @@ Midpoint scheme (normative, §5.2), for a step ``[t_A, t_E]`` of length ``h``:
 
 1. ``t_M = t_A + h/2``, ``q_M = q_A + h/2 u_A``;
 2. ``M_M = M(q_M)``, ``h_M = h(q_M, u_A, t_M) + tau`` (``tau`` = controller output, held);
-3. active set by gap prediction ``A = {i : g_N,i(q_M) <= 0}``;
+3. active set by gap prediction ``A = {i : g_N,i(q_M) <= gap_tol}``; ``gap_tol`` = 1e-9 m by
+   default ([P]: bodies placed exactly in contact, whose gaps evaluate to ±1e-17, start closed,
+   and the velocity residue of the 1e-9 solver tolerance does not reopen a resting contact;
+   spec §11 #3 has no margin);
 4. discretised (3.39): ``M_M (u_E - u_A) - h_M h = W_M Lambda``;
 5. Newton impact law (D.26) on active contacts, ``xi = gamma_E + E gamma_A``, with the
    Signorini–Coulomb impulse law (D.17)–(D.18); bilateral rows ``xi_B = 0``;
@@ -30,8 +33,9 @@ bilateral constraints by coordinates, spec §4; the correction removes the O(h²
 
 Everything here is numba-compiled and allocation-free per step; :func:`run_steps` runs many
 steps in one call. A Python controller is called once per step from inside the compiled loop
-(``numba.objmode``), so the rest stays compiled. :mod:`nsmb.reference` is the plain-numpy twin
-the tests compare against.
+(``numba.objmode``), so the rest stays compiled; the same hook runs any Python
+:func:`contact.solve` method on the assembled problem. :mod:`nsmb.reference` is the plain-numpy
+twin the tests compare against.
 """
 
 from __future__ import annotations
@@ -43,13 +47,22 @@ import numpy as np
 from numba import njit
 
 from contact.kernels import lemke_planar, natural_map_residual_planar, prox_planar
-from nsmb.forces import mass_factor, mass_matrix, mass_solve, smooth_forces
+from nsmb.forces import (
+    chain_forces,
+    kv_forces,
+    mass_factor,
+    mass_matrix,
+    mass_solve,
+    rigid_gravity,
+)
 from nsmb.geometry import all_contacts, bilateral_kinematics, compute_frames
 
 SCHEME_MIDPOINT = 0
 SCHEME_THETA = 1
 SOLVER_PROX = 0
 SOLVER_LEMKE = 1
+SOLVER_EXTERNAL = 2
+SOLVER_CAPTURE = 3
 METHOD_NONE = 0
 METHOD_PROX = 1
 METHOD_LEMKE = 2
@@ -60,22 +73,6 @@ STATUS_OK = 0
 STATUS_UNCONVERGED = 1
 STATUS_NONFINITE = 2
 STATUS_NOT_SPD = 3
-
-
-class Scratch(NamedTuple):
-    pa: np.ndarray
-    pb: np.ndarray
-    Ja: np.ndarray
-    Jb: np.ndarray
-    wa: np.ndarray
-    wb: np.ndarray
-    jp: np.ndarray
-    cp: np.ndarray
-    ph: np.ndarray
-    om: np.ndarray
-    jc: np.ndarray
-    kn: np.ndarray
-    kt: np.ndarray
 
 
 class Work(NamedTuple):
@@ -114,9 +111,13 @@ class Work(NamedTuple):
     uP: np.ndarray
     hP: np.ndarray
     hQ: np.ndarray
+    kvP: np.ndarray
     pose2: np.ndarray
     J2: np.ndarray
-    s: Scratch
+    wN: np.ndarray
+    wT: np.ndarray
+    sc: np.ndarray
+    cs: np.ndarray
 
 
 def make_work(fm) -> Work:
@@ -126,11 +127,9 @@ def make_work(fm) -> Work:
     nc = fm.ct_kind.shape[0]
     nb = 2 * fm.pin_a.shape[0] + fm.ang_a.shape[0]
     nkv = fm.kv_kind.shape[0]
-    nmax = max(1, fm.ch_len.shape[1] if fm.ch_len.ndim == 2 else 1)
+    nmax = fm.ch_len.shape[1]
     m = nb + 2 * nc
     z = np.zeros
-    s = Scratch(z(2), z(2), z((2, nu)), z((2, nu)), z(nu), z(nu), z((nmax + 1, 2)),
-                z((nmax, 2)), z(nmax), z(nmax), z((2, nmax)), z(nu), z(nu))
     return Work(
         pose=z((nf, 3)), J=z((nf, 3, nu)), M=z((nu, nu)), L=z((nu, nu)), hv=z(nu),
         ufree=z(nu), qM=z(nu), gaps=z(nc), WN=z((nc, nu)), WT=z((nc, nu)), gB=z(nb),
@@ -138,7 +137,8 @@ def make_work(fm) -> Work:
         Gbuf=z(m * m), c=z(m), lam=z(m), lam2=z(m), xi=z(m), mu_a=z(nc), kv_f=z(nkv),
         warmN=z(nc), warmT=z(nc), warmB=z(nb), K=z((nu, nu)), C=z((nu, nu)),
         Mhat=z((nu, nu)), piv=np.zeros(nu, dtype=np.int64), qP=z(nu), uP=z(nu), hP=z(nu),
-        hQ=z(nu), pose2=z((nf, 3)), J2=z((nf, 3, nu)), s=s,
+        hQ=z(nu), kvP=z(nkv), pose2=z((nf, 3)), J2=z((nf, 3, nu)), wN=z(nu), wT=z(nu),
+        sc=z((8, max(nu, 2))), cs=z((nmax + 1, 8)),
     )
 
 
@@ -191,185 +191,101 @@ def _lu_solve(A, piv, x):
         x[i] = v / A[i, i]
 
 
+# --------------------------------------------------------------------------- pieces of a step
 @njit(cache=True)
-def _solve(fm, w, use_lu, x):
-    if use_lu:
-        _lu_solve(w.Mhat, w.piv, x)
-    else:
-        mass_solve(fm, w.M, w.L, x)
+def _forces_at(fm, q, u, pose, J, out_h, kv_f, wN, wT, sc, cs):
+    """``h(q, u)`` (no actuation); frames at ``q`` must be in ``pose``, ``J``.
+
+    Takes ``fm`` but is only called from the θ-method's finite differences (cold path).
+    """
+    rigid_gravity(fm.rb_off, fm.rb_mass, fm.gravity, out_h)
+    if fm.ch_off.shape[0] > 0:
+        chain_forces(fm.ch_off, fm.ch_n, fm.ch_len, fm.ch_com, fm.ch_mass, fm.ch_base,
+                     fm.ch_visc, fm.ch_coul, fm.ch_fofs, fm.ch_smooth, fm.ch_rest, fm.gravity,
+                     q, u, out_h, cs)
+    if fm.kv_kind.shape[0] > 0:
+        kv_forces(fm.kv_kind, fm.kv_a, fm.kv_b, fm.kv_k, fm.kv_d, fm.pt_frame, fm.pt_local,
+                  fm.pt_radius, fm.hp_point, fm.hp_normal, pose, J, u, out_h, kv_f, wN, wT, sc)
 
 
-# --------------------------------------------------------------------------- one step
 @njit(cache=True)
-def step_assemble(fm, w, t_A, q_A, u_A, tau, h, scheme, theta, stdep, beta):
-    """Steps 1–5 up to the contact problem. Returns ``(m, n_active, ok)``.
+def _frames_at(fm, q, pose, J):
+    compute_frames(fm.fr_kind, fm.fr_owner, fm.fr_link, fm.rb_off, fm.ch_off, fm.ch_base,
+                   fm.ch_len, q, pose, J)
 
-    On return ``G = w.Gbuf[:m*m].reshape(m, m)``, ``c = w.c[:m]``, ``mu = w.mu_a[:n_active]``
-    form the per-step problem (unknowns ``[bilateral, normals, tangents]``), and
-    ``w.lam[:m]`` holds the warm start. ``ok`` is False if the mass matrix is not SPD.
+
+@njit(cache=True)
+def _theta_free_velocity(fm, w, q_A, u_A, tau, h, theta):
+    """θ-method: ``u_free`` with ``M_hat = M - θhC - θ²h²K`` (central differences of h).
+
+    Writes ``w.Mhat`` (LU factors), ``w.ufree`` (without ``u_A``); False if singular.
     """
     nu = q_A.shape[0]
-    half = 0.5 * h
-    for k in range(nu):
-        w.qM[k] = q_A[k] + half * u_A[k]
-    compute_frames(fm, w.qM, w.pose, w.J)
-    mass_matrix(fm, w.qM, w.M, w.s)
-    if not mass_factor(fm, w.M, w.L):
-        return 0, 0, False
-    use_lu = scheme == SCHEME_THETA and stdep
-    if scheme == SCHEME_MIDPOINT or not stdep:
-        smooth_forces(fm, w.qM, u_A, w.pose, w.J, w.hv, w.kv_f, w.s)
+    _frames_at(fm, q_A, w.pose2, w.J2)
+    _forces_at(fm, q_A, u_A, w.pose2, w.J2, w.hv, w.kv_f, w.wN, w.wT, w.sc, w.cs)
+    for j in range(nu):
         for k in range(nu):
-            w.ufree[k] = h * (w.hv[k] + tau[k])
-        mass_solve(fm, w.M, w.L, w.ufree)
-    else:
-        # theta-method: h_A, K = dh/dq, C = dh/du at (q_A, u_A) by central differences
-        compute_frames(fm, q_A, w.pose2, w.J2)
-        smooth_forces(fm, q_A, u_A, w.pose2, w.J2, w.hv, w.kv_f, w.s)
+            w.qP[k] = q_A[k]
+            w.uP[k] = u_A[k]
+        eq = 1e-7 * (1.0 + abs(q_A[j]))
+        w.qP[j] = q_A[j] + eq
+        _frames_at(fm, w.qP, w.pose2, w.J2)
+        _forces_at(fm, w.qP, u_A, w.pose2, w.J2, w.hP, w.kvP, w.wN, w.wT, w.sc, w.cs)
+        w.qP[j] = q_A[j] - eq
+        _frames_at(fm, w.qP, w.pose2, w.J2)
+        _forces_at(fm, w.qP, u_A, w.pose2, w.J2, w.hQ, w.kvP, w.wN, w.wT, w.sc, w.cs)
+        for k in range(nu):
+            w.K[k, j] = (w.hP[k] - w.hQ[k]) / (2.0 * eq)
+        _frames_at(fm, q_A, w.pose2, w.J2)
+        eu = 1e-7 * (1.0 + abs(u_A[j]))
+        w.uP[j] = u_A[j] + eu
+        _forces_at(fm, q_A, w.uP, w.pose2, w.J2, w.hP, w.kvP, w.wN, w.wT, w.sc, w.cs)
+        w.uP[j] = u_A[j] - eu
+        _forces_at(fm, q_A, w.uP, w.pose2, w.J2, w.hQ, w.kvP, w.wN, w.wT, w.sc, w.cs)
+        for k in range(nu):
+            w.C[k, j] = (w.hP[k] - w.hQ[k]) / (2.0 * eu)
+    th = theta * h
+    for i in range(nu):
+        v = 0.0
         for j in range(nu):
-            for k in range(nu):
-                w.qP[k] = q_A[k]
-                w.uP[k] = u_A[k]
-            eq = 1e-7 * (1.0 + abs(q_A[j]))
-            w.qP[j] = q_A[j] + eq
-            compute_frames(fm, w.qP, w.pose2, w.J2)
-            smooth_forces(fm, w.qP, u_A, w.pose2, w.J2, w.hP, w.s.kt, w.s)
-            w.qP[j] = q_A[j] - eq
-            compute_frames(fm, w.qP, w.pose2, w.J2)
-            smooth_forces(fm, w.qP, u_A, w.pose2, w.J2, w.hQ, w.s.kt, w.s)
-            for k in range(nu):
-                w.K[k, j] = (w.hP[k] - w.hQ[k]) / (2.0 * eq)
-            compute_frames(fm, q_A, w.pose2, w.J2)
-            eu = 1e-7 * (1.0 + abs(u_A[j]))
-            w.uP[j] = u_A[j] + eu
-            smooth_forces(fm, q_A, w.uP, w.pose2, w.J2, w.hP, w.s.kt, w.s)
-            w.uP[j] = u_A[j] - eu
-            smooth_forces(fm, q_A, w.uP, w.pose2, w.J2, w.hQ, w.s.kt, w.s)
-            for k in range(nu):
-                w.C[k, j] = (w.hP[k] - w.hQ[k]) / (2.0 * eu)
-        th = theta * h
-        for i in range(nu):
-            v = 0.0
-            for j in range(nu):
-                w.Mhat[i, j] = w.M[i, j] - th * w.C[i, j] - th * th * w.K[i, j]
-                v += w.K[i, j] * u_A[j]
-            w.ufree[i] = h * (w.hv[i] + th * v + tau[i])
-        if not _lu_factor(w.Mhat, w.piv):
-            return 0, 0, False
-        _lu_solve(w.Mhat, w.piv, w.ufree)
-    for k in range(nu):
-        w.ufree[k] += u_A[k]
+            w.Mhat[i, j] = w.M[i, j] - th * w.C[i, j] - th * th * w.K[i, j]
+            v += w.K[i, j] * u_A[j]
+        w.ufree[i] = h * (w.hv[i] + th * v + tau[i])
+    if not _lu_factor(w.Mhat, w.piv):
+        return False
+    _lu_solve(w.Mhat, w.piv, w.ufree)
+    return True
 
-    # contact kinematics at q_M and the active set (gap prediction)
-    all_contacts(fm, w.pose, w.J, w.gaps, w.WN, w.WT, w.s)
-    nb = w.gB.shape[0]
-    if nb > 0:
-        bilateral_kinematics(fm, w.pose, w.J, w.gB, w.WB, w.s)
-    na = 0
-    for i in range(w.gaps.shape[0]):
-        if w.gaps[i] <= 0.0:
-            w.act[na] = i
-            na += 1
-    m = nb + 2 * na
-    if m == 0:
-        return 0, 0, True
-    # rows of W^T: [bilateral, normals, tangents]
-    for r in range(nb):
-        for k in range(nu):
-            w.Wa[r, k] = w.WB[r, k]
-    for a in range(na):
-        i = w.act[a]
-        for k in range(nu):
-            w.Wa[nb + a, k] = w.WN[i, k]
-            w.Wa[nb + na + a, k] = w.WT[i, k]
-        w.mu_a[a] = fm.ct_mu[i]
-    for r in range(m):
-        for k in range(nu):
-            w.Y[r, k] = w.Wa[r, k]
-        _solve(fm, w, use_lu, w.Y[r])
-    G = w.Gbuf[: m * m].reshape(m, m)
+
+@njit(cache=True)
+def _delassus(Wa, Y, Gbuf, m, nu, symmetric):
+    """``G = W^T M^{-1} W`` from the rows ``Wa`` (W^T) and ``Y`` (M^{-1} W, as rows)."""
+    G = Gbuf[: m * m].reshape(m, m)
     for r in range(m):
         for s_ in range(r, m):
             v = 0.0
             for k in range(nu):
-                v += w.Wa[r, k] * w.Y[s_, k]
+                v += Wa[r, k] * Y[s_, k]
             G[r, s_] = v
             if s_ != r:
-                if use_lu:
+                if symmetric:
+                    G[s_, r] = v
+                else:
                     v2 = 0.0
                     for k in range(nu):
-                        v2 += w.Wa[s_, k] * w.Y[r, k]
+                        v2 += Wa[s_, k] * Y[r, k]
                     G[s_, r] = v2
-                else:
-                    G[s_, r] = v
-    for r in range(m):
-        vf = 0.0
-        va = 0.0
-        for k in range(nu):
-            vf += w.Wa[r, k] * w.ufree[k]
-            va += w.Wa[r, k] * u_A[k]
-        if r < nb:
-            # drift correction: predicted g_B(q_E) ~ g_B(q_M) + W_B (q_E - q_M) = 0
-            if scheme == SCHEME_THETA:
-                w.c[r] = vf + beta * (w.gB[r] + h * (0.5 - theta) * va) / (theta * h)
-            else:
-                w.c[r] = vf + beta * w.gB[r] / half
-            w.lam[r] = w.warmB[r]
-        elif r < nb + na:
-            i = w.act[r - nb]
-            w.c[r] = vf + fm.ct_eN[i] * va
-            w.lam[r] = w.warmN[i]
-        else:
-            i = w.act[r - nb - na]
-            w.c[r] = vf + fm.ct_eT[i] * va
-            w.lam[r] = w.warmT[i]
-    return m, na, True
+    return G
 
 
 @njit(cache=True)
-def step_finish(fm, w, q_A, u_A, m, na, h, scheme, theta, q_E, u_E):
-    """Steps 5–6 from the impulses ``w.lam[:m]``: ``u_E``, ``q_E`` and the warm starts."""
-    nu = q_A.shape[0]
-    nb = w.gB.shape[0]
-    for k in range(nu):
-        u_E[k] = w.ufree[k]
-    for r in range(m):
-        lr = w.lam[r]
-        if lr != 0.0:
-            for k in range(nu):
-                u_E[k] += lr * w.Y[r, k]
-    if scheme == SCHEME_THETA:
-        for k in range(nu):
-            q_E[k] = q_A[k] + h * ((1.0 - theta) * u_A[k] + theta * u_E[k])
-    else:
-        for k in range(nu):
-            q_E[k] = w.qM[k] + 0.5 * h * u_E[k]
-    for i in range(w.warmN.shape[0]):
-        w.warmN[i] = 0.0
-        w.warmT[i] = 0.0
-    for r in range(nb):
-        w.warmB[r] = w.lam[r]
-    for a in range(na):
-        i = w.act[a]
-        w.warmN[i] = w.lam[nb + a]
-        w.warmT[i] = w.lam[nb + na + a]
+def _solve_problem(G, c, mu, nb, lam, lam2, xi, solver, tol, max_iter, max_pivots):
+    """Primary solver (prox or lemke), the other as fallback.
 
-
-@njit(cache=True)
-def solve_problem(w, m, na, solver, tol, max_iter, max_pivots):
-    """Solve the assembled problem in ``w``: returns ``(method, iterations, residual, status)``.
-
-    Primary ``solver`` (prox or lemke), the other as fallback; if neither converges, the
-    solution with the smaller natural-map residual is kept and ``status = 1``.
+    Returns ``(method, iterations, residual, status)``; if neither converges the solution
+    with the smaller natural-map residual is kept and ``status = 1``.
     """
-    if m == 0:
-        return METHOD_NONE, 0, 0.0, STATUS_OK
-    nb = m - 2 * na
-    G = w.Gbuf[: m * m].reshape(m, m)
-    c = w.c[:m]
-    mu = w.mu_a[:na]
-    lam = w.lam[:m]
-    xi = w.xi[:m]
+    m = G.shape[0]
     best_res = np.inf
     best_it = 0
     best_meth = METHOD_NONE
@@ -388,8 +304,7 @@ def solve_problem(w, m, na, solver, tol, max_iter, max_pivots):
             it, st = lemke_planar(G, c, mu, nb, lam, xi, max_pivots)
             meth = METHOD_LEMKE
         res = natural_map_residual_planar(G, c, mu, nb, lam, xi)
-        ok = st == 0 and res <= max(tol, 1e-8) and np.isfinite(res)
-        if ok:
+        if st == 0 and res <= max(tol, 1e-8) and np.isfinite(res):
             return meth, it, res, STATUS_OK
         if first == 0:
             if np.isfinite(res):
@@ -397,79 +312,242 @@ def solve_problem(w, m, na, solver, tol, max_iter, max_pivots):
             best_it = it
             best_meth = meth
             for r in range(m):
-                w.lam2[r] = lam[r]
-    # neither solver accepted: keep the better of the two
+                lam2[r] = lam[r]
     if not (res <= best_res):
         for r in range(m):
-            lam[r] = w.lam2[r]
+            lam[r] = lam2[r]
         return best_meth, best_it, best_res, STATUS_UNCONVERGED
     return meth, it, res, STATUS_UNCONVERGED
 
 
-def _controller_callback(k, t, q, u, tau):  # pragma: no cover - replaced at run time
+# --------------------------------------------------------------------------- Python hooks
+_CONTROLLER_SLOT: list = [None]
+_SOLVER_SLOT: list = [None]
+
+
+def _controller_callback(k, t, q, u, tau):
     _CONTROLLER_SLOT[0](k, t, q, u, tau)
 
 
-_CONTROLLER_SLOT: list = [None]
+def _solver_callback(k, G, c, mu, nb, lam, xi, info):
+    _SOLVER_SLOT[0](k, G, c, mu, nb, lam, xi, info)
 
 
 @njit(cache=True)
+def _call_controller(k, tm, qM, u_A, tau):
+    """Enter the interpreter for the Python controller (own function: keeps the objmode
+    block out of the big loop body, where numba's lowering mishandles it)."""
+    with numba.objmode():
+        _controller_callback(k, tm, qM, u_A, tau)
+
+
+@njit(cache=True)
+def _call_solver(k, G, c, mu, nb, lam, xi, info):
+    """Enter the interpreter for a Python per-step solver (``contact.solve`` or capture)."""
+    with numba.objmode():
+        _solver_callback(k, G, c, mu, nb, lam, xi, info)
+
+
+# --------------------------------------------------------------------------- the loop
+@njit(cache=True)
 def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
-              max_pivots, beta, has_ctrl, tau, Q, U, LN, LT, LB, GAP, GN, GT, GNPRE, KV,
+              max_pivots, beta, gap_tol, has_ctrl, tau, Q, U, LN, LT, LB, GAP, GN, GT, GNPRE, KV,
               RES, ITS, METH, STAT, NACT):
     """Integrate steps ``k0 .. k1-1`` in place; returns the index of the last state written.
 
     ``Q[k], U[k]`` is the state at ``t0 + k h``; row ``k`` of the per-step arrays describes
     step ``k -> k+1``. With ``has_ctrl`` the Python controller installed in
     ``_CONTROLLER_SLOT`` is called once per step at ``(k, t_M, q_M, u_A, tau)`` (ZOH).
+    ``solver``: 0 prox, 1 lemke (compiled, each the other's fallback), 2 the Python solver
+    in ``_SOLVER_SLOT``, 3 capture (the problem is handed to ``_SOLVER_SLOT``, impulses 0).
     Stops early (returning ``k``) on a non-finite state or a non-SPD mass matrix.
     """
+    # unpack once: kernels get explicit arrays (cheap calls), see nsmb.geometry
+    fr_kind, fr_owner, fr_link = fm.fr_kind, fm.fr_owner, fm.fr_link
+    rb_off, rb_mass, rb_inertia = fm.rb_off, fm.rb_mass, fm.rb_inertia
+    ch_off, ch_n, ch_len, ch_com = fm.ch_off, fm.ch_n, fm.ch_len, fm.ch_com
+    ch_mass, ch_inertia, ch_base = fm.ch_mass, fm.ch_inertia, fm.ch_base
+    pt_frame, pt_local, pt_radius = fm.pt_frame, fm.pt_local, fm.pt_radius
+    hp_point, hp_normal = fm.hp_point, fm.hp_normal
+    ct_kind, ct_a, ct_b = fm.ct_kind, fm.ct_a, fm.ct_b
+    ct_mu, ct_eN, ct_eT = fm.ct_mu, fm.ct_eN, fm.ct_eT
+    gravity = fm.gravity
+    pose, J, M, L, hv, ufree, qM = w.pose, w.J, w.M, w.L, w.hv, w.ufree, w.qM
+    gaps, WN, WT, gB, WB, act = w.gaps, w.WN, w.WT, w.gB, w.WB, w.act
+    Wa, Y, Gbuf, cvec, lam, lam2, xi = w.Wa, w.Y, w.Gbuf, w.c, w.lam, w.lam2, w.xi
+    mu_a, kv_f, warmN, warmT, warmB = w.mu_a, w.kv_f, w.warmN, w.warmT, w.warmB
+    sc, cs, wN, wT = w.sc, w.cs, w.wN, w.wT
     nu = Q.shape[1]
-    nc = w.gaps.shape[0]
-    nb = w.gB.shape[0]
+    nc = gaps.shape[0]
+    nb = gB.shape[0]
+    n_ch = ch_off.shape[0]
+    n_kv = fm.kv_kind.shape[0]
+    info = np.zeros(3)
+    half = 0.5 * h
+    use_lu = scheme == SCHEME_THETA and stdep
     for k in range(k0, k1):
         t_A = t0 + k * h
         q_A = Q[k]
         u_A = U[k]
+        q_E = Q[k + 1]
+        u_E = U[k + 1]
+        # 1. midpoint
+        for j in range(nu):
+            qM[j] = q_A[j] + half * u_A[j]
         if has_ctrl:
-            for j in range(nu):
-                w.qM[j] = q_A[j] + 0.5 * h * u_A[j]
-            qm = w.qM
-            tm = t_A + 0.5 * h
-            with numba.objmode():
-                _controller_callback(k, tm, qm, u_A, tau)
-        m, na, ok = step_assemble(fm, w, t_A, q_A, u_A, tau, h, scheme, theta, stdep, beta)
-        if not ok:
+            _call_controller(k, t_A + half, qM, u_A, tau)
+        # 2. M, h at the midpoint
+        compute_frames(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_base, ch_len, qM,
+                       pose, J)
+        if n_ch > 0:
+            mass_matrix(rb_off, rb_mass, rb_inertia, ch_off, ch_n, ch_len, ch_com, ch_mass,
+                        ch_inertia, ch_base, qM, M, cs)
+        elif k == k0:
+            mass_matrix(rb_off, rb_mass, rb_inertia, ch_off, ch_n, ch_len, ch_com, ch_mass,
+                        ch_inertia, ch_base, qM, M, cs)
+        if not mass_factor(rb_off, ch_off, ch_n, M, L):
             STAT[k] = STATUS_NOT_SPD
             return k
-        meth, it, res, st = solve_problem(w, m, na, solver, tol, max_iter, max_pivots)
-        step_finish(fm, w, q_A, u_A, m, na, h, scheme, theta, Q[k + 1], U[k + 1])
+        if not use_lu:
+            rigid_gravity(rb_off, rb_mass, gravity, hv)
+            if n_ch > 0:
+                chain_forces(ch_off, ch_n, ch_len, ch_com, ch_mass, ch_base, fm.ch_visc,
+                             fm.ch_coul, fm.ch_fofs, fm.ch_smooth, fm.ch_rest, gravity, qM,
+                             u_A, hv, cs)
+            if n_kv > 0:
+                kv_forces(fm.kv_kind, fm.kv_a, fm.kv_b, fm.kv_k, fm.kv_d, pt_frame, pt_local,
+                          pt_radius, hp_point, hp_normal, pose, J, u_A, hv, kv_f, wN, wT, sc)
+            for j in range(nu):
+                ufree[j] = h * (hv[j] + tau[j])
+            mass_solve(rb_off, ch_off, ch_n, M, L, ufree)
+        else:
+            if not _theta_free_velocity(fm, w, q_A, u_A, tau, h, theta):
+                STAT[k] = STATUS_NOT_SPD
+                return k
+        for j in range(nu):
+            ufree[j] += u_A[j]
+        # 3. contact kinematics at q_M, active set by gap prediction
+        all_contacts(ct_kind, ct_a, ct_b, pt_frame, pt_local, pt_radius, hp_point, hp_normal,
+                     pose, J, gaps, WN, WT, sc)
+        if nb > 0:
+            bilateral_kinematics(pt_frame, pt_local, pt_radius, fm.pin_a, fm.pin_b, fm.ang_a,
+                                 fm.ang_b, fm.ang_val, pose, J, gB, WB, sc)
+        na = 0
+        for i in range(nc):
+            if gaps[i] <= gap_tol:
+                act[na] = i
+                na += 1
+        m = nb + 2 * na
+        for j in range(nu):
+            u_E[j] = ufree[j]
+        meth = METHOD_NONE
+        it = 0
+        res = 0.0
+        st = STATUS_OK
+        if m > 0:
+            # 4.-5. the per-step problem xi = G Lambda + c, rows [bilateral, normals, tangents]
+            for r in range(nb):
+                for j in range(nu):
+                    Wa[r, j] = WB[r, j]
+            for a in range(na):
+                i = act[a]
+                for j in range(nu):
+                    Wa[nb + a, j] = WN[i, j]
+                    Wa[nb + na + a, j] = WT[i, j]
+                mu_a[a] = ct_mu[i]
+            for r in range(m):
+                for j in range(nu):
+                    Y[r, j] = Wa[r, j]
+                if use_lu:
+                    _lu_solve(w.Mhat, w.piv, Y[r])
+                else:
+                    mass_solve(rb_off, ch_off, ch_n, M, L, Y[r])
+            G = _delassus(Wa, Y, Gbuf, m, nu, not use_lu)
+            for r in range(m):
+                vf = 0.0
+                va = 0.0
+                for j in range(nu):
+                    vf += Wa[r, j] * ufree[j]
+                    va += Wa[r, j] * u_A[j]
+                if r < nb:
+                    # drift correction: predicted g_B(q_E) ~ g_B(q_M) + W_B (q_E - q_M) = 0
+                    if scheme == SCHEME_THETA:
+                        cvec[r] = vf + beta * (gB[r] + h * (0.5 - theta) * va) / (theta * h)
+                    else:
+                        cvec[r] = vf + beta * gB[r] / half
+                    lam[r] = warmB[r]
+                elif r < nb + na:
+                    i = act[r - nb]
+                    cvec[r] = vf + ct_eN[i] * va
+                    lam[r] = warmN[i]
+                else:
+                    i = act[r - nb - na]
+                    cvec[r] = vf + ct_eT[i] * va
+                    lam[r] = warmT[i]
+            c = cvec[:m]
+            mu = mu_a[:na]
+            lm = lam[:m]
+            xm = xi[:m]
+            if solver <= SOLVER_LEMKE:
+                meth, it, res, st = _solve_problem(G, c, mu, nb, lm, lam2[:m], xm, solver,
+                                                   tol, max_iter, max_pivots)
+            else:
+                _call_solver(k, G, c, mu, nb, lm, xm, info)
+                meth = METHOD_EXTERNAL
+                it = int(info[0])
+                st = int(info[1])
+                res = natural_map_residual_planar(G, c, mu, nb, lm, xm)
+                if st == 0 and not res <= max(tol, 1e-8):
+                    st = STATUS_UNCONVERGED
+            # u_E = u_free + M^{-1} W Lambda
+            for r in range(m):
+                lr = lam[r]
+                if lr != 0.0:
+                    for j in range(nu):
+                        u_E[j] += lr * Y[r, j]
+        # 6. end of step
+        if scheme == SCHEME_THETA:
+            for j in range(nu):
+                q_E[j] = q_A[j] + h * ((1.0 - theta) * u_A[j] + theta * u_E[j])
+        else:
+            for j in range(nu):
+                q_E[j] = qM[j] + half * u_E[j]
+        # warm starts and records
+        for i in range(nc):
+            warmN[i] = 0.0
+            warmT[i] = 0.0
+        for r in range(nb):
+            warmB[r] = lam[r]
+        for a in range(na):
+            i = act[a]
+            warmN[i] = lam[nb + a]
+            warmT[i] = lam[nb + na + a]
         METH[k] = meth
         ITS[k] = it
         RES[k] = res
         STAT[k] = st
         NACT[k] = na
         for i in range(nc):
-            LN[k, i] = w.warmN[i]
-            LT[k, i] = w.warmT[i]
-            GAP[k, i] = w.gaps[i]
+            LN[k, i] = warmN[i]
+            LT[k, i] = warmT[i]
+            GAP[k, i] = gaps[i]
             gn = 0.0
             gt = 0.0
             gp = 0.0
             for j in range(nu):
-                gn += w.WN[i, j] * U[k + 1, j]
-                gt += w.WT[i, j] * U[k + 1, j]
-                gp += w.WN[i, j] * u_A[j]
+                gn += WN[i, j] * u_E[j]
+                gt += WT[i, j] * u_E[j]
+                gp += WN[i, j] * u_A[j]
             GN[k, i] = gn
             GT[k, i] = gt
             GNPRE[k, i] = gp
         for r in range(nb):
-            LB[k, r] = w.warmB[r]
-        for i in range(w.kv_f.shape[0]):
-            KV[k, i] = w.kv_f[i]
+            LB[k, r] = warmB[r]
+        for i in range(n_kv):
+            KV[k, i] = kv_f[i]
         finite = True
         for j in range(nu):
-            if not (np.isfinite(Q[k + 1, j]) and np.isfinite(U[k + 1, j])):
+            if not (np.isfinite(q_E[j]) and np.isfinite(u_E[j])):
                 finite = False
         if not finite:
             STAT[k] = STATUS_NONFINITE
