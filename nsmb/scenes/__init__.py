@@ -19,6 +19,9 @@ SCENE_MODULES: list[str] = [
     "nsmb.scenes.fixed_grasp",
     "nsmb.scenes.nonfixed_grasp",
     "nsmb.scenes.nonfixed_grasp_impact",
+    "nsmb.scenes.teleop_delay",
+    "nsmb.scenes.teleop_robots",
+    "nsmb.scenes.teleop_contact",
     # one line per scene: "nsmb.scenes.<module>",
 ]
 

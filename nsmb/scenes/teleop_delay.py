@@ -168,3 +168,30 @@ def main(argv: list[str] | None = None) -> int:
     for path in write_outputs(a.out, res.figures, res.summary):
         print(path)
     return 0
+
+
+def _cli_run(params: dict, *, h: float | None = None, t_final: float | None = None,
+             solver: str = "prox", progress: bool = False):
+    """``nsmb run teleop-delay``: the study as a trajectory (q = (q_m, q_s) of the first
+    IMPACT run) that also writes the figures, ``summary.json`` and ``teleop_runs.npz``.
+    ``--h``/``--t-final`` do not apply (use ``--set Ts=…``, ``--set horizon=…``)."""
+    from nsmb.teleop.scene_adapter import make_trajectory, normalize, result_signals
+
+    res = run(normalize(params, DEFAULTS))
+    if res.runs:
+        r = next(iter(res.runs.values()))["impact"]
+        t, q, u = r.t, np.column_stack([r.qm, r.qs]), np.column_stack([r.vm, r.vs])
+    else:
+        t, q, u = np.zeros(1), np.zeros((1, 2)), np.zeros((1, 2))
+    return make_trajectory(t, q, u, figures=res.figures, summary=res.summary,
+                           signals=result_signals(res.runs))
+
+
+def _scene():
+    from nsmb.scenes.base import Scene
+
+    return Scene(NAME, "IMPACT delay compensation, Sec. 4.4 (Figs. 4.8-4.11, Table 4.1)",
+                 DEFAULTS, run=_cli_run, h=TABLE41_TS, t_final=300.0)
+
+
+SCENE = _scene()

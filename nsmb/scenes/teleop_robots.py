@@ -260,3 +260,30 @@ def main(argv: list[str] | None = None) -> int:
     for path in write_outputs(a.out, res.figures, res.summary):
         print(path)
     return 0
+
+
+def _cli_run(params: dict, *, h: float | None = None, t_final: float | None = None,
+             solver: str = "prox", progress: bool = False):
+    """``nsmb run teleop-robots``: trajectory of the first time-domain run plus the figures,
+    ``summary.json`` and ``teleop_runs.npz`` (``--h``/``--t-final`` do not apply)."""
+    from nsmb.teleop.scene_adapter import make_trajectory, normalize, result_signals
+
+    res = run(normalize(params, DEFAULTS))
+    runs = [r for modes in res.runs.values() for r in modes.values()]
+    if runs:
+        r = runs[0]
+        t, q, u = r.t, np.column_stack([r.qm, r.qs]), np.column_stack([r.vm, r.vs])
+    else:
+        t, q, u = np.zeros(1), np.zeros((1, 2)), np.zeros((1, 2))
+    return make_trajectory(t, q, u, figures=res.figures, summary=res.summary,
+                           signals=result_signals(res.runs))
+
+
+def _scene():
+    from nsmb.scenes.base import Scene
+
+    return Scene(NAME, "IMPACT on the identified robot axes, Sec. 4.5 (Figs. 4.13-4.25)",
+                 DEFAULTS, run=_cli_run, h=1e-3, t_final=100.0)
+
+
+SCENE = _scene()

@@ -92,3 +92,32 @@ def control_figure(results: dict, title: str = "") -> Figure:
         ax.legend(fontsize=8)
     fig.suptitle(title)
     return fig
+
+
+def contact_figure(runs: dict, wall: float, title: str = "") -> Figure:
+    """Teleoperation in contact: positions, contact force and estimate d̂ per run.
+
+    ``runs`` maps a label to the per-sample log of
+    :class:`nsmb.teleop.arm.TeleopArmController` (``t, qref, qm, qs, v, dhat, f_e``).
+    """
+    fig = new_figure(3, 1, (8.0, 8.0))
+    a, b, c = fig.axes
+    styles = ["-", "--", "-.", ":"]
+    first = next(iter(runs.values()))
+    a.plot(first["t"], first["qref"], "k:", lw=0.8, label=r"$q_{ref}$")
+    a.axhline(wall, color="0.5", lw=2.0, alpha=0.5, label="wall")
+    for st, (label, r) in zip(styles, runs.items(), strict=False):
+        k = _dec(len(r["t"]))
+        a.plot(r["t"][k], r["qs"][k], st, lw=1.0, label=f"$q_s$ {label}")
+        a.plot(r["t"][k], r["v"][k], st, lw=0.6, alpha=0.6, label=f"$v$ {label}")
+        b.plot(r["t"][k], r["f_e"][k], st, lw=1.0, label=label)
+        c.plot(r["t"][k], r["dhat"][k], st, lw=1.0, label=label)
+    a.set_ylabel("position [m]")
+    b.set_ylabel(r"contact force $f_e$ [N]")
+    c.set_ylabel(r"estimate $\hat d$ [m]")
+    for ax in fig.axes:
+        ax.set_xlabel("t [s]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+    fig.suptitle(title)
+    return fig

@@ -54,14 +54,20 @@ def test_teleop_robots_parts():
     assert {"fig4_17", "fig4_18"} <= set(res.figures)
 
 
-def test_teleop_robots_script(tmp_path):
+def test_teleop_robots_cli(tmp_path):
+    """``nsmb run teleop-robots`` through the engine's registry and CLI."""
     out = tmp_path / "tr"
-    cmd = [sys.executable, "problems/teleop_robots.py", "--out", str(out), "--set",
+    cmd = [sys.executable, "-m", "nsmb", "run", "teleop-robots", "--out", str(out), "--set",
            "part=robustness", "--set", "eps=0.03"]
     subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, timeout=300)
     s = json.loads((out / "summary.json").read_text())
     assert s["robustness"]["fig4_14 n=3 T0=0.15"]["min_beta_over_la"] == pytest.approx(1.90,
                                                                                        abs=0.01)
+    assert (out / "trajectory.npz").exists() and (out / "fig4_14.png").exists()
+    r = subprocess.run([sys.executable, "-m", "nsmb", "problems"], cwd=ROOT, check=True,
+                       capture_output=True, text=True, timeout=120)
+    for name in ("teleop-delay", "teleop-robots", "teleop-contact"):
+        assert name in r.stdout
 
 
 def test_bad_sets():

@@ -1,0 +1,83 @@
+"""Glue between the teleoperation studies and the engine's CLI (``nsmb run NAME --out DIR``).
+
+The linear studies are not multibody simulations, but ``nsmb run`` expects a
+:class:`nsmb.trajectory.Trajectory`. :class:`TeleopTrajectory` is one (``q = (q_m, q_s)``,
+``u = (q̇_m, q̇_s)`` of the principal run, no contacts) that additionally writes the study's
+thesis-style figures, ``summary.json`` and the per-sample signals of every run
+(``teleop_runs.npz``) when the CLI calls :meth:`write_dir`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nsmb.teleop.problem import _coerce, write_outputs
+from nsmb.trajectory import Trajectory
+
+
+class TeleopTrajectory(Trajectory):
+    """A :class:`Trajectory` that also carries figures, a summary and named signal arrays."""
+
+    figures: dict
+    summary: dict
+    signals: dict
+
+    def write_dir(self, out: str | Path) -> Path:
+        out = super().write_dir(out)
+        write_outputs(out, getattr(self, "figures", {}), getattr(self, "summary", {}))
+        sig = getattr(self, "signals", {})
+        if sig:
+            np.savez_compressed(out / "teleop_runs.npz", **sig)
+        return out
+
+
+def make_trajectory(t, q, u, *, figures: dict, summary: dict, signals: dict,
+                    metadata: dict | None = None, base: Trajectory | None = None
+                    ) -> TeleopTrajectory:
+    """Wrap sampled signals (``t`` (N), ``q``, ``u`` (N × n)) or an engine ``base`` trajectory."""
+    if base is not None:
+        kw = {k: getattr(base, k) for k in base.__dataclass_fields__ if k != "model"}
+        tr = TeleopTrajectory(**kw, model=base.model)
+    else:
+        t = np.asarray(t, float)
+        n = max(len(t) - 1, 0)
+        z = np.zeros((n, 0))
+        zi = np.zeros(n, dtype=np.int64)
+        tr = TeleopTrajectory(
+            t=t, q=np.asarray(q, float), u=np.asarray(u, float), lambda_n=z, lambda_t=z.copy(),
+            gap=z.copy(), gamma_n=z.copy(), gamma_t=z.copy(), gamma_n_pre=z.copy(),
+            lambda_b=z.copy(), kv_force=z.copy(), residual=np.zeros(n), iterations=zi,
+            method=zi.copy(), status=zi.copy(), n_active=zi.copy(),
+            metadata={"h": float(t[1] - t[0]) if len(t) > 1 else 0.0, "loop_wall_s": 0.0,
+                      "us_per_step": 0.0})
+    tr.metadata.update(metadata or {})
+    tr.metadata["teleop_summary"] = summary
+    tr.figures, tr.summary, tr.signals = figures, summary, signals
+    return tr
+
+
+def normalize(params: dict[str, Any], defaults: dict[str, Any]) -> dict[str, Any]:
+    """Parse CLI strings for parameters whose default is None (the engine leaves them text)."""
+    out = dict(params)
+    for k, v in params.items():
+        if defaults.get(k) is None and isinstance(v, str):
+            out[k] = _coerce(k, v, None)
+    return out
+
+
+def result_signals(runs: dict) -> dict[str, np.ndarray]:
+    """Flatten ``{case: {mode: TeleopResult}}`` into ``case/mode/signal`` arrays."""
+    sig = {}
+    for case, modes in runs.items():
+        for mode, r in modes.items():
+            if isinstance(r, dict):
+                for k, v in r.items():
+                    sig[f"{case}/{mode}/{k}"] = np.asarray(v)
+                continue
+            for k in ("t", "qref", "qref_delayed", "qm", "qs", "v", "dhat", "mismatch", "tau_m",
+                      "tau_s", "d"):
+                sig[f"{case}/{mode}/{k}"] = getattr(r, k)
+    return sig
