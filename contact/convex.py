@@ -59,7 +59,7 @@ __all__ = [
 DEFAULT_MAX_OUTER = 200
 _OSQP_EPS = 1e-10
 _OSQP_MAX_ITER = 20_000
-_CLARABEL_TOL = 1e-12
+_CLARABEL_TOLS = (1e-12, 1e-10)
 _OSQP_OK = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
 
 
@@ -137,7 +137,7 @@ def _osqp(P, q, A, l, u):
     return prob
 
 
-def osqp_tresca(
+def _osqp_tresca(
     problem: ContactProblem,
     tol: float = 1e-9,
     max_outer: int = DEFAULT_MAX_OUTER,
@@ -218,7 +218,7 @@ def _cone_rows(problem: ContactProblem) -> sp.csc_matrix:
     return sp.vstack([sp.identity(m, format="csc"), C], format="csc")
 
 
-def osqp_desaxce(
+def _osqp_desaxce(
     problem: ContactProblem,
     tol: float = 1e-9,
     max_outer: int = DEFAULT_MAX_OUTER,
@@ -306,16 +306,26 @@ def _clarabel_cones(problem: ContactProblem):
 
 
 def _clarabel_solve(P, q, A, b, cones):
-    st = clarabel.DefaultSettings()
-    st.verbose = False
-    st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = _CLARABEL_TOL
-    st.presolve_enable = False  # keep every row, so the cone layout stays ours
-    sol = clarabel.DefaultSolver(P, q, A, b, cones, st).solve()
-    ok = sol.status in (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved)
-    return np.asarray(sol.x, dtype=float), ok, int(sol.iterations), str(sol.status)
+    """One Clarabel solve at tolerance 1e-12; if that stalls (``InsufficientProgress``,
+    ``NumericalError``: it happens on ~1 % of random problems), once more at 1e-10."""
+    iters = 0
+    for tol in _CLARABEL_TOLS:
+        st = clarabel.DefaultSettings()
+        st.verbose = False
+        st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = tol
+        st.presolve_enable = False  # keep every row, so the cone layout stays ours
+        sol = clarabel.DefaultSolver(P, q, A, b, cones, st).solve()
+        iters += int(sol.iterations)
+        ok = sol.status in (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved)
+        if ok:
+            break
+    status = str(sol.status) + ("" if tol == _CLARABEL_TOLS[0] else f" at tol {tol:.0e}")
+    return np.asarray(sol.x, dtype=float), ok, iters, status
 
 
-def clarabel_ccp(problem: ContactProblem) -> ConvexResult:
+def _clarabel_ccp(
+    problem: ContactProblem, tol=None, max_outer=None, warm_start=None
+) -> ConvexResult:
     """Anitescu's convex relaxation (spec §7.2 route 2) as one Clarabel conic program.
 
     Differs from Coulomb in sliding: the solution has ``ξ_N = μ|ξ_T|`` (see module
@@ -332,7 +342,7 @@ def clarabel_ccp(problem: ContactProblem) -> ConvexResult:
     )
 
 
-def clarabel_desaxce(
+def _clarabel_desaxce(
     problem: ContactProblem,
     tol: float = 1e-9,
     max_outer: int = DEFAULT_MAX_OUTER,
@@ -381,3 +391,72 @@ def clarabel_desaxce(
         "max_iter",
         f"De Saxcé fixed point not converged in {max_outer} CCPs (last change {change:.3e})",
     )
+
+
+# ------------------------------------------------------------------ scaled entries
+def _impulse_scale(problem: ContactProblem) -> float:
+    """``σ = max|c| / max G_ii``: the size of an impulse that changes ξ by ``max|c|``.
+
+    The routes solve ``(G, c/σ)`` for ``Λ/σ`` (the cone constraints are homogeneous, so the
+    set of solutions scales exactly, and so does the natural-map residual). Per-step
+    impulses are small (N·s over a 4e-5 s step); without the scaling the backends'
+    absolute tolerances, meant for O(1) data, leave ξ_N of closed contacts at ~1e-9.
+    """
+    c_max = float(np.max(np.abs(problem.c))) if problem.size else 0.0
+    g_max = float(np.max(np.diag(problem.G))) if problem.size else 0.0
+    if c_max > 0.0 and g_max > 0.0 and np.isfinite(c_max / g_max):
+        return c_max / g_max
+    return 1.0
+
+
+def _scaled(route, problem, tol, max_outer, warm_start) -> ConvexResult:
+    sigma = _impulse_scale(problem)
+    ps = ContactProblem._trusted(
+        problem.G, problem.c / sigma, problem.mu, problem.n_bilateral, problem.dim
+    )
+    w = None if warm_start is None else np.asarray(warm_start, dtype=float) / sigma
+    r = route(ps, tol / sigma, max_outer, w)
+    return ConvexResult(
+        r.impulse * sigma,
+        r.iterations,
+        r.inner_iterations,
+        r.backend_ok,
+        r.status,
+        r.message + f" (impulse scale {sigma:.3g})",
+    )
+
+
+def osqp_tresca(problem, tol=1e-9, max_outer=DEFAULT_MAX_OUTER, warm_start=None) -> ConvexResult:
+    """Frictionless QP (spec §7.1) or Tresca fixed point of box QPs (§7.2 route 1), OSQP.
+
+    The friction bounds start from ``μ Λ_N`` of ``warm_start`` (zero if absent); the loop
+    stops when the natural-map residual is ``<= tol`` or the iterates stall. Planar only.
+    """
+    _require_planar(problem, "osqp")
+    return _scaled(_osqp_tresca, problem, tol, max_outer, warm_start)
+
+
+def osqp_desaxce(problem, tol=1e-9, max_outer=DEFAULT_MAX_OUTER, warm_start=None) -> ConvexResult:
+    """De Saxcé fixed point (spec §7.2 route 3) of Anitescu QPs with OSQP (planar)."""
+    _require_planar(problem, "osqp-desaxce")
+    return _scaled(_osqp_desaxce, problem, tol, max_outer, warm_start)
+
+
+def clarabel_ccp(problem: ContactProblem) -> ConvexResult:
+    """Anitescu's convex relaxation (spec §7.2 route 2) as one Clarabel conic program.
+
+    Differs from Coulomb in sliding: the solution has ``ξ_N = μ|ξ_T|`` (see module
+    docstring); the caller's residual flags it.
+    """
+    return _scaled(_clarabel_ccp, problem, 1.0, 1, None)
+
+
+def clarabel_desaxce(
+    problem, tol=1e-9, max_outer=DEFAULT_MAX_OUTER, warm_start=None
+) -> ConvexResult:
+    """De Saxcé fixed point (spec §7.2 route 3) of Anitescu CCPs with Clarabel.
+
+    ``c_N`` is shifted by ``μ ||ξ_T^k||`` with ``ξ^k = G Λ^k + c``, starting from
+    ``warm_start`` (zero if absent); fixed points satisfy the exact Coulomb law.
+    """
+    return _scaled(_clarabel_desaxce, problem, tol, max_outer, warm_start)

@@ -179,6 +179,19 @@ class ContactProblem:
             G, c, _broadcast_mu(G, mu, n_bilateral, 3), n_bilateral=n_bilateral, dim=3, label=label
         )
 
+    @classmethod
+    def _trusted(cls, G, c, mu, n_bilateral: int, dim: int, label: str = "") -> ContactProblem:
+        """Internal: wrap arrays already known valid (e.g. a rescaled copy), no checks."""
+        obj = object.__new__(cls)
+        for name, value in (("G", G), ("c", c), ("mu", mu)):
+            a = np.array(value, dtype=np.float64)
+            a.setflags(write=False)
+            object.__setattr__(obj, name, a)
+        object.__setattr__(obj, "n_bilateral", int(n_bilateral))
+        object.__setattr__(obj, "dim", int(dim))
+        object.__setattr__(obj, "label", label)
+        return obj
+
     # -- sizes and views --------------------------------------------------------------
     @property
     def size(self) -> int:
