@@ -38,13 +38,16 @@ def _parser() -> argparse.ArgumentParser:
 
     viz_cli.add_run_options(r)
     viz_cli.add_parser(sub)
+    from nsmb.sweep import cli as sweep_cli
+
+    sweep_cli.add_parser(sub)
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``nsmb`` console script; returns the exit status."""
     args = _parser().parse_args(argv)
-    if args.command == "replay":
+    if args.command in ("replay", "sweep"):
         return args.func(args)
     from nsmb.scenes import all_scenes, get_scene, parse_overrides, run_scene
 

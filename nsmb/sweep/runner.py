@@ -1,0 +1,166 @@
+"""Running a grid of :class:`~nsmb.sweep.tasks.SweepTask` on joblib (loky) or dask.distributed.
+
+* ``loky`` (default): :class:`joblib.Parallel` with ``return_as="generator"`` (results come
+  back in grid order while the bar advances); ``workers=1`` runs in this process.
+* ``dask``: :class:`distributed.Client` on ``scheduler`` (an address such as
+  ``tcp://host:8786``) or, without one, a local process cluster
+  (``LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+  dashboard_address=None)``, ``../shared/notes/ecosystem.md``); ``client.map`` then
+  ``as_completed`` for the bar, and the rows are put back in grid order.
+
+Both backends run the same pure function on the same picklable tasks with seeds spawned from one
+:class:`numpy.random.SeedSequence`, so the tables agree value for value apart from the wall-clock
+columns (:data:`TIMING_COLUMNS`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from nsmb.sweep.grid import cartesian
+from nsmb.sweep.tasks import SweepTask, run_task
+
+BACKENDS = ("loky", "dask")
+# columns that measure this machine's clock, not the physics: excluded from table equality
+TIMING_COLUMNS = ("wall_s", "loop_wall_s")
+
+
+@dataclass
+class SweepResult:
+    """Rows (grid order) and the grid that produced them."""
+
+    problem: str
+    grid: dict[str, list[Any]]
+    rows: list[dict[str, Any]]
+    backend: str
+    workers: int
+    root_seed: int
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_failed(self) -> int:
+        return sum(r.get("status") != "ok" for r in self.rows)
+
+
+def make_tasks(problem: str, grid: Mapping[str, Sequence[Any]], *, root_seed: int = 0,
+               h: float | None = None, t_final: float | None = None,
+               solver: str = "prox") -> list[SweepTask]:
+    """One task per grid point; task ``i`` gets ``SeedSequence(root_seed).spawn(n)[i]``."""
+    points = cartesian(grid)
+    seqs = np.random.SeedSequence(int(root_seed)).spawn(len(points))
+    return [SweepTask(i, problem, p, int(s.entropy), tuple(int(k) for k in s.spawn_key),
+                      h, t_final, solver)
+            for i, (p, s) in enumerate(zip(points, seqs, strict=True))]
+
+
+def _check(backend: str, workers: int) -> None:
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+    if int(workers) < 1:
+        raise ValueError(f"workers must be >= 1, got {workers!r}")
+
+
+def _run_loky(tasks: list[SweepTask], workers: int, tick: Callable[[], None]) -> list[dict]:
+    from joblib import Parallel, delayed
+
+    rows = []
+    par = Parallel(n_jobs=workers, backend="loky", return_as="generator")
+    for row in par(delayed(run_task)(t) for t in tasks):
+        rows.append(row)
+        tick()
+    return rows
+
+
+def _run_dask(tasks: list[SweepTask], workers: int, scheduler: str | None,
+              tick: Callable[[], None]) -> list[dict]:
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address=None)
+        client = Client(cluster)
+    else:
+        client = Client(scheduler)
+    try:
+        futures = client.map(run_task, tasks, pure=False)
+        index = {f.key: i for i, f in enumerate(futures)}
+        rows: list[dict | None] = [None] * len(tasks)
+        for fut in as_completed(futures):
+            i = index[fut.key]
+            if fut.status == "error":  # the worker itself failed (run_task never raises)
+                exc = fut.exception()
+                t = tasks[i]
+                rows[i] = {"index": t.index, "seed": t.seed(), **t.params, "status": "error",
+                           "error": f"{type(exc).__name__}: {exc}", "wall_s": float("nan")}
+            else:
+                rows[i] = fut.result()
+            tick()
+        return [r for r in rows if r is not None]
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def run_sweep(problem: str, grid: Mapping[str, Sequence[Any]], *, backend: str = "loky",
+              workers: int = 2, scheduler: str | None = None, root_seed: int = 0,
+              h: float | None = None, t_final: float | None = None, solver: str = "prox",
+              progress: bool = False) -> SweepResult:
+    """Run ``problem`` at every point of the Cartesian ``grid``.
+
+    Parameters
+    ----------
+    problem : str
+        Scene name (``nsmb problems``); checked here, before any worker starts.
+    grid : mapping
+        ``{parameter: [values...]}``; every key must be a parameter of the scene.
+    backend : {"loky", "dask"}
+        joblib's loky process pool, or dask.distributed.
+    workers : int
+        Processes (loky ``n_jobs`` / local cluster workers). Ignored with ``scheduler``.
+    scheduler : str, optional
+        Address of a running dask scheduler (``backend="dask"`` only).
+    root_seed : int
+        Root of the :class:`numpy.random.SeedSequence` the task seeds are spawned from.
+    h, t_final, solver :
+        Passed to every run (``None``: the scene's defaults).
+    progress : bool
+        Text progress bar on stderr (one tick per finished task).
+
+    Returns
+    -------
+    SweepResult
+        One row per grid point, in grid order; failed runs have ``status == "error"``.
+    """
+    from nsmb.progress import ProgressBar
+    from nsmb.scenes import get_scene
+
+    _check(backend, workers)
+    if scheduler is not None and backend != "dask":
+        raise ValueError(f"scheduler={scheduler!r} needs backend='dask', got {backend!r}")
+    scene = get_scene(problem)
+    for key in grid:
+        if key not in scene.defaults:
+            raise ValueError(f"unknown parameter {key!r} for problem {problem!r}; "
+                             f"valid keys: {', '.join(sorted(scene.defaults))}")
+    grid = {k: list(v) for k, v in grid.items()}
+    tasks = make_tasks(problem, grid, root_seed=root_seed, h=h, t_final=t_final, solver=solver)
+    with ProgressBar(len(tasks), label="runs", enabled=progress) as bar:
+        done = [0]
+
+        def tick() -> None:
+            done[0] += 1
+            bar.update(done[0])
+
+        if backend == "loky":
+            rows = _run_loky(tasks, int(workers), tick)
+        else:
+            rows = _run_dask(tasks, int(workers), scheduler, tick)
+    return SweepResult(problem, grid, rows, backend, int(workers), int(root_seed),
+                       meta={"h": h, "t_final": t_final, "solver": solver,
+                             "scheduler": scheduler})
