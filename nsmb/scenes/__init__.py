@@ -22,6 +22,7 @@ SCENE_MODULES: list[str] = [
     "nsmb.scenes.teleop_delay",
     "nsmb.scenes.teleop_robots",
     "nsmb.scenes.teleop_contact",
+    "nsmb.scenes.disk_pile",
     # one line per scene: "nsmb.scenes.<module>",
 ]
 

@@ -1,0 +1,491 @@
+"""Compiled Moreau midpoint step for many equal disks in a box (the ``disk-pile`` scene).
+
+Why a scene-local step: the engine's model lists its contact pairs up front and its step
+assembles a dense Delassus matrix, which is right for a handful of contacts and wrong for
+thousands whose partners change every step. This module keeps the engine's time-stepping
+(Moreau midpoint, thesis (D.10)–(D.14), Newton impact law (D.16) with ``xi_N = gamma_N^E +
+e gamma_N^A``, Coulomb friction (D.17)) and ``contact``'s sign law and natural-map residual,
+but with
+
+* a **uniform-grid broad phase** (cell = one diameter, counting sort, half stencil): each disk
+  is tested only against disks in its own and four neighbouring cells, O(N) per step;
+* a **sparse contact Jacobian** ``W`` (each contact touches at most two bodies: six entries per
+  row) and the **diagonal blocks** of the Delassus matrix ``G = W^T M^{-1} W`` assembled per
+  contact (for equal disks ``G_NT = 0``, ``G_NN = 2/m`` and ``G_TT = 2/m + 2 r^2/I`` between
+  disks, ``1/m`` and ``1/m + r^2/I`` against a wall); the off-diagonal blocks of ``G`` are
+  applied through ``W`` (``G lam = W^T (M^{-1} W lam)``), never stored;
+* a **projected Gauss–Seidel** (the prox iteration of ``contact.kernels.prox_planar`` with
+  ``r_i = 1/G_ii``, in body-velocity form) sweeping the contacts bottom-up then top-down,
+  warm-started from the previous step's impulses of the same pair, and stopped only when the
+  **exact** natural-map residual (velocities rebuilt from scratch, ``rho = 1``, the residual of
+  ``contact.kernels.natural_map_residual_planar``) is ``<= tol``.
+
+Per step: O(N + n_contacts * sweeps), no N x N array anywhere, no allocation.
+
+Coordinates: ``q = (x_1, y_1, phi_1, ..., x_N, y_N, phi_N)``; floor ``y = 0``, walls
+``x = +-width/2``; gravity ``-g`` along ``y``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from contact.kernels import lemke_planar
+
+# partner codes of wall contacts (a disk-disk contact has the partner's index >= 0)
+FLOOR, LEFT, RIGHT = -1, -2, -3
+# step status codes (as in the engine's Trajectory.status)
+CONVERGED, MAX_ITER, NONFINITE, OVERFLOW = 0, 1, 2, 4
+SLOTS = 12  # warm-start slots per disk (pairs it owns: <= 6 neighbours + walls)
+_WINDOW = 32  # sweeps per cycling-check window
+_WINDOW_DROP = 0.9  # a window must shrink the largest change by 10% or alpha is halved
+_ALPHA_MIN = 1.0 / 64.0
+
+
+def make_workspace(n: int, width: float, y_top: float, r: float,
+                   capacity: int | None = None) -> dict[str, np.ndarray]:
+    """Every array the step needs, allocated once (grid sized for ``[0, y_top]``)."""
+    cs = 2.0 * r
+    ncx = max(1, int(np.ceil(width / cs)))
+    ncy = max(1, int(np.ceil(y_top / cs)) + 1)
+    cap = capacity or 8 * n + 8
+    f, i = np.float64, np.int64
+    return {
+        "grid": np.array([ncx, ncy], dtype=i),
+        "cell_of": np.zeros(n, i), "cell_start": np.zeros(ncx * ncy + 1, i),
+        "cursor": np.zeros(ncx * ncy + 1, i), "order": np.zeros(n, i),
+        "xm": np.zeros(n, f), "ym": np.zeros(n, f),
+        "ux": np.zeros(n, f), "uy": np.zeros(n, f), "uw": np.zeros(n, f),
+        "fx": np.zeros(n, f), "fy": np.zeros(n, f), "fw": np.zeros(n, f),
+        "ca": np.zeros(cap, i), "cb": np.zeros(cap, i),
+        "nx": np.zeros(cap, f), "ny": np.zeros(cap, f), "gap": np.zeros(cap, f),
+        "gpre": np.zeros(cap, f), "ln": np.zeros(cap, f), "lt": np.zeros(cap, f),
+        "slot_b": np.full((n, SLOTS), -9, i), "slot_n": np.zeros((n, SLOTS), f),
+        "slot_t": np.zeros((n, SLOTS), f), "slot_c": np.zeros(n, i),
+    }
+
+
+@njit(cache=True)
+def _bin(xm, ym, n, x0, cs, ncx, ncy, cell_of, cell_start, cursor, order):
+    """Counting sort of the disks into grid cells (row-major from the floor up)."""
+    nc = ncx * ncy
+    for c in range(nc + 1):
+        cell_start[c] = 0
+    for i in range(n):
+        cx = int((xm[i] - x0) / cs)
+        cy = int(ym[i] / cs) if ym[i] > 0.0 else 0
+        cx = 0 if cx < 0 else (ncx - 1 if cx >= ncx else cx)
+        cy = 0 if cy < 0 else (ncy - 1 if cy >= ncy else cy)
+        c = cy * ncx + cx
+        cell_of[i] = c
+        cell_start[c + 1] += 1
+    for c in range(nc):
+        cell_start[c + 1] += cell_start[c]
+    for c in range(nc + 1):
+        cursor[c] = cell_start[c]
+    for i in range(n):
+        c = cell_of[i]
+        order[cursor[c]] = i
+        cursor[c] += 1
+
+
+@njit(cache=True)
+def _add(k, cap, a, b, nxv, nyv, gp, ca, cb, nx, ny, gap):
+    if k < cap:
+        ca[k] = a
+        cb[k] = b
+        nx[k] = nxv
+        ny[k] = nyv
+        gap[k] = gp
+    return k + 1
+
+
+@njit(cache=True)
+def _pair(i, j, k, cap, xm, ym, r, ca, cb, nx, ny, gap):
+    a = i if i < j else j
+    b = j if i < j else i
+    dx = xm[a] - xm[b]
+    dy = ym[a] - ym[b]
+    d2 = dx * dx + dy * dy
+    if d2 < 4.0 * r * r and d2 > 0.0:
+        d = np.sqrt(d2)
+        k = _add(k, cap, a, b, dx / d, dy / d, d - 2.0 * r, ca, cb, nx, ny, gap)
+    return k
+
+
+@njit(cache=True)
+def detect(xm, ym, n, r, half_w, ncx, ncy, cell_of, cell_start, cursor, order,
+           ca, cb, nx, ny, gap):
+    """Index set of the step (gap ``g_N(q_M) <= 0``, thesis (D.12)): walls, then grid pairs.
+
+    Returns the number of contacts found (may exceed the capacity: then only the first
+    ``capacity`` are stored and the caller flags the step).
+    """
+    cap = ca.shape[0]
+    cs = 2.0 * r
+    _bin(xm, ym, n, -half_w, cs, ncx, ncy, cell_of, cell_start, cursor, order)
+    k = 0
+    for s in range(n):
+        i = order[s]
+        g = ym[i] - r
+        if g <= 0.0:
+            k = _add(k, cap, i, FLOOR, 0.0, 1.0, g, ca, cb, nx, ny, gap)
+        g = xm[i] + half_w - r
+        if g <= 0.0:
+            k = _add(k, cap, i, LEFT, 1.0, 0.0, g, ca, cb, nx, ny, gap)
+        g = half_w - xm[i] - r
+        if g <= 0.0:
+            k = _add(k, cap, i, RIGHT, -1.0, 0.0, g, ca, cb, nx, ny, gap)
+        c = cell_of[i]
+        cx = c % ncx
+        cy = c // ncx
+        # same cell: later entries only
+        for s2 in range(s + 1, cell_start[c + 1]):
+            k = _pair(i, order[s2], k, cap, xm, ym, r, ca, cb, nx, ny, gap)
+        # half stencil: (cx+1, cy), (cx-1..cx+1, cy+1)
+        for dc in range(4):
+            ox = 1 if dc == 0 else dc - 2
+            oy = 0 if dc == 0 else 1
+            ex = cx + ox
+            ey = cy + oy
+            if ex < 0 or ex >= ncx or ey >= ncy:
+                continue
+            e = ey * ncx + ex
+            for s2 in range(cell_start[e], cell_start[e + 1]):
+                k = _pair(i, order[s2], k, cap, xm, ym, r, ca, cb, nx, ny, gap)
+    return k
+
+
+@njit(cache=True)
+def _rel_vel(c, ca, cb, nx, ny, ux, uy, uw, r):
+    """``(gamma_N, gamma_T)`` of contact ``c``: ``W_c^T u`` (tangent ``t = (-n_y, n_x)``)."""
+    a = ca[c]
+    b = cb[c]
+    tx = -ny[c]
+    ty = nx[c]
+    if b >= 0:
+        dvx = ux[a] - ux[b]
+        dvy = uy[a] - uy[b]
+        return nx[c] * dvx + ny[c] * dvy, tx * dvx + ty * dvy - r * (uw[a] + uw[b])
+    return nx[c] * ux[a] + ny[c] * uy[a], tx * ux[a] + ty * uy[a] - r * uw[a]
+
+
+@njit(cache=True)
+def _apply(c, dn, dt, ca, cb, nx, ny, ux, uy, uw, inv_m, r_inv_i):
+    """``u += M^{-1} W_c (dn, dt)``."""
+    a = ca[c]
+    b = cb[c]
+    px = nx[c] * dn - ny[c] * dt
+    py = ny[c] * dn + nx[c] * dt
+    ux[a] += inv_m * px
+    uy[a] += inv_m * py
+    uw[a] -= r_inv_i * dt
+    if b >= 0:
+        ux[b] -= inv_m * px
+        uy[b] -= inv_m * py
+        uw[b] -= r_inv_i * dt
+
+
+@njit(cache=True)
+def rebuild_velocity(nc, ca, cb, nx, ny, ln, lt, fx, fy, fw, ux, uy, uw, inv_m, r_inv_i):
+    """``u = u_free + M^{-1} W lam`` from scratch (removes incremental round-off)."""
+    n = ux.shape[0]
+    for i in range(n):
+        ux[i] = fx[i]
+        uy[i] = fy[i]
+        uw[i] = fw[i]
+    for c in range(nc):
+        _apply(c, ln[c], lt[c], ca, cb, nx, ny, ux, uy, uw, inv_m, r_inv_i)
+
+
+@njit(cache=True)
+def residual(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, r, mu, e):
+    """Natural-map residual (``rho = 1``) of the step's law at ``(lam, u)``.
+
+    ``max_c max(|lam_N - max(0, lam_N - xi_N)|, |lam_T - clip(lam_T - xi_T, +-mu lam_N^+)|)``
+    with ``xi_N = gamma_N^E + e gamma_N^A``, ``xi_T = gamma_T^E`` (as
+    ``contact.kernels.natural_map_residual_planar``); ``inf`` if anything is not finite.
+    """
+    res = 0.0
+    for c in range(nc):
+        gn, gt = _rel_vel(c, ca, cb, nx, ny, ux, uy, uw, r)
+        xin = gn + e * gpre[c]
+        v = ln[c] - xin
+        if v < 0.0:
+            v = 0.0
+        rr = abs(ln[c] - v)
+        if not (rr <= res):
+            res = rr
+        bnd = mu * ln[c] if ln[c] > 0.0 else 0.0
+        v = lt[c] - gt
+        if v > bnd:
+            v = bnd
+        elif v < -bnd:
+            v = -bnd
+        rr = abs(lt[c] - v)
+        if not (rr <= res):
+            res = rr
+    if not np.isfinite(res):
+        return np.inf
+    return res
+
+
+@njit(cache=True)
+def pgs(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, m, inertia, r, mu, e,
+        tol, max_iter, omega):
+    """Projected Gauss–Seidel on the step's contact problem, exact-residual stop.
+
+    ``ln, lt`` are the warm start in and the impulses out; ``ux, uy, uw`` hold ``u_E``. A sweep
+    visits the contacts in detection order (bottom-up), the next in reverse. When the largest
+    impulse change of a sweep is ``< tol``, the velocity is rebuilt from scratch and the exact
+    residual is checked. Returns ``(sweeps, status, residual)``.
+    """
+    inv_m = 1.0 / m
+    r_inv_i = r / inertia
+    gnn_pair = 2.0 * inv_m
+    gtt_pair = 2.0 * inv_m + 2.0 * r * r_inv_i
+    gnn_wall = inv_m
+    gtt_wall = inv_m + r * r_inv_i
+    rebuild_velocity(nc, ca, cb, nx, ny, ln, lt, fx, fy, fw, ux, uy, uw, inv_m, r_inv_i)
+    if nc == 0:
+        return 0, CONVERGED, 0.0
+    res = residual(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, r, mu, e)
+    if res <= tol:
+        return 0, CONVERGED, res
+    alpha = omega
+    wmax = 0.0
+    pwmax = np.inf
+    wcount = 0
+    it = 0
+    while it < max_iter:
+        it += 1
+        if it == max_iter // 2:  # a stalled warm start: restart from zero impulses
+            for c in range(nc):
+                ln[c] = 0.0
+                lt[c] = 0.0
+            rebuild_velocity(nc, ca, cb, nx, ny, ln, lt, fx, fy, fw, ux, uy, uw, inv_m,
+                             r_inv_i)
+            alpha = omega
+            pwmax = np.inf
+            wmax = 0.0
+            wcount = 0
+        delta = 0.0
+        for s in range(nc):
+            c = s if (it & 1) == 1 else nc - 1 - s
+            gn, gt = _rel_vel(c, ca, cb, nx, ny, ux, uy, uw, r)
+            if cb[c] >= 0:
+                inn = alpha / gnn_pair
+                itt = alpha / gtt_pair
+            else:
+                inn = alpha / gnn_wall
+                itt = alpha / gtt_wall
+            newn = ln[c] - inn * (gn + e * gpre[c])
+            if newn < 0.0:
+                newn = 0.0
+            bnd = mu * newn
+            newt = lt[c] - itt * gt  # G_NT = 0: gamma_T does not see the normal update
+            if newt > bnd:
+                newt = bnd
+            elif newt < -bnd:
+                newt = -bnd
+            dn = newn - ln[c]
+            dt = newt - lt[c]
+            if dn != 0.0 or dt != 0.0:
+                _apply(c, dn, dt, ca, cb, nx, ny, ux, uy, uw, inv_m, r_inv_i)
+                ln[c] = newn
+                lt[c] = newt
+                ad = abs(dn) if abs(dn) > abs(dt) else abs(dt)
+                if not (ad <= delta):
+                    delta = ad
+        if not np.isfinite(delta):
+            return it, NONFINITE, np.inf
+        # cycling guard (as contact.kernels.prox_planar): a window of sweeps whose largest
+        # change is not below the previous window's halves the relaxation alpha
+        if delta > wmax:
+            wmax = delta
+        wcount += 1
+        if wcount == _WINDOW:
+            if wmax >= _WINDOW_DROP * pwmax and alpha > _ALPHA_MIN:
+                alpha *= 0.5
+            pwmax = wmax
+            wmax = 0.0
+            wcount = 0
+        if delta < tol:
+            rebuild_velocity(nc, ca, cb, nx, ny, ln, lt, fx, fy, fw, ux, uy, uw, inv_m,
+                             r_inv_i)
+            res = residual(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, r, mu, e)
+            if res <= tol:
+                return it, CONVERGED, res
+    rebuild_velocity(nc, ca, cb, nx, ny, ln, lt, fx, fy, fw, ux, uy, uw, inv_m, r_inv_i)
+    res = residual(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, r, mu, e)
+    return it, (CONVERGED if res <= tol else MAX_ITER), res
+
+
+@njit(cache=True)
+def _jrow(c, body, ca, cb, nx, ny, r):
+    """Rows ``(W_N, W_T)`` of contact ``c`` restricted to ``body`` (3 entries each)."""
+    sg = 1.0 if ca[c] == body else -1.0
+    return (sg * nx[c], sg * ny[c], 0.0), (-sg * ny[c], sg * nx[c], -r)
+
+
+@njit(cache=True)
+def dense_problem(nc, ca, cb, nx, ny, gpre, fx, fy, fw, m, inertia, r, e):
+    """Dense ``G = W^T M^{-1} W`` and ``c = W^T u_free + e [gamma_N^A; 0]`` (``contact``
+    ordering ``[normals, tangents]``), for the Lemke fallback of small unconverged steps."""
+    mi = (1.0 / m, 1.0 / m, 1.0 / inertia)
+    G = np.zeros((2 * nc, 2 * nc))
+    cvec = np.zeros(2 * nc)
+    ux = fx.copy()
+    uy = fy.copy()
+    uw = fw.copy()
+    for c in range(nc):
+        gn, gt = _rel_vel(c, ca, cb, nx, ny, ux, uy, uw, r)
+        cvec[c] = gn + e * gpre[c]
+        cvec[nc + c] = gt
+    for c in range(nc):
+        for d in range(c, nc):
+            for body in (ca[c], cb[c]):
+                if body < 0 or (body != ca[d] and body != cb[d]):
+                    continue
+                nc_, tc = _jrow(c, body, ca, cb, nx, ny, r)
+                nd, td = _jrow(d, body, ca, cb, nx, ny, r)
+                for ii in range(3):
+                    G[c, d] += nc_[ii] * mi[ii] * nd[ii]
+                    G[c, nc + d] += nc_[ii] * mi[ii] * td[ii]
+                    G[nc + c, d] += tc[ii] * mi[ii] * nd[ii]
+                    G[nc + c, nc + d] += tc[ii] * mi[ii] * td[ii]
+            if d != c:
+                G[d, c] = G[c, d]
+                G[nc + d, c] = G[c, nc + d]
+                G[d, nc + c] = G[nc + c, d]
+                G[nc + d, nc + c] = G[nc + c, nc + d]
+    return G, cvec
+
+
+@njit(cache=True)
+def lemke_fallback(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, m, inertia, r,
+                   mu, e, tol):
+    """Solve the step's problem densely with ``contact.kernels.lemke_planar`` (allocates).
+
+    Used only when the sweeps did not converge and ``nc`` is small; the result is accepted
+    only if its exact residual is ``<= tol``. Returns ``(status, residual)``.
+    """
+    G, cvec = dense_problem(nc, ca, cb, nx, ny, gpre, fx, fy, fw, m, inertia, r, e)
+    lam = np.zeros(2 * nc)
+    xi = np.zeros(2 * nc)
+    muv = np.full(nc, mu)
+    _, st = lemke_planar(G, cvec, muv, 0, lam, xi, 50 * (2 * nc + 10))
+    if st != 0:
+        return MAX_ITER, np.inf
+    old_n = ln[:nc].copy()
+    old_t = lt[:nc].copy()
+    for c in range(nc):
+        ln[c] = lam[c]
+        lt[c] = lam[nc + c]
+    rebuild_velocity(nc, ca, cb, nx, ny, ln, lt, fx, fy, fw, ux, uy, uw, 1.0 / m, r / inertia)
+    res = residual(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, r, mu, e)
+    if res <= tol:
+        return CONVERGED, res
+    for c in range(nc):
+        ln[c] = old_n[c]
+        lt[c] = old_t[c]
+    rebuild_velocity(nc, ca, cb, nx, ny, ln, lt, fx, fy, fw, ux, uy, uw, 1.0 / m, r / inertia)
+    return MAX_ITER, residual(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, r, mu, e)
+
+
+@njit(cache=True)
+def _warm(nc, ca, cb, ln, lt, slot_b, slot_n, slot_t, slot_c):
+    """Impulses of the same (disk, partner) pair at the previous step, else zero."""
+    for c in range(nc):
+        a = ca[c]
+        b = cb[c]
+        ln[c] = 0.0
+        lt[c] = 0.0
+        for s in range(slot_c[a]):
+            if slot_b[a, s] == b:
+                ln[c] = slot_n[a, s]
+                lt[c] = slot_t[a, s]
+                break
+
+
+@njit(cache=True)
+def _store(nc, ca, cb, ln, lt, slot_b, slot_n, slot_t, slot_c):
+    for i in range(slot_c.shape[0]):
+        slot_c[i] = 0
+    for c in range(nc):
+        a = ca[c]
+        s = slot_c[a]
+        if s < slot_b.shape[1]:
+            slot_b[a, s] = cb[c]
+            slot_n[a, s] = ln[c]
+            slot_t[a, s] = lt[c]
+            slot_c[a] = s + 1
+
+
+@njit(cache=True)
+def run_steps(q, u, n_steps, h, m, inertia, r, mu, e, g, half_w, tol, max_iter, omega,
+              lemke_max, grid,
+              cell_of, cell_start, cursor, order, xm, ym, ux, uy, uw, fx, fy, fw,
+              ca, cb, nx, ny, gap, gpre, ln, lt, slot_b, slot_n, slot_t, slot_c,
+              out_res, out_its, out_status, out_nc, out_pen, out_lemke):
+    """Advance ``(q, u)`` in place by ``n_steps`` Moreau midpoint steps (thesis (D.10)–(D.14)).
+
+    Per step ``k`` writes ``out_res[k]`` (natural-map residual), ``out_its[k]`` (sweeps),
+    ``out_status[k]`` (0 converged, 1 max sweeps, 2 non-finite, 4 contact overflow),
+    ``out_nc[k]`` (contacts in the index set) and ``out_pen[k]`` (largest penetration
+    ``max(0, -g_N(q_M))``, m); ``out_lemke[k] = 1`` where the sweeps did not converge and
+    the step was handed to the dense Lemke fallback (only for ``nc <= lemke_max``). Stops
+    early on a non-finite state; returns the steps done.
+    """
+    n = xm.shape[0]
+    ncx = grid[0]
+    ncy = grid[1]
+    cap = ca.shape[0]
+    for k in range(n_steps):
+        for i in range(n):
+            xm[i] = q[3 * i] + 0.5 * h * u[3 * i]
+            ym[i] = q[3 * i + 1] + 0.5 * h * u[3 * i + 1]
+            fx[i] = u[3 * i]
+            fy[i] = u[3 * i + 1] - h * g
+            fw[i] = u[3 * i + 2]
+        found = detect(xm, ym, n, r, half_w, ncx, ncy, cell_of, cell_start, cursor, order,
+                       ca, cb, nx, ny, gap)
+        nc = found if found < cap else cap
+        pen = 0.0
+        for c in range(nc):
+            if -gap[c] > pen:
+                pen = -gap[c]
+        # pre-impact normal velocities gamma_N^A = W_N^T u_A
+        for i in range(n):
+            ux[i] = u[3 * i]
+            uy[i] = u[3 * i + 1]
+            uw[i] = u[3 * i + 2]
+        for c in range(nc):
+            gn, _ = _rel_vel(c, ca, cb, nx, ny, ux, uy, uw, r)
+            gpre[c] = gn
+        _warm(nc, ca, cb, ln, lt, slot_b, slot_n, slot_t, slot_c)
+        its, st, res = pgs(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, m,
+                           inertia, r, mu, e, tol, max_iter, omega)
+        if st == MAX_ITER and nc <= lemke_max:
+            st, res = lemke_fallback(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw,
+                                     m, inertia, r, mu, e, tol)
+            out_lemke[k] = 1
+        if found > cap:
+            st = OVERFLOW
+        _store(nc, ca, cb, ln, lt, slot_b, slot_n, slot_t, slot_c)
+        for i in range(n):
+            u[3 * i] = ux[i]
+            u[3 * i + 1] = uy[i]
+            u[3 * i + 2] = uw[i]
+            q[3 * i] = xm[i] + 0.5 * h * ux[i]
+            q[3 * i + 1] = ym[i] + 0.5 * h * uy[i]
+            q[3 * i + 2] += 0.5 * h * (fw[i] + uw[i])
+        out_res[k] = res
+        out_its[k] = its
+        out_status[k] = st
+        out_nc[k] = nc
+        out_pen[k] = pen
+        if st == NONFINITE:
+            return k + 1
+    return n_steps

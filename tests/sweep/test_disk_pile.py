@@ -1,0 +1,100 @@
+"""``disk-pile`` (issue 10): N = 10 stays in the box with every step solved to tolerance; the
+grid broad phase finds exactly the all-pairs contact set; the compiled residual agrees with
+``contact``'s dense natural-map residual on the assembled ``G = W^T M^-1 W``."""
+
+import numpy as np
+import pytest
+
+import nsmb.scenes.disk_pile_kernels as K
+from contact.kernels import natural_map_residual_planar
+from nsmb.scenes import run_scene
+from nsmb.scenes.disk_pile import DEFAULTS, DiskPile, initial_positions
+
+
+@pytest.fixture(scope="module")
+def traj10():
+    return run_scene("disk-pile", {"n": 10})
+
+
+def test_n10_inside_box_and_every_step_solved(traj10):
+    md = traj10.metadata
+    tol = DEFAULTS["tol"]
+    assert traj10.n_steps == 2000
+    assert np.all(traj10.status == 0), md
+    assert np.all(traj10.residual <= tol)
+    r, w = DEFAULTS["r"], md["width"]
+    x, y = traj10.q[:, 0::3], traj10.q[:, 1::3]
+    pen = md["max_penetration"]
+    assert pen < 0.1 * r  # impacts at ~5 m/s with h = 1e-3 sink at most v h ~ 5 mm
+    assert np.all(np.abs(x) <= w / 2 - r + pen + 1e-12)
+    assert np.all(y >= r - pen - 1e-12)
+    assert md["inside"]
+    # the pile comes to rest (e = 0.5 dissipates): final kinetic energy ≪ the drop's
+    v2 = traj10.u[-1, 0::3] ** 2 + traj10.u[-1, 1::3] ** 2
+    drop = 10 * DEFAULTS["g"] * (y[0].mean() - r)
+    assert 0.5 * v2.sum() < 1e-3 * drop
+    # contacts at rest: at least every disk on something
+    assert traj10.n_active[-1] >= 10
+
+
+def test_start_matches_pymunk_peer_grid():
+    xy, width = initial_positions(10, 0.05, 1)
+    rng = np.random.default_rng(1)
+    assert width == 1.0
+    r = 0.05
+    per_row = max(1, int(width / (2.4 * r)))  # the peer script's expressions, verbatim
+    for i in range(10):
+        row, col = divmod(i, per_row)
+        assert xy[i, 0] == -width / 2 + 1.2 * r + col * 2.4 * r + rng.uniform(-0.1, 0.1) * r
+        assert xy[i, 1] == 2 * r + row * 2.4 * r + 0.2
+
+
+def test_broad_phase_equals_all_pairs():
+    rng = np.random.default_rng(3)
+    n, r, half_w = 300, 0.05, 1.0
+    xm = rng.uniform(-half_w + 0.02, half_w - 0.02, n)
+    ym = rng.uniform(0.01, 1.5, n)
+    ws = K.make_workspace(n, 2 * half_w, 1.0, r)  # grid lower than the disks: top row clamps
+    ncx, ncy = ws["grid"]
+    nc = K.detect(xm, ym, n, r, half_w, ncx, ncy, ws["cell_of"], ws["cell_start"],
+                  ws["cursor"], ws["order"], ws["ca"], ws["cb"], ws["nx"], ws["ny"], ws["gap"])
+    got = set(zip(ws["ca"][:nc].tolist(), ws["cb"][:nc].tolist(), strict=True))
+    assert len(got) == nc  # no pair twice
+    d = np.hypot(xm[:, None] - xm[None], ym[:, None] - ym[None])
+    want = {(i, j) for i in range(n) for j in range(i + 1, n) if d[i, j] < 2 * r}
+    want |= {(i, K.FLOOR) for i in range(n) if ym[i] - r <= 0}
+    want |= {(i, K.LEFT) for i in range(n) if xm[i] + half_w - r <= 0}
+    want |= {(i, K.RIGHT) for i in range(n) if half_w - xm[i] - r <= 0}
+    assert got == want
+    for c in range(nc):
+        a, b = ws["ca"][c], ws["cb"][c]
+        if b >= 0:
+            np.testing.assert_allclose(ws["gap"][c], d[a, b] - 2 * r, atol=1e-14)
+
+
+def test_compiled_step_solves_contacts_dense_problem():
+    p = dict(DEFAULTS, n=30)
+    pile = DiskPile(p, 1e-3)
+    for _ in range(700):  # into the impacts of the first layer
+        pile.step(1)
+        if pile._one["nc"][0] >= 8:
+            break
+    prob, nc = pile.contact_problem()
+    assert nc >= 8
+    pile.step(1)
+    assert pile._one["st"][0] == 0
+    ws = pile.ws
+    lam = np.concatenate([ws["ln"][:nc], ws["lt"][:nc]])
+    xi = np.zeros(2 * nc)
+    res = natural_map_residual_planar(prob.G, prob.c, prob.mu, 0, lam, xi)
+    assert res <= p["tol"]
+    np.testing.assert_allclose(res, pile._one["res"][0], atol=1e-12)
+    # the step's new velocity is u_free + M^-1 W lam
+    assert np.all(lam[:nc] >= 0) and np.all(np.abs(lam[nc:]) <= 0.3 * lam[:nc] + 1e-15)
+
+
+@pytest.mark.parametrize("key,val", [("n", 0), ("r", -1.0), ("mu", -0.1), ("e", 1.5),
+                                     ("tol", 0.0), ("max_iter", 0)])
+def test_bad_parameters_raise(key, val):
+    with pytest.raises(ValueError, match=key):
+        DiskPile(dict(DEFAULTS, **{key: val}), 1e-3)
