@@ -23,16 +23,20 @@ The machine has 2 shared cores: compare figures within one run only.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 from numba import njit
 
-from contact.kernels import prox_planar
-from nsmb.control.pd import pd_gravity_kernel
-from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp
-from nsmb.scenes.nonfixed_grasp_control import grasp_controller
-from nsmb.scenes.nonfixed_grasp_fixtures import step_problem
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
+
+from contact.kernels import prox_planar  # noqa: E402
+from nsmb.control.pd import pd_gravity_kernel  # noqa: E402
+from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp  # noqa: E402
+from nsmb.scenes.nonfixed_grasp_control import grasp_controller  # noqa: E402
+from nsmb.scenes.nonfixed_grasp_fixtures import step_problem  # noqa: E402
 
 
 class TableController:
