@@ -24,7 +24,7 @@ _Arr = NDArray[np.float64]
 SLIP_TOL = 1e-6
 #: A closing contact is an impact if its pre-step normal velocity is below −IMPACT_TOL (m/s).
 IMPACT_TOL = 1e-3
-#: An interval without normal impulse whose midpoint gaps all stay below GAP_TOL (m) is a
+#: An interval without normal impulse whose midpoint gaps all stay below gap_tol + GAP_TOL (m) is a
 #: *micro-release* (the gap drifted a few picometres positive, tolerance-induced), not an
 #: opening: it is counted separately and the contact is reported as maintained.
 GAP_TOL = 1e-9
@@ -72,18 +72,19 @@ def step_data(p: GraspParams, traj: object) -> StepData:
     gET = np.einsum("nik,ni->nk", WT, u[1:])
     xiN = gEN + p.e_N * gAN
     xiT = gET + p.e_T * gAT
-    active = gap <= 0.0
+    active = gap <= p.gap_tol          # the step's active set (spec §5.2 step 3)
     mode = np.full(LN.shape, OPEN, dtype=np.int64)
     closed = active & (LN > 0.0)
     mode[closed & (np.abs(xiT) <= SLIP_TOL)] = STICK
     mode[closed & (np.abs(xiT) > SLIP_TOL)] = SLIP
-    micro = _merge_micro_releases(mode, gap)
+    micro = _merge_micro_releases(mode, gap, p.gap_tol + GAP_TOL)
     return StepData(t[:-1] + 0.5 * h, gap, active, LN, LT, gAN, gAT, gEN, gET, xiN, xiT, mode,
                     micro)
 
 
-def _merge_micro_releases(mode: NDArray[np.int64], gap: _Arr) -> list[tuple[int, int, int]]:
-    """Relabel open intervals with all gaps ≤ GAP_TOL as the preceding closed mode, in place.
+def _merge_micro_releases(mode: NDArray[np.int64], gap: _Arr,
+                          limit: float) -> list[tuple[int, int, int]]:
+    """Relabel open intervals with all gaps ≤ ``limit`` as the preceding closed mode, in place.
 
     Returns ``(contact, first_step, last_step)`` of every merged interval.
     """
@@ -99,7 +100,7 @@ def _merge_micro_releases(mode: NDArray[np.int64], gap: _Arr) -> list[tuple[int,
             j = i
             while j < n and m[j] == OPEN:
                 j += 1
-            if np.max(gap[i:j, k]) <= GAP_TOL:
+            if np.max(gap[i:j, k]) <= limit:
                 fill = m[i - 1] if i > 0 else (m[j] if j < n else OPEN)
                 if fill != OPEN:
                     m[i:j] = fill
@@ -135,7 +136,7 @@ def acceptance(p: GraspParams, traj: object, s: StepData | None = None) -> dict[
     out["A2_xiN_viol"] = float(np.max(-1e-7 - xiN_act)) if a.any() else -np.inf
     prod = np.where(a, np.abs(s.LN * s.xi_N) - 1e-9 * np.maximum(1.0, s.LN), -np.inf)
     out["A2_product_viol"] = float(np.max(prod))
-    inactive_imp = np.where(~a, np.maximum(np.abs(s.LN), np.abs(s.LT)), 0.0)
+    inactive_imp = np.where(~a, np.maximum(np.abs(s.LN), np.abs(s.LT)), 0.0)  # g_N > gap_tol
     out["A2_inactive_max"] = float(np.max(inactive_imp))
     out["A2_inactive_viol"] = out["A2_inactive_max"]  # must be exactly 0
     # A3 friction law

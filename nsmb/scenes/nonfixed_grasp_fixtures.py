@@ -8,7 +8,8 @@ Two independent builds of the Moreau midpoint problem of spec §5.2 for step ``k
 - :func:`step_problem` — rebuilt from the closed-form model of
   :mod:`nsmb.scenes.nonfixed_grasp_kinematics`: ``q_M = q_A + h/2 u_A``,
   ``u_free = u_A + M_M⁻¹ h_M Δt``, ``G = W_Mᵀ M_M⁻¹ W_M``, ``c = W_Mᵀ u_free + E W_Mᵀ u_A``
-  over the active contacts (``g_N(q_M) ≤ 0``), unknowns ``[normals..., tangents...]``.
+  over the active contacts (``g_N(q_M) ≤ gap_tol``, 0 by default), unknowns
+  ``[normals..., tangents...]``.
 
 Their agreement, and solving either back to the trajectory's impulses, is the check that the
 engine integrates the model of spec §8. Steps are picked by :func:`select_steps`
@@ -65,7 +66,7 @@ def step_problem(p: GraspParams, traj: object, k: int, category: str = "",
     hM = smooth_forces(p, qM, uA, tau)
     gN, _, _ = contact_frames(p, qM)
     WN, WT = contact_jacobians(p, qM)
-    act = np.flatnonzero(gN <= 0.0)
+    act = np.flatnonzero(gN <= p.gap_tol)
     W = np.hstack([WN[:, act], WT[:, act]])
     L = np.linalg.cholesky(M)
     MinvW = np.linalg.solve(L.T, np.linalg.solve(L, W))
@@ -124,7 +125,8 @@ def engine_step_problem(p: GraspParams, traj: object, k: int):
     h = float(t[k + 1] - t[k])
     qM = q[k] + 0.5 * h * u[k]
     tau = grasp_controller(p)(t[k] + 0.5 * h, qM, u[k], None)
-    return engine_problem(build_model(p), State(t[k], q[k], u[k]), h, tau=tau)
+    return engine_problem(build_model(p), State(t[k], q[k], u[k]), h, tau=tau,
+                          gap_tol=p.gap_tol)
 
 
 def write_fixtures(p: GraspParams, traj: object, steps: list[tuple[str, int]],

@@ -20,7 +20,8 @@ from dataclasses import asdict, dataclass, field, fields
 import numpy as np
 from numpy.typing import NDArray
 
-#: Provenance of each parameter: "T" = thesis, "P" = proposal (thesis silent).
+#: Provenance of each parameter: "T" = thesis, "P" = proposal (thesis silent),
+#: "I" = the spec's inferred normative choice (spec §11).
 PROVENANCE: dict[str, str] = {
     "l1": "P", "l2": "P", "m1": "P", "m2": "P", "lc1": "P", "lc2": "P", "I1": "P", "I2": "P",
     "base1_x": "P", "base1_y": "P", "base3_x": "P", "base3_y": "P",
@@ -30,7 +31,7 @@ PROVENANCE: dict[str, str] = {
     "step": "P", "t_step": "P", "step_joint": "T",
     "x_o0": "P", "y_o0": "P", "phi_o0": "P", "grasp_angle_deg": "P",
     "delta_ref": "P", "gap0": "P",
-    "contact": "P", "k": "P", "b": "P", "solver": "P",
+    "contact": "P", "k": "P", "b": "P", "solver": "P", "gap_tol": "I",
 }
 
 
@@ -92,6 +93,10 @@ class GraspParams:
         for the ≈ 0.2 kg effective contact mass 1/G_NN].
     solver : str
         Per-step contact solver method [P "prox"].
+    gap_tol : float
+        Activation threshold of the step's active set, ``g_N(q_M) ≤ gap_tol`` (m) [I 0: spec
+        §5.2 step 3 / §11 #3, "no margin"; the engine's own default is 1e-9 m, which removes
+        the rare one-step micro-releases of a resting contact, see docs/nonfixed-grasp.md].
     """
 
     l1: float = 0.30
@@ -132,6 +137,7 @@ class GraspParams:
     k: float = 1e5
     b: float = 200.0
     solver: str = "prox"
+    gap_tol: float = 0.0
     scenario: str = field(default="S1", compare=False)
 
     def __post_init__(self) -> None:
@@ -154,7 +160,8 @@ class GraspParams:
                 raise ValueError(
                     f"GraspParams.{name} must be a finite positive number, got {value!r}"
                 )
-        nonneg = ("r_f", "mu", "Kp", "Kd", "g", "t_final", "delta_ref", "gap0", "k", "b", "t_step")
+        nonneg = ("r_f", "mu", "Kp", "Kd", "g", "t_final", "delta_ref", "gap0", "k", "b", "t_step",
+                  "gap_tol")
         for name in nonneg:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):

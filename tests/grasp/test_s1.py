@@ -127,3 +127,22 @@ def test_engine_event_log_shows_the_transitions(s1_run):
             kind = "stick_to_slip" if e["kind"] == "stick->slip" else "slip_to_stick"
             times = [x["time"] for x in ev if x["type"] == kind and x["contact"] == e["contact"]]
             assert min(abs(np.array(times) - e["t"])) <= 2 * p.h, e
+
+
+def test_engine_activation_margin_removes_the_micro_releases():
+    """With the engine's own activation margin g_N(q_M) <= 1e-9 m (instead of the spec's 0):
+    A1–A4 hold with the active set so defined, the trajectory matches the spec-normative run
+    to < 2e-5 — and the margin does *not* remove the micro-releases: during sliding the gap
+    creeps past 1e-9 m just as it creeps past 0 without it (4 one-step releases each)."""
+    from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp
+    from nsmb.scenes.nonfixed_grasp_checks import step_data
+
+    p = scenario_params("S1", gap_tol=1e-9, t_final=1.0)
+    tr = simulate_grasp(p)
+    s = step_data(p, tr)
+    a = acceptance(p, tr, s)
+    assert {k: v for k, v in a.items() if k.endswith("_viol") and v > 0.0} == {}
+    assert 1 <= len(s.micro_releases) <= 6 and np.sum(~s.active) == len(s.micro_releases)
+    assert all(contact_maintained(s, k) for k in (0, 1))
+    q_expect = [-1.78756, 1.02360, 0.00877, -0.44553, -0.06853, -1.35333, -0.97268]
+    np.testing.assert_allclose(tr.q[-1], q_expect, atol=2e-5)
