@@ -39,6 +39,8 @@ def teleop_figure(res, title: str = "", d_scale: float = 0.01, unit: str = "rad"
     c.plot(t, res.qs[k], "r-", lw=1.0, label=r"$q_s$")
     if np.any(res.d != 0.0):
         c.plot(t, d_scale * res.d[k], "g-.", lw=1.0, label=f"{d_scale:g}" + r"$\,d$")
+    if np.any(res.dhat != 0.0):
+        c.plot(t, d_scale * res.dhat[k], "m:", lw=1.2, label=f"{d_scale:g}" + r"$\,\hat d$")
     c.set_ylabel(f"slave [{unit}]")
     c.legend(loc="best", fontsize=8)
     e.plot(t, (res.qref_delayed - res.qs)[k], "r-", lw=1.0)
@@ -113,7 +115,11 @@ def contact_figure(runs: dict, wall: float, title: str = "") -> Figure:
         b.plot(r["t"][k], r["f_e"][k], st, lw=1.0, label=label)
         c.plot(r["t"][k], r["dhat"][k], st, lw=1.0, label=label)
     a.set_ylabel("position [m]")
-    b.set_ylabel(r"contact force $f_e$ [N]")
+    # rigid impacts show as impulse/h spikes; scale the axis to the sustained forces
+    allf = np.concatenate([np.asarray(r["f_e"]) for r in runs.values()])
+    if allf.size and np.percentile(allf, 99.5) > 0:
+        b.set_ylim(-0.05 * np.percentile(allf, 99.5), 1.6 * np.percentile(allf, 99.5))
+    b.set_ylabel(r"contact force $f_e$ [N] (impact spikes clipped)")
     c.set_ylabel(r"estimate $\hat d$ [m]")
     for ax in fig.axes:
         ax.set_xlabel("t [s]")
