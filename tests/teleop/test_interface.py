@@ -69,11 +69,11 @@ def test_check5_through_interface():
 
 @pytest.mark.slow
 def test_check6_through_interface():
-    t = _grid(400.0)
+    t = _grid(300.0)
     d = np.where(t > 50, np.sin(0.1 * (t - 50)) + 0.5 * np.sin(0.25 * (t - 50)), 0.0)
     A0 = a0_polynomial("diophantine", n=5, T0=3.0, L=1.25, phi=sinusoid_phi([0.1, 0.25]))
     r = run_linear(_sec44("impact", A0, 5, 3.0), np.ones_like(t), d)
-    assert np.max(np.abs(r.slave_error()[r.window(300, 400)])) <= 1e-4
+    assert np.max(np.abs(r.slave_error()[r.window(200, 300)])) <= 1e-4
 
 
 @pytest.mark.parametrize("T1, T2", [(0.0, 0.0), (0.0, 0.3), (DelayModel(0.1, jitter=0.05, seed=1),
