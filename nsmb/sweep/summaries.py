@@ -49,8 +49,50 @@ def block_incline_summary(traj: Any, params: dict[str, Any]) -> Summary:
             "held_analytic": bool(math.tan(th) <= float(params["mu"]))}
 
 
+# fraction of the run at its end over which both fingertip contacts must stay closed
+GRASP_END_WINDOW = 0.05
+
+
+def grasp_summary(traj: Any, params: dict[str, Any], scenario: str = "S1") -> Summary:
+    """Grasp robustness figures of a ``nonfixed-grasp`` run (thesis §3.4.2).
+
+    * ``held``: both fingertip contacts closed (active with ``Lambda_N > 0``, micro-releases
+      below the grasp scene's gap tolerance merged, :func:`step_data`) over the last
+      :data:`GRASP_END_WINDOW` of the run and the disk not dropped by more than its radius;
+      ``lost`` otherwise. ``maintained``: no contact ever opened.
+    * ``slip_m``: the larger over the two contacts of the sliding distance
+      ``sum |gamma_T^E| h`` over the steps in slip.
+    * ``max_internal_force_N``: the squeeze, ``max_t min_k Lambda_N,k / h`` (the normal force
+      both fingers press with at once: the internal-force part of two opposing contacts).
+    * ``disk_drop_m``, ``disk_rotation_rad``: disk pose change start → end.
+    """
+    from nsmb.scenes.nonfixed_grasp import params_from_cli
+    from nsmb.scenes.nonfixed_grasp_checks import OPEN, SLIP, contact_maintained, step_data
+
+    p = params_from_cli(scenario, dict(params), h=traj.h, t_final=float(traj.t[-1]))
+    s = step_data(p, traj)
+    h = np.diff(np.asarray(traj.t))
+    n_end = max(1, int(round(GRASP_END_WINDOW * s.mode.shape[0])))
+    closed_end = bool(np.all(s.mode[-n_end:] != OPEN))
+    q = np.asarray(traj.q)
+    drop = float(q[0, 3] - q[-1, 3])  # y_o: coordinates (th11, th12, x_o, y_o, phi_o, ...)
+    slip = [float(np.sum(np.abs(s.gamma_E_T[:, k]) * h * (s.mode[:, k] == SLIP))) for k in (0, 1)]
+    squeeze = np.min(np.asarray(traj.lambda_n), axis=1) / h
+    return {"held": bool(closed_end and drop < float(p.R)),
+            "maintained": bool(contact_maintained(s, 0) and contact_maintained(s, 1)),
+            "slip_m": max(slip), "max_internal_force_N": float(np.max(squeeze)),
+            "disk_drop_m": drop, "disk_rotation_rad": float(q[-1, 4] - q[0, 4])}
+
+
+def grasp_impact_summary(traj: Any, params: dict[str, Any]) -> Summary:
+    """:func:`grasp_summary` for the App. F scenario (``nonfixed-grasp-impact``, S2)."""
+    return grasp_summary(traj, params, "S2")
+
+
 SCENE_SUMMARIES: dict[str, Callable[[Any, dict[str, Any]], Summary]] = {
     "block-incline": block_incline_summary,
+    "nonfixed-grasp": grasp_summary,
+    "nonfixed-grasp-impact": grasp_impact_summary,
 }
 
 

@@ -1,0 +1,93 @@
+"""Disk-pile scaling: µs/step, µs per contact per step, unconverged steps, penetration vs N.
+
+nsmb's ``disk-pile`` (sparse grid broad phase + warm-started projected Gauss–Seidel with an
+exact natural-map-residual stop, :mod:`nsmb.scenes.disk_pile_kernels`) beside the pymunk peer
+(``../shared/peers/pymunk_disk_pile.py``, same box and start grid) when pymunk is installed.
+Compile time is measured apart (first call) and not in the loop figures.
+
+Usage: python benchmarks/bench_disk_pile.py [N ...] [--T T] [--h H] [--tol TOL]
+       [--max-iter K] [--no-peer]
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from nsmb.scenes.disk_pile import DEFAULTS, DiskPile  # noqa: E402
+
+# shared/ sits beside the repository (CI: beside the clone; a worktree: two levels up)
+PEER = next((d / "shared" / "peers" / "pymunk_disk_pile.py" for d in ROOT.parents
+             if (d / "shared" / "peers" / "pymunk_disk_pile.py").exists()),
+            ROOT.parent / "shared" / "peers" / "pymunk_disk_pile.py")
+
+
+def bench(n: int, T: float, h: float, tol: float, max_iter: int) -> dict:
+    p = dict(DEFAULTS, n=n, tol=tol, max_iter=max_iter)
+    t0 = time.perf_counter()
+    DiskPile(p, h).step(1)
+    compile_s = time.perf_counter() - t0
+    pile = DiskPile(p, h)
+    steps = int(round(T / h))
+    out = {"res": np.zeros(steps), "its": np.zeros(steps, np.int64),
+           "st": np.zeros(steps, np.int64), "nc": np.zeros(steps, np.int64),
+           "pen": np.zeros(steps), "lemke": np.zeros(steps, np.int64)}
+    t0 = time.perf_counter()
+    done = pile.step(steps, out, 0)
+    wall = time.perf_counter() - t0
+    nc_sum = int(out["nc"][:done].sum())
+    return {"N": n, "steps": done, "nc_end": int(out["nc"][done - 1]),
+            "nc_mean": nc_sum / done, "wall_s": wall, "us_step": 1e6 * wall / done,
+            "us_c_step": 1e6 * wall / max(nc_sum, 1),
+            "unconverged": int(np.count_nonzero(out["st"][:done])),
+            "lemke": int(out["lemke"][:done].sum()),
+            "sweeps_mean": float(out["its"][:done].mean()),
+            "sweeps_max": int(out["its"][:done].max()),
+            "max_res": float(out["res"][:done].max()),
+            "pen_max": float(out["pen"][:done].max()), "pen_end": float(out["pen"][done - 1]),
+            "inside": pile.inside(), "compile_s": compile_s}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("N", type=int, nargs="*", default=[10, 100, 1000])
+    ap.add_argument("--T", type=float, default=2.0)
+    ap.add_argument("--h", type=float, default=1e-3)
+    ap.add_argument("--tol", type=float, default=DEFAULTS["tol"])
+    ap.add_argument("--max-iter", type=int, default=DEFAULTS["max_iter"])
+    ap.add_argument("--no-peer", action="store_true")
+    a = ap.parse_args()
+    print(f"# nsmb disk-pile: h={a.h} T={a.T} tol={a.tol} max_iter={a.max_iter} "
+          f"mu={DEFAULTS['mu']} e={DEFAULTS['e']} (compile/cache-load time apart)")
+    print(f"{'N':>6} {'steps':>6} {'nc_end':>6} {'nc_mean':>8} {'wall_s':>8} {'us/step':>9} "
+          f"{'us/c/step':>9} {'unconv':>6} {'lemke':>5} {'sweeps':>7} {'max_sw':>6} "
+          f"{'max_res':>8} {'pen_max_m':>9} {'pen_end_m':>9} inside")
+    for n in a.N:
+        r = bench(n, a.T, a.h, a.tol, a.max_iter)
+        print(f"{r['N']:>6} {r['steps']:>6} {r['nc_end']:>6} {r['nc_mean']:>8.1f} "
+              f"{r['wall_s']:>8.2f} {r['us_step']:>9.1f} {r['us_c_step']:>9.2f} "
+              f"{r['unconverged']:>6} {r['lemke']:>5} {r['sweeps_mean']:>7.1f} "
+              f"{r['sweeps_max']:>6} {r['max_res']:>8.1e} {r['pen_max']:>9.2e} "
+              f"{r['pen_end']:>9.2e} {r['inside']}", flush=True)
+    if a.no_peer:
+        return
+    if importlib.util.find_spec("pymunk") is None or not PEER.exists():
+        print(f"# pymunk peer skipped (pymunk installed: "
+              f"{importlib.util.find_spec('pymunk') is not None}, script: {PEER.exists()})")
+        return
+    cmd = [sys.executable, str(PEER), *map(str, a.N), "--h", str(a.h), "--T", str(a.T)]
+    print("# peer:", " ".join(cmd[1:]), flush=True)
+    subprocess.run(cmd, check=False)
+
+
+if __name__ == "__main__":
+    main()
