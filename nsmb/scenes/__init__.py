@@ -23,6 +23,7 @@ SCENE_MODULES: list[str] = [
     "nsmb.scenes.teleop_robots",
     "nsmb.scenes.teleop_contact",
     "nsmb.scenes.disk_pile",
+    "nsmb.scenes.compare_grasps",
     # one line per scene: "nsmb.scenes.<module>",
 ]
 

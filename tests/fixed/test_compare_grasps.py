@@ -1,0 +1,122 @@
+"""Fixed (welded) vs non-fixed (contact) grasp of the planar disk: physics of both and the sweep."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nsmb.control.base import Sensors
+from nsmb.scenes.compare_grasps import (
+    DC_TOL,
+    SLIP_TOL,
+    breakdown,
+    build_model,
+    grasp_forces,
+    run_pair,
+    sweep,
+    weld_forces_acceleration_level,
+)
+from nsmb.scenes.nonfixed_grasp_control import grasp_controller
+from nsmb.scenes.nonfixed_grasp_params import s1_params
+
+T_FINAL = 0.35
+
+
+@pytest.fixture(scope="module")
+def results():
+    return sweep((0.0, 0.02, 0.1), t_final=T_FINAL)
+
+
+def test_static_grasp_both_models_balance_gravity(results):
+    r = results[0]
+    p = s1_params(step=0.0)
+    assert r.fixed.n_unconverged == 0 and r.contact.n_unconverged == 0
+    h = np.diff(r.fixed.t)[-1]
+    F = -(r.fixed.lambda_b[-1, 0:2] + r.fixed.lambda_b[-1, 2:4]) / h  # weld forces on the disk
+    np.testing.assert_allclose(F, [0.0, p.m_o * p.g], atol=1e-4)
+    assert np.abs(r.fixed.u[-1]).max() < 1e-8  # welded: at rest (solver tolerance 1e-9 N s)
+    assert np.abs(r.contact.u[-1]).max() < 1e-5  # contacts: still creeping at ~2e-6 at 0.35 s
+    m = r.metrics
+    assert m["max_dphi_rad"] < 1e-6 and max(m["slip_m"]) < 1e-6 and not m["contact_opened"]
+    fn_c, _ = grasp_forces(p, r.contact, "contact")
+    np.testing.assert_allclose(fn_c[-1, 0], fn_c[-1, 1], rtol=1e-6)  # symmetric (solver tol 1e-9)
+    assert fn_c[-1, 0] > 0
+    # the weld carries a moment a fingertip contact cannot: the squeeze turns into bending
+    assert m["max_weld_moment_Nm"] > 1.0
+    assert m["squeeze_before_step_fixed_N"] < 0 < m["squeeze_before_step_contact_N"]
+
+
+def test_engine_weld_keeps_the_grasp_closed(results):
+    p = s1_params()
+    for r in results:
+        q = r.fixed.q
+        for (i1, i2), base in zip(((0, 1), (5, 6)), (p.base1, p.base3), strict=True):
+            th12 = q[:, i1] + q[:, i2]
+            rel = th12 - q[:, 4]
+            assert np.abs(rel - rel[0]).max() < 1e-8  # weld angle held
+            tip = np.column_stack(
+                [
+                    base[0] + p.l1 * np.cos(q[:, i1]) + p.l2 * np.cos(th12),
+                    base[1] + p.l1 * np.sin(q[:, i1]) + p.l2 * np.sin(th12),
+                ]
+            )
+            d = np.linalg.norm(tip - q[:, 2:4], axis=1)
+            assert np.abs(d - (p.R + p.r_f)).max() < 1e-8  # fingertip stays on the disk
+
+
+def test_sweep_finds_where_the_rigid_grasp_assumption_breaks(results):
+    m = [r.metrics for r in results]
+    assert [x["max_dc_m"] for x in m] == sorted(x["max_dc_m"] for x in m)
+    assert m[0]["rigid_assumption_holds"]
+    # 0.02 rad: no slip and no separation, but the disk rolls on the fingertips
+    assert max(m[1]["slip_m"]) < SLIP_TOL and not m[1]["contact_opened"]
+    assert m[1]["max_dphi_rad"] > 1e-2
+    # 0.1 rad: the contact grasp slips and a fingertip lets go
+    assert max(m[2]["slip_m"]) > 10 * SLIP_TOL and m[2]["contact_opened"]
+    assert m[2]["max_dc_m"] > 10 * DC_TOL
+    b = breakdown(results)
+    assert b["rigid_assumption_fails_at_step_rad"] == 0.02
+    assert b["first_slip_step_rad"] == 0.1
+
+
+def test_engine_weld_forces_match_acceleration_level_solve():
+    """Cross-check of the engine's weld impulses against the spec §7 solve (planar)."""
+    for step, t_end, rtol in ((0.0, 0.15, 1e-4), (0.05, 0.21, 2e-3)):
+        p = s1_params(step=step)
+        r = run_pair(p, t_end)
+        tw, h = r.fixed, p.h
+        qm, u = 0.5 * (tw.q[-2] + tw.q[-1]), tw.u[-1]
+        ctrl = grasp_controller(p)
+        ctrl.reset()
+        tau = ctrl(tw.t[-2] + 0.5 * h, qm, u, Sensors(h=h))
+        lam = weld_forces_acceleration_level(p, build_model(p, "weld"), qm, u, tau)
+        eng = tw.lambda_b[-1] / h
+        assert np.abs(lam - eng).max() < rtol * np.abs(eng).max()
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="grasp"):
+        build_model(s1_params(), "glue")
+    with pytest.raises(ValueError, match="steps"):
+        sweep(())
+
+
+def test_cli_compare_grasps(tmp_path):
+    root = Path(__file__).resolve().parents[2]
+    out = tmp_path / "cmp"
+    r = subprocess.run(
+        [sys.executable, "-m", "nsmb", "run", "compare-grasps", "--out", str(out), "--t-final",
+         "0.25", "--set", "steps=(0.0, 0.1)"],
+        cwd=root, capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    files = ("compare_table.md", "compare_table.csv", "compare_summary.json",
+             "fig_compare_grasps.png", "trajectory.npz", "pair_1_fixed/trajectory.npz")
+    for f in files:
+        assert (out / f).exists(), f
+    s = json.loads((out / "compare_summary.json").read_text())
+    assert s["breakdown"]["rigid_assumption_fails_at_step_rad"] == 0.1
+    assert len((out / "compare_table.md").read_text().strip().splitlines()) == 4
