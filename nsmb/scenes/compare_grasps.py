@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from nsmb.model import ChainBody, Contact, Disk, Model, RigidBody, State, Weld
+from nsmb.model import Model, Pin, State, Weld
 from nsmb.scenes.nonfixed_grasp_control import grasp_arms, grasp_controller
 from nsmb.scenes.nonfixed_grasp_params import ARM_JOINTS, GraspParams, initial_state, s1_params
 
@@ -43,24 +43,20 @@ DEFAULTS: dict[str, Any] = {
 
 
 def build_model(p: GraspParams, grasp: str) -> Model:
-    """The non-fixed grasp scene with fingertip contacts (``grasp="contact"``) or with each
-    fingertip centre welded to the disk at its initial pose (``"weld"``; ``"pin"`` keeps the
-    fingertip free to rotate, a bilateral point contact)."""
+    """The non-fixed grasp scene's engine model (:func:`nsmb.scenes.nonfixed_grasp.build_model`)
+    with its fingertip contacts (``grasp="contact"``) or with each fingertip centre welded to the
+    disk at its initial pose instead (``"weld"``: the fixed grasp, forces and moments; ``"pin"``:
+    a bilateral point contact that lets the fingertip rotate)."""
+    from nsmb.scenes.nonfixed_grasp import build_model as nonfixed_model
+
     if grasp not in ("contact", "weld", "pin"):
         raise ValueError(f"grasp must be 'contact', 'weld' or 'pin', got {grasp!r}")
-    arm1, arm3 = grasp_arms(p)
-    bodies = (
-        ChainBody("arm1", arm1, tip_radius=p.r_f),
-        RigidBody("disk", p.m_o, p.J_o, Disk(p.R)),
-        ChainBody("arm3", arm3, tip_radius=p.r_f),
-    )
-    gravity = (0.0, -p.g)
+    if p.contact != "rigid":
+        raise ValueError(f"compare-grasps needs the rigid contact model, got contact={p.contact!r}")
+    base = nonfixed_model(p)
     if grasp == "contact":
-        contacts = (
-            Contact("disk", "arm1", p.mu, p.e_N, p.e_T),
-            Contact("disk", "arm3", p.mu, p.e_N, p.e_T),
-        )
-        return Model(bodies, contacts=contacts, gravity=gravity, name=f"{NAME}/contact")
+        return base
+    arm1, arm3 = grasp_arms(p)
     q0, _ = initial_state(p)
     c, phi = q0[2:4], q0[4]
     Rt = np.array([[np.cos(phi), np.sin(phi)], [-np.sin(phi), np.cos(phi)]])  # R(φ)ᵀ
@@ -71,10 +67,9 @@ def build_model(p: GraspParams, grasp: str) -> Model:
         if grasp == "weld":
             cons.append(Weld(name, "disk", (p.l2, 0.0), b_pt, angle=float(q0[i1] + q0[i2] - phi)))
         else:
-            from nsmb.model import Pin
-
             cons.append(Pin(name, "disk", (p.l2, 0.0), b_pt))
-    return Model(bodies, constraints=tuple(cons), gravity=gravity, name=f"{NAME}/{grasp}")
+    return Model(base.bodies, constraints=tuple(cons), gravity=base.gravity,
+                 name=f"{NAME}/{grasp}")  # fmt: skip
 
 
 def _tip(p: GraspParams, base, th1, th2) -> np.ndarray:
