@@ -124,6 +124,7 @@ def run_pair(p: GraspParams, t_final: float, *, fixed: str = "weld", solver: str
         out[g] = simulate(
             build_model(p, g), State(0.0, q0.copy(), u0.copy()), h=p.h, t_final=t_final,
             controller=grasp_controller(p), solver=solver, tol=p.tol, progress=progress,
+            gap_tol=p.gap_tol,
         )  # fmt: skip
     return PairResult(
         p.step, out[fixed], out["contact"], pair_metrics(p, out[fixed], out["contact"], fixed)
