@@ -109,8 +109,10 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
         Duration (s), >= 0; the run has ``round(t_final / h)`` steps.
     controller : Controller, optional
         ``reset()`` and ``__call__(t, q, u, sensors) -> tau`` (n_u,), called once per step at
-        the midpoint and held (ZOH); ``sensors`` is a :class:`nsmb.control.base.Sensors`
-        with the previous step's impulses and gaps (``extra``: ``Lambda_B``, ``kv_force``).
+        the midpoint ``(t_M, q_M, u_A)`` and held (ZOH); ``sensors`` is a
+        :class:`nsmb.control.base.Sensors` with the previous step's impulses and midpoint
+        gaps (``extra``: ``Lambda_B``, ``kv_force``). ``q``, ``u`` and the sensor arrays are
+        the engine's own buffers: read them, do not modify or keep them (copy instead).
     solver : {"prox", "lemke", "osqp", "osqp-desaxce", "clarabel", "clarabel-desaxce"}
         Per-step solver (prox/lemke compiled, each falling back to the other; the others
         through :func:`contact.solve`, needing a symmetric ``G``: midpoint scheme or
@@ -163,22 +165,21 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     mp = int(max_pivots) if max_pivots is not None else 50 * (nb + 4 * nc + 1)
     t0 = state0.t
 
-    sensors = Sensors(Lambda_N=z(nc), Lambda_T=z(nc), g_N=z(nc), h=h,
-                      extra={"Lambda_B": z(nb), "kv_force": z(nkv)})
+    # the sensors are views of the work arrays, which at call time hold the previous step's
+    # impulses, midpoint gaps and Kelvin-Voigt forces (updated in place: copy to keep them)
+    sensors = Sensors(Lambda_N=w.warmN, Lambda_T=w.warmT, g_N=w.gaps, h=h,
+                      extra={"Lambda_B": w.warmB, "kv_force": w.kv_f})
     if controller is not None:
         controller.reset()
+        qM = w.qM
 
-        def _cb(k: int, t: float, q: np.ndarray, u: np.ndarray, tau_out: np.ndarray) -> None:
-            if k > 0:
-                sensors.Lambda_N = LN[k - 1]
-                sensors.Lambda_T = LT[k - 1]
-                sensors.g_N = GAP[k - 1]
-                sensors.extra["Lambda_B"] = LB[k - 1]
-                sensors.extra["kv_force"] = KV[k - 1]
-            out = np.asarray(controller(t, q.copy(), u.copy(), sensors), dtype=float)
-            if out.shape != (nu,):
-                raise ValueError(f"controller returned shape {out.shape}, expected ({nu},)")
-            tau_out[:] = out
+        def _cb(k: int, t: float) -> None:
+            out = controller(t, qM, U[k], sensors)
+            try:
+                tau[:] = out
+            except (ValueError, TypeError):
+                raise ValueError(f"controller returned {np.shape(out)}, expected ({nu},)"
+                                 ) from None
     else:
         _cb = None
 

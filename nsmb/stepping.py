@@ -325,8 +325,8 @@ _CONTROLLER_SLOT: list = [None]
 _SOLVER_SLOT: list = [None]
 
 
-def _controller_callback(k, t, q, u, tau):
-    _CONTROLLER_SLOT[0](k, t, q, u, tau)
+def _controller_callback(k, t):
+    _CONTROLLER_SLOT[0](k, t)
 
 
 def _solver_callback(k, G, c, mu, nb, lam, xi, info):
@@ -334,11 +334,12 @@ def _solver_callback(k, G, c, mu, nb, lam, xi, info):
 
 
 @njit(cache=True)
-def _call_controller(k, tm, qM, u_A, tau):
+def _call_controller(k, tm):
     """Enter the interpreter for the Python controller (own function: keeps the objmode
-    block out of the big loop body, where numba's lowering mishandles it)."""
+    block out of the big loop body, where numba's lowering mishandles it). Only scalars
+    cross; the Python side reads ``q_M``, ``u_A`` and writes ``tau`` in the shared arrays."""
     with numba.objmode():
-        _controller_callback(k, tm, qM, u_A, tau)
+        _controller_callback(k, tm)
 
 
 @njit(cache=True)
@@ -357,7 +358,8 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
 
     ``Q[k], U[k]`` is the state at ``t0 + k h``; row ``k`` of the per-step arrays describes
     step ``k -> k+1``. With ``has_ctrl`` the Python controller installed in
-    ``_CONTROLLER_SLOT`` is called once per step at ``(k, t_M, q_M, u_A, tau)`` (ZOH).
+    ``_CONTROLLER_SLOT`` is called once per step as ``(k, t_M)`` after ``w.qM`` holds
+    ``q_M``; it reads ``U[k]`` and writes ``tau`` (ZOH over the step).
     ``solver``: 0 prox, 1 lemke (compiled, each the other's fallback), 2 the Python solver
     in ``_SOLVER_SLOT``, 3 capture (the problem is handed to ``_SOLVER_SLOT``, impulses 0).
     Stops early (returning ``k``) on a non-finite state or a non-SPD mass matrix.
@@ -395,7 +397,7 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
         for j in range(nu):
             qM[j] = q_A[j] + half * u_A[j]
         if has_ctrl:
-            _call_controller(k, t_A + half, qM, u_A, tau)
+            _call_controller(k, t_A + half)
         # 2. M, h at the midpoint
         compute_frames(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_base, ch_len, qM,
                        pose, J)
