@@ -13,9 +13,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
-from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp, write_results
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
+
+from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp, write_results  # noqa: E402
 
 
 def _parse_sets(items: list[str]) -> dict:

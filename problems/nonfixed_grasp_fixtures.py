@@ -11,11 +11,14 @@ state alongside. Deterministic: the same code gives the same files.
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
-from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp
-from nsmb.scenes.nonfixed_grasp_checks import step_data
-from nsmb.scenes.nonfixed_grasp_fixtures import select_steps, write_fixtures
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
+
+from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp  # noqa: E402
+from nsmb.scenes.nonfixed_grasp_checks import step_data  # noqa: E402
+from nsmb.scenes.nonfixed_grasp_fixtures import select_steps, write_fixtures  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
