@@ -122,3 +122,21 @@ def test_bad_scattering_input():
         ScatteringConfig(T1=-0.2)
     with pytest.raises(ValueError, match="same length"):
         simulate_scattering(ScatteringConfig(), np.zeros(10), np.zeros(9))
+
+
+def test_feedforward_improves_master_tracking():
+    """Spec §4 [P] option (off by default): u_ff = J̃_m q̈_ref + B̃_m q̇_ref reduces the master's
+    tracking error on the App. G reference (exact models, no delay)."""
+    M, S = MASTER_IDENTIFIED, SLAVE_IDENTIFIED
+    cfg = TeleopConfig(M, S, M, S, eps=0.045, Ts=2e-3, T1=0.25, T2=0.25, L=0.25, A0=(1.0,),
+                       n=3, T0=2.0)
+    t, q, qd, qdd = _appg(2e-3, 2)
+    base = simulate_teleop(cfg, q, offset=0.2, qref_d=qd, qref_dd=qdd)
+    ff = simulate_teleop(cfg.with_(feedforward=True), q, offset=0.2, qref_d=qd, qref_dd=qdd)
+    m = t > PERIOD
+    e0 = np.max(np.abs(base.master_error()[m]))
+    e1 = np.max(np.abs(ff.master_error()[m]))
+    assert e1 < 0.6 * e0  # measured: 0.0090 -> 0.0045 m
+    s0 = np.max(np.abs(base.slave_error()[m]))
+    s1 = np.max(np.abs(ff.slave_error()[m]))
+    assert s1 < 0.75 * s0  # measured: 0.0135 -> 0.0090 m
