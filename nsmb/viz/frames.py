@@ -67,8 +67,13 @@ def frame_times(t0: float, t1: float, fps: float, speed: float) -> F64:
     return t0 + dt * np.arange(k + 1)
 
 
-def step_states(data: ReplayData, v_slip: float = 1e-6) -> tuple[NDArray, NDArray]:
-    """Per-step contact state (OPEN/STICK/SLIP) and closing (impact) flags, (n, n_c) each."""
+def step_states(data: ReplayData, v_slip: float = 1e-6,
+                impact_tol: float = 1e-6) -> tuple[NDArray, NDArray]:
+    """Per-step contact state (OPEN/STICK/SLIP) and impact flags, (n, n_c) each.
+
+    An impact is a closed step with pre-step normal velocity ``γ_N⁻ < −impact_tol``
+    when the run records ``gamma_n_pre``; otherwise a step where the contact closes.
+    """
     ln = data.lambda_n
     scale = float(np.max(np.abs(ln))) if ln.size else 0.0
     closed = ln > max(1e-14, 1e-9 * scale)
@@ -79,10 +84,14 @@ def step_states(data: ReplayData, v_slip: float = 1e-6) -> tuple[NDArray, NDArra
     else:
         speed_t = np.abs(gt)
     state = np.where(closed, np.where(speed_t > v_slip, SLIP, STICK), OPEN).astype(np.int8)
-    impact = np.zeros_like(closed)
-    impact[1:] = closed[1:] & ~closed[:-1]
-    if closed.shape[0]:
-        impact[0] = closed[0] & (data.gamma_n[0] < 0)
+    if data.gamma_n_pre is not None and data.gamma_n_pre.shape == closed.shape:
+        # the engine's definition (nsmb/events.py): closed with an approaching pre-step velocity
+        impact = closed & (data.gamma_n_pre < -impact_tol)
+    else:
+        impact = np.zeros_like(closed)
+        impact[1:] = closed[1:] & ~closed[:-1]
+        if closed.shape[0]:
+            impact[0] = closed[0] & (data.gamma_n[0] < 0)
     return state, impact
 
 
@@ -93,9 +102,10 @@ def _event_impacts(data: ReplayData, frames_t: F64, nc: int) -> NDArray[np.bool_
         if not isinstance(ev, dict):
             continue
         kind = str(ev.get("kind", ev.get("type", ""))).lower()
-        if "impact" not in kind or "t" not in ev:
+        t_ev = ev.get("t", ev.get("time"))
+        if "impact" not in kind or t_ev is None:
             continue
-        k = int(np.searchsorted(frames_t, float(ev["t"]), side="left"))
+        k = int(np.searchsorted(frames_t, float(t_ev), side="left"))
         if k >= frames_t.size:
             continue
         c = ev.get("contact")

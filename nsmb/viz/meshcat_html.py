@@ -291,7 +291,7 @@ def build_replay(scene: VisualScene, data: ReplayData, frames: Frames,
     # viewer setup: background, grid, camera (three.js y-up coordinates, meshcat#133)
     vis["/Background"].set_property("top_color", list(opts.background))
     vis["/Background"].set_property("bottom_color", list(opts.background))
-    vis["/Grid"].set_property("visible", not scene.planar)
+    vis["/Grid"].set_property("visible", False)  # meshcat's grid is at z = 0, not at the floor
     vis["/Axes"].set_property("visible", False)
     camera = vis["/Cameras/default/rotated/<object>"]
     camera.set_object(PerspectiveCamera(fov=fov, aspect=4 / 3, near=dist / 100, far=dist * 100))

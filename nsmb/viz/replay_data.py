@@ -5,7 +5,10 @@ Layout (COORDINATION.md, engine contract): ``DIR/trajectory.npz`` with ``t``
 ``gamma_t`` (n × n_contacts; spatial runs may carry two tangent columns per
 contact in ``lambda_t``/``gamma_t``), ``residual``, ``iterations`` (n);
 ``DIR/events.json``; ``DIR/stats.json``; metadata (problem name and
-parameters) in ``DIR/meta.json`` or as a JSON string ``meta`` inside the npz.
+parameters) as the JSON string ``metadata_json`` inside the npz (what
+``nsmb.trajectory.Trajectory.save`` writes) or in ``DIR/meta.json``. Optional:
+``contact_labels_json`` and ``gamma_n_pre`` (pre-step normal velocity, used to
+tell impacts from persistent contact).
 The replay only reads files, so it works on runs saved by any version of the
 engine that keeps this contract.
 """
@@ -43,6 +46,8 @@ class ReplayData:
     stats: dict = field(default_factory=dict)
     meta: dict = field(default_factory=dict)
     source: Path | None = None
+    contact_labels: list = field(default_factory=list)
+    gamma_n_pre: F64 | None = None
 
     @property
     def n_steps(self) -> int:
@@ -125,17 +130,24 @@ def load_replay(path: str | Path) -> ReplayData:
         arrays["iterations"] = (np.asarray(z["iterations"]) if "iterations" in z.files
                                 else np.zeros(n, dtype=np.int64))
         meta = {}
-        for key in ("meta", "metadata"):
+        for key in ("metadata_json", "meta", "metadata"):
             if key in z.files:
                 meta = json.loads(str(z[key]))
                 break
+        labels = (json.loads(str(z["contact_labels_json"]))
+                  if "contact_labels_json" in z.files else [])
+        gamma_n_pre = (np.asarray(z["gamma_n_pre"], dtype=np.float64)
+                       if "gamma_n_pre" in z.files else None)
+        npz_events = json.loads(str(z["events_json"])) if "events_json" in z.files else None
     for name in _META_FILES:
         meta = {**meta, **_read_json(run_dir / name, {})}
-    events = _read_json(run_dir / "events.json", [])
+    default_events = npz_events if npz_events is not None else []
+    events = _read_json(run_dir / "events.json", default_events)
     if isinstance(events, dict):  # {"events": [...]} is accepted too
         events = events.get("events", [])
     data = ReplayData(**arrays, events=list(events), stats=_read_json(run_dir / "stats.json", {}),
-                      meta=meta, source=run_dir)
+                      meta=meta, source=run_dir, contact_labels=list(labels),
+                      gamma_n_pre=gamma_n_pre)
     data.validate()
     return data
 

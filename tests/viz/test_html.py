@@ -92,3 +92,54 @@ def test_scene_contact_mismatch_is_refused(tmp_path, synth):
     data = load_replay(d)
     with pytest.raises(ValueError, match="2 contacts|1 contacts"):
         write_html(tmp_path / "x.html", synth.ball_scene(), data, sample(data))
+
+
+def test_spatial_scene_with_a_function_pose_chain(tmp_path, decode):
+    """A sphere on a plane (quaternion pose) and a two-link arm given by an FK function."""
+    from nsmb.viz import scene as sc
+    from nsmb.viz import shapes as sh
+    from nsmb.viz.replay_data import save_replay_fixture
+    from nsmb.viz.transforms import rot_y, rot_z, translation
+
+    n = 60
+    t = np.linspace(0.0, 0.6, n + 1)
+    q = np.zeros((n + 1, 9))
+    q[:, 0], q[:, 2] = 0.5 * t, 0.1  # sphere rolling along x on z = 0
+    ang = 0.5 * t / 0.1
+    q[:, 3], q[:, 5] = np.cos(ang / 2), np.sin(ang / 2)  # quaternion about +y
+    q[:, 7], q[:, 8] = np.sin(3 * t), 0.5 * t  # arm joints
+
+    def link(k):
+        def fk(qq):
+            T = rot_z(qq[7]) @ rot_y(0.3)
+            return T if k == 0 else T @ translation((0, 0, 0.4)) @ rot_y(qq[8])
+        return fk
+
+    scene = sc.VisualScene(
+        "sphere_and_arm",
+        (sc.VisualBody("floor", (sc.Visual(sh.Ground(2.0, 0.02, 0.02, spatial=True)),),
+                       sc.FixedPose(), frame_camera=False),
+         sc.VisualBody("sphere", (sc.Visual(sh.Sphere(0.1), 0xE07020),),
+                       sc.SpatialPose((0, 1, 2), (3, 4, 5, 6))),
+         sc.VisualBody("l1", (sc.Visual(sh.Capsule(0.03, 0.4)),), sc.FunctionPose(link(0))),
+         sc.VisualBody("l2", (sc.Visual(sh.Capsule(0.03, 0.3)),), sc.FunctionPose(link(1)))),
+        (sc.PointPlaneContact("sphere", None, (0, 0, 0), (0, 0, 0), (0, 0, 1), 0.1),),
+        planar=False)
+    d = save_replay_fixture(tmp_path / "s", t=t, q=q, u=np.gradient(q, t, axis=0),
+                            lambda_n=np.full((n, 1), 0.01), lambda_t=np.zeros((n, 2)),
+                            gap=np.zeros((n, 1)), gamma_n=np.zeros((n, 1)),
+                            gamma_t=np.zeros((n, 2)))
+    data = load_replay(d)
+    fr = sample(data, 20, 1.0)
+    write_html(tmp_path / "s.html", scene, data, fr)
+    cmds = decode((tmp_path / "s.html").read_text())
+    tracks = _tracks(cmds)
+    quat = np.array([k["value"] for k in tracks["/meshcat/nsmb/bodies/sphere"][".quaternion"]
+                     ["keys"]])  # (x, y, z, w)
+    np.testing.assert_allclose(quat[:, 1], q[fr.index, 5], atol=1e-12)
+    np.testing.assert_allclose(quat[:, 3], q[fr.index, 3], atol=1e-12)
+    grid = [c for c in cmds if c["type"] == "set_property" and c["path"] == "/Grid"]
+    assert grid and grid[0]["value"] is False  # the scene draws its own floor
+    from nsmb.viz.serialize import scene_to_dict
+    with pytest.raises(ValueError, match="FunctionPose"):
+        scene_to_dict(scene)
