@@ -165,26 +165,32 @@ def visual_scene(model: Any, q_samples: np.ndarray | None = None, name: str | No
 def scene_for_run(data) -> sc.VisualScene:
     """Rebuild the model of a saved run from its metadata and convert it.
 
-    Uses the scene registry (``nsmb.scenes``) with the problem name and the
-    ``--set`` parameters recorded by ``nsmb run``.
+    ``nsmb run`` records ``problem`` and ``parameters`` in the trajectory
+    metadata; the scene registry (:func:`nsmb.scenes.get_scene`) builds the
+    model from them (``Scene.build(params).model``).
 
     Raises
     ------
     ValueError
-        If the metadata names no problem, or the registry cannot build it.
+        If the metadata names no problem, the problem is unknown, or its scene
+        has no ``build`` (scenes with a custom ``run`` must write ``visual.json``).
     """
     problem = data.problem
     if problem is None:
         raise ValueError(f"run {str(data.source)!r} has no visual.json and its metadata names "
                          "no problem to rebuild the model from")
-    try:
-        from nsmb import scenes
-    except ImportError as exc:
-        raise ValueError(f"cannot rebuild problem {problem!r}: no scene registry ({exc})") from exc
-    build = getattr(scenes, "build_model", None)
-    if build is None:
-        raise ValueError(f"cannot rebuild problem {problem!r}: nsmb.scenes has no build_model")
-    params = data.meta.get("parameters", data.meta.get("params", {})) or {}
-    model = build(problem, **params) if isinstance(params, dict) else build(problem)
-    idx = np.linspace(0, data.t.size - 1, min(50, data.t.size)).astype(int)
+    from nsmb.scenes import get_scene
+
+    scene = get_scene(problem)
+    if scene.build is None:
+        raise ValueError(f"problem {problem!r} has no model builder and its run directory "
+                         f"{str(data.source)!r} has no visual.json")
+    raw = data.meta.get("parameters", {}) or {}
+    params = {k: (tuple(v) if isinstance(v, list) else v) for k, v in raw.items()
+              if k in scene.defaults}
+    model = scene.build(scene.params(params)).model
+    if model.n_q != data.q.shape[1]:
+        raise ValueError(f"problem {problem!r} rebuilt with {model.n_q} coordinates but the "
+                         f"trajectory has {data.q.shape[1]}")
+    idx = np.unique(np.linspace(0, data.t.size - 1, min(50, data.t.size)).astype(int))
     return visual_scene(model, data.q[idx], name=problem)

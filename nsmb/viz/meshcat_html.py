@@ -223,7 +223,7 @@ def _camera(scene: VisualScene, lo, hi) -> tuple[np.ndarray, float, float]:
     if scene.planar:
         fov = 12.0
         half = 0.5 * max(ext[0], ext[1], 1e-3)
-        d = 1.2 * half / np.tan(np.radians(fov) / 2)
+        d = 1.6 * half / np.tan(np.radians(fov) / 2)
         # meshcat world (0, -d, 0) -> three.js [x, z, -y]
         return np.array([0.0, 0.0, d]), fov, 2 * half
     fov = 50.0

@@ -267,6 +267,29 @@ class VisualScene:
         return np.stack([b.source.pose(q) for b in self.bodies]) if self.bodies else \
             np.zeros((0, 4, 4))
 
+    def gaps(self, q: ArrayLike) -> F64:
+        """Normal gaps ``g_N`` (n_contacts,) of the visual contact geometry at ``q``.
+
+        Point–plane: ``n·(p_a − p_plane) − r``; circle–circle: ``|c_a − c_b| − r_a − r_b``
+        (spec §8.4) — the replay's check that it draws the engine's contacts.
+        """
+        poses = self.poses(q)
+        index = {b.name: i for i, b in enumerate(self.bodies)}
+        out = np.zeros(len(self.contacts))
+        for k, c in enumerate(self.contacts):
+            Ta = poses[index[c.a]]
+            Tb = np.eye(4) if c.b is None else poses[index[c.b]]
+            if isinstance(c, PointPlaneContact):
+                pa = Ta[:3, :3] @ np.asarray(c.point, float) + Ta[:3, 3]
+                pb = Tb[:3, :3] @ np.asarray(c.plane_point, float) + Tb[:3, 3]
+                n = Tb[:3, :3] @ np.asarray(c.plane_normal, float)
+                out[k] = n @ (pa - pb) / np.linalg.norm(n) - c.radius
+            else:
+                ca = Ta[:3, :3] @ np.asarray(c.center_a, float) + Ta[:3, 3]
+                cb = Tb[:3, :3] @ np.asarray(c.center_b, float) + Tb[:3, 3]
+                out[k] = np.linalg.norm(ca - cb) - c.radius_a - c.radius_b
+        return out
+
     def contact_frames(self, q: ArrayLike, poses: F64 | None = None) -> tuple[F64, F64, F64]:
         """Contact points, normals and tangents, each (n_contacts, 3), at ``q``.
 

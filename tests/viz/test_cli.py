@@ -99,3 +99,13 @@ def test_live_serves_on_localhost_and_shuts_the_server_down(ball_dir):
     assert f"server pid {pid} stopped" in out
     with pytest.raises(ProcessLookupError):
         os.kill(pid, 0)
+
+
+@pytest.mark.skipif(not (ROOT / "nsmb" / "cli.py").is_file(), reason="engine CLI not present")
+def test_run_with_html_writes_the_replay_next_to_the_trajectory(tmp_path):
+    pytest.importorskip("meshcat")
+    out = tmp_path / "ball"
+    p = _run(["run", "bouncing-ball", "--out", str(out), "--t-final", "0.2", "--html"])
+    assert p.returncode == 0, p.stderr
+    assert (out / "trajectory.npz").is_file() and (out / "replay.html").is_file()
+    assert "replay.html" in p.stdout

@@ -1,0 +1,73 @@
+"""Replays of short real runs of every registered planar engine scene (HTML and GIF)."""
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from nsmb.viz.cli import replay
+from nsmb.viz.frames import sample
+from nsmb.viz.from_model import scene_for_run
+from nsmb.viz.replay_data import load_replay
+
+
+def _planar_scenes():
+    try:
+        from nsmb.scenes import all_scenes
+    except ImportError:  # engine not present
+        return []
+    return sorted(name for name, sc in all_scenes().items() if sc.build is not None)
+
+
+PLANAR = _planar_scenes()
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """Each planar scene run for 0.15 s and saved the way `nsmb run --out` saves it."""
+    from nsmb.scenes import run_scene
+
+    out = {}
+    for name in PLANAR:
+        traj = run_scene(name, t_final=0.15)
+        out[name] = traj.write_dir(tmp_path_factory.mktemp(name))
+    return out
+
+
+@pytest.mark.skipif(not PLANAR, reason="no engine scenes registered")
+@pytest.mark.parametrize("name", PLANAR)
+def test_html_of_a_short_run_holds_the_model_and_every_frame(name, runs, tmp_path, decode):
+    pytest.importorskip("meshcat")
+    run_dir = runs[name]
+    data = load_replay(run_dir)
+    scene = scene_for_run(data)  # the model rebuilt from the run's metadata
+    assert scene.n_contacts == data.n_contacts
+    out = tmp_path / "r.html"
+    res = replay(run_dir, html=out, fps=40, speed=0.5)
+    n_frames = sample(data, 40, 0.5).n_frames
+    assert res["n_frames"] == n_frames == 13
+    cmds = decode(out.read_text())
+    objects = {c["path"] for c in cmds if c["type"] == "set_object"}
+    anim = [c for c in cmds if c["type"] == "set_animation"][0]["animations"]
+    tracks = {a["path"]: {t["name"]: t for t in a["clip"]["tracks"]} for a in anim}
+    fr = sample(data, 40, 0.5)
+    for j, body in enumerate(scene.bodies):
+        assert f"/meshcat/nsmb/bodies/{body.name}/v0" in objects
+        keys = tracks[f"/meshcat/nsmb/bodies/{body.name}"][".position"]["keys"]
+        assert [k["time"] for k in keys] == list(range(n_frames))
+        expect = np.stack([scene.poses(data.q[i])[j][:3, 3] for i in fr.index])
+        np.testing.assert_allclose([k["value"] for k in keys], expect, atol=1e-12)
+    # the replay draws the engine's contacts: its gaps at the step midpoints q_M = q + h/2 u
+    # (the midpoint scheme, spec §5.2) equal the recorded g_N(q_M)
+    h = np.diff(data.t)
+    for k in range(0, data.n_steps, max(1, data.n_steps // 25)):
+        q_m = data.q[k] + 0.5 * h[k] * data.u[k]
+        np.testing.assert_allclose(scene.gaps(q_m), data.gap[k], atol=1e-9)
+
+
+@pytest.mark.skipif(not PLANAR, reason="no engine scenes registered")
+@pytest.mark.parametrize("name", PLANAR)
+def test_gif_of_a_short_run(name, runs, tmp_path):
+    out = tmp_path / "r.gif"
+    res = replay(runs[name], gif=out, fps=20, speed=1.0)
+    with Image.open(out) as im:
+        assert im.n_frames == res["gif_frames"] == 4
