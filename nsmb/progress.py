@@ -19,10 +19,12 @@ class ProgressBar:
         self.width = width
         self._t0 = time.perf_counter()
         self._last = -1.0
+        self._done = -1
 
     def update(self, done: int) -> None:
-        if not self.enabled:
+        if not self.enabled or done == self._done:
             return
+        self._done = done
         now = time.perf_counter()
         if done < self.total and now - self._last < 0.2:
             return

@@ -52,3 +52,13 @@ def test_unknown_names():
     with pytest.raises(ValueError, match="floor"):
         Model(bodies=(RigidBody("ball", 1.0, 0.004, Disk(0.1)),),
               contacts=(Contact("ball", "floor"),))
+
+
+def test_singular_chain_mass_matrix_is_rejected_before_stepping():
+    from nsmb.model import ChainBody
+    from nsmb.robots.planar import planar_rr
+
+    chain = planar_rr(m1=0.0, m2=0.0, I1=0.0, I2=0.0)
+    model = Model(bodies=(ChainBody("arm", chain),))
+    with pytest.raises(ValueError, match="mass matrix"):
+        simulate(model, State(0.0, [0.1, 0.2], [0, 0]), h=1e-3, t_final=0.1)
