@@ -15,7 +15,7 @@ but with
   disks, ``1/m`` and ``1/m + r^2/I`` against a wall); the off-diagonal blocks of ``G`` are
   applied through ``W`` (``G lam = W^T (M^{-1} W lam)``), never stored;
 * a **projected Gauss–Seidel** (the prox iteration of ``contact.kernels.prox_planar`` with
-  ``r_i = 1/G_ii``, in body-velocity form) sweeping the contacts bottom-up then top-down,
+  ``r_i = 1/G_ii``, in body-velocity form) sweeping the contacts bottom-up (detection order),
   warm-started from the previous step's impulses of the same pair, and stopped only when the
   **exact** natural-map residual (velocities rebuilt from scratch, ``rho = 1``, the residual of
   ``contact.kernels.natural_map_residual_planar``) is ``<= tol``.
@@ -237,7 +237,8 @@ def pgs(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, m, inertia, r,
     """Projected Gauss–Seidel on the step's contact problem, exact-residual stop.
 
     ``ln, lt`` are the warm start in and the impulses out; ``ux, uy, uw`` hold ``u_E``. A sweep
-    visits the contacts in detection order (bottom-up), the next in reverse. When the largest
+    visits the contacts in detection order (bottom-up; alternating with top-down sweeps
+    needed more sweeps and stalled more often, N = 30: 110 vs 76 mean). When the largest
     impulse change of a sweep is ``< tol``, the velocity is rebuilt from scratch and the exact
     residual is checked. Returns ``(sweeps, status, residual)``.
     """
@@ -271,8 +272,7 @@ def pgs(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, m, inertia, r,
             wmax = 0.0
             wcount = 0
         delta = 0.0
-        for s in range(nc):
-            c = s if (it & 1) == 1 else nc - 1 - s
+        for c in range(nc):
             gn, gt = _rel_vel(c, ca, cb, nx, ny, ux, uy, uw, r)
             if cb[c] >= 0:
                 inn = alpha / gnn_pair
