@@ -2,4 +2,5 @@
 
 from nsmb.cli import main
 
-raise SystemExit(main())
+if __name__ == "__main__":  # guard: process-based workers (loky, dask) re-import __main__
+    raise SystemExit(main())
