@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
         save_standard_figures(traj, out)
     from nsmb.viz import cli as viz_cli
 
-    rc = viz_cli.after_run(args, out)
+    rc = viz_cli.after_run(args, out, traj=traj)
     st = traj.stats()
     print(json.dumps({k: st[k] for k in ("steps", "loop_wall_s", "us_per_step",
                                            "unconverged_steps", "n_events")}))

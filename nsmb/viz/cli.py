@@ -123,18 +123,45 @@ def add_run_options(run_parser: argparse.ArgumentParser) -> None:
                                  "(default OUT: DIR/replay.html next to the trajectory)")
 
 
-def after_run(args: argparse.Namespace, out_dir, scene=None) -> int:
-    """Called by ``nsmb run`` after the trajectory is saved in ``out_dir``; 0 on success."""
+def after_run(args: argparse.Namespace, out_dir, scene=None, traj=None) -> int:
+    """Called by ``nsmb run`` after the trajectory is saved in ``out_dir``; 0 on success.
+
+    With the in-memory trajectory ``traj`` of an engine model (``traj.model``),
+    its visual description is saved as ``out_dir/visual.json`` (when the scene did
+    not write one), so ``nsmb replay DIR`` works later even for scenes that have
+    no registry ``build``. With ``--html`` the replay is written; a run that
+    cannot be replayed reports why and returns 2 (the run itself is kept).
+    """
+    out_dir = Path(out_dir)
+    model = getattr(traj, "model", None)
+    if model is not None and not (out_dir / "visual.json").is_file():
+        try:
+            import numpy as np
+
+            from nsmb.viz.from_model import visual_scene
+            from nsmb.viz.serialize import save_scene
+
+            q = np.asarray(traj.q)
+            if hasattr(model, "flatten") and q.ndim == 2 and q.shape[1] == model.n_q:
+                idx = np.unique(np.linspace(0, len(q) - 1, min(50, len(q))).astype(int))
+                save_scene(visual_scene(model, q[idx],
+                                        name=traj.metadata.get("problem", model.name)),
+                           out_dir / "visual.json")
+        except (ValueError, AttributeError, TypeError) as exc:
+            print(f"nsmb run: no visual.json written ({exc})", file=sys.stderr)
     if getattr(args, "html", None) is None:
         return 0
     from nsmb.viz.meshcat_html import MeshcatMissing
 
-    html = Path(out_dir) / "replay.html" if args.html == "" else Path(args.html)
+    html = out_dir / "replay.html" if args.html == "" else Path(args.html)
     try:
         replay(out_dir, html=html, scene=scene)
     except MeshcatMissing as exc:
         print(f"nsmb run --html: {exc}", file=sys.stderr)
         return 3
+    except ValueError as exc:
+        print(f"nsmb run --html: cannot replay this run: {exc}", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -71,3 +71,23 @@ def test_gif_of_a_short_run(name, runs, tmp_path):
     res = replay(runs[name], gif=out, fps=20, speed=1.0)
     with Image.open(out) as im:
         assert im.n_frames == res["gif_frames"] == 4
+
+
+@pytest.mark.skipif("newtons-cradle" not in PLANAR, reason="engine scene missing")
+def test_run_hook_saves_the_visual_description_of_the_model(tmp_path):
+    """`nsmb run` hands its trajectory to after_run, which saves visual.json from traj.model."""
+    import argparse
+
+    from nsmb.scenes import run_scene
+    from nsmb.viz.cli import after_run
+    from nsmb.viz.serialize import load_scene
+
+    traj = run_scene("newtons-cradle", t_final=0.05)
+    d = traj.write_dir(tmp_path / "cradle")
+    assert after_run(argparse.Namespace(html=None), d, traj=traj) == 0
+    scene = load_scene(d / "visual.json")
+    assert [b.name for b in scene.bodies] == [b.name for b in traj.model.bodies]
+    data = load_replay(d)
+    k = data.n_steps // 2
+    q_m = data.q[k] + 0.5 * (data.t[k + 1] - data.t[k]) * data.u[k]
+    np.testing.assert_allclose(scene.gaps(q_m), data.gap[k], atol=1e-9)
