@@ -179,6 +179,8 @@ def scene_for_run(data) -> sc.VisualScene:
     if problem is None:
         raise ValueError(f"run {str(data.source)!r} has no visual.json and its metadata names "
                          "no problem to rebuild the model from")
+    if problem in _NON_MODEL_SCENES:
+        return _NON_MODEL_SCENES[problem](data)
     from nsmb.scenes import get_scene
 
     scene = get_scene(problem)
@@ -194,3 +196,31 @@ def scene_for_run(data) -> sc.VisualScene:
                          f"trajectory has {data.q.shape[1]}")
     idx = np.unique(np.linspace(0, data.t.size - 1, min(50, data.t.size)).astype(int))
     return visual_scene(model, data.q[idx], name=problem)
+
+
+def _disk_pile_scene(data) -> sc.VisualScene:
+    """``disk-pile`` has no engine Model (own sparse step, no contact columns): n disks of
+    radius ``r`` in the box of :func:`nsmb.scenes.disk_pile.box_width` (floor y = 0, walls
+    x = ±width/2)."""
+    from nsmb.scenes.disk_pile import box_width
+
+    p = data.meta.get("parameters", {}) or {}
+    n, r = int(p.get("n", data.q.shape[1] // 3)), float(p.get("r", 0.05))
+    if 3 * n != data.q.shape[1]:
+        raise ValueError(f"disk-pile run has {data.q.shape[1]} coordinates for n={n} disks")
+    w = float(box_width(n))
+    depth, slab = 0.5 * r, 0.04 * w
+    bodies = [sc.VisualBody(f"disk{i}", (sc.Visual(sh.Disk(r, depth),
+                                                   PALETTE[i % len(PALETTE)]),),
+                            sc.PlanarPose(3 * i, 3 * i + 1, 3 * i + 2)) for i in range(n)]
+    height = float(max(data.q[:, 1::3].max() + 2 * r, w))
+    walls = (("floor", planar_pose(0.0, 0.0, 0.0), w + 2 * slab),
+             ("wall_left", planar_pose(-w / 2, height / 2, -np.pi / 2), height),
+             ("wall_right", planar_pose(w / 2, height / 2, np.pi / 2), height))
+    for name, T, length in walls:
+        bodies.append(sc.VisualBody(name, (sc.Visual(sh.Ground(length, slab, 1.2 * depth),
+                                                     OBSTACLE_COLOR),), sc.FixedPose(T)))
+    return sc.VisualScene("disk-pile", tuple(bodies))
+
+
+_NON_MODEL_SCENES = {"disk-pile": _disk_pile_scene}

@@ -459,7 +459,8 @@ def render_html(built: BuiltReplay, scene: VisualScene, data: ReplayData, frames
     legend = _LEGEND.format(
         title=_html.escape(f"nsmb replay: {scene.name}"), cn=COLOR_NORMAL, cf=COLOR_FORCE,
         cs=COLOR_STICK, cl=COLOR_SLIP, ci=COLOR_IMPACT,
-        fscale=f"{built.force_scale:.3g} m/N", info=info, t0=float(frames.times[0]),
+        fscale=(f"{built.force_scale:.3g} m/N" if scene.n_contacts else "none recorded"),
+        info=info, t0=float(frames.times[0]),
         speed=frames.speed, meta=json.dumps(meta).replace("</", "<\\/"))
     return ("<!DOCTYPE html>\n<html>\n<head><meta charset=utf-8>"
             f"<title>{_html.escape('nsmb replay: ' + scene.name)}</title>\n"

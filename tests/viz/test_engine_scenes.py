@@ -91,3 +91,27 @@ def test_run_hook_saves_the_visual_description_of_the_model(tmp_path):
     k = data.n_steps // 2
     q_m = data.q[k] + 0.5 * (data.t[k + 1] - data.t[k]) * data.u[k]
     np.testing.assert_allclose(scene.gaps(q_m), data.gap[k], atol=1e-9)
+
+
+def _registered(module: str) -> bool:
+    try:
+        from nsmb.scenes import SCENE_MODULES
+    except ImportError:
+        return False
+    return module in SCENE_MODULES
+
+
+@pytest.mark.skipif(not _registered("nsmb.scenes.disk_pile"), reason="disk-pile not registered")
+def test_disk_pile_without_an_engine_model_is_replayed(tmp_path, decode):
+    pytest.importorskip("meshcat")
+    from nsmb.scenes import run_scene
+
+    d = run_scene("disk-pile", t_final=0.1).write_dir(tmp_path / "pile")
+    res = replay(d, html=tmp_path / "p.html", fps=20)
+    data = load_replay(d)
+    cmds = decode((tmp_path / "p.html").read_text())
+    anim = [c for c in cmds if c["type"] == "set_animation"][0]["animations"]
+    disks = [a for a in anim if "/bodies/disk" in a["path"]]
+    assert len(disks) == data.q.shape[1] // 3 and res["n_frames"] == 3
+    pos = np.array([k["value"] for k in disks[0]["clip"]["tracks"][0]["keys"]])
+    np.testing.assert_allclose(pos[:, :2], data.q[sample(data, 20).index, 0:2], atol=1e-12)
