@@ -223,4 +223,55 @@ def _disk_pile_scene(data) -> sc.VisualScene:
     return sc.VisualScene("disk-pile", tuple(bodies))
 
 
-_NON_MODEL_SCENES = {"disk-pile": _disk_pile_scene}
+def _ft_impedance_scene(data) -> sc.VisualScene:
+    """``ft-impedance-*``: the Puma 560 (:func:`nsmb.robots.puma560`, standard DH, tool =
+    frame 6) against the compliant wall ``n·p = −a4``, ``n = +y`` (spec ch2 (2.33), (2.107)).
+
+    Links are capsules between consecutive frame origins (forward kinematics per frame);
+    the contact point is the end-effector origin.
+    """
+    from nsmb.robots import puma560
+    from nsmb.robots.dynamics import fk
+    from nsmb.viz.transforms import align_z, rot_x
+
+    p = data.meta.get("parameters", {}) or {}
+    a4 = float(p.get("a4", 0.6))
+    chain = puma560(friction=False)
+    if data.q.shape[1] != chain.n:
+        raise ValueError(f"ft-impedance run has {data.q.shape[1]} joints, the Puma 560 has "
+                         f"{chain.n}")
+    T0 = fk(chain, data.q[0])
+    bodies = []
+    for k in range(chain.n):
+        L = float(np.linalg.norm(T0[k + 1, :3, 3] - T0[k, :3, 3]))
+        if L < 1e-6:
+            continue
+
+        def seg(q, k=k):
+            T = fk(chain, q)
+            return from_rp(align_z(T[k + 1, :3, 3] - T[k, :3, 3]), T[k, :3, 3])
+
+        bodies.append(sc.VisualBody(f"link{k + 1}", (sc.Visual(sh.Capsule(0.035, L),
+                                                              CHAIN_COLOR),),
+                                    sc.FunctionPose(seg)))
+
+    def tool(q):
+        return fk(chain, q)[-1] @ chain.tool
+
+    bodies.append(sc.VisualBody("tool", (sc.Visual(sh.Sphere(0.03), TIP_COLOR),),
+                                sc.FunctionPose(tool)))
+    pe = np.stack([tool(q)[:3, 3] for q in data.q[:: max(1, len(data.q) // 20)]])
+    c = pe.mean(axis=0)
+    wall_T = from_rp(rot_x(-np.pi / 2)[:3, :3], (c[0], -a4, c[2]))
+    bodies.append(sc.VisualBody("wall", (sc.Visual(sh.Ground(0.8, 0.02, 0.02, spatial=True),
+                                                   OBSTACLE_COLOR, opacity=0.6),),
+                                sc.FixedPose(wall_T), frame_camera=False))
+    contacts = (sc.PointPlaneContact("tool", None, (0.0, 0.0, 0.0), (0.0, -a4, 0.0),
+                                     (0.0, 1.0, 0.0)),)
+    return sc.VisualScene(data.problem, tuple(bodies), contacts, planar=False,
+                          contact_names=("wall",), camera_dir=(1.6, 0.5, 0.6))
+
+
+_NON_MODEL_SCENES = {"disk-pile": _disk_pile_scene,
+                     "ft-impedance-setpoint": _ft_impedance_scene,
+                     "ft-impedance-tracking": _ft_impedance_scene}

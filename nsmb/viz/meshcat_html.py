@@ -229,7 +229,8 @@ def _camera(scene: VisualScene, lo, hi) -> tuple[np.ndarray, float, float]:
     fov = 50.0
     half = 0.5 * max(float(np.linalg.norm(ext)), 1e-3)
     d = 1.3 * half / np.tan(np.radians(fov) / 2)
-    w = np.array([1.0, -1.4, 0.8]) / np.linalg.norm([1.0, -1.4, 0.8]) * d
+    w = np.asarray(scene.camera_dir or (1.0, -1.4, 0.8), dtype=np.float64)
+    w = w / np.linalg.norm(w) * d
     return np.array([w[0], w[2], -w[1]]), fov, 2 * half
 
 

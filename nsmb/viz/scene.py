@@ -229,6 +229,9 @@ class VisualScene:
     planar : bool
         Planar scenes are drawn in the x–y plane, viewed from +z with y up.
     contact_names : tuple of str, optional
+    camera_dir : (3,) tuple, optional
+        Spatial scenes: world direction from the scene centre to the camera
+        (default ``(1, -1.4, 0.8)``).
     """
 
     name: str
@@ -236,6 +239,7 @@ class VisualScene:
     contacts: tuple[ContactGeometry, ...] = ()
     planar: bool = True
     contact_names: tuple[str, ...] = ()
+    camera_dir: tuple[float, float, float] | None = None
 
     def __post_init__(self):
         names = [b.name for b in self.bodies]

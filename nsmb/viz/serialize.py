@@ -54,7 +54,8 @@ def scene_to_dict(scene: sc.VisualScene) -> dict:
                          "offset": v.offset.tolist()} for v in b.visuals]})
     return {"name": scene.name, "planar": scene.planar, "bodies": bodies,
             "contacts": [_plain(c) for c in scene.contacts],
-            "contact_names": list(scene.contact_names)}
+            "contact_names": list(scene.contact_names),
+            "camera_dir": None if scene.camera_dir is None else list(scene.camera_dir)}
 
 
 def scene_from_dict(d: dict) -> sc.VisualScene:
@@ -75,7 +76,9 @@ def scene_from_dict(d: dict) -> sc.VisualScene:
     return sc.VisualScene(name=d["name"], bodies=tuple(bodies),
                           contacts=tuple(_build(_CONTACTS, c) for c in d.get("contacts", [])),
                           planar=bool(d.get("planar", True)),
-                          contact_names=tuple(d.get("contact_names", ())))
+                          contact_names=tuple(d.get("contact_names", ())),
+                          camera_dir=(None if d.get("camera_dir") is None
+                                      else tuple(d["camera_dir"])))
 
 
 def save_scene(scene: sc.VisualScene, path: str | Path) -> Path:

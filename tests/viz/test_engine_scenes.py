@@ -115,3 +115,23 @@ def test_disk_pile_without_an_engine_model_is_replayed(tmp_path, decode):
     assert len(disks) == data.q.shape[1] // 3 and res["n_frames"] == 3
     pos = np.array([k["value"] for k in disks[0]["clip"]["tracks"][0]["keys"]])
     np.testing.assert_allclose(pos[:, :2], data.q[sample(data, 20).index, 0:2], atol=1e-12)
+
+
+@pytest.mark.skipif(not _registered("nsmb.scenes.ft_impedance_setpoint"),
+                    reason="ft-impedance scenes not registered")
+def test_ft_impedance_arm_and_wall_match_the_recorded_gap(tmp_path, decode):
+    """The Puma 560 replay's tool-to-wall gap equals the run's recorded gap n·p_e + a4."""
+    pytest.importorskip("meshcat")
+    from nsmb.scenes import run_scene
+
+    d = run_scene("ft-impedance-setpoint", t_final=0.1).write_dir(tmp_path / "ft")
+    data = load_replay(d)
+    scene = scene_for_run(data)
+    assert not scene.planar and scene.n_contacts == data.n_contacts == 1
+    for k in range(0, data.n_steps, 10):
+        np.testing.assert_allclose(scene.gaps(data.q[k]), data.gap[k], atol=1e-12)
+    res = replay(d, html=tmp_path / "ft.html", fps=30)
+    cmds = decode((tmp_path / "ft.html").read_text())
+    anim = [c for c in cmds if c["type"] == "set_animation"][0]["animations"]
+    tool = [a for a in anim if a["path"].endswith("/bodies/tool")][0]
+    assert len(tool["clip"]["tracks"][0]["keys"]) == res["n_frames"] == 4
