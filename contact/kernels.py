@@ -43,6 +43,17 @@ LEMKE_SOLVED = 0
 LEMKE_RAY = 1
 LEMKE_MAX_PIVOTS = 2
 LEMKE_NUMERICAL = 3
+# Lemke: a ratio-test candidate needs |T_ij| > LEMKE_PIVOT_TOL * max(1, max_i |T_ij|).  With
+# 1e-11 the kernel pivoted on 4e-10 differences between two corners' (physically
+# identical, numerically 1e-10-apart) tangent rows; the resulting 1e10 growth of the
+# tableau left a "solved" basis with mu*lam_N - |lam_T| = -9.6e-3 (fixture
+# lemke_redundant_corners).  Entries that small are noise of the data, not pivots.
+LEMKE_PIVOT_TOL = 1e-9
+# Lemke: relative tolerance of the final LCP check in the original data (_lcp_ok)
+LEMKE_CHECK_TOL = 1e-10
+# lemke_planar: a "solved" answer must have a natural-map residual of the full law at most
+# LEMKE_RESIDUAL_TOL * max(1, max|c|); otherwise the status is LEMKE_NUMERICAL
+LEMKE_RESIDUAL_TOL = 1e-9
 
 # prox: number of consecutive growing sweeps before alpha is halved (spec §5.3), counted
 # only once the change exceeds every change seen since the (re)start: Gauss–Seidel has
@@ -516,7 +527,7 @@ def _lex_ratio(T, j, n, rhs, cand, z0_var, basis):
     for i in range(n):
         if abs(T[i, j]) > dmax:
             dmax = abs(T[i, j])
-    eps = 1e-11 * max(1.0, dmax)
+    eps = LEMKE_PIVOT_TOL * max(1.0, dmax)
     nc = 0
     for i in range(n):
         if T[i, j] > eps:
@@ -615,6 +626,8 @@ def _lemke_core(A, b, z, max_pivots):
                         v = basis[i]
                         if v >= n and v < 2 * n:
                             z[v - n] = T[i, rhs] if T[i, rhs] > 0.0 else 0.0
+                    if not _lcp_ok(A, b, z):
+                        status = LEMKE_NUMERICAL
                     return pivots, status
                 break
             status = LEMKE_RAY
@@ -661,7 +674,42 @@ def _lemke_core(A, b, z, max_pivots):
                 v = basis[k]
                 if v >= n:
                     z[v - n] = xb[k] if xb[k] > 0.0 else 0.0
+    # never pass a wrong basis off as solved: check w = A z + b >= 0 and z'w = 0 in the
+    # original data (a near-singular basis can leave a "solved" tableau far from both)
+    if not _lcp_ok(A, b, z):
+        return pivots, LEMKE_NUMERICAL
     return pivots, status
+
+
+@njit(cache=True)
+def _lcp_ok(A, b, z):
+    """True if ``z >= 0``, ``w = A z + b >= -tol`` and ``|z_i w_i| <= tol`` (relative).
+
+    ``tol = LEMKE_CHECK_TOL * (1 + max|b|) * max(1, max|A|) * max(1, max z)``: the scale of
+    round-off in ``A z + b``.
+    """
+    n = A.shape[0]
+    amax = 1.0
+    bmax = 0.0
+    zmax = 1.0
+    for i in range(n):
+        if abs(b[i]) > bmax:
+            bmax = abs(b[i])
+        if not np.isfinite(z[i]) or z[i] < 0.0:
+            return False
+        if z[i] > zmax:
+            zmax = z[i]
+        for j in range(n):
+            if abs(A[i, j]) > amax:
+                amax = abs(A[i, j])
+    tol = LEMKE_CHECK_TOL * (1.0 + bmax) * amax * zmax
+    for i in range(n):
+        w = b[i]
+        for j in range(n):
+            w += A[i, j] * z[j]
+        if w < -tol or z[i] * w > tol * (1.0 + z[i]):
+            return False
+    return True
 
 
 @njit(cache=True)
@@ -735,9 +783,14 @@ def lemke_planar(G, c, mu, n_bil, lam, xi, max_pivots):
     (contacts with ``mu = 0`` keep only their normal row and get ``lam_T = 0``: the
     spec's frictionless bookkeeping, which also drops their degenerate rows), and solved
     by complementary pivoting with covering vector ``e`` and a lexicographic
-    minimum-ratio test (degenerate pivots cannot cycle).  On success the
+    minimum-ratio test (degenerate pivots cannot cycle); tableau entries below
+    ``LEMKE_PIVOT_TOL`` (relative to their column) are not pivot candidates, so round-off
+    differences between redundant contacts' rows are never pivoted on.  On success the
     final basic system is re-solved in the original data to remove the round-off
-    accumulated by the tableau updates.
+    accumulated by the tableau updates, and the result is checked twice: against the LCP
+    in the original data (else status 3) and by the natural-map residual of the full law,
+    which must be ``<= LEMKE_RESIDUAL_TOL * max(1, max|c|)`` (else status 3).  Status 0 is
+    thus never returned with a wrong answer.
 
     Parameters
     ----------
@@ -830,5 +883,13 @@ def lemke_planar(G, c, mu, n_bil, lam, xi, max_pivots):
         for j in range(nb):
             s -= P[i, j] * xi[j]
         lam[i] = s
-    natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
+    res = natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
+    if status == LEMKE_SOLVED:
+        cmax = 1.0
+        for i in range(m):
+            if abs(c[i]) > cmax:
+                cmax = abs(c[i])
+        if not res <= LEMKE_RESIDUAL_TOL * cmax:
+            # e.g. inconsistent bilateral rows, or round-off beyond what the LCP check sees
+            status = LEMKE_NUMERICAL
     return pivots, status
