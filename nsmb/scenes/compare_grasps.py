@@ -179,6 +179,12 @@ def sweep(steps, *, t_final: float = 0.5, fixed: str = "weld", solver: str = "pr
     """Run :func:`run_pair` for every step amplitude (rad) with the other parameters fixed."""
     if len(steps) == 0:
         raise ValueError("steps must contain at least one amplitude")
+    t_step = float(overrides.get("t_step", s1_params().t_step))
+    if not t_final > t_step:
+        # the comparison measures what the grasps do after the step: a run that ends before
+        # it has nothing to compare (and no settled window to take forces over)
+        raise ValueError(f"t_final must exceed t_step = {t_step} s (the commanded step), "
+                         f"got t_final={t_final}")
     return [run_pair(s1_params(step=float(s), **overrides), t_final, fixed=fixed, solver=solver)
             for s in steps]  # fmt: skip
 

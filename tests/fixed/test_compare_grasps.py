@@ -120,3 +120,12 @@ def test_cli_compare_grasps(tmp_path):
     s = json.loads((out / "compare_summary.json").read_text())
     assert s["breakdown"]["rigid_assumption_fails_at_step_rad"] == 0.1
     assert len((out / "compare_table.md").read_text().strip().splitlines()) == 4
+
+
+def test_run_ending_before_the_step_is_a_clear_error():
+    """A comparison that ends before the commanded step has nothing to compare: it is refused
+    by name instead of failing inside the metrics (it used to raise a numpy reduction error)."""
+    from nsmb.scenes.compare_grasps import sweep
+
+    with pytest.raises(ValueError, match="t_final must exceed t_step"):
+        sweep((0.0,), t_final=0.05)
