@@ -18,6 +18,19 @@ chain scratch array (columns: joint position x/y, CoM x/y, link angle, link rate
 Jacobian x/y). :func:`flat_mass_matrix` and :func:`flat_smooth_forces` are the plain-call
 forms over a :class:`~nsmb.model.FlatModel`.
 
+Why the chains have kernels of their own here instead of calling
+:func:`nsmb.robots.planar.planar_mass_matrix` / :func:`~nsmb.robots.planar.planar_bias`
+(numba can call them from compiled code): measured, not taste. Those kernels allocate three
+(n, 2) scratch arrays per call, and calling them from the step loop needs one array view
+per argument per chain (the padded ``ch_*`` rows, the ``q``/``u`` segments, the ``M``
+block), each a reference-count increment/decrement. With allocation-free scratch variants
+of the robots kernels tried in place of these (a one-pass geometry, views into ``cs``),
+``M`` + ``h`` of two RR arms and a disk took 1.27 µs against 0.62 µs here, and a 3-link chain
+0.53 against 0.50 µs (best of 5 interleaved runs of a compiled loop of 2e5 calls, followup
+note). The two implementations are held equal at random states, chains of 1–4 links with
+friction and offsets, by ``tests/engine/test_chain_dynamics_vs_robots.py`` (and the RR arm
+of ``test_chains_and_reference.py``).
+
 The mass matrix is block diagonal (one block per body); :func:`mass_factor` /
 :func:`mass_solve` exploit that (diagonal rigid blocks, a Cholesky factor per chain block).
 """

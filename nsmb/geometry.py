@@ -191,7 +191,52 @@ def bilateral_kinematics(pt_frame, pt_local, pt_radius, pin_a, pin_b, ang_a, ang
         r += 1
 
 
+@njit(cache=True)
+def min_gaps_over_states(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_base, ch_len, ct_kind,
+                         ct_a, ct_b, pt_frame, pt_local, pt_radius, hp_point, hp_normal, Q,
+                         out_min, out_arg):
+    """Per contact, the minimum of ``g_N(q_k)`` over the rows ``q_k`` of ``Q`` and its row.
+
+    This is the penetration of the stored states, as opposed to the midpoint gaps
+    ``g_N(q_M)`` the stepper tests for activation (spec §5.2), which run ahead of the states
+    by ``h/2 · γ_N`` on an impact step.
+    """
+    nf = fr_kind.shape[0]
+    nc = ct_kind.shape[0]
+    n_u = Q.shape[1]
+    pose = np.zeros((nf, 3))
+    J = np.zeros((nf, 3, n_u))
+    WN = np.zeros((nc, n_u))
+    WT = np.zeros((nc, n_u))
+    sc = np.zeros((8, max(n_u, 2)))
+    g = np.zeros(nc)
+    for i in range(nc):
+        out_min[i] = np.inf
+        out_arg[i] = -1
+    for k in range(Q.shape[0]):
+        compute_frames(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_base, ch_len, Q[k], pose,
+                       J)
+        all_contacts(ct_kind, ct_a, ct_b, pt_frame, pt_local, pt_radius, hp_point, hp_normal,
+                     pose, J, g, WN, WT, sc)
+        for i in range(nc):
+            if g[i] < out_min[i]:
+                out_min[i] = g[i]
+                out_arg[i] = k
+
+
 # --------------------------------------------------------------------------- Python helpers
+def state_gap_minima(fm, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(min_k g_N(q_k), argmin_k)`` per contact over the states ``Q`` (n_states × n_q)."""
+    nc = fm.ct_kind.shape[0]
+    out_min = np.full(nc, np.inf)
+    out_arg = np.full(nc, -1, dtype=np.int64)
+    min_gaps_over_states(fm.fr_kind, fm.fr_owner, fm.fr_link, fm.rb_off, fm.ch_off, fm.ch_base,
+                         fm.ch_len, fm.ct_kind, fm.ct_a, fm.ct_b, fm.pt_frame, fm.pt_local,
+                         fm.pt_radius, fm.hp_point, fm.hp_normal,
+                         np.ascontiguousarray(Q, dtype=float), out_min, out_arg)
+    return out_min, out_arg
+
+
 def frames(fm, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(pose, J)`` of every frame at ``q`` (plain call; for tests, plots and replay)."""
     nf = fm.fr_kind.shape[0]

@@ -84,8 +84,26 @@ class Trajectory:
             else 0.0,
             "max_residual": float(self.residual.max()) if self.residual.size else 0.0,
             "min_gap": float(self.gap.min()) if self.gap.size else None,
+            **self._state_gap_stats(),
             "n_events": len(self.events),
         }
+
+    def _state_gap_stats(self) -> dict[str, Any]:
+        """``min_gap_states`` (m) and ``min_gap_states_t`` (s): the deepest penetration of the
+        stored states ``q_k``, min over k and contacts of ``g_N(q_k)``.
+
+        ``min_gap`` is the minimum of the recorded midpoint gaps ``g_N(q_M)`` (the activation
+        test of spec §5.2), which on an impact step lie up to ``h/2 |γ_N^-|`` below any state
+        of the trajectory; both are reported. Empty without a model in memory (e.g. after
+        :meth:`load`) or without unilateral contacts.
+        """
+        if self.model is None or not self.gap.size:
+            return {}
+        from nsmb.geometry import state_gap_minima
+
+        gmin, arg = state_gap_minima(self.model.flatten(), self.q)
+        i = int(np.argmin(gmin))
+        return {"min_gap_states": float(gmin[i]), "min_gap_states_t": float(self.t[arg[i]])}
 
     def kinetic_energy(self, model: Any = None) -> NDArray[np.float64]:
         """``T_k = 1/2 u_k^T M(q_k) u_k`` at every stored state."""
