@@ -358,9 +358,12 @@ def simulate_arm_compiled(
     def w(x) -> Array:  # one writable float64 copy -> one compiled signature
         return np.array(x, dtype=np.float64, order="C", copy=True)
 
+    # the chain's own read-only C arrays, exactly as nsmb.robots.dynamics and the
+    # fixed-grasp adapter pass them: the robot kernels inside _loop then reuse those
+    # specializations instead of compiling a writable-array twin of each (~9 s cold)
     args = (
-        w(chain.dh), chain.modified, w(chain.base), w(chain.links), w(model_chain.links),
-        w(chain.armature), w(chain.gravity), w(chain.tool[:3, 3]),
+        chain.dh, chain.modified, chain.base, chain.links, model_chain.links,
+        chain.armature, chain.gravity, w(chain.tool[:3, 3]),
         w(fr.viscous if fr_on else z), w(fr.coulomb if fr_on else z),
         w(fr.offset if fr_on else z), float(fr.smoothing) if fr_on else 0.0,
         bool(fr.offset_at_rest) if fr_on else True, fr_on,
