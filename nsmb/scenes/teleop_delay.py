@@ -18,7 +18,7 @@ import numpy as np
 from nsmb.teleop.cases import TABLE41_L, TABLE41_NOMINAL, TABLE41_REAL, TABLE41_TD, TABLE41_TS
 from nsmb.teleop.design import a0_polynomial, sinusoid_phi
 from nsmb.teleop.plots import comparison_figure, teleop_figure
-from nsmb.teleop.problem import parse_sets, write_outputs
+from nsmb.teleop.problem import problem_main
 from nsmb.teleop.robustness import (
     additive_uncertainty,
     beta,
@@ -158,16 +158,7 @@ def run(params: dict | None = None) -> ProblemResult:
 
 def main(argv: list[str] | None = None) -> int:
     """``problems/teleop_delay.py --out DIR --set key=value ...``."""
-    import argparse
-
-    ap = argparse.ArgumentParser(prog=NAME, description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="out/teleop-delay")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    a = ap.parse_args(argv)
-    res = run(parse_sets(a.set, DEFAULTS))
-    for path in write_outputs(a.out, res.figures, res.summary):
-        print(path)
-    return 0
+    return problem_main(NAME, __doc__.splitlines()[0], DEFAULTS, run, argv)
 
 
 def _cli_run(params: dict, *, h: float | None = None, t_final: float | None = None,
@@ -175,16 +166,11 @@ def _cli_run(params: dict, *, h: float | None = None, t_final: float | None = No
     """``nsmb run teleop-delay``: the study as a trajectory (q = (q_m, q_s) of the first
     IMPACT run) that also writes the figures, ``summary.json`` and ``teleop_runs.npz``.
     ``--h``/``--t-final`` do not apply (use ``--set Ts=…``, ``--set horizon=…``)."""
-    from nsmb.teleop.scene_adapter import make_trajectory, normalize, result_signals
+    from nsmb.teleop.scene_adapter import normalize, study_trajectory
 
     res = run(normalize(params, DEFAULTS))
-    if res.runs:
-        r = next(iter(res.runs.values()))["impact"]
-        t, q, u = r.t, np.column_stack([r.qm, r.qs]), np.column_stack([r.vm, r.vs])
-    else:
-        t, q, u = np.zeros(1), np.zeros((1, 2)), np.zeros((1, 2))
-    return make_trajectory(t, q, u, figures=res.figures, summary=res.summary,
-                           signals=result_signals(res.runs))
+    r = next(iter(res.runs.values()))["impact"] if res.runs else None
+    return study_trajectory(res, r)
 
 
 def _scene():

@@ -35,7 +35,7 @@ from nsmb.teleop.cases import (
 )
 from nsmb.teleop.models import FrictionCompensation, Plant1DOF
 from nsmb.teleop.plots import comparison_figure, control_figure, teleop_figure
-from nsmb.teleop.problem import parse_sets, write_outputs
+from nsmb.teleop.problem import problem_main
 from nsmb.teleop.reference import APPG, appg_period, appg_repetitive
 from nsmb.teleop.robustness import (
     additive_uncertainty,
@@ -250,33 +250,18 @@ def run(params: dict | None = None) -> ProblemResult:
 
 def main(argv: list[str] | None = None) -> int:
     """``problems/teleop_robots.py --out DIR --set key=value ...``."""
-    import argparse
-
-    ap = argparse.ArgumentParser(prog=NAME, description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="out/teleop-robots")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    a = ap.parse_args(argv)
-    res = run(parse_sets(a.set, DEFAULTS))
-    for path in write_outputs(a.out, res.figures, res.summary):
-        print(path)
-    return 0
+    return problem_main(NAME, __doc__.splitlines()[0], DEFAULTS, run, argv)
 
 
 def _cli_run(params: dict, *, h: float | None = None, t_final: float | None = None,
              solver: str = "prox", progress: bool = False):
     """``nsmb run teleop-robots``: trajectory of the first time-domain run plus the figures,
     ``summary.json`` and ``teleop_runs.npz`` (``--h``/``--t-final`` do not apply)."""
-    from nsmb.teleop.scene_adapter import make_trajectory, normalize, result_signals
+    from nsmb.teleop.scene_adapter import normalize, study_trajectory
 
     res = run(normalize(params, DEFAULTS))
-    runs = [r for modes in res.runs.values() for r in modes.values()]
-    if runs:
-        r = runs[0]
-        t, q, u = r.t, np.column_stack([r.qm, r.qs]), np.column_stack([r.vm, r.vs])
-    else:
-        t, q, u = np.zeros(1), np.zeros((1, 2)), np.zeros((1, 2))
-    return make_trajectory(t, q, u, figures=res.figures, summary=res.summary,
-                           signals=result_signals(res.runs))
+    r = next((r for modes in res.runs.values() for r in modes.values()), None)
+    return study_trajectory(res, r)
 
 
 def _scene():

@@ -79,3 +79,22 @@ def write_outputs(out: str | Path, figures: dict, summary: dict, dpi: int = 110)
     p.write_text(json.dumps(_jsonable(summary), indent=2, sort_keys=True))
     paths.append(p)
     return paths
+
+
+def problem_main(name: str, description: str, defaults: dict[str, Any], run: Any,
+                 argv: list[str] | None = None) -> int:
+    """The ``problems/<name>.py --out DIR --set key=value ...`` entry point of a study.
+
+    ``run(params)`` returns an object with ``figures`` and ``summary``; both are written to
+    ``--out`` (default ``out/<name>``) and the written paths printed.
+    """
+    import argparse
+
+    ap = argparse.ArgumentParser(prog=name, description=description)
+    ap.add_argument("--out", default=f"out/{name}")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    a = ap.parse_args(argv)
+    res = run(parse_sets(a.set, defaults))
+    for path in write_outputs(a.out, res.figures, res.summary):
+        print(path)
+    return 0

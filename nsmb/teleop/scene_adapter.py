@@ -81,3 +81,15 @@ def result_signals(runs: dict) -> dict[str, np.ndarray]:
                       "tau_s", "d"):
                 sig[f"{case}/{mode}/{k}"] = getattr(r, k)
     return sig
+
+
+def study_trajectory(res: Any, principal: Any | None) -> TeleopTrajectory:
+    """``nsmb run`` trajectory of a study result ``res`` (``figures``, ``summary``, ``runs``):
+    ``q = (q_m, q_s)``, ``u = (q̇_m, q̇_s)`` of the ``principal`` run, or one zero sample."""
+    if principal is not None:
+        r = principal
+        t, q, u = r.t, np.column_stack([r.qm, r.qs]), np.column_stack([r.vm, r.vs])
+    else:
+        t, q, u = np.zeros(1), np.zeros((1, 2)), np.zeros((1, 2))
+    return make_trajectory(t, q, u, figures=res.figures, summary=res.summary,
+                           signals=result_signals(res.runs))
