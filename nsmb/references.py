@@ -41,6 +41,21 @@ def _positive(name: str, value: float) -> float:
     return value
 
 
+def _finite_array(name: str, value: ArrayLike, shape: tuple[int, ...] | None = None) -> Array:
+    """``value`` as a float64 array, finite (and of ``shape`` if given), else ``ValueError``."""
+    a = np.asarray(value, dtype=np.float64)
+    if shape is not None and a.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return a
+
+
+def _endpoints(n0: str, v0: ArrayLike, n1: str, v1: ArrayLike) -> tuple[Array, Array]:
+    a = _finite_array(n0, v0)
+    return a, _finite_array(n1, v1, a.shape)
+
+
 @dataclass(frozen=True)
 class JerkLimitedProfile:
     """Jerk-limited rest-to-rest profile of App. G, corrected (spec §8.3).
@@ -175,9 +190,9 @@ def quintic(t: ArrayLike, t1: float, r0: ArrayLike, r1: ArrayLike) -> tuple[Arra
     with shape ``(..., len(r0))``.
     """
     t1 = _positive("t1", t1)
-    r0 = np.asarray(r0, dtype=np.float64)
-    dr = np.asarray(r1, dtype=np.float64) - r0
-    s = np.clip(np.asarray(t, dtype=np.float64) / t1, 0.0, 1.0)[..., None]
+    r0, r1 = _endpoints("r0", r0, "r1", r1)
+    dr = r1 - r0
+    s = np.clip(_finite_array("t", t) / t1, 0.0, 1.0)[..., None]
     b = 10 * s**3 - 15 * s**4 + 6 * s**5
     bd = (30 * s**2 - 60 * s**3 + 30 * s**4) / t1
     bdd = (60 * s - 180 * s**2 + 120 * s**3) / t1**2
@@ -192,9 +207,9 @@ def cycloidal(
     ``t`` is measured from the start of the segment and clipped to ``[0, t_f]``.
     """
     t_f = _positive("t_f", t_f)
-    x_ini = np.asarray(x_ini, dtype=np.float64)
-    dx = np.asarray(x_fin, dtype=np.float64) - x_ini
-    tt = np.clip(np.asarray(t, dtype=np.float64), 0.0, t_f)[..., None]
+    x_ini, x_fin = _endpoints("x_ini", x_ini, "x_fin", x_fin)
+    dx = x_fin - x_ini
+    tt = np.clip(_finite_array("t", t), 0.0, t_f)[..., None]
     w = 2.0 * np.pi / t_f
     pos = dx / t_f * (tt - np.sin(w * tt) / w) + x_ini
     vel = dx / t_f * (1.0 - np.cos(w * tt))
@@ -217,10 +232,10 @@ def half_circle(
     :class:`JerkLimitedProfile`.
     """
     radius = _positive("radius", radius)
-    c = np.asarray(center_start, dtype=np.float64)
-    ph = varpi0 + np.asarray(sigma, dtype=np.float64)
-    sd = np.asarray(sigma_dot, dtype=np.float64)
-    sdd = np.asarray(sigma_ddot, dtype=np.float64)
+    c = _finite_array("center_start", center_start, (2,))
+    ph = varpi0 + _finite_array("sigma", sigma)
+    sd = _finite_array("sigma_dot", sigma_dot)
+    sdd = _finite_array("sigma_ddot", sigma_ddot)
     s, co = np.sin(ph), np.cos(ph)
     r = np.stack((c[0] - radius * co, c[1] + radius * (1.0 + s)), axis=-1)
     rd = np.stack((radius * sd * s, radius * sd * co), axis=-1)

@@ -161,3 +161,16 @@ def test_quintic_cycloidal_and_study2():
     np.testing.assert_allclose(a[1], b[1], atol=1e-8)
     np.testing.assert_allclose(b[2] - a[2], 0.075, atol=1e-6)
     assert ref.force(np.pi / 2) == pytest.approx(-15.0)
+
+
+def test_segment_helpers_reject_nonfinite_and_mismatched_input():
+    with pytest.raises(ValueError, match="t must be finite"):
+        quintic(np.array([0.0, np.nan]), 1.0, [0.0], [1.0])
+    with pytest.raises(ValueError, match="r1 must have shape"):
+        quintic(0.5, 1.0, [0.0, 0.0], [1.0])
+    with pytest.raises(ValueError, match="x_ini must be finite"):
+        cycloidal(0.5, 1.0, [np.inf], [1.0])
+    with pytest.raises(ValueError, match="center_start must have shape"):
+        half_circle(0.0, 0.0, 0.0, [0.0, 0.0, 0.0], 0.1)
+    with pytest.raises(ValueError, match="sigma_dot must be finite"):
+        half_circle(0.0, np.nan, 0.0, [0.0, 0.0], 0.1)
