@@ -27,7 +27,12 @@ from nsmb.robots.kernels import (
     serial_point_jacobian,
     serial_point_jdot_qdot,
 )
-from nsmb.scenes.ft_impedance_plant import ArmRun, CompliantWall, solve_joint_friction
+from nsmb.scenes.ft_impedance_plant import (
+    ArmRun,
+    CompliantWall,
+    check_run_args,
+    solve_joint_friction,
+)
 from nsmb.scenes.ft_impedance_taskspace import _qerr
 
 Array = NDArray[np.float64]
@@ -315,13 +320,7 @@ def simulate_arm_compiled(
     The controller object supplies the gains, task frame, reference, limits, guard and
     its model chain (``controller.model.chain``, which must share the plant's kinematics).
     """
-    if scheme not in ("semi-implicit", "rk4"):
-        raise ValueError(f"scheme must be 'semi-implicit' or 'rk4', got {scheme!r}")
-    for name, val in (("t_final", t_final), ("h", h)):
-        if not (np.isfinite(val) and val > 0):
-            raise ValueError(f"{name} must be finite and > 0, got {val}")
-    if int(every) < 1:
-        raise ValueError(f"every must be >= 1, got {every}")
+    q0, u0 = check_run_args(chain, q0, u0, t_final=t_final, h=h, scheme=scheme, every=every)
     model_chain: SerialChain = controller.model.chain
     if getattr(controller.model, "compensate_friction", False):
         raise ValueError("the compiled loop supports uncompensated friction only")
@@ -333,14 +332,6 @@ def simulate_arm_compiled(
     n = chain.n
     fr = chain.friction
     fr_on = fr is not None
-    smooth = (not fr_on) or fr.smoothing > 0.0
-    if fr_on and not smooth and not fr.offset_at_rest:
-        raise ValueError("set-valued friction is supported in the thesis form only "
-                         "(offset_at_rest=True)")
-    if scheme == "rk4" and not smooth and np.any(fr.coulomb > 0):
-        raise ValueError("scheme='rk4' needs smooth joint friction (smoothing > 0) or none")
-    q0 = np.array(q0, dtype=np.float64)
-    u0 = np.zeros(n) if u0 is None else np.array(u0, dtype=np.float64)
     n_steps = int(round(t_final / h))
     every = int(every)
     m = n_steps // every + 1

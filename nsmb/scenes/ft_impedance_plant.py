@@ -240,6 +240,43 @@ class ArmRun:
                             friction_unconverged=self.friction_unconverged, wall_s=self.wall_s)
 
 
+def check_run_args(chain: SerialChain, q0: ArrayLike, u0: ArrayLike | None, *, t_final: float,
+                   h: float, scheme: str, every: int) -> tuple[Array, Array]:
+    """Validate the arguments shared by :func:`simulate_arm` and its compiled twin.
+
+    Returns float64 copies ``(q0, u0)`` (``u0`` defaults to zeros).
+
+    Raises
+    ------
+    ValueError
+        Naming the offending parameter (scheme, t_final, h, every, q0/u0 shape) or the
+        unsupported friction form.
+    """
+    if scheme not in ("semi-implicit", "rk4"):
+        raise ValueError(f"scheme must be 'semi-implicit' or 'rk4', got {scheme!r}")
+    for name, v in (("t_final", t_final), ("h", h)):
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"{name} must be finite and > 0, got {v}")
+    if int(every) < 1:
+        raise ValueError(f"every must be >= 1, got {every}")
+    n = chain.n
+    fr = chain.friction
+    smooth = fr is None or fr.smoothing > 0.0
+    if not smooth and not fr.offset_at_rest:
+        raise ValueError("set-valued friction is supported in the thesis form only "
+                         "(offset_at_rest=True); use smoothing > 0 for Corke's variant")
+    if scheme == "rk4" and not smooth and np.any(fr.coulomb > 0):
+        raise ValueError("scheme='rk4' needs smooth joint friction (smoothing > 0) or none; "
+                         "use scheme='semi-implicit' for set-valued Coulomb friction")
+    q = np.array(q0, dtype=np.float64)
+    u = np.zeros(n) if u0 is None else np.array(u0, dtype=np.float64)
+    if q.shape != (n,) or u.shape != (n,):
+        raise ValueError(f"q0 and u0 must have shape ({n},), got {q.shape}, {u.shape}")
+    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(u))):
+        raise ValueError(f"q0 and u0 must be finite, got {q}, {u}")
+    return q, u
+
+
 def simulate_arm(
     chain: SerialChain,
     wall: CompliantWall,
@@ -270,26 +307,10 @@ def simulate_arm(
     every : int
         Record every ``every``-th step.
     """
-    if scheme not in ("semi-implicit", "rk4"):
-        raise ValueError(f"scheme must be 'semi-implicit' or 'rk4', got {scheme!r}")
-    for name, v in (("t_final", t_final), ("h", h)):
-        if not (np.isfinite(v) and v > 0):
-            raise ValueError(f"{name} must be finite and > 0, got {v}")
-    if int(every) < 1:
-        raise ValueError(f"every must be >= 1, got {every}")
+    q, u = check_run_args(chain, q0, u0, t_final=t_final, h=h, scheme=scheme, every=every)
     n = chain.n
     fr = chain.friction
     smooth = fr is None or fr.smoothing > 0.0
-    if not smooth and not fr.offset_at_rest:
-        raise ValueError("set-valued friction is supported in the thesis form only "
-                         "(offset_at_rest=True); use smoothing > 0 for Corke's variant")
-    if scheme == "rk4" and not smooth and np.any(fr.coulomb > 0):
-        raise ValueError("scheme='rk4' needs smooth joint friction (smoothing > 0) or none; "
-                         "use scheme='semi-implicit' for set-valued Coulomb friction")
-    q = np.array(q0, dtype=np.float64)
-    u = np.zeros(n) if u0 is None else np.array(u0, dtype=np.float64)
-    if q.shape != (n,) or u.shape != (n,):
-        raise ValueError(f"q0 and u0 must have shape ({n},), got {q.shape}, {u.shape}")
     n_steps = int(round(t_final / h))
     every = int(every)
     m = n_steps // every + 1

@@ -95,3 +95,20 @@ def test_problem_script_cli(tmp_path):
     assert r.returncode == 0, r.stderr
     assert (out / "metrics.md").exists() and (out / "normal_force.png").exists()
     assert "Max ‖τ‖" in r.stdout
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_both_loops_reject_bad_run_arguments(compiled):
+    from nsmb.scenes.ft_impedance_compiled import simulate_arm_compiled
+    from nsmb.scenes.ft_impedance_plant import simulate_arm
+
+    sim = simulate_arm_compiled if compiled else simulate_arm
+    chain, wall, ctl, q0 = build(FTImpedanceConfig(t_final=0.01))[:4]
+    for kw, match in ((dict(q0=q0[:5]), "q0 and u0 must have shape"),
+                      (dict(q0=np.full(6, np.nan)), "q0 and u0 must be finite"),
+                      (dict(q0=q0, h=0.0), "h must be finite"),
+                      (dict(q0=q0, scheme="euler"), "scheme must be"),
+                      (dict(q0=q0, every=0), "every must be")):
+        args = dict(t_final=0.01, h=1e-3) | kw
+        with pytest.raises(ValueError, match=match):
+            sim(chain, wall, ctl, args.pop("q0"), **args)
