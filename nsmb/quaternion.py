@@ -15,6 +15,7 @@ result; they are small and called once per controller evaluation.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 Array = NDArray[np.float64]
@@ -27,6 +28,7 @@ __all__ = [
     "quat_normalize",
     "rot_from_quat",
     "quat_from_rot",
+    "quat_from_rot_into",
     "quat_align",
     "quat_rate",
     "T_mat",
@@ -137,40 +139,60 @@ def quat_from_rot(R: ArrayLike, prev: ArrayLike | None = None) -> Array:
     R = np.asarray(R, dtype=np.float64)
     if R.shape != (3, 3) or not np.all(np.isfinite(R)):
         raise ValueError(f"R must be a finite 3x3 matrix, got shape {R.shape}")
+    # writable C float64 arrays: the same specialization as the compiled loop's call
+    p = np.array([1.0, 0.0, 0.0, 0.0] if prev is None else _vec(prev, 4, "prev"), order="C")
+    out = np.empty(4)
+    quat_from_rot_into(np.array(R, dtype=np.float64, order="C"), p, out)
+    return out
+
+
+@njit(cache=True)
+def quat_from_rot_into(R, prev, out):
+    """Shepperd's method into ``out`` (4,), sign chosen so that ``out·prev >= 0`` (numba).
+
+    The kernel behind :func:`quat_from_rot`, shared with the compiled closed loop of
+    :mod:`nsmb.scenes.ft_impedance_compiled`; ``R`` is not checked here.
+    """
     tr = R[0, 0] + R[1, 1] + R[2, 2]
-    d = np.array([tr, R[0, 0], R[1, 1], R[2, 2]])
-    k = int(np.argmax(d))
-    q = np.empty(4)
+    k = 0
+    best = tr
+    for i in range(3):
+        if R[i, i] > best:
+            best = R[i, i]
+            k = i + 1
     if k == 0:
         s = 2.0 * np.sqrt(1.0 + tr)
-        q[0] = 0.25 * s
-        q[1] = (R[2, 1] - R[1, 2]) / s
-        q[2] = (R[0, 2] - R[2, 0]) / s
-        q[3] = (R[1, 0] - R[0, 1]) / s
+        out[0] = 0.25 * s
+        out[1] = (R[2, 1] - R[1, 2]) / s
+        out[2] = (R[0, 2] - R[2, 0]) / s
+        out[3] = (R[1, 0] - R[0, 1]) / s
     elif k == 1:
         s = 2.0 * np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
-        q[0] = (R[2, 1] - R[1, 2]) / s
-        q[1] = 0.25 * s
-        q[2] = (R[0, 1] + R[1, 0]) / s
-        q[3] = (R[0, 2] + R[2, 0]) / s
+        out[0] = (R[2, 1] - R[1, 2]) / s
+        out[1] = 0.25 * s
+        out[2] = (R[0, 1] + R[1, 0]) / s
+        out[3] = (R[0, 2] + R[2, 0]) / s
     elif k == 2:
         s = 2.0 * np.sqrt(1.0 - R[0, 0] + R[1, 1] - R[2, 2])
-        q[0] = (R[0, 2] - R[2, 0]) / s
-        q[1] = (R[0, 1] + R[1, 0]) / s
-        q[2] = 0.25 * s
-        q[3] = (R[1, 2] + R[2, 1]) / s
+        out[0] = (R[0, 2] - R[2, 0]) / s
+        out[1] = (R[0, 1] + R[1, 0]) / s
+        out[2] = 0.25 * s
+        out[3] = (R[1, 2] + R[2, 1]) / s
     else:
         s = 2.0 * np.sqrt(1.0 - R[0, 0] - R[1, 1] + R[2, 2])
-        q[0] = (R[1, 0] - R[0, 1]) / s
-        q[1] = (R[0, 2] + R[2, 0]) / s
-        q[2] = (R[1, 2] + R[2, 1]) / s
-        q[3] = 0.25 * s
-    q /= np.linalg.norm(q)
-    if prev is not None:
-        return quat_align(q, prev)
-    if q[0] < 0.0:
-        q = -q
-    return q
+        out[0] = (R[1, 0] - R[0, 1]) / s
+        out[1] = (R[0, 2] + R[2, 0]) / s
+        out[2] = (R[1, 2] + R[2, 1]) / s
+        out[3] = 0.25 * s
+    nrm = np.sqrt(out[0] ** 2 + out[1] ** 2 + out[2] ** 2 + out[3] ** 2)
+    dot = 0.0
+    for i in range(4):
+        out[i] /= nrm
+        dot += out[i] * prev[i]
+    if dot < 0.0:
+        for i in range(4):
+            out[i] = -out[i]
+
 
 
 def quat_align(q: ArrayLike, prev: ArrayLike) -> Array:

@@ -20,6 +20,7 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from nsmb.control.ft_impedance import HybridImpedanceController, task_law
+from nsmb.quaternion import quat_from_rot_into
 from nsmb.robots import SerialChain
 from nsmb.robots.kernels import (
     serial_fk,
@@ -61,49 +62,6 @@ def reference_table(reference, times: Array) -> Array:
 
 
 @njit(cache=True)
-def _quat_from_R(R, prev, out):
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
-    k = 0
-    best = tr
-    for i in range(3):
-        if R[i, i] > best:
-            best = R[i, i]
-            k = i + 1
-    if k == 0:
-        s = 2.0 * np.sqrt(1.0 + tr)
-        out[0] = 0.25 * s
-        out[1] = (R[2, 1] - R[1, 2]) / s
-        out[2] = (R[0, 2] - R[2, 0]) / s
-        out[3] = (R[1, 0] - R[0, 1]) / s
-    elif k == 1:
-        s = 2.0 * np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
-        out[0] = (R[2, 1] - R[1, 2]) / s
-        out[1] = 0.25 * s
-        out[2] = (R[0, 1] + R[1, 0]) / s
-        out[3] = (R[0, 2] + R[2, 0]) / s
-    elif k == 2:
-        s = 2.0 * np.sqrt(1.0 - R[0, 0] + R[1, 1] - R[2, 2])
-        out[0] = (R[0, 2] - R[2, 0]) / s
-        out[1] = (R[0, 1] + R[1, 0]) / s
-        out[2] = 0.25 * s
-        out[3] = (R[1, 2] + R[2, 1]) / s
-    else:
-        s = 2.0 * np.sqrt(1.0 - R[0, 0] - R[1, 1] + R[2, 2])
-        out[0] = (R[1, 0] - R[0, 1]) / s
-        out[1] = (R[0, 2] + R[2, 0]) / s
-        out[2] = (R[1, 2] + R[2, 1]) / s
-        out[3] = 0.25 * s
-    nrm = np.sqrt(out[0] ** 2 + out[1] ** 2 + out[2] ** 2 + out[3] ** 2)
-    dot = 0.0
-    for i in range(4):
-        out[i] /= nrm
-        dot += out[i] * prev[i]
-    if dot < 0.0:
-        for i in range(4):
-            out[i] = -out[i]
-
-
-@njit(cache=True)
 def _stage(dh, modified, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c, fr_o, fr_s,
            fr_rest, fr_on, smooth_fr, wn, a4, ke, wb, g, Jr, fa4, eta_min, tau_max, q_prev,
            ref, q, u, T, Mp, bp, Mm, bm, J, Jdu, F, tau, tau_cmd, u6, q_e, q_de, r_e, f_r, qdd,
@@ -132,7 +90,7 @@ def _stage(dh, modified, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c, 
             F[i] = fmag * wn[i]
     # controller, spec §3.7 (the controller's kinematics equal the plant's)
     R = np.ascontiguousarray(Tn[:3, :3])
-    _quat_from_R(R, q_prev, q_e)
+    quat_from_rot_into(R, q_prev, q_e)
     for i in range(4):
         q_prev[i] = q_e[i]
     _qerr(ref[_QD:_QD + 4], q_e, q_de)
