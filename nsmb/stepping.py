@@ -34,7 +34,7 @@ bilateral constraints by coordinates, spec §4; the correction removes the O(h²
 Everything here is numba-compiled and allocation-free per step; :func:`run_steps` runs many
 steps in one call. A Python controller is called once per step from inside the compiled loop
 (``numba.objmode``), so the rest stays compiled; the same hook runs any Python
-:func:`contact.solve` method on the assembled problem. :mod:`nsmb.reference` is the plain-numpy
+:func:`contact.solve` method on the assembled problem. :mod:`nsmb.reference_step` is the plain-numpy
 twin the tests compare against.
 """
 

@@ -19,7 +19,7 @@ from nsmb.model import (
     State,
     Weld,
 )
-from nsmb.reference import reference_run
+from nsmb.reference_step import reference_run
 from nsmb.robots.friction import JointFriction
 from nsmb.robots.planar import planar_rr
 from nsmb.scenes import get_scene
