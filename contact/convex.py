@@ -36,6 +36,7 @@ the natural-map residual.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import clarabel
@@ -137,6 +138,120 @@ def _osqp(P, q, A, l, u):
     return prob
 
 
+def _fixed_point(
+    problem: ContactProblem,
+    tol: float,
+    max_outer: int,
+    warm_start: ArrayLike | None,
+    solve_next: Callable[[NDArray, int], tuple[NDArray | None, int, str | None, str]],
+    what: tuple[str, str, str],
+) -> ConvexResult:
+    """The outer loop of the fixed-point routes (spec §7.2 routes 1 and 3), one for all.
+
+    Parameters
+    ----------
+    problem, tol, max_outer, warm_start
+        As in the public routes; ``Λ^0`` is ``warm_start`` (zero if absent).
+    solve_next : callable
+        ``solve_next(Λ^k, k) -> (Λ^{k+1} or None, backend iterations, failure, detail)``:
+        builds convex program ``k`` from the current iterate and solves it. ``failure`` is
+        ``None`` on success, else the message of a ``"backend_failed"`` result (whose
+        impulse is ``Λ^{k+1}``, or NaN when it is ``None``); ``detail`` is appended to the
+        converged message.
+    what : (name, unit, backend)
+        For the messages, e.g. ``("De Saxcé", "QP", "OSQP")``.
+
+    The loop stops when the exact law is met or the iterates stall
+    (:func:`_fixed_point_done`); a problem without friction needs one program.
+    """
+    name, unit, backend = what
+    m = problem.size
+    x = np.zeros(m) if warm_start is None else np.array(warm_start, dtype=float)
+    frictionless = not np.any(problem.mu > 0)
+    inner = 0
+    change = np.inf
+    for k in range(1, max_outer + 1):
+        x_new, it, failure, detail = solve_next(x, k)
+        inner += it
+        if failure is not None:
+            if x_new is None:
+                return _nan_result(problem, k, inner, failure)
+            return ConvexResult(x_new, k, inner, False, "backend_failed", failure)
+        change = np.max(np.abs(x_new - x)) if m else 0.0
+        x = x_new
+        if frictionless:
+            return ConvexResult(
+                x,
+                k,
+                inner,
+                True,
+                "converged",
+                f"one {unit} (no friction), {inner} {backend} iterations{detail}",
+            )
+        if _fixed_point_done(problem, x, change, tol, k):
+            return ConvexResult(
+                x,
+                k,
+                inner,
+                True,
+                "converged",
+                f"{name} fixed point: {k} {unit}s, {inner} {backend} iterations{detail}",
+            )
+    return ConvexResult(
+        x,
+        max_outer,
+        inner,
+        False,
+        "max_iter",
+        f"{name} fixed point not converged in {max_outer} {unit}s (last change {change:.3e})",
+    )
+
+
+def _desaxce_q(problem: ContactProblem, x: NDArray) -> NDArray:
+    """``c`` with ``c_N`` shifted by ``μ ||ξ_T||``, ``ξ = G Λ + c`` (spec §7.2 route 3)."""
+    c = np.asarray(problem.c)
+    xi_t = (problem.G @ x + c)[problem.tangent_slice]
+    q = c.copy()
+    if problem.dim == 2:
+        q[problem.normal_slice] += problem.mu * np.abs(xi_t)
+    else:
+        xi_t = xi_t.reshape(problem.n_contacts, problem.dim - 1)
+        q[problem.normal_slice] += problem.mu * np.linalg.norm(xi_t, axis=1)
+    return q
+
+
+class _WarmOSQP:
+    """One OSQP problem re-solved warm (``OSQP.update``) along a fixed-point sequence.
+
+    ``solve(k, x, **data)``: program 1 is set up with ``data`` (and warm-started from
+    ``x`` if the caller had a warm start); later ones update ``data`` and warm-start from
+    ``x`` and the previous duals. Returns ``(x_new or None, iterations, failure, detail)``
+    as :func:`_fixed_point` wants.
+    """
+
+    def __init__(self, P, A, l, u, q, warm: bool):
+        self._setup = dict(P=P, A=A, l=l, u=u, q=q)
+        self._warm = warm
+        self._prob = None
+        self._y = None
+
+    def solve(self, k: int, x: NDArray, **data):
+        if self._prob is None:
+            s = {**self._setup, **data}
+            self._prob = _osqp(s["P"], s["q"], s["A"], s["l"], s["u"])
+            if self._warm:
+                self._prob.warm_start(x=x)
+        else:
+            self._prob.update(**data)
+            self._prob.warm_start(x=x, y=self._y)
+        res = self._prob.solve(raise_error=False)
+        it = int(res.info.iter)
+        if res.info.status_val not in [int(v) for v in _OSQP_OK]:
+            return None, it, f"OSQP status {res.info.status!r} on QP {k}", ""
+        self._y = res.y
+        return np.array(res.x, dtype=float), it, None, f", last status {res.info.status!r}"
+
+
 def _osqp_tresca(
     problem: ContactProblem,
     tol: float = 1e-9,
@@ -145,63 +260,29 @@ def _osqp_tresca(
 ) -> ConvexResult:
     """Frictionless QP (spec §7.1) or Tresca fixed point of box QPs (§7.2 route 1) with OSQP.
 
-    The friction bounds start from ``μ Λ_N`` of ``warm_start`` (zero if absent); the
-    loop stops when the natural-map residual is ``<= tol``, or when the iterates stall
-    (change < tol/100).
+    The friction bounds ``|Λ_T| <= μ Λ_N^k`` start from ``warm_start`` (zero if absent).
     """
     _require_planar(problem, "osqp")
-    m, nc = problem.size, problem.n_contacts
+    m = problem.size
     sn, st = problem.normal_slice, problem.tangent_slice
     l = np.full(m, -np.inf)
     u = np.full(m, np.inf)
     l[sn] = 0.0
-    x = np.zeros(m) if warm_start is None else np.array(warm_start, dtype=float)
-    s = problem.mu * np.maximum(x[sn], 0.0)
-    l[st], u[st] = -s, s
-    prob = _osqp(_P(problem), np.asarray(problem.c), sp.identity(m, format="csc"), l, u)
-    if warm_start is not None:
-        prob.warm_start(x=x)
-    frictionless = not np.any(problem.mu > 0) or nc == 0
-    inner = 0
-    for k in range(1, max_outer + 1):
-        res = prob.solve(raise_error=False)
-        inner += int(res.info.iter)
-        if res.info.status_val not in [int(v) for v in _OSQP_OK]:
-            return _nan_result(problem, k, inner, f"OSQP status {res.info.status!r} on QP {k}")
-        x_new = np.array(res.x, dtype=float)
-        if frictionless:
-            return ConvexResult(
-                x_new,
-                1,
-                inner,
-                True,
-                "converged",
-                f"one QP; OSQP status {res.info.status!r}, {inner} iterations",
-            )
-        change = np.max(np.abs(x_new - x)) if m else 0.0
-        x = x_new
-        if _fixed_point_done(problem, x, change, tol, k):
-            return ConvexResult(
-                x,
-                k,
-                inner,
-                True,
-                "converged",
-                f"Tresca fixed point: {k} QPs, {inner} OSQP iterations, "
-                f"last status {res.info.status!r}",
-            )
+    qp = _WarmOSQP(
+        _P(problem),
+        sp.identity(m, format="csc"),
+        l,
+        u,
+        np.asarray(problem.c),
+        warm_start is not None,
+    )
+
+    def solve_next(x, k):
         s = problem.mu * np.maximum(x[sn], 0.0)
         l[st], u[st] = -s, s
-        prob.update(l=l, u=u)
-        prob.warm_start(x=x, y=res.y)
-    return ConvexResult(
-        x,
-        max_outer,
-        inner,
-        False,
-        "max_iter",
-        f"Tresca fixed point not converged in {max_outer} QPs (last change {change:.3e})",
-    )
+        return qp.solve(k, x, l=l, u=u)
+
+    return _fixed_point(problem, tol, max_outer, warm_start, solve_next, ("Tresca", "QP", "OSQP"))
 
 
 def _cone_rows(problem: ContactProblem) -> sp.csc_matrix:
@@ -227,49 +308,16 @@ def _osqp_desaxce(
     """De Saxcé fixed point (spec §7.2 route 3) of Anitescu QPs with OSQP (planar)."""
     _require_planar(problem, "osqp-desaxce")
     m, nc = problem.size, problem.n_contacts
-    sn, st = problem.normal_slice, problem.tangent_slice
-    A = _cone_rows(problem)
     l = np.concatenate([np.full(m, -np.inf), np.zeros(2 * nc)])
-    l[sn] = 0.0
+    l[problem.normal_slice] = 0.0
     u = np.full(m + 2 * nc, np.inf)
-    x = np.zeros(m) if warm_start is None else np.array(warm_start, dtype=float)
-    c = np.asarray(problem.c)
-    q = c.copy()
-    q[sn] += problem.mu * np.abs((problem.G @ x + c)[st])
-    prob = _osqp(_P(problem), q, A, l, u)
-    if warm_start is not None:
-        prob.warm_start(x=x)
-    inner = 0
-    change = np.inf
-    for k in range(1, max_outer + 1):
-        res = prob.solve(raise_error=False)
-        inner += int(res.info.iter)
-        if res.info.status_val not in [int(v) for v in _OSQP_OK]:
-            return _nan_result(problem, k, inner, f"OSQP status {res.info.status!r} on QP {k}")
-        x_new = np.array(res.x, dtype=float)
-        change = np.max(np.abs(x_new - x)) if m else 0.0
-        x = x_new
-        if not np.any(problem.mu > 0) or _fixed_point_done(problem, x, change, tol, k):
-            return ConvexResult(
-                x,
-                k,
-                inner,
-                True,
-                "converged",
-                f"De Saxcé fixed point: {k} QPs, {inner} OSQP iterations",
-            )
-        q = c.copy()
-        q[sn] += problem.mu * np.abs((problem.G @ x + c)[st])
-        prob.update(q=q)
-        prob.warm_start(x=x, y=res.y)
-    return ConvexResult(
-        x,
-        max_outer,
-        inner,
-        False,
-        "max_iter",
-        f"De Saxcé fixed point not converged in {max_outer} QPs (last change {change:.3e})",
-    )
+    qp = _WarmOSQP(_P(problem), _cone_rows(problem), l, u, None, warm_start is not None)
+
+    def solve_next(x, k):
+        x_new, it, failure, _ = qp.solve(k, x, q=_desaxce_q(problem, x))
+        return x_new, it, failure, ""
+
+    return _fixed_point(problem, tol, max_outer, warm_start, solve_next, ("De Saxcé", "QP", "OSQP"))
 
 
 # ------------------------------------------------------------------------ Clarabel
@@ -354,42 +402,14 @@ def _clarabel_desaxce(
     ``warm_start`` (zero if absent); fixed points satisfy the exact Coulomb law.
     """
     A, b, cones = _clarabel_cones(problem)
-    m = problem.size
-    sn, st = problem.normal_slice, problem.tangent_slice
-    dim, nc = problem.dim, problem.n_contacts
-    c = np.asarray(problem.c)
     P = _P(problem)
-    x = np.zeros(m) if warm_start is None else np.array(warm_start, dtype=float)
-    inner = 0
-    change = np.inf
-    for k in range(1, max_outer + 1):
-        xi_t = (problem.G @ x + c)[st].reshape(nc, dim - 1)
-        q = c.copy()
-        q[sn] += problem.mu * np.linalg.norm(xi_t, axis=1)
-        x_new, ok, it, status = _clarabel_solve(P, q, A, b, cones)
-        inner += it
-        if not ok:
-            return ConvexResult(
-                x_new, k, inner, False, "backend_failed", f"Clarabel status {status} on CCP {k}"
-            )
-        change = np.max(np.abs(x_new - x)) if m else 0.0
-        x = x_new
-        if not np.any(problem.mu > 0) or _fixed_point_done(problem, x, change, tol, k):
-            return ConvexResult(
-                x,
-                k,
-                inner,
-                True,
-                "converged",
-                f"De Saxcé fixed point: {k} CCPs, {inner} Clarabel iterations",
-            )
-    return ConvexResult(
-        x,
-        max_outer,
-        inner,
-        False,
-        "max_iter",
-        f"De Saxcé fixed point not converged in {max_outer} CCPs (last change {change:.3e})",
+
+    def solve_next(x, k):
+        x_new, ok, it, status = _clarabel_solve(P, _desaxce_q(problem, x), A, b, cones)
+        return x_new, it, None if ok else f"Clarabel status {status} on CCP {k}", ""
+
+    return _fixed_point(
+        problem, tol, max_outer, warm_start, solve_next, ("De Saxcé", "CCP", "Clarabel")
     )
 
 

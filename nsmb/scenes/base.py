@@ -8,12 +8,12 @@ returns a :class:`SceneSetup` (model, initial state, optional controller and ext
 
 from __future__ import annotations
 
-import ast
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 from nsmb.model import Model, State
+from nsmb.overrides import parse_assignments
 
 
 @dataclass
@@ -67,46 +67,10 @@ class Scene:
         return p
 
 
-def _parse_value(key: str, text: str, default: Any) -> Any:
-    if isinstance(default, bool):
-        low = text.strip().lower()
-        if low in ("1", "true", "yes", "on"):
-            return True
-        if low in ("0", "false", "no", "off"):
-            return False
-        raise ValueError(f"--set {key}={text!r}: expected a boolean")
-    if isinstance(default, int):
-        try:
-            return int(text)
-        except ValueError:
-            raise ValueError(f"--set {key}={text!r}: expected an integer") from None
-    if isinstance(default, float):
-        try:
-            return float(text)
-        except ValueError:
-            raise ValueError(f"--set {key}={text!r}: expected a number") from None
-    if isinstance(default, tuple | list):
-        try:
-            v = ast.literal_eval(text)
-        except (ValueError, SyntaxError):
-            raise ValueError(f"--set {key}={text!r}: expected a tuple like (1, 2)") from None
-        return tuple(v) if isinstance(v, tuple | list) else (v,)
-    return text
-
-
 def parse_overrides(scene: Scene, items: list[str] | None) -> dict[str, Any]:
-    """Parse ``["key=value", ...]`` against ``scene.defaults`` (typed by the defaults)."""
-    out: dict[str, Any] = {}
-    for item in items or []:
-        if "=" not in item:
-            raise ValueError(f"--set expects key=value, got {item!r}")
-        key, text = item.split("=", 1)
-        key = key.strip()
-        if key not in scene.defaults:
-            raise ValueError(f"unknown parameter {key!r} for problem {scene.name!r}; "
-                             f"valid keys: {', '.join(sorted(scene.defaults))}")
-        out[key] = _parse_value(key, text, scene.defaults[key])
-    return out
+    """Parse ``["key=value", ...]`` against ``scene.defaults`` (typed by the defaults, see
+    :mod:`nsmb.overrides`); returns only the given keys."""
+    return parse_assignments(items, scene.defaults, where=f" for problem {scene.name!r}")
 
 
 def run_scene(scene: Scene | str, overrides: Mapping[str, Any] | None = None, *,

@@ -8,50 +8,20 @@ from typing import Any
 
 import numpy as np
 
-
-def _coerce(key: str, text: str, default: Any) -> Any:
-    low = text.strip().lower()
-    if low in ("none", "null", "auto"):
-        return None
-    if isinstance(default, bool):
-        if low in ("1", "true", "yes", "on"):
-            return True
-        if low in ("0", "false", "no", "off"):
-            return False
-        raise ValueError(f"{key} must be a boolean, got {text!r}")
-    if isinstance(default, int):
-        try:
-            return int(text)
-        except ValueError:
-            raise ValueError(f"{key} must be an integer, got {text!r}") from None
-    if isinstance(default, float) or default is None:
-        try:
-            return float(text)
-        except ValueError:
-            if default is None:
-                return text
-            raise ValueError(f"{key} must be a number, got {text!r}") from None
-    return text
+from nsmb.overrides import parse_assignments
+from nsmb.overrides import parse_value as _coerce  # noqa: F401  (scene_adapter.normalize)
 
 
 def parse_sets(sets: list[str] | None, defaults: dict[str, Any]) -> dict[str, Any]:
-    """Apply ``key=value`` overrides to ``defaults`` (typed by the default's type).
+    """Apply ``key=value`` overrides to ``defaults`` (typed by the default's type, see
+    :mod:`nsmb.overrides`).
 
     Raises
     ------
     ValueError
         Unknown key or malformed item, naming it.
     """
-    params = dict(defaults)
-    for item in sets or []:
-        if "=" not in item:
-            raise ValueError(f"--set expects key=value, got {item!r}")
-        key, text = item.split("=", 1)
-        key = key.strip()
-        if key not in defaults:
-            raise ValueError(f"unknown parameter {key!r}; known: {', '.join(sorted(defaults))}")
-        params[key] = _coerce(key, text, defaults[key])
-    return params
+    return {**defaults, **parse_assignments(sets, defaults)}
 
 
 def _jsonable(o: Any) -> Any:
