@@ -252,6 +252,14 @@ class Contact:
         Coulomb coefficient (D.11), >= 0.
     e_N, e_T : float
         Newton normal and tangential restitution (D.14), (D.18), in [0, 1].
+    k, d : float
+        Normal stiffness [N/m] and damping [N s/m] of a *compliant* (Kelvin–Voigt) contact.
+        ``k = inf`` (default) is the rigid Signorini contact. With a finite ``k`` the normal
+        force ``max(0, k δ + d δ̇)`` on the penetration ``δ = -g_N`` is evaluated implicitly
+        at the end of the step and enters the same step problem as a compliant normal row
+        (``G_NN += 1/(h s)``, ``s = d + θ h k``), so Coulomb friction with bound
+        ``μ Λ_N`` acts on it exactly as on a rigid contact (see ``docs/engine.md``).
+        A compliant contact takes its restitution from ``d``: ``e_N`` must then be 0.
     """
 
     a: str
@@ -259,12 +267,29 @@ class Contact:
     mu: float = 0.0
     e_N: float = 0.0
     e_T: float = 0.0
+    k: float = math.inf
+    d: float = 0.0
 
     def __post_init__(self) -> None:
         tag = f"contact {self.a}/{self.b}"
         object.__setattr__(self, "mu", _check_nonneg(f"{tag} mu", self.mu))
         object.__setattr__(self, "e_N", _check_unit(f"{tag} e_N", self.e_N))
         object.__setattr__(self, "e_T", _check_unit(f"{tag} e_T", self.e_T))
+        k = float(self.k)
+        if not (k > 0.0) or math.isnan(k):
+            raise ValueError(f"{tag} k must be > 0 (math.inf for a rigid contact), got {self.k!r}")
+        object.__setattr__(self, "k", k)
+        object.__setattr__(self, "d", _check_nonneg(f"{tag} d", self.d))
+        if math.isinf(k) and self.d != 0.0:
+            raise ValueError(f"{tag} d must be 0 for a rigid contact (k = inf), got {self.d!r}")
+        if not math.isinf(k) and self.e_N != 0.0:
+            raise ValueError(f"{tag} e_N must be 0 for a compliant contact (k = {k!r}): "
+                             f"its restitution comes from the damping d, got {self.e_N!r}")
+
+    @property
+    def compliant(self) -> bool:
+        """True for a Kelvin–Voigt contact (finite ``k``)."""
+        return not math.isinf(self.k)
 
 
 @dataclass(frozen=True)
@@ -374,6 +399,8 @@ class FlatModel(NamedTuple):
     ct_mu: NDArray[np.float64]
     ct_eN: NDArray[np.float64]
     ct_eT: NDArray[np.float64]
+    ct_k: NDArray[np.float64]
+    ct_d: NDArray[np.float64]
     kv_kind: NDArray[np.int64]
     kv_a: NDArray[np.int64]
     kv_b: NDArray[np.int64]
@@ -601,6 +628,7 @@ class Model:
             return out
 
         ct_kind, ct_a, ct_b, ct_mu, ct_eN, ct_eT, labels = [], [], [], [], [], [], []
+        ct_k, ct_d = [], []
         for c in self.contacts:
             for kind, p, q, label in pairs(c.a, c.b, "contact"):
                 ct_kind.append(kind)
@@ -609,6 +637,8 @@ class Model:
                 ct_mu.append(c.mu)
                 ct_eN.append(c.e_N)
                 ct_eT.append(c.e_T)
+                ct_k.append(c.k)
+                ct_d.append(c.d)
                 labels.append(label)
         object.__setattr__(self, "_labels", tuple(labels))
 
@@ -653,7 +683,7 @@ class Model:
             pt_frame=_i(pt_frame), pt_local=_f(pt_local, 2), pt_radius=_f(pt_radius),
             hp_point=_f(hp_point, 2), hp_normal=_f(hp_normal, 2),
             ct_kind=_i(ct_kind), ct_a=_i(ct_a), ct_b=_i(ct_b),
-            ct_mu=_f(ct_mu), ct_eN=_f(ct_eN), ct_eT=_f(ct_eT),
+            ct_mu=_f(ct_mu), ct_eN=_f(ct_eN), ct_eT=_f(ct_eT), ct_k=_f(ct_k), ct_d=_f(ct_d),
             kv_kind=_i(kv_kind), kv_a=_i(kv_a), kv_b=_i(kv_b), kv_k=_f(kv_k), kv_d=_f(kv_d),
             pin_a=_i(pin_a), pin_b=_i(pin_b),
             ang_a=_i(ang_a), ang_b=_i(ang_b), ang_val=_f(ang_val),

@@ -200,6 +200,12 @@ def reference_step(model: Model, q_A: np.ndarray, u_A: np.ndarray, h: float,
         G = W.T @ np.linalg.solve(M, W)
         c = W.T @ u_free + E * (W.T @ u_A)
         c[:nb] += beta * gB / (0.5 * h)
+        for a, i in enumerate(act):  # compliant (Kelvin–Voigt) normal rows, see Contact
+            ct = items[i][0]
+            if ct.compliant:
+                s_c = ct.d + 0.5 * h * ct.k
+                G[nb + a, nb + a] += 1.0 / (h * s_c)
+                c[nb + a] += ct.k * gaps[i] / s_c
         mu = np.array([items[i][0].mu for i in act])
         prob = contact.ContactProblem.planar(0.5 * (G + G.T), c, mu, n_bilateral=nb)
         sol = contact.solve(prob, method="lemke", tol=tol)

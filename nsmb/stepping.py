@@ -27,6 +27,15 @@ active set at ``q_M``, a first-order choice), smooth forces treated by the θ-ru
 ``q_E = q_A + h[(1-θ) u_A + θ u_E]``. For state-independent forces (rigid bodies under
 gravity) it coincides with the midpoint scheme.
 
+Compliant contacts (:class:`nsmb.model.Contact` with a finite stiffness ``k``, damping
+``d``): the Kelvin–Voigt force ``f = max(0, k δ + d δ̇)`` on the penetration ``δ = -g_N`` is
+evaluated at the end of the step, ``δ_E ≈ -g_N(q_M) - θ h ξ_N``, so ``Λ_N = h max(0, f_E)``
+is the complementarity ``Λ_N ≥ 0 ⊥ ξ_N + Λ_N/(h s) + k g_N(q_M)/s ≥ 0`` with
+``s = d + θ h k``: one more diagonal term in ``G`` and a gap term in ``c``. The compliant
+contact is then a row of the same step problem, with Coulomb friction ``|Λ_T| ≤ μ Λ_N``
+and the same solvers and residual as a rigid one (``k → ∞`` recovers the rigid row plus a
+position correction of the penetration).
+
 Bilateral constraints (pins, welds) are imposed on velocity level with a position correction
 ``xi_B = W_B^T u_E + β g_B(q_E)``-prediction (β = 1 default, [P]: the thesis eliminates
 bilateral constraints by coordinates, spec §4; the correction removes the O(h²) drift).
@@ -373,6 +382,7 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
     hp_point, hp_normal = fm.hp_point, fm.hp_normal
     ct_kind, ct_a, ct_b = fm.ct_kind, fm.ct_a, fm.ct_b
     ct_mu, ct_eN, ct_eT = fm.ct_mu, fm.ct_eN, fm.ct_eT
+    ct_k, ct_d = fm.ct_k, fm.ct_d
     gravity = fm.gravity
     pose, J, M, L, hv, ufree, qM = w.pose, w.J, w.M, w.L, w.hv, w.ufree, w.qM
     gaps, WN, WT, gB, WB, act = w.gaps, w.WN, w.WT, w.gB, w.WB, w.act
@@ -387,6 +397,7 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
     info = np.zeros(3)
     half = 0.5 * h
     use_lu = scheme == SCHEME_THETA and stdep
+    th_c = theta if scheme == SCHEME_THETA else 0.5  # where q_E sits between q_A and u_E
     for k in range(k0, k1):
         t_A = t0 + k * h
         q_A = Q[k]
@@ -480,7 +491,16 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
                     lam[r] = warmB[r]
                 elif r < nb + na:
                     i = act[r - nb]
-                    cvec[r] = vf + ct_eN[i] * va
+                    kc = ct_k[i]
+                    if kc < np.inf:
+                        # compliant (Kelvin–Voigt) row: Lambda_N = h max(0, f_E), f_E =
+                        # -k g_N(q_E) - d xi_N with g_N(q_E) ~ g_tilde + th h xi_N, i.e.
+                        # Lambda_N >= 0 _|_ xi_N + Lambda_N / (h s) + k g_tilde / s >= 0
+                        s_c = ct_d[i] + th_c * h * kc
+                        cvec[r] = vf + kc * (gaps[i] + h * (0.5 - th_c) * va) / s_c
+                        G[r, r] += 1.0 / (h * s_c)
+                    else:
+                        cvec[r] = vf + ct_eN[i] * va
                     lam[r] = warmN[i]
                 else:
                     i = act[r - nb - na]

@@ -10,8 +10,10 @@ with respect to the finger point (thesis (3.27)).
 Scenarios: ``S1`` (:func:`~nsmb.scenes.nonfixed_grasp_params.s1_params`, §3.4.2: initial
 contact, ``e_N = e_T = 0``) and ``S2`` (``s2_params``, App. F: 10 mm initial gap,
 ``e_N = 0.99``, ``e_T = 0``). ``contact="kelvin-voigt"`` replaces the rigid contacts by
-compliant ones (normal force ``max(0, kδ + bδ̇)``; the engine's Kelvin–Voigt contact is
-frictionless, so the matching rigid baseline is ``mu = 0``).
+compliant ones (normal force ``max(0, kδ + bδ̇)`` as a smooth force; frictionless, so the
+matching rigid baseline is ``mu = 0``); ``contact="kelvin-voigt-coulomb"`` puts the same
+Kelvin–Voigt law into the step problem as compliant rows with Coulomb friction ``mu``, so
+the frictional grasp itself can be run rigid and compliant.
 """
 
 from __future__ import annotations
@@ -38,10 +40,13 @@ def build_model(p: GraspParams) -> Model:
         RigidBody("disk", p.m_o, p.J_o, Disk(p.R)),
         ChainBody("arm3", arm3, tip_radius=p.r_f),
     )
+    compliant: tuple = ()
     if p.contact == "rigid":
         contacts = tuple(Contact("disk", arm, mu=p.mu, e_N=p.e_N, e_T=p.e_T)
                          for arm in ("arm1", "arm3"))
-        compliant: tuple = ()
+    elif p.contact == "kelvin-voigt-coulomb":
+        contacts = tuple(Contact("disk", arm, mu=p.mu, e_T=p.e_T, k=p.k, d=p.b)
+                         for arm in ("arm1", "arm3"))
     else:
         contacts = ()
         compliant = tuple(CompliantContact("disk", arm, k=p.k, d=p.b) for arm in ("arm1", "arm3"))

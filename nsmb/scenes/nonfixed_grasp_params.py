@@ -35,6 +35,9 @@ PROVENANCE: dict[str, str] = {
 }
 
 
+CONTACT_MODELS = ("rigid", "kelvin-voigt", "kelvin-voigt-coulomb")
+
+
 @dataclass(frozen=True)
 class GraspParams:
     """All parameters of the non-fixed grasp scene (spec §8.5, §8.6).
@@ -86,8 +89,10 @@ class GraspParams:
     gap0 : float
         Initial normal gap of both contacts (m) [P 0 for S1, 0.01 for S2].
     contact : str
-        ``"rigid"`` (unilateral Signorini–Coulomb, the thesis's model) or ``"kelvin-voigt"``
-        (compliant, force ``max(0, kδ + bδ̇)``) [P].
+        ``"rigid"`` (unilateral Signorini–Coulomb, the thesis's model), ``"kelvin-voigt"``
+        (compliant normal force ``max(0, kδ + bδ̇)`` as an explicit smooth force,
+        frictionless) or ``"kelvin-voigt-coulomb"`` (the same force evaluated at the step's
+        end as a compliant row of the step problem, with Coulomb friction ``mu``) [P].
     k, b : float
         Kelvin–Voigt stiffness (N/m) and damping (N s/m) [P 1e5, 200 ≈ 0.7 of critical
         for the ≈ 0.2 kg effective contact mass 1/G_NN].
@@ -183,9 +188,9 @@ class GraspParams:
             raise ValueError(
                 f"GraspParams.grasp_angle_deg must lie in (0, 90), got {self.grasp_angle_deg!r}"
             )
-        if self.contact not in ("rigid", "kelvin-voigt"):
+        if self.contact not in CONTACT_MODELS:
             raise ValueError(
-                f"GraspParams.contact must be 'rigid' or 'kelvin-voigt', got {self.contact!r}"
+                f"GraspParams.contact must be one of {CONTACT_MODELS}, got {self.contact!r}"
             )
         if self.step_joint not in (0, 1, 5, 6):
             raise ValueError(

@@ -64,3 +64,20 @@ def test_kelvin_voigt_grasp_converges_to_the_rigid_one_as_k_grows():
     assert all(b < a / 3 for a, b in zip(err_run, err_run[1:], strict=False)), err_run
     assert all(b < a / 5 for a, b in zip(err_end, err_end[1:], strict=False)), err_end
     assert err_run[-1] < 2e-5
+
+
+def test_frictional_kelvin_voigt_grasp_converges_to_the_rigid_one_as_k_grows():
+    """With friction (μ = 0.3, the grasp's default): compliant rows with Coulomb friction in
+    the step problem (``contact=kelvin-voigt-coulomb``) approach the rigid frictional grasp
+    through the step at 0.2 s, every step solved to the grasp's tolerance."""
+    t_final = 0.3
+    rigid = simulate_grasp(scenario_params("S1", t_final=t_final))
+    errs = []
+    for k in (1e4, 1e5, 1e6, 1e7):
+        kv = simulate_grasp(scenario_params("S1", contact="kelvin-voigt-coulomb", k=k,
+                                            b=0.63 * np.sqrt(k), t_final=t_final))
+        assert np.all(kv.status == 0) and kv.residual.max() <= 1e-9
+        errs.append(np.max(np.abs(kv.q - rigid.q)))
+    # measured: 3.0e-3, 1.2e-3, 2.2e-4, 3.1e-5 rad/m
+    assert all(b < a / 2 for a, b in zip(errs, errs[1:], strict=False)), errs
+    assert errs[-1] < 5e-5
