@@ -95,10 +95,10 @@ def write_results(p: GraspParams, traj: Any, out: str | Path) -> list[Path]:
     from nsmb.scenes.nonfixed_grasp_figures import save_grasp_figures
 
     out = Path(out)
-    view = traj if p.contact == "rigid" else _compliant_view(p, traj)
-    paths = save_grasp_figures(view, grasp_reference(p).sample,
-                               p.mu if p.contact == "rigid" else 0.0, out,
-                               zoom=p.e_N > 0 or p.gap0 > 0)
+    smooth_kv = p.contact == "kelvin-voigt"  # a force, not contact rows: no Λ in traj
+    view = _compliant_view(p, traj) if smooth_kv else traj
+    paths = save_grasp_figures(view, grasp_reference(p).sample, 0.0 if smooth_kv else p.mu,
+                               out, zoom=p.e_N > 0 or p.gap0 > 0)
     if p.contact == "rigid":
         rep = report(p, traj)
         path = out / "grasp_report.json"

@@ -54,5 +54,13 @@ def test_kelvin_voigt_variant_and_bad_input(tmp_path):
     assert r.returncode == 0, r.stderr
     with np.load(out / "trajectory.npz") as z:
         assert z["kv_force"].shape == (250, 2) and z["lambda_n"].shape == (250, 0)
+    out = tmp_path / "kvc"  # compliant rows with Coulomb friction: figures with ±μΛ_N
+    r = _run("nonfixed-grasp", "--out", str(out), "--t-final", "0.01",
+             "--set", "contact=kelvin-voigt-coulomb", "--set", "k=1e6", "--set", "b=630")
+    assert r.returncode == 0, r.stderr
+    assert (out / "contact_impulses.png").stat().st_size > 0
+    with np.load(out / "trajectory.npz") as z:
+        assert z["lambda_n"].shape == (250, 2) and np.all(z["lambda_n"][-1] > 0.0)
+        assert np.all(z["status"] == 0) and z["residual"].max() <= 1e-9
     r = _run("nonfixed-grasp", "--out", str(tmp_path / "bad"), "--set", "massy=1")
     assert r.returncode == 2 and "massy" in r.stderr
