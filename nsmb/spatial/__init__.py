@@ -1,0 +1,36 @@
+"""Spatial multibody time stepping in generalized coordinates (thesis (3.1)–(3.11), (3.39)–(3.41)).
+
+* :mod:`nsmb.spatial.model` — frozen, picklable :class:`SpatialModel` (serial chains, free
+  bodies with quaternions, welds, Kelvin–Voigt and frictional sphere–plane contacts) and the
+  mutable :class:`SpatialState`;
+* :mod:`nsmb.spatial.kinematics` — compiled frames, Jacobians, ``M``, ``h`` (numba);
+* :mod:`nsmb.spatial.step` — the midpoint Moreau step: welds and active contacts assembled into
+  one ``contact.ContactProblem`` (dim 3, bilateral rows first), solved by
+  :func:`contact.kernels.prox_spatial`;
+* :mod:`nsmb.spatial.simulate` — :func:`simulate` (validation, controller hook, solver choice).
+"""
+
+from nsmb.spatial.model import (
+    Frame,
+    FreeBody,
+    KelvinVoigtContact,
+    PointContact,
+    SpatialModel,
+    SpatialState,
+    Weld,
+)
+from nsmb.spatial.simulate import SPATIAL_SOLVERS, SpatialResult, check_solver, simulate
+
+__all__ = [
+    "SPATIAL_SOLVERS",
+    "Frame",
+    "FreeBody",
+    "KelvinVoigtContact",
+    "PointContact",
+    "SpatialModel",
+    "SpatialResult",
+    "SpatialState",
+    "Weld",
+    "check_solver",
+    "simulate",
+]

@@ -1,0 +1,529 @@
+"""Frozen, picklable description of a spatial multibody system (generalized coordinates).
+
+A :class:`SpatialModel` holds
+
+* serial chains (:class:`nsmb.robots.SerialChain`, fixed base, revolute joints, thesis (3.1)–(3.5));
+* free rigid bodies (:class:`FreeBody`: position + unit quaternion, spatial Newton–Euler);
+* bilateral welds between two frames (:class:`Weld`, 6 rows each — the closed chain of a fixed
+  grasp, thesis (3.10)–(3.11));
+* Kelvin–Voigt compliant sphere–plane contacts (:class:`KelvinVoigtContact`, thesis
+  (3.119)–(3.121): a spring–damper force on the smooth part, zero when separated);
+* unilateral frictional sphere–plane point contacts (:class:`PointContact`, Signorini–Coulomb on
+  impulse level (D.15)–(D.18), dim 3).
+
+Coordinate layout (:meth:`SpatialModel.layout`): ``q = [chain joints..., (x, quat_wxyz) per
+body]``, ``u = [chain joint rates..., (v_world, Ω_body) per body]`` — the body's angular velocity
+is in **body** coordinates, so its mass matrix ``diag(m I, I_body)`` is constant and the
+quaternion is advanced by right multiplication with ``Exp(h Ω)`` (exact on SO(3)).
+:meth:`SpatialModel.flatten` packs everything into the arrays the compiled step reads.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nsmb.robots.serial import SerialChain
+
+Array = NDArray[np.float64]
+
+__all__ = [
+    "FRAME_BODY",
+    "FRAME_CHAIN",
+    "FRAME_WORLD",
+    "FlatSpatial",
+    "Frame",
+    "FreeBody",
+    "KelvinVoigtContact",
+    "PointContact",
+    "SpatialModel",
+    "SpatialState",
+    "Weld",
+]
+
+FRAME_WORLD = 0
+FRAME_CHAIN = 1
+FRAME_BODY = 2
+_OWNERS = {"world": FRAME_WORLD, "chain": FRAME_CHAIN, "body": FRAME_BODY}
+
+
+def _vec(name: str, v: ArrayLike, n: int) -> Array:
+    try:
+        a = np.array(v, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real vector of length {n}, got {v!r}") from None
+    if a.shape != (n,) or not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be a finite vector of length {n}, got {v!r}")
+    a.setflags(write=False)
+    return a
+
+
+def _rot(name: str, R: ArrayLike | None) -> Array:
+    if R is None:
+        R = np.eye(3)
+    try:
+        a = np.array(R, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a 3x3 rotation matrix, got {R!r}") from None
+    if a.shape != (3, 3) or not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be a finite 3x3 rotation matrix, got {R!r}")
+    if not (np.allclose(a.T @ a, np.eye(3), atol=1e-9) and np.linalg.det(a) > 0):
+        raise ValueError(f"{name} must be a proper rotation (RᵀR = I, det R = 1), got {a.tolist()}")
+    a.setflags(write=False)
+    return a
+
+
+def _pos(name: str, x: float, *, allow_zero: bool = False) -> float:
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {x!r}") from None
+    if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
+        raise ValueError(f"{name} must be a finite number {'>=' if allow_zero else '>'} 0, "
+                         f"got {x!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class Frame:
+    """A frame fixed to the world, to a chain link, or to a free body.
+
+    Parameters
+    ----------
+    owner : {"world", "chain", "body"}
+    index : int
+        Chain or body index in the model (ignored for the world).
+    link : int
+        Chain link ``0..n-1`` (``-1``: the last link, and then ``position``/``rotation`` are
+        relative to the chain's **tool** frame, i.e. the end-effector frame of (3.1)).
+    position : (3,) array_like
+        Origin in the owner's frame (link frame, tool frame, body frame or world).
+    rotation : (3, 3) array_like, optional
+        Orientation in the owner's frame (default identity).
+    """
+
+    owner: str
+    index: int = 0
+    link: int = -1
+    position: Array = field(default_factory=lambda: np.zeros(3))
+    rotation: Array | None = None
+
+    def __post_init__(self) -> None:
+        if self.owner not in _OWNERS:
+            raise ValueError(f"owner must be one of {tuple(_OWNERS)}, got {self.owner!r}")
+        for nm in ("index", "link"):
+            v = getattr(self, nm)
+            if isinstance(v, bool) or not isinstance(v, int | np.integer):
+                raise ValueError(f"{nm} must be an integer, got {v!r}")
+        object.__setattr__(self, "position", _vec("position", self.position, 3))
+        object.__setattr__(self, "rotation", _rot("rotation", self.rotation))
+
+    @classmethod
+    def world(cls, position: ArrayLike = (0, 0, 0), rotation: ArrayLike | None = None) -> Frame:
+        return cls("world", 0, -1, np.asarray(position, dtype=float), rotation)
+
+    @classmethod
+    def chain(cls, index: int, link: int = -1, position: ArrayLike = (0, 0, 0),
+              rotation: ArrayLike | None = None) -> Frame:
+        return cls("chain", index, link, np.asarray(position, dtype=float), rotation)
+
+    @classmethod
+    def body(cls, index: int, position: ArrayLike = (0, 0, 0),
+             rotation: ArrayLike | None = None) -> Frame:
+        return cls("body", index, -1, np.asarray(position, dtype=float), rotation)
+
+
+@dataclass(frozen=True)
+class FreeBody:
+    """A free rigid body: mass (kg) and centroidal inertia tensor in body axes (kg m²)."""
+
+    mass: float
+    inertia: Array
+    name: str = "body"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mass", _pos("mass", self.mass))
+        try:
+            I = np.array(self.inertia, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"inertia must be a 3x3 matrix, got {self.inertia!r}") from None
+        if I.shape == (3,):
+            I = np.diag(I)
+        if I.shape != (3, 3) or not np.all(np.isfinite(I)):
+            raise ValueError(f"inertia must be a finite 3x3 matrix, got {self.inertia!r}")
+        if np.max(np.abs(I - I.T)) > 1e-12 * max(1.0, float(np.abs(I).max())):
+            raise ValueError(f"inertia must be symmetric, got {I.tolist()}")
+        if np.linalg.eigvalsh(I)[0] <= 0:
+            raise ValueError(f"inertia must be positive definite, got {I.tolist()}")
+        I.setflags(write=False)
+        object.__setattr__(self, "inertia", I)
+
+    @classmethod
+    def solid_sphere(cls, mass: float, radius: float, name: str = "sphere") -> FreeBody:
+        """``I = (2/5) m r² I_3``."""
+        r = _pos("radius", radius)
+        return cls(mass, 0.4 * _pos("mass", mass) * r * r * np.eye(3), name)
+
+
+@dataclass(frozen=True)
+class Weld:
+    """Bilateral weld: frame ``b`` coincides with frame ``a`` (6 rows, thesis (3.10)).
+
+    Rows (world frame) ``ξ_B = [v_b(o_b) − v_a(o_a); ω_b − ω_a]``; the impulse ``Λ`` acts on
+    ``b`` as a force ``Λ[:3]`` at ``o_b`` plus a moment ``Λ[3:]`` and on ``a`` with the opposite
+    sign. Position error ``g = [o_b − o_a; ½ Σ_c c_a × c_b]`` (columns of ``R_a``, ``R_b``;
+    ``= sin θ`` times the axis of ``R_b R_aᵀ``, so ``ġ ≈ ξ_B``).
+    """
+
+    a: Frame
+    b: Frame
+    name: str = "weld"
+
+
+def _unit(name: str, n: ArrayLike) -> Array:
+    v = np.array(_vec(name, n, 3))
+    nn = float(np.linalg.norm(v))
+    if nn < 1e-12:
+        raise ValueError(f"{name} must be a non-zero vector, got {n!r}")
+    v = v / nn
+    v.setflags(write=False)
+    return v
+
+
+@dataclass(frozen=True)
+class KelvinVoigtContact:
+    """Compliant sphere–plane contact (thesis (3.119)–(3.121); spec coop §5.2).
+
+    The sphere of ``radius`` is centred at the origin of ``sphere``; the world plane passes
+    through ``plane_point`` with outward unit normal ``plane_normal``. Gap
+    ``g = n·(c − p_0) − r``; for ``g <= 0`` the normal force on the sphere is
+    ``f = −k g − d ġ`` (along ``n``, through the centre, frictionless), zero when separated.
+    ``clamp=True`` forbids a pulling damper (``f >= 0``); the thesis model is linear
+    (``clamp=False``).
+    """
+
+    sphere: Frame
+    radius: float
+    plane_point: Array
+    plane_normal: Array
+    stiffness: float
+    damping: float = 0.0
+    clamp: bool = False
+    name: str = "kv"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "radius", _pos("radius", self.radius, allow_zero=True))
+        object.__setattr__(self, "plane_point", _vec("plane_point", self.plane_point, 3))
+        object.__setattr__(self, "plane_normal", _unit("plane_normal", self.plane_normal))
+        object.__setattr__(self, "stiffness", _pos("stiffness", self.stiffness))
+        object.__setattr__(self, "damping", _pos("damping", self.damping, allow_zero=True))
+        if not isinstance(self.clamp, bool | np.bool_):
+            raise ValueError(f"clamp must be a bool, got {self.clamp!r}")
+
+
+@dataclass(frozen=True)
+class PointContact:
+    """Unilateral frictional sphere–plane contact (Signorini–Coulomb, dim 3).
+
+    Same geometry as :class:`KelvinVoigtContact`. Contact point ``c − r n`` on the sphere;
+    rows ``[n; t_1; t_2]·v_P`` (tangents fixed from ``n``). Newton restitution ``e_N`` and
+    tangential ``e_T`` as in the planar engine, ``ξ = γ_E + e γ_A`` (D.26).
+    """
+
+    sphere: Frame
+    radius: float
+    plane_point: Array
+    plane_normal: Array
+    mu: float = 0.0
+    e_N: float = 0.0
+    e_T: float = 0.0
+    name: str = "contact"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "radius", _pos("radius", self.radius, allow_zero=True))
+        object.__setattr__(self, "plane_point", _vec("plane_point", self.plane_point, 3))
+        object.__setattr__(self, "plane_normal", _unit("plane_normal", self.plane_normal))
+        object.__setattr__(self, "mu", _pos("mu", self.mu, allow_zero=True))
+        for nm in ("e_N", "e_T"):
+            v = _pos(nm, getattr(self, nm), allow_zero=True)
+            if v > 1:
+                raise ValueError(f"{nm} must be in [0, 1], got {v!r}")
+            object.__setattr__(self, nm, v)
+
+    def tangents(self) -> tuple[Array, Array]:
+        """Orthonormal ``t_1, t_2`` with ``t_1 × t_2 = n`` (``t_1`` ⟂ the least-aligned axis)."""
+        n = self.plane_normal
+        e = np.eye(3)[int(np.argmin(np.abs(n)))]
+        t1 = np.cross(e, n)
+        t1 /= np.linalg.norm(t1)
+        return t1, np.cross(n, t1)
+
+
+@dataclass
+class SpatialState:
+    """Mutable state ``(t, q, u)`` in the layout of :meth:`SpatialModel.layout`."""
+
+    t: float
+    q: Array
+    u: Array
+
+    def copy(self) -> SpatialState:
+        return SpatialState(float(self.t), np.array(self.q, dtype=float),
+                            np.array(self.u, dtype=float))
+
+
+class FlatSpatial(NamedTuple):
+    """Arrays read by the compiled step (built by :meth:`SpatialModel.flatten`)."""
+
+    n_q: int
+    n_u: int
+    gravity: Array
+    ch_n: NDArray[np.int64]
+    ch_qo: NDArray[np.int64]
+    ch_uo: NDArray[np.int64]
+    ch_off: NDArray[np.int64]  # first link of chain c in the packed link arrays
+    ch_mod: NDArray[np.int64]
+    ch_dh: Array  # (Σn * 4,) packed rows [a, alpha, d, offset]
+    ch_links: Array  # (Σn * 13,)
+    ch_arm: Array  # (Σn,)
+    ch_base: Array  # (n_ch, 4, 4)
+    ch_fric: Array  # (Σn, 3) viscous, coulomb, offset
+    ch_fsm: Array  # (n_ch, 3) has_friction, smoothing, offset_at_rest
+    bd_qo: NDArray[np.int64]
+    bd_uo: NDArray[np.int64]
+    bd_mass: Array
+    bd_I: Array  # (n_b, 3, 3)
+    fr_kind: NDArray[np.int64]
+    fr_idx: NDArray[np.int64]
+    fr_link: NDArray[np.int64]
+    fr_pos: Array  # (n_f, 3) in the owner link / body / world frame
+    fr_rot: Array  # (n_f, 3, 3)
+    wd_a: NDArray[np.int64]
+    wd_b: NDArray[np.int64]
+    kv_fr: NDArray[np.int64]
+    kv_r: Array
+    kv_p0: Array
+    kv_n: Array
+    kv_k: Array
+    kv_d: Array
+    kv_clamp: NDArray[np.int64]
+    ct_fr: NDArray[np.int64]
+    ct_r: Array
+    ct_p0: Array
+    ct_n: Array
+    ct_t1: Array
+    ct_t2: Array
+    ct_mu: Array
+    ct_eN: Array
+    ct_eT: Array
+
+
+def _ints(x) -> NDArray[np.int64]:
+    return np.ascontiguousarray(np.array(x, dtype=np.int64).reshape(-1))
+
+
+def _floats(x, shape) -> Array:
+    return np.ascontiguousarray(np.array(x, dtype=np.float64).reshape(shape))
+
+
+@dataclass(frozen=True, eq=False)
+class SpatialModel:
+    """Spatial multibody system: chains, free bodies, welds, compliant and rigid contacts.
+
+    Raises
+    ------
+    ValueError
+        Naming the field: a wrong element type, a frame pointing at a chain/body/link that
+        does not exist, a chain whose gravity differs from the model's.
+    """
+
+    chains: tuple[SerialChain, ...] = ()
+    bodies: tuple[FreeBody, ...] = ()
+    welds: tuple[Weld, ...] = ()
+    kelvin_voigt: tuple[KelvinVoigtContact, ...] = ()
+    contacts: tuple[PointContact, ...] = ()
+    gravity: Array = field(default_factory=lambda: np.array([0.0, 0.0, -9.81]))
+    name: str = "spatial"
+
+    def __post_init__(self) -> None:
+        s = object.__setattr__
+        for nm, typ in (("chains", SerialChain), ("bodies", FreeBody), ("welds", Weld),
+                        ("kelvin_voigt", KelvinVoigtContact), ("contacts", PointContact)):
+            items = tuple(getattr(self, nm))
+            for i, it in enumerate(items):
+                if not isinstance(it, typ):
+                    raise ValueError(f"{nm}[{i}] must be a {typ.__name__}, got "
+                                     f"{type(it).__name__}")
+            s(self, nm, items)
+        s(self, "gravity", _vec("gravity", self.gravity, 3))
+        for i, c in enumerate(self.chains):
+            if not np.allclose(c.gravity, self.gravity):
+                raise ValueError(f"chains[{i}].gravity {c.gravity.tolist()} differs from the "
+                                 f"model gravity {self.gravity.tolist()}")
+        for where, fr in self._frames():
+            self._check_frame(where, fr)
+        if self.n_u == 0:
+            raise ValueError("model has no degrees of freedom (no chains, no bodies)")
+
+    # ------------------------------------------------------------------ layout
+    def _frames(self):
+        for i, w in enumerate(self.welds):
+            yield f"welds[{i}].a", w.a
+            yield f"welds[{i}].b", w.b
+        for i, k in enumerate(self.kelvin_voigt):
+            yield f"kelvin_voigt[{i}].sphere", k.sphere
+        for i, c in enumerate(self.contacts):
+            yield f"contacts[{i}].sphere", c.sphere
+
+    def _check_frame(self, where: str, fr: Frame) -> None:
+        if fr.owner == "chain":
+            if not 0 <= fr.index < len(self.chains):
+                raise ValueError(f"{where}.index = {fr.index}: no such chain "
+                                 f"(model has {len(self.chains)})")
+            n = self.chains[fr.index].n
+            if not -1 <= fr.link < n:
+                raise ValueError(f"{where}.link = {fr.link}: chain {fr.index} has links 0..{n - 1}")
+        elif fr.owner == "body" and not 0 <= fr.index < len(self.bodies):
+            raise ValueError(f"{where}.index = {fr.index}: no such body "
+                             f"(model has {len(self.bodies)})")
+
+    @property
+    def n_q(self) -> int:
+        return sum(c.n for c in self.chains) + 7 * len(self.bodies)
+
+    @property
+    def n_u(self) -> int:
+        return sum(c.n for c in self.chains) + 6 * len(self.bodies)
+
+    @property
+    def n_bilateral(self) -> int:
+        return 6 * len(self.welds)
+
+    def layout(self) -> dict[str, list[tuple[slice, slice]]]:
+        """``{"chains": [(q_slice, u_slice), ...], "bodies": [...]}``."""
+        out: dict[str, list[tuple[slice, slice]]] = {"chains": [], "bodies": []}
+        qo = uo = 0
+        for c in self.chains:
+            out["chains"].append((slice(qo, qo + c.n), slice(uo, uo + c.n)))
+            qo += c.n
+            uo += c.n
+        for _ in self.bodies:
+            out["bodies"].append((slice(qo, qo + 7), slice(uo, uo + 6)))
+            qo += 7
+            uo += 6
+        return out
+
+    def state(self, t: float = 0.0, *, chain_q=None, chain_u=None, body_x=None,
+              body_quat=None, body_v=None, body_omega=None) -> SpatialState:
+        """Assemble a state from per-element pieces (defaults: zero, identity quaternion).
+
+        ``body_omega`` is the angular velocity in **body** axes.
+        """
+        q = np.zeros(self.n_q)
+        u = np.zeros(self.n_u)
+        lay = self.layout()
+        for i, (qs, us) in enumerate(lay["chains"]):
+            if chain_q is not None:
+                q[qs] = _vec(f"chain_q[{i}]", chain_q[i], qs.stop - qs.start)
+            if chain_u is not None:
+                u[us] = _vec(f"chain_u[{i}]", chain_u[i], us.stop - us.start)
+        for i, (qs, us) in enumerate(lay["bodies"]):
+            q[qs.start + 3] = 1.0
+            if body_x is not None:
+                q[qs.start:qs.start + 3] = _vec(f"body_x[{i}]", body_x[i], 3)
+            if body_quat is not None:
+                qu = np.array(_vec(f"body_quat[{i}]", body_quat[i], 4))
+                nq = np.linalg.norm(qu)
+                if abs(nq - 1.0) > 1e-6:
+                    raise ValueError(f"body_quat[{i}] must be a unit quaternion, norm {nq}")
+                q[qs.start + 3:qs.stop] = qu / nq
+            if body_v is not None:
+                u[us.start:us.start + 3] = _vec(f"body_v[{i}]", body_v[i], 3)
+            if body_omega is not None:
+                u[us.start + 3:us.stop] = _vec(f"body_omega[{i}]", body_omega[i], 3)
+        return SpatialState(float(t), q, u)
+
+    # ------------------------------------------------------------------ flat arrays
+    def flatten(self) -> FlatSpatial:
+        """Pack the model into :class:`FlatSpatial` (contiguous arrays for the compiled step)."""
+        lay = self.layout()
+        nch = len(self.chains)
+        ch_n = [c.n for c in self.chains]
+        off = np.concatenate([[0], np.cumsum(ch_n)]).astype(int)
+        dh = [c.dh for c in self.chains]
+        links = [c.links for c in self.chains]
+        fric, fsm = [], []
+        for c in self.chains:
+            f = c.friction
+            if f is None:
+                fric.append(np.zeros((c.n, 3)))
+                fsm.append([0.0, 0.0, 1.0])
+            else:
+                off_ = np.zeros(c.n) if f.offset is None else f.offset
+                fric.append(np.column_stack([f.viscous, f.coulomb, off_]))
+                fsm.append([1.0, float(f.smoothing), 1.0 if f.offset_at_rest else 0.0])
+        frames: list[Frame] = []
+        index: dict[int, int] = {}
+
+        def fidx(fr: Frame) -> int:
+            if id(fr) not in index:
+                index[id(fr)] = len(frames)
+                frames.append(fr)
+            return index[id(fr)]
+
+        wd_a = [fidx(w.a) for w in self.welds]
+        wd_b = [fidx(w.b) for w in self.welds]
+        kv_fr = [fidx(k.sphere) for k in self.kelvin_voigt]
+        ct_fr = [fidx(c.sphere) for c in self.contacts]
+        fr_kind, fr_idx, fr_link, fr_pos, fr_rot = [], [], [], [], []
+        for fr in frames:
+            kind = _OWNERS[fr.owner]
+            pos, rot, link = np.array(fr.position), np.array(fr.rotation), fr.link
+            if kind == FRAME_CHAIN and link == -1:  # relative to the tool frame
+                ch = self.chains[fr.index]
+                link = ch.n - 1
+                pos = ch.tool[:3, 3] + ch.tool[:3, :3] @ pos
+                rot = ch.tool[:3, :3] @ rot
+            fr_kind.append(kind)
+            fr_idx.append(fr.index)
+            fr_link.append(link)
+            fr_pos.append(pos)
+            fr_rot.append(rot)
+        nf = len(frames)
+        kv, ct = self.kelvin_voigt, self.contacts
+        tang = [c.tangents() for c in ct]
+        return FlatSpatial(
+            n_q=int(self.n_q), n_u=int(self.n_u), gravity=_floats(self.gravity, 3),
+            ch_n=_ints(ch_n), ch_qo=_ints([s[0].start for s in lay["chains"]]),
+            ch_uo=_ints([s[1].start for s in lay["chains"]]), ch_off=_ints(off[:-1]),
+            ch_mod=_ints([1 if c.modified else 0 for c in self.chains]),
+            ch_dh=_floats(np.concatenate(dh) if nch else np.zeros((0, 4)), -1),
+            ch_links=_floats(np.concatenate(links) if nch else np.zeros((0, 13)), -1),
+            ch_arm=_floats(np.concatenate([c.armature for c in self.chains]) if nch else [], -1),
+            ch_base=_floats([c.base for c in self.chains], (nch, 4, 4)),
+            ch_fric=_floats(np.concatenate(fric) if nch else np.zeros((0, 3)), (-1, 3)),
+            ch_fsm=_floats(fsm, (nch, 3)),
+            bd_qo=_ints([s[0].start for s in lay["bodies"]]),
+            bd_uo=_ints([s[1].start for s in lay["bodies"]]),
+            bd_mass=_floats([b.mass for b in self.bodies], -1),
+            bd_I=_floats([b.inertia for b in self.bodies], (len(self.bodies), 3, 3)),
+            fr_kind=_ints(fr_kind), fr_idx=_ints(fr_idx), fr_link=_ints(fr_link),
+            fr_pos=_floats(fr_pos, (nf, 3)), fr_rot=_floats(fr_rot, (nf, 3, 3)),
+            wd_a=_ints(wd_a), wd_b=_ints(wd_b),
+            kv_fr=_ints(kv_fr), kv_r=_floats([k.radius for k in kv], -1),
+            kv_p0=_floats([k.plane_point for k in kv], (len(kv), 3)),
+            kv_n=_floats([k.plane_normal for k in kv], (len(kv), 3)),
+            kv_k=_floats([k.stiffness for k in kv], -1), kv_d=_floats([k.damping for k in kv], -1),
+            kv_clamp=_ints([1 if k.clamp else 0 for k in kv]),
+            ct_fr=_ints(ct_fr), ct_r=_floats([c.radius for c in ct], -1),
+            ct_p0=_floats([c.plane_point for c in ct], (len(ct), 3)),
+            ct_n=_floats([c.plane_normal for c in ct], (len(ct), 3)),
+            ct_t1=_floats([t[0] for t in tang], (len(ct), 3)),
+            ct_t2=_floats([t[1] for t in tang], (len(ct), 3)),
+            ct_mu=_floats([c.mu for c in ct], -1), ct_eN=_floats([c.e_N for c in ct], -1),
+            ct_eT=_floats([c.e_T for c in ct], -1),
+        )

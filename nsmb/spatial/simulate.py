@@ -1,0 +1,245 @@
+"""``simulate(model, state0, ...) -> SpatialResult``: the spatial Moreau time-stepping loop.
+
+Inputs are validated before any step (``ValueError`` naming the parameter). All steps run in
+one compiled call (:func:`nsmb.spatial.step.run_steps`); a Python controller (the interface of
+:mod:`nsmb.control.base`) is called once per step at the midpoint ``(t_M, q_M, u_A)`` through
+``numba.objmode`` (zero-order hold). Solvers: ``"prox"`` (compiled
+:func:`contact.kernels.prox_spatial`, default) and the :func:`contact.solve` methods that accept
+spatial problems, ``"clarabel"`` (Anitescu's relaxation) and ``"clarabel-desaxce"``, called per
+step from Python on the same assembled problem. ``"lemke"``, ``"osqp"`` and ``"osqp-desaxce"``
+are planar-only in :mod:`contact` and are refused.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from contact import ContactProblem
+from contact import solve as contact_solve
+from nsmb.control.base import Sensors
+from nsmb.spatial import step as _step
+from nsmb.spatial.model import SpatialModel, SpatialState
+
+Array = NDArray[np.float64]
+
+SPATIAL_SOLVERS = ("prox", "clarabel", "clarabel-desaxce")
+PLANAR_ONLY_SOLVERS = ("lemke", "osqp", "osqp-desaxce")
+METHOD_NAMES = {0: "none", 1: "prox", 2: "cholesky", 3: "external"}
+
+
+@dataclass
+class SpatialResult:
+    """Trajectory of a spatial run.
+
+    ``q``, ``u``: ``(n+1, ·)`` states at ``t``; per-step rows (``n``): ``lambda_b``
+    (6 per weld, impulses on the weld's frame ``b``), ``lambda_n`` / ``lambda_t``
+    (``(n, n_c)`` / ``(n, n_c, 2)``), ``gap`` (at ``q_M``), ``gamma_n`` / ``gamma_t`` (contact
+    velocities after the step), ``kv_force`` (N), ``drift`` (``(n, 2)``: closure error at the
+    step's end, max over welds, m and rad), ``residual`` (natural-map residual of the step
+    problem), ``iterations``, ``method`` (0 none, 1 prox, 2 Cholesky fallback, 3 external),
+    ``step_status`` (0 ok, 1 unconverged, 2 non-finite, 3 mass matrix not SPD).
+    """
+
+    t: Array
+    q: Array
+    u: Array
+    lambda_b: Array
+    lambda_n: Array
+    lambda_t: Array
+    gap: Array
+    gamma_n: Array
+    gamma_t: Array
+    kv_force: Array
+    drift: Array
+    residual: Array
+    iterations: NDArray[np.int64]
+    method: NDArray[np.int64]
+    step_status: NDArray[np.int64]
+    n_active: NDArray[np.int64]
+    status: str = "ok"
+    loop_wall_s: float = 0.0
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def steps(self) -> int:
+        return int(self.residual.shape[0])
+
+    @property
+    def unconverged_steps(self) -> int:
+        return int(np.count_nonzero(self.step_status != 0))
+
+    @property
+    def us_per_step(self) -> float:
+        return 1e6 * self.loop_wall_s / max(self.steps, 1)
+
+
+def _positive(name: str, v: Any, *, allow_zero: bool = False) -> float:
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {v!r}") from None
+    if not math.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
+        raise ValueError(f"{name} must be a finite number {'>=' if allow_zero else '>'} 0, "
+                         f"got {v!r}")
+    return x
+
+
+def check_solver(solver: Any) -> str:
+    """The name of a solver the spatial step supports; ``ValueError`` otherwise."""
+    if solver in PLANAR_ONLY_SOLVERS:
+        raise ValueError(f"solver {solver!r} is planar-only in contact (dim = 2); spatial "
+                         f"problems (dim = 3) accept {SPATIAL_SOLVERS}")
+    if solver not in SPATIAL_SOLVERS:
+        raise ValueError(f"solver must be one of {SPATIAL_SOLVERS}, got {solver!r}")
+    return str(solver)
+
+
+def check_state(model: SpatialModel, state0: SpatialState) -> tuple[Array, Array]:
+    """Validated float copies of ``(q, u)`` (shapes, finiteness, unit quaternions)."""
+    if not isinstance(state0, SpatialState):
+        raise ValueError(f"state0 must be a SpatialState, got {type(state0).__name__}")
+    q = np.array(state0.q, dtype=float).reshape(-1)
+    u = np.array(state0.u, dtype=float).reshape(-1)
+    if q.shape != (model.n_q,) or not np.all(np.isfinite(q)):
+        raise ValueError(f"state0.q must be finite with shape ({model.n_q},), got {q.shape}")
+    if u.shape != (model.n_u,) or not np.all(np.isfinite(u)):
+        raise ValueError(f"state0.u must be finite with shape ({model.n_u},), got {u.shape}")
+    for i, (qs, _) in enumerate(model.layout()["bodies"]):
+        nq = float(np.linalg.norm(q[qs.start + 3:qs.stop]))
+        if abs(nq - 1.0) > 1e-9:
+            raise ValueError(f"state0.q: quaternion of body {i} has norm {nq}, expected 1")
+    return q, u
+
+
+def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: float,
+             controller: Any = None, tau: Array | None = None, solver: str = "prox",
+             tol: float = 1e-9, max_iter: int = 10_000, beta: float = 1.0,
+             gap_tol: float = 1e-9) -> SpatialResult:
+    """Integrate ``model`` from ``state0`` with the spatial midpoint Moreau step.
+
+    Parameters
+    ----------
+    model : SpatialModel
+    state0 : SpatialState
+    h, t_final : float
+        Step and duration (s); ``round(t_final / h)`` steps.
+    controller : Controller, optional
+        Called once per step as ``controller(t_M, q_M, u_A, sensors)`` (zero-order hold);
+        ``sensors`` carries the previous step's impulses (``Lambda_N``, ``Lambda_T`` (n_c, 2),
+        ``extra["Lambda_B"]``), the gaps and ``extra["kv_force"]``.
+    tau : array_like (n_u,), optional
+        Constant generalized actuation when there is no controller.
+    solver : {"prox", "clarabel", "clarabel-desaxce"}
+    tol : float
+        Natural-map residual tolerance of every step problem (thesis: 1e-9).
+    max_iter : int
+        Prox sweep budget per step.
+    beta : float
+        Drift-stabilisation gain of the bilateral rows, in ``[0, 1]`` (1: full correction).
+    gap_tol : float
+        Point contacts with ``g_N(q_M) <= gap_tol`` are active.
+    """
+    if not isinstance(model, SpatialModel):
+        raise ValueError(f"model must be a SpatialModel, got {type(model).__name__}")
+    q0, u0 = check_state(model, state0)
+    h = _positive("h", h)
+    t_final = _positive("t_final", t_final, allow_zero=True)
+    tol = _positive("tol", tol)
+    solver = check_solver(solver)
+    if isinstance(max_iter, bool) or not isinstance(max_iter, int | np.integer) or max_iter < 1:
+        raise ValueError(f"max_iter must be a positive integer, got {max_iter!r}")
+    beta = _positive("beta", beta, allow_zero=True)
+    if beta > 1.0:
+        raise ValueError(f"beta must be in [0, 1], got {beta!r}")
+    try:
+        gap_tol = float(gap_tol)
+    except (TypeError, ValueError):
+        raise ValueError(f"gap_tol must be a number, got {gap_tol!r}") from None
+    if not math.isfinite(gap_tol):
+        raise ValueError(f"gap_tol must be finite, got {gap_tol!r}")
+    if controller is not None and not callable(controller):
+        raise ValueError(f"controller must be callable, got {type(controller).__name__}")
+    nu = model.n_u
+    tau_arr = np.zeros(nu)
+    if tau is not None:
+        if controller is not None:
+            raise ValueError("tau and controller are exclusive; give one")
+        t_ = np.array(tau, dtype=float).reshape(-1)
+        if t_.shape != (nu,) or not np.all(np.isfinite(t_)):
+            raise ValueError(f"tau must be finite with shape ({nu},), got {t_.shape}")
+        tau_arr[:] = t_
+    n = int(round(t_final / h))
+    fl = model.flatten()
+    w = _step.make_work(fl)
+    nb, nc, nkv = model.n_bilateral, len(model.contacts), len(model.kelvin_voigt)
+    z = np.zeros
+    Q, U = z((n + 1, model.n_q)), z((n + 1, nu))
+    Q[0], U[0] = q0, u0
+    rec = dict(LB=z((n, nb)), LN=z((n, nc)), LT=z((n, nc, 2)), GAP=z((n, nc)), GN=z((n, nc)),
+               GT=z((n, nc, 2)), KV=z((n, nkv)), DRIFT=z((n, 2)), RES=z(n),
+               ITS=np.zeros(n, np.int64), METH=np.zeros(n, np.int64),
+               STAT=np.zeros(n, np.int64), NACT=np.zeros(n, np.int64))
+    t0 = float(state0.t)
+    cb = None
+    if controller is not None:
+        if hasattr(controller, "reset"):
+            controller.reset()
+        sensors = Sensors(Lambda_N=w.warmN, Lambda_T=w.warmT, g_N=w.gaps, h=h,
+                          extra={"Lambda_B": w.warmB, "kv_force": w.kv_f})
+        qM = w.qM
+
+        def cb(k: int, t: float) -> None:
+            out = controller(t, qM, U[k], sensors)
+            try:
+                tau_arr[:] = out
+            except (ValueError, TypeError):
+                raise ValueError(f"controller returned shape {np.shape(out)}, expected "
+                                 f"({nu},)") from None
+
+    ext = None
+    if solver != "prox":
+        def ext(k, G, c, mu, nb_, lam, xi, info):
+            prob = ContactProblem(np.array(G), np.array(c), np.array(mu), n_bilateral=int(nb_),
+                                  dim=3)
+            sol = contact_solve(prob, method=solver, tol=tol, warm_start=np.array(lam))
+            lam[:] = sol.impulse
+            xi[:] = sol.velocity
+            info[0] = sol.iterations
+            info[1] = 0.0 if sol.success else 1.0
+
+    prev = (_step._CONTROLLER_SLOT[0], _step._SOLVER_SLOT[0])
+    _step._CONTROLLER_SLOT[0], _step._SOLVER_SLOT[0] = cb, ext
+    solver_i = _step.SOLVER_PROX if solver == "prox" else _step.SOLVER_EXTERNAL
+    try:
+        # zero-step call first: loads/compiles the kernel outside the timed loop
+        _step.run_steps(fl, w, 0, 0, t0, h, solver_i, tol, int(max_iter), beta, gap_tol,
+                        cb is not None, tau_arr, Q, U, *rec.values())
+        t_s = time.perf_counter()
+        last = _step.run_steps(fl, w, 0, n, t0, h, solver_i, tol, int(max_iter), beta,
+                               gap_tol, cb is not None, tau_arr, Q, U, *rec.values())
+        wall = time.perf_counter() - t_s
+    finally:
+        _step._CONTROLLER_SLOT[0], _step._SOLVER_SLOT[0] = prev
+    status = "ok"
+    if last < n:
+        code = int(rec["STAT"][last]) if last < n else 0
+        status = (f"mass matrix not positive definite at step {last}" if code == 3 else
+                  f"non-finite state at step {last - 1}")
+    m = last if last < n else n
+    cut = {k: v[:m] for k, v in rec.items()}
+    return SpatialResult(
+        t=t0 + h * np.arange(m + 1), q=Q[: m + 1], u=U[: m + 1], lambda_b=cut["LB"],
+        lambda_n=cut["LN"], lambda_t=cut["LT"], gap=cut["GAP"], gamma_n=cut["GN"],
+        gamma_t=cut["GT"], kv_force=cut["KV"], drift=cut["DRIFT"], residual=cut["RES"],
+        iterations=cut["ITS"], method=cut["METH"], step_status=cut["STAT"],
+        n_active=cut["NACT"], status=status, loop_wall_s=wall,
+        meta={"model": model.name, "h": h, "t_final": t_final, "solver": solver, "tol": tol,
+              "max_iter": int(max_iter), "beta": beta, "gap_tol": gap_tol,
+              "controller": type(controller).__name__ if controller is not None else None},
+    )

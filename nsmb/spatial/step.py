@@ -1,0 +1,393 @@
+"""One spatial Moreau step — midpoint scheme, the same conventions as :mod:`nsmb.stepping`.
+
+For a step ``[t_A, t_E]`` of length ``h`` (spec nonsmooth-contact §5.2, thesis (3.39)–(3.41)):
+
+1. ``q_M = q_A ⊕ (h/2) u_A`` (joints and positions linearly, quaternions by ``⊗ Exp``);
+2. ``M = M(q_M)``, ``h_M = τ − b(q_M, u_A) − τ_f(u_A) + h_body + h_KV(q_M, u_A)`` with the
+   controller's ``τ`` evaluated once at ``(t_M, q_M, u_A)`` and held (zero-order hold);
+3. rows at ``q_M``: 6 per weld (:func:`nsmb.spatial.kinematics.weld_rows`) and, for the point
+   contacts with ``g_N(q_M) <= gap_tol``, 3 per contact (normal, two tangents);
+4. ``M (u_E − u_A) − h h_M = W Λ`` and, with ``u_free = u_A + h M⁻¹ h_M``, **one**
+   per-step problem ``ξ = G Λ + c`` (a :class:`contact.ContactProblem` with ``dim = 3``,
+   unknowns ``[bilateral (6 per weld), normals, (t_1, t_2) per contact]``),
+   ``G = Wᵀ M⁻¹ W``; ``c_N = W_Nᵀ u_free + e_N W_Nᵀ u_A`` (Newton, (D.26)), tangents likewise;
+5. **drift stabilisation on the bilateral rows** (velocity level, the planar engine's choice):
+   ``c_B = W_Bᵀ u_free + (2β/h) g_B(q_M)``, i.e. ``ξ_B = 0`` imposes the first-order
+   prediction ``g_B(q_E) ≈ g_B(q_M) + (h/2) W_Bᵀ u_E = 0`` (β = 1: full correction each
+   step). The closure error left at ``q_E`` is the second-order remainder of that
+   prediction, ``O(h² |u|²)`` per step and not accumulated (measured every step: ``DRIFT``);
+6. solved by :func:`contact.kernels.prox_spatial` (warm-started with the previous step's
+   impulses); if prox does not converge on a pure-equality problem (welds only) the
+   bilateral system ``G Λ = −c`` is solved by Cholesky instead (exact; ``METH = 2``);
+   any other :func:`contact.solve` method runs through the Python hook;
+7. ``u_E = u_free + M⁻¹ W Λ``, ``q_E = q_M ⊕ (h/2) u_E``.
+
+Everything is compiled and allocation-free per step except small scratch arrays inside the
+robot kernels. A Python controller / solver is entered through ``numba.objmode`` with scalars
+only, like the planar engine.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numba
+import numpy as np
+from numba import njit
+
+from contact.kernels import natural_map_residual_spatial, prox_spatial
+from nsmb.spatial.kinematics import (
+    advance,
+    chain_fk,
+    contact_rows,
+    frames_at,
+    smooth_dynamics,
+    weld_rows,
+)
+
+SOLVER_PROX = 0
+SOLVER_EXTERNAL = 2
+METHOD_NONE = 0
+METHOD_PROX = 1
+METHOD_DIRECT = 2
+METHOD_EXTERNAL = 3
+STATUS_OK = 0
+STATUS_UNCONVERGED = 1
+STATUS_NONFINITE = 2
+STATUS_NOT_SPD = 3
+
+
+class Work(NamedTuple):
+    """Preallocated per-run arrays of the spatial step."""
+
+    qM: np.ndarray
+    qE2: np.ndarray
+    Tbuf: np.ndarray
+    qbuf: np.ndarray
+    ubuf: np.ndarray
+    Mbuf: np.ndarray
+    bbuf: np.ndarray
+    FP: np.ndarray
+    FR: np.ndarray
+    FJ: np.ndarray
+    M: np.ndarray
+    L: np.ndarray
+    hv: np.ndarray
+    ufree: np.ndarray
+    kv_f: np.ndarray
+    gB: np.ndarray
+    gE: np.ndarray
+    WB: np.ndarray
+    gaps: np.ndarray
+    WN: np.ndarray
+    WT1: np.ndarray
+    WT2: np.ndarray
+    act: np.ndarray
+    Wa: np.ndarray
+    Y: np.ndarray
+    Gbuf: np.ndarray
+    Lbuf: np.ndarray
+    c: np.ndarray
+    lam: np.ndarray
+    xi: np.ndarray
+    mu_a: np.ndarray
+    warmB: np.ndarray
+    warmN: np.ndarray
+    warmT: np.ndarray
+
+
+def make_work(fl) -> Work:
+    """Allocate the work arrays for flat model ``fl``."""
+    nu = int(fl.n_u)
+    nq = int(fl.n_q)
+    nch = fl.ch_n.shape[0]
+    nl = int(fl.ch_n.sum())
+    nf = fl.fr_kind.shape[0]
+    nb = 6 * fl.wd_a.shape[0]
+    nc = fl.ct_fr.shape[0]
+    m = nb + 3 * nc
+    z = np.zeros
+    return Work(
+        qM=z(nq), qE2=z(nq), Tbuf=z(16 * (nl + nch)), qbuf=z(max(nl, 1)), ubuf=z(max(nl, 1)),
+        Mbuf=z(max(int((fl.ch_n ** 2).sum()), 1)), bbuf=z(max(nl, 1)), FP=z((nf, 3)),
+        FR=z((nf, 3, 3)), FJ=z((nf, 6, nu)), M=z((nu, nu)), L=z((nu, nu)), hv=z(nu),
+        ufree=z(nu), kv_f=z(fl.kv_fr.shape[0]), gB=z(nb), gE=z(nb), WB=z((nb, nu)), gaps=z(nc),
+        WN=z((nc, nu)), WT1=z((nc, nu)), WT2=z((nc, nu)), act=np.zeros(nc, dtype=np.int64),
+        Wa=z((m, nu)), Y=z((m, nu)), Gbuf=z(m * m), Lbuf=z(nb * nb), c=z(m), lam=z(m), xi=z(m),
+        mu_a=z(nc), warmB=z(nb), warmN=z(nc), warmT=z((nc, 2)),
+    )
+
+
+# --------------------------------------------------------------------------- dense Cholesky
+@njit(cache=True)
+def cholesky(A, L, n):
+    """Lower Cholesky factor of ``A[:n, :n]`` into ``L``; False if not positive definite."""
+    for j in range(n):
+        s = A[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return False
+        d = np.sqrt(s)
+        L[j, j] = d
+        for i in range(j + 1, n):
+            t = A[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / d
+        for i in range(j):
+            L[i, j] = 0.0
+    return True
+
+
+@njit(cache=True)
+def cholesky_solve(L, x, n):
+    """``x ← A⁻¹ x`` with ``A = L Lᵀ`` (in place)."""
+    for i in range(n):
+        v = x[i]
+        for k in range(i):
+            v -= L[i, k] * x[k]
+        x[i] = v / L[i, i]
+    for i in range(n - 1, -1, -1):
+        v = x[i]
+        for k in range(i + 1, n):
+            v -= L[k, i] * x[k]
+        x[i] = v / L[i, i]
+
+
+# --------------------------------------------------------------------------- Python hooks
+_CONTROLLER_SLOT: list = [None]
+_SOLVER_SLOT: list = [None]
+
+
+def _controller_callback(k, t):
+    _CONTROLLER_SLOT[0](k, t)
+
+
+def _solver_callback(k, G, c, mu, nb, lam, xi, info):
+    _SOLVER_SLOT[0](k, G, c, mu, nb, lam, xi, info)
+
+
+@njit(cache=True)
+def _call_controller(k, tm):
+    with numba.objmode():
+        _controller_callback(k, tm)
+
+
+@njit(cache=True)
+def _call_solver(k, G, c, mu, nb, lam, xi, info):
+    with numba.objmode():
+        _solver_callback(k, G, c, mu, nb, lam, xi, info)
+
+
+# --------------------------------------------------------------------------- the loop
+@njit(cache=True)
+def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ctrl, tau,
+              Q, U, LB, LN, LT, GAP, GN, GT, KV, DRIFT, RES, ITS, METH, STAT, NACT):
+    """Integrate steps ``k0 .. k1-1`` in place; returns the index of the last state written.
+
+    ``Q[k], U[k]`` is the state at ``t0 + k h``; row ``k`` of the per-step arrays describes
+    step ``k → k+1``: ``LB`` bilateral impulses (6 per weld, N s / N m s), ``LN``/``LT``
+    contact impulses (``LT`` (·, n_c, 2)), ``GAP`` the gaps at ``q_M``, ``GN``/``GT`` the
+    contact velocities after the step, ``KV`` the Kelvin–Voigt forces (N), ``DRIFT`` the
+    closure error at ``q_E`` (max over welds of ``|o_b − o_a|`` (m) and of the rotation error
+    (rad)), ``RES``/``ITS``/``METH``/``STAT`` the solver record, ``NACT`` the active contacts.
+    With ``has_ctrl`` the Python controller in ``_CONTROLLER_SLOT`` is called as
+    ``(k, t_M)`` after ``w.qM`` holds ``q_M``; it reads ``U[k]`` and writes ``tau``.
+    ``solver``: 0 compiled prox (Cholesky fallback for pure-equality problems), 2 the Python
+    solver in ``_SOLVER_SLOT``. Stops early on a non-finite state or a non-SPD mass matrix.
+    """
+    qM, M, L, hv, ufree = w.qM, w.M, w.L, w.hv, w.ufree
+    FP, FR, FJ = w.FP, w.FR, w.FJ
+    gB, gE, WB, gaps, WN, WT1, WT2, act = w.gB, w.gE, w.WB, w.gaps, w.WN, w.WT1, w.WT2, w.act
+    Wa, Y, cvec, lam, xi, mu_a = w.Wa, w.Y, w.c, w.lam, w.xi, w.mu_a
+    warmB, warmN, warmT = w.warmB, w.warmN, w.warmT
+    nu = U.shape[1]
+    nb = gB.shape[0]
+    nw = nb // 6
+    nc = gaps.shape[0]
+    nkv = w.kv_f.shape[0]
+    info = np.zeros(3)
+    half = 0.5 * h
+    for k in range(k0, k1):
+        q_A = Q[k]
+        u_A = U[k]
+        q_E = Q[k + 1]
+        u_E = U[k + 1]
+        # 1. midpoint, controller (ZOH)
+        advance(fl, q_A, u_A, half, qM)
+        if has_ctrl:
+            _call_controller(k, t0 + k * h + half)
+        # 2. M, h at the midpoint
+        chain_fk(fl, qM, w.Tbuf, w.qbuf)
+        frames_at(fl, qM, w.Tbuf, FP, FR, FJ, True)
+        smooth_dynamics(fl, qM, u_A, tau, FP, FJ, M, hv, w.kv_f, w.qbuf, w.ubuf, w.Mbuf, w.bbuf)
+        if not cholesky(M, L, nu):
+            STAT[k] = STATUS_NOT_SPD
+            return k
+        for j in range(nu):
+            ufree[j] = h * hv[j]
+        cholesky_solve(L, ufree, nu)
+        for j in range(nu):
+            ufree[j] += u_A[j]
+            u_E[j] = ufree[j]
+        # 3. rows at q_M
+        if nb > 0:
+            weld_rows(fl, FP, FR, FJ, gB, WB, True)
+        na = 0
+        if nc > 0:
+            contact_rows(fl, FP, FJ, gaps, WN, WT1, WT2)
+            for i in range(nc):
+                if gaps[i] <= gap_tol:
+                    act[na] = i
+                    na += 1
+        m = nb + 3 * na
+        meth = METHOD_NONE
+        it = 0
+        res = 0.0
+        st = STATUS_OK
+        if m > 0:
+            # 4.-5. xi = G Lambda + c, rows [bilateral, normals, (t1, t2) per contact]
+            for r in range(nb):
+                for j in range(nu):
+                    Wa[r, j] = WB[r, j]
+            for a in range(na):
+                i = act[a]
+                t = nb + na + 2 * a
+                for j in range(nu):
+                    Wa[nb + a, j] = WN[i, j]
+                    Wa[t, j] = WT1[i, j]
+                    Wa[t + 1, j] = WT2[i, j]
+                mu_a[a] = fl.ct_mu[i]
+            for r in range(m):
+                for j in range(nu):
+                    Y[r, j] = Wa[r, j]
+                cholesky_solve(L, Y[r], nu)
+            G = w.Gbuf[: m * m].reshape(m, m)
+            for r in range(m):
+                for s_ in range(r, m):
+                    v = 0.0
+                    for j in range(nu):
+                        v += Wa[r, j] * Y[s_, j]
+                    G[r, s_] = v
+                    G[s_, r] = v
+            for r in range(m):
+                vf = 0.0
+                va = 0.0
+                for j in range(nu):
+                    vf += Wa[r, j] * ufree[j]
+                    va += Wa[r, j] * u_A[j]
+                if r < nb:
+                    cvec[r] = vf + beta * gB[r] / half
+                    lam[r] = warmB[r]
+                elif r < nb + na:
+                    i = act[r - nb]
+                    cvec[r] = vf + fl.ct_eN[i] * va
+                    lam[r] = warmN[i]
+                else:
+                    a = (r - nb - na) // 2
+                    i = act[a]
+                    cvec[r] = vf + fl.ct_eT[i] * va
+                    lam[r] = warmT[i, (r - nb - na) % 2]
+            c = cvec[:m]
+            mu = mu_a[:na]
+            lm = lam[:m]
+            xm = xi[:m]
+            if solver == SOLVER_PROX:
+                it, code = prox_spatial(G, c, mu, nb, lm, xm, tol, max_iter)
+                meth = METHOD_PROX
+                res = natural_map_residual_spatial(G, c, mu, nb, lm, xm)
+                if not (code == 0 and res <= tol):
+                    st = STATUS_UNCONVERGED
+                    if na == 0:
+                        # pure equality problem: G Λ = −c exactly (G = W M⁻¹ Wᵀ SPD iff
+                        # the weld rows are independent)
+                        Lg = w.Lbuf[: m * m].reshape(m, m)
+                        if cholesky(G, Lg, m):
+                            for r in range(m):
+                                lm[r] = -c[r]
+                            cholesky_solve(Lg, lm, m)
+                            res2 = natural_map_residual_spatial(G, c, mu, nb, lm, xm)
+                            meth = METHOD_DIRECT
+                            res = res2
+                            if res2 <= max(tol, 1e-8):
+                                st = STATUS_OK
+            else:
+                _call_solver(k, G, c, mu, nb, lm, xm, info)
+                meth = METHOD_EXTERNAL
+                it = int(info[0])
+                st = int(info[1])
+                res = natural_map_residual_spatial(G, c, mu, nb, lm, xm)
+                if st == 0 and not res <= max(tol, 1e-8):
+                    st = STATUS_UNCONVERGED
+            for r in range(m):
+                lr = lam[r]
+                if lr != 0.0:
+                    for j in range(nu):
+                        u_E[j] += lr * Y[r, j]
+        # 6. end of step
+        advance(fl, qM, u_E, half, q_E)
+        # warm starts and records
+        for i in range(nc):
+            warmN[i] = 0.0
+            warmT[i, 0] = 0.0
+            warmT[i, 1] = 0.0
+        for r in range(nb):
+            warmB[r] = lam[r]
+        for a in range(na):
+            i = act[a]
+            warmN[i] = lam[nb + a]
+            warmT[i, 0] = lam[nb + na + 2 * a]
+            warmT[i, 1] = lam[nb + na + 2 * a + 1]
+        METH[k] = meth
+        ITS[k] = it
+        RES[k] = res
+        STAT[k] = st
+        NACT[k] = na
+        for r in range(nb):
+            LB[k, r] = warmB[r]
+        for i in range(nc):
+            LN[k, i] = warmN[i]
+            LT[k, i, 0] = warmT[i, 0]
+            LT[k, i, 1] = warmT[i, 1]
+            GAP[k, i] = gaps[i]
+            gn = 0.0
+            g1 = 0.0
+            g2 = 0.0
+            for j in range(nu):
+                gn += WN[i, j] * u_E[j]
+                g1 += WT1[i, j] * u_E[j]
+                g2 += WT2[i, j] * u_E[j]
+            GN[k, i] = gn
+            GT[k, i, 0] = g1
+            GT[k, i, 1] = g2
+        for i in range(nkv):
+            KV[k, i] = w.kv_f[i]
+        if nb > 0:
+            # closure drift at q_E (positions only, no Jacobians)
+            chain_fk(fl, q_E, w.Tbuf, w.qbuf)
+            frames_at(fl, q_E, w.Tbuf, FP, FR, FJ, False)
+            weld_rows(fl, FP, FR, FJ, gE, WB, False)
+            dp = 0.0
+            dr = 0.0
+            for ww in range(nw):
+                a2 = 0.0
+                b2 = 0.0
+                for r in range(3):
+                    a2 += gE[6 * ww + r] ** 2
+                    b2 += gE[6 * ww + 3 + r] ** 2
+                dp = max(dp, np.sqrt(a2))
+                dr = max(dr, np.sqrt(b2))
+            DRIFT[k, 0] = dp
+            DRIFT[k, 1] = dr
+        finite = True
+        for j in range(nu):
+            if not np.isfinite(u_E[j]):
+                finite = False
+        for j in range(q_E.shape[0]):
+            if not np.isfinite(q_E[j]):
+                finite = False
+        if not finite:
+            STAT[k] = STATUS_NONFINITE
+            return k + 1
+    return k1
