@@ -172,9 +172,9 @@ def frames_at(fl, q, Tbuf, FP, FR, FJ, with_jac):
                 for r in range(3):
                     FJ[f, r, uo + r] = 1.0
                     # v_o = v + R(Ω × r) = v − R Λ(r) Ω ;  ω = R Ω
-                    a0 = Rb[r, 1] * lp[2] - Rb[r, 2] * lp[1]
-                    a1 = Rb[r, 2] * lp[0] - Rb[r, 0] * lp[2]
-                    a2 = Rb[r, 0] * lp[1] - Rb[r, 1] * lp[0]
+                    a0 = Rb[r, 2] * lp[1] - Rb[r, 1] * lp[2]
+                    a1 = Rb[r, 0] * lp[2] - Rb[r, 2] * lp[0]
+                    a2 = Rb[r, 1] * lp[0] - Rb[r, 0] * lp[1]
                     FJ[f, r, uo + 3] = a0
                     FJ[f, r, uo + 4] = a1
                     FJ[f, r, uo + 5] = a2

@@ -23,8 +23,10 @@ For a step ``[t_A, t_E]`` of length ``h`` (spec nonsmooth-contact §5.2, thesis 
 7. ``u_E = u_free + M⁻¹ W Λ``, ``q_E = q_M ⊕ (h/2) u_E``.
 
 Everything is compiled and allocation-free per step except small scratch arrays inside the
-robot kernels. A Python controller / solver is entered through ``numba.objmode`` with scalars
-only, like the planar engine.
+robot kernels. (numba's ``cache=True`` does not track callees in other files: an edit of
+:mod:`nsmb.spatial.kinematics` must come with an edit of this file, or stale machine code of
+:func:`run_steps` is reused.) A Python controller / solver is entered through
+``numba.objmode`` with scalars only, like the planar engine.
 """
 
 from __future__ import annotations

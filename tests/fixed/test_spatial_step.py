@@ -69,8 +69,9 @@ def test_torque_free_rotation_is_exact_on_so3():
     np.testing.assert_allclose(np.linalg.norm(r.q[:, 3:7], axis=1), 1.0, atol=1e-14)
 
 
-def _welded_pendulum(q0=-np.pi / 2 + 0.05):
-    """1-link arm (joint axis horizontal) with a ball welded to its tip."""
+def _welded_pendulum(q0=-np.pi / 2 + 0.05, off=0.0):
+    """1-link arm (joint axis horizontal) with a ball welded to its tip; the weld point is
+    ``off`` from the ball's centre (along the link), so the ball's centre is at ``L + off``."""
     from scipy.spatial.transform import Rotation
 
     from nsmb.robots import ee_pose
@@ -82,12 +83,13 @@ def _welded_pendulum(q0=-np.pi / 2 + 0.05):
     ch = SerialChain(a=[L], alpha=[0], d=[0], masses=[ml], com=[[-L / 2, 0, 0]],
                      inertia=[[1e-4, ml * L * L / 12, ml * L * L / 12]], base=base)
     m = SpatialModel(chains=(ch,), bodies=(FreeBody.solid_sphere(mb, rb),),
-                     welds=(Weld(Frame.chain(0), Frame.body(0)),))
+                     welds=(Weld(Frame.chain(0), Frame.body(0, (-off, 0, 0))),))
     T = ee_pose(ch, [q0])
     x, y, z, w = Rotation.from_matrix(T[:3, :3]).as_quat()
-    s0 = m.state(chain_q=[[q0]], body_x=[T[:3, 3]], body_quat=[[w, x, y, z]])
-    I_O = ml * L * L / 12 + ml * (L / 2) ** 2 + 0.4 * mb * rb**2 + mb * L**2
-    period = 2 * np.pi * np.sqrt(I_O / (G * (ml * L / 2 + mb * L)))
+    s0 = m.state(chain_q=[[q0]], body_x=[T[:3, 3] + off * T[:3, 0]], body_quat=[[w, x, y, z]])
+    Lb = L + off
+    I_O = ml * L * L / 12 + ml * (L / 2) ** 2 + 0.4 * mb * rb**2 + mb * Lb**2
+    period = 2 * np.pi * np.sqrt(I_O / (G * (ml * L / 2 + mb * Lb)))
     return m, s0, period
 
 
@@ -111,6 +113,16 @@ def test_weld_closed_pendulum_period_and_drift():
     # closure drift: bounded, second order in h (measured 3.2e-9 m and 8.1e-10 m)
     assert drift[1e-3][0] < 5e-9 and drift[1e-3][1] < 1e-12
     assert 3.0 < drift[1e-3][0] / drift[5e-4][0] < 5.0
+
+
+def test_weld_to_an_off_centre_body_point():
+    # the ball hangs from a point on its surface: exercises the body-frame Jacobian
+    # v_o = v − R Λ(r) Ω and the weld's rotation rows
+    m, s0, T0 = _welded_pendulum(off=0.05)
+    r = simulate(m, s0, h=5e-4, t_final=2.0)
+    assert r.status == "ok" and r.unconverged_steps == 0
+    assert abs(_period(r.t, r.q[:, 0] + np.pi / 2) / (T0 * (1 + 0.05**2 / 16)) - 1) < 2e-4
+    assert r.drift[:, 0].max() < 2e-9 and r.drift[:, 1].max() < 1e-8
 
 
 @pytest.mark.parametrize("theta_deg, mu", [(30.0, 0.1), (20.0, 0.3)])
