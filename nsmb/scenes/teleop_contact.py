@@ -2,7 +2,9 @@
 
 The slave is a planar RR arm (:func:`nsmb.robots.planar.planar_rr`, horizontal plane by default)
 whose fingertip x coordinate is teleoperated; a wall normal to x stands ``gap0`` ahead of the tip,
-either Kelvin–Voigt (``surface=compliant``: ``k_env``, ``d_env``), rigid unilateral
+either Kelvin–Voigt (``surface=compliant``: ``k_env``, ``d_env``, frictionless smooth force;
+``surface=compliant-coulomb``: the same law as compliant rows of the step problem with Coulomb
+friction ``mu``), rigid unilateral
 (``surface=rigid``: Signorini + Newton impact, ``e_N``, ``mu``) or absent (``surface=none``,
 free motion: the run then reproduces the linear loop, check 12). A tip servo makes the free
 tip behave as the identified slave axis (4.55) (:mod:`nsmb.teleop.arm`); the master is the
@@ -35,7 +37,7 @@ from nsmb.teleop.simulate import TeleopConfig
 NAME = "teleop-contact"
 
 DEFAULTS: dict = {
-    "surface": "compliant",  # compliant | rigid | none
+    "surface": "compliant",  # compliant | compliant-coulomb | rigid | none
     "k_env": 2000.0,  # N/m (Kelvin–Voigt stiffness)
     "d_env": 20.0,  # N s/m
     "e_N": 0.0,
@@ -99,14 +101,20 @@ def reference(p: dict):
     return qref
 
 
+SURFACES = ("compliant", "compliant-coulomb", "rigid", "none")
+
+
 def build(p: dict):
     """Engine model, initial state and the teleoperation controller."""
     from nsmb.model import ChainBody, CompliantContact, Contact, HalfPlane, Model, State
     from nsmb.robots.planar import planar_rr
     from nsmb.scenes.base import SceneSetup
 
-    if p["surface"] not in ("compliant", "rigid", "none"):
-        raise ValueError(f"surface must be compliant, rigid or none, got {p['surface']!r}")
+    if p["surface"] not in SURFACES:
+        raise ValueError(f"surface must be one of {SURFACES}, got {p['surface']!r}")
+    if p["surface"] == "compliant" and p["mu"] != 0.0:
+        raise ValueError(f"mu={p['mu']!r} has no effect on surface='compliant' (a frictionless "
+                         "smooth force); use surface='compliant-coulomb' for a frictional wall")
     if not p["gap0"] > 0:
         raise ValueError(f"gap0 must be positive, got {p['gap0']!r}")
     chain = planar_rr(p["l1"], p["l2"], p["m1"], p["m2"], gravity=p["g"])
@@ -118,12 +126,14 @@ def build(p: dict):
         contacts = (Contact("arm", "wall", mu=p["mu"], e_N=p["e_N"]),)
     elif p["surface"] == "compliant":
         compliant = (CompliantContact("arm", "wall", k=p["k_env"], d=p["d_env"]),)
+    elif p["surface"] == "compliant-coulomb":
+        contacts = (Contact("arm", "wall", mu=p["mu"], k=p["k_env"], d=p["d_env"]),)
     model = Model(bodies=(arm,), obstacles=(wall,), contacts=contacts, compliant=compliant,
                   gravity=(0.0, -p["g"]), name=NAME)
     q0 = _ik(p["l1"], p["l2"], p["x0"], p["y0"])
     cfg = teleop_config(p)
 
-    if p["surface"] == "rigid":
+    if p["surface"] in ("rigid", "compliant-coulomb"):
         def force(s):
             return float(np.sum(s.Lambda_N)) / s.h if s.h > 0 else 0.0
     elif p["surface"] == "compliant":
