@@ -256,17 +256,40 @@ def write_outputs(res: ArmRun, cfg: FTImpedanceConfig, out: Path) -> dict:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     res.save(str(out / "trajectory.npz"))
+    rob = robustness_outputs(res, cfg, out)
     steps = int(round(cfg.duration / cfg.h))
     stats = {"steps": steps, "loop_wall_s": res.wall_s, "us_per_step": 1e6 * res.wall_s / steps,
              "compile_s": float(res.meta.get("compile_s", 0.0)),
              "guard_count": res.guard_count, "friction_unconverged": res.friction_unconverged,
-             "saturated_fraction": float(res.saturated.mean())}
+             "saturated_fraction": float(res.saturated.mean()),
+             "max_xi": float(res.xi.max()), "max_xi_tilde": rob["max_xi_tilde"],
+             "bound_2_90_violations_in_scope": rob["violations_in_scope"]}
     (out / "stats.json").write_text(json.dumps(stats, indent=2))
     (out / "config.json").write_text(json.dumps(asdict(cfg), indent=2))
     m = metrics(res)
     write_metrics({cfg.controller: m}, out / "metrics")
     save_figures(res, out, title=f"{cfg.study}, {cfg.controller}, uncertainty {cfg.uncertainty:g}")
     return m
+
+
+def robustness_outputs(res: ArmRun, cfg: FTImpedanceConfig, out: Path) -> dict:
+    """Spec §5 along the run: ``robustness.json`` (the workspace bounds of (2.77)–(2.88),
+    the summary of ``‖Ξ̃‖`` against ``ϱ`` of (2.90)) and ``robustness.npz`` (the series).
+
+    Uses at most ~2000 samples (:func:`nsmb.scenes.ft_impedance_robust.robustness`).
+    Returns the summary.
+    """
+    from nsmb.scenes.ft_impedance_robust import robustness
+
+    plant, _, ctrl, _ = build(cfg)
+    stride = max(1, len(res.t) // 2000)
+    rb = robustness(res, plant, ctrl.model.chain, ctrl, cfg.k_e, stride=stride)
+    out = Path(out)
+    (out / "robustness.json").write_text(json.dumps(
+        {"bounds": rb["bounds"], "summary": rb["summary"], "stride": stride}, indent=2))
+    np.savez_compressed(out / "robustness.npz", **{k: v for k, v in rb.items()
+                                                    if isinstance(v, np.ndarray)})
+    return rb["summary"]
 
 
 def run_scene(name: str, out: str | Path, settings: dict[str, str] | None = None) -> dict:

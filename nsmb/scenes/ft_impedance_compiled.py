@@ -150,10 +150,26 @@ def _stage(dh, modified, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c, 
 
 
 @njit(cache=True)
+def _xi_into(J, Jdu, Jr, acc, u6, q_de, xi, xit):
+    """``Ξ = 𝕁θ̈ + 𝕁̇θ̇ − u`` (2.70) and ``Ξ̃ = 𝔗Ξ``, ``𝔗 = diag(I, ½Eᵀ(η_de, ε_de))`` (2.74)."""
+    vd = J @ acc + Jdu
+    for i in range(3):
+        xi[i] = Jr[i, 0] * vd[0] + Jr[i, 1] * vd[1] + Jr[i, 2] * vd[2] - u6[i]
+        xi[3 + i] = vd[3 + i] - u6[3 + i]
+        xit[i] = xi[i]
+    eta, e1, e2, e3 = q_de[0], q_de[1], q_de[2], q_de[3]
+    x0, x1, x2 = xi[3], xi[4], xi[5]
+    # E^T x = eta x + eps x x
+    xit[3] = 0.5 * (eta * x0 + e2 * x2 - e3 * x1)
+    xit[4] = 0.5 * (eta * x1 + e3 * x0 - e1 * x2)
+    xit[5] = 0.5 * (eta * x2 + e1 * x1 - e2 * x0)
+
+
+@njit(cache=True)
 def _loop(dh, modified, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c, fr_o, fr_s,
           fr_rest, fr_on, wn, a4, ke, wb, g, Jr, fa4, eta_min, tau_max, q_e0, refs, scheme, h,
           n_steps, every, q0, u0, fric_tol, fric_iter,
-          R_q, R_u, R_tau, R_taucmd, R_F, R_re, R_fn, R_qe, R_qde, R_xi, R_sat):
+          R_q, R_u, R_tau, R_taucmd, R_F, R_re, R_fn, R_qe, R_qde, R_ut, R_xi, R_xit, R_sat):
     n = q0.shape[0]
     q = q0.copy()
     u = u0.copy()
@@ -178,6 +194,8 @@ def _loop(dh, modified, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c, f
     k4 = np.empty(n)
     rhs = np.empty(n)
     P = np.zeros(n)
+    acc = np.empty(n)
+    u_next = np.empty(n)
     q_prev = q_e0.copy()
     smooth_fr = (not fr_on) or fr_s > 0.0
     guards = 0
@@ -190,6 +208,28 @@ def _loop(dh, modified, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c, f
                          eta_min, tau_max, q_prev, refs[stride * k], q, u, T, Mp, bp, Mm, bm, J,
                          Jdu, F, tau, tau_cmd, u6, q_e, q_de, r_e, f_r, k1, rhs)
         guards += gd
+        # the step's mean acceleration (= θ̈ of the stage unless set-valued friction acts,
+        # whose impulse per step makes θ̈ a measure): Ξ is evaluated from it (spec §5)
+        if scheme == 1:
+            for i in range(n):
+                acc[i] = k1[i]
+        else:
+            if smooth_fr:
+                for i in range(n):
+                    u_next[i] = u[i] + h * k1[i]
+            else:
+                A = Mp.copy()
+                for i in range(n):
+                    A[i, i] += h * fr_v[i]
+                y = np.linalg.solve(A, Mp @ u + h * (rhs - fr_o))
+                W = np.linalg.inv(A)
+                W = 0.5 * (W + W.T)
+                _, dmax = solve_joint_friction(W, y, h * fr_c, P, fric_tol, fric_iter)
+                if dmax > fric_tol and k < n_steps:
+                    unconverged += 1
+                u_next[:] = y - W @ P
+            for i in range(n):
+                acc[i] = (u_next[i] - u[i]) / h
         if k % every == 0:
             R_q[j] = q
             R_u[j] = u
@@ -200,17 +240,9 @@ def _loop(dh, modified, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c, f
             R_fn[j] = f_r[0]
             R_qe[j] = q_e
             R_qde[j] = q_de
+            R_ut[j] = u6
             R_sat[j] = sat
-            if smooth_fr:
-                vd = J @ k1 + Jdu
-                xi2 = 0.0
-                for i in range(3):
-                    a = Jr[i, 0] * vd[0] + Jr[i, 1] * vd[1] + Jr[i, 2] * vd[2] - u6[i]
-                    b = vd[3 + i] - u6[3 + i]
-                    xi2 += a * a + b * b
-                R_xi[j] = np.sqrt(xi2)
-            else:
-                R_xi[j] = np.nan
+            _xi_into(J, Jdu, Jr, acc, u6, q_de, R_xi[j], R_xit[j])
             j += 1
         if k == n_steps:
             break
@@ -239,19 +271,7 @@ def _loop(dh, modified, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c, f
             q = q + h / 6.0 * (u + 2.0 * u2 + 2.0 * u3 + u4)
             u = u + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         else:
-            if smooth_fr:
-                u = u + h * k1
-            else:
-                A = Mp.copy()
-                for i in range(n):
-                    A[i, i] += h * fr_v[i]
-                y = np.linalg.solve(A, Mp @ u + h * (rhs - fr_o))
-                W = np.linalg.inv(A)
-                W = 0.5 * (W + W.T)
-                _, dmax = solve_joint_friction(W, y, h * fr_c, P, fric_tol, fric_iter)
-                if dmax > fric_tol:
-                    unconverged += 1
-                u = y - W @ P
+            u = u_next.copy()
             q = q + h * u
         for i in range(n):
             if not (np.isfinite(q[i]) and np.isfinite(u[i])):
@@ -297,9 +317,9 @@ def simulate_arm_compiled(
     t_ref = np.arange(stride * n_steps + 1) * (h / stride)
     refs = reference_table(controller.reference, t_ref)
     rec = {k: np.zeros((m, d)) for k, d in (("q", n), ("u", n), ("tau", n), ("tau_cmd", n),
-                                            ("F_e", 6), ("r_e", 3), ("q_e", 4), ("q_de", 4))}
+                                            ("F_e", 6), ("r_e", 3), ("q_e", 4), ("q_de", 4),
+                                            ("u_task", 6), ("xi_vec", 6), ("xi_tilde", 6))}
     f_n = np.zeros(m)
-    xi = np.zeros(m)
     sat = np.zeros(m, dtype=np.bool_)
     z = np.zeros(n)
     tau_max = np.full(n, np.inf) if controller.tau_max is None else controller.tau_max
@@ -325,19 +345,21 @@ def simulate_arm_compiled(
     t0 = time.perf_counter()
     scratch = [np.zeros((1,) + a.shape[1:], dtype=a.dtype) for a in
                (rec["q"], rec["u"], rec["tau"], rec["tau_cmd"], rec["F_e"], rec["r_e"], f_n,
-                rec["q_e"], rec["q_de"], xi, sat)]
+                rec["q_e"], rec["q_de"], rec["u_task"], rec["xi_vec"], rec["xi_tilde"], sat)]
     _loop(*args, 0, 1, *tail, *scratch)
     compile_s = time.perf_counter() - t0
     t0 = time.perf_counter()
     guards, unconv, failed = _loop(*args, n_steps, every, *tail, rec["q"], rec["u"], rec["tau"],
                                    rec["tau_cmd"], rec["F_e"], rec["r_e"], f_n, rec["q_e"],
-                                   rec["q_de"], xi, sat)
+                                   rec["q_de"], rec["u_task"], rec["xi_vec"], rec["xi_tilde"],
+                                   sat)
     wall_s = time.perf_counter() - t0
     if failed >= 0:
         raise FloatingPointError(f"closed loop diverged at step {failed} (t = {failed * h:.6f} s)")
     rows = refs[::stride][::every][:m]
     return ArmRun(t=np.arange(m) * every * h, **rec, r_d=rows[:, _RD:_RD + 3].copy(),
-                  f_n=f_n, f_d=rows[:, _FD].copy(), q_d=rows[:, _QD:_QD + 4].copy(), xi=xi,
+                  f_n=f_n, f_d=rows[:, _FD].copy(), q_d=rows[:, _QD:_QD + 4].copy(),
+                  xi=np.linalg.norm(rec["xi_vec"], axis=1),
                   saturated=sat, guard_count=int(guards), friction_unconverged=int(unconv),
                   wall_s=wall_s, meta={"scheme": scheme, "h": h, "t_final": t_final,
                                        "compiled": True, "compile_s": compile_s})

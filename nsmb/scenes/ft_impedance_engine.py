@@ -34,7 +34,9 @@ class FTTrajectory(Trajectory):
     config: FTImpedanceConfig | None = field(default=None, repr=False, compare=False)
 
     def write_dir(self, out: str | Path) -> Path:
-        """The engine's files, then figures, metrics and ``ft_impedance.npz``."""
+        """The engine's files, then figures, metrics, ``ft_impedance.npz`` and the
+        robustness quantities of spec §5 (``robustness.json``/``.npz``)."""
+        from nsmb.scenes.ft_impedance import robustness_outputs
         from nsmb.scenes.ft_impedance_report import metrics, save_figures, write_metrics
 
         out = super().write_dir(out)
@@ -42,6 +44,7 @@ class FTTrajectory(Trajectory):
             self.arm.save(str(out / "ft_impedance.npz"))
             (out / "config.json").write_text(json.dumps(asdict(self.config), indent=2))
             write_metrics({self.config.controller: metrics(self.arm)}, out / "metrics")
+            robustness_outputs(self.arm, self.config, out)
             save_figures(self.arm, out, title=f"{self.config.study}, {self.config.controller}, "
                                                 f"uncertainty {self.config.uncertainty:g}")
         return out

@@ -44,6 +44,7 @@ __all__ = [
     "ArmRun",
     "simulate_arm",
     "solve_joint_friction",
+    "xi_tilde_of",
 ]
 
 
@@ -183,6 +184,15 @@ def solve_joint_friction(W, y, limit, P, tol, max_iter):
     return it, dmax
 
 
+def xi_tilde_of(xi: Array, q_de: Array) -> Array:
+    """``Ξ̃ = 𝔗Ξ`` with ``𝔗 = diag(I₃, ½Eᵀ(η_de, ε_de))`` (2.74), ``Eᵀ = ηI + S(ε)``."""
+    xi = np.asarray(xi, dtype=np.float64)
+    eta, eps = q_de[0], np.asarray(q_de[1:], dtype=np.float64)
+    out = xi.copy()
+    out[3:] = 0.5 * (eta * xi[3:] + np.cross(eps, xi[3:]))
+    return out
+
+
 @dataclass
 class ArmRun:
     """Recorded closed loop (one row per recorded step start).
@@ -202,8 +212,19 @@ class ArmRun:
         Measured normal force ``f_r,n`` and reference ``f_d,n``.
     q_e, q_d, q_de : (m, 4) ndarray
         Actual (sign-continuous), desired and error quaternion.
+    u_task : (m, 6) ndarray
+        The controller's task acceleration ``u = [u_r; u_φ]`` of (2.56), (2.53).
     xi : (m,) ndarray
-        ``‖Ξ‖ = ‖𝕁θ̈ + 𝕁̇θ̇ − u‖`` with the plant's true ``θ̈`` (spec §5).
+        ``‖Ξ‖`` (2.70)–(2.71), see ``xi_vec``.
+    xi_vec : (m, 6) ndarray
+        ``Ξ = 𝕁θ̈ + 𝕁̇θ̇ − u`` with the plant's true acceleration (spec §5), task order
+        ``[n, t1, t2, ω]``. RK4: ``θ̈`` at the step start (continuous-time controller).
+        Semi-implicit: the step's mean acceleration ``(θ̇_{k+1} − θ̇_k)/h``; it equals
+        ``θ̈`` with smooth friction and, under set-valued Coulomb friction (where ``θ̈``
+        is a measure), carries the friction impulse of the step divided by ``h``.
+    xi_tilde : (m, 6) ndarray
+        ``Ξ̃ = 𝔗Ξ``, ``𝔗 = diag(I₃, ½Eᵀ(η_de, ε_de))`` (2.74), the perturbation of the
+        error dynamics (2.72)–(2.73).
     saturated : (m,) bool ndarray
     guard_count : int
         Controller evaluations with the ``η_de`` guard active.
@@ -226,7 +247,10 @@ class ArmRun:
     q_e: Array
     q_d: Array
     q_de: Array
+    u_task: Array
     xi: Array
+    xi_vec: Array
+    xi_tilde: Array
     saturated: NDArray[np.bool_]
     guard_count: int = 0
     friction_unconverged: int = 0
@@ -316,10 +340,11 @@ def simulate_arm(
     m = n_steps // every + 1
     rec = {k: np.zeros((m, d)) for k, d in (("q", n), ("u", n), ("tau", n), ("tau_cmd", n),
                                             ("F_e", 6), ("r_e", 3), ("r_d", 3), ("q_e", 4),
-                                            ("q_d", 4), ("q_de", 4))}
+                                            ("q_d", 4), ("q_de", 4), ("u_task", 6))}
     f_n = np.zeros(m)
     f_d = np.zeros(m)
-    xi = np.zeros(m)
+    xi_vec = np.zeros((m, 6))
+    xi_tilde = np.zeros((m, 6))
     sat = np.zeros(m, dtype=bool)
     Jr = controller.frame.J_r
     controller.reset()
@@ -346,18 +371,31 @@ def simulate_arm(
         t = k * h
         qdd, M, J, F, rhs, tau = stage(t, q, u, smooth)
         lg = controller.log
-        record = k % every == 0
-        if record:
-            ref = controller.reference(t)
-            vdot = J @ qdd + jdot_qdot(chain, q, u)
-            vdot[:3] = Jr @ vdot[:3]
-            if scheme == "semi-implicit" and not smooth:
-                xi[j] = np.nan  # θ̈ is a measure under set-valued friction; see rk4 mode
+        if scheme == "rk4":
+            acc = qdd
+        else:
+            if smooth:
+                u_next = u + h * qdd
             else:
-                xi[j] = np.linalg.norm(vdot - lg.u)
+                # implicit viscous + set-valued Coulomb, explicit asymmetric offset
+                A = M + h * np.diag(fr.viscous)
+                y = np.linalg.solve(A, M @ u + h * (rhs - fr.offset))
+                W = np.linalg.inv(A)
+                W = 0.5 * (W + W.T)
+                _, dmax = solve_joint_friction(W, y, h * fr.coulomb, P, friction_tol,
+                                               friction_max_iter)
+                unconverged += int(dmax > friction_tol and k < n_steps)
+                u_next = y - W @ P
+            acc = (u_next - u) / h  # the step's mean acceleration (see ArmRun.xi_vec)
+        if k % every == 0:
+            ref = controller.reference(t)
+            vdot = J @ acc + jdot_qdot(chain, q, u)
+            vdot[:3] = Jr @ vdot[:3]
+            xi_vec[j] = vdot - lg.u
+            xi_tilde[j] = xi_tilde_of(xi_vec[j], lg.q_de)
             for key, val in (("q", q), ("u", u), ("tau", tau), ("tau_cmd", lg.tau_cmd),
                              ("F_e", F), ("r_e", lg.r_e), ("r_d", ref.r_d), ("q_e", lg.q_e),
-                             ("q_d", ref.q_d), ("q_de", lg.q_de)):
+                             ("q_d", ref.q_d), ("q_de", lg.q_de), ("u_task", lg.u)):
                 rec[key][j] = val
             f_n[j] = lg.f_r[0]
             f_d[j] = ref.f_d[0]
@@ -377,23 +415,13 @@ def simulate_arm(
             q = q + h / 6.0 * (u + 2 * u2 + 2 * u3 + u4)
             u = u + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
         else:
-            if smooth:
-                u = u + h * qdd
-            else:
-                # implicit viscous + set-valued Coulomb, explicit asymmetric offset
-                A = M + h * np.diag(fr.viscous)
-                y = np.linalg.solve(A, M @ u + h * (rhs - fr.offset))
-                W = np.linalg.inv(A)
-                W = 0.5 * (W + W.T)
-                _, dmax = solve_joint_friction(W, y, h * fr.coulomb, P, friction_tol,
-                                               friction_max_iter)
-                unconverged += int(dmax > friction_tol)
-                u = y - W @ P
+            u = u_next
             q = q + h * u
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(u))):
             raise FloatingPointError(f"closed loop diverged at t = {t:.6f} s")
     wall_s = time.perf_counter() - t0
     tt = np.arange(m) * every * h
-    return ArmRun(t=tt, **rec, f_n=f_n, f_d=f_d, xi=xi, saturated=sat,
+    return ArmRun(t=tt, **rec, f_n=f_n, f_d=f_d, xi=np.linalg.norm(xi_vec, axis=1),
+                  xi_vec=xi_vec, xi_tilde=xi_tilde, saturated=sat,
                   guard_count=controller.log.guard_count, friction_unconverged=unconverged,
                   wall_s=wall_s, meta={"scheme": scheme, "h": h, "t_final": t_final})

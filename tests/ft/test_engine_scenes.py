@@ -34,7 +34,8 @@ def test_registry_and_trajectory_layout(tmp_path):
     assert back.metadata["problem"] == "ft-impedance-setpoint"
     assert back.metadata["table_2_1"]["max_tau"] > 0
     for f in ("metrics.md", "metrics.csv", "normal_force.png", "joint_torques.png",
-              "ft_impedance.npz", "config.json", "events.json", "stats.json"):
+              "ft_impedance.npz", "config.json", "events.json", "stats.json",
+              "robustness.json", "robustness.npz"):
         assert (out / f).stat().st_size > 0
 
 

@@ -26,7 +26,8 @@ def test_python_and_compiled_loops_agree(kw):
                      scheme=cfg.scheme)
     b = simulate_arm_compiled(*build(cfg)[:3], build(cfg)[3], t_final=cfg.duration, h=cfg.h,
                               scheme=cfg.scheme)
-    for key in ("q", "u", "F_e", "r_e", "q_e", "q_de", "f_n", "r_d", "f_d", "q_d"):
+    for key in ("q", "u", "F_e", "r_e", "q_e", "q_de", "f_n", "r_d", "f_d", "q_d", "u_task",
+                "xi_vec", "xi_tilde"):
         np.testing.assert_allclose(getattr(a, key), getattr(b, key), rtol=0, atol=1e-11)
     np.testing.assert_allclose(a.tau, b.tau, rtol=1e-12, atol=1e-9)
     assert a.guard_count == b.guard_count == 0
