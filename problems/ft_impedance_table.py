@@ -5,6 +5,10 @@ draws and writes, into ``--out``:
 
 * ``table_2_1.md`` / ``.csv`` — our Table 2.1 (seed 0 and the ensemble median) next to the
   thesis's, with the linear/FT ratios (median, min–max over seeds);
+* ``max_force.md`` — the max force error row under the two readings of the linear
+  baseline's force term (spec §10 #5), with where the peaks occur and the peak normal
+  disturbance ``Ξ_n`` that sets them (the force error is ``G⁻¹(Ξ_n)`` of the force law);
+* ``robustness.md`` — spec §5 on seed 0: ``max ‖Ξ̃‖`` against the bound (2.90);
 * ``study1_uncertain.md`` — study 1 (contact transition) summary over the same seeds;
 * ``nominal.md`` — App. B.1 (exact model): settling times in the accurate mode;
 * thesis-style figures of seed 0 (``tracking-<controller>-*.png``, ``setpoint-*.png``).
@@ -15,6 +19,7 @@ draws and writes, into ``--out``:
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -32,18 +37,27 @@ from nsmb.scenes.ft_impedance_report import (  # noqa: E402
 )
 
 CTLS = ("linear", "finite-time")
+# the linear baseline with K_f e_f, the (2.47) reading of spec §10 #5 (study 2 only)
+SINGLE = "linear-single"
 
 
 def _ensemble(study: str, seeds: range) -> list[dict]:
     out = []
+    ctls = CTLS + ((SINGLE,) if study == "tracking" else ())
     for seed in seeds:
         row = {}
-        for ctl in CTLS:
-            r = run(FTImpedanceConfig(study=study, controller=ctl, uncertainty=0.5, seed=seed))
+        for ctl in ctls:
+            kw = dict(controller="linear", force_term="single") if ctl == SINGLE else \
+                dict(controller=ctl)
+            r = run(FTImpedanceConfig(study=study, uncertainty=0.5, seed=seed, **kw))
             m = metrics(r)
             m["peak_force"] = -float(r.f_n.min())
             m["contact_onsets"] = int(np.count_nonzero((r.f_n[1:] < 0) & (r.f_n[:-1] >= 0)))
             m["friction_unconverged"] = r.friction_unconverged
+            k = int(np.argmax(np.abs(r.f_d - r.f_n)))
+            m["t_max_force"] = float(r.t[k])
+            m["max_xi_n"] = float(np.abs(r.xi_vec[:, 0]).max())
+            m["max_xi_tilde"] = float(np.linalg.norm(r.xi_tilde, axis=1).max())
             row[ctl] = m
         out.append(row)
         print(f"{study} seed {seed}: " + ", ".join(
@@ -72,6 +86,95 @@ def table_2_1(ens: list[dict], out: Path) -> str:
     md = "\n".join(lines) + "\n"
     (out / "table_2_1.md").write_text(md)
     (out / "table_2_1.csv").write_text("\n".join(csv) + "\n")
+    return md
+
+
+def _phase(t: float) -> str:
+    """Where ``t`` falls in the study-2 references: after the last reversal of the
+    tangential reference (``t1 + kπ``, ``t1 = 1`` s) and the phase of ``f_d = −10(1 + ½ sin t)``."""
+    if t <= 1.0:
+        return f"{t:.2f} s (quintic)"
+    k = int((t - 1.0) // np.pi)
+    return f"{t:.2f} s (reversal {1 + k * np.pi:.2f} s + {t - 1 - k * np.pi:.2f} s; " \
+           f"sin t = {np.sin(t):+.2f})"
+
+
+def max_force_table(ens: list[dict], out: Path) -> str:
+    """The max force error row under both readings of the linear force term (spec §10 #5)."""
+    from scipy.optimize import brentq
+
+    ft = np.array([e["finite-time"]["max_force"] for e in ens])
+    lines = ["| linear baseline force term | lin max force error: median [min, max] | "
+             "FT: median [min, max] | ratio lin/FT: median [min, max] | FT smaller in | "
+             "thesis |", "|---|---|---|---|---|---|"]
+    for ctl, label in (("linear", "2 K_f e_f ((2.56) at α = 1, spec default)"),
+                       (SINGLE, "K_f e_f ((2.47) at α = 1)")):
+        lin = np.array([e[ctl]["max_force"] for e in ens])
+        r = lin / ft
+        lines.append(
+            f"| {label} | {_fmt(np.median(lin))} [{_fmt(lin.min())}, {_fmt(lin.max())}] | "
+            f"{_fmt(np.median(ft))} [{_fmt(ft.min())}, {_fmt(ft.max())}] | "
+            f"{np.median(r):.3g} [{r.min():.3g}, {r.max():.3g}] | "
+            f"{int(np.count_nonzero(r > 1))}/{len(r)} seeds | 2.991 / 1.761 = 1.70 |")
+    lines += ["", "Seed by seed: time of the maximum and the peak normal disturbance "
+              "max abs(Ξ_n) [m/s²]; `pred` is the force law's inverse G⁻¹(max abs(Ξ_n)) "
+              "(FT: e + e^0.4, linear: 2e or e).", "",
+              "| seed | lin (2K_f e_f): max, t, Ξ_n | FT: max, t, Ξ_n, pred | "
+              "lin (K_f e_f): max, t, Ξ_n |", "|---|---|---|---|"]
+    for seed, e in enumerate(ens):
+        lin, f, sg = e["linear"], e["finite-time"], e[SINGLE]
+        pred = brentq(lambda x, c=f["max_xi_n"]: x + x**0.4 - c, 0.0, 100.0)
+        lines.append(
+            f"| {seed} | {lin['max_force']:.3f} N at {_phase(lin['t_max_force'])}, "
+            f"{lin['max_xi_n']:.2f} | {f['max_force']:.3f} N at {_phase(f['t_max_force'])}, "
+            f"{f['max_xi_n']:.2f}, pred {pred:.3f} | {sg['max_force']:.3f} N at "
+            f"{_phase(sg['t_max_force'])}, {sg['max_xi_n']:.2f} |")
+    lines += ["", "The three force rows of Table 2.1 under each reading (ratio lin/FT, median "
+              "[min, max] over seeds):", "",
+              "| row | 2 K_f e_f (default) | K_f e_f | thesis |", "|---|---|---|---|"]
+    for key, label in (("max_force", "Max force error"), ("iae_force", "IAE force error"),
+                       ("ise_force", "ISE force error")):
+        cells = []
+        for ctl in ("linear", SINGLE):
+            r = np.array([e[ctl][key] / e["finite-time"][key] for e in ens])
+            cells.append(f"{np.median(r):.3g} [{r.min():.3g}, {r.max():.3g}]")
+        th = THESIS_TABLE_2_1[key]
+        lines.append(f"| {label} | {cells[0]} | {cells[1]} | {th[0] / th[1]:.3g} |")
+    th = brentq(lambda x: x + x**0.4 - 2.9914, 0.0, 100.0)
+    th2 = brentq(lambda x: x + x**0.4 - 2 * 2.9914, 0.0, 100.0)
+    lines += ["", f"Thesis check: with the same peak Ξ_n for both controllers, the thesis's "
+              f"linear 2.9914 N gives FT G⁻¹(2.9914) = {th:.4f} N under K_f e_f (thesis FT: "
+              f"1.7613 N) and G⁻¹(2 × 2.9914) = {th2:.3f} N under 2 K_f e_f."]
+    md = "\n".join(lines) + "\n"
+    (out / "max_force.md").write_text(md)
+    return md
+
+
+def robustness_table(out: Path) -> str:
+    """Spec §5 on seed 0 of both studies: ``‖Ξ̃‖`` against the bound (2.90)."""
+    from nsmb.scenes.ft_impedance import build
+    from nsmb.scenes.ft_impedance_robust import robustness
+
+    lines = ["| run | samples in scope (contact, unsaturated) | max ‖Ξ̃‖ in scope [m/s²] | "
+             "min ϱ [m/s²] | max ‖Ξ̃‖/ϱ in scope | violations in scope / saturated | α_M | "
+             "max ‖𝔗⁻¹‖ |", "|---|---|---|---|---|---|---|---|"]
+    for study in ("tracking", "setpoint"):
+        for unc in (0.0, 0.5):
+            for ctl in CTLS:
+                cfg = FTImpedanceConfig(study=study, controller=ctl, uncertainty=unc, seed=0)
+                r = run(cfg)
+                plant, _, ctrl, _ = build(cfg)
+                rb = robustness(r, plant, ctrl.model.chain, ctrl, cfg.k_e,
+                                stride=max(1, len(r.t) // 2000))
+                s, b = rb["summary"], rb["bounds"]
+                lines.append(
+                    f"| {study}, {ctl}, uncertainty {unc:g} | {s['samples_in_scope']}/"
+                    f"{s['samples']} | {_fmt(s['max_xi_tilde_in_scope'])} | "
+                    f"{_fmt(s['min_varrho'])} | {_fmt(s['max_ratio_in_scope'])} | "
+                    f"{s['violations_in_scope']} / {s['violations_saturated']} | "
+                    f"{_fmt(b['alpha_M'])} | {_fmt(s['max_T_inv'])} |")
+    md = "\n".join(lines) + "\n"
+    (out / "robustness.md").write_text(md)
     return md
 
 
@@ -129,7 +232,11 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     seeds = range(args.seeds)
-    print(table_2_1(_ensemble("tracking", seeds), out))
+    ens = _ensemble("tracking", seeds)
+    (out / "ensemble_tracking.json").write_text(json.dumps(ens, indent=1))
+    print(table_2_1(ens, out))
+    print(max_force_table(ens, out))
+    print(robustness_table(out))
     print(study1_summary(_ensemble("setpoint", seeds), out))
     print(nominal(out))
     for study in ("tracking", "setpoint"):

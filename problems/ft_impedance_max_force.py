@@ -1,0 +1,119 @@
+"""What sets Table 2.1's max force error row: study 2 under modelling and numerical variants.
+
+Each variant runs study 2 (tracking, 50 % uncertainty) for both controllers over ``--seeds``
+perturbation draws and reports the linear/FT ratio of the max force error (median, range,
+seeds where FT is smaller), the time of the maxima and the same ratio with the metric
+started at 1 s and 2 s. Writes ``--out/max_force_variants.md`` and ``.json``.
+
+    python problems/ft_impedance_max_force.py --out runs/max-force --seeds 10
+
+Variants: ``base`` (the thesis-like default: semi-implicit Euler, h = 0.5 ms, ZOH controller,
+set-valued friction); ``single`` (linear baseline ``K_f e_f``, spec §10 #5); ``h1e-4``;
+``no-saturation``; ``no-friction``; ``smooth`` (``tanh(1000 θ̇)`` friction, semi-implicit);
+``smooth-rk4`` (the same friction, RK4 at h = 0.1 ms, continuous-time controller; 3 seeds).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from nsmb.robots import JointFriction  # noqa: E402
+from nsmb.scenes.ft_impedance import FTImpedanceConfig, build  # noqa: E402
+from nsmb.scenes.ft_impedance_compiled import simulate_arm_compiled  # noqa: E402
+from nsmb.scenes.ft_impedance_report import metrics  # noqa: E402
+
+#: name -> (settings for both controllers, settings for the linear one only, smoothing, seeds cap)
+VARIANTS = {
+    "base": ({}, {}, 0.0, None),
+    "single": ({}, {"force_term": "single"}, 0.0, None),
+    "h1e-4": ({"h": 1e-4}, {}, 0.0, None),
+    "no-saturation": ({"saturation": "off"}, {}, 0.0, None),
+    "no-friction": ({"friction": "off"}, {}, 0.0, None),
+    "smooth": ({}, {}, 1000.0, None),
+    "smooth-rk4": ({"scheme": "rk4", "h": 1e-4}, {}, 1000.0, 3),
+}
+
+
+def _one(ctl: str, seed: int, common: dict, lin_only: dict, smoothing: float) -> dict:
+    kw = dict(common) | (lin_only if ctl == "linear" else {})
+    cfg = FTImpedanceConfig(study="tracking", controller=ctl, uncertainty=0.5, seed=seed, **kw)
+    plant, wall, ctrl, q0 = build(cfg)
+    if smoothing > 0 and plant.friction is not None:
+        f = plant.friction
+        plant = plant.replace(friction=JointFriction(f.viscous, f.coulomb, f.offset,
+                                                     smoothing=smoothing))
+    r = simulate_arm_compiled(plant, wall, ctrl, q0, t_final=cfg.duration, h=cfg.h,
+                              scheme=cfg.scheme)
+    m = metrics(r)
+    ef = np.abs(r.f_d - r.f_n)
+    out = {"max_force": m["max_force"], "iae_force": m["iae_force"],
+           "t_max_force": float(r.t[int(np.argmax(ef))]),
+           "max_xi_n": float(np.abs(r.xi_vec[:, 0]).max())}
+    for t0 in (1.0, 2.0):
+        out[f"max_force_from_{t0:g}s"] = metrics(r, t_from=t0)["max_force"]
+    return out
+
+
+def study(name: str, seeds: int) -> dict:
+    common, lin_only, smoothing, cap = VARIANTS[name]
+    n = seeds if cap is None else min(seeds, cap)
+    rows = []
+    for seed in range(n):
+        row = {ctl: _one(ctl, seed, common, lin_only, smoothing)
+               for ctl in ("linear", "finite-time")}
+        rows.append(row)
+        print(f"{name} seed {seed}: max force lin {row['linear']['max_force']:.3f} FT "
+              f"{row['finite-time']['max_force']:.3f}", flush=True)
+    return {"seeds": n, "rows": rows}
+
+
+def _ratio(rows: list[dict], key: str) -> np.ndarray:
+    return np.array([r["linear"][key] / r["finite-time"][key] for r in rows])
+
+
+def table(results: dict) -> str:
+    lines = ["| variant | seeds | max-force ratio lin/FT: median [min, max] | FT smaller in | "
+             "from 1 s | from 2 s | median max abs(Ξ_n) lin / FT [m/s²] |",
+             "|---|---|---|---|---|---|---|"]
+    for name, res in results.items():
+        r = _ratio(res["rows"], "max_force")
+        r1 = _ratio(res["rows"], "max_force_from_1s")
+        r2 = _ratio(res["rows"], "max_force_from_2s")
+        xl = np.median([row["linear"]["max_xi_n"] for row in res["rows"]])
+        xf = np.median([row["finite-time"]["max_xi_n"] for row in res["rows"]])
+        lines.append(f"| {name} | {res['seeds']} | {np.median(r):.3g} [{r.min():.3g}, "
+                     f"{r.max():.3g}] | {int(np.count_nonzero(r > 1))}/{len(r)} | "
+                     f"{np.median(r1):.3g} | {np.median(r2):.3g} | {xl:.2f} / {xf:.2f} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--variants", default=",".join(VARIANTS),
+                    help=f"comma-separated subset of {sorted(VARIANTS)}")
+    args = ap.parse_args(argv)
+    names = [v.strip() for v in args.variants.split(",") if v.strip()]
+    bad = [v for v in names if v not in VARIANTS]
+    if bad or args.seeds < 1:
+        ap.error(f"unknown variants {bad} or seeds < 1 (known: {sorted(VARIANTS)})")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    results = {name: study(name, args.seeds) for name in names}
+    (out / "max_force_variants.json").write_text(json.dumps(results, indent=1))
+    md = table(results)
+    (out / "max_force_variants.md").write_text(md)
+    print(md)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
