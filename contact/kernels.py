@@ -29,6 +29,8 @@ from numba import njit
 
 __all__ = [
     "lemke_planar",
+    "lu_factor",
+    "lu_solve",
     "natural_map_residual_planar",
     "natural_map_residual_spatial",
     "prox_planar",
@@ -218,6 +220,51 @@ def _diag_floor(G, m):
     return 1.0
 
 
+@njit(cache=True, inline="always")
+def _relax_control(delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount):
+    """The relaxation bookkeeping after a sweep whose change is ``delta`` (spec §5.3).
+
+    Counts growing sweeps (``grow``, from the largest change ``peak`` before the growth,
+    ``grow_from``) and the stall window (``wmax`` this window, ``pwmax`` the previous one,
+    ``wcount`` sweeps in it). Returns the updated state and an action: 0 go on; 1 restart
+    from ``lam = 0`` (``alpha`` halved after :data:`_GROW_SWEEPS` growing sweeps beyond
+    ``grow_from``); 2 diverged (``alpha`` would fall below :data:`_ALPHA_MIN`). A stalled
+    window halves ``alpha`` and goes on (action 0).
+    """
+    if delta > prev:
+        if grow == 0:
+            grow_from = peak
+        grow += 1
+    else:
+        grow = 0
+    prev = delta
+    if delta > peak:
+        peak = delta
+    if delta > wmax:
+        wmax = delta
+    wcount += 1
+    if wcount == _STALL_WINDOW:
+        if wmax >= pwmax and alpha > _ALPHA_MIN:
+            alpha *= 0.5
+        pwmax = wmax
+        wmax = 0.0
+        wcount = 0
+    action = 0
+    if grow >= _GROW_SWEEPS and delta > grow_from:
+        alpha *= 0.5
+        wmax = 0.0
+        pwmax = np.inf
+        wcount = 0
+        if alpha < _ALPHA_MIN:
+            action = 2
+        else:
+            action = 1
+            grow = 0
+            peak = 0.0
+            prev = np.inf
+    return alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, action
+
+
 @njit(cache=True)
 def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
     """Projected (prox) Gauss–Seidel with r-factors, spec §5.3, in place.
@@ -260,14 +307,8 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
     if m == 0:
         return 0, PROX_CONVERGED
     dfloor = _diag_floor(G, m)
-    alpha = 1.0
-    grow = 0
-    grow_from = np.inf
-    peak = 0.0
-    prev = np.inf
-    wmax = 0.0
-    pwmax = np.inf
-    wcount = 0
+    alpha, grow, grow_from, peak = 1.0, 0, np.inf, 0.0
+    prev, wmax, pwmax, wcount = np.inf, 0.0, np.inf, 0
     it = 0
     while it < max_iter:
         it += 1
@@ -313,37 +354,15 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
                 return it, PROX_CONVERGED
             if res == np.inf:
                 return it, PROX_DIVERGED
-        if delta > prev:
-            if grow == 0:
-                grow_from = peak
-            grow += 1
-        else:
-            grow = 0
-        prev = delta
-        if delta > peak:
-            peak = delta
-        if delta > wmax:
-            wmax = delta
-        wcount += 1
-        if wcount == _STALL_WINDOW:
-            if wmax >= pwmax and alpha > _ALPHA_MIN:
-                alpha *= 0.5
-            pwmax = wmax
-            wmax = 0.0
-            wcount = 0
-        if grow >= _GROW_SWEEPS and delta > grow_from:
-            alpha *= 0.5
-            wmax = 0.0
-            pwmax = np.inf
-            wcount = 0
-            if alpha < _ALPHA_MIN:
-                natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
-                return it, PROX_DIVERGED
+        alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, action = _relax_control(
+            delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount
+        )
+        if action == 2:
+            natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
+            return it, PROX_DIVERGED
+        if action == 1:
             for i in range(m):
                 lam[i] = 0.0
-            grow = 0
-            peak = 0.0
-            prev = np.inf
     natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
     return it, PROX_MAX_ITER
 
@@ -362,14 +381,8 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
     if m == 0:
         return 0, PROX_CONVERGED
     dfloor = _diag_floor(G, m)
-    alpha = 1.0
-    grow = 0
-    grow_from = np.inf
-    peak = 0.0
-    prev = np.inf
-    wmax = 0.0
-    pwmax = np.inf
-    wcount = 0
+    alpha, grow, grow_from, peak = 1.0, 0, np.inf, 0.0
+    prev, wmax, pwmax, wcount = np.inf, 0.0, np.inf, 0
     it = 0
     while it < max_iter:
         it += 1
@@ -422,37 +435,15 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
                 return it, PROX_CONVERGED
             if res == np.inf:
                 return it, PROX_DIVERGED
-        if delta > prev:
-            if grow == 0:
-                grow_from = peak
-            grow += 1
-        else:
-            grow = 0
-        prev = delta
-        if delta > peak:
-            peak = delta
-        if delta > wmax:
-            wmax = delta
-        wcount += 1
-        if wcount == _STALL_WINDOW:
-            if wmax >= pwmax and alpha > _ALPHA_MIN:
-                alpha *= 0.5
-            pwmax = wmax
-            wmax = 0.0
-            wcount = 0
-        if grow >= _GROW_SWEEPS and delta > grow_from:
-            alpha *= 0.5
-            wmax = 0.0
-            pwmax = np.inf
-            wcount = 0
-            if alpha < _ALPHA_MIN:
-                natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)
-                return it, PROX_DIVERGED
+        alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, action = _relax_control(
+            delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount
+        )
+        if action == 2:
+            natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)
+            return it, PROX_DIVERGED
+        if action == 1:
             for i in range(m):
                 lam[i] = 0.0
-            grow = 0
-            peak = 0.0
-            prev = np.inf
     natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)
     return it, PROX_MAX_ITER
 
@@ -461,46 +452,91 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
 # Lemke's complementary pivoting (spec §6)
 # ---------------------------------------------------------------------------
 @njit(cache=True)
-def _solve_dense(A, b, x):
-    """Gaussian elimination with partial pivoting, in place on copies; False if singular."""
+def lu_factor(A, piv, tiny):
+    """In-place LU factorization with partial pivoting, ``P A = L U``.
+
+    Parameters
+    ----------
+    A : (n, n) float64 array
+        Overwritten with ``L`` (unit diagonal, not stored) below and ``U`` on and above
+        the diagonal.
+    piv : (n,) int64 array
+        Output: row ``k`` was swapped with row ``piv[k]`` at step ``k``.
+    tiny : float
+        A pivot of magnitude ``<= tiny`` (or NaN) means singular; ``0.0`` for exact
+        singularity only.
+
+    Returns
+    -------
+    bool
+        ``False`` if singular (``A`` is then partly factored).
+    """
     n = A.shape[0]
-    M = A.copy()
-    y = b.copy()
-    scale = 0.0
-    for i in range(n):
-        for j in range(n):
-            if abs(M[i, j]) > scale:
-                scale = abs(M[i, j])
-    if scale == 0.0:
-        return n == 0
     for k in range(n):
         p = k
-        big = abs(M[k, k])
+        amax = abs(A[k, k])
         for i in range(k + 1, n):
-            if abs(M[i, k]) > big:
-                big = abs(M[i, k])
+            if abs(A[i, k]) > amax:
+                amax = abs(A[i, k])
                 p = i
-        if big <= 1e-14 * scale:
+        piv[k] = p
+        if not amax > tiny:
             return False
         if p != k:
             for j in range(n):
-                tmp = M[k, j]
-                M[k, j] = M[p, j]
-                M[p, j] = tmp
-            tmp = y[k]
-            y[k] = y[p]
-            y[p] = tmp
+                tmp = A[k, j]
+                A[k, j] = A[p, j]
+                A[p, j] = tmp
         for i in range(k + 1, n):
-            f = M[i, k] / M[k, k]
-            if f != 0.0:
-                for j in range(k, n):
-                    M[i, j] -= f * M[k, j]
-                y[i] -= f * y[k]
+            A[i, k] /= A[k, k]
+            f = A[i, k]
+            for j in range(k + 1, n):
+                A[i, j] -= f * A[k, j]
+    return True
+
+
+@njit(cache=True)
+def lu_solve(A, piv, x):
+    """Solve ``A x = b`` in place (``x`` holds ``b`` in, the solution out) with the factors
+    of :func:`lu_factor`."""
+    n = A.shape[0]
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            tmp = x[k]
+            x[k] = x[p]
+            x[p] = tmp
+    for i in range(n):
+        v = x[i]
+        for j in range(i):
+            v -= A[i, j] * x[j]
+        x[i] = v
     for i in range(n - 1, -1, -1):
-        s = y[i]
+        v = x[i]
         for j in range(i + 1, n):
-            s -= M[i, j] * x[j]
-        x[i] = s / M[i, i]
+            v -= A[i, j] * x[j]
+        x[i] = v / A[i, i]
+
+
+@njit(cache=True)
+def _solve_dense(A, b, x):
+    """``x = A⁻¹ b`` by :func:`lu_factor` on a copy of ``A``; ``False`` (``x`` untouched) if
+    a pivot is ``<= 1e-14 max|A|``."""
+    n = A.shape[0]
+    scale = 0.0
+    for i in range(n):
+        for j in range(n):
+            if abs(A[i, j]) > scale:
+                scale = abs(A[i, j])
+    if scale == 0.0:
+        return n == 0
+    M = A.copy()
+    piv = np.empty(n, dtype=np.int64)
+    if not lu_factor(M, piv, 1e-14 * scale):
+        return False
+    for i in range(n):
+        x[i] = b[i]
+    lu_solve(M, piv, x)
     return True
 
 

@@ -55,7 +55,13 @@ import numba
 import numpy as np
 from numba import njit
 
-from contact.kernels import lemke_planar, natural_map_residual_planar, prox_planar
+from contact.kernels import (
+    lemke_planar,
+    lu_factor,
+    lu_solve,
+    natural_map_residual_planar,
+    prox_planar,
+)
 from nsmb.forces import (
     chain_forces,
     kv_forces,
@@ -151,55 +157,6 @@ def make_work(fm) -> Work:
     )
 
 
-# --------------------------------------------------------------------------- dense LU
-@njit(cache=True)
-def _lu_factor(A, piv):
-    """In-place LU with partial pivoting; returns False if singular."""
-    n = A.shape[0]
-    for k in range(n):
-        p = k
-        amax = abs(A[k, k])
-        for i in range(k + 1, n):
-            if abs(A[i, k]) > amax:
-                amax = abs(A[i, k])
-                p = i
-        piv[k] = p
-        if not amax > 0.0:
-            return False
-        if p != k:
-            for j in range(n):
-                tmp = A[k, j]
-                A[k, j] = A[p, j]
-                A[p, j] = tmp
-        for i in range(k + 1, n):
-            A[i, k] /= A[k, k]
-            f = A[i, k]
-            for j in range(k + 1, n):
-                A[i, j] -= f * A[k, j]
-    return True
-
-
-@njit(cache=True)
-def _lu_solve(A, piv, x):
-    n = A.shape[0]
-    for k in range(n):
-        p = piv[k]
-        if p != k:
-            tmp = x[k]
-            x[k] = x[p]
-            x[p] = tmp
-    for i in range(n):
-        v = x[i]
-        for j in range(i):
-            v -= A[i, j] * x[j]
-        x[i] = v
-    for i in range(n - 1, -1, -1):
-        v = x[i]
-        for j in range(i + 1, n):
-            v -= A[i, j] * x[j]
-        x[i] = v / A[i, i]
-
-
 # --------------------------------------------------------------------------- pieces of a step
 @njit(cache=True)
 def _forces_at(fm, q, u, pose, J, out_h, kv_f, wN, wT, sc, cs):
@@ -260,9 +217,9 @@ def _theta_free_velocity(fm, w, q_A, u_A, tau, h, theta):
             w.Mhat[i, j] = w.M[i, j] - th * w.C[i, j] - th * th * w.K[i, j]
             v += w.K[i, j] * u_A[j]
         w.ufree[i] = h * (w.hv[i] + th * v + tau[i])
-    if not _lu_factor(w.Mhat, w.piv):
+    if not lu_factor(w.Mhat, w.piv, 0.0):
         return False
-    _lu_solve(w.Mhat, w.piv, w.ufree)
+    lu_solve(w.Mhat, w.piv, w.ufree)
     return True
 
 
@@ -472,7 +429,7 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
                 for j in range(nu):
                     Y[r, j] = Wa[r, j]
                 if use_lu:
-                    _lu_solve(w.Mhat, w.piv, Y[r])
+                    lu_solve(w.Mhat, w.piv, Y[r])
                 else:
                     mass_solve(rb_off, ch_off, ch_n, M, L, Y[r])
             G = _delassus(Wa, Y, Gbuf, m, nu, not use_lu)

@@ -103,6 +103,20 @@ def _geometry(dh, modified, base, links, q, T, z, o, c, Iw):
 
 
 @njit(cache=True)
+def _kinematics(dh, modified, base, links, q):
+    """:func:`_geometry` into new arrays: ``(T, z, o, c, Iw)`` (the pass every dynamics
+    kernel starts with)."""
+    n = dh.shape[0]
+    T = np.empty((n + 1, 4, 4))
+    z = np.empty((n, 3))
+    o = np.empty((n, 3))
+    c = np.empty((n, 3))
+    Iw = np.empty((n, 3, 3))
+    _geometry(dh, modified, base, links, q, T, z, o, c, Iw)
+    return T, z, o, c, Iw
+
+
+@njit(cache=True)
 def _cross(a0, a1, a2, b0, b1, b2):
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
@@ -266,26 +280,14 @@ def _crba_geom(z, o, c, Iw, links, armature, out_M):
 @njit(cache=True)
 def serial_rnea(dh, modified, base, links, armature, gravity, q, qd, qdd, out_tau):
     """Inverse dynamics ``tau = M qdd + C qd + g`` (RNEA; friction excluded)."""
-    n = dh.shape[0]
-    T = np.empty((n + 1, 4, 4))
-    z = np.empty((n, 3))
-    o = np.empty((n, 3))
-    c = np.empty((n, 3))
-    Iw = np.empty((n, 3, 3))
-    _geometry(dh, modified, base, links, q, T, z, o, c, Iw)
+    T, z, o, c, Iw = _kinematics(dh, modified, base, links, q)
     _rnea_geom(z, o, c, Iw, links, armature, gravity, qd, qdd, out_tau)
 
 
 @njit(cache=True)
 def serial_crba(dh, modified, base, links, armature, q, out_M):
     """Mass matrix ``M(q)`` by the composite-rigid-body algorithm (armature included)."""
-    n = dh.shape[0]
-    T = np.empty((n + 1, 4, 4))
-    z = np.empty((n, 3))
-    o = np.empty((n, 3))
-    c = np.empty((n, 3))
-    Iw = np.empty((n, 3, 3))
-    _geometry(dh, modified, base, links, q, T, z, o, c, Iw)
+    T, z, o, c, Iw = _kinematics(dh, modified, base, links, q)
     _crba_geom(z, o, c, Iw, links, armature, out_M)
 
 
@@ -293,13 +295,8 @@ def serial_crba(dh, modified, base, links, armature, q, out_M):
 def serial_mass_bias(dh, modified, base, links, armature, gravity, q, qd, out_M, out_b):
     """``M(q)`` and ``b = C(q, qd) qd + g(q)`` sharing one kinematics pass (engine hot path)."""
     n = dh.shape[0]
-    T = np.empty((n + 1, 4, 4))
-    z = np.empty((n, 3))
-    o = np.empty((n, 3))
-    c = np.empty((n, 3))
-    Iw = np.empty((n, 3, 3))
+    T, z, o, c, Iw = _kinematics(dh, modified, base, links, q)
     zero = np.zeros(n)
-    _geometry(dh, modified, base, links, q, T, z, o, c, Iw)
     _crba_geom(z, o, c, Iw, links, armature, out_M)
     _rnea_geom(z, o, c, Iw, links, armature, gravity, qd, zero, out_b)
 
@@ -349,12 +346,7 @@ def serial_point_jdot_qdot(dh, modified, base, links, q, qd, link, r_local, out_
     Rows ``[a_p; omega_dot]`` in the world frame, the drift term of (2.15) / (3.2).
     """
     n = dh.shape[0]
-    T = np.empty((n + 1, 4, 4))
-    z = np.empty((n, 3))
-    o = np.empty((n, 3))
-    c = np.empty((n, 3))
-    Iw = np.empty((n, 3, 3))
-    _geometry(dh, modified, base, links, q, T, z, o, c, Iw)
+    T, z, o, c, Iw = _kinematics(dh, modified, base, links, q)
     w = np.empty((n, 3))
     wd = np.empty((n, 3))
     ao = np.empty((n, 3))

@@ -139,9 +139,14 @@ def planar_point_jdot_qdot(lengths, q, u, link, r_local, out_a):
 
 
 @njit(cache=True)
-def _com_geometry(lengths, com, q, u, rel, acc):
-    """For each link k: CoM position relative to the base (rel[k]) and its u'=0 acceleration."""
+def _chain_state(lengths, com, q, u):
+    """One pass along the chain, relative to the base: per link ``k`` its CoM position
+    ``rel[k]``, the CoM acceleration at ``u' = 0`` ``acc[k]``, and joint ``k``'s position
+    ``o[k]``. Returns ``(rel, acc, o)`` (new arrays)."""
     n = lengths.shape[0]
+    rel = np.empty((n, 2))
+    acc = np.empty((n, 2))
+    o = np.empty((n, 2))
     x = 0.0
     y = 0.0
     ax = 0.0
@@ -149,6 +154,8 @@ def _com_geometry(lengths, com, q, u, rel, acc):
     phi = 0.0
     w = 0.0
     for k in range(n):
+        o[k, 0] = x
+        o[k, 1] = y
         phi += q[k]
         w += u[k]
         c = np.cos(phi)
@@ -161,23 +168,7 @@ def _com_geometry(lengths, com, q, u, rel, acc):
         y += lengths[k] * s
         ax -= lengths[k] * w * w * c
         ay -= lengths[k] * w * w * s
-        # joint k+1 position is (x, y) relative to the base
-    return x, y
-
-
-@njit(cache=True)
-def _joint_positions(lengths, q, out):
-    """Joint positions relative to the base (rows 0..n-1)."""
-    n = lengths.shape[0]
-    x = 0.0
-    y = 0.0
-    phi = 0.0
-    for k in range(n):
-        out[k, 0] = x
-        out[k, 1] = y
-        phi += q[k]
-        x += lengths[k] * np.cos(phi)
-        y += lengths[k] * np.sin(phi)
+    return rel, acc, o
 
 
 @njit(cache=True)
@@ -187,12 +178,7 @@ def planar_mass_matrix(lengths, com, masses, inertias, q, out_M):
     ``M_jl = sum_{k >= max(j, l)} m_k (c_k - o_j) . (c_k - o_l) + I_k``.
     """
     n = lengths.shape[0]
-    rel = np.empty((n, 2))
-    acc = np.empty((n, 2))
-    o = np.empty((n, 2))
-    zero = np.zeros(n)
-    _com_geometry(lengths, com, q, zero, rel, acc)
-    _joint_positions(lengths, q, o)
+    rel, acc, o = _chain_state(lengths, com, q, np.zeros(n))
     for j in range(n):
         for ll in range(j, n):
             s = 0.0
@@ -216,11 +202,7 @@ def planar_bias(lengths, com, masses, inertias, g, q, u, out_b):
     ``inertias`` does not enter; it is accepted so all dynamics kernels share a signature.
     """
     n = lengths.shape[0]
-    rel = np.empty((n, 2))
-    acc = np.empty((n, 2))
-    o = np.empty((n, 2))
-    _com_geometry(lengths, com, q, u, rel, acc)
-    _joint_positions(lengths, q, o)
+    rel, acc, o = _chain_state(lengths, com, q, u)
     for j in range(n):
         s = 0.0
         for k in range(j, n):
@@ -234,12 +216,7 @@ def planar_bias(lengths, com, masses, inertias, g, q, u, out_b):
 def planar_gravity(lengths, com, masses, g, q, out_g):
     """Gravity torque ``g(q)`` alone (the compensation term of (3.136))."""
     n = lengths.shape[0]
-    rel = np.empty((n, 2))
-    acc = np.empty((n, 2))
-    o = np.empty((n, 2))
-    zero = np.zeros(n)
-    _com_geometry(lengths, com, q, zero, rel, acc)
-    _joint_positions(lengths, q, o)
+    rel, acc, o = _chain_state(lengths, com, q, np.zeros(n))
     for j in range(n):
         s = 0.0
         for k in range(j, n):
@@ -390,9 +367,7 @@ class PlanarChain:
         """Kinetic plus potential energy (potential zero at ``y = base_y``)."""
         q = self._q(q)
         u = self._q(u, "u")
-        rel = np.empty((self.n, 2))
-        acc = np.empty((self.n, 2))
-        _com_geometry(self.lengths, self.com, q, u, rel, acc)
+        rel, _, _ = _chain_state(self.lengths, self.com, q, u)
         kin = 0.5 * u @ self.mass_matrix(q) @ u
         return float(kin + self.gravity * np.sum(self.masses * rel[:, 1]))
 
