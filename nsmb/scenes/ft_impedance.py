@@ -76,9 +76,12 @@ class FTImpedanceConfig:
         Linear baseline force term ``2 K_f e_f`` or ``K_f e_f`` (spec §10 #5).
     every : int
         Record every ``every``-th step.
-    loop : {"compiled", "python"}
-        The numba closed loop (default) or the Python loop through the controller
-        interface (identical to round-off; ``tests/ft`` compares them).
+    loop : {"compiled", "python", "spatial"}
+        The numba closed loop (default), the Python loop through the controller
+        interface (identical to round-off; ``tests/ft`` compares them), or the generic
+        spatial Moreau step of :mod:`nsmb.spatial` with the wall as a Kelvin–Voigt contact
+        (:mod:`nsmb.scenes.ft_impedance_spatial`; frictionless or smooth joint friction
+        only, one row per step at its midpoint).
     """
 
     study: str = "setpoint"
@@ -101,7 +104,7 @@ class FTImpedanceConfig:
         choices = {"study": ("setpoint", "tracking"), "controller": ("finite-time", "linear"),
                    "friction": ("auto", "on", "off"), "saturation": ("auto", "on", "off"),
                    "scheme": ("semi-implicit", "rk4"), "force_term": ("double", "single"),
-                   "loop": ("compiled", "python")}
+                   "loop": ("compiled", "python", "spatial")}
         for key, allowed in choices.items():
             if getattr(self, key) not in allowed:
                 raise ValueError(f"{key} must be one of {allowed}, got {getattr(self, key)!r}")
@@ -241,7 +244,10 @@ def build(cfg: FTImpedanceConfig):
 def run(cfg: FTImpedanceConfig) -> ArmRun:
     """Simulate one configuration."""
     plant, wall, ctrl, q0 = build(cfg)
-    sim = simulate_arm_compiled if cfg.loop == "compiled" else simulate_arm
+    if cfg.loop == "spatial":
+        from nsmb.scenes.ft_impedance_spatial import simulate_arm_spatial as sim
+    else:
+        sim = simulate_arm_compiled if cfg.loop == "compiled" else simulate_arm
     res = sim(plant, wall, ctrl, q0, t_final=cfg.duration, h=cfg.h, scheme=cfg.scheme,
               every=cfg.every)
     res.meta["tau_max"] = None if ctrl.tau_max is None else ctrl.tau_max.tolist()
