@@ -29,7 +29,7 @@ from nsmb.scenes.base import Scene
 # omega: initial relaxation of the sweeps; lemke_max: largest index set handed to the dense
 # Lemke fallback when the sweeps do not converge; record_every: steps per stored state
 DEFAULTS: dict[str, Any] = {"n": 10, "r": 0.05, "m": 1.0, "mu": 0.3, "e": 0.5, "g": 9.81,
-                            "seed": 1, "tol": 1e-6, "max_iter": 1000, "omega": 1.0,
+                            "seed": 1, "tol": 1e-6, "max_iter": 100_000, "omega": 1.0,
                             "lemke_max": 150, "record_every": 1}
 
 
@@ -133,45 +133,83 @@ class DiskPile:
         return bool(np.all(np.abs(x) <= 0.5 * self.width - self.r + tol)
                     and np.all(y >= self.r - tol))
 
-    def contact_problem(self):
-        """The current step's contact problem as a ``contact.ContactProblem`` (dense ``G``).
+    def step_data(self) -> dict[str, Any]:
+        """The sparse inputs of the next step's contact problem at the current state.
 
-        Rebuilt from the sparse ``W`` of the last detection at this state's midpoint (for the
-        tests: lets ``contact``'s own residual and solvers check the compiled step). Returns
-        ``(problem, c_index)`` with ``G = W^T M^{-1} W`` and ``c = W^T u_free + e W_N^T u_A``
-        in ``contact``'s ordering ``[normals..., tangents...]``.
+        Detection at the midpoint ``q_M = q + h/2 u``, the pre-impact normal velocities
+        ``gamma_N^A``, the free velocities ``u_free = u - h g e_y`` and the warm start from the
+        previous step's impulses of the same pairs -- exactly what :func:`run_steps` hands to
+        the solver (for tests, fixtures and the dense cross-checks). Copies, the workspace is
+        left untouched.
         """
-        import scipy.sparse as sp
-
-        from contact import ContactProblem
-
         p, w, n, h = self.p, self.ws, self.n, self.h
         xm = self.q[0::3] + 0.5 * h * self.u[0::3]
         ym = self.q[1::3] + 0.5 * h * self.u[1::3]
         ncx, ncy = w["grid"]
-        wk = {k: np.zeros_like(w[k]) for k in ("ca", "cb", "nx", "ny", "gap")}
+        d = {k: np.zeros_like(w[k]) for k in ("ca", "cb", "nx", "ny", "gap", "gpre", "ln",
+                                               "lt")}
         nc = K.detect(xm, ym, n, self.r, 0.5 * self.width, ncx, ncy, w["cell_of"].copy(),
                       w["cell_start"].copy(), w["cursor"].copy(), w["order"].copy(),
-                      wk["ca"], wk["cb"], wk["nx"], wk["ny"], wk["gap"])
-        rows, cols, vals = [], [], []
+                      d["ca"], d["cb"], d["nx"], d["ny"], d["gap"])
+        nc = min(nc, d["ca"].shape[0])
+        ux, uy, uw = self.u[0::3].copy(), self.u[1::3].copy(), self.u[2::3].copy()
         for c in range(nc):
-            a, b = int(wk["ca"][c]), int(wk["cb"][c])
-            nx_, ny_ = wk["nx"][c], wk["ny"][c]
-            tx, ty = -ny_, nx_
-            for body, sgn in ((a, 1.0), (b, -1.0)):
-                if body < 0:
-                    continue
-                rows += [c, c, nc + c, nc + c, nc + c]
-                cols += [3 * body, 3 * body + 1, 3 * body, 3 * body + 1, 3 * body + 2]
-                vals += [sgn * nx_, sgn * ny_, sgn * tx, sgn * ty, -self.r]
-        Wt = sp.csr_matrix((vals, (rows, cols)), shape=(2 * nc, 3 * n))
-        minv = np.tile([1.0 / self.m, 1.0 / self.m, 1.0 / self.inertia], n)
-        G = (Wt @ sp.diags(minv) @ Wt.T).toarray()
-        ufree = self.u.copy()
-        ufree[1::3] -= h * float(p["g"])
-        c_vec = Wt @ ufree
-        c_vec[:nc] += float(p["e"]) * (Wt[:nc] @ self.u)
-        return ContactProblem.planar(G, c_vec, np.full(nc, float(p["mu"]))), nc
+            d["gpre"][c] = K._rel_vel(c, d["ca"], d["cb"], d["nx"], d["ny"], ux, uy, uw,
+                                      self.r)[0]
+        K._warm(nc, d["ca"], d["cb"], d["ln"], d["lt"], w["slot_b"], w["slot_n"],
+                w["slot_t"], w["slot_c"])
+        out = {k: v[:nc].copy() for k, v in d.items()}
+        out.update(nc=nc, fx=ux, fy=uy - h * float(p["g"]), fw=uw, m=self.m,
+                   inertia=self.inertia, r=self.r, mu=float(p["mu"]), e=float(p["e"]))
+        return out
+
+    def contact_problem(self):
+        """The next step's contact problem as a ``contact.ContactProblem`` (dense ``G``).
+
+        Built by the compiled :func:`~nsmb.scenes.disk_pile_kernels.dense_problem` from
+        :meth:`step_data` (for the tests: lets ``contact``'s own residual and solvers check
+        the compiled step). Returns ``(problem, nc)`` with ``G = W^T M^{-1} W`` and
+        ``c = W^T u_free + e W_N^T u_A`` in ``contact``'s ordering ``[normals..., tangents...]``.
+        """
+        from contact import ContactProblem
+
+        d = self.step_data()
+        return problem_from_step_data(d, ContactProblem), d["nc"]
+
+
+def problem_from_step_data(d: dict[str, Any], cls=None):
+    """Dense ``contact.ContactProblem`` of a :meth:`DiskPile.step_data` dict.
+
+    Assembled with scipy from the contact normals, independently of the compiled kernels:
+    ``W^T`` rows ``W_N = (n, 0)``, ``W_T = (t, -r)`` with ``t = (-n_y, n_x)`` (sign -1 on the
+    second disk's translation), ``G = W^T M^{-1} W``, ``c = W^T u_free + e [gamma_N^A; 0]``.
+    """
+    import scipy.sparse as sp
+
+    if cls is None:
+        from contact import ContactProblem as cls
+    nc = int(d["nc"])
+    n = d["fx"].shape[0]
+    rr = float(d["r"])
+    rows, cols, vals = [], [], []
+    for c in range(nc):
+        a, b = int(d["ca"][c]), int(d["cb"][c])
+        nx_, ny_ = float(d["nx"][c]), float(d["ny"][c])
+        tx, ty = -ny_, nx_
+        for body, sgn in ((a, 1.0), (b, -1.0)):
+            if body < 0:
+                continue
+            rows += [c, c, nc + c, nc + c, nc + c]
+            cols += [3 * body, 3 * body + 1, 3 * body, 3 * body + 1, 3 * body + 2]
+            vals += [sgn * nx_, sgn * ny_, sgn * tx, sgn * ty, -rr]
+    Wt = sp.csr_matrix((vals, (rows, cols)), shape=(2 * nc, 3 * n))
+    minv = np.tile([1.0 / float(d["m"]), 1.0 / float(d["m"]), 1.0 / float(d["inertia"])], n)
+    G = (Wt @ sp.diags(minv) @ Wt.T).toarray()
+    ufree = np.empty(3 * n)
+    ufree[0::3], ufree[1::3], ufree[2::3] = d["fx"], d["fy"], d["fw"]
+    cvec = Wt @ ufree
+    cvec[:nc] += float(d["e"]) * np.asarray(d["gpre"])
+    return cls.planar(G, cvec, np.full(nc, float(d["mu"])))
 
 
 def run(p: dict[str, Any], *, h: float, t_final: float, solver: str = "prox",

@@ -38,9 +38,6 @@ FLOOR, LEFT, RIGHT = -1, -2, -3
 # step status codes (as in the engine's Trajectory.status)
 CONVERGED, MAX_ITER, NONFINITE, OVERFLOW = 0, 1, 2, 4
 SLOTS = 12  # warm-start slots per disk (pairs it owns: <= 6 neighbours + walls)
-_WINDOW = 32  # sweeps per cycling-check window
-_WINDOW_DROP = 0.9  # a window must shrink the largest change by 10% or alpha is halved
-_ALPHA_MIN = 1.0 / 64.0
 
 
 def make_workspace(n: int, width: float, y_top: float, r: float,
@@ -238,9 +235,16 @@ def pgs(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, m, inertia, r,
 
     ``ln, lt`` are the warm start in and the impulses out; ``ux, uy, uw`` hold ``u_E``. A sweep
     visits the contacts in detection order (bottom-up; alternating with top-down sweeps
-    needed more sweeps and stalled more often, N = 30: 110 vs 76 mean). When the largest
-    impulse change of a sweep is ``< tol``, the velocity is rebuilt from scratch and the exact
-    residual is checked. Returns ``(sweeps, status, residual)``.
+    needed more sweeps, N = 30: 110 vs 76 mean). Each contact update is the exact local
+    solve (the contact's own 2x2 block is diagonal, ``G_NT = 0``), relaxed by ``omega``
+    (1 = plain NSGS). No relaxation-halving guard and no cold restart: on saved stalled
+    steps those two made the sweeps stall at 1e-6..1e-4 (halving alpha slows the
+    convergence it was meant to rescue, and the restart throws the warm start away), while
+    plain NSGS converges on every step measured (Siconos' 2-D NSGS needs as many sweeps on
+    the same dense problem; see ``tests/sweep/test_disk_pile.py``). When the largest
+    impulse change of a sweep is ``< tol`` (at most every ``it/8`` sweeps) the exact
+    residual is checked, and confirmed on velocities rebuilt from scratch.
+    Returns ``(sweeps, status, residual)``.
     """
     inv_m = 1.0 / m
     r_inv_i = r / inertia
@@ -255,22 +259,10 @@ def pgs(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, m, inertia, r,
     if res <= tol:
         return 0, CONVERGED, res
     alpha = omega
-    wmax = 0.0
-    pwmax = np.inf
-    wcount = 0
     it = 0
+    next_check = 1
     while it < max_iter:
         it += 1
-        if it == max_iter // 2:  # a stalled warm start: restart from zero impulses
-            for c in range(nc):
-                ln[c] = 0.0
-                lt[c] = 0.0
-            rebuild_velocity(nc, ca, cb, nx, ny, ln, lt, fx, fy, fw, ux, uy, uw, inv_m,
-                             r_inv_i)
-            alpha = omega
-            pwmax = np.inf
-            wmax = 0.0
-            wcount = 0
         delta = 0.0
         for c in range(nc):
             gn, gt = _rel_vel(c, ca, cb, nx, ny, ux, uy, uw, r)
@@ -300,23 +292,17 @@ def pgs(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, m, inertia, r,
                     delta = ad
         if not np.isfinite(delta):
             return it, NONFINITE, np.inf
-        # cycling guard (as contact.kernels.prox_planar): a window of sweeps whose largest
-        # change is not below the previous window's halves the relaxation alpha
-        if delta > wmax:
-            wmax = delta
-        wcount += 1
-        if wcount == _WINDOW:
-            if wmax >= _WINDOW_DROP * pwmax and alpha > _ALPHA_MIN:
-                alpha *= 0.5
-            pwmax = wmax
-            wmax = 0.0
-            wcount = 0
-        if delta < tol:
-            rebuild_velocity(nc, ca, cb, nx, ny, ln, lt, fx, fy, fw, ux, uy, uw, inv_m,
-                             r_inv_i)
+        if delta < tol and it >= next_check:
+            # exact check, at most every it/8 sweeps (in a slow tail delta < tol every sweep)
+            next_check = it + 1 + it // 8
             res = residual(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, r, mu, e)
             if res <= tol:
-                return it, CONVERGED, res
+                # confirm on velocities rebuilt from scratch (no incremental round-off)
+                rebuild_velocity(nc, ca, cb, nx, ny, ln, lt, fx, fy, fw, ux, uy, uw, inv_m,
+                                 r_inv_i)
+                res = residual(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, r, mu, e)
+                if res <= tol:
+                    return it, CONVERGED, res
     rebuild_velocity(nc, ca, cb, nx, ny, ln, lt, fx, fy, fw, ux, uy, uw, inv_m, r_inv_i)
     res = residual(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, r, mu, e)
     return it, (CONVERGED if res <= tol else MAX_ITER), res

@@ -2,6 +2,8 @@
 grid broad phase finds exactly the all-pairs contact set; the compiled residual agrees with
 ``contact``'s dense natural-map residual on the assembled ``G = W^T M^-1 W``."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -98,3 +100,63 @@ def test_compiled_step_solves_contacts_dense_problem():
 def test_bad_parameters_raise(key, val):
     with pytest.raises(ValueError, match=key):
         DiskPile(dict(DEFAULTS, **{key: val}), 1e-3)
+
+
+FIXTURES = Path(__file__).resolve().parent / "fixtures"
+
+
+def _velocities(d, lam):
+    """Body velocities u = u_free + M^-1 W lam, assembled independently with scipy."""
+    nc, n = int(d["nc"]), d["fx"].shape[0]
+    u = np.zeros(3 * n)
+    u[0::3], u[1::3], u[2::3] = d["fx"], d["fy"], d["fw"]
+    for c in range(nc):
+        a, b = int(d["ca"][c]), int(d["cb"][c])
+        nx_, ny_ = float(d["nx"][c]), float(d["ny"][c])
+        pn, pt = lam[c], lam[nc + c]
+        for body, sg in ((a, 1.0), (b, -1.0)):
+            if body >= 0:
+                u[3 * body] += sg * (nx_ * pn - ny_ * pt) / float(d["m"])
+                u[3 * body + 1] += sg * (ny_ * pn + nx_ * pt) / float(d["m"])
+                u[3 * body + 2] -= float(d["r"]) * pt / float(d["inertia"])
+    return u
+
+
+@pytest.mark.parametrize("name", ["disk_pile_hard_n30.npz", "disk_pile_hard_n100.npz"])
+def test_hard_step_converges_and_agrees_with_lemke(name):
+    """Saved hardest steps of N = 30 / 100 runs (tests/sweep/fixtures/make_disk_pile_fixtures.py).
+
+    The previous solver (relaxation-halving guard + cold restart at max_iter/2) stalled on the
+    N = 100 one at a residual of 2e-6 even with 1e5 sweeps; Siconos' own 2-D NSGS needs the
+    same ~6e4 sweeps, its Lemke ~300 pivots. The step's solver must converge, the residual
+    recomputed by ``contact`` on the independently assembled dense problem must be <= tol, and
+    the body velocities must agree with ``contact``'s Lemke solution (the impulses need not:
+    the hexagonal pile is hyperstatic, G is rank deficient, the impulse set is not a point).
+    """
+    import contact
+    from nsmb.scenes.disk_pile import problem_from_step_data
+
+    d = dict(np.load(FIXTURES / name))
+    nc, n = int(d["nc"]), d["fx"].shape[0]
+    tol = DEFAULTS["tol"]
+    ln, lt = d["ln"].copy(), d["lt"].copy()
+    ux, uy, uw = np.zeros(n), np.zeros(n), np.zeros(n)
+    its, st, res = K.pgs(nc, d["ca"], d["cb"], d["nx"], d["ny"], d["gpre"], ln, lt, d["fx"],
+                         d["fy"], d["fw"], ux, uy, uw, float(d["m"]), float(d["inertia"]),
+                         float(d["r"]), float(d["mu"]), float(d["e"]), tol,
+                         DEFAULTS["max_iter"], DEFAULTS["omega"])
+    assert st == K.CONVERGED and res <= tol, (its, st, res)
+    prob = problem_from_step_data(d)
+    lam = np.concatenate([ln, lt])
+    xi = np.zeros(2 * nc)
+    dense_res = natural_map_residual_planar(prob.G, prob.c, prob.mu, 0, lam, xi)
+    assert dense_res <= tol
+    np.testing.assert_allclose(dense_res, res, rtol=1e-9, atol=1e-15)
+    u = _velocities(d, lam)
+    np.testing.assert_allclose(u[0::3], ux, atol=1e-12)
+    np.testing.assert_allclose(u[1::3], uy, atol=1e-12)
+    lem = contact.solve(prob, method="lemke", tol=1e-9)
+    assert lem.success, lem.message
+    # rim speeds r*omega (the velocities the contacts see) and translations agree to ~tol
+    scale = np.tile([1.0, 1.0, float(d["r"])], n)
+    np.testing.assert_allclose(scale * u, scale * _velocities(d, lem.impulse), atol=10 * tol)
