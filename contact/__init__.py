@@ -7,9 +7,15 @@ natural-map residual. Never imports ``nsmb`` (like Siconos's numerics library). 
 compiled kernels for the engine's hot loop are in :mod:`contact.kernels`.
 """
 
-from contact.problem import ContactProblem
-from contact.residual import natural_map_residual, residual_parts
-from contact.solve import METHODS, ContactSolution, solve
+from pathlib import Path as _Path
+
+from contact.jit_cache import invalidate_stale as _invalidate_stale
+
+_invalidate_stale(_Path(__file__).parent)  # before any kernel is loaded from the cache
+
+from contact.problem import ContactProblem  # noqa: E402
+from contact.residual import natural_map_residual, residual_parts  # noqa: E402
+from contact.solve import METHODS, ContactSolution, solve  # noqa: E402
 
 __all__ = [
     "METHODS",
