@@ -170,7 +170,13 @@ def _cli_run(params: dict, *, h: float | None = None, t_final: float | None = No
 
     res = run(normalize(params, DEFAULTS))
     r = next(iter(res.runs.values()))["impact"] if res.runs else None
-    return study_trajectory(res, r)
+    tr = study_trajectory(res, r)
+    if r is not None:  # which run q is, and its delays, for `nsmb replay` (nsmb/viz/teleop.py)
+        from nsmb.viz.teleop import replay_run_info
+
+        tr.metadata["replay_run"] = replay_run_info(f"{next(iter(res.runs))}/impact", r,
+                                                    "rotary")
+    return tr
 
 
 def _scene():

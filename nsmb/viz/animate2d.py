@@ -78,6 +78,11 @@ def write_animation(path: str | Path, scene: VisualScene, data: ReplayData, fram
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(f"nsmb replay: {scene.name}", fontsize=10)
+    if scene.caption:
+        import textwrap
+
+        fig.subplots_adjust(bottom=0.3)
+        fig.text(0.02, 0.02, textwrap.fill(scene.caption, 110), fontsize=5.5, va="bottom")
 
     items = []  # (body index, visual, polygon patch, line artists)
     for j, body in enumerate(scene.bodies):

@@ -38,8 +38,9 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
                    metavar="S", help="with --live: stop the server after S seconds")
     p.add_argument("--fps", type=_positive_float("--fps"), default=30.0,
                    help="playback frames per second (default 30)")
-    p.add_argument("--speed", type=_positive_float("--speed"), default=1.0,
-                   help="simulated seconds per playback second (default 1; 0.1 = slow motion)")
+    p.add_argument("--speed", type=_positive_float("--speed"), default=None,
+                   help="simulated seconds per playback second (default 1, or the scene's "
+                        "suggestion for long studies; 0.1 = slow motion)")
     p.add_argument("--t-start", type=float, default=None, help="first simulated time shown")
     p.add_argument("--t-end", type=float, default=None, help="last simulated time shown")
     p.add_argument("--force-scale", type=_positive_float("--force-scale"), default=None,
@@ -58,7 +59,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return add_arguments(p)
 
 
-def replay(path, *, html=None, gif=None, live=False, live_seconds=None, fps=30.0, speed=1.0,
+def replay(path, *, html=None, gif=None, live=False, live_seconds=None, fps=30.0, speed=None,
            t_start=None, t_end=None, force_scale=None, normals=True, forces=True, events=True,
            scene=None, out=None) -> dict:
     """Library form of ``nsmb replay``; returns what was written (paths, frames, sizes)."""
@@ -69,6 +70,8 @@ def replay(path, *, html=None, gif=None, live=False, live_seconds=None, fps=30.0
     out = out or sys.stdout
     data = path if isinstance(path, ReplayData) else load_replay(path)
     vscene = scene or resolve_scene(data)
+    if speed is None:
+        speed = vscene.playback_speed or 1.0
     frames = sample(data, fps, speed, t_start=t_start, t_end=t_end)
     result = {"n_frames": frames.n_frames}
     if html is None and gif is None and not live:
@@ -134,19 +137,12 @@ def after_run(args: argparse.Namespace, out_dir, scene=None, traj=None) -> int:
     """
     out_dir = Path(out_dir)
     model = getattr(traj, "model", None)
-    if model is not None and not (out_dir / "visual.json").is_file():
+    if model is not None and hasattr(model, "flatten") \
+            and not (out_dir / "visual.json").is_file():
         try:
-            import numpy as np
+            from nsmb.viz.serialize import save_run_visual
 
-            from nsmb.viz.from_model import visual_scene
-            from nsmb.viz.serialize import save_scene
-
-            q = np.asarray(traj.q)
-            if hasattr(model, "flatten") and q.ndim == 2 and q.shape[1] == model.n_q:
-                idx = np.unique(np.linspace(0, len(q) - 1, min(50, len(q))).astype(int))
-                save_scene(visual_scene(model, q[idx],
-                                        name=traj.metadata.get("problem", model.name)),
-                           out_dir / "visual.json")
+            save_run_visual(traj, out_dir)
         except (ValueError, AttributeError, TypeError) as exc:
             print(f"nsmb run: no visual.json written ({exc})", file=sys.stderr)
     if getattr(args, "html", None) is None:

@@ -272,6 +272,16 @@ def _ft_impedance_scene(data) -> sc.VisualScene:
                           contact_names=("wall",), camera_dir=(1.6, 0.5, 0.6))
 
 
+def _teleop_scene(data) -> sc.VisualScene:
+    """``teleop-delay`` / ``teleop-robots``: schematic of the 1-DOF axes
+    (:func:`nsmb.viz.teleop.teleop_scene`)."""
+    from nsmb.viz.teleop import teleop_scene
+
+    return teleop_scene(data)
+
+
 _NON_MODEL_SCENES = {"disk-pile": _disk_pile_scene,
                      "ft-impedance-setpoint": _ft_impedance_scene,
-                     "ft-impedance-tracking": _ft_impedance_scene}
+                     "ft-impedance-tracking": _ft_impedance_scene,
+                     "teleop-delay": _teleop_scene,
+                     "teleop-robots": _teleop_scene}

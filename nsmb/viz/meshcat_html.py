@@ -419,13 +419,9 @@ _LEGEND = """
 <div id="nsmb-legend" style="position:fixed;left:8px;bottom:8px;font:12px sans-serif;
  background:rgba(255,255,255,0.85);padding:6px 8px;border-radius:4px;color:#222;z-index:10">
  <b>{title}</b> <span id="nsmb-time"></span><br>
- <span style="color:#{cn:06x}">&#9632;</span> contact normal &nbsp;
- <span style="color:#{cf:06x}">&#9632;</span> contact force ({fscale}) &nbsp;
- <span style="color:#{cs:06x}">&#9679;</span> stick &nbsp;
- <span style="color:#{cl:06x}">&#9679;</span> slip &nbsp;
- <span style="color:#{ci:06x}">&#9679;</span> impact<br>
+ {caption}
+ {keys}
  {info}
- <span style="color:#666">toggle: Open Controls &rarr; meshcat &rarr; nsmb &rarr; contacts</span>
 </div>
 <script>
 (function() {{
@@ -442,6 +438,14 @@ _LEGEND = """
 <script type="application/json" id="nsmb-replay-info">{meta}</script>
 """
 
+_CONTACT_KEYS = """<span style="color:#{cn:06x}">&#9632;</span> contact normal &nbsp;
+ <span style="color:#{cf:06x}">&#9632;</span> contact force ({fscale}) &nbsp;
+ <span style="color:#{cs:06x}">&#9679;</span> stick &nbsp;
+ <span style="color:#{cl:06x}">&#9679;</span> slip &nbsp;
+ <span style="color:#{ci:06x}">&#9679;</span> impact<br>
+ <span style="color:#666">toggle: Open Controls &rarr; meshcat &rarr; nsmb &rarr; contacts</span>
+"""
+
 
 def render_html(built: BuiltReplay, scene: VisualScene, data: ReplayData, frames: Frames) -> str:
     """The self-contained HTML page (viewer bundle + recorded commands + legend)."""
@@ -453,15 +457,20 @@ def render_html(built: BuiltReplay, scene: VisualScene, data: ReplayData, frames
             n_ev[kind] = n_ev.get(kind, 0) + 1
     info = ", ".join(f"{v} {k}" for k, v in sorted(n_ev.items()))
     info = f"events: {_html.escape(info)}<br>" if info else ""
-    meta = {"scene": scene.name, "n_frames": frames.n_frames, "fps": frames.fps,
+    meta = {"scene": scene.name, "caption": scene.caption, "n_frames": frames.n_frames,
+            "fps": frames.fps,
             "speed": frames.speed, "t0": float(frames.times[0]),
             "t1": float(frames.times[-1]), "force_scale_m_per_N": built.force_scale,
             "contacts": list(scene.contact_names), "events": n_ev}
+    keys = (_CONTACT_KEYS.format(cn=COLOR_NORMAL, cf=COLOR_FORCE, cs=COLOR_STICK,
+                                 cl=COLOR_SLIP, ci=COLOR_IMPACT,
+                                 fscale=f"{built.force_scale:.3g} m/N")
+            if scene.n_contacts else "no contacts in this scene<br>")
     legend = _LEGEND.format(
-        title=_html.escape(f"nsmb replay: {scene.name}"), cn=COLOR_NORMAL, cf=COLOR_FORCE,
-        cs=COLOR_STICK, cl=COLOR_SLIP, ci=COLOR_IMPACT,
-        fscale=(f"{built.force_scale:.3g} m/N" if scene.n_contacts else "none recorded"),
-        info=info, t0=float(frames.times[0]),
+        title=_html.escape(f"nsmb replay: {scene.name}"), keys=keys, info=info,
+        t0=float(frames.times[0]),
+        caption=(f'<span style="display:inline-block;max-width:70vw">'
+                 f'{_html.escape(scene.caption)}</span><br>' if scene.caption else ""),
         speed=frames.speed, meta=json.dumps(meta).replace("</", "<\\/"))
     return ("<!DOCTYPE html>\n<html>\n<head><meta charset=utf-8>"
             f"<title>{_html.escape('nsmb replay: ' + scene.name)}</title>\n"

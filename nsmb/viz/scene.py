@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nsmb.viz.shapes import Shape
-from nsmb.viz.transforms import planar_pose, quat_to_matrix
+from nsmb.viz.transforms import planar_pose, quat_to_matrix, rot_z
 
 F64 = NDArray[np.float64]
 
@@ -129,6 +129,43 @@ class SpatialPose:
 
 
 @dataclass(frozen=True, eq=False)
+class JointPose:
+    """A 1-DOF joint: a frame ``T`` moved by ``q[index]`` (times ``scale``).
+
+    ``kind="prismatic"``: translation ``scale·q`` along the frame's x axis;
+    ``kind="revolute"``: rotation ``scale·q`` (rad) about the frame's z axis.
+    Used for schematics of single-axis devices (teleoperation master/slave axes).
+    """
+
+    T: F64
+    index: int
+    kind: str = "prismatic"
+    scale: float = 1.0
+
+    def __post_init__(self):
+        T = np.asarray(self.T, dtype=np.float64)
+        if T.shape != (4, 4):
+            raise ValueError(f"JointPose.T must be 4x4, got shape {T.shape}")
+        object.__setattr__(self, "T", T)
+        if self.kind not in ("prismatic", "revolute"):
+            raise ValueError(f"JointPose.kind must be 'prismatic' or 'revolute', got "
+                             f"{self.kind!r}")
+        if not np.isfinite(self.scale):
+            raise ValueError(f"JointPose.scale must be finite, got {self.scale!r}")
+
+    def pose(self, q: F64) -> F64:
+        s = self.scale * float(q[self.index])
+        if self.kind == "revolute":
+            return self.T @ rot_z(s)
+        M = self.T.copy()
+        M[:3, 3] += s * self.T[:3, 0]
+        return M
+
+    def check(self, nq: int) -> None:
+        _idx("JointPose.index", self.index, nq)
+
+
+@dataclass(frozen=True, eq=False)
 class FunctionPose:
     """Any pose map ``fn(q) -> 4×4`` (e.g. forward kinematics of a 6-DOF arm's link)."""
 
@@ -141,7 +178,7 @@ class FunctionPose:
         return None
 
 
-PoseSource = FixedPose | PlanarPose | PlanarChainPose | SpatialPose | FunctionPose
+PoseSource = FixedPose | PlanarPose | PlanarChainPose | SpatialPose | JointPose | FunctionPose
 
 
 # --------------------------------------------------------------------------- bodies
@@ -232,6 +269,12 @@ class VisualScene:
     camera_dir : (3,) tuple, optional
         Spatial scenes: world direction from the scene centre to the camera
         (default ``(1, -1.4, 0.8)``).
+    caption : str, optional
+        What the drawing is (shown under the title of the HTML legend and the GIF),
+        e.g. "schematic of the modelled axes, not CAD".
+    playback_speed : float, optional
+        Suggested simulated seconds per playback second when the caller gives none
+        (long studies such as a 300 s teleoperation run).
     """
 
     name: str
@@ -240,8 +283,13 @@ class VisualScene:
     planar: bool = True
     contact_names: tuple[str, ...] = ()
     camera_dir: tuple[float, float, float] | None = None
+    caption: str = ""
+    playback_speed: float | None = None
 
     def __post_init__(self):
+        if self.playback_speed is not None and not (np.isfinite(self.playback_speed)
+                                                    and self.playback_speed > 0):
+            raise ValueError(f"playback_speed must be positive, got {self.playback_speed!r}")
         names = [b.name for b in self.bodies]
         if len(set(names)) != len(names):
             raise ValueError(f"body names must be unique, got {names}")

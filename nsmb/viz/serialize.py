@@ -16,9 +16,10 @@ import numpy as np
 from nsmb.viz import scene as sc
 from nsmb.viz import shapes as sh
 
-_SHAPES = {c.__name__: c for c in (sh.Sphere, sh.Disk, sh.Box, sh.Link, sh.Ground, sh.Capsule)}
+_SHAPES = {c.__name__: c for c in (sh.Sphere, sh.Disk, sh.Box, sh.Link, sh.Ground, sh.Capsule,
+                                   sh.Arrow)}
 _SOURCES = {c.__name__: c for c in (sc.FixedPose, sc.PlanarPose, sc.PlanarChainPose,
-                                    sc.SpatialPose)}
+                                    sc.SpatialPose, sc.JointPose)}
 _CONTACTS = {c.__name__: c for c in (sc.PointPlaneContact, sc.CircleCircleContact)}
 
 
@@ -55,7 +56,8 @@ def scene_to_dict(scene: sc.VisualScene) -> dict:
     return {"name": scene.name, "planar": scene.planar, "bodies": bodies,
             "contacts": [_plain(c) for c in scene.contacts],
             "contact_names": list(scene.contact_names),
-            "camera_dir": None if scene.camera_dir is None else list(scene.camera_dir)}
+            "camera_dir": None if scene.camera_dir is None else list(scene.camera_dir),
+            "caption": scene.caption, "playback_speed": scene.playback_speed}
 
 
 def scene_from_dict(d: dict) -> sc.VisualScene:
@@ -78,7 +80,30 @@ def scene_from_dict(d: dict) -> sc.VisualScene:
                           planar=bool(d.get("planar", True)),
                           contact_names=tuple(d.get("contact_names", ())),
                           camera_dir=(None if d.get("camera_dir") is None
-                                      else tuple(d["camera_dir"])))
+                                      else tuple(d["camera_dir"])),
+                          caption=str(d.get("caption", "")),
+                          playback_speed=d.get("playback_speed"))
+
+
+def save_run_visual(traj, out_dir: str | Path, name: str | None = None) -> Path | None:
+    """Write ``out_dir/visual.json`` for an engine trajectory that carries its ``model``.
+
+    Returns the path, or None when the trajectory has no model (nothing is written).
+    The half-planes are sized to up to 50 recorded configurations.
+    """
+    from nsmb.viz.from_model import visual_scene
+
+    model = getattr(traj, "model", None)
+    if model is None:
+        return None
+    q = np.asarray(traj.q)
+    if q.ndim != 2 or q.shape[1] != model.n_q:
+        raise ValueError(f"trajectory q has shape {q.shape}, the model has {model.n_q} "
+                         "coordinates")
+    idx = np.unique(np.linspace(0, len(q) - 1, min(50, len(q))).astype(int))
+    meta = getattr(traj, "metadata", {}) or {}
+    scene = visual_scene(model, q[idx], name=name or meta.get("problem", model.name))
+    return save_scene(scene, Path(out_dir) / "visual.json")
 
 
 def save_scene(scene: sc.VisualScene, path: str | Path) -> Path:

@@ -83,10 +83,14 @@ class Sphere:
 
 @dataclass(frozen=True)
 class Disk:
-    """Planar disk of ``radius`` in the body x–y plane, extruded ``thickness`` along z."""
+    """Planar disk of ``radius`` in the body x–y plane, extruded ``thickness`` along z.
+
+    ``marked`` draws a radius mark (spoke) so the disk's rotation is visible.
+    """
 
     radius: float
     thickness: float
+    marked: bool = True
 
     def __post_init__(self):
         _positive("radius", self.radius)
@@ -101,6 +105,8 @@ class Disk:
 
         m = trimesh.creation.cylinder(radius=self.radius, height=self.thickness,
                                       sections=_SECTIONS * 2)
+        if not self.marked:
+            return m
         # a spoke on the front face so the rotation is visible in the 3-D view
         r = self.radius
         spoke = trimesh.creation.box(extents=(0.9 * r, 0.08 * r, 0.2 * self.thickness))
@@ -109,7 +115,7 @@ class Disk:
 
     def outline(self) -> Outline:
         r = self.radius
-        return Outline(_circle(r), (np.array([[0.0, 0.0], [r, 0.0]]),))
+        return Outline(_circle(r), (np.array([[0.0, 0.0], [r, 0.0]]),) if self.marked else ())
 
     def extent(self) -> float:
         return self.radius
@@ -266,6 +272,53 @@ class Capsule:
         return self.length + self.radius
 
 
-Shape = Sphere | Disk | Box | Link | Ground | Capsule
+@dataclass(frozen=True)
+class Arrow:
+    """Planar arrow from the body origin along +x: ``length`` overall, shaft ``width``,
+    a head 2.5 ``width`` wide and ``head`` long, extruded ``thickness`` along z.
 
-__all__ = ["Box", "Capsule", "Disk", "Ground", "Link", "Outline", "Shape", "Sphere"]
+    A schematic glyph (e.g. a delayed signal on a teleoperation channel), not a body.
+    """
+
+    length: float
+    width: float
+    thickness: float
+    head: float = 0.0
+
+    def __post_init__(self):
+        _positive("length", self.length)
+        _positive("width", self.width)
+        _positive("thickness", self.thickness)
+        if not 0.0 <= float(self.head) < self.length:
+            raise ValueError(f"head must be in [0, length), got {self.head!r}")
+
+    def _head(self) -> float:
+        return float(self.head) or min(3.0 * self.width, 0.5 * self.length)
+
+    def bounds(self) -> F64:
+        w, d = 1.25 * self.width, 0.5 * self.thickness
+        return np.array([[0.0, -w, -d], [self.length, w, d]])
+
+    def mesh(self) -> trimesh.Trimesh:
+        import trimesh
+
+        L, w, d, hl = self.length, self.width, self.thickness, self._head()
+        shaft = trimesh.creation.box(extents=(L - hl, w, d))
+        shaft.apply_translation((0.5 * (L - hl), 0.0, 0.0))
+        tri = np.array([[L - hl, -1.25 * w], [L, 0.0], [L - hl, 1.25 * w]])
+        pts = np.vstack([np.column_stack([tri, np.full(3, z)]) for z in (-0.5 * d, 0.5 * d)])
+        head = trimesh.convex.convex_hull(pts)
+        return trimesh.util.concatenate([shaft, head])
+
+    def outline(self) -> Outline:
+        L, w, hl = self.length, 0.5 * self.width, self._head()
+        return Outline(np.array([[0.0, -w], [L - hl, -w], [L - hl, -2.5 * w], [L, 0.0],
+                                 [L - hl, 2.5 * w], [L - hl, w], [0.0, w]]))
+
+    def extent(self) -> float:
+        return self.length
+
+
+Shape = Sphere | Disk | Box | Link | Ground | Capsule | Arrow
+
+__all__ = ["Arrow", "Box", "Capsule", "Disk", "Ground", "Link", "Outline", "Shape", "Sphere"]
