@@ -250,7 +250,27 @@ def write_outputs(results: list[PairResult], out: Path, params: dict) -> dict:
     for k, r in enumerate(results):
         r.fixed.write_dir(out / f"pair_{k}_fixed")
         r.contact.write_dir(out / f"pair_{k}_contact")
+    _write_replay_index(results, out, params)
     return summary
+
+
+def _write_replay_index(results: list[PairResult], out: Path, params: dict) -> None:
+    """``visual.json`` in every ``pair_*`` run (each replayable with ``nsmb replay``) and
+    ``replay_group.json``: ``nsmb replay OUT`` lists the pairs and overlays the shown one."""
+    from nsmb.viz.group import write_group
+    from nsmb.viz.serialize import save_run_visual
+
+    runs = []
+    fixed = params.get("fixed", "weld")
+    for k, r in enumerate(results):
+        for tag, traj, label in (("fixed", r.fixed, f"{fixed} (fixed grasp)"),
+                                 ("contact", r.contact, "frictional contacts")):
+            d = f"pair_{k}_{tag}"
+            save_run_visual(traj, out / d, name=f"{NAME} {d}")
+            runs.append((d, f"step {r.step:g} rad, {label}"))
+    k = _shown(results, params)
+    write_group(out, f"{NAME}, step {results[k].step:g} rad", runs,
+                [f"pair_{k}_contact", f"pair_{k}_fixed"], ["contact grasp", "fixed grasp"])
 
 
 def _shown(results: list[PairResult], params: dict) -> int:

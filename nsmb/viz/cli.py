@@ -64,12 +64,17 @@ def replay(path, *, html=None, gif=None, live=False, live_seconds=None, fps=30.0
            scene=None, out=None) -> dict:
     """Library form of ``nsmb replay``; returns what was written (paths, frames, sizes)."""
     from nsmb.viz.frames import sample
+    from nsmb.viz.group import is_group, load_group
     from nsmb.viz.replay_data import ReplayData, load_replay
     from nsmb.viz.resolve import resolve_scene
 
     out = out or sys.stdout
-    data = path if isinstance(path, ReplayData) else load_replay(path)
-    vscene = scene or resolve_scene(data)
+    if scene is None and not isinstance(path, ReplayData) and is_group(path):
+        data, vscene, message = load_group(path)  # sub-runs: list them, replay the overlay
+        print(f"nsmb replay: {message}", file=out)
+    else:
+        data = path if isinstance(path, ReplayData) else load_replay(path)
+        vscene = scene or resolve_scene(data)
     if speed is None:
         speed = vscene.playback_speed or 1.0
     frames = sample(data, fps, speed, t_start=t_start, t_end=t_end)
