@@ -130,7 +130,8 @@ def test_ft_impedance_arm_and_wall_match_the_recorded_gap(tmp_path, decode):
     assert not scene.planar and scene.n_contacts == data.n_contacts == 1
     for k in range(0, data.n_steps, 10):
         np.testing.assert_allclose(scene.gaps(data.q[k]), data.gap[k], atol=1e-12)
-    res = replay(d, html=tmp_path / "ft.html", fps=30)
+    res = replay(d, html=tmp_path / "ft.html", gif=tmp_path / "ft.gif", fps=30)
+    assert res["gif_frames"] == res["n_frames"]  # spatial GIF: the orthographic projection
     cmds = decode((tmp_path / "ft.html").read_text())
     anim = [c for c in cmds if c["type"] == "set_animation"][0]["animations"]
     tool = [a for a in anim if a["path"].endswith("/bodies/tool")][0]
