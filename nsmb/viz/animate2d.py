@@ -90,6 +90,23 @@ def _hull_2d(pts: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
+def _text_image(text: str, width_px: float, dpi: int, fontsize: float = 6.0) -> np.ndarray:
+    """``text`` wrapped and rendered once to an RGBA array ``width_px`` wide (a caption drawn
+    as an image: re-laying out hundreds of glyphs on every frame dominated the GIF's time)."""
+    import textwrap
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    wrapped = textwrap.fill(text, int(1.6 * width_px / fontsize * 80 / dpi))
+    n_lines = wrapped.count("\n") + 1
+    fig = Figure(figsize=(width_px / dpi, (n_lines + 1) * fontsize * 1.3 / 72), dpi=dpi)
+    FigureCanvasAgg(fig)
+    fig.text(0.02, 0.5, wrapped, fontsize=fontsize, va="center")
+    fig.canvas.draw()
+    return np.asarray(fig.canvas.buffer_rgba()).copy()
+
+
 def write_animation(path: str | Path, scene: VisualScene, data: ReplayData, frames: Frames, *,
                     dpi: int = 80, figsize: tuple[float, float] = (6.0, 4.5),
                     force_scale: float | None = None) -> int:
@@ -175,10 +192,8 @@ def write_animation(path: str | Path, scene: VisualScene, data: ReplayData, fram
                       "image plane (m)", fontsize=8)
     ax.set_title(f"nsmb replay: {scene.name}", fontsize=10)
     if scene.caption:
-        import textwrap
-
         fig.subplots_adjust(bottom=0.3)
-        fig.text(0.02, 0.02, textwrap.fill(scene.caption, 100), fontsize=6, va="bottom")
+        fig.figimage(_text_image(scene.caption, fig.bbox.width, dpi), 0, 0, zorder=1)
 
     artists = []  # (item index, polygon patch, line artists)
     for i, (_j, v, geo) in enumerate(items):
