@@ -57,3 +57,27 @@ def test_headless_chromium_renders_the_replay_and_it_plays(ball_dir, tmp_path):
     assert np.abs(early - late).sum() > 0
     ys = [np.nonzero(_ball_pixels(img))[0].mean() for img in (early, late)]
     assert abs(ys[0] - ys[1]) > 5, f"the ball did not move between the frames (rows {ys})"
+
+
+def _master_pixels(img: np.ndarray) -> np.ndarray:
+    """Pixels of the blue master carriage / channel arrow (0x3070C0, shaded)."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return (b > 140) & (r < 100) & (g > 70) & (g < 170) & (b - r > 80)
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="no chromium executable: install Debian's "
+                    "`chromium` (CI's .ci/run does) to run the real-browser replay test")
+def test_headless_chromium_plays_the_teleop_schematic(tmp_path):
+    """The schematic of a study without bodies renders and its master carriage moves."""
+    from nsmb.scenes import run_scene
+
+    d = run_scene("teleop-robots", {"part": "compare", "cycles": 1}).write_dir(tmp_path / "tr")
+    html = tmp_path / "tr.html"
+    replay(d, html=html, fps=15)  # App. G stroke out (0-3 s) and back (3-6 s)
+    early = screenshot(html, tmp_path / "early.png", 500)
+    late = screenshot(html, tmp_path / "late.png", 2500)
+    for img in (early, late):
+        assert img.std() > 5, "blank screenshot"
+        assert _master_pixels(img).sum() > 100, "the master carriage is not in the picture"
+    moved = _master_pixels(early) ^ _master_pixels(late)  # the channel arrow does not move
+    assert moved.sum() > 50, "the master carriage did not move between the frames"
