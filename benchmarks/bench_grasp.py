@@ -5,8 +5,11 @@ in < 0.65 s of loop time), with a breakdown of where the time goes.
 
 Reported (best of ``--repeat`` runs, warm numba cache; compile time separately):
 
-- ``full``: S1 as shipped — the engine's compiled loop calling the Python controller
-  (3.136) once per step through ``numba.objmode`` (``stats.json``'s ``us_per_step``);
+- ``full``: S1 as shipped — the engine's compiled loop evaluating the controller's compiled
+  law (3.136) itself (:mod:`nsmb.actuation`, ``stats.json``'s ``us_per_step``);
+- ``full, Python call``: the same run with ``compiled_controller=False`` — the loop calling
+  the Python controller once per step through ``numba.objmode`` (the same trajectory, bit
+  for bit; checked here);
 - ``table``: the same run with a trivial Python controller that returns the torques of
   the ``full`` run by step index — the loop plus the per-step callback cost alone;
 - ``controller``: the PD + gravity controller alone, called from Python (its cost inside
@@ -83,6 +86,11 @@ def main(argv: list[str] | None = None) -> int:
         tr = simulate_grasp(p)
         compile_s = tr.metadata["compile_s"] if compile_s is None else compile_s
         best["full"] = min(best.get("full", np.inf), tr.metadata["us_per_step"])
+        tp = simulate_grasp(p, compiled_controller=False)
+        best["full, Python call"] = min(best.get("full, Python call", np.inf),
+                                        tp.metadata["us_per_step"])
+    same = all(np.array_equal(getattr(tr, k), getattr(tp, k)) for k in ("q", "u", "lambda_n",
+                                                                      "lambda_t"))
     n = tr.lambda_n.shape[0]
     ctrl = grasp_controller(p)
     h = p.h
@@ -131,14 +139,14 @@ def main(argv: list[str] | None = None) -> int:
     for k, v in best.items():
         print(f"  {k:32s} {v:8.2f} µs/step")
     print(f"  loop time of 1 s of S1: {best['full'] * 25_000 / 1e6:.3f} s (target < 0.65 s)")
+    print(f"  compiled law vs Python call: trajectories bit-identical: {same}")
     print(f"  callback overhead (table - no-controller floor) ≈ "
           f"{best['table'] - best['no-controller']:.2f} µs; control law in the callback ≈ "
-          f"{best['full'] - best['table']:.2f} µs")
+          f"{best['full, Python call'] - best['table']:.2f} µs")
     print(f"  prox sweeps per solve (warm, both contacts active): mean {np.mean(sweeps):.2f}, "
           f"max {max(sweeps)}; table-run drift from full run {drift:.1e} (same torques)")
     projected = best["no-controller"] + best["controller (compiled call)"]
-    print(f"  projected with an engine-side compiled controller: ≈ {projected:.1f} µs/step "
-          "(no-controller floor + compiled kernel)")
+    print(f"  no-controller floor + compiled kernel: ≈ {projected:.1f} µs/step (compare 'full')")
     return 0
 
 

@@ -3,7 +3,9 @@
 Input is validated before any step (``ValueError`` naming the parameter). Without a Python
 controller all steps run inside one compiled call (:func:`nsmb.stepping.run_steps`, chunked
 only for the progress bar); with a controller the compiled loop calls it once per step at the
-midpoint ``(t_M, q_M, u_A)`` (zero-order hold, spec §11 #13) through ``numba.objmode``.
+midpoint ``(t_M, q_M, u_A)`` (zero-order hold, spec §11 #13) through ``numba.objmode``, unless
+the controller offers one of the engine's compiled laws (``compiled_law()``,
+:mod:`nsmb.actuation`), which the loop then evaluates itself with the same arguments.
 Solvers ``"prox"`` (default) and ``"lemke"`` run compiled, each with the other as fallback;
 any other :func:`contact.solve` method (e.g. ``"osqp"``, ``"clarabel"``) runs through a
 Python loop around the same compiled assembly.
@@ -19,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from nsmb import __version__
+from nsmb.actuation import law_of
 from nsmb.control.base import Sensors
 from nsmb.events import detect_events
 from nsmb.forces import flat_mass_matrix
@@ -27,6 +30,9 @@ from nsmb.progress import ProgressBar
 from nsmb.stepping import (
     _CONTROLLER_SLOT,
     _SOLVER_SLOT,
+    CTRL_COMPILED,
+    CTRL_NONE,
+    CTRL_PYTHON,
     SCHEME_MIDPOINT,
     SCHEME_THETA,
     SOLVER_CAPTURE,
@@ -96,7 +102,7 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
              scheme: str = "midpoint", theta: float = 0.5, bilateral_beta: float = 1.0,
              progress: bool = False, metadata: dict | None = None,
              slip_tol: float = 1e-6, impact_tol: float = 1e-6,
-             gap_tol: float = 1e-9) -> Trajectory:
+             gap_tol: float = 1e-9, compiled_controller: bool = True) -> Trajectory:
     """Integrate ``model`` from ``state0`` with Moreau's scheme (spec §5.2).
 
     Parameters
@@ -113,6 +119,9 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
         :class:`nsmb.control.base.Sensors` with the previous step's impulses and midpoint
         gaps (``extra``: ``Lambda_B``, ``kv_force``). ``q``, ``u`` and the sensor arrays are
         the engine's own buffers: read them, do not modify or keep them (copy instead).
+        A controller with ``compiled_law()`` returning a :class:`nsmb.actuation.ControlLaw`
+        is evaluated inside the compiled loop instead (same arguments, no Python per step;
+        ``__call__`` is then not called).
     solver : {"prox", "lemke", "osqp", "osqp-desaxce", "clarabel", "clarabel-desaxce"}
         Per-step solver (prox/lemke compiled, each falling back to the other; the others
         through :func:`contact.solve`, needing a symmetric ``G``: midpoint scheme or
@@ -140,6 +149,10 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
         start closed, and a closed contact is not reopened by the O(1e-10 m/s) velocity
         residue the 1e-9 solver tolerance leaves (which would make a sticking body creep by
         a free-fall step now and then).
+    compiled_controller : bool
+        Use the controller's compiled law when it offers one (default); ``False`` calls
+        ``controller(...)`` from Python every step (for comparisons). The path taken is
+        ``metadata["controller_path"]`` (``"compiled"``, ``"python"`` or ``None``).
 
     Returns
     -------
@@ -169,8 +182,18 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     # impulses, midpoint gaps and Kelvin-Voigt forces (updated in place: copy to keep them)
     sensors = Sensors(Lambda_N=w.warmN, Lambda_T=w.warmT, g_N=w.gaps, h=h,
                       extra={"Lambda_B": w.warmB, "kv_force": w.kv_f})
-    if controller is not None:
+    if not isinstance(compiled_controller, bool | np.bool_):
+        raise ValueError(f"compiled_controller must be a bool, got {compiled_controller!r}")
+    law = law_of(controller) if controller is not None and compiled_controller else None
+    law_fp = np.zeros(1) if law is None else np.array(law.fp, dtype=np.float64)
+    law_ip = np.zeros(1, dtype=np.int64) if law is None else np.array(law.ip, dtype=np.int64)
+    law_kind = 0 if law is None else law.kind
+    if law is not None:
         controller.reset()
+        ctrl, _cb = CTRL_COMPILED, None
+    elif controller is not None:
+        controller.reset()
+        ctrl = CTRL_PYTHON
         qM = w.qM
 
         def _cb(k: int, t: float) -> None:
@@ -181,14 +204,14 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
                 raise ValueError(f"controller returned {np.shape(out)}, expected ({nu},)"
                                  ) from None
     else:
-        _cb = None
+        ctrl, _cb = CTRL_NONE, None
 
     args_tail = (tau, Q, U, LN, LT, LB, GAP, GN, GT, GNPRE, KV, RES, ITS, METH, STAT, NACT)
     compile_s = 0.0
     solver_i = COMPILED_SOLVERS.get(solver, SOLVER_EXTERNAL)
     tc = time.perf_counter()
     _warm_up(fm, scheme_i, theta, stdep, solver_i, tol, max_iter, mp, bilateral_beta, gap_tol,
-             state0, h, _cb is not None)
+             state0, h, ctrl, law_kind, law_fp, law_ip)
     compile_s = time.perf_counter() - tc
     ext = _external_solver(solver, tol) if solver_i == SOLVER_EXTERNAL else None
     chunk = n if not progress else max(1, min(n, 20_000))
@@ -204,8 +227,8 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
                 k1 = min(n, done + chunk)
                 t_s = time.perf_counter()
                 last = run_steps(fm, w, done, k1, t0, h, scheme_i, theta, stdep, solver_i, tol,
-                                 max_iter, mp, bilateral_beta, gap_tol, _cb is not None,
-                                 *args_tail)
+                                 max_iter, mp, bilateral_beta, gap_tol, ctrl, law_kind,
+                                 law_fp, law_ip, *args_tail)
                 wall += time.perf_counter() - t_s
                 bar.update(k1)
                 if last < k1:
@@ -230,6 +253,9 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
         "scheme": scheme, "theta": theta, "solver": solver, "tol": tol,
         "max_iter": max_iter, "bilateral_beta": bilateral_beta, "gap_tol": gap_tol,
         "controller": type(controller).__name__ if controller is not None else None,
+        "controller_path": {CTRL_NONE: None, CTRL_PYTHON: "python",
+                            CTRL_COMPILED: "compiled"}[ctrl],
+        "controller_law": law.name if law is not None else None,
         "loop_wall_s": wall, "us_per_step": 1e6 * wall / max(n_done, 1),
         "compile_s": compile_s, "nsmb_version": __version__, "numpy": np.__version__,
         "python": platform.python_version(), "n_contacts": nc, "n_bilateral": nb,
@@ -251,7 +277,7 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
 
 
 def _warm_up(fm, scheme_i, theta, stdep, solver_i, tol, max_iter, mp, beta, gap_tol, state0,
-             h, has_ctrl) -> None:
+             h, ctrl, law_kind, law_fp, law_ip) -> None:
     """Compile / load the cached kernels on scratch arrays so that is not timed.
 
     Runs zero steps (``k0 = k1``), so no controller or Python solver is called.
@@ -265,8 +291,8 @@ def _warm_up(fm, scheme_i, theta, stdep, solver_i, tol, max_iter, mp, beta, gap_
     Q[0], U[0] = state0.q, state0.u
     z = np.zeros
     run_steps(fm, w, 0, 0, state0.t, h, scheme_i, theta, stdep, solver_i, tol, max_iter, mp,
-              beta, gap_tol, has_ctrl, z(nu), Q, U, z((1, nc)), z((1, nc)), z((1, nb)), z((1, nc)),
-              z((1, nc)), z((1, nc)), z((1, nc)), z((1, nkv)), z(1),
+              beta, gap_tol, ctrl, law_kind, law_fp, law_ip, z(nu), Q, U, z((1, nc)), z((1, nc)),
+              z((1, nb)), z((1, nc)), z((1, nc)), z((1, nc)), z((1, nc)), z((1, nkv)), z(1),
               *(np.zeros(1, dtype=np.int64) for _ in range(4)))
 
 
@@ -321,8 +347,8 @@ def step_problem(model: Model, state: State, h: float, *, tau: np.ndarray | None
     _SOLVER_SLOT[0] = capture
     try:
         last = run_steps(fm, w, 0, 1, state.t, float(h), SCHEMES[scheme], theta, stdep,
-                         SOLVER_CAPTURE, 1e-9, 1, 1, bilateral_beta, gap_tol, False, tau, Q,
-                         U,
+                         SOLVER_CAPTURE, 1e-9, 1, 1, bilateral_beta, gap_tol, CTRL_NONE, 0,
+                         np.zeros(1), np.zeros(1, dtype=np.int64), tau, Q, U,
                          z((1, nc)), z((1, nc)), z((1, nb)), z((1, nc)), z((1, nc)),
                          z((1, nc)), z((1, nc)), z((1, nkv)), z(1),
                          np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64),

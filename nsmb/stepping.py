@@ -43,8 +43,9 @@ bilateral constraints by coordinates, spec §4; the correction removes the O(h²
 Everything here is numba-compiled and allocation-free per step; :func:`run_steps` runs many
 steps in one call. A Python controller is called once per step from inside the compiled loop
 (``numba.objmode``), so the rest stays compiled; the same hook runs any Python
-:func:`contact.solve` method on the assembled problem. :mod:`nsmb.reference_step` is the plain-numpy
-twin the tests compare against.
+:func:`contact.solve` method on the assembled problem. A controller that is one of the
+engine's compiled laws (:mod:`nsmb.actuation`) is evaluated in the loop instead, without the
+hook. :mod:`nsmb.reference_step` is the plain-numpy twin the tests compare against.
 """
 
 from __future__ import annotations
@@ -62,6 +63,7 @@ from contact.kernels import (
     natural_map_residual_planar,
     prox_planar,
 )
+from nsmb.actuation import eval_law
 from nsmb.forces import (
     chain_forces,
     kv_forces,
@@ -78,6 +80,9 @@ SOLVER_PROX = 0
 SOLVER_LEMKE = 1
 SOLVER_EXTERNAL = 2
 SOLVER_CAPTURE = 3
+CTRL_NONE = 0
+CTRL_PYTHON = 1
+CTRL_COMPILED = 2
 METHOD_NONE = 0
 METHOD_PROX = 1
 METHOD_LEMKE = 2
@@ -318,14 +323,16 @@ def _call_solver(k, G, c, mu, nb, lam, xi, info):
 # --------------------------------------------------------------------------- the loop
 @njit(cache=True)
 def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
-              max_pivots, beta, gap_tol, has_ctrl, tau, Q, U, LN, LT, LB, GAP, GN, GT, GNPRE, KV,
-              RES, ITS, METH, STAT, NACT):
+              max_pivots, beta, gap_tol, ctrl, law, law_fp, law_ip, tau, Q, U, LN, LT, LB, GAP,
+              GN, GT, GNPRE, KV, RES, ITS, METH, STAT, NACT):
     """Integrate steps ``k0 .. k1-1`` in place; returns the index of the last state written.
 
     ``Q[k], U[k]`` is the state at ``t0 + k h``; row ``k`` of the per-step arrays describes
-    step ``k -> k+1``. With ``has_ctrl`` the Python controller installed in
-    ``_CONTROLLER_SLOT`` is called once per step as ``(k, t_M)`` after ``w.qM`` holds
-    ``q_M``; it reads ``U[k]`` and writes ``tau`` (ZOH over the step).
+    step ``k -> k+1``. ``ctrl``: ``CTRL_NONE`` (``tau`` fixed), ``CTRL_PYTHON`` (the
+    Python controller installed in ``_CONTROLLER_SLOT`` is called once per step as
+    ``(k, t_M)`` after ``w.qM`` holds ``q_M``; it reads ``U[k]`` and writes ``tau``) or
+    ``CTRL_COMPILED`` (compiled law ``law`` with data ``law_fp``, ``law_ip`` evaluated at
+    ``(t_M, q_M, u_A)`` into ``tau``, :func:`nsmb.actuation.eval_law`); ZOH over the step.
     ``solver``: 0 prox, 1 lemke (compiled, each the other's fallback), 2 the Python solver
     in ``_SOLVER_SLOT``, 3 capture (the problem is handed to ``_SOLVER_SLOT``, impulses 0).
     Stops early (returning ``k``) on a non-finite state or a non-SPD mass matrix.
@@ -364,8 +371,10 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
         # 1. midpoint
         for j in range(nu):
             qM[j] = q_A[j] + half * u_A[j]
-        if has_ctrl:
+        if ctrl == CTRL_PYTHON:
             _call_controller(k, t_A + half)
+        elif ctrl == CTRL_COMPILED:
+            eval_law(law, t_A + half, qM, u_A, law_fp, law_ip, tau)
         # 2. M, h at the midpoint
         compute_frames(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_base, ch_len, qM,
                        pose, J)

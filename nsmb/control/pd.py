@@ -14,7 +14,9 @@ spec §11 #13), so a step at ``t_s`` acts from the first step with ``t_M ≥ t_s
 
 Hot path: with a :class:`StepReference` and gravity given as planar chains, a call is one
 numba kernel (:func:`pd_gravity_kernel`) on preallocated arrays — a few µs from Python,
-and callable from compiled code through :meth:`PDGravityController.kernel_args`.
+and callable from compiled code through :meth:`PDGravityController.kernel_args`. The engine
+evaluates it inside its compiled loop (:mod:`nsmb.actuation`, law ``LAW_PD_GRAVITY_STEP``)
+through :meth:`PDGravityController.compiled_law`, with no Python call per step.
 """
 
 from __future__ import annotations
@@ -289,6 +291,17 @@ class PDGravityController:
         if not self._fast:
             raise ValueError("kernel_args needs a StepReference and gravity as planar_chains")
         return self._fp, self._ip, self._out
+
+    def compiled_law(self):
+        """The law as plain data for the engine's compiled loop (:mod:`nsmb.actuation`):
+        a ``ControlLaw`` of kind ``LAW_PD_GRAVITY_STEP`` on copies of the kernel arrays, or
+        ``None`` when the law is not the compiled one (a general reference or a gravity
+        callable), in which case :func:`nsmb.simulate.simulate` calls ``__call__``."""
+        if not self._fast:
+            return None
+        from nsmb.actuation import LAW_PD_GRAVITY_STEP, ControlLaw  # imports this module
+
+        return ControlLaw(LAW_PD_GRAVITY_STEP, self._fp.copy(), self._ip.copy())
 
     def reset(self) -> None:
         """Stateless controller: nothing to clear."""
