@@ -70,6 +70,9 @@ class FixedGraspResult:
 
     Wrenches are stacked per arm (6 each), applied to the object, world frame. ``e_p``/``e_R`` are
     the max-norm closure errors over the arms. ``status`` is ``"ok"`` or names the failure.
+    ``step_residual``, ``step_iterations``, ``step_unconverged`` (one per recorded interval:
+    the worst step inside it) are filled by the engine closure
+    (:func:`nsmb.cooperative.engine_closure.simulate_engine`) and empty otherwise.
     """
 
     t: Array
@@ -94,6 +97,9 @@ class FixedGraspResult:
     steps: int = 0
     loop_wall_s: float = 0.0
     meta: dict = field(default_factory=dict)
+    step_residual: Array = field(default_factory=lambda: np.zeros(0))
+    step_iterations: Array = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    step_unconverged: Array = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
     def save(self, path: str) -> None:
         """Write every array and the metadata to one ``.npz``."""

@@ -114,3 +114,33 @@ def object_impedance_check(D_o: Array, B_diff: Array, S_diff: Array) -> None:
     require_spd("D_o", D_o)
     require_spd("B_o - Sigma B_env", B_diff)
     require_spd("S_o - Sigma S_env", S_diff)
+
+
+@dataclass(frozen=True)
+class Lemma35W:
+    """W of (3.110) at one instant with ``ΔR̃_1 = R_1d − R_1r ≠ 0`` (spec §8.3, check B7).
+
+    ``det_normalized = det W / Π_k ‖W_k‖`` (rows ``W_k``) is 0 for a singular and ±1 for an
+    orthogonal W; the raw ``det`` scales like ``‖ΔR̃_1‖³``.
+    """
+
+    W: Array
+    det: float
+    det_normalized: float
+    dR_norm: float
+
+
+def lemma35_W(S1: Array, S2: Array, R1d: Array, R1r: Array, p12_1: Array) -> Lemma35W:
+    """W of Lemma 3.5 (3.110) with Γ, Ψ of (3.105)–(3.106) evaluated at the current ``R_1r``.
+
+    Rows: ``(n_1d − n_1r)ᵀ Ψ⁻¹ Γ``, ``(s_1d − s_1r)ᵀ Ψ⁻¹ Γ`` and
+    ``(p_12^1)ᵀ ΔR̃_1ᵀ Λ(R_1r p_12^1)`` (= ``((R_1d p_12^1) × (R_1r p_12^1))ᵀ``).
+    """
+    d = lemma35(S1, S2, R1r, p12_1)
+    dR = np.asarray(R1d, dtype=float) - np.asarray(R1r, dtype=float)
+    PG = np.linalg.solve(d.Psi, d.Gamma)
+    W = np.vstack([dR[:, 0] @ PG, dR[:, 1] @ PG, p12_1 @ dR.T @ skew(R1r @ p12_1)])
+    det = float(np.linalg.det(W))
+    norms = np.linalg.norm(W, axis=1)
+    dn = det / float(np.prod(norms)) if np.all(norms > 0) else 0.0
+    return Lemma35W(W, det, dn, float(np.linalg.norm(dR)))

@@ -2,9 +2,18 @@
 
 0–0.5 s the object is rotated (ϑ about y_w, 0 → 30°) and lowered to a Kelvin–Voigt surface
 (z_env = 0.4 m, s_env = 1e4 N/m, b_env = 1 N s/m) while squeezed with 5 N; from the contact at
-≈ 0.5 s a 5 N contact force is commanded. Cascade controller of §3.3 with the thesis gains; the
-closed chain is integrated by the acceleration-level constrained dynamics of spec §7 (the
-engine's welds are planar and cannot close a spatial chain).
+≈ 0.5 s a 5 N contact force is commanded. Cascade controller of §3.3 with the thesis gains.
+
+``closure="engine"`` (default): the closed chain is integrated by the spatial Moreau engine
+(:mod:`nsmb.spatial`): two 6-row welds between the arms' grasp frames and the sphere, the
+Kelvin–Voigt surface as the engine's compliant contact, one ``contact.ContactProblem`` per step
+solved by ``prox_spatial`` (``--solver`` picks among the spatial methods), drift removed on
+velocity level and measured every step. ``closure="accel"``: the acceleration-level constrained
+dynamics of spec §7 (Cholesky + Baumgarte, ``form`` joint-space or reduced task-space), kept as
+the independent cross-check of check B12. The engine is the default because it is what the issue
+asks for (the closure as bilateral constraints of the same step problem as contacts), its
+closure drift is ~100× smaller (1.4e-10 m vs 1.1e-8 m at h = 1e-4, no Baumgarte tuning) and it
+reproduces the settling figures of the accel solve (docs/fixed-grasp.md).
 """
 
 from __future__ import annotations
@@ -45,6 +54,8 @@ DEFAULTS: dict[str, Any] = {
     "internal_force_sign": "normative",
     "arms": "robots",
     "form": "joint-space",
+    "closure": "engine",
+    "bilateral_beta": 1.0,
 }
 
 
@@ -55,10 +66,18 @@ def _params(overrides: dict[str, Any]) -> dict[str, Any]:
     p = dict(DEFAULTS)
     for k, v in overrides.items():
         p[k] = type(DEFAULTS[k])(v) if not isinstance(DEFAULTS[k], bool) else _as_bool(k, v)
-    for k in ("arms", "form"):
-        allowed = {"arms": ("robots", "dh"), "form": ("joint-space", "task-space")}[k]
+    for k in ("arms", "form", "closure"):
+        allowed = {"arms": ("robots", "dh"), "form": ("joint-space", "task-space"),
+                   "closure": ("engine", "accel")}[k]
         if p[k] not in allowed:
             raise ValueError(f"{k} must be one of {allowed}, got {p[k]!r}")
+    if p["closure"] == "engine" and p["arms"] != "robots":
+        raise ValueError(f"closure='engine' needs arms='robots' (SerialChain models), got "
+                         f"arms={p['arms']!r}")
+    if p["closure"] == "engine" and p["form"] != "joint-space":
+        raise ValueError(f"form={p['form']!r} applies to closure='accel' only")
+    if not 0.0 <= p["bilateral_beta"] <= 1.0:
+        raise ValueError(f"bilateral_beta must be in [0, 1], got {p['bilateral_beta']!r}")
     return p
 
 
@@ -101,12 +120,28 @@ def build(**overrides: Any) -> tuple[FixedGraspSystem, CascadeController, FixedG
     return system, ctrl, task, p
 
 
-def simulate(**overrides: Any) -> tuple[FixedGraspResult, dict]:
-    """Run the scene; returns the recorded result and the parameters used."""
+def simulate(solver: str = "prox", **overrides: Any) -> tuple[FixedGraspResult, dict]:
+    """Run the scene; returns the recorded result and the parameters used.
+
+    ``solver`` is the per-step method of the engine closure (``"prox"``, ``"clarabel"``,
+    ``"clarabel-desaxce"``; planar-only methods raise ``ValueError``). The accel closure is a
+    Cholesky solve and accepts only the default.
+    """
     system, ctrl, _, p = build(**overrides)
-    sim = simulate_joint_space if p["form"] == "joint-space" else simulate_task_space
     kw = {"h": p["h"], "t_final": p["t_final"], "record_every": p["record_every"]}
-    res = sim(system, ctrl, **kw)
+    if p["closure"] == "engine":
+        from nsmb.cooperative.engine_closure import simulate_engine
+        from nsmb.spatial import check_solver
+
+        res = simulate_engine(system, ctrl, solver=check_solver(solver),
+                              beta=p["bilateral_beta"], **kw)
+    else:
+        if solver != "prox":
+            raise ValueError(f"solver={solver!r}: closure='accel' is the Cholesky solve of spec "
+                             "§7 and takes no contact solver; use closure='engine'")
+        sim = simulate_joint_space if p["form"] == "joint-space" else simulate_task_space
+        res = sim(system, ctrl, **kw)
+    p = dict(p, solver=solver)
     res.meta.update(
         params=p,
         lemma35={
@@ -173,6 +208,12 @@ def summarize(res: FixedGraspResult, f_contact: float = 5.0, b_env: float = 1.0)
         )  # fmt: skip
         out["contact_jump_N"] = float(abs(res.h_ext[k0, 2]))
         out["contact_jump_expected_N"] = float(b_env * abs(res.nu_o[k0, 2]))
+    eng = res.meta.get("engine")
+    if eng is not None:
+        out["engine"] = {k: eng[k] for k in ("max_drift_p", "max_drift_R", "max_residual",
+                                             "mean_iterations", "max_iterations",
+                                             "unconverged_steps", "cholesky_fallback_steps")}
+    out["closure"] = res.meta.get("form")
     out["max_closure_e_p"] = float(res.e_p.max())
     out["max_closure_e_R"] = float(res.e_R.max())
     out["max_newton_euler_residual"] = float(res.newton_euler_residual.max())
@@ -238,9 +279,10 @@ def run(out: str | Path, **overrides: Any) -> dict:
 
 def _cli_run(params: dict, *, h: float, t_final: float, solver: str, progress: bool):
     """``nsmb run fixed-grasp``: simulate and return a Trajectory whose ``write_dir`` also
-    writes the figures, ``summary.json`` and the replay files (``solver`` is not used: the
-    closure is solved by the acceleration-level Cholesky solve of spec §7)."""
-    res, p = simulate(h=h, t_final=t_final, **params)
+    writes the figures, ``summary.json`` and the replay files. ``solver`` is the engine
+    closure's per-step method (a ``ValueError`` for planar-only methods, or with
+    ``closure=accel``)."""
+    res, p = simulate(solver=solver, h=h, t_final=t_final, **params)
     return _RunTrajectory.wrap(res, p)
 
 
@@ -263,6 +305,7 @@ class _RunTrajectoryMixin:
 def _write_summary(res: FixedGraspResult, out: Path, p: dict) -> dict:
     summary = summarize(res, f_contact=p["f_contact"], b_env=p["b_env"])
     summary["lemma35"] = res.meta.get("lemma35")
+    summary["lemma35_W"] = res.meta.get("lemma35_W")
     summary["params"] = p
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     return summary

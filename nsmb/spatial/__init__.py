@@ -19,7 +19,13 @@ from nsmb.spatial.model import (
     SpatialState,
     Weld,
 )
-from nsmb.spatial.simulate import SPATIAL_SOLVERS, SpatialResult, check_solver, simulate
+from nsmb.spatial.simulate import (
+    SPATIAL_SOLVERS,
+    SpatialResult,
+    StopSimulation,
+    check_solver,
+    simulate,
+)
 
 __all__ = [
     "SPATIAL_SOLVERS",
@@ -30,6 +36,7 @@ __all__ = [
     "SpatialModel",
     "SpatialResult",
     "SpatialState",
+    "StopSimulation",
     "Weld",
     "check_solver",
     "simulate",

@@ -33,6 +33,11 @@ PLANAR_ONLY_SOLVERS = ("lemke", "osqp", "osqp-desaxce")
 METHOD_NAMES = {0: "none", 1: "prox", 2: "cholesky", 3: "external"}
 
 
+class StopSimulation(Exception):  # noqa: N818 (a signal, not an error)
+    """Raised by a controller to end the run before the current step (e.g. divergence);
+    the steps done so far are returned with ``status = "stopped at t=…: <message>"``."""
+
+
 @dataclass
 class SpatialResult:
     """Trajectory of a spatial run.
@@ -43,7 +48,8 @@ class SpatialResult:
     velocities after the step), ``kv_force`` (N), ``drift`` (``(n, 2)``: closure error at the
     step's end, max over welds, m and rad), ``residual`` (natural-map residual of the step
     problem), ``iterations``, ``method`` (0 none, 1 prox, 2 Cholesky fallback, 3 external),
-    ``step_status`` (0 ok, 1 unconverged, 2 non-finite, 3 mass matrix not SPD).
+    ``step_status`` (0 ok, 1 unconverged, 2 non-finite, 3 mass matrix not SPD; a step the
+    controller stopped (status 4) is not part of the result).
     """
 
     t: Array
@@ -186,6 +192,8 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
                ITS=np.zeros(n, np.int64), METH=np.zeros(n, np.int64),
                STAT=np.zeros(n, np.int64), NACT=np.zeros(n, np.int64))
     t0 = float(state0.t)
+    stop = np.zeros(1, dtype=np.int64)
+    stop_msg: list[str] = []
     cb = None
     if controller is not None:
         if hasattr(controller, "reset"):
@@ -195,7 +203,12 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
         qM = w.qM
 
         def cb(k: int, t: float) -> None:
-            out = controller(t, qM, U[k], sensors)
+            try:
+                out = controller(t, qM, U[k], sensors)
+            except StopSimulation as exc:
+                stop[0] = 1
+                stop_msg.append(f"stopped at t={t0 + k * h:.6g}: {exc}")
+                return
             try:
                 tau_arr[:] = out
             except (ValueError, TypeError):
@@ -219,17 +232,18 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
     try:
         # zero-step call first: loads/compiles the kernel outside the timed loop
         _step.run_steps(fl, w, 0, 0, t0, h, solver_i, tol, int(max_iter), beta, gap_tol,
-                        cb is not None, tau_arr, Q, U, *rec.values())
+                        cb is not None, tau_arr, stop, Q, U, *rec.values())
         t_s = time.perf_counter()
         last = _step.run_steps(fl, w, 0, n, t0, h, solver_i, tol, int(max_iter), beta,
-                               gap_tol, cb is not None, tau_arr, Q, U, *rec.values())
+                               gap_tol, cb is not None, tau_arr, stop, Q, U, *rec.values())
         wall = time.perf_counter() - t_s
     finally:
         _step._CONTROLLER_SLOT[0], _step._SOLVER_SLOT[0] = prev
     status = "ok"
     if last < n:
-        code = int(rec["STAT"][last]) if last < n else 0
-        status = (f"mass matrix not positive definite at step {last}" if code == 3 else
+        code = int(rec["STAT"][last])
+        status = (stop_msg[0] if code == _step.STATUS_STOPPED and stop_msg else
+                  f"mass matrix not positive definite at step {last}" if code == 3 else
                   f"non-finite state at step {last - 1}")
     m = last if last < n else n
     cut = {k: v[:m] for k, v in rec.items()}

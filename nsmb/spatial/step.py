@@ -57,6 +57,7 @@ STATUS_OK = 0
 STATUS_UNCONVERGED = 1
 STATUS_NONFINITE = 2
 STATUS_NOT_SPD = 3
+STATUS_STOPPED = 4
 
 
 class Work(NamedTuple):
@@ -185,7 +186,7 @@ def _call_solver(k, G, c, mu, nb, lam, xi, info):
 # --------------------------------------------------------------------------- the loop
 @njit(cache=True)
 def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ctrl, tau,
-              Q, U, LB, LN, LT, GAP, GN, GT, KV, DRIFT, RES, ITS, METH, STAT, NACT):
+              stop, Q, U, LB, LN, LT, GAP, GN, GT, KV, DRIFT, RES, ITS, METH, STAT, NACT):
     """Integrate steps ``k0 .. k1-1`` in place; returns the index of the last state written.
 
     ``Q[k], U[k]`` is the state at ``t0 + k h``; row ``k`` of the per-step arrays describes
@@ -195,7 +196,8 @@ def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ct
     closure error at ``q_E`` (max over welds of ``|o_b − o_a|`` (m) and of the rotation error
     (rad)), ``RES``/``ITS``/``METH``/``STAT`` the solver record, ``NACT`` the active contacts.
     With ``has_ctrl`` the Python controller in ``_CONTROLLER_SLOT`` is called as
-    ``(k, t_M)`` after ``w.qM`` holds ``q_M``; it reads ``U[k]`` and writes ``tau``.
+    ``(k, t_M)`` after ``w.qM`` holds ``q_M``; it reads ``U[k]`` and writes ``tau``; if it
+    sets ``stop[0] = 1`` the run ends before step ``k`` (returns ``k``, ``STAT[k] = 4``).
     ``solver``: 0 compiled prox (Cholesky fallback for pure-equality problems), 2 the Python
     solver in ``_SOLVER_SLOT``. Stops early on a non-finite state or a non-SPD mass matrix.
     """
@@ -220,6 +222,9 @@ def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ct
         advance(fl, q_A, u_A, half, qM)
         if has_ctrl:
             _call_controller(k, t0 + k * h + half)
+            if stop[0] != 0:
+                STAT[k] = STATUS_STOPPED
+                return k
         # 2. M, h at the midpoint
         chain_fk(fl, qM, w.Tbuf, w.qbuf)
         frames_at(fl, qM, w.Tbuf, FP, FR, FJ, True)

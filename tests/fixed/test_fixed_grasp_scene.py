@@ -1,7 +1,9 @@
 """§3.4.1 outcomes (B5, B9, B11, B12) of the fixed-grasp scene, plus the 6-D sign test.
 
-One full 1 s run (h = 1e-4, the thesis gains) is shared by the module; tolerances are the spec's
-B9 values unless stated.
+One full 1 s run (h = 1e-4, the thesis gains, the default engine closure: welds solved in the
+Moreau step problem) is shared by the module; tolerances are the spec's B9 values unless
+stated. ``closure=accel`` (spec §7 Cholesky + Baumgarte) is checked against it in
+test_engine_closure.py (B12) and here by a shorter run.
 """
 
 import json
@@ -62,9 +64,31 @@ def test_B9_contact_time_jump_and_force_settling(full_run):
 
 def test_B5_constraint_violation_and_newton_euler(full_run):
     res, s = full_run
-    assert s["max_closure_e_p"] < 1e-6  # m (measured 5.7e-8 at h = 1e-4)
-    assert s["max_closure_e_R"] < 1e-6  # rad (measured 6.2e-7; O(h), halves with h)
+    assert s["closure"] == "engine"
+    # closure drift measured at the end of every step (not only at the records):
+    # bound 1e-9 m / 1e-8 rad (measured 1.4e-10 m, 1.6e-9 rad; O(h²))
+    assert s["engine"]["max_drift_p"] < 1e-9 and s["engine"]["max_drift_R"] < 1e-8
+    assert s["max_closure_e_p"] <= s["engine"]["max_drift_p"]
+    assert s["engine"]["unconverged_steps"] == 0 and s["engine"]["max_residual"] <= 1e-9
+    # object impulse–momentum balance of every recorded step, from the weld impulses
     assert s["max_newton_euler_residual"] < 1e-9
+    assert np.all(res.step_residual <= 1e-9)
+
+
+def test_B7_lemma35_det_W_along_the_run(full_run):
+    res, s = full_run
+    w = res.meta["lemma35_W"]
+    # ΔR̃_1 ≠ 0 from the first step on: W (3.110) is full rank at every record, though
+    # ill-conditioned (measured min |det W|/Π‖W_k‖ ≈ 1.7e-7, median ≈ 3e-5)
+    assert w["samples"] >= 900
+    assert w["min_abs_det_normalized"] > 0.0
+    assert w["at_max_dR"]["dR_norm"] > 1e-4
+
+
+def test_accel_closure_still_runs():
+    res, p = simulate(closure="accel", t_final=0.05, record_every=10)
+    assert p["closure"] == "accel" and res.status == "ok"
+    assert res.e_p.max() < 1e-6 and len(res.step_residual) == 0
 
 
 def test_B12_joint_space_vs_reduced_task_space():
@@ -78,7 +102,7 @@ def test_B12_joint_space_vs_reduced_task_space():
 
 def test_B8_literal_sign_diverges_in_6d():
     res, _ = simulate(t_final=0.1, internal_force_sign="thesis", record_every=10)
-    assert res.status.startswith("diverged")
+    assert res.status.startswith("diverged")  # measured at 12.7 ms (spec prototype ≈ 13 ms)
     assert res.t[-1] < 0.05
 
 
@@ -91,6 +115,8 @@ def test_run_writes_files(tmp_path):
         assert (tmp_path / f).exists(), f
     d = np.load(tmp_path / "trajectory.npz")
     assert d["q"].shape[1] == 12 + 7 + 6 * 7
+    assert d["lambda_b"].shape == (d["t"].shape[0] - 1, 12)  # the welds' impulses
+    assert np.all(d["residual"] <= 1e-9) and np.all(d["iterations"] > 0)
     np.testing.assert_allclose(np.linalg.norm(d["q"][:, 15:19], axis=1), 1.0, atol=1e-12)
     # meshcat-ready: the replay reader accepts the run and the hand segments end at the grasps
     from nsmb.viz.replay_data import load_replay

@@ -1,0 +1,284 @@
+"""The fixed grasp's closed chain through the spatial engine (:mod:`nsmb.spatial`).
+
+Two 6-DOF arms (robots-room :class:`~nsmb.robots.SerialChain`) and the sphere (a free body,
+quaternion orientation) are joined by two **welds** (6 bilateral rows each: the closure
+(3.10)–(3.11), position level (3.80)–(3.84)); the environment is the engine's Kelvin–Voigt
+sphere–plane contact (3.119). Every step is one Moreau midpoint step whose 12 weld rows form
+one ``contact.ContactProblem`` (dim 3, bilateral rows only here), solved by
+:func:`contact.kernels.prox_spatial`; the closure drift is removed on velocity level
+(``ξ_B = W_Bᵀ u_E + (2/h) g_B(q_M) = 0``, see :mod:`nsmb.spatial.step`) and measured at the
+end of every step.
+
+The cascade controller (:class:`nsmb.control.cooperative.CascadeController`) is evaluated once
+per step at ``(t_M, q_M, u_A)`` (zero-order hold). Its wrist sensors see the previous step's
+mean weld wrench ``h = Λ_B / h`` — the wrench end-effector ``i`` applies to the object (spec §2:
+``Λ_B`` acts on the weld's object-side frame, at the grasp point) — through
+``τ_f ḣ_s = h − h_s`` (spec §7), discretised exactly as the acceleration-level loop of
+:mod:`nsmb.cooperative.closed_chain` does.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nsmb.control.base import Sensors
+from nsmb.control.cooperative import CascadeController
+from nsmb.cooperative.closed_chain import (
+    FixedGraspResult,
+    FixedGraspSystem,
+    _Recorder,
+    initial_sensor_wrench,
+)
+from nsmb.cooperative.grasp import decompose
+from nsmb.cooperative.so3 import euler_zyx
+from nsmb.cooperative.tuning import lemma35_W
+from nsmb.spatial import (
+    Frame,
+    FreeBody,
+    KelvinVoigtContact,
+    SpatialModel,
+    StopSimulation,
+    Weld,
+    simulate,
+)
+from nsmb.spatial.kinematics import quat_to_rot
+
+Array = NDArray[np.float64]
+
+
+def spatial_model(system: FixedGraspSystem) -> tuple[SpatialModel, object]:
+    """The closed chain of ``system`` as a :class:`~nsmb.spatial.SpatialModel` and its
+    initial :class:`~nsmb.spatial.SpatialState` (arms at ``q0``, object at rest).
+
+    Weld ``i``: frame ``a`` = arm ``i``'s tool (grasp) frame, frame ``b`` = the object frame
+    offset by ``R_o(0)ᵀ(χ_i(0) − χ_o(0))`` and rotated by ``R^o_i = R_o(0)ᵀ R_i(0)``, so that
+    the weld's position error is the closure error ``e_p,i``, ``e_R,i`` of spec §4.2.
+    """
+    chains = []
+    for i, arm in enumerate(system.arms):
+        chain = getattr(arm, "chain", None)
+        if chain is None:
+            raise ValueError(f"arms[{i}] ({type(arm).__name__}) has no SerialChain; the engine "
+                             "closure needs the robots-room arms (arms='robots')")
+        chains.append(chain)
+    obj = system.obj
+    body = FreeBody(obj.mass, obj.inertia_body, name="object")
+    R_o0 = np.asarray(system.R_o0, dtype=float)
+    chi_o0 = np.asarray(system.chi_o0, dtype=float)
+    welds = []
+    for i, (arm, q) in enumerate(zip(system.arms, system.q0, strict=True)):
+        ev = arm.evaluate(np.asarray(q, dtype=float), np.zeros(arm.n_joints))
+        welds.append(Weld(Frame.chain(i), Frame.body(0, R_o0.T @ (ev.chi - chi_o0),
+                                                     R_o0.T @ ev.R), name=f"grasp{i + 1}"))
+    kv = ()
+    if system.env is not None:
+        e = system.env
+        kv = (KelvinVoigtContact(Frame.body(0), e.radius, (0.0, 0.0, e.z_env), (0.0, 0.0, 1.0),
+                                 e.stiffness, e.damping, clamp=bool(e.clamp), name="environment"),)
+    model = SpatialModel(chains=tuple(chains), bodies=(body,), welds=tuple(welds),
+                         kelvin_voigt=kv, gravity=system.gravity, name="fixed-grasp")
+    from scipy.spatial.transform import Rotation
+
+    x, y, z, w = Rotation.from_matrix(R_o0).as_quat()
+    state0 = model.state(chain_q=list(system.q0), body_x=[chi_o0], body_quat=[[w, x, y, z]])
+    return model, state0
+
+
+class EngineCascade:
+    """The cascade controller behind the :mod:`nsmb.control.base` interface of the engine.
+
+    Adds the wrist F/T sensors (``τ_f ḣ_s = h − h_s`` on the previous step's weld wrench) and
+    records the controller's signals every ``record_every`` steps.
+    """
+
+    def __init__(self, ctrl: CascadeController, system: FixedGraspSystem, n_u: int, h: float,
+                 record_every: int, blowup: float = 1e4) -> None:
+        self.ctrl = ctrl
+        self.blowup = blowup
+        self.system = system
+        self.n_arm = sum(a.n_joints for a in system.arms)
+        self.n_u = n_u
+        self.h = h
+        self.beta = min(h / system.tau_f, 1.0)
+        self.record_every = record_every
+        p_loc, R_oi = system.grasp_constants()
+        ev1, ev2 = (a.evaluate(np.asarray(q, dtype=float), np.zeros(a.n_joints))
+                    for a, q in zip(system.arms[:2], system.q0[:2], strict=True))
+        self.p12_1 = ev1.R.T @ (ev2.chi - ev1.chi)
+        self.ps0 = [system.R_o0 @ Roi @ pl for Roi, pl in zip(R_oi, p_loc, strict=True)]
+        self.reset()
+
+    def reset(self) -> None:
+        self.ctrl.reset()
+        self.h_s = initial_sensor_wrench(self.system, self.ps0)
+        self.k = 0
+        self.stop_status: str | None = None
+        self.tau = np.zeros(self.n_u)
+        self.log: dict[str, list] = {"h_s": [], "h_Iid": [], "x_oc": [], "x_od": [],
+                                     "xd_oc": [], "lemma35_W": []}
+        self._sensors = Sensors(h=self.h, extra={})
+
+    def __call__(self, t: float, q: Array, u: Array, sensors: Sensors) -> Array:
+        if self.k > 0:  # sensor filter on the previous step's mean weld wrench Λ_B / h
+            h_act = sensors.extra["Lambda_B"] / self.h
+            big = float(np.max(np.abs(h_act)))
+            if not big <= self.blowup:  # as the accel loop: a grasp wrench above `blowup`
+                self.stop_status = f"diverged at t={t:.6g} (max |h| = {big:.3g})"
+                raise StopSimulation(self.stop_status)
+            self.h_s = self.h_s + self.beta * (h_act - self.h_s)
+        c = self.ctrl
+        evals = [a.evaluate(q[s], u[s]) for a, s in zip(c.arms, c.slices, strict=True)]
+        self._sensors.extra["wrench"] = self.h_s
+        self._sensors.extra["arm_eval"] = evals
+        self.tau[: self.n_arm] = c(t, q, u, self._sensors)
+        if self.k % self.record_every == 0:
+            lg = c.log
+            # Lemma 3.5's W (3.110) needs ΔR̃_1 = R_1d − R_1r ≠ 0: log it along the run
+            R_1d = euler_zyx(c.x_od[3:]) @ c.R_oi[0]
+            self.log["lemma35_W"].append(lemma35_W(c.imp[0].S, c.imp[1].S, R_1d,
+                                                   c.R_r[0].copy(), self.p12_1))
+            self.log["h_s"].append(self.h_s.copy())
+            self.log["h_Iid"].append(np.array(lg.h_Iid))
+            self.log["x_oc"].append(np.array(lg.x_oc))
+            self.log["xd_oc"].append(np.array(lg.xd_oc))
+            self.log["x_od"].append(np.array(lg.x_od))
+        self.k += 1
+        return self.tau
+
+
+def _w_summary(ws: list, t: Array) -> dict:
+    """det W (3.110) along the run where ``‖ΔR̃_1‖ > 1e-9`` (at t = 0 it vanishes)."""
+    ok = [(ti, w) for ti, w in zip(t, ws, strict=False) if w.dR_norm > 1e-9]
+    if not ok:
+        return {"samples": 0}
+    dn = np.array([abs(w.det_normalized) for _, w in ok])
+    k = int(np.argmax([w.dR_norm for _, w in ok]))
+    return {"samples": len(ok), "min_abs_det_normalized": float(dn.min()),
+            "median_abs_det_normalized": float(np.median(dn)),
+            "at_max_dR": {"t": float(ok[k][0]), "dR_norm": ok[k][1].dR_norm,
+                          "det": ok[k][1].det, "det_normalized": ok[k][1].det_normalized}}
+
+
+def _object_state(q: Array, u: Array, qo: int, uo: int) -> tuple[Array, Array, Array]:
+    R = np.empty((3, 3))
+    quat_to_rot(q, qo + 3, R)
+    nu = np.concatenate([u[uo:uo + 3], R @ u[uo + 3:uo + 6]])  # world twist [v; ω]
+    return q[qo:qo + 3].copy(), R, nu
+
+
+def discrete_newton_euler_residual(model: SpatialModel, q_A: Array, u_A: Array, u_E: Array,
+                                   lam_b: Array, kv_force: float, h: float) -> float:
+    """Object impulse–momentum balance of one step, from the weld impulses, independent of the
+    engine's assembly of ``W`` (max-norm, N and N m, i.e. divided by ``h``).
+
+    Linear: ``m(v_E − v_A) = h(m g + f_KV e_z) + Σ Λ_f,i``; angular, body axes at the midpoint:
+    ``I_b(Ω_E − Ω_A) + h Ω_A × I_b Ω_A = R_Mᵀ Σ (Λ_μ,i + (o_i − x_M) × Λ_f,i)`` with the grasp
+    points ``o_i = x_M + R_M r_i`` recomputed here from ``q_M``.
+    """
+    from nsmb.spatial.kinematics import quat_step
+
+    (qs, us), = model.layout()["bodies"]
+    body = model.bodies[0]
+    m, Ib = body.mass, body.inertia
+    vA, vE = u_A[us.start:us.start + 3], u_E[us.start:us.start + 3]
+    WA, WE = u_A[us.start + 3:us.stop], u_E[us.start + 3:us.stop]
+    qM = np.array(q_A, dtype=float)
+    qM[qs.start:qs.start + 3] += 0.5 * h * vA
+    quat_step(q_A, qs.start + 3, WA[0], WA[1], WA[2], 0.5 * h, qM, qs.start + 3)
+    RM = np.empty((3, 3))
+    quat_to_rot(qM, qs.start + 3, RM)
+    F = h * (m * model.gravity + np.array([0.0, 0.0, kv_force]))
+    Mom = np.zeros(3)
+    for i, w in enumerate(model.welds):
+        f, mu = lam_b[6 * i:6 * i + 3], lam_b[6 * i + 3:6 * i + 6]
+        r_w = RM @ w.b.position
+        F = F + f
+        Mom = Mom + mu + np.cross(r_w, f)
+    lin = m * (vE - vA) - F
+    ang = Ib @ (WE - WA) + h * np.cross(WA, Ib @ WA) - RM.T @ Mom
+    return float(max(np.abs(lin).max(), np.abs(ang).max()) / h)
+
+
+def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
+                    h: float = 1e-4, t_final: float = 1.0, record_every: int = 10,
+                    solver: str = "prox", tol: float = 1e-9, beta: float = 1.0
+                    ) -> FixedGraspResult:
+    """Integrate the fixed grasp with the spatial engine (welds + Kelvin–Voigt contact).
+
+    Returns the same :class:`FixedGraspResult` as the acceleration-level loop (recorded every
+    ``record_every`` steps and at the end); ``meta["engine"]`` holds the per-step engine
+    record (closure drift, natural-map residual, prox sweeps, unconverged steps).
+    """
+    if isinstance(record_every, bool) or not isinstance(record_every, int | np.integer) \
+            or record_every < 1:
+        raise ValueError(f"record_every must be an integer >= 1, got {record_every!r}")
+    model, s0 = spatial_model(system)
+    adapter = EngineCascade(controller, system, model.n_u, float(h), int(record_every))
+    t_s = time.perf_counter()
+    r = simulate(model, s0, h=h, t_final=t_final, controller=adapter, solver=solver, tol=tol,
+                 beta=beta)
+    wall_total = time.perf_counter() - t_s
+    n = r.steps
+    (qs, us), = model.layout()["bodies"]
+    n_arm = adapter.n_arm
+    idx = list(range(0, n, record_every)) + [n]
+    rec = _Recorder(len(idx), n_arm, 6 * len(system.arms))
+    env = system.env
+    ps_loc = [w.b.position for w in model.welds]
+    ne = np.zeros(len(idx))
+    for j, k in enumerate(idx):
+        chi_o, R_o, nu_o = _object_state(r.q[k], r.u[k], qs.start, us.start)
+        last = k == n
+        kk = k - 1 if last else k
+        h_act = r.lambda_b[kk] / h if n > 0 else adapter.h_s
+        ps = [-(R_o @ p) for p in ps_loc]  # sticks p_i: from the grasp point to O
+        _, h_I = decompose(h_act, ps)
+        if last:
+            x_oc, xd_oc, _ = controller.commanded(float(r.t[k]))
+            x_od, h_Iid, h_s = controller.x_od.copy(), adapter.log["h_Iid"][-1], adapter.h_s
+        else:
+            jj = k // record_every
+            x_oc, xd_oc = adapter.log["x_oc"][jj], adapter.log["xd_oc"][jj]
+            x_od, h_Iid, h_s = adapter.log["x_od"][jj], adapter.log["h_Iid"][jj], \
+                adapter.log["h_s"][jj]
+            ne[j] = discrete_newton_euler_residual(model, r.q[k], r.u[k], r.u[k + 1],
+                                                   r.lambda_b[k], r.kv_force[k, 0] if len(
+                                                       model.kelvin_voigt) else 0.0, h)
+        if env is not None:
+            h_ext = env.wrench(chi_o[2], nu_o[2])
+            sig = float(env.in_contact(chi_o[2]))
+            h_ext_c = env.commanded_wrench(x_oc[2], xd_oc[2])
+        else:
+            h_ext, sig, h_ext_c = np.zeros(6), 0.0, np.zeros(6)
+        d = r.drift[k - 1] if k > 0 else np.zeros(2)
+        rec.put(t=r.t[k], q=r.q[k, :n_arm], u=r.u[k, :n_arm], chi_o=chi_o, R_o=R_o, nu_o=nu_o,
+                h=h_act, h_s=h_s, h_I=h_I, h_Iid=h_Iid, h_ext=h_ext, h_ext_c=h_ext_c, sigma=sig,
+                x_oc=x_oc, x_od=x_od, e_p=d[0], e_R=d[1], newton_euler_residual=ne[j])
+    # per recorded interval: the worst step inside it
+    iv = list(zip(idx[:-1], idx[1:], strict=True))
+    res_iv = np.array([r.residual[a:b].max() if b > a else 0.0 for a, b in iv])
+    it_iv = np.array([r.iterations[a:b].max() if b > a else 0 for a, b in iv], dtype=np.int64)
+    status = adapter.stop_status or r.status
+    out = rec.result(status=status, steps=n, loop_wall_s=r.loop_wall_s, meta={
+        "h": h, "t_final": t_final, "form": "engine", "solver": solver, "tol": tol,
+        "bilateral_beta": beta, "tau_f": system.tau_f, "wall_total_s": wall_total,
+        "engine": {
+            "max_drift_p": float(r.drift[:, 0].max()) if n else 0.0,
+            "max_drift_R": float(r.drift[:, 1].max()) if n else 0.0,
+            "max_residual": float(r.residual.max()) if n else 0.0,
+            "mean_iterations": float(r.iterations.mean()) if n else 0.0,
+            "max_iterations": int(r.iterations.max()) if n else 0,
+            "unconverged_steps": r.unconverged_steps,
+            "cholesky_fallback_steps": int(np.count_nonzero(r.method == 2)),
+            "us_per_step": r.us_per_step,
+        },
+        "lemma35_W": _w_summary(adapter.log["lemma35_W"], r.t[: n : record_every]),
+    })
+    out.step_residual = res_iv
+    out.step_iterations = it_iv
+    out.step_unconverged = np.array([np.count_nonzero(r.step_status[a:b]) for a, b in iv],
+                                    dtype=np.int64)
+    return out
