@@ -149,6 +149,80 @@ class EngineCascade:
         return self.tau
 
 
+class CompiledEngineCascade(EngineCascade):
+    """:class:`EngineCascade` with the whole per-step work in one numba call
+    (:func:`nsmb.cooperative.engine_kernels.engine_cascade_step`); same records.
+
+    Needs robots-room arms (``SerialChain``) and the §9.2 task (a
+    :class:`~nsmb.cooperative.task.FixedGraspTask`); the controller's state arrays
+    (``x_od``, ``chi_r``, ``R_r``, ...) are advanced in place, so the
+    :class:`CascadeController` object stays current.
+    """
+
+    def __init__(self, ctrl: CascadeController, system: FixedGraspSystem, n_u: int, h: float,
+                 record_every: int, task, n_steps: int, blowup: float = 1e4) -> None:
+        chains = [a.chain for a in system.arms]
+        self._arms = (
+            np.ascontiguousarray([c.dh for c in chains]),
+            np.ascontiguousarray([c.links for c in chains]),
+            np.ascontiguousarray([c.armature for c in chains]),
+            np.ascontiguousarray([c.base for c in chains]),
+            np.ascontiguousarray([c.tool for c in chains]),
+            np.array([1 if c.modified else 0 for c in chains], dtype=np.int64),
+            np.ascontiguousarray(chains[0].gravity, dtype=float),
+            np.zeros((len(chains), chains[0].n + 1, 4, 4)),
+        )
+        self._task = np.array([*task.chi0, task.z1, task.v1, task.theta1, task.t_free,
+                               task.x_env_z, task.s_env, task.f_contact, task.f_squeeze,
+                               task.t_squeeze], dtype=float)
+        self._n_rec = n_steps // record_every + 1
+        super().__init__(ctrl, system, n_u, h, record_every, blowup)
+
+    def reset(self) -> None:
+        super().reset()
+        c = self.ctrl
+        n, nj = c.n, self.n_arm // c.n
+        # the controller's own state arrays, mutated in place by the kernel
+        c.x_od = np.array(c.x_od, dtype=float)
+        c.xd_od = np.array(c.xd_od, dtype=float)
+        self._ctrl_arrays = (
+            self._task, c._p_local, c._R_oi, c._Dinv, c._B, c._S, c.Kp, c.Kv, c.D_o_inv,
+            c.B_o_diff, c.S_o_diff, c.x_od, c.xd_od, c.chi_r, c.R_r, c.v_r, c.w_r,
+        )
+        z = np.zeros
+        self._scratch = (z((n, 3)), z((n, 3, 3)), z((n, 6, nj)), z((n, 6)), z((n, nj, nj)),
+                         z((n, nj)), z((n, nj)), z((n, nj)), z((n, 6)), z(6 * n), z(6 * n),
+                         z(6 * n))
+        nr = self._n_rec
+        self._rec = (z((nr, 6 * n)), z((nr, 6 * n)), z((nr, 6)), z((nr, 6)), z((nr, 6)),
+                     z((nr, 3, 3)), z((nr, 3, 3)))
+        self.h_s = np.array(self.h_s, dtype=float)
+
+    def __call__(self, t: float, q: Array, u: Array, sensors: Sensors) -> Array:
+        from nsmb.cooperative.engine_kernels import engine_cascade_step
+
+        big = engine_cascade_step(
+            self.k, t, self.h, q, u, sensors.extra["Lambda_B"], self.h_s, self.beta,
+            self.blowup, self.ctrl.sign, *self._arms, *self._ctrl_arrays, *self._scratch,
+            self.tau, self.record_every, *self._rec,
+        )  # fmt: skip
+        if not big <= self.blowup:
+            self.stop_status = f"diverged at t={t:.6g} (max |h| = {big:.3g})"
+            raise StopSimulation(self.stop_status)
+        self.k += 1
+        return self.tau
+
+    def finish(self) -> None:
+        """Move the compiled records into the same ``log`` lists as the Python path."""
+        m = min(self._n_rec, (self.k + self.record_every - 1) // self.record_every)
+        hs, hIid, xoc, xdoc, xod, R1r, R1d = self._rec
+        c = self.ctrl
+        self.log = {"h_s": list(hs[:m]), "h_Iid": list(hIid[:m]), "x_oc": list(xoc[:m]),
+                    "xd_oc": list(xdoc[:m]), "x_od": list(xod[:m]),
+                    "lemma35_W": [lemma35_W(c.imp[0].S, c.imp[1].S, R1d[j], R1r[j], self.p12_1)
+                                  for j in range(m)]}
+
+
 def _w_summary(ws: list, t: Array) -> dict:
     """det W (3.110) along the run where ``‖ΔR̃_1‖ > 1e-9`` (at t = 0 it vanishes)."""
     ok = [(ti, w) for ti, w in zip(t, ws, strict=False) if w.dR_norm > 1e-9]
@@ -204,23 +278,33 @@ def discrete_newton_euler_residual(model: SpatialModel, q_A: Array, u_A: Array, 
 
 def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
                     h: float = 1e-4, t_final: float = 1.0, record_every: int = 10,
-                    solver: str = "prox", tol: float = 1e-9, beta: float = 1.0
-                    ) -> FixedGraspResult:
+                    solver: str = "prox", tol: float = 1e-9, beta: float = 1.0,
+                    task=None) -> FixedGraspResult:
     """Integrate the fixed grasp with the spatial engine (welds + Kelvin–Voigt contact).
 
     Returns the same :class:`FixedGraspResult` as the acceleration-level loop (recorded every
     ``record_every`` steps and at the end); ``meta["engine"]`` holds the per-step engine
-    record (closure drift, natural-map residual, prox sweeps, unconverged steps).
+    record (closure drift, natural-map residual, prox sweeps, unconverged steps). With the
+    §9.2 ``task`` (a :class:`~nsmb.cooperative.task.FixedGraspTask` whose ``commanded`` and
+    ``squeeze`` the controller uses) the controller runs compiled
+    (:class:`CompiledEngineCascade`); without it, through the Python controller object.
     """
     if isinstance(record_every, bool) or not isinstance(record_every, int | np.integer) \
             or record_every < 1:
         raise ValueError(f"record_every must be an integer >= 1, got {record_every!r}")
     model, s0 = spatial_model(system)
-    adapter = EngineCascade(controller, system, model.n_u, float(h), int(record_every))
+    if task is not None:
+        n_steps = int(round(float(t_final) / float(h)))
+        adapter = CompiledEngineCascade(controller, system, model.n_u, float(h),
+                                        int(record_every), task, n_steps)
+    else:
+        adapter = EngineCascade(controller, system, model.n_u, float(h), int(record_every))
     t_s = time.perf_counter()
     r = simulate(model, s0, h=h, t_final=t_final, controller=adapter, solver=solver, tol=tol,
                  beta=beta)
     wall_total = time.perf_counter() - t_s
+    if isinstance(adapter, CompiledEngineCascade):
+        adapter.finish()
     n = r.steps
     (qs, us), = model.layout()["bodies"]
     n_arm = adapter.n_arm
@@ -263,7 +347,9 @@ def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
     it_iv = np.array([r.iterations[a:b].max() if b > a else 0 for a, b in iv], dtype=np.int64)
     status = adapter.stop_status or r.status
     out = rec.result(status=status, steps=n, loop_wall_s=r.loop_wall_s, meta={
-        "h": h, "t_final": t_final, "form": "engine", "solver": solver, "tol": tol,
+        "h": h, "t_final": t_final, "form": "engine",
+        "controller_path": "compiled" if task is not None else "python", "solver": solver,
+        "tol": tol,
         "bilateral_beta": beta, "tau_f": system.tau_f, "wall_total_s": wall_total,
         "engine": {
             "max_drift_p": float(r.drift[:, 0].max()) if n else 0.0,

@@ -56,6 +56,7 @@ DEFAULTS: dict[str, Any] = {
     "form": "joint-space",
     "closure": "engine",
     "bilateral_beta": 1.0,
+    "compiled": True,
 }
 
 
@@ -127,14 +128,15 @@ def simulate(solver: str = "prox", **overrides: Any) -> tuple[FixedGraspResult, 
     ``"clarabel-desaxce"``; planar-only methods raise ``ValueError``). The accel closure is a
     Cholesky solve and accepts only the default.
     """
-    system, ctrl, _, p = build(**overrides)
+    system, ctrl, task, p = build(**overrides)
     kw = {"h": p["h"], "t_final": p["t_final"], "record_every": p["record_every"]}
     if p["closure"] == "engine":
         from nsmb.cooperative.engine_closure import simulate_engine
         from nsmb.spatial import check_solver
 
         res = simulate_engine(system, ctrl, solver=check_solver(solver),
-                              beta=p["bilateral_beta"], **kw)
+                              beta=p["bilateral_beta"], task=task if p["compiled"] else None,
+                              **kw)
     else:
         if solver != "prox":
             raise ValueError(f"solver={solver!r}: closure='accel' is the Cholesky solve of spec "

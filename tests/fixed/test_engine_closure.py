@@ -95,3 +95,15 @@ def test_lemma35_W_formula():
     np.testing.assert_allclose(w.W[2], np.cross(R1d @ p12, R1r @ p12), atol=1e-14)
     assert w.dR_norm > 0 and abs(w.det_normalized) <= 1.0
     assert lemma35_W(S1, S2, R1r, R1r, p12).det == 0.0  # ΔR̃_1 = 0: W vanishes (t = 0)
+
+
+def test_compiled_controller_matches_the_python_controller():
+    # one numba call per step (engine_kernels) vs the CascadeController object + Python glue
+    a, _ = simulate(t_final=0.02, record_every=5)
+    b, _ = simulate(t_final=0.02, record_every=5, compiled=False)
+    assert a.meta["controller_path"] == "compiled" and b.meta["controller_path"] == "python"
+    for key in ("chi_o", "q", "x_od", "h_Iid"):
+        np.testing.assert_allclose(getattr(a, key), getattr(b, key), rtol=0, atol=1e-12)
+    # weld wrenches: equal to the step problem's tolerance (1e-9 N s residual / h)
+    np.testing.assert_allclose(a.h, b.h, rtol=0, atol=1e-4)
+    assert a.meta["lemma35_W"]["samples"] == b.meta["lemma35_W"]["samples"]

@@ -1,0 +1,72 @@
+"""µs/step of the fixed-grasp loops (thesis §3.4.1 scene), measured back to back.
+
+Usage::
+
+    python benchmarks/bench_fixed_grasp.py [--t-final 0.2] [--h 1e-4] [--repeat 3]
+
+Rows (warm: every path runs once for 10 steps first, so numba's compile / cache load is
+excluded; the best of ``--repeat`` runs is reported, the machine is shared):
+
+* ``engine, compiled controller`` — the default ``nsmb run fixed-grasp``: spatial Moreau step
+  (welds + Kelvin–Voigt in one dim-3 step problem, prox_spatial) with the cascade controller in
+  one numba call per step (:mod:`nsmb.cooperative.engine_kernels`);
+* ``engine, Python controller`` — the same step with the ``CascadeController`` object;
+* ``engine alone (τ = 0)`` — the step without any controller (arms fall; cost floor);
+* ``accel (spec §7)`` — the acceleration-level Cholesky + Baumgarte loop
+  (``closure=accel``, the previous session's default, ≈ 1.2 ms/step then).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+if __package__ in (None, ""):
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from nsmb.cooperative.engine_closure import spatial_model  # noqa: E402
+from nsmb.scenes.fixed_grasp import build, simulate  # noqa: E402
+from nsmb.spatial import simulate as spatial_simulate  # noqa: E402
+
+
+def _engine_alone(h: float, t_final: float) -> float:
+    system, _, _, _ = build()
+    m, s0 = spatial_model(system)
+    return spatial_simulate(m, s0, h=h, t_final=t_final).us_per_step
+
+
+def _scene(h: float, t_final: float, **kw) -> float:
+    t0 = time.perf_counter()
+    res, _ = simulate(h=h, t_final=t_final, record_every=10, **kw)
+    wall = time.perf_counter() - t0
+    if kw.get("closure", "engine") == "engine":
+        return res.meta["engine"]["us_per_step"]
+    return 1e6 * min(res.loop_wall_s, wall) / max(res.steps, 1)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--t-final", type=float, default=0.2)
+    ap.add_argument("--h", type=float, default=1e-4)
+    ap.add_argument("--repeat", type=int, default=3)
+    a = ap.parse_args(argv)
+    rows = {
+        "engine, compiled controller": lambda T: _scene(a.h, T),
+        "engine, Python controller": lambda T: _scene(a.h, T, compiled=False),
+        "engine alone (tau = 0)": lambda T: _engine_alone(a.h, min(T, 0.02)),
+        "accel (spec §7)": lambda T: _scene(a.h, T, closure="accel"),
+    }
+    out = {}
+    for name, f in rows.items():
+        f(10 * a.h)  # warm-up: compile / load the caches
+        out[name] = min(f(a.t_final) for _ in range(a.repeat))
+        print(f"{name:32s} {out[name]:9.1f} µs/step", flush=True)
+    print(json.dumps({"h": a.h, "t_final": a.t_final, "us_per_step": out}))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
