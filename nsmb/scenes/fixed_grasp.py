@@ -57,7 +57,13 @@ DEFAULTS: dict[str, Any] = {
     "closure": "engine",
     "bilateral_beta": 1.0,
     "compiled": True,
+    "tol": 0.0,
 }
+# tol = 0 (auto): the step problem's tolerance 1e-9 (thesis) at h = 1e-4, scaled by (h/1e-4)².
+# The weld wrench the sensors and figures see is Λ/h, and the internal-force error left by a
+# tolerance-limited prox solve grows faster than 1/h at fixed tol (measured at h = 2e-5, 1 s:
+# |Δf_I| = 4.1e-3 N with tol 1e-9, 8.0e-4 with 1e-10, 3.7e-5 with 1e-11, 2.8e-5 with 1e-12).
+AUTO_TOL_REF = (1e-9, 1e-4)
 
 
 def _params(overrides: dict[str, Any]) -> dict[str, Any]:
@@ -77,6 +83,8 @@ def _params(overrides: dict[str, Any]) -> dict[str, Any]:
                          f"arms={p['arms']!r}")
     if p["closure"] == "engine" and p["form"] != "joint-space":
         raise ValueError(f"form={p['form']!r} applies to closure='accel' only")
+    if not (np.isfinite(p["tol"]) and p["tol"] >= 0.0):
+        raise ValueError(f"tol must be >= 0 (0: auto), got {p['tol']!r}")
     if not 0.0 <= p["bilateral_beta"] <= 1.0:
         raise ValueError(f"bilateral_beta must be in [0, 1], got {p['bilateral_beta']!r}")
     return p
@@ -134,7 +142,8 @@ def simulate(solver: str = "prox", **overrides: Any) -> tuple[FixedGraspResult, 
         from nsmb.cooperative.engine_closure import simulate_engine
         from nsmb.spatial import check_solver
 
-        res = simulate_engine(system, ctrl, solver=check_solver(solver),
+        tol = p["tol"] or max(AUTO_TOL_REF[0] * (p["h"] / AUTO_TOL_REF[1]) ** 2, 1e-13)
+        res = simulate_engine(system, ctrl, solver=check_solver(solver), tol=tol,
                               beta=p["bilateral_beta"], task=task if p["compiled"] else None,
                               **kw)
     else:
@@ -215,6 +224,7 @@ def summarize(res: FixedGraspResult, f_contact: float = 5.0, b_env: float = 1.0)
         out["engine"] = {k: eng[k] for k in ("max_drift_p", "max_drift_R", "max_residual",
                                              "mean_iterations", "max_iterations",
                                              "unconverged_steps", "cholesky_fallback_steps")}
+        out["engine"]["tol"] = res.meta.get("tol")
     out["closure"] = res.meta.get("form")
     out["max_closure_e_p"] = float(res.e_p.max())
     out["max_closure_e_R"] = float(res.e_R.max())
