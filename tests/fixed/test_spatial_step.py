@@ -176,3 +176,38 @@ def test_bad_input_names_the_parameter():
         PointContact(Frame.body(0), 0.1, (0, 0, 0), (0, 0, 0))
     with pytest.raises(ValueError, match="inertia"):
         FreeBody(1.0, np.diag([1.0, -1.0, 1.0]))
+
+
+def _link(viscous=None, base_rot=None, gravity=(0, 0, -9.81)):
+    from nsmb.robots.friction import JointFriction
+
+    base = np.eye(4)
+    if base_rot is not None:
+        base[:3, :3] = base_rot
+    fr = None if viscous is None else JointFriction(viscous=[viscous], coulomb=[0.0])
+    return SerialChain(a=[0.5], alpha=[0], d=[0], masses=[0.2], com=[[-0.25, 0, 0]],
+                       inertia=[[1e-4, 0.2 * 0.25 / 12, 0.2 * 0.25 / 12]], base=base,
+                       friction=fr, gravity=gravity)
+
+
+def test_chain_joint_friction_decay():
+    # vertical joint axis, no gravity torque: I θ̈ = −b θ̇ → θ̇ = θ̇0 exp(−b t / I)
+    ch = _link(viscous=0.01, gravity=(0, 0, 0))
+    m = SpatialModel(chains=(ch,), gravity=(0, 0, 0))
+    r = simulate(m, m.state(chain_u=[[2.0]]), h=1e-4, t_final=0.5)
+    I = 0.2 * 0.25 / 12 + 0.2 * 0.25**2
+    # the friction force is explicit (at u_A): the step is exactly θ̇ ← (1 − b h / I) θ̇
+    np.testing.assert_allclose(r.u[-1, 0], 2.0 * (1 - 0.01 * 1e-4 / I) ** 5000, rtol=1e-11)
+    np.testing.assert_allclose(r.u[-1, 0], 2.0 * np.exp(-0.01 * 0.5 / I), rtol=2e-5)
+
+
+def test_kelvin_voigt_on_a_chain_point_carries_half_the_link():
+    # horizontal link pinned at the base, its tip resting on a compliant plane: at rest the tip
+    # force is m g / 2 (uniform link, centre of mass at L/2)
+    ch = _link(base_rot=[[1, 0, 0], [0, 0, -1], [0, 1, 0]])
+    kv = KelvinVoigtContact(Frame.chain(0), 0.0, (0.5, 0, -1e-3), (0, 0, 1), stiffness=1e5,
+                            damping=50.0)
+    m = SpatialModel(chains=(ch,), kelvin_voigt=(kv,))
+    r = simulate(m, m.state(), h=1e-4, t_final=1.0)
+    np.testing.assert_allclose(r.kv_force[-1, 0], 0.2 * G / 2, rtol=1e-6)
+    np.testing.assert_allclose(r.u[-1, 0], 0.0, atol=1e-9)
