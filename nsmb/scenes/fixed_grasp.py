@@ -223,7 +223,7 @@ def summarize(res: FixedGraspResult, f_contact: float = 5.0, b_env: float = 1.0)
     if eng is not None:
         out["engine"] = {k: eng[k] for k in ("max_drift_p", "max_drift_R", "max_residual",
                                              "mean_iterations", "max_iterations",
-                                             "unconverged_steps", "cholesky_fallback_steps")}
+                                             "unconverged_steps", "direct_steps")}
         out["engine"]["tol"] = res.meta.get("tol")
     out["closure"] = res.meta.get("form")
     out["max_closure_e_p"] = float(res.e_p.max())

@@ -4,7 +4,8 @@ Inputs are validated before any step (``ValueError`` naming the parameter). All 
 one compiled call (:func:`nsmb.spatial.step.run_steps`); a Python controller (the interface of
 :mod:`nsmb.control.base`) is called once per step at the midpoint ``(t_M, q_M, u_A)`` through
 ``numba.objmode`` (zero-order hold). Solvers: ``"prox"`` (compiled
-:func:`contact.kernels.prox_spatial`, default) and the :func:`contact.solve` methods that accept
+:func:`contact.kernels.prox_spatial`, default), ``"cholesky"`` (pure-equality steps by a
+direct solve, the rest by prox) and the :func:`contact.solve` methods that accept
 spatial problems, ``"clarabel"`` (Anitescu's relaxation) and ``"clarabel-desaxce"``, called per
 step from Python on the same assembled problem. ``"lemke"``, ``"osqp"`` and ``"osqp-desaxce"``
 are planar-only in :mod:`contact` and are refused.
@@ -28,7 +29,7 @@ from nsmb.spatial.model import SpatialModel, SpatialState
 
 Array = NDArray[np.float64]
 
-SPATIAL_SOLVERS = ("prox", "clarabel", "clarabel-desaxce")
+SPATIAL_SOLVERS = ("prox", "cholesky", "clarabel", "clarabel-desaxce")
 PLANAR_ONLY_SOLVERS = ("lemke", "osqp", "osqp-desaxce")
 METHOD_NAMES = {0: "none", 1: "prox", 2: "cholesky", 3: "external"}
 
@@ -141,7 +142,10 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
         ``extra["Lambda_B"]``), the gaps and ``extra["kv_force"]``.
     tau : array_like (n_u,), optional
         Constant generalized actuation when there is no controller.
-    solver : {"prox", "clarabel", "clarabel-desaxce"}
+    solver : {"prox", "cholesky", "clarabel", "clarabel-desaxce"}
+        ``"cholesky"``: steps with no active unilateral row (welds only) are solved exactly by
+        Cholesky of ``G``, the others by prox (not a :func:`contact.solve` method: an engine
+        choice for closed chains).
     tol : float
         Natural-map residual tolerance of every step problem (thesis: 1e-9).
     max_iter : int
@@ -216,7 +220,7 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
                                  f"({nu},)") from None
 
     ext = None
-    if solver != "prox":
+    if solver not in ("prox", "cholesky"):
         def ext(k, G, c, mu, nb_, lam, xi, info):
             prob = ContactProblem(np.array(G), np.array(c), np.array(mu), n_bilateral=int(nb_),
                                   dim=3)
@@ -228,7 +232,8 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
 
     prev = (_step._CONTROLLER_SLOT[0], _step._SOLVER_SLOT[0])
     _step._CONTROLLER_SLOT[0], _step._SOLVER_SLOT[0] = cb, ext
-    solver_i = _step.SOLVER_PROX if solver == "prox" else _step.SOLVER_EXTERNAL
+    solver_i = {"prox": _step.SOLVER_PROX, "cholesky": _step.SOLVER_CHOLESKY}.get(
+        solver, _step.SOLVER_EXTERNAL)
     try:
         # zero-step call first: loads/compiles the kernel outside the timed loop
         _step.run_steps(fl, w, 0, 0, t0, h, solver_i, tol, int(max_iter), beta, gap_tol,

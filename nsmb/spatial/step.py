@@ -18,8 +18,10 @@ For a step ``[t_A, t_E]`` of length ``h`` (spec nonsmooth-contact §5.2, thesis 
    prediction, ``O(h² |u|²)`` per step and not accumulated (measured every step: ``DRIFT``);
 6. solved by :func:`contact.kernels.prox_spatial` (warm-started with the previous step's
    impulses); if prox does not converge on a pure-equality problem (welds only) the
-   bilateral system ``G Λ = −c`` is solved by Cholesky instead (exact; ``METH = 2``);
-   any other :func:`contact.solve` method runs through the Python hook;
+   bilateral system ``G Λ = −c`` is solved by Cholesky instead (exact; ``METH = 2``).
+   ``solver = "cholesky"`` solves pure-equality steps by Cholesky first (exact to round-off,
+   no tolerance bias; prox on steps with active unilateral rows); any other
+   :func:`contact.solve` method runs through the Python hook;
 7. ``u_E = u_free + M⁻¹ W Λ``, ``q_E = q_M ⊕ (h/2) u_E``.
 
 Everything is compiled and allocation-free per step except small scratch arrays inside the
@@ -48,6 +50,7 @@ from nsmb.spatial.kinematics import (
 )
 
 SOLVER_PROX = 0
+SOLVER_CHOLESKY = 1
 SOLVER_EXTERNAL = 2
 METHOD_NONE = 0
 METHOD_PROX = 1
@@ -198,8 +201,10 @@ def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ct
     With ``has_ctrl`` the Python controller in ``_CONTROLLER_SLOT`` is called as
     ``(k, t_M)`` after ``w.qM`` holds ``q_M``; it reads ``U[k]`` and writes ``tau``; if it
     sets ``stop[0] = 1`` the run ends before step ``k`` (returns ``k``, ``STAT[k] = 4``).
-    ``solver``: 0 compiled prox (Cholesky fallback for pure-equality problems), 2 the Python
-    solver in ``_SOLVER_SLOT``. Stops early on a non-finite state or a non-SPD mass matrix.
+    ``solver``: 0 compiled prox (Cholesky fallback for pure-equality problems), 1 Cholesky
+    first on pure-equality steps (prox when unilateral rows are active or G is singular),
+    2 the Python solver in ``_SOLVER_SLOT``. Stops early on a non-finite state or a non-SPD
+    mass matrix.
     """
     qM, M, L, hv, ufree = w.qM, w.M, w.L, w.hv, w.ufree
     FP, FR, FJ = w.FP, w.FR, w.FJ
@@ -300,7 +305,23 @@ def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ct
             mu = mu_a[:na]
             lm = lam[:m]
             xm = xi[:m]
-            if solver == SOLVER_PROX:
+            direct_ok = False
+            if solver == SOLVER_CHOLESKY and na == 0:
+                # pure equality step (welds, no active unilateral row): G Λ = −c directly
+                Lg = w.Lbuf[: m * m].reshape(m, m)
+                if cholesky(G, Lg, m):
+                    for r in range(m):
+                        lm[r] = -c[r]
+                    cholesky_solve(Lg, lm, m)
+                    res = natural_map_residual_spatial(G, c, mu, nb, lm, xm)
+                    meth = METHOD_DIRECT
+                    direct_ok = res <= max(tol, 1e-8)
+                    if not direct_ok:
+                        for r in range(m):
+                            lm[r] = warmB[r]
+            if direct_ok:
+                pass
+            elif solver <= SOLVER_CHOLESKY:
                 it, code = prox_spatial(G, c, mu, nb, lm, xm, tol, max_iter)
                 meth = METHOD_PROX
                 res = natural_map_residual_spatial(G, c, mu, nb, lm, xm)

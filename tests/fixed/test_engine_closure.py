@@ -67,6 +67,9 @@ def test_solver_choice_is_honoured():
     assert p["solver"] == "clarabel" and b.meta["solver"] == "clarabel"
     assert b.meta["engine"]["unconverged_steps"] == 0
     np.testing.assert_allclose(b.chi_o, a.chi_o, atol=1e-10)
+    c, _ = simulate(solver="cholesky", t_final=0.003, record_every=1)
+    assert c.meta["engine"]["direct_steps"] == 30 and c.meta["engine"]["max_residual"] < 1e-14
+    np.testing.assert_allclose(c.chi_o, a.chi_o, atol=1e-10)
     with pytest.raises(ValueError, match="planar-only"):
         simulate(solver="lemke", t_final=0.001)
     with pytest.raises(ValueError, match="closure='accel'"):

@@ -146,6 +146,21 @@ def test_sphere_on_incline_slides_or_rolls(theta_deg, mu):
     assert np.abs(res.q[:, :3] @ n - r0).max() < 1e-12  # stays on the plane
 
 
+def test_cholesky_steps_agree_with_prox_and_are_exact():
+    m, s0, _ = _welded_pendulum()
+    a = simulate(m, s0, h=1e-3, t_final=0.5)
+    b = simulate(m, s0, h=1e-3, t_final=0.5, solver="cholesky")
+    assert np.all(b.method == 2) and b.residual.max() < 1e-14 and np.all(b.iterations == 0)
+    np.testing.assert_allclose(b.q, a.q, atol=1e-9)
+    # with active unilateral rows the cholesky choice falls back to prox
+    th = np.deg2rad(20.0)
+    n = np.array([-np.sin(th), 0, np.cos(th)])
+    mc = SpatialModel(bodies=(FreeBody.solid_sphere(1.0, 0.1),),
+                      contacts=(PointContact(Frame.body(0), 0.1, (0, 0, 0), n, mu=0.3),))
+    rc = simulate(mc, mc.state(body_x=[0.1 * n]), h=1e-3, t_final=0.05, solver="cholesky")
+    assert np.all(rc.method == 1) and rc.unconverged_steps == 0
+
+
 def test_clarabel_agrees_with_prox_on_the_weld_problem():
     m, s0, _ = _welded_pendulum()
     a = simulate(m, s0, h=1e-3, t_final=0.03)
