@@ -1,18 +1,21 @@
 """Disk-pile scaling: µs/step, µs per contact per step, unconverged steps, penetration vs N.
 
-nsmb's ``disk-pile`` (sparse grid broad phase + warm-started projected Gauss–Seidel with an
-exact natural-map-residual stop, :mod:`nsmb.scenes.disk_pile_kernels`) beside the pymunk peer
-(``../shared/peers/pymunk_disk_pile.py``, same box and start grid) when pymunk is installed.
-Compile time is measured apart (first call) and not in the loop figures.
+nsmb's ``disk-pile`` (sparse grid broad phase + warm-started NSGS with Anderson acceleration
+and an exact natural-map-residual stop, :mod:`nsmb.scenes.disk_pile_step`) beside the pymunk
+peer (``../shared/peers/pymunk_disk_pile.py``, same box and start grid) when pymunk is
+installed, and the Siconos peer (``../shared/peers/siconos_disk_pile.py``, Debian's
+``/usr/bin/python3``) for the sizes given to ``--siconos``. Compile time is measured apart
+(first call) and not in the loop figures; the load average is printed (shared machine).
 
 Usage: python benchmarks/bench_disk_pile.py [N ...] [--T T] [--h H] [--tol TOL]
-       [--max-iter K] [--no-peer]
+       [--max-iter K] [--aa-mem M] [--no-peer] [--siconos N ...]
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib.util
+import os
 import subprocess
 import sys
 import time
@@ -25,14 +28,20 @@ sys.path.insert(0, str(ROOT))
 
 from nsmb.scenes.disk_pile import DEFAULTS, DiskPile  # noqa: E402
 
+
 # shared/ sits beside the repository (CI: beside the clone; a worktree: two levels up)
-PEER = next((d / "shared" / "peers" / "pymunk_disk_pile.py" for d in ROOT.parents
-             if (d / "shared" / "peers" / "pymunk_disk_pile.py").exists()),
-            ROOT.parent / "shared" / "peers" / "pymunk_disk_pile.py")
+def _peer(name: str) -> Path:
+    return next((d / "shared" / "peers" / name for d in ROOT.parents
+                 if (d / "shared" / "peers" / name).exists()),
+                ROOT.parent / "shared" / "peers" / name)
 
 
-def bench(n: int, T: float, h: float, tol: float, max_iter: int) -> dict:
-    p = dict(DEFAULTS, n=n, tol=tol, max_iter=max_iter)
+PEER = _peer("pymunk_disk_pile.py")
+SICONOS = _peer("siconos_disk_pile.py")
+
+
+def bench(n: int, T: float, h: float, tol: float, max_iter: int, aa_mem: int) -> dict:
+    p = dict(DEFAULTS, n=n, tol=tol, max_iter=max_iter, aa_mem=aa_mem)
     t0 = time.perf_counter()
     DiskPile(p, h).step(1)
     compile_s = time.perf_counter() - t0
@@ -64,20 +73,34 @@ def main() -> None:
     ap.add_argument("--h", type=float, default=1e-3)
     ap.add_argument("--tol", type=float, default=DEFAULTS["tol"])
     ap.add_argument("--max-iter", type=int, default=DEFAULTS["max_iter"])
+    ap.add_argument("--aa-mem", type=int, default=DEFAULTS["aa_mem"],
+                    help="Anderson memory (0 = plain NSGS)")
     ap.add_argument("--no-peer", action="store_true")
+    ap.add_argument("--siconos", type=int, nargs="*", default=[],
+                    help="also run the Siconos peer for these N")
     a = ap.parse_args()
     print(f"# nsmb disk-pile: h={a.h} T={a.T} tol={a.tol} max_iter={a.max_iter} "
-          f"mu={DEFAULTS['mu']} e={DEFAULTS['e']} (compile/cache-load time apart)")
+          f"aa_mem={a.aa_mem} aa_start={DEFAULTS['aa_start']} mu={DEFAULTS['mu']} "
+          f"e={DEFAULTS['e']} (compile/cache-load time apart); load average "
+          f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(f"{'N':>6} {'steps':>6} {'nc_end':>6} {'nc_mean':>8} {'wall_s':>8} {'us/step':>9} "
           f"{'us/c/step':>9} {'unconv':>6} {'lemke':>5} {'sweeps':>7} {'max_sw':>6} "
           f"{'max_res':>8} {'pen_max_m':>9} {'pen_end_m':>9} inside")
     for n in a.N:
-        r = bench(n, a.T, a.h, a.tol, a.max_iter)
+        r = bench(n, a.T, a.h, a.tol, a.max_iter, a.aa_mem)
         print(f"{r['N']:>6} {r['steps']:>6} {r['nc_end']:>6} {r['nc_mean']:>8.1f} "
               f"{r['wall_s']:>8.2f} {r['us_step']:>9.1f} {r['us_c_step']:>9.2f} "
               f"{r['unconverged']:>6} {r['lemke']:>5} {r['sweeps_mean']:>7.1f} "
               f"{r['sweeps_max']:>6} {r['max_res']:>8.1e} {r['pen_max']:>9.2e} "
               f"{r['pen_end']:>9.2e} {r['inside']}", flush=True)
+    if a.siconos:
+        if SICONOS.exists() and Path("/usr/bin/python3").exists():
+            cmd = ["/usr/bin/python3", str(SICONOS), *map(str, a.siconos), "--h", str(a.h),
+                   "--T", str(a.T)]
+            print("# peer:", " ".join(cmd[1:]), flush=True)
+            subprocess.run(cmd, check=False)
+        else:
+            print(f"# Siconos peer skipped (script found: {SICONOS.exists()})")
     if a.no_peer:
         return
     if importlib.util.find_spec("pymunk") is None or not PEER.exists():

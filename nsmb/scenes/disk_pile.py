@@ -6,8 +6,9 @@ Disks of radius ``r`` = 0.05 m and mass ``m`` = 1 kg (inertia ``m r^2 / 2``), fr
 grid of ``../shared/peers/pymunk_disk_pile.py`` (same seed, same draws: the same start as the
 pymunk peer). h = 1e-3 s, 2 s.
 
-The step is the compiled sparse Moreau midpoint step of :mod:`nsmb.scenes.disk_pile_kernels`
-(grid broad phase, sparse ``W``, warm-started projected Gauss–Seidel with an exact
+The step is the compiled sparse Moreau midpoint step of :mod:`nsmb.scenes.disk_pile_step`
+(grid broad phase and sparse ``W`` of :mod:`nsmb.scenes.disk_pile_kernels`, warm-started
+NSGS with Anderson acceleration, :mod:`nsmb.scenes.disk_pile_aa`, and an exact
 natural-map-residual stop); the result is an engine :class:`~nsmb.trajectory.Trajectory`.
 Contacts appear and vanish every step, so the per-contact arrays of the trajectory have no
 columns; per step it stores the residual, sweeps, status and the number of contacts, and the
@@ -22,15 +23,19 @@ from typing import Any
 
 import numpy as np
 
+from nsmb.scenes import disk_pile_aa as A
 from nsmb.scenes import disk_pile_kernels as K
+from nsmb.scenes import disk_pile_step as S
 from nsmb.scenes.base import Scene
 
 # tol: natural-map residual (rho = 1) every step must reach; max_iter: sweeps per step;
-# omega: initial relaxation of the sweeps; lemke_max: largest index set handed to the dense
+# omega: relaxation of the sweeps; aa_mem: Anderson memory (0 = plain NSGS); aa_start: plain
+# sweeps before the acceleration starts; lemke_max: largest index set handed to the dense
 # Lemke fallback when the sweeps do not converge; record_every: steps per stored state
 DEFAULTS: dict[str, Any] = {"n": 10, "r": 0.05, "m": 1.0, "mu": 0.3, "e": 0.5, "g": 9.81,
                             "seed": 1, "tol": 1e-6, "max_iter": 100_000, "omega": 1.0,
-                            "lemke_max": 150, "record_every": 1}
+                            "aa_mem": 10, "aa_start": 20, "lemke_max": 150,
+                            "record_every": 1}
 
 
 def box_width(n: int) -> float:
@@ -68,6 +73,10 @@ def check_params(p: dict[str, Any]) -> None:
         raise ValueError(f"e must lie in [0, 1], got {p['e']!r}")
     if int(p["max_iter"]) < 1:
         raise ValueError(f"max_iter must be >= 1, got {p['max_iter']!r}")
+    if int(p["aa_mem"]) < 0:
+        raise ValueError(f"aa_mem must be >= 0, got {p['aa_mem']!r}")
+    if int(p["aa_start"]) < 0:
+        raise ValueError(f"aa_start must be >= 0, got {p['aa_start']!r}")
     if int(p["record_every"]) < 1:
         raise ValueError(f"record_every must be >= 1, got {p['record_every']!r}")
 
@@ -92,6 +101,7 @@ class DiskPile:
         self.t = 0.0
         self.ws = K.make_workspace(self.n, self.width, float(xy[:, 1].max()) + 2 * self.r,
                                    self.r)
+        self.ws.update(A.make_aa_workspace(self.ws["ca"].shape[0], int(p["aa_mem"])))
         self._one = {k: np.zeros(1, dtype=d) for k, d in
                      (("res", float), ("its", np.int64), ("st", np.int64), ("nc", np.int64),
                       ("pen", float), ("lemke", np.int64))}
@@ -109,10 +119,11 @@ class DiskPile:
             sl = slice(offset, offset + n_steps)
             views = (out["res"][sl], out["its"][sl], out["st"][sl], out["nc"][sl],
                      out["pen"][sl], out["lemke"][sl])
-        done = K.run_steps(self.q, self.u, int(n_steps), self.h, self.m, self.inertia, self.r,
+        done = S.run_steps(self.q, self.u, int(n_steps), self.h, self.m, self.inertia, self.r,
                            float(p["mu"]), float(p["e"]), float(p["g"]), 0.5 * self.width,
                            float(p["tol"]), int(p["max_iter"]), float(p["omega"]),
-                           int(p["lemke_max"]), w["grid"], w["cell_of"],
+                           int(p["lemke_max"]), int(p["aa_start"]),
+                           *(w[k] for k in A.AA_KEYS), w["grid"], w["cell_of"],
                            w["cell_start"], w["cursor"], w["order"], w["xm"], w["ym"],
                            w["ux"], w["uy"], w["uw"], w["fx"], w["fy"], w["fw"], w["ca"],
                            w["cb"], w["nx"], w["ny"], w["gap"], w["gpre"], w["ln"], w["lt"],
@@ -138,7 +149,7 @@ class DiskPile:
 
         Detection at the midpoint ``q_M = q + h/2 u``, the pre-impact normal velocities
         ``gamma_N^A``, the free velocities ``u_free = u - h g e_y`` and the warm start from the
-        previous step's impulses of the same pairs -- exactly what :func:`run_steps` hands to
+        previous step's impulses of the same pairs -- exactly what ``run_steps`` hands to
         the solver (for tests, fixtures and the dense cross-checks). Copies, the workspace is
         left untouched.
         """

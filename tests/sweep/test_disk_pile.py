@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import nsmb.scenes.disk_pile_aa as A
 import nsmb.scenes.disk_pile_kernels as K
 from contact.kernels import natural_map_residual_planar
 from nsmb.scenes import run_scene
@@ -96,7 +97,8 @@ def test_compiled_step_solves_contacts_dense_problem():
 
 
 @pytest.mark.parametrize("key,val", [("n", 0), ("r", -1.0), ("mu", -0.1), ("e", 1.5),
-                                     ("tol", 0.0), ("max_iter", 0)])
+                                     ("tol", 0.0), ("max_iter", 0), ("aa_mem", -1),
+                                     ("aa_start", -2)])
 def test_bad_parameters_raise(key, val):
     with pytest.raises(ValueError, match=key):
         DiskPile(dict(DEFAULTS, **{key: val}), 1e-3)
@@ -122,13 +124,15 @@ def _velocities(d, lam):
     return u
 
 
+@pytest.mark.parametrize("aa_mem", [0, DEFAULTS["aa_mem"]])
 @pytest.mark.parametrize("name", ["disk_pile_hard_n30.npz", "disk_pile_hard_n100.npz"])
-def test_hard_step_converges_and_agrees_with_lemke(name):
+def test_hard_step_converges_and_agrees_with_lemke(name, aa_mem):
     """Saved hardest steps of N = 30 / 100 runs (tests/sweep/fixtures/make_disk_pile_fixtures.py).
 
     The previous solver (relaxation-halving guard + cold restart at max_iter/2) stalled on the
     N = 100 one at a residual of 2e-6 even with 1e5 sweeps; Siconos' own 2-D NSGS needs the
-    same ~6e4 sweeps, its Lemke ~300 pivots. The step's solver must converge, the residual
+    same ~6e4 sweeps, its Lemke ~300 pivots. The step's solver (plain NSGS, ``aa_mem = 0``, and
+    the default Anderson-accelerated one) must converge, the residual
     recomputed by ``contact`` on the independently assembled dense problem must be <= tol, and
     the body velocities must agree with ``contact``'s Lemke solution (the impulses need not:
     the hexagonal pile is hyperstatic, G is rank deficient, the impulse set is not a point).
@@ -141,10 +145,14 @@ def test_hard_step_converges_and_agrees_with_lemke(name):
     tol = DEFAULTS["tol"]
     ln, lt = d["ln"].copy(), d["lt"].copy()
     ux, uy, uw = np.zeros(n), np.zeros(n), np.zeros(n)
-    its, st, res = K.pgs(nc, d["ca"], d["cb"], d["nx"], d["ny"], d["gpre"], ln, lt, d["fx"],
-                         d["fy"], d["fw"], ux, uy, uw, float(d["m"]), float(d["inertia"]),
-                         float(d["r"]), float(d["mu"]), float(d["e"]), tol,
-                         DEFAULTS["max_iter"], DEFAULTS["omega"])
+    args = (nc, d["ca"], d["cb"], d["nx"], d["ny"], d["gpre"], ln, lt, d["fx"], d["fy"],
+            d["fw"], ux, uy, uw, float(d["m"]), float(d["inertia"]), float(d["r"]),
+            float(d["mu"]), float(d["e"]), tol, DEFAULTS["max_iter"], DEFAULTS["omega"])
+    if aa_mem == 0:
+        its, st, res = K.pgs(*args)
+    else:
+        w = A.make_aa_workspace(nc, aa_mem)
+        its, st, res = A.nsgs_aa(*args, DEFAULTS["aa_start"], *(w[k] for k in A.AA_KEYS))
     assert st == K.CONVERGED and res <= tol, (its, st, res)
     prob = problem_from_step_data(d)
     lam = np.concatenate([ln, lt])
