@@ -121,7 +121,8 @@ def teleop_scene(data) -> sc.VisualScene:
     device = DEVICES.get(problem)
     if device is None:
         raise ValueError(f"no teleoperation schematic for problem {problem!r}")
-    if data.q.shape[1] != 2:
+    augmented = bool(data.meta.get("_replay_markers"))  # a second call on the same data
+    if data.q.shape[1] != (5 if augmented else 2):
         raise ValueError(f"{problem} run has {data.q.shape[1]} coordinates, expected 2 "
                          "(q_m, q_s)")
     if data.t.size < 2:
@@ -131,7 +132,10 @@ def teleop_scene(data) -> sc.VisualScene:
                          "(frequency-domain figures only; see its PNG files)")
     info = dict(data.meta.get("replay_run") or {})
     caption_delay = ""
-    if info.get("run"):
+    if augmented:
+        extra = data.q[:, 2:]
+        caption_delay = str(data.meta["_replay_markers"])
+    elif info.get("run"):
         s = _signals(data, info)
         Ts = float(info["Ts"])
         extra = np.column_stack([s["qref"], delayed(s["qs"], info["T2"], Ts),
@@ -143,6 +147,7 @@ def teleop_scene(data) -> sc.VisualScene:
         caption_delay = "delays not recorded in this run (markers follow the devices)"
     data.q = np.hstack([data.q[:, :2], extra])
     data.u = np.hstack([data.u[:, :2], np.zeros_like(extra)])
+    data.meta["_replay_markers"] = caption_delay
     bodies = _rotary(data.q) if device == "rotary" else _linear(data.q)
     unit = "rad" if device == "rotary" else "m"
     what = ("dials of the two 1-DOF rotary devices of Sec. 4.4 (0 rad up)" if device == "rotary"

@@ -40,6 +40,9 @@ def test_delay_markers_are_the_runs_signals_shifted_by_the_channel_delays(delay_
     assert info["run"] == "fig4.8/impact" and info["T1"] == info["T2"] == 1.0
     scene = resolve_scene(data)
     assert data.q.shape[1] == 5 and "not CAD" in scene.caption
+    q5 = data.q.copy()
+    assert resolve_scene(data).caption == scene.caption  # resolving again is harmless
+    np.testing.assert_array_equal(data.q, q5)
     with np.load(delay_run / "teleop_runs.npz") as z:
         qs, v, qref = z["fig4.8/impact/qs"], z["fig4.8/impact/v"], z["fig4.8/impact/qref"]
     d = int(round(1.0 / info["Ts"]))
