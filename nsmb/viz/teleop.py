@@ -42,7 +42,7 @@ from nsmb.viz import shapes as sh
 from nsmb.viz.transforms import planar_pose, translation
 
 MASTER_COLOR, SLAVE_COLOR, REF_COLOR = 0x3070C0, 0xE07020, 0x40A040
-RAIL_COLOR, TICK_COLOR, CHANNEL_COLOR = 0x888888, 0x444444, 0x9060C0
+RAIL_COLOR, TICK_COLOR = 0x888888, 0x444444
 
 #: problem -> device kind of its axes
 DEVICES = {"teleop-delay": "rotary", "teleop-robots": "linear"}
