@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from nsmb import __version__
-from nsmb.actuation import law_of
+from nsmb.actuation import ControlLaw, law_of
 from nsmb.control.base import Sensors
 from nsmb.events import detect_events
 from nsmb.forces import flat_mass_matrix
@@ -80,9 +80,10 @@ def _check_inputs(model: Model, state0: State, h: float, t_final: float, solver:
         raise ValueError(f"scheme must be one of {sorted(SCHEMES)}, got {scheme!r}")
     if not (math.isfinite(theta) and 0.0 < theta <= 1.0):
         raise ValueError(f"theta must lie in (0, 1], got {theta!r}")
-    if controller is not None and not (callable(controller) and hasattr(controller, "reset")):
-        raise ValueError("controller must have reset() and __call__(t, q, u, sensors), got "
-                         f"{type(controller).__name__}")
+    if controller is not None and not isinstance(controller, ControlLaw) \
+            and not (callable(controller) and hasattr(controller, "reset")):
+        raise ValueError("controller must have reset() and __call__(t, q, u, sensors) or be "
+                         f"an nsmb.actuation.ControlLaw, got {type(controller).__name__}")
     model.validate_state(state0)
     M0 = flat_mass_matrix(model.flatten(), state0.q)
     ev = np.linalg.eigvalsh(0.5 * (M0 + M0.T))
@@ -121,7 +122,7 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
         the engine's own buffers: read them, do not modify or keep them (copy instead).
         A controller with ``compiled_law()`` returning a :class:`nsmb.actuation.ControlLaw`
         is evaluated inside the compiled loop instead (same arguments, no Python per step;
-        ``__call__`` is then not called).
+        ``__call__`` is then not called); a ``ControlLaw`` may also be passed directly.
     solver : {"prox", "lemke", "osqp", "osqp-desaxce", "clarabel", "clarabel-desaxce"}
         Per-step solver (prox/lemke compiled, each falling back to the other; the others
         through :func:`contact.solve`, needing a symmetric ``G``: midpoint scheme or
@@ -184,12 +185,18 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
                       extra={"Lambda_B": w.warmB, "kv_force": w.kv_f})
     if not isinstance(compiled_controller, bool | np.bool_):
         raise ValueError(f"compiled_controller must be a bool, got {compiled_controller!r}")
+    if isinstance(controller, ControlLaw) and not compiled_controller:
+        raise ValueError("compiled_controller=False needs a Python controller, got a ControlLaw")
     law = law_of(controller) if controller is not None and compiled_controller else None
+    if law is not None and law.n_u != nu:
+        raise ValueError(f"the controller's compiled law is for n_u = {law.n_u}, the model has "
+                         f"n_u = {nu}")
     law_fp = np.zeros(1) if law is None else np.array(law.fp, dtype=np.float64)
     law_ip = np.zeros(1, dtype=np.int64) if law is None else np.array(law.ip, dtype=np.int64)
     law_kind = 0 if law is None else law.kind
     if law is not None:
-        controller.reset()
+        if law is not controller:
+            controller.reset()
         ctrl, _cb = CTRL_COMPILED, None
     elif controller is not None:
         controller.reset()

@@ -301,7 +301,7 @@ class PDGravityController:
             return None
         from nsmb.actuation import LAW_PD_GRAVITY_STEP, ControlLaw  # imports this module
 
-        return ControlLaw(LAW_PD_GRAVITY_STEP, self._fp.copy(), self._ip.copy())
+        return ControlLaw(LAW_PD_GRAVITY_STEP, self.n_u, self._fp.copy(), self._ip.copy())
 
     def reset(self) -> None:
         """Stateless controller: nothing to clear."""

@@ -1,5 +1,7 @@
 """The engine's compiled control law (nsmb.actuation) against the Python controller call."""
 
+import pickle
+
 import numpy as np
 import pytest
 
@@ -79,14 +81,31 @@ def test_compiled_law_is_plain_data_and_validated():
     np.testing.assert_array_equal(law.fp, fp)
     np.testing.assert_array_equal(law.ip, ip)
     assert law.fp is not fp  # the engine's copy: scratch writes do not reach the controller
+    assert law.n_u == 7
+    back = pickle.loads(pickle.dumps(law))
+    np.testing.assert_array_equal(back.fp, law.fp)
+    K = LAW_PD_GRAVITY_STEP
     with pytest.raises(ValueError, match="kind must be one of"):
-        ControlLaw(99, law.fp, law.ip)
+        ControlLaw(99, 7, law.fp, law.ip)
     with pytest.raises(ValueError, match="kind must be an integer"):
-        ControlLaw(True, law.fp, law.ip)
+        ControlLaw(True, 7, law.fp, law.ip)
+    with pytest.raises(ValueError, match="n_u must be a positive integer"):
+        ControlLaw(K, 0, law.fp, law.ip)
     with pytest.raises(ValueError, match="ip must be a 1-D int64 array"):
-        ControlLaw(LAW_PD_GRAVITY_STEP, law.fp, law.ip.astype(float))
+        ControlLaw(K, 7, law.fp, law.ip.astype(float))
     with pytest.raises(ValueError, match="fp must be finite"):
-        ControlLaw(LAW_PD_GRAVITY_STEP, np.full(3, np.nan), law.ip)
+        ControlLaw(K, 7, np.full(3, np.nan), law.ip)
+    # the compiled code does not check indices: the layout is checked up front
+    with pytest.raises(ValueError, match=r"joints \[0, 1, 5, 6\] outside 0..5"):
+        ControlLaw(K, 6, law.fp, law.ip)
+    with pytest.raises(ValueError, match="fp has .* entries, the sizes need"):
+        ControlLaw(K, 7, law.fp[:-1], law.ip)
+    with pytest.raises(ValueError, match="ip has .* entries, the sizes need"):
+        ControlLaw(K, 7, law.fp, law.ip[:-1])
+    bad_step = law.ip.copy()
+    bad_step[8] = 4  # the step's joint position in `joints` (n_j = 4)
+    with pytest.raises(ValueError, match="step joints"):
+        ControlLaw(K, 7, law.fp, bad_step)
 
     class Bad:
         def reset(self):
@@ -103,3 +122,20 @@ def test_compiled_law_is_plain_data_and_validated():
         simulate(model, state0, h=p.h, t_final=0.001, controller=Bad())
     with pytest.raises(ValueError, match="compiled_controller must be a bool"):
         simulate(model, state0, h=p.h, t_final=0.001, controller=ctrl, compiled_controller="no")
+    with pytest.raises(ValueError, match="needs a Python controller, got a ControlLaw"):
+        simulate(model, state0, h=p.h, t_final=0.001, controller=law, compiled_controller=False)
+    wide = ControlLaw(K, 9, np.concatenate([law.fp]), law.ip)
+    with pytest.raises(ValueError, match="compiled law is for n_u = 9, the model has n_u = 7"):
+        simulate(model, state0, h=p.h, t_final=0.001, controller=wide)
+
+
+def test_a_control_law_is_accepted_as_plain_data():
+    """simulate(controller=ControlLaw) — no Python controller object — gives the run of the
+    controller it was taken from, bit for bit."""
+    p = scenario_params("S1", t_final=0.22)
+    law = _counting(p).compiled_law()
+    a = simulate_grasp(p, controller=pickle.loads(pickle.dumps(law)))
+    b = simulate_grasp(p)
+    assert a.metadata["controller_path"] == "compiled" and a.metadata["controller"] == "ControlLaw"
+    for name in RECORDS:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
