@@ -12,26 +12,14 @@ event counts, impact energies). Parameters (spec §8.5) are overridable with ``-
 from __future__ import annotations
 
 import argparse
-import json
 import sys
+from dataclasses import fields
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
 
+from nsmb.overrides import parse_assignments  # noqa: E402
 from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp, write_results  # noqa: E402
-
-
-def _parse_sets(items: list[str]) -> dict:
-    out = {}
-    for item in items:
-        if "=" not in item:
-            raise ValueError(f"--set expects key=value, got {item!r}")
-        k, v = item.split("=", 1)
-        try:
-            out[k] = json.loads(v)
-        except json.JSONDecodeError:
-            out[k] = v
-    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -40,9 +28,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default="results/nonfixed-grasp")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     args = ap.parse_args(argv)
-    overrides = _parse_sets(args.set)
     for sc in (["S1", "S2"] if args.scenario == "both" else [args.scenario]):
-        p = scenario_params(sc, **overrides)
+        base = scenario_params(sc)
+        defaults = {f.name: getattr(base, f.name) for f in fields(base)}
+        p = scenario_params(sc, **parse_assignments(args.set, defaults, f" for scenario {sc}"))
         traj = simulate_grasp(p, progress=True)
         out = Path(args.out) / sc
         traj.write_dir(out)

@@ -9,7 +9,6 @@ from typing import Any
 import numpy as np
 
 from nsmb.overrides import parse_assignments
-from nsmb.overrides import parse_value as _coerce  # noqa: F401  (scene_adapter.normalize)
 
 
 def parse_sets(sets: list[str] | None, defaults: dict[str, Any]) -> dict[str, Any]:

@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from nsmb.teleop.problem import _coerce, write_outputs
+from nsmb.overrides import parse_value
+from nsmb.teleop.problem import write_outputs
 from nsmb.trajectory import Trajectory
 
 
@@ -64,7 +65,7 @@ def normalize(params: dict[str, Any], defaults: dict[str, Any]) -> dict[str, Any
     out = dict(params)
     for k, v in params.items():
         if defaults.get(k) is None and isinstance(v, str):
-            out[k] = _coerce(k, v, None)
+            out[k] = parse_value(k, v, None)
     return out
 
 
