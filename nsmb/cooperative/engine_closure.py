@@ -177,6 +177,21 @@ class CompiledEngineCascade(EngineCascade):
                                task.t_squeeze], dtype=float)
         self._n_rec = n_steps // record_every + 1
         super().__init__(ctrl, system, n_u, h, record_every, blowup)
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """One throw-away kernel call on copies, so numba's compile / cache load happens here
+        and not inside the timed loop; the controller state is untouched."""
+        from nsmb.cooperative.engine_kernels import engine_cascade_step
+
+        cp = [np.array(a) for a in self._ctrl_arrays]
+        sc = [np.array(a) for a in self._scratch]
+        rec = [np.array(a) for a in self._rec]
+        q = np.zeros(self.n_u + 1)  # arms at q0 (a regular configuration), object unused
+        q[: self.n_arm] = np.concatenate([np.asarray(x, dtype=float) for x in self.system.q0])
+        engine_cascade_step(0, 0.0, self.h, q, np.zeros(self.n_u), np.zeros(len(self.h_s)),
+                            self.h_s.copy(), self.beta, self.blowup, self.ctrl.sign,
+                            *self._arms, *cp, *sc, self.tau.copy(), self.record_every, *rec)
 
     def reset(self) -> None:
         super().reset()
