@@ -12,8 +12,8 @@ velocity level and measured every step. ``closure="accel"``: the acceleration-le
 dynamics of spec §7 (Cholesky + Baumgarte, ``form`` joint-space or reduced task-space), kept as
 the independent cross-check of check B12. The engine is the default because it is what the issue
 asks for (the closure as bilateral constraints of the same step problem as contacts), its
-closure drift is ~100× smaller (1.4e-10 m vs 1.1e-8 m at h = 1e-4, no Baumgarte tuning) and it
-reproduces the settling figures of the accel solve (docs/fixed-grasp.md).
+closure drift is ~400× smaller (1.4e-10 m vs 5.7e-8 m over the 1 s run at h = 1e-4, no
+Baumgarte gain) and it reproduces the settling figures of the accel solve (docs/fixed-grasp.md).
 """
 
 from __future__ import annotations
