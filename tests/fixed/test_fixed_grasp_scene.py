@@ -194,3 +194,14 @@ def test_cli_run_fixed_grasp(tmp_path):
          "stiffnes=1"], cwd=root, capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert bad.returncode == 2 and "stiffnes" in bad.stderr
+
+
+def test_cli_solver_is_honoured_in_process(tmp_path, capsys):
+    from nsmb.cli import main
+
+    assert main(["run", "fixed-grasp", "--out", str(tmp_path), "--solver", "lemke"]) == 2
+    assert "planar-only" in capsys.readouterr().err
+    assert main(["run", "fixed-grasp", "--out", str(tmp_path), "--t-final", "0.002",
+                 "--solver", "cholesky", "--set", "record_every=1"]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["params"]["solver"] == "cholesky" and summary["engine"]["direct_steps"] == 20
