@@ -143,7 +143,9 @@ def pair_metrics(p: GraspParams, tf, tc, fixed: str = "weld") -> dict:
     opened = np.nonzero(settle & np.any(fn_c <= 0.0, axis=1))[0]
     slipping = np.cumsum(np.abs(tc.gamma_t) * h, axis=0).max(axis=1) > SLIP_TOL
     i_slip = np.nonzero(slipping)[0]
-    pre = (tc.t[1:] > 0.1) & (tc.t[1:] < p.t_step)
+    # the squeeze before the step: after the settling of the squeeze (or the first half of
+    # the pre-step window when the step comes earlier); None if the step is at t = 0
+    pre = (tc.t[1:] > min(0.1, 0.5 * p.t_step)) & (tc.t[1:] < p.t_step)
     return {
         "step_rad": float(p.step),
         "max_dc_m": float(d_c.max()),
@@ -207,6 +209,10 @@ def breakdown(results: list[PairResult]) -> dict:
     }
 
 
+def _num(v: float | None) -> str:
+    return "—" if v is None else f"{v:.2f}"
+
+
 def table_markdown(results: list[PairResult]) -> str:
     """One row per step amplitude."""
     head = ("| step (rad) | max Δc (mm) | max Δφ (mrad) | slip 1 / 3 (mm) | contact opened (t) "
@@ -219,7 +225,8 @@ def table_markdown(results: list[PairResult]) -> str:
         rows.append(
             f"| {m['step_rad']:.3f} | {1e3 * m['max_dc_m']:.3f} | {1e3 * m['max_dphi_rad']:.2f} "
             f"| {1e3 * m['slip_m'][0]:.3f} / {1e3 * m['slip_m'][1]:.3f} | {op} "
-            f"| {m['squeeze_before_step_contact_N']:.2f} / {m['squeeze_before_step_fixed_N']:.2f} "
+            f"| {_num(m['squeeze_before_step_contact_N'])} / "
+            f"{_num(m['squeeze_before_step_fixed_N'])} "
             f"| {m['min_fn_contact_N']:.2f} … {m['max_fn_contact_N']:.2f} "
             f"| {m['min_fn_fixed_N']:.2f} … {m['max_fn_fixed_N']:.2f} "
             f"| {m['max_weld_moment_Nm']:.3f} | {'yes' if m['rigid_assumption_holds'] else 'no'} |"

@@ -239,6 +239,10 @@ def run(params: dict | None = None) -> ProblemResult:
     if unknown:
         raise ValueError(f"unknown parameters {sorted(unknown)}")
     parts = list(PARTS) if p["part"] == "all" else [p["part"]]
+    if "experiment" in parts and not p["cycles"] >= 2:
+        # the experiment's error figures are taken after the first App. G cycle
+        raise ValueError(f"cycles must be >= 2 for part='experiment' (its errors are measured "
+                         f"after the first cycle), got cycles={p['cycles']!r}")
     res = ProblemResult()
     for part in parts:
         if part not in PARTS:

@@ -129,3 +129,14 @@ def test_run_ending_before_the_step_is_a_clear_error():
 
     with pytest.raises(ValueError, match="t_final must exceed t_step"):
         sweep((0.0,), t_final=0.05)
+
+
+def test_an_early_step_still_gives_a_table():
+    """A step before the 0.1 s squeeze-settling window used to crash the table (None
+    formatted as a number); the pre-step squeeze is now taken over the pre-step window."""
+    from nsmb.scenes.compare_grasps import table_markdown
+
+    res = sweep((0.0,), t_final=0.08, t_step=0.05)
+    m = res[0].metrics
+    assert m["squeeze_before_step_contact_N"] > 0.0
+    assert "| 0.000 |" in table_markdown(res)

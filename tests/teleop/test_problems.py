@@ -83,6 +83,8 @@ def test_bad_sets():
         teleop_robots.run(dict(part="ramp", eps=0.0))
     with pytest.raises(ValueError, match="part"):
         teleop_robots.run(dict(part="nope"))
+    with pytest.raises(ValueError, match="cycles must be >= 2"):  # was a numpy reduction error
+        teleop_robots.run(dict(part="experiment", cycles=1))
     r = subprocess.run([sys.executable, "problems/teleop_delay.py", "--set", "bogus=1"], cwd=ROOT,
                        capture_output=True, text=True, timeout=120)
     assert r.returncode != 0 and "bogus" in r.stderr
