@@ -1,9 +1,10 @@
 """Disk-pile scaling: µs/step, µs per contact per step, unconverged steps, penetration vs N.
 
-nsmb's ``disk-pile`` (sparse grid broad phase + warm-started NSGS with Anderson acceleration
-and an exact natural-map-residual stop, :mod:`nsmb.scenes.disk_pile_step`) beside the pymunk
-peer (``../shared/peers/pymunk_disk_pile.py``, same box and start grid) when pymunk is
-installed, and the Siconos peer (``../shared/peers/siconos_disk_pile.py``, Debian's
+nsmb's ``disk-pile`` (sparse grid broad phase + warm-started NSGS, optionally
+Anderson-accelerated with ``--aa-mem``, and an exact natural-map-residual stop,
+:mod:`nsmb.scenes.disk_pile_step`) beside the pymunk peer
+(``../shared/peers/pymunk_disk_pile.py``, same box and start grid) when pymunk is installed,
+and the Siconos peer (``../shared/peers/siconos_disk_pile.py``, Debian's
 ``/usr/bin/python3``) for the sizes given to ``--siconos``. Compile time is measured apart
 (first call) and not in the loop figures; the load average is printed (shared machine).
 

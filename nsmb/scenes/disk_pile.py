@@ -8,8 +8,9 @@ pymunk peer). h = 1e-3 s, 2 s.
 
 The step is the compiled sparse Moreau midpoint step of :mod:`nsmb.scenes.disk_pile_step`
 (grid broad phase and sparse ``W`` of :mod:`nsmb.scenes.disk_pile_kernels`, warm-started
-NSGS with Anderson acceleration, :mod:`nsmb.scenes.disk_pile_aa`, and an exact
-natural-map-residual stop); the result is an engine :class:`~nsmb.trajectory.Trajectory`.
+NSGS -- optionally Anderson-accelerated, ``aa_mem > 0``, :mod:`nsmb.scenes.disk_pile_aa` --
+with an exact natural-map-residual stop); the result is an engine
+:class:`~nsmb.trajectory.Trajectory`.
 Contacts appear and vanish every step, so the per-contact arrays of the trajectory have no
 columns; per step it stores the residual, sweeps, status and the number of contacts, and the
 largest penetration per step is in ``metadata["max_penetration"]``.
@@ -29,12 +30,14 @@ from nsmb.scenes import disk_pile_step as S
 from nsmb.scenes.base import Scene
 
 # tol: natural-map residual (rho = 1) every step must reach; max_iter: sweeps per step;
-# omega: relaxation of the sweeps; aa_mem: Anderson memory (0 = plain NSGS); aa_start: plain
-# sweeps before the acceleration starts; lemke_max: largest index set handed to the dense
-# Lemke fallback when the sweeps do not converge; record_every: steps per stored state
+# omega: relaxation of the sweeps; aa_mem: Anderson memory (0 = plain NSGS, the default: the
+# faster one over 2 s at N = 30/100; 10 converges more steps under an iteration cap at
+# N = 1000, docs/sweeps.md); aa_start: plain sweeps before the acceleration starts;
+# lemke_max: largest index set handed to the dense Lemke fallback when the sweeps do not
+# converge; record_every: steps per stored state
 DEFAULTS: dict[str, Any] = {"n": 10, "r": 0.05, "m": 1.0, "mu": 0.3, "e": 0.5, "g": 9.81,
                             "seed": 1, "tol": 1e-6, "max_iter": 100_000, "omega": 1.0,
-                            "aa_mem": 10, "aa_start": 20, "lemke_max": 150,
+                            "aa_mem": 0, "aa_start": 20, "lemke_max": 150,
                             "record_every": 1}
 
 

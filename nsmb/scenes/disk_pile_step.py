@@ -1,8 +1,8 @@
 """The compiled time-stepping loop of ``disk-pile`` (Moreau midpoint, thesis (D.10)-(D.14)).
 
 Detection (:func:`~nsmb.scenes.disk_pile_kernels.detect`), warm start by pair persistence,
-the step's contact problem solved by Anderson-accelerated NSGS
-(:mod:`nsmb.scenes.disk_pile_aa`) or plain NSGS, the dense Lemke fallback for small
+the step's contact problem solved by plain NSGS or Anderson-accelerated NSGS
+(:mod:`nsmb.scenes.disk_pile_aa`), the dense Lemke fallback for small
 unconverged steps, the position update. No allocation except on the Lemke fallback.
 """
 

@@ -124,15 +124,15 @@ def _velocities(d, lam):
     return u
 
 
-@pytest.mark.parametrize("aa_mem", [0, DEFAULTS["aa_mem"]])
+@pytest.mark.parametrize("aa_mem", [0, 10])
 @pytest.mark.parametrize("name", ["disk_pile_hard_n30.npz", "disk_pile_hard_n100.npz"])
 def test_hard_step_converges_and_agrees_with_lemke(name, aa_mem):
     """Saved hardest steps of N = 30 / 100 runs (tests/sweep/fixtures/make_disk_pile_fixtures.py).
 
     The previous solver (relaxation-halving guard + cold restart at max_iter/2) stalled on the
     N = 100 one at a residual of 2e-6 even with 1e5 sweeps; Siconos' own 2-D NSGS needs the
-    same ~6e4 sweeps, its Lemke ~300 pivots. The step's solver (plain NSGS, ``aa_mem = 0``, and
-    the default Anderson-accelerated one) must converge, the residual
+    same ~6e4 sweeps, its Lemke ~300 pivots. The step's solver (the default plain NSGS,
+    ``aa_mem = 0``, and the Anderson-accelerated option) must converge, the residual
     recomputed by ``contact`` on the independently assembled dense problem must be <= tol, and
     the body velocities must agree with ``contact``'s Lemke solution (the impulses need not:
     the hexagonal pile is hyperstatic, G is rank deficient, the impulse set is not a point).
