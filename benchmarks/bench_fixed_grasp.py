@@ -10,6 +10,7 @@ excluded; the best of ``--repeat`` runs is reported, the machine is shared):
 * ``engine, compiled controller`` — the default ``nsmb run fixed-grasp``: spatial Moreau step
   (welds + Kelvin–Voigt in one dim-3 step problem, prox_spatial) with the cascade controller in
   one numba call per step (:mod:`nsmb.cooperative.engine_kernels`);
+* ``engine, compiled, --solver cholesky`` — the weld-only step problems solved directly;
 * ``engine, Python controller`` — the same step with the ``CascadeController`` object;
 * ``engine alone (τ = 0)`` — the step without any controller (arms fall; cost floor);
 * ``accel (spec §7)`` — the acceleration-level Cholesky + Baumgarte loop
@@ -55,6 +56,7 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     rows = {
         "engine, compiled controller": lambda T: _scene(a.h, T),
+        "engine, compiled, --solver cholesky": lambda T: _scene(a.h, T, solver="cholesky"),
         "engine, Python controller": lambda T: _scene(a.h, T, compiled=False),
         "engine alone (tau = 0)": lambda T: _engine_alone(a.h, min(T, 0.02)),
         "accel (spec §7)": lambda T: _scene(a.h, T, closure="accel"),
@@ -63,8 +65,8 @@ def main(argv: list[str] | None = None) -> int:
     for name, f in rows.items():
         f(10 * a.h)  # warm-up: compile / load the caches
         out[name] = min(f(a.t_final) for _ in range(a.repeat))
-        print(f"{name:32s} {out[name]:9.1f} µs/step", flush=True)
-    print(json.dumps({"h": a.h, "t_final": a.t_final, "us_per_step": out}))
+        print(f"{name:38s} {out[name]:9.1f} µs/step", flush=True)
+    print(json.dumps({"h": a.h, "t_final": a.t_final, "us_per_step": out}, ensure_ascii=False))
     return 0
 
 
