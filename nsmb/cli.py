@@ -29,7 +29,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="override a problem parameter (repeatable)")
     r.add_argument("--solver", default="prox",
                    help="per-step solver: prox (default), lemke, osqp, osqp-desaxce, "
-                        "clarabel (Anitescu CCP: flagged in slip), clarabel-desaxce")
+                        "clarabel (Anitescu CCP: flagged in slip), clarabel-desaxce; "
+                        "spatial scenes (fixed-grasp): prox, cholesky (weld-only steps), "
+                        "clarabel, clarabel-desaxce")
     r.add_argument("--scheme", default=None, choices=["midpoint", "theta"],
                    help="time-stepping scheme (default: the problem's, normally midpoint)")
     r.add_argument("--progress", action="store_true", help="show a progress bar")
