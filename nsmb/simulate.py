@@ -25,11 +25,11 @@ from nsmb.actuation import ControlLaw, law_of
 from nsmb.control.base import Sensors
 from nsmb.events import detect_events
 from nsmb.forces import flat_mass_matrix
+from nsmb.hooks import CONTROLLER_SLOT as _CONTROLLER_SLOT
+from nsmb.hooks import SOLVER_SLOT as _SOLVER_SLOT
 from nsmb.model import Model, State
 from nsmb.progress import ProgressBar
 from nsmb.stepping import (
-    _CONTROLLER_SLOT,
-    _SOLVER_SLOT,
     CTRL_COMPILED,
     CTRL_NONE,
     CTRL_PYTHON,

@@ -52,7 +52,6 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-import numba
 import numpy as np
 from numba import njit
 
@@ -73,6 +72,7 @@ from nsmb.forces import (
     rigid_gravity,
 )
 from nsmb.geometry import all_contacts, bilateral_kinematics, compute_frames
+from nsmb.hooks import call_controller, call_solver
 
 SCHEME_MIDPOINT = 0
 SCHEME_THETA = 1
@@ -291,35 +291,6 @@ def _solve_problem(G, c, mu, nb, lam, lam2, xi, solver, tol, max_iter, max_pivot
     return meth, it, res, STATUS_UNCONVERGED
 
 
-# --------------------------------------------------------------------------- Python hooks
-_CONTROLLER_SLOT: list = [None]
-_SOLVER_SLOT: list = [None]
-
-
-def _controller_callback(k, t):
-    _CONTROLLER_SLOT[0](k, t)
-
-
-def _solver_callback(k, G, c, mu, nb, lam, xi, info):
-    _SOLVER_SLOT[0](k, G, c, mu, nb, lam, xi, info)
-
-
-@njit(cache=True)
-def _call_controller(k, tm):
-    """Enter the interpreter for the Python controller (own function: keeps the objmode
-    block out of the big loop body, where numba's lowering mishandles it). Only scalars
-    cross; the Python side reads ``q_M``, ``u_A`` and writes ``tau`` in the shared arrays."""
-    with numba.objmode():
-        _controller_callback(k, tm)
-
-
-@njit(cache=True)
-def _call_solver(k, G, c, mu, nb, lam, xi, info):
-    """Enter the interpreter for a Python per-step solver (``contact.solve`` or capture)."""
-    with numba.objmode():
-        _solver_callback(k, G, c, mu, nb, lam, xi, info)
-
-
 # --------------------------------------------------------------------------- the loop
 @njit(cache=True)
 def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
@@ -329,12 +300,13 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
 
     ``Q[k], U[k]`` is the state at ``t0 + k h``; row ``k`` of the per-step arrays describes
     step ``k -> k+1``. ``ctrl``: ``CTRL_NONE`` (``tau`` fixed), ``CTRL_PYTHON`` (the
-    Python controller installed in ``_CONTROLLER_SLOT`` is called once per step as
+    Python controller installed in ``nsmb.hooks.CONTROLLER_SLOT`` is called once per step as
     ``(k, t_M)`` after ``w.qM`` holds ``q_M``; it reads ``U[k]`` and writes ``tau``) or
     ``CTRL_COMPILED`` (compiled law ``law`` with data ``law_fp``, ``law_ip`` evaluated at
     ``(t_M, q_M, u_A)`` into ``tau``, :func:`nsmb.actuation.eval_law`); ZOH over the step.
     ``solver``: 0 prox, 1 lemke (compiled, each the other's fallback), 2 the Python solver
-    in ``_SOLVER_SLOT``, 3 capture (the problem is handed to ``_SOLVER_SLOT``, impulses 0).
+    in ``nsmb.hooks.SOLVER_SLOT``, 3 capture (the problem is handed to that slot, impulses
+    0).
     Stops early (returning ``k``) on a non-finite state or a non-SPD mass matrix.
     """
     # unpack once: kernels get explicit arrays (cheap calls), see nsmb.geometry
@@ -372,7 +344,7 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
         for j in range(nu):
             qM[j] = q_A[j] + half * u_A[j]
         if ctrl == CTRL_PYTHON:
-            _call_controller(k, t_A + half)
+            call_controller(k, t_A + half)
         elif ctrl == CTRL_COMPILED:
             eval_law(law, t_A + half, qM, u_A, law_fp, law_ip, tau)
         # 2. M, h at the midpoint
@@ -480,7 +452,7 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
                 meth, it, res, st = _solve_problem(G, c, mu, nb, lm, lam2[:m], xm, solver,
                                                    tol, max_iter, max_pivots)
             else:
-                _call_solver(k, G, c, mu, nb, lm, xm, info)
+                call_solver(k, G, c, mu, nb, lm, xm, info)
                 meth = METHOD_EXTERNAL
                 it = int(info[0])
                 st = int(info[1])

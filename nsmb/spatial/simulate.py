@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from contact import ContactProblem
 from contact import solve as contact_solve
+from nsmb import hooks
 from nsmb.control.base import Sensors
 from nsmb.spatial import step as _step
 from nsmb.spatial.model import SpatialModel, SpatialState
@@ -230,8 +231,8 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
             info[0] = sol.iterations
             info[1] = 0.0 if sol.success else 1.0
 
-    prev = (_step._CONTROLLER_SLOT[0], _step._SOLVER_SLOT[0])
-    _step._CONTROLLER_SLOT[0], _step._SOLVER_SLOT[0] = cb, ext
+    prev = (hooks.CONTROLLER_SLOT[0], hooks.SOLVER_SLOT[0])
+    hooks.CONTROLLER_SLOT[0], hooks.SOLVER_SLOT[0] = cb, ext
     solver_i = {"prox": _step.SOLVER_PROX, "cholesky": _step.SOLVER_CHOLESKY}.get(
         solver, _step.SOLVER_EXTERNAL)
     try:
@@ -243,7 +244,7 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
                                gap_tol, cb is not None, tau_arr, stop, Q, U, *rec.values())
         wall = time.perf_counter() - t_s
     finally:
-        _step._CONTROLLER_SLOT[0], _step._SOLVER_SLOT[0] = prev
+        hooks.CONTROLLER_SLOT[0], hooks.SOLVER_SLOT[0] = prev
     status = "ok"
     if last < n:
         code = int(rec["STAT"][last])

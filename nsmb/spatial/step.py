@@ -35,11 +35,11 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-import numba
 import numpy as np
 from numba import njit
 
 from contact.kernels import natural_map_residual_spatial, prox_spatial
+from nsmb.hooks import call_controller, call_solver
 from nsmb.spatial.kinematics import (
     advance,
     chain_fk,
@@ -161,31 +161,6 @@ def cholesky_solve(L, x, n):
         x[i] = v / L[i, i]
 
 
-# --------------------------------------------------------------------------- Python hooks
-_CONTROLLER_SLOT: list = [None]
-_SOLVER_SLOT: list = [None]
-
-
-def _controller_callback(k, t):
-    _CONTROLLER_SLOT[0](k, t)
-
-
-def _solver_callback(k, G, c, mu, nb, lam, xi, info):
-    _SOLVER_SLOT[0](k, G, c, mu, nb, lam, xi, info)
-
-
-@njit(cache=True)
-def _call_controller(k, tm):
-    with numba.objmode():
-        _controller_callback(k, tm)
-
-
-@njit(cache=True)
-def _call_solver(k, G, c, mu, nb, lam, xi, info):
-    with numba.objmode():
-        _solver_callback(k, G, c, mu, nb, lam, xi, info)
-
-
 # --------------------------------------------------------------------------- the loop
 @njit(cache=True)
 def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ctrl, tau,
@@ -198,13 +173,13 @@ def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ct
     contact velocities after the step, ``KV`` the Kelvin–Voigt forces (N), ``DRIFT`` the
     closure error at ``q_E`` (max over welds of ``|o_b − o_a|`` (m) and of the rotation error
     (rad)), ``RES``/``ITS``/``METH``/``STAT`` the solver record, ``NACT`` the active contacts.
-    With ``has_ctrl`` the Python controller in ``_CONTROLLER_SLOT`` is called as
+    With ``has_ctrl`` the Python controller in ``nsmb.hooks.CONTROLLER_SLOT`` is called as
     ``(k, t_M)`` after ``w.qM`` holds ``q_M``; it reads ``U[k]`` and writes ``tau``; if it
     sets ``stop[0] = 1`` the run ends before step ``k`` (returns ``k``, ``STAT[k] = 4``).
     ``solver``: 0 compiled prox (Cholesky fallback for pure-equality problems), 1 Cholesky
     first on pure-equality steps (prox when unilateral rows are active or G is singular),
-    2 the Python solver in ``_SOLVER_SLOT``. Stops early on a non-finite state or a non-SPD
-    mass matrix.
+    2 the Python solver in ``nsmb.hooks.SOLVER_SLOT``. Stops early on a non-finite state or a
+    non-SPD mass matrix.
     """
     qM, M, L, hv, ufree = w.qM, w.M, w.L, w.hv, w.ufree
     FP, FR, FJ = w.FP, w.FR, w.FJ
@@ -226,7 +201,7 @@ def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ct
         # 1. midpoint, controller (ZOH)
         advance(fl, q_A, u_A, half, qM)
         if has_ctrl:
-            _call_controller(k, t0 + k * h + half)
+            call_controller(k, t0 + k * h + half)
             if stop[0] != 0:
                 STAT[k] = STATUS_STOPPED
                 return k
@@ -341,7 +316,7 @@ def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ct
                             if res2 <= max(tol, 1e-8):
                                 st = STATUS_OK
             else:
-                _call_solver(k, G, c, mu, nb, lm, xm, info)
+                call_solver(k, G, c, mu, nb, lm, xm, info)
                 meth = METHOD_EXTERNAL
                 it = int(info[0])
                 st = int(info[1])

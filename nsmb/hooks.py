@@ -1,0 +1,42 @@
+"""The two ways a compiled time-stepping loop enters the interpreter, shared by the planar
+engine (:mod:`nsmb.stepping`) and the spatial one (:mod:`nsmb.spatial.step`).
+
+A Python controller and a Python per-step solver (``contact.solve`` or a capture) are
+installed in :data:`CONTROLLER_SLOT` / :data:`SOLVER_SLOT` by the ``simulate`` function that
+runs the loop (saving and restoring what was there, so nested runs are fine); the loop calls
+:func:`call_controller` / :func:`call_solver`, which cross into ``numba.objmode`` with scalars
+and the loop's own arrays only. Each is its own function: it keeps the objmode block out of
+the big loop bodies, where numba's lowering mishandles it.
+"""
+
+from __future__ import annotations
+
+import numba
+from numba import njit
+
+CONTROLLER_SLOT: list = [None]
+SOLVER_SLOT: list = [None]
+
+
+def _controller_callback(k, t):
+    CONTROLLER_SLOT[0](k, t)
+
+
+def _solver_callback(k, G, c, mu, nb, lam, xi, info):
+    SOLVER_SLOT[0](k, G, c, mu, nb, lam, xi, info)
+
+
+@njit(cache=True)
+def call_controller(k, tm):
+    """Run the installed controller for step ``k`` at ``t_M = tm``; it reads ``q_M``, ``u_A``
+    and writes ``tau`` in arrays it shares with the loop."""
+    with numba.objmode():
+        _controller_callback(k, tm)
+
+
+@njit(cache=True)
+def call_solver(k, G, c, mu, nb, lam, xi, info):
+    """Run the installed Python solver on the step problem ``(G, c, mu, nb)``; it writes
+    ``lam``, ``xi`` and ``info = (iterations, status, ·)``."""
+    with numba.objmode():
+        _solver_callback(k, G, c, mu, nb, lam, xi, info)
