@@ -27,11 +27,10 @@ from nsmb.scenes.disk_pile_kernels import (
     CONVERGED,
     MAX_ITER,
     NONFINITE,
-    _apply,
-    _rel_vel,
     pgs,
     rebuild_velocity,
     residual,
+    sweep,
 )
 
 _CHECK = 4  # iterations between exact residual checks
@@ -53,43 +52,6 @@ def make_aa_workspace(cap: int, mem: int) -> dict[str, np.ndarray]:
             "aa_dg": np.zeros((mem, m2), f), "aa_df": np.zeros((mem, m2), f),
             "aa_h": np.zeros((mem, mem), f), "aa_l": np.zeros((mem, mem), f),
             "aa_b": np.zeros(mem, f), "aa_gam": np.zeros(mem, f)}
-
-
-@njit(cache=True)
-def sweep(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, inv_m, r_inv_i, r, mu, e, omega):
-    """One bottom-up NSGS sweep (exact local solves, relaxation ``omega``); max change."""
-    gnn_pair = 2.0 * inv_m
-    gtt_pair = 2.0 * inv_m + 2.0 * r * r_inv_i
-    gnn_wall = inv_m
-    gtt_wall = inv_m + r * r_inv_i
-    delta = 0.0
-    for c in range(nc):
-        gn, gt = _rel_vel(c, ca, cb, nx, ny, ux, uy, uw, r)
-        if cb[c] >= 0:
-            inn = omega / gnn_pair
-            itt = omega / gtt_pair
-        else:
-            inn = omega / gnn_wall
-            itt = omega / gtt_wall
-        newn = ln[c] - inn * (gn + e * gpre[c])
-        if newn < 0.0:
-            newn = 0.0
-        bnd = mu * newn
-        newt = lt[c] - itt * gt
-        if newt > bnd:
-            newt = bnd
-        elif newt < -bnd:
-            newt = -bnd
-        dn = newn - ln[c]
-        dt = newt - lt[c]
-        if dn != 0.0 or dt != 0.0:
-            _apply(c, dn, dt, ca, cb, nx, ny, ux, uy, uw, inv_m, r_inv_i)
-            ln[c] = newn
-            lt[c] = newt
-            ad = abs(dn) if abs(dn) > abs(dt) else abs(dt)
-            if not (ad <= delta):
-                delta = ad
-    return delta
 
 
 @njit(cache=True)

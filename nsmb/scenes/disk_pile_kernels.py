@@ -231,6 +231,43 @@ def residual(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, r, mu, e):
 
 
 @njit(cache=True)
+def sweep(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, inv_m, r_inv_i, r, mu, e, omega):
+    """One bottom-up NSGS sweep (exact local solves, relaxation ``omega``); max change."""
+    gnn_pair = 2.0 * inv_m
+    gtt_pair = 2.0 * inv_m + 2.0 * r * r_inv_i
+    gnn_wall = inv_m
+    gtt_wall = inv_m + r * r_inv_i
+    delta = 0.0
+    for c in range(nc):
+        gn, gt = _rel_vel(c, ca, cb, nx, ny, ux, uy, uw, r)
+        if cb[c] >= 0:
+            inn = omega / gnn_pair
+            itt = omega / gtt_pair
+        else:
+            inn = omega / gnn_wall
+            itt = omega / gtt_wall
+        newn = ln[c] - inn * (gn + e * gpre[c])
+        if newn < 0.0:
+            newn = 0.0
+        bnd = mu * newn
+        newt = lt[c] - itt * gt
+        if newt > bnd:
+            newt = bnd
+        elif newt < -bnd:
+            newt = -bnd
+        dn = newn - ln[c]
+        dt = newt - lt[c]
+        if dn != 0.0 or dt != 0.0:
+            _apply(c, dn, dt, ca, cb, nx, ny, ux, uy, uw, inv_m, r_inv_i)
+            ln[c] = newn
+            lt[c] = newt
+            ad = abs(dn) if abs(dn) > abs(dt) else abs(dt)
+            if not (ad <= delta):
+                delta = ad
+    return delta
+
+
+@njit(cache=True)
 def pgs(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, m, inertia, r, mu, e,
         tol, max_iter, omega):
     """Projected Gauss–Seidel on the step's contact problem, exact-residual stop.
@@ -250,10 +287,6 @@ def pgs(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, m, inertia, r,
     """
     inv_m = 1.0 / m
     r_inv_i = r / inertia
-    gnn_pair = 2.0 * inv_m
-    gtt_pair = 2.0 * inv_m + 2.0 * r * r_inv_i
-    gnn_wall = inv_m
-    gtt_wall = inv_m + r * r_inv_i
     rebuild_velocity(nc, ca, cb, nx, ny, ln, lt, fx, fy, fw, ux, uy, uw, inv_m, r_inv_i)
     if nc == 0:
         return 0, CONVERGED, 0.0
@@ -265,33 +298,8 @@ def pgs(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, m, inertia, r,
     next_check = 1
     while it < max_iter:
         it += 1
-        delta = 0.0
-        for c in range(nc):
-            gn, gt = _rel_vel(c, ca, cb, nx, ny, ux, uy, uw, r)
-            if cb[c] >= 0:
-                inn = alpha / gnn_pair
-                itt = alpha / gtt_pair
-            else:
-                inn = alpha / gnn_wall
-                itt = alpha / gtt_wall
-            newn = ln[c] - inn * (gn + e * gpre[c])
-            if newn < 0.0:
-                newn = 0.0
-            bnd = mu * newn
-            newt = lt[c] - itt * gt  # G_NT = 0: gamma_T does not see the normal update
-            if newt > bnd:
-                newt = bnd
-            elif newt < -bnd:
-                newt = -bnd
-            dn = newn - ln[c]
-            dt = newt - lt[c]
-            if dn != 0.0 or dt != 0.0:
-                _apply(c, dn, dt, ca, cb, nx, ny, ux, uy, uw, inv_m, r_inv_i)
-                ln[c] = newn
-                lt[c] = newt
-                ad = abs(dn) if abs(dn) > abs(dt) else abs(dt)
-                if not (ad <= delta):
-                    delta = ad
+        delta = sweep(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, inv_m, r_inv_i, r, mu, e,
+                      alpha)
         if not np.isfinite(delta):
             return it, NONFINITE, np.inf
         if delta < tol and it >= next_check:
