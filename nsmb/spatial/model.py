@@ -9,7 +9,8 @@ A :class:`SpatialModel` holds
 * Kelvin–Voigt compliant sphere–plane contacts (:class:`KelvinVoigtContact`, thesis
   (3.119)–(3.121): a spring–damper force on the smooth part, zero when separated);
 * unilateral frictional sphere–plane point contacts (:class:`PointContact`, Signorini–Coulomb on
-  impulse level (D.15)–(D.18), dim 3).
+  impulse level (D.15)–(D.18), dim 3), rigid or compliant (finite ``k``: an implicit
+  Kelvin–Voigt normal row with Coulomb friction, the planar ``Contact(k=, d=)`` design).
 
 Coordinate layout (:meth:`SpatialModel.layout`): ``q = [chain joints..., (x, quat_wxyz) per
 body]``, ``u = [chain joint rates..., (v_world, Ω_body) per body]`` — the body's angular velocity
@@ -227,11 +228,28 @@ class KelvinVoigtContact:
 
 @dataclass(frozen=True)
 class PointContact:
-    """Unilateral frictional sphere–plane contact (Signorini–Coulomb, dim 3).
+    """Unilateral frictional sphere–plane contact (Signorini–Coulomb, dim 3), rigid or
+    compliant.
 
     Same geometry as :class:`KelvinVoigtContact`. Contact point ``c − r n`` on the sphere;
     rows ``[n; t_1; t_2]·v_P`` (tangents fixed from ``n``). Newton restitution ``e_N`` and
     tangential ``e_T`` as in the planar engine, ``ξ = γ_E + e γ_A`` (D.26).
+
+    Parameters
+    ----------
+    mu : float
+        Coulomb coefficient (D.11), ``>= 0``.
+    e_N, e_T : float
+        Newton normal and tangential restitution (D.14), (D.18), in ``[0, 1]``.
+    k, d : float
+        Normal stiffness (N/m) and damping (N s/m) of a *compliant* (Kelvin–Voigt, (3.119))
+        contact — the planar :class:`nsmb.model.Contact`'s design. ``k = inf`` (default) is
+        the rigid Signorini contact. With a finite ``k`` the force ``max(0, k δ + d δ̇)`` on the
+        penetration ``δ = −g_N`` is evaluated at the step's end and the normal row becomes
+        ``Λ_N ≥ 0 ⊥ ξ_N + Λ_N/(h s) + k g_N(q_M)/s ≥ 0``, ``s = d + h k / 2`` (one diagonal
+        term in ``G``, one gap term in ``c``, :mod:`nsmb.spatial.step`); the tangent rows keep
+        the Coulomb law with the bound ``μ Λ_N``. A compliant contact takes its restitution
+        from ``d``: ``e_N`` must then be 0; a rigid one has ``d = 0``.
     """
 
     sphere: Frame
@@ -242,6 +260,8 @@ class PointContact:
     e_N: float = 0.0
     e_T: float = 0.0
     name: str = "contact"
+    k: float = math.inf
+    d: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "radius", _pos("radius", self.radius, allow_zero=True))
@@ -253,6 +273,32 @@ class PointContact:
             if v > 1:
                 raise ValueError(f"{nm} must be in [0, 1], got {v!r}")
             object.__setattr__(self, nm, v)
+        try:
+            k = float(self.k)
+        except (TypeError, ValueError):
+            raise ValueError(f"k must be a number > 0 (math.inf for a rigid contact), "
+                             f"got {self.k!r}") from None
+        if not k > 0.0:  # also NaN
+            raise ValueError(f"k must be > 0 (math.inf for a rigid contact), got {self.k!r}")
+        object.__setattr__(self, "k", k)
+        d = self.d
+        try:
+            d = float(d)
+        except (TypeError, ValueError):
+            raise ValueError(f"d must be a finite number >= 0, got {self.d!r}") from None
+        if not (math.isfinite(d) and d >= 0.0):
+            raise ValueError(f"d must be a finite number >= 0, got {self.d!r}")
+        object.__setattr__(self, "d", d)
+        if math.isinf(k) and d != 0.0:
+            raise ValueError(f"d must be 0 for a rigid contact (k = inf), got {self.d!r}")
+        if not math.isinf(k) and self.e_N != 0.0:
+            raise ValueError(f"e_N must be 0 for a compliant contact (k = {k!r}): its "
+                             f"restitution comes from the damping d, got {self.e_N!r}")
+
+    @property
+    def compliant(self) -> bool:
+        """True for a Kelvin–Voigt contact (finite ``k``)."""
+        return not math.isinf(self.k)
 
     def tangents(self) -> tuple[Array, Array]:
         """Orthonormal ``t_1, t_2`` with ``t_1 × t_2 = n`` (``t_1`` ⟂ the least-aligned axis)."""
@@ -320,6 +366,8 @@ class FlatSpatial(NamedTuple):
     ct_mu: Array
     ct_eN: Array
     ct_eT: Array
+    ct_k: Array  # inf: rigid
+    ct_d: Array
 
 
 def _ints(x) -> NDArray[np.int64]:
@@ -526,4 +574,5 @@ class SpatialModel:
             ct_t2=_floats([t[1] for t in tang], (len(ct), 3)),
             ct_mu=_floats([c.mu for c in ct], -1), ct_eN=_floats([c.e_N for c in ct], -1),
             ct_eT=_floats([c.e_T for c in ct], -1),
+            ct_k=_floats([c.k for c in ct], -1), ct_d=_floats([c.d for c in ct], -1),
         )

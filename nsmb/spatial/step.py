@@ -11,6 +11,11 @@ For a step ``[t_A, t_E]`` of length ``h`` (spec nonsmooth-contact §5.2, thesis 
    per-step problem ``ξ = G Λ + c`` (a :class:`contact.ContactProblem` with ``dim = 3``,
    unknowns ``[bilateral (6 per weld), normals, (t_1, t_2) per contact]``),
    ``G = Wᵀ M⁻¹ W``; ``c_N = W_Nᵀ u_free + e_N W_Nᵀ u_A`` (Newton, (D.26)), tangents likewise;
+   a **compliant** point contact (finite ``k``, Kelvin–Voigt (3.119) evaluated at the step's
+   end) has ``c_N = W_Nᵀ u_free + k g_N(q_M)/s`` and ``G_NN += 1/(h s)``, ``s = d + h k/2``,
+   i.e. ``Λ_N ≥ 0 ⊥ ξ_N + Λ_N/(h s) + k g_N(q_M)/s ≥ 0`` — the planar engine's row
+   (:mod:`nsmb.stepping`, midpoint θ = 1/2); its tangents, the solvers and the residual are
+   those of a rigid contact;
 5. **drift stabilisation on the bilateral rows** (velocity level, the planar engine's choice):
    ``c_B = W_Bᵀ u_free + (2β/h) g_B(q_M)``, i.e. ``ξ_B = 0`` imposes the first-order
    prediction ``g_B(q_E) ≈ g_B(q_M) + (h/2) W_Bᵀ u_E = 0`` (β = 1: full correction each
@@ -269,7 +274,16 @@ def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ct
                     lam[r] = warmB[r]
                 elif r < nb + na:
                     i = act[r - nb]
-                    cvec[r] = vf + fl.ct_eN[i] * va
+                    kc = fl.ct_k[i]
+                    if kc < np.inf:
+                        # compliant (Kelvin–Voigt) row: Λ_N = h max(0, f_E), f_E =
+                        # −k g_N(q_E) − d ξ_N with g_N(q_E) ≈ g_N(q_M) + (h/2) ξ_N, i.e.
+                        # Λ_N ≥ 0 ⊥ ξ_N + Λ_N/(h s) + k g_N(q_M)/s ≥ 0, s = d + h k/2
+                        s_c = fl.ct_d[i] + half * kc
+                        cvec[r] = vf + kc * gaps[i] / s_c
+                        G[r, r] += 1.0 / (h * s_c)
+                    else:
+                        cvec[r] = vf + fl.ct_eN[i] * va
                     lam[r] = warmN[i]
                 else:
                     a = (r - nb - na) // 2
