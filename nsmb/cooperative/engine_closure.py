@@ -39,6 +39,7 @@ from nsmb.spatial import (
     Frame,
     FreeBody,
     KelvinVoigtContact,
+    PointContact,
     SpatialModel,
     StopSimulation,
     Weld,
@@ -49,14 +50,52 @@ from nsmb.spatial.kinematics import quat_to_rot
 Array = NDArray[np.float64]
 
 
-def spatial_model(system: FixedGraspSystem) -> tuple[SpatialModel, object]:
+#: Environment contact models of the engine closure (``contact=`` of the scene).
+ENV_CONTACTS = ("kelvin-voigt", "kelvin-voigt-coulomb", "rigid")
+#: μ of the frictional models when none is given (the non-fixed grasp's comparison value).
+DEFAULT_MU_ENV = 0.3
+
+
+def check_env_contact(contact: str, mu_env: float | None) -> float:
+    """Validated ``(contact, mu_env)``: the Coulomb coefficient to use (``ValueError`` naming
+    the parameter). ``mu_env=None``: 0 for the frictionless explicit force, 0.3 otherwise."""
+    if contact not in ENV_CONTACTS:
+        raise ValueError(f"contact must be one of {ENV_CONTACTS}, got {contact!r}")
+    if mu_env is None:
+        return 0.0 if contact == "kelvin-voigt" else DEFAULT_MU_ENV
+    try:
+        mu = float(mu_env)
+    except (TypeError, ValueError):
+        raise ValueError(f"mu_env must be a number >= 0 or auto, got {mu_env!r}") from None
+    if not (np.isfinite(mu) and mu >= 0.0):
+        raise ValueError(f"mu_env must be a finite number >= 0, got {mu_env!r}")
+    if contact == "kelvin-voigt" and mu != 0.0:
+        raise ValueError(f"mu_env={mu!r}: contact='kelvin-voigt' is the frictionless explicit "
+                         "force of (3.119); use contact='kelvin-voigt-coulomb' for friction")
+    return mu
+
+
+def spatial_model(system: FixedGraspSystem, contact: str = "kelvin-voigt",
+                  mu_env: float | None = None) -> tuple[SpatialModel, object]:
     """The closed chain of ``system`` as a :class:`~nsmb.spatial.SpatialModel` and its
     initial :class:`~nsmb.spatial.SpatialState` (arms at ``q0``, object at rest).
 
     Weld ``i``: frame ``a`` = arm ``i``'s tool (grasp) frame, frame ``b`` = the object frame
     offset by ``R_o(0)ᵀ(χ_i(0) − χ_o(0))`` and rotated by ``R^o_i = R_o(0)ᵀ R_i(0)``, so that
     the weld's position error is the closure error ``e_p,i``, ``e_R,i`` of spec §4.2.
+
+    The environment plane (3.119) is, by ``contact``:
+
+    * ``"kelvin-voigt"`` (default, the thesis model): the explicit smooth force
+      ``−s_env g − b_env ġ`` of :class:`~nsmb.spatial.KelvinVoigtContact` at ``(q_M, u_A)``,
+      frictionless, linear (the damper may pull unless ``env.clamp``);
+    * ``"kelvin-voigt-coulomb"``: the same spring–damper as a compliant row of the step problem,
+      ``max(0, s_env δ + b_env δ̇)`` at the step's end, with Coulomb friction ``mu_env``
+      (:class:`~nsmb.spatial.PointContact` with ``k = s_env``, ``d = b_env``; unilateral by
+      construction: it never pulls);
+    * ``"rigid"``: Signorini–Coulomb, ``e_N = 0``, ``mu_env``.
     """
+    mu = check_env_contact(contact, mu_env)
     chains = []
     for i, arm in enumerate(system.arms):
         chain = getattr(arm, "chain", None)
@@ -73,13 +112,22 @@ def spatial_model(system: FixedGraspSystem) -> tuple[SpatialModel, object]:
         ev = arm.evaluate(np.asarray(q, dtype=float), np.zeros(arm.n_joints))
         welds.append(Weld(Frame.chain(i), Frame.body(0, R_o0.T @ (ev.chi - chi_o0),
                                                      R_o0.T @ ev.R), name=f"grasp{i + 1}"))
-    kv = ()
+    kv: tuple = ()
+    rows: tuple = ()
     if system.env is not None:
         e = system.env
-        kv = (KelvinVoigtContact(Frame.body(0), e.radius, (0.0, 0.0, e.z_env), (0.0, 0.0, 1.0),
-                                 e.stiffness, e.damping, clamp=bool(e.clamp), name="environment"),)
+        plane = (Frame.body(0), e.radius, (0.0, 0.0, e.z_env), (0.0, 0.0, 1.0))
+        if contact == "kelvin-voigt":
+            kv = (KelvinVoigtContact(*plane, e.stiffness, e.damping, clamp=bool(e.clamp),
+                                     name="environment"),)
+        elif contact == "kelvin-voigt-coulomb":
+            rows = (PointContact(*plane, mu=mu, name="environment", k=e.stiffness,
+                                 d=e.damping),)
+        else:
+            rows = (PointContact(*plane, mu=mu, name="environment"),)
     model = SpatialModel(chains=tuple(chains), bodies=(body,), welds=tuple(welds),
-                         kelvin_voigt=kv, gravity=system.gravity, name="fixed-grasp")
+                         kelvin_voigt=kv, contacts=rows, gravity=system.gravity,
+                         name="fixed-grasp")
     from scipy.spatial.transform import Rotation
 
     x, y, z, w = Rotation.from_matrix(R_o0).as_quat()
@@ -259,13 +307,17 @@ def _object_state(q: Array, u: Array, qo: int, uo: int) -> tuple[Array, Array, A
 
 
 def discrete_newton_euler_residual(model: SpatialModel, q_A: Array, u_A: Array, u_E: Array,
-                                   lam_b: Array, kv_force: float, h: float) -> float:
+                                   lam_b: Array, kv_force: float, h: float,
+                                   contact_impulse: Array | None = None,
+                                   contact_arm: Array | None = None) -> float:
     """Object impulse–momentum balance of one step, from the weld impulses, independent of the
     engine's assembly of ``W`` (max-norm, N and N m, i.e. divided by ``h``).
 
-    Linear: ``m(v_E − v_A) = h(m g + f_KV e_z) + Σ Λ_f,i``; angular, body axes at the midpoint:
-    ``I_b(Ω_E − Ω_A) + h Ω_A × I_b Ω_A = R_Mᵀ Σ (Λ_μ,i + (o_i − x_M) × Λ_f,i)`` with the grasp
-    points ``o_i = x_M + R_M r_i`` recomputed here from ``q_M``.
+    Linear: ``m(v_E − v_A) = h(m g + f_KV e_z) + Σ Λ_f,i + Λ_c``; angular, body axes at the
+    midpoint: ``I_b(Ω_E − Ω_A) + h Ω_A × I_b Ω_A = R_Mᵀ [Σ (Λ_μ,i + (o_i − x_M) × Λ_f,i)
+    + r_c × Λ_c]`` with the grasp points ``o_i = x_M + R_M r_i`` recomputed here from ``q_M``;
+    ``Λ_c`` (world) is the environment row's impulse on the object (rigid or compliant
+    ``PointContact``: ``Λ_N n + Λ_T1 t_1 + Λ_T2 t_2``) acting at ``x_M + r_c`` (``r_c = −r n``).
     """
     from nsmb.spatial.kinematics import quat_step
 
@@ -286,16 +338,60 @@ def discrete_newton_euler_residual(model: SpatialModel, q_A: Array, u_A: Array, 
         r_w = RM @ w.b.position
         F = F + f
         Mom = Mom + mu + np.cross(r_w, f)
+    if contact_impulse is not None:
+        F = F + contact_impulse
+        Mom = Mom + np.cross(contact_arm, contact_impulse)
     lin = m * (vE - vA) - F
     ang = Ib @ (WE - WA) + h * np.cross(WA, Ib @ WA) - RM.T @ Mom
     return float(max(np.abs(lin).max(), np.abs(ang).max()) / h)
 
 
+def _row_impulse(r, k: int, n: Array, t1: Array, t2: Array) -> Array:
+    """World impulse of the environment row on the object in step ``k``."""
+    return r.lambda_n[k, 0] * n + r.lambda_t[k, 0, 0] * t1 + r.lambda_t[k, 0, 1] * t2
+
+
+def _env_summary(model: SpatialModel, r, contact: str, mu: float, qo: int, h: float) -> dict:
+    """Environment-contact figures of a run: the model, μ, max penetration (m, from the object
+    height at every state), and for a contact row the max normal force, max friction force
+    and max ``‖Λ_T‖ / (μ Λ_N)`` (N; ratio ≤ 1 is the Coulomb bound)."""
+    out: dict = {"contact": contact, "mu_env": mu}
+    if model.contacts:
+        ct = model.contacts[0]
+        out["k"] = ct.k if ct.compliant else None
+        out["d"] = ct.d if ct.compliant else None
+    elif model.kelvin_voigt:
+        kv = model.kelvin_voigt[0]
+        out["k"], out["d"], out["clamp"] = kv.stiffness, kv.damping, bool(kv.clamp)
+    el = (model.contacts or model.kelvin_voigt or (None,))[0]
+    if el is None or r.steps == 0:
+        return out
+    g = r.q[:, qo + 2] - el.radius - float(el.plane_point[2])
+    out["max_penetration"] = float(max(0.0, -g.min()))
+    if model.contacts:
+        lt = np.linalg.norm(r.lambda_t[:, 0], axis=1)
+        ln = r.lambda_n[:, 0]
+        out["max_normal_force"] = float(ln.max() / h)
+        out["max_friction_force"] = float(lt.max() / h)
+        pos = ln > 0.0
+        out["max_friction_ratio"] = (float((lt[pos] / (mu * ln[pos])).max())
+                                     if pos.any() and mu > 0 else None)
+    else:
+        out["max_normal_force"] = float(r.kv_force[:, 0].max())
+    return out
+
+
 def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
                     h: float = 1e-4, t_final: float = 1.0, record_every: int = 10,
                     solver: str = "prox", tol: float = 1e-9, beta: float = 1.0,
-                    task=None) -> FixedGraspResult:
-    """Integrate the fixed grasp with the spatial engine (welds + Kelvin–Voigt contact).
+                    task=None, contact: str = "kelvin-voigt",
+                    mu_env: float | None = None) -> FixedGraspResult:
+    """Integrate the fixed grasp with the spatial engine (welds + the environment contact).
+
+    ``contact``/``mu_env`` pick the environment model (:func:`spatial_model`). With a contact
+    row (``"kelvin-voigt-coulomb"``, ``"rigid"``) the recorded ``h_ext`` is the mean contact
+    wrench of the step, ``−Λ_c / h`` (force on the environment; moment about the object centre),
+    and ``sigma`` is ``Λ_N > 0``; with the explicit force it is (3.119) at the recorded state.
 
     Returns the same :class:`FixedGraspResult` as the acceleration-level loop (recorded every
     ``record_every`` steps and at the end); ``meta["engine"]`` holds the per-step engine
@@ -307,7 +403,14 @@ def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
     if isinstance(record_every, bool) or not isinstance(record_every, int | np.integer) \
             or record_every < 1:
         raise ValueError(f"record_every must be an integer >= 1, got {record_every!r}")
-    model, s0 = spatial_model(system)
+    model, s0 = spatial_model(system, contact, mu_env)
+    mu = check_env_contact(contact, mu_env)
+    rows = len(model.contacts) > 0
+    if rows:
+        ct = model.contacts[0]
+        c_n = np.asarray(ct.plane_normal)
+        c_t1, c_t2 = ct.tangents()
+        c_arm = -ct.radius * c_n
     if task is not None:
         n_steps = int(round(float(t_final) / float(h)))
         adapter = CompiledEngineCascade(controller, system, model.n_u, float(h),
@@ -343,10 +446,17 @@ def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
             x_oc, xd_oc = adapter.log["x_oc"][jj], adapter.log["xd_oc"][jj]
             x_od, h_Iid, h_s = adapter.log["x_od"][jj], adapter.log["h_Iid"][jj], \
                 adapter.log["h_s"][jj]
-            ne[j] = discrete_newton_euler_residual(model, r.q[k], r.u[k], r.u[k + 1],
-                                                   r.lambda_b[k], r.kv_force[k, 0] if len(
-                                                       model.kelvin_voigt) else 0.0, h)
-        if env is not None:
+            ne[j] = discrete_newton_euler_residual(
+                model, r.q[k], r.u[k], r.u[k + 1], r.lambda_b[k],
+                r.kv_force[k, 0] if len(model.kelvin_voigt) else 0.0, h,
+                contact_impulse=_row_impulse(r, k, c_n, c_t1, c_t2) if rows else None,
+                contact_arm=c_arm if rows else None)
+        if rows and n > 0:
+            P = _row_impulse(r, kk, c_n, c_t1, c_t2) / h  # mean force on the object
+            h_ext = np.concatenate([-P, -np.cross(c_arm, P)])
+            sig = float(r.lambda_n[kk, 0] > 0.0)
+            h_ext_c = env.commanded_wrench(x_oc[2], xd_oc[2])
+        elif env is not None:
             h_ext = env.wrench(chi_o[2], nu_o[2])
             sig = float(env.in_contact(chi_o[2]))
             h_ext_c = env.commanded_wrench(x_oc[2], xd_oc[2])
@@ -377,6 +487,7 @@ def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
             "us_per_step": r.us_per_step,
         },
         "lemma35_W": _w_summary(adapter.log["lemma35_W"], r.t[: n : record_every]),
+        "environment": _env_summary(model, r, contact, mu, qs.start, h),
     })
     out.step_residual = res_iv
     out.step_iterations = it_iv

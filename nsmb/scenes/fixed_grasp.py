@@ -14,6 +14,16 @@ the independent cross-check of check B12. The engine is the default because it i
 asks for (the closure as bilateral constraints of the same step problem as contacts), its
 closure drift is ~400× smaller (1.4e-10 m vs 5.7e-8 m over the 1 s run at h = 1e-4, no
 Baumgarte gain) and it reproduces the settling figures of the accel solve (docs/fixed-grasp.md).
+
+``contact`` (engine closure) picks the environment model of (3.119): ``"kelvin-voigt"``
+(default: the thesis's explicit, frictionless, linear spring–damper force),
+``"kelvin-voigt-coulomb"`` (the same ``s_env``, ``b_env`` as an implicit compliant row of the
+step problem, ``max(0, s_env δ + b_env δ̇)`` at the step's end, with Coulomb friction
+``mu_env``) or ``"rigid"`` (Signorini–Coulomb, ``e_N = 0``, ``mu_env``); ``mu_env = auto``
+means 0 for the explicit force and 0.3 for the rows. ``clamp_env`` concerns the explicit force
+only (the rows never pull). The controller's environment model (``h_ext,c`` (3.120), the
+commanded height for 5 N) keeps
+``s_env`` in every case.
 """
 
 from __future__ import annotations
@@ -58,6 +68,8 @@ DEFAULTS: dict[str, Any] = {
     "bilateral_beta": 1.0,
     "compiled": True,
     "tol": 0.0,
+    "contact": "kelvin-voigt",
+    "mu_env": None,
 }
 # tol = 0 (auto): the step problem's tolerance 1e-9 (thesis) at h = 1e-4, scaled by (h/1e-4)².
 # The weld wrench the sensors and figures see is Λ/h, and the internal-force error left by a
@@ -72,7 +84,12 @@ def _params(overrides: dict[str, Any]) -> dict[str, Any]:
         raise ValueError(f"unknown fixed-grasp parameter(s): {sorted(unknown)}")
     p = dict(DEFAULTS)
     for k, v in overrides.items():
-        p[k] = type(DEFAULTS[k])(v) if not isinstance(DEFAULTS[k], bool) else _as_bool(k, v)
+        if DEFAULTS[k] is None:  # mu_env: a number, or None / "auto" (decided by the model)
+            p[k] = None if v is None or str(v).strip().lower() in ("none", "auto") else v
+        elif isinstance(DEFAULTS[k], bool):
+            p[k] = _as_bool(k, v)
+        else:
+            p[k] = type(DEFAULTS[k])(v)
     for k in ("arms", "form", "closure"):
         allowed = {"arms": ("robots", "dh"), "form": ("joint-space", "task-space"),
                    "closure": ("engine", "accel")}[k]
@@ -83,6 +100,12 @@ def _params(overrides: dict[str, Any]) -> dict[str, Any]:
                          f"arms={p['arms']!r}")
     if p["closure"] == "engine" and p["form"] != "joint-space":
         raise ValueError(f"form={p['form']!r} applies to closure='accel' only")
+    from nsmb.cooperative.engine_closure import check_env_contact
+
+    p["mu_env"] = check_env_contact(p["contact"], p["mu_env"])
+    if p["closure"] == "accel" and p["contact"] != "kelvin-voigt":
+        raise ValueError(f"contact={p['contact']!r} needs closure='engine' (the accel solve of "
+                         "spec §7 has the explicit Kelvin–Voigt force only)")
     if not (np.isfinite(p["tol"]) and p["tol"] >= 0.0):
         raise ValueError(f"tol must be >= 0 (0: auto), got {p['tol']!r}")
     if not 0.0 <= p["bilateral_beta"] <= 1.0:
@@ -145,7 +168,7 @@ def simulate(solver: str = "prox", **overrides: Any) -> tuple[FixedGraspResult, 
         tol = p["tol"] or max(AUTO_TOL_REF[0] * (p["h"] / AUTO_TOL_REF[1]) ** 2, 1e-13)
         res = simulate_engine(system, ctrl, solver=check_solver(solver), tol=tol,
                               beta=p["bilateral_beta"], task=task if p["compiled"] else None,
-                              **kw)
+                              contact=p["contact"], mu_env=p["mu_env"], **kw)
     else:
         if solver != "prox":
             raise ValueError(f"solver={solver!r}: closure='accel' is the Cholesky solve of spec "
@@ -225,6 +248,8 @@ def summarize(res: FixedGraspResult, f_contact: float = 5.0, b_env: float = 1.0)
                                              "mean_iterations", "max_iterations",
                                              "unconverged_steps", "direct_steps")}
         out["engine"]["tol"] = res.meta.get("tol")
+    if res.meta.get("environment") is not None:
+        out["environment"] = res.meta["environment"]
     out["closure"] = res.meta.get("form")
     out["max_closure_e_p"] = float(res.e_p.max())
     out["max_closure_e_R"] = float(res.e_R.max())

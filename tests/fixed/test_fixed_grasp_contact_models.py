@@ -1,0 +1,82 @@
+"""The fixed grasp's environment (3.119) with each contact model (``--set contact=...``).
+
+Short runs (h = 4e-4 to 0.7 s: free motion, contact at ≈ 0.5 s, force settling) through the
+same compiled engine/controller as the scene's other tests. The implicit compliant row without
+friction reproduces the explicit thesis force; with friction the Coulomb bound holds at every
+step and the object's impulse balance (which includes the row's impulse) closes; the rigid plane
+is not penetrated.
+"""
+
+import numpy as np
+import pytest
+
+from nsmb.overrides import parse_assignments
+from nsmb.scenes.fixed_grasp import DEFAULTS, build, simulate, summarize
+
+H, T = 4e-4, 0.7
+
+
+@pytest.fixture(scope="module")
+def runs():
+    out = {}
+    cases = (("kv", {}), ("row0", {"contact": "kelvin-voigt-coulomb", "mu_env": 0.0}),
+             ("row", {"contact": "kelvin-voigt-coulomb"}), ("rigid", {"contact": "rigid"}))
+    for name, over in cases:
+        res, p = simulate(h=H, t_final=T, record_every=2, **over)
+        out[name] = (res, summarize(res, f_contact=p["f_contact"], b_env=p["b_env"]), p)
+    return out
+
+
+def test_frictionless_row_reproduces_the_explicit_thesis_force(runs):
+    kv, s_kv, _ = runs["kv"]
+    row, s_row, p = runs["row0"]
+    assert p["mu_env"] == 0.0 and s_row["environment"]["max_friction_force"] == 0.0
+    assert row.status == "ok" and s_row["engine"]["unconverged_steps"] == 0
+    assert s_row["first_contact_t"] == s_kv["first_contact_t"]
+    # same s_env, b_env: the end-of-step force vs the force at (q_M, u_A) differ at O(h)
+    assert np.abs(row.chi_o - kv.chi_o).max() < 3e-7  # m (measured 9.9e-8 over 1 s)
+    assert np.abs(row.h_ext[:, 2] - kv.h_ext[:, 2]).max() < 0.1  # N (of 5; measured 0.076)
+    assert abs(s_row["end_h_ext_z"] + 5.0) < 0.01
+    assert s_row["contact_force_1pct_settled_t"] < 0.65
+
+
+def test_frictional_row_respects_coulomb_and_the_object_balance(runs):
+    res, s, p = runs["row"]
+    env = s["environment"]
+    assert p["mu_env"] == 0.3 and env["contact"] == "kelvin-voigt-coulomb"
+    assert res.status == "ok" and s["engine"]["unconverged_steps"] == 0
+    assert s["engine"]["max_residual"] <= 1.6e-8 * (1 + 1e-9)  # auto tol at h = 4e-4
+    assert env["max_friction_force"] > 0.1  # the plane does carry a tangential load
+    assert env["max_friction_ratio"] <= 1.0 + 1e-6
+    # impulse-momentum balance of the object, with the row's impulse at the contact point
+    assert s["max_newton_euler_residual"] < 1e-9
+    assert abs(s["end_h_ext_z"] + 5.0) < 0.05
+    assert res.h_ext[res.sigma == 0, :].max() == 0.0  # no force while separated
+
+
+def test_rigid_plane_is_not_penetrated(runs):
+    res, s, _ = runs["rigid"]
+    assert res.status == "ok" and s["engine"]["unconverged_steps"] == 0
+    assert s["first_contact_t"] == runs["kv"][1]["first_contact_t"]
+    # velocity-level Signorini: only the impact step's penetration (measured 2.7e-6 m)
+    assert s["environment"]["max_penetration"] < 3e-6
+    assert s["max_newton_euler_residual"] < 1e-9
+    # the controller commands 0.5 mm below the surface (its model (3.120) with s_env): a rigid
+    # plane never yields it and the pressing force keeps growing (≈ 5 kN/s, docs/fixed-grasp.md)
+    after = res.t > 0.55
+    assert np.all(np.diff(res.h_ext[after, 2]) < 0.0) and res.h_ext[-1, 2] < -100.0
+
+
+def test_contact_option_is_parsed_and_checked():
+    sets = parse_assignments(["contact=rigid", "mu_env=auto"], DEFAULTS)
+    assert build(**sets)[3]["mu_env"] == 0.3
+    sets = parse_assignments(["contact=kelvin-voigt-coulomb", "mu_env=0.5"], DEFAULTS)
+    assert build(**sets)[3]["mu_env"] == 0.5
+    assert build()[3]["mu_env"] == 0.0 and build()[3]["contact"] == "kelvin-voigt"
+    for over, word in (({"contact": "soft"}, "contact must be one of"),
+                       ({"contact": "rigid", "mu_env": -1.0}, "mu_env"),
+                       ({"contact": "rigid", "mu_env": "x"}, "mu_env"),
+                       ({"mu_env": 0.3}, "frictionless"),
+                       ({"contact": "rigid", "closure": "accel"}, "closure='engine'")):
+        with pytest.raises(ValueError, match=word):
+            build(**over)
