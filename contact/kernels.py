@@ -63,9 +63,17 @@ LEMKE_RESIDUAL_TOL = 1e-9
 _GROW_SWEEPS = 10
 # prox: smallest relaxation factor tried before the run is declared diverged
 _ALPHA_MIN = 1.0 / 1024.0
-# prox: stagnation window; if the largest change over a window of this many sweeps is not
-# smaller than over the previous window (cycling), alpha is halved and the sweeps continue
+# prox: stagnation window; alpha is halved and the sweeps continue if the largest change
+# over a window of this many sweeps is not smaller than over the previous window AND the
+# iterate did not move coherently over the window (cycling, see _STALL_COHERENCE)
 _STALL_WINDOW = 50
+# prox: a window is "coherent" (a drift, not a cycle) if the net displacement
+# ||lam_end - lam_start||_inf is at least this fraction of _STALL_WINDOW * (largest change).
+# Cycles of the non-associated friction law return near their start (ratio ~ 0); slow
+# convergence and drift along a null space of a hyperstatic G (disk piles: ratio 0.97-1.00
+# for thousands of sweeps until a contact switches) move the same way every sweep, and
+# halving alpha there only slows them down
+_STALL_COHERENCE = 0.25
 
 
 @njit(cache=True)
@@ -221,15 +229,21 @@ def _diag_floor(G, m):
 
 
 @njit(cache=True, inline="always")
-def _relax_control(delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount):
+def _relax_control(
+    delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, lam, snap, snap_ok
+):
     """The relaxation bookkeeping after a sweep whose change is ``delta`` (spec §5.3).
 
     Counts growing sweeps (``grow``, from the largest change ``peak`` before the growth,
     ``grow_from``) and the stall window (``wmax`` this window, ``pwmax`` the previous one,
-    ``wcount`` sweeps in it). Returns the updated state and an action: 0 go on; 1 restart
-    from ``lam = 0`` (``alpha`` halved after :data:`_GROW_SWEEPS` growing sweeps beyond
-    ``grow_from``); 2 diverged (``alpha`` would fall below :data:`_ALPHA_MIN`). A stalled
-    window halves ``alpha`` and goes on (action 0).
+    ``wcount`` sweeps in it; ``snap`` holds ``lam`` at the start of the window, valid if
+    ``snap_ok``). Returns the updated state and an action: 0 go on; 1 restart from
+    ``lam = 0`` (``alpha`` halved after :data:`_GROW_SWEEPS` growing sweeps beyond
+    ``grow_from``; the caller zeroes ``lam`` and ``snap``); 2 diverged (``alpha`` would
+    fall below :data:`_ALPHA_MIN`). A stalled window (``wmax >= pwmax``) whose net
+    displacement ``max|lam - snap|`` is below ``_STALL_COHERENCE * _STALL_WINDOW * wmax``
+    (the sweeps cycle) halves ``alpha`` and goes on (action 0); a stalled but coherent
+    window (slow convergence, drift along a null space of ``G``) leaves ``alpha`` alone.
     """
     if delta > prev:
         if grow == 0:
@@ -244,8 +258,17 @@ def _relax_control(delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcoun
         wmax = delta
     wcount += 1
     if wcount == _STALL_WINDOW:
-        if wmax >= pwmax and alpha > _ALPHA_MIN:
-            alpha *= 0.5
+        if wmax >= pwmax and alpha > _ALPHA_MIN and snap_ok:
+            disp = 0.0
+            for i in range(lam.shape[0]):
+                d = abs(lam[i] - snap[i])
+                if d > disp:
+                    disp = d
+            if disp < _STALL_COHERENCE * _STALL_WINDOW * wmax:
+                alpha *= 0.5
+        for i in range(lam.shape[0]):
+            snap[i] = lam[i]
+        snap_ok = True
         pwmax = wmax
         wmax = 0.0
         wcount = 0
@@ -262,7 +285,7 @@ def _relax_control(delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcoun
             grow = 0
             peak = 0.0
             prev = np.inf
-    return alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, action
+    return alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, snap_ok, action
 
 
 @njit(cache=True)
@@ -278,8 +301,13 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
     seen since the (re)start (transient rises are not divergence), ``alpha`` is halved and
     the iteration restarts from ``lam = 0`` (spec §5.3).  In addition (not in the spec),
     if the largest change over a window of 50 sweeps is not below the previous window's
-    (the non-associated friction law can make the sweeps cycle), ``alpha`` is halved and
-    the sweeps continue from the current iterate; ``alpha`` never goes below 1/1024.
+    **and** the iterate came back near where the window started (net displacement below
+    a quarter of 50 × the largest change: the non-associated friction law makes the sweeps
+    cycle), ``alpha`` is halved and the sweeps continue from the current iterate;
+    ``alpha`` never goes below 1/1024.  A window that does not shrink but moves the same
+    way every sweep (slow convergence, or the drift along the null space of a hyperstatic
+    ``G`` that precedes a contact switch) keeps ``alpha``: halving it there only slows the
+    drift down.  ``xi`` serves as the window's snapshot of ``lam`` until the end.
 
     Parameters
     ----------
@@ -309,6 +337,11 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
     dfloor = _diag_floor(G, m)
     alpha, grow, grow_from, peak = 1.0, 0, np.inf, 0.0
     prev, wmax, pwmax, wcount = np.inf, 0.0, np.inf, 0
+    # xi is free until the end (every return rewrites it as G lam + c): it holds lam at
+    # the start of the stall window; a residual check overwrites it (snap_ok = False)
+    for i in range(m):
+        xi[i] = lam[i]
+    snap_ok = True
     it = 0
     while it < max_iter:
         it += 1
@@ -354,8 +387,9 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
                 return it, PROX_CONVERGED
             if res == np.inf:
                 return it, PROX_DIVERGED
-        alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, action = _relax_control(
-            delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount
+            snap_ok = False
+        alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, snap_ok, action = _relax_control(
+            delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, lam, xi, snap_ok
         )
         if action == 2:
             natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
@@ -363,6 +397,8 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
         if action == 1:
             for i in range(m):
                 lam[i] = 0.0
+                xi[i] = 0.0
+            snap_ok = True
     natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
     return it, PROX_MAX_ITER
 
@@ -383,6 +419,11 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
     dfloor = _diag_floor(G, m)
     alpha, grow, grow_from, peak = 1.0, 0, np.inf, 0.0
     prev, wmax, pwmax, wcount = np.inf, 0.0, np.inf, 0
+    # xi is free until the end (every return rewrites it as G lam + c): it holds lam at
+    # the start of the stall window; a residual check overwrites it (snap_ok = False)
+    for i in range(m):
+        xi[i] = lam[i]
+    snap_ok = True
     it = 0
     while it < max_iter:
         it += 1
@@ -435,8 +476,9 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
                 return it, PROX_CONVERGED
             if res == np.inf:
                 return it, PROX_DIVERGED
-        alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, action = _relax_control(
-            delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount
+            snap_ok = False
+        alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, snap_ok, action = _relax_control(
+            delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, lam, xi, snap_ok
         )
         if action == 2:
             natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)
@@ -444,6 +486,8 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
         if action == 1:
             for i in range(m):
                 lam[i] = 0.0
+                xi[i] = 0.0
+            snap_ok = True
     natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)
     return it, PROX_MAX_ITER
 

@@ -113,3 +113,31 @@ def random_problem(rng, n_c, n_bil=0, mu_max=1.5, extra_dof=(0, 4), rank_deficit
     c = W.T @ rng.normal(size=n_dof)
     mu = rng.uniform(0.0, mu_max, n_c)
     return G, c, mu
+
+
+def disk_pile_problem(path):
+    """``(G, c, mu)`` of a saved disk-pile step (``tests/sweep/fixtures/disk_pile_hard_n*.npz``).
+
+    Rebuilt with dense numpy from the contact normals, independently of nsmb (same
+    convention as ``nsmb.scenes.disk_pile.problem_from_step_data``): per contact ``k``
+    between bodies ``a`` (sign +1) and ``b`` (sign -1, ``b < 0`` is a wall), the rows of
+    ``Wᵀ`` are ``W_N = ±(n_x, n_y, 0)`` and ``W_T = (±t_x, ±t_y, -r)`` with
+    ``t = (-n_y, n_x)``; ``G = Wᵀ M⁻¹ W``, ``c = Wᵀ u_free + e [γ_N^A; 0]``.
+    """
+    d = np.load(path)
+    nc, n, r = int(d["nc"]), int(d["fx"].shape[0]), float(d["r"])
+    Wt = np.zeros((2 * nc, 3 * n))
+    for k in range(nc):
+        nx, ny = float(d["nx"][k]), float(d["ny"][k])
+        for body, sgn in ((int(d["ca"][k]), 1.0), (int(d["cb"][k]), -1.0)):
+            if body < 0:
+                continue
+            Wt[k, 3 * body : 3 * body + 2] += (sgn * nx, sgn * ny)
+            Wt[nc + k, 3 * body : 3 * body + 3] += (-sgn * ny, sgn * nx, -r)
+    minv = np.tile([1.0 / float(d["m"]), 1.0 / float(d["m"]), 1.0 / float(d["inertia"])], n)
+    G = (Wt * minv) @ Wt.T
+    G = 0.5 * (G + G.T)
+    ufree = np.column_stack([d["fx"], d["fy"], d["fw"]]).ravel()
+    c = Wt @ ufree
+    c[:nc] += float(d["e"]) * np.asarray(d["gpre"])
+    return G, c, np.full(nc, float(d["mu"]))
