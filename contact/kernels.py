@@ -64,8 +64,9 @@ _GROW_SWEEPS = 10
 # prox: smallest relaxation factor tried before the run is declared diverged
 _ALPHA_MIN = 1.0 / 1024.0
 # prox: stagnation window; alpha is halved and the sweeps continue if the largest change
-# over a window of this many sweeps is not smaller than over the previous window AND the
-# iterate did not move coherently over the window (cycling, see _STALL_COHERENCE)
+# over a window of this many sweeps is not smaller than over the previous window AND either
+# the iterate did not move coherently over the window (cycling, see _STALL_COHERENCE) or
+# every change in it was below tol (a stall at the stopping test's floor)
 _STALL_WINDOW = 50
 # prox: a window is "coherent" (a drift, not a cycle) if the net displacement
 # ||lam_end - lam_start||_inf is at least this fraction of _STALL_WINDOW * (largest change).
@@ -230,7 +231,7 @@ def _diag_floor(G, m):
 
 @njit(cache=True, inline="always")
 def _relax_control(
-    delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, lam, snap, snap_ok
+    delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, lam, snap, snap_ok, tol
 ):
     """The relaxation bookkeeping after a sweep whose change is ``delta`` (spec §5.3).
 
@@ -240,10 +241,12 @@ def _relax_control(
     ``snap_ok``). Returns the updated state and an action: 0 go on; 1 restart from
     ``lam = 0`` (``alpha`` halved after :data:`_GROW_SWEEPS` growing sweeps beyond
     ``grow_from``; the caller zeroes ``lam`` and ``snap``); 2 diverged (``alpha`` would
-    fall below :data:`_ALPHA_MIN`). A stalled window (``wmax >= pwmax``) whose net
-    displacement ``max|lam - snap|`` is below ``_STALL_COHERENCE * _STALL_WINDOW * wmax``
-    (the sweeps cycle) halves ``alpha`` and goes on (action 0); a stalled but coherent
-    window (slow convergence, drift along a null space of ``G``) leaves ``alpha`` alone.
+    fall below :data:`_ALPHA_MIN`). A stalled window (``wmax >= pwmax``) halves ``alpha``
+    and goes on (action 0) if its net displacement ``max|lam - snap|`` is below
+    ``_STALL_COHERENCE * _STALL_WINDOW * wmax`` (the sweeps cycle), or if every change in
+    it was below ``tol`` (the sweeps stall at the stopping test's floor: the change says
+    converged, the residual does not); a stalled, coherent window with changes above
+    ``tol`` (slow convergence, drift along a null space of ``G``) leaves ``alpha`` alone.
     """
     if delta > prev:
         if grow == 0:
@@ -258,14 +261,17 @@ def _relax_control(
         wmax = delta
     wcount += 1
     if wcount == _STALL_WINDOW:
-        if wmax >= pwmax and alpha > _ALPHA_MIN and snap_ok:
-            disp = 0.0
-            for i in range(lam.shape[0]):
-                d = abs(lam[i] - snap[i])
-                if d > disp:
-                    disp = d
-            if disp < _STALL_COHERENCE * _STALL_WINDOW * wmax:
+        if wmax >= pwmax and alpha > _ALPHA_MIN:
+            if wmax < tol:
                 alpha *= 0.5
+            elif snap_ok:
+                disp = 0.0
+                for i in range(lam.shape[0]):
+                    d = abs(lam[i] - snap[i])
+                    if d > disp:
+                        disp = d
+                if disp < _STALL_COHERENCE * _STALL_WINDOW * wmax:
+                    alpha *= 0.5
         for i in range(lam.shape[0]):
             snap[i] = lam[i]
         snap_ok = True
@@ -301,13 +307,15 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
     seen since the (re)start (transient rises are not divergence), ``alpha`` is halved and
     the iteration restarts from ``lam = 0`` (spec §5.3).  In addition (not in the spec),
     if the largest change over a window of 50 sweeps is not below the previous window's
-    **and** the iterate came back near where the window started (net displacement below
-    a quarter of 50 × the largest change: the non-associated friction law makes the sweeps
-    cycle), ``alpha`` is halved and the sweeps continue from the current iterate;
-    ``alpha`` never goes below 1/1024.  A window that does not shrink but moves the same
-    way every sweep (slow convergence, or the drift along the null space of a hyperstatic
-    ``G`` that precedes a contact switch) keeps ``alpha``: halving it there only slows the
-    drift down.  ``xi`` serves as the window's snapshot of ``lam`` until the end.
+    **and** either the iterate came back near where the window started (net displacement
+    below a quarter of 50 × the largest change: the non-associated friction law makes the
+    sweeps cycle) or every change in the window was below ``tol`` while the residual was
+    not (a stall at the stopping test's floor), ``alpha`` is halved and the sweeps continue
+    from the current iterate; ``alpha`` never goes below 1/1024.  A window that does not
+    shrink but moves the same way every sweep by more than ``tol`` (slow convergence, or
+    the drift along the null space of a hyperstatic ``G`` that precedes a contact switch)
+    keeps ``alpha``: halving it there only slows the drift down.  ``xi`` serves as the
+    window's snapshot of ``lam`` until the end.
 
     Parameters
     ----------
@@ -389,7 +397,7 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
                 return it, PROX_DIVERGED
             snap_ok = False
         alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, snap_ok, action = _relax_control(
-            delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, lam, xi, snap_ok
+            delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, lam, xi, snap_ok, tol
         )
         if action == 2:
             natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
@@ -478,7 +486,7 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
                 return it, PROX_DIVERGED
             snap_ok = False
         alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, snap_ok, action = _relax_control(
-            delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, lam, xi, snap_ok
+            delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, lam, xi, snap_ok, tol
         )
         if action == 2:
             natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)

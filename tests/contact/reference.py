@@ -141,3 +141,46 @@ def disk_pile_problem(path):
     c = Wt @ ufree
     c[:nc] += float(d["e"]) * np.asarray(d["gpre"])
     return G, c, np.full(nc, float(d["mu"]))
+
+
+def gs_sweeps_spatial(G, c, mu, n_bil, lam, sweeps, alpha=1.0):
+    """``sweeps`` spatial prox Gauss–Seidel sweeps with a fixed ``alpha``, plain Python.
+
+    Normals projected on ``R_+``; the tangent pair of contact ``k`` (rows ``n_bil + n_c +
+    2k``, ``+1``) updated together with ``r_T = alpha / max(G_T1T1, G_T2T2)`` and projected
+    radially on the disk ``|Λ_T| <= μ Λ_N`` (spec §3.4), as ``contact.kernels.prox_spatial``.
+    """
+    m = G.shape[0]
+    nc = (m - n_bil) // 3
+    lam = np.array(lam, dtype=float)
+    for _ in range(sweeps):
+        for i in range(n_bil):
+            lam[i] -= alpha * (c[i] + G[i] @ lam) / G[i, i]
+        for k in range(nc):
+            i, t = n_bil + k, n_bil + nc + 2 * k
+            lam[i] = max(0.0, lam[i] - alpha * (c[i] + G[i] @ lam) / G[i, i])
+            s1, s2 = c[t] + G[t] @ lam, c[t + 1] + G[t + 1] @ lam
+            r = alpha / max(G[t, t], G[t + 1, t + 1])
+            v = np.array([lam[t] - r * s1, lam[t + 1] - r * s2])
+            nv, b = float(np.hypot(v[0], v[1])), mu[k] * lam[i]
+            if nv > b:
+                v *= b / nv
+            lam[t : t + 2] = v
+    return lam
+
+
+def residual_spatial(G, c, mu, n_bil, lam):
+    """Natural-map residual (spec §5.3), numpy, spatial (Euclidean norm per tangent pair)."""
+    m = G.shape[0]
+    nc = (m - n_bil) // 3
+    xi = G @ lam + c
+    parts = [np.abs(xi[:n_bil])]
+    ln, xn = lam[n_bil : n_bil + nc], xi[n_bil : n_bil + nc]
+    parts.append(np.abs(ln - np.maximum(0, ln - xn)))
+    lt = lam[n_bil + nc :].reshape(nc, 2)
+    v = lt - xi[n_bil + nc :].reshape(nc, 2)
+    nv = np.linalg.norm(v, axis=1)
+    b = mu * np.maximum(ln, 0)
+    scale = np.where(nv > b, b / np.where(nv > 0, nv, 1.0), 1.0)
+    parts.append(np.linalg.norm(lt - v * scale[:, None], axis=1))
+    return max((float(np.max(p)) for p in parts if p.size), default=0.0)

@@ -1,4 +1,5 @@
-"""prox on a hyperstatic disk-pile step: the stall window must not relax a coherent drift.
+"""prox on hyperstatic problems: the stall window must not relax a coherent drift, but must
+still relax a stall at the stopping test's floor.
 
 The step (``tests/sweep/fixtures/disk_pile_hard_n30.npz``: 50 contacts on 30 disks, ``G``
 100 × 100 with ≥ 10 zero eigenvalues) converges only slowly: for thousands of sweeps the
@@ -7,14 +8,32 @@ sweeps drift along the null space of ``G`` with a constant largest change and ne
 ("largest change over a window not below the previous window's") read that as cycling,
 halved α from sweep 300 on down to 1/1024 and reached ``max_iter`` (residual 7.6e-6 after
 200 000 sweeps at tol 1e-6), while plain α = 1 sweeps converge in 4350.
+
+The spatial tripod landing step (``contact/fixtures/spatial_tripod_landing.npz``, logged from
+``tests/fixed/test_spatial_compliant.py``'s tripod, θ = 20°, μ = 0.5: three feet, 9 × 9 ``G``
+of rank 6) is the other kind: α = 1 sweeps drift with a constant change of 4.8e-10, below
+tol = 1e-9, while the residual stays at 1.18e-9; a halved α ends it.
 """
 
 from pathlib import Path
 
 import numpy as np
-from reference import disk_pile_problem, gs_sweeps, residual
+from reference import (
+    disk_pile_problem,
+    gs_sweeps,
+    gs_sweeps_spatial,
+    residual,
+    residual_spatial,
+)
 
-from contact.kernels import natural_map_residual_planar, prox_planar
+from contact import ContactProblem
+from contact.fixtures import FIXTURE_DIR
+from contact.kernels import (
+    natural_map_residual_planar,
+    natural_map_residual_spatial,
+    prox_planar,
+    prox_spatial,
+)
 
 FIXTURE = Path(__file__).resolve().parents[1] / "sweep" / "fixtures" / "disk_pile_hard_n30.npz"
 
@@ -45,3 +64,19 @@ def test_prox_keeps_alpha_one_through_a_coherent_drift():
     it, st = prox_planar(G, c, mu, 0, lam, np.empty(m), 1e-300, 500)
     assert (it, st) == (500, 1)
     np.testing.assert_allclose(lam, gs_sweeps(G, c, mu, 0, np.zeros(m), 500), rtol=0, atol=1e-13)
+
+
+def test_prox_spatial_relaxes_a_stall_below_the_tolerance():
+    p = ContactProblem.load(FIXTURE_DIR / "spatial_tripod_landing.npz")
+    G, c, mu, m = np.array(p.G), np.array(p.c), np.array(p.mu), p.size
+    tol = 1e-9
+    assert np.linalg.matrix_rank(G, tol=1e-9) == 6
+    plain = gs_sweeps_spatial(G, c, mu, 0, np.zeros(m), 2000)
+    assert residual_spatial(G, c, mu, 0, plain) > tol  # α = 1 alone does not get there
+    lam, xi = np.zeros(m), np.empty(m)
+    it, st = prox_spatial(G, c, mu, 0, lam, xi, tol, 10_000)
+    assert st == 0 and it < 1000, (it, st)
+    rho = natural_map_residual_spatial(G, c, mu, 0, lam, np.empty(m))
+    assert rho <= tol and abs(rho - residual_spatial(G, c, mu, 0, lam)) <= 1e-15
+    ln, lt = lam[:3], lam[3:].reshape(3, 2)
+    assert np.all(ln >= 0.0) and np.all(np.linalg.norm(lt, axis=1) <= mu * ln + 1e-15)
