@@ -13,6 +13,13 @@ excluded; the best of ``--repeat`` runs is reported, the machine is shared):
 * ``engine, compiled, --solver cholesky`` — the weld-only step problems solved directly;
 * ``engine, Python controller`` — the same step with the ``CascadeController`` object;
 * ``engine alone (τ = 0)`` — the step without any controller (arms fall; cost floor);
+* ``engine + no-op Python controller`` — the same, with a Python controller that returns the
+  same zero torques: the difference to the previous row is the per-step interpreter hop
+  (``numba.objmode`` + the call), i.e. what a controller compiled into the spatial loop (the
+  planar engine's :mod:`nsmb.actuation` path) could save at most;
+* ``engine alone, environment as a compliant row`` — the floor with
+  ``contact=kelvin-voigt-coulomb`` (μ = 0.3; the arms fall, the object never touches: the
+  rows' cost only shows in the scene rows of docs/fixed-grasp.md);
 * ``accel (spec §7)`` — the acceleration-level Cholesky + Baumgarte loop
   (``closure=accel``, the previous session's default, ≈ 1.2 ms/step then).
 """
@@ -28,15 +35,23 @@ from pathlib import Path
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+import numpy as np  # noqa: E402
+
 from nsmb.cooperative.engine_closure import spatial_model  # noqa: E402
 from nsmb.scenes.fixed_grasp import build, simulate  # noqa: E402
 from nsmb.spatial import simulate as spatial_simulate  # noqa: E402
 
 
-def _engine_alone(h: float, t_final: float) -> float:
+def _engine_alone(h: float, t_final: float, noop: bool = False, **model_kw) -> float:
     system, _, _, _ = build()
-    m, s0 = spatial_model(system)
-    return spatial_simulate(m, s0, h=h, t_final=t_final).us_per_step
+    m, s0 = spatial_model(system, **model_kw)
+    ctrl = None
+    if noop:
+        zero = np.zeros(m.n_u)
+
+        def ctrl(t, q, u, sensors):
+            return zero
+    return spatial_simulate(m, s0, h=h, t_final=t_final, controller=ctrl).us_per_step
 
 
 def _scene(h: float, t_final: float, **kw) -> float:
@@ -59,6 +74,9 @@ def main(argv: list[str] | None = None) -> int:
         "engine, compiled, --solver cholesky": lambda T: _scene(a.h, T, solver="cholesky"),
         "engine, Python controller": lambda T: _scene(a.h, T, compiled=False),
         "engine alone (tau = 0)": lambda T: _engine_alone(a.h, min(T, 0.02)),
+        "engine + no-op Python controller": lambda T: _engine_alone(a.h, min(T, 0.02), True),
+        "engine alone, env. compliant row": lambda T: _engine_alone(
+            a.h, min(T, 0.02), contact="kelvin-voigt-coulomb"),
         "accel (spec §7)": lambda T: _scene(a.h, T, closure="accel"),
     }
     out = {}
