@@ -7,6 +7,8 @@ step and the object's impulse balance (which includes the row's impulse) closes;
 is not penetrated.
 """
 
+import json
+
 import numpy as np
 import pytest
 
@@ -80,3 +82,19 @@ def test_contact_option_is_parsed_and_checked():
                        ({"contact": "rigid", "closure": "accel"}, "closure='engine'")):
         with pytest.raises(ValueError, match=word):
             build(**over)
+
+
+def test_comparison_script_rows(tmp_path):
+    # the table of docs/fixed-grasp.md comes from this script; a 0.1 s run (free motion only)
+    from problems.fixed_grasp_contact_models import MODELS, main
+
+    assert main([str(tmp_path), "t_final=0.1", "h=4e-4", "s_env=1e4"]) == 0
+    rows = json.loads((tmp_path / "fixed_grasp_contact_models.json").read_text())
+    assert [r["model"] for r in rows] == [m[0] for m in MODELS]
+    assert rows[0]["dev_chi"] == 0.0 and all(r["status"] == "ok" for r in rows)
+    # no contact before 0.5 s: every model gives the same free motion
+    assert max(r["dev_chi"] for r in rows) < 1e-12
+    md = (tmp_path / "fixed_grasp_contact_models.md").read_text().strip().splitlines()
+    assert len(md) == 2 + len(MODELS)
+    with pytest.raises(SystemExit, match="unknown keys"):
+        main([str(tmp_path), "mu=1"])
