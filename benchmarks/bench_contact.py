@@ -5,6 +5,7 @@ Run from the repository root::
     python benchmarks/bench_contact.py            # full table (a few minutes on 2 cores)
     python benchmarks/bench_contact.py --quick    # 1, 2, 4, 8 contacts only
     python benchmarks/bench_contact.py --robustness 3000   # failure counts on random problems
+    python benchmarks/bench_contact.py --hyperstatic       # prox on the saved hard steps (~1 min)
 
 Problems are grasp-like: for 2 contacts the Delassus matrix of the non-fixed grasp at S1's
 ``q(0)`` (spec nonsmooth-contact §8.6, order N1, N2, T1, T2) with a free term for which both
@@ -187,6 +188,36 @@ def robustness(n: int, seed: int = 0) -> None:
         )
 
 
+def hyperstatic(max_iter: int = 200_000) -> None:
+    """prox (cold start) on the saved hyperstatic steps: the two disk-pile fixtures
+    (``tests/sweep/fixtures/disk_pile_hard_n{30,100}.npz``, rebuilt with numpy by
+    ``tests/contact/reference.disk_pile_problem``) at tol 1e-6 (the scene's) and 1e-9, and
+    every problem in ``contact/fixtures`` at 1e-9; sweeps, status and natural-map residual."""
+    sys.path.insert(0, str(ROOT / "tests" / "contact"))
+    from reference import disk_pile_problem
+
+    from contact.fixtures import paths
+
+    for n in (30, 100):
+        G, c, mu = disk_pile_problem(
+            ROOT / "tests" / "sweep" / "fixtures" / f"disk_pile_hard_n{n}.npz"
+        )
+        p = ContactProblem.planar(G, c, mu)
+        for tol in (1e-6, 1e-9):
+            s = solve(p, "prox", tol=tol, max_iter=max_iter)
+            print(
+                f"disk_pile_hard_n{n} (m = {p.size}) tol {tol:g}: {s.iterations} sweeps, "
+                f"{s.status}, residual {s.residual:.1e}"
+            )
+    total, failed = 0, []
+    for path in paths():
+        s = solve(ContactProblem.load(path), "prox")
+        total += s.iterations
+        if not s.success:
+            failed.append(path.stem)
+    print(f"contact/fixtures: {len(paths())} problems, {total} sweeps in all, not solved: {failed}")
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="only 1, 2, 4, 8 contacts")
@@ -198,7 +229,15 @@ def main(argv: list[str] | None = None) -> None:
         default=0,
         help="instead of timing, solve N random problems with lemke and prox",
     )
+    ap.add_argument(
+        "--hyperstatic",
+        action="store_true",
+        help="instead of timing, run prox on the saved disk-pile steps and contact/fixtures",
+    )
     args = ap.parse_args(argv)
+    if args.hyperstatic:
+        hyperstatic()
+        return
     if args.robustness:
         robustness(args.robustness)
         return
