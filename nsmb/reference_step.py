@@ -167,10 +167,75 @@ def mass_and_forces(model: Model, q: np.ndarray, u: np.ndarray):
     return M, hvec
 
 
+def _mixed_lcp_enumerate(G: np.ndarray, c: np.ndarray, n_eq: int) -> np.ndarray:
+    """Exact solution of ``w = G P + c``, ``w_i = 0`` (i < n_eq, ``P_i`` free),
+    ``0 ≤ P_i ⊥ w_i ≥ 0`` (other rows), by enumerating the active sets of the inequality rows
+    (the reference's independent check of :func:`nsmb.projection.mixed_lcp_pgs`)."""
+    m = c.size
+    ineq = list(range(n_eq, m))
+    best = None
+    for mask in range(1 << len(ineq)):
+        rows = list(range(n_eq)) + [ineq[b] for b in range(len(ineq)) if mask >> b & 1]
+        P = np.zeros(m)
+        if rows:
+            sub = G[np.ix_(rows, rows)]
+            P[rows] = np.linalg.lstsq(sub, -c[rows], rcond=None)[0]
+        w = G @ P + c
+        viol = max([0.0] + [abs(w[i]) for i in rows] + [-P[i] for i in rows if i >= n_eq]
+                   + [-w[i] for i in ineq if i not in rows])
+        if best is None or viol < best[0]:
+            best = (viol, P)
+        if viol <= 1e-15 * max(1.0, float(np.abs(c).max())):
+            break
+    return best[1]
+
+
+def reference_projection(model: Model, q_E: np.ndarray, u_E: np.ndarray, h: float,
+                         M: np.ndarray, loaded: list[int], other: list[int], *,
+                         tol: float = 1e-10, max_iter: int = 5) -> tuple[np.ndarray, float, int]:
+    """Position projection of :mod:`nsmb.projection` in plain numpy.
+
+    Moves ``q_E`` along ``M^{-1} W`` so that at ``q_E + h/2 u_E`` the contacts ``loaded`` have
+    ``g = 0`` and ``other`` have ``g ≥ 0``, with
+    finite-difference ``W_N`` and an enumerated mixed LCP per Newton iteration; bilateral
+    rows held, ``W_B^T Δq = 0``.
+    Returns ``(q_E, residual, corrections)``.
+    """
+    items = contact_points(model)
+    rows = list(loaded) + list(other)
+    q = np.array(q_E, float)
+    P_tot = np.zeros(len(rows))
+    res, it = 0.0, 0
+    if not rows:
+        return q, res, it
+    for it in range(max_iter + 1):
+        qN = q + 0.5 * h * u_E
+        kin = [_contact_velocity_rows(model, items[i], qN) for i in rows]
+        g = np.array([k[0] for k in kin])
+        res = max(abs(g[a]) if a < len(loaded) or P_tot[a] > 0.0 else max(0.0, -g[a])
+                  for a in range(len(rows)))
+        if res <= tol or it == max_iter:
+            break
+        _, WB = _bilateral_rows(model, qN)
+        W = np.vstack([WB, np.array([k[1] for k in kin])]).T
+        G = W.T @ np.linalg.solve(M, W)
+        nb = WB.shape[0]
+        P = _mixed_lcp_enumerate(G, np.concatenate([np.zeros(nb), g]), nb + len(loaded))
+        q = q + np.linalg.solve(M, W @ P)
+        P_tot += P[nb:]
+    return q, float(res), it
+
+
 def reference_step(model: Model, q_A: np.ndarray, u_A: np.ndarray, h: float,
                    tau: np.ndarray | None = None, *, tol: float = 1e-12, gap_tol: float = 1e-9,
-                   beta: float = 1.0):
-    """One midpoint step (spec §5.2). Returns ``(q_E, u_E, Lambda_N, Lambda_T, gaps)``."""
+                   beta: float = 1.0, projection: bool = False, projection_tol: float = 1e-10,
+                   loaded: np.ndarray | None = None):
+    """One midpoint step (spec §5.2). Returns ``(q_E, u_E, Lambda_N, Lambda_T, gaps)``.
+
+    ``projection``: the position projection of :mod:`nsmb.projection` after the step
+    (:func:`reference_projection`); ``loaded`` (bool per contact: ``Λ_N > 0`` in the previous
+    step) keeps a contact active while ``g_N(q_M) ≤ projection_tol``.
+    """
     import contact
 
     if model.compliant:
@@ -184,7 +249,10 @@ def reference_step(model: Model, q_A: np.ndarray, u_A: np.ndarray, h: float,
     items = contact_points(model)
     rows = [_contact_velocity_rows(model, it, q_M) for it in items]
     gaps = np.array([r[0] for r in rows])
-    act = [i for i, g in enumerate(gaps) if g <= gap_tol]
+    keep = np.zeros(len(items), bool) if loaded is None or not projection \
+        else np.asarray(loaded, bool)
+    act = [i for i, g in enumerate(gaps) if g <= gap_tol
+           or (keep[i] and g <= projection_tol and not items[i][0].compliant)]
     gB, WB = _bilateral_rows(model, q_M)
     nb = gB.size
     LN = np.zeros(len(items))
@@ -219,10 +287,17 @@ def reference_step(model: Model, q_A: np.ndarray, u_A: np.ndarray, h: float,
         LN[act] = lam[nb:nb + na]
         LT[act] = lam[nb + na:]
     q_E = q_M + 0.5 * h * u_E
+    if projection:
+        rigid = [i for i in act if not items[i][0].compliant]
+        q_E, _, _ = reference_projection(model, q_E, u_E, h, M, [i for i in rigid if LN[i] > 0],
+                                         [i for i in rigid if not LN[i] > 0],
+                                         tol=projection_tol)
     return q_E, u_E, LN, LT, gaps
 
 
-def reference_run(model: Model, state0: State, h: float, n_steps: int, controller=None):
+def reference_run(model: Model, state0: State, h: float, n_steps: int, controller=None, *,
+                  gap_tol: float = 1e-9, projection: bool = False,
+                  projection_tol: float = 1e-10):
     """``n_steps`` reference steps; returns ``(Q, U, LN, LT)`` arrays."""
     q, u = state0.q.copy(), state0.u.copy()
     Q, U, LNs, LTs = [q], [u], [], []
@@ -235,7 +310,9 @@ def reference_run(model: Model, state0: State, h: float, n_steps: int, controlle
         tau = None
         if controller is not None:
             tau = controller(state0.t + (k + 0.5) * h, q + 0.5 * h * u, u.copy(), sens)
-        q, u, ln, lt, g = reference_step(model, q, u, h, tau)
+        q, u, ln, lt, g = reference_step(model, q, u, h, tau, gap_tol=gap_tol,
+                                         projection=projection, projection_tol=projection_tol,
+                                         loaded=LNs[-1] > 0 if LNs else None)
         sens.Lambda_N, sens.Lambda_T, sens.g_N = ln, lt, g
         Q.append(q)
         U.append(u)
@@ -244,5 +321,5 @@ def reference_run(model: Model, state0: State, h: float, n_steps: int, controlle
     return np.array(Q), np.array(U), np.array(LNs), np.array(LTs)
 
 
-__all__ = ["Contact", "Pin", "contact_points", "mass_and_forces", "reference_run",
-           "reference_step"]
+__all__ = ["Contact", "Pin", "contact_points", "mass_and_forces", "reference_projection",
+           "reference_run", "reference_step"]

@@ -103,7 +103,9 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
              scheme: str = "midpoint", theta: float = 0.5, bilateral_beta: float = 1.0,
              progress: bool = False, metadata: dict | None = None,
              slip_tol: float = 1e-6, impact_tol: float = 1e-6,
-             gap_tol: float = 1e-9, compiled_controller: bool = True) -> Trajectory:
+             gap_tol: float = 1e-9, compiled_controller: bool = True,
+             projection: bool = False, projection_tol: float = 1e-10,
+             projection_max_iter: int = 5) -> Trajectory:
     """Integrate ``model`` from ``state0`` with Moreau's scheme (spec §5.2).
 
     Parameters
@@ -154,12 +156,35 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
         Use the controller's compiled law when it offers one (default); ``False`` calls
         ``controller(...)`` from Python every step (for comparisons). The path taken is
         ``metadata["controller_path"]`` (``"compiled"``, ``"python"`` or ``None``).
+    projection : bool
+        Position projection of the active rigid contacts after every step (default off:
+        the plain scheme, bit-identical to runs without the keyword). The velocity step is
+        unchanged; ``q_E`` is then moved along ``M^{-1} W_N`` so that at the next midpoint
+        the contacts that carried load (``Λ_N > 0``) are closed (``g_N = 0``) and the other
+        active ones do not penetrate (``g_N ≥ 0``), see :mod:`nsmb.projection`. A loaded
+        contact stays active while ``g_N(q_M) ≤ projection_tol``. Per step
+        ``Trajectory.projection_residual`` (m) and ``projection_iterations``; a step whose
+        projection misses the tolerance gets ``status = 4`` (flagged).
+    projection_tol : float
+        Tolerance of the projection on the gaps (m), > 0.
+    projection_max_iter : int
+        Newton corrections per step of the (nonlinear) projection, >= 1.
 
     Returns
     -------
     Trajectory
     """
     n = _check_inputs(model, state0, h, t_final, solver, tol, scheme, theta, controller)
+    if not isinstance(projection, bool | np.bool_):
+        raise ValueError(f"projection must be a bool, got {projection!r}")
+    projection = bool(projection)
+    projection_tol = _finite_pos("projection_tol", projection_tol)
+    if isinstance(projection_max_iter, bool) or not isinstance(projection_max_iter,
+                                                               int | np.integer) \
+            or projection_max_iter < 1:
+        raise ValueError(f"projection_max_iter must be an integer >= 1, got "
+                         f"{projection_max_iter!r}")
+    projection_max_iter = int(projection_max_iter)
     h = float(h)
     fm = model.flatten()
     w = make_work(fm)
@@ -173,6 +198,8 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     LB, KV = z((n, nb)), z((n, nkv))
     RES = z(n)
     ITS, METH, STAT, NACT = (np.zeros(n, dtype=np.int64) for _ in range(4))
+    PRES = z(n if projection else 1)
+    PITS = np.zeros(n if projection else 1, dtype=np.int64)
     tau = z(nu)
     scheme_i = SCHEMES[scheme]
     stdep = bool(fm.ch_off.shape[0] > 0 or nkv > 0)
@@ -213,12 +240,14 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     else:
         ctrl, _cb = CTRL_NONE, None
 
-    args_tail = (tau, Q, U, LN, LT, LB, GAP, GN, GT, GNPRE, KV, RES, ITS, METH, STAT, NACT)
+    args_tail = (tau, Q, U, LN, LT, LB, GAP, GN, GT, GNPRE, KV, RES, ITS, METH, STAT, NACT,
+                 PRES, PITS)
+    proj_args = (projection, projection_tol, projection_max_iter)
     compile_s = 0.0
     solver_i = COMPILED_SOLVERS.get(solver, SOLVER_EXTERNAL)
     tc = time.perf_counter()
     _warm_up(fm, scheme_i, theta, stdep, solver_i, tol, max_iter, mp, bilateral_beta, gap_tol,
-             state0, h, ctrl, law_kind, law_fp, law_ip)
+             proj_args, state0, h, ctrl, law_kind, law_fp, law_ip)
     compile_s = time.perf_counter() - tc
     ext = _external_solver(solver, tol) if solver_i == SOLVER_EXTERNAL else None
     chunk = n if not progress else max(1, min(n, 20_000))
@@ -234,8 +263,8 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
                 k1 = min(n, done + chunk)
                 t_s = time.perf_counter()
                 last = run_steps(fm, w, done, k1, t0, h, scheme_i, theta, stdep, solver_i, tol,
-                                 max_iter, mp, bilateral_beta, gap_tol, ctrl, law_kind,
-                                 law_fp, law_ip, *args_tail)
+                                 max_iter, mp, bilateral_beta, gap_tol, *proj_args, ctrl,
+                                 law_kind, law_fp, law_ip, *args_tail)
                 wall += time.perf_counter() - t_s
                 bar.update(k1)
                 if last < k1:
@@ -259,6 +288,7 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
         "model": model.name, "h": h, "t_final": float(t_final), "t0": t0, "steps": n_done,
         "scheme": scheme, "theta": theta, "solver": solver, "tol": tol,
         "max_iter": max_iter, "bilateral_beta": bilateral_beta, "gap_tol": gap_tol,
+        "projection": projection,
         "controller": type(controller).__name__ if controller is not None else None,
         "controller_path": {CTRL_NONE: None, CTRL_PYTHON: "python",
                             CTRL_COMPILED: "compiled"}[ctrl],
@@ -268,6 +298,15 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
         "python": platform.python_version(), "n_contacts": nc, "n_bilateral": nb,
         "stopped_early": stop,
     }
+    p_res = p_its = None
+    if projection:
+        p_res, p_its = PRES[:n_done], PITS[:n_done]
+        meta.update({
+            "projection_tol": projection_tol, "projection_max_iter": projection_max_iter,
+            "projection_max_residual": float(p_res.max()) if n_done else 0.0,
+            "projection_steps": int(np.count_nonzero(p_its)),
+            "projection_unconverged_steps": int(np.count_nonzero(STAT[:n_done] == 4)),
+        })
     try:
         import numba
 
@@ -280,11 +319,12 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
                       gamma_t=GT[:n_done], gamma_n_pre=GNPRE[:n_done], lambda_b=LB[:n_done],
                       kv_force=KV[:n_done], residual=RES[:n_done], iterations=ITS[:n_done],
                       method=METH[:n_done], status=STAT[:n_done], n_active=NACT[:n_done],
-                      events=events, metadata=meta, contact_labels=labels, model=model)
+                      events=events, metadata=meta, contact_labels=labels, model=model,
+                      projection_residual=p_res, projection_iterations=p_its)
 
 
-def _warm_up(fm, scheme_i, theta, stdep, solver_i, tol, max_iter, mp, beta, gap_tol, state0,
-             h, ctrl, law_kind, law_fp, law_ip) -> None:
+def _warm_up(fm, scheme_i, theta, stdep, solver_i, tol, max_iter, mp, beta, gap_tol, proj_args,
+             state0, h, ctrl, law_kind, law_fp, law_ip) -> None:
     """Compile / load the cached kernels on scratch arrays so that is not timed.
 
     Runs zero steps (``k0 = k1``), so no controller or Python solver is called.
@@ -298,9 +338,10 @@ def _warm_up(fm, scheme_i, theta, stdep, solver_i, tol, max_iter, mp, beta, gap_
     Q[0], U[0] = state0.q, state0.u
     z = np.zeros
     run_steps(fm, w, 0, 0, state0.t, h, scheme_i, theta, stdep, solver_i, tol, max_iter, mp,
-              beta, gap_tol, ctrl, law_kind, law_fp, law_ip, z(nu), Q, U, z((1, nc)), z((1, nc)),
-              z((1, nb)), z((1, nc)), z((1, nc)), z((1, nc)), z((1, nc)), z((1, nkv)), z(1),
-              *(np.zeros(1, dtype=np.int64) for _ in range(4)))
+              beta, gap_tol, *proj_args, ctrl, law_kind, law_fp, law_ip, z(nu), Q, U, z((1, nc)),
+              z((1, nc)), z((1, nb)), z((1, nc)), z((1, nc)), z((1, nc)), z((1, nc)),
+              z((1, nkv)), z(1), *(np.zeros(1, dtype=np.int64) for _ in range(4)), z(1),
+              np.zeros(1, dtype=np.int64))
 
 
 def _external_solver(method: str, tol: float):
@@ -354,12 +395,13 @@ def step_problem(model: Model, state: State, h: float, *, tau: np.ndarray | None
     _SOLVER_SLOT[0] = capture
     try:
         last = run_steps(fm, w, 0, 1, state.t, float(h), SCHEMES[scheme], theta, stdep,
-                         SOLVER_CAPTURE, 1e-9, 1, 1, bilateral_beta, gap_tol, CTRL_NONE, 0,
+                         SOLVER_CAPTURE, 1e-9, 1, 1, bilateral_beta, gap_tol, False, 1e-10, 1,
+                         CTRL_NONE, 0,
                          np.zeros(1), np.zeros(1, dtype=np.int64), tau, Q, U,
                          z((1, nc)), z((1, nc)), z((1, nb)), z((1, nc)), z((1, nc)),
                          z((1, nc)), z((1, nc)), z((1, nkv)), z(1),
                          np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64),
-                         np.zeros(1, dtype=np.int64), NACT)
+                         np.zeros(1, dtype=np.int64), NACT, z(1), np.zeros(1, dtype=np.int64))
     finally:
         _SOLVER_SLOT[0] = prev
     if last < 1:

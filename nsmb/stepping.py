@@ -73,6 +73,7 @@ from nsmb.forces import (
 )
 from nsmb.geometry import all_contacts, bilateral_kinematics, compute_frames
 from nsmb.hooks import call_controller, call_solver
+from nsmb.projection import mixed_lcp_pgs, projection_residual
 
 SCHEME_MIDPOINT = 0
 SCHEME_THETA = 1
@@ -93,6 +94,9 @@ STATUS_OK = 0
 STATUS_UNCONVERGED = 1
 STATUS_NONFINITE = 2
 STATUS_NOT_SPD = 3
+#: 4: the step's problem was solved but the position projection (``projection=True``) did not
+#: reach its tolerance within its Newton iterations (flagged, the run goes on)
+STATUS_PROJECTION = 4
 
 
 class Work(NamedTuple):
@@ -138,6 +142,22 @@ class Work(NamedTuple):
     wT: np.ndarray
     sc: np.ndarray
     cs: np.ndarray
+    # position projection (nsmb.projection): kinematics at the next midpoint, rows, MLCP
+    qN: np.ndarray
+    gN2: np.ndarray
+    WN2: np.ndarray
+    WT2: np.ndarray
+    gB2: np.ndarray
+    WB2: np.ndarray
+    prow: np.ndarray
+    Wp: np.ndarray
+    Yp: np.ndarray
+    Gp: np.ndarray
+    cp: np.ndarray
+    Pp: np.ndarray
+    wp: np.ndarray
+    Pacc: np.ndarray
+    gp: np.ndarray
 
 
 def make_work(fm) -> Work:
@@ -159,6 +179,10 @@ def make_work(fm) -> Work:
         Mhat=z((nu, nu)), piv=np.zeros(nu, dtype=np.int64), qP=z(nu), uP=z(nu), hP=z(nu),
         hQ=z(nu), kvP=z(nkv), pose2=z((nf, 3)), J2=z((nf, 3, nu)), wN=z(nu), wT=z(nu),
         sc=z((8, max(nu, 2))), cs=z((nmax + 1, 8)),
+        qN=z(nu), gN2=z(nc), WN2=z((nc, nu)), WT2=z((nc, nu)), gB2=z(nb), WB2=z((nb, nu)),
+        prow=np.zeros(nc, dtype=np.int64), Wp=z((nb + nc, nu)), Yp=z((nb + nc, nu)),
+        Gp=z((nb + nc) ** 2), cp=z(nb + nc), Pp=z(nb + nc), wp=z(nb + nc), Pacc=z(nb + nc),
+        gp=z(nb + nc),
     )
 
 
@@ -291,11 +315,81 @@ def _solve_problem(G, c, mu, nb, lam, lam2, xi, solver, tol, max_iter, max_pivot
     return meth, it, res, STATUS_UNCONVERGED
 
 
+@njit(cache=True)
+def _project(fm, w, q_E, u_E, half, na, nb, lam, tol, max_newton):
+    """Position projection of the step's active rigid contacts (:mod:`nsmb.projection`).
+
+    Moves ``q_E`` along ``M_M^{-1} W_P`` so that at the next midpoint ``q_E + h/2 u_E`` the
+    loaded contacts (``Λ_N > 0``) have ``g = 0`` and the other active ones ``g ≥ 0``
+    (bilateral rows held to first order, ``W_B^T Δq = 0``); ``u_E`` is not changed.
+    ``lam`` holds the step's impulses ``[bilateral, normals, tangents]`` of the ``na``
+    active contacts in ``w.act``.
+
+    Returns ``(n_p, newton_iterations, residual)``: projected rows, corrections applied and
+    the final projection residual (m); ``(0, 0, 0.0)`` when no rigid contact is active.
+    """
+    nu = q_E.shape[0]
+    act, prow, ct_k = w.act, w.prow, fm.ct_k
+    n_ld = 0
+    for a in range(na):
+        i = act[a]
+        if ct_k[i] == np.inf and lam[nb + a] > 0.0:
+            prow[n_ld] = i
+            n_ld += 1
+    n_p = n_ld
+    for a in range(na):
+        i = act[a]
+        if ct_k[i] == np.inf and not lam[nb + a] > 0.0:
+            prow[n_p] = i
+            n_p += 1
+    if n_p == 0:
+        return 0, 0, 0.0
+    m = nb + n_p
+    n_eq = nb + n_ld
+    Wp, Yp, cp, Pp, wp, Pacc, gp, qN = w.Wp, w.Yp, w.cp, w.Pp, w.wp, w.Pacc, w.gp, w.qN
+    for r in range(m):
+        Pacc[r] = 0.0
+    it = 0
+    res = 0.0
+    for it in range(max_newton + 1):
+        for j in range(nu):
+            qN[j] = q_E[j] + half * u_E[j]
+        _frames_at(fm, qN, w.pose2, w.J2)
+        all_contacts(fm.ct_kind, fm.ct_a, fm.ct_b, fm.pt_frame, fm.pt_local, fm.pt_radius,
+                     fm.hp_point, fm.hp_normal, w.pose2, w.J2, w.gN2, w.WN2, w.WT2, w.sc)
+        for a in range(n_p):
+            gp[a] = w.gN2[prow[a]]
+        res = projection_residual(gp[:n_p], n_ld, Pacc[nb:m])
+        if res <= tol or it == max_newton:
+            break
+        if nb > 0:
+            bilateral_kinematics(fm.pt_frame, fm.pt_local, fm.pt_radius, fm.pin_a, fm.pin_b,
+                                 fm.ang_a, fm.ang_b, fm.ang_val, w.pose2, w.J2, w.gB2, w.WB2,
+                                 w.sc)
+        for r in range(m):
+            for j in range(nu):
+                Wp[r, j] = w.WB2[r, j] if r < nb else w.WN2[prow[r - nb], j]
+                Yp[r, j] = Wp[r, j]
+            mass_solve(fm.rb_off, fm.ch_off, fm.ch_n, w.M, w.L, Yp[r])
+            cp[r] = 0.0 if r < nb else gp[r - nb]
+            Pp[r] = 0.0
+        G = _delassus(Wp, Yp, w.Gp, m, nu, True)
+        mixed_lcp_pgs(G, cp[:m], n_eq, Pp[:m], wp[:m], 0.01 * tol, 1000)
+        for r in range(m):
+            pr = Pp[r]
+            Pacc[r] += pr
+            if pr != 0.0:
+                for j in range(nu):
+                    q_E[j] += pr * Yp[r, j]
+    return n_p, it, res
+
+
 # --------------------------------------------------------------------------- the loop
 @njit(cache=True)
 def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
-              max_pivots, beta, gap_tol, ctrl, law, law_fp, law_ip, tau, Q, U, LN, LT, LB, GAP,
-              GN, GT, GNPRE, KV, RES, ITS, METH, STAT, NACT):
+              max_pivots, beta, gap_tol, proj, proj_tol, proj_iter, ctrl, law, law_fp, law_ip,
+              tau, Q, U, LN, LT, LB, GAP, GN, GT, GNPRE, KV, RES, ITS, METH, STAT, NACT, PRES,
+              PITS):
     """Integrate steps ``k0 .. k1-1`` in place; returns the index of the last state written.
 
     ``Q[k], U[k]`` is the state at ``t0 + k h``; row ``k`` of the per-step arrays describes
@@ -307,6 +401,11 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
     ``solver``: 0 prox, 1 lemke (compiled, each the other's fallback), 2 the Python solver
     in ``nsmb.hooks.SOLVER_SLOT``, 3 capture (the problem is handed to that slot, impulses
     0).
+    ``proj``: position projection of the active rigid contacts after each step
+    (:func:`_project`, tolerance ``proj_tol`` in m, at most ``proj_iter`` Newton
+    corrections; ``PRES[k]`` its residual, ``PITS[k]`` the corrections applied); with
+    ``proj`` a contact loaded in the previous step stays active while ``g_N(q_M) <= proj_tol``.
+    ``PRES``, ``PITS`` may have length 1 when ``proj`` is False (not written).
     Stops early (returning ``k``) on a non-finite state or a non-SPD mass matrix.
     """
     # unpack once: kernels get explicit arrays (cheap calls), see nsmb.geometry
@@ -385,7 +484,8 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
                                  fm.ang_b, fm.ang_val, pose, J, gB, WB, sc)
         na = 0
         for i in range(nc):
-            if gaps[i] <= gap_tol:
+            if gaps[i] <= gap_tol or (proj and warmN[i] > 0.0 and gaps[i] <= proj_tol
+                                      and ct_k[i] == np.inf):
                 act[na] = i
                 na += 1
         m = nb + 2 * na
@@ -509,6 +609,15 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
         for j in range(nu):
             if not (np.isfinite(q_E[j]) and np.isfinite(u_E[j])):
                 finite = False
+        if proj and finite:
+            n_p, p_it, p_res = _project(fm, w, q_E, u_E, half, na, nb, lam, proj_tol, proj_iter)
+            PRES[k] = p_res
+            PITS[k] = p_it
+            if n_p > 0 and not p_res <= proj_tol and st == STATUS_OK:
+                STAT[k] = STATUS_PROJECTION
+            for j in range(nu):
+                if not np.isfinite(q_E[j]):
+                    finite = False
         if not finite:
             STAT[k] = STATUS_NONFINITE
             return k + 1

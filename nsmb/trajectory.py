@@ -7,6 +7,9 @@ Array layout (the ``trajectory.npz`` contract of COORDINATION.md): ``t`` (n+1), 
 (natural-map residual), ``iterations``, ``method`` (0 none, 1 prox, 2 lemke, 3 external),
 ``status`` (0 solved, 1 unconverged and flagged, 2 non-finite, 3 non-SPD mass matrix),
 ``n_active``; ``lambda_b`` (n × n_bilateral) and ``kv_force`` (n × n_compliant).
+Runs with ``simulate(..., projection=True)`` add ``projection_residual`` (n, m) and
+``projection_iterations`` (n) (``None`` otherwise, and then not in the file); status 4 marks
+a step whose position projection missed its tolerance.
 """
 
 from __future__ import annotations
@@ -22,6 +25,8 @@ from numpy.typing import NDArray
 METHOD_NAMES = ("none", "prox", "lemke", "external")
 ARRAYS = ("t", "q", "u", "lambda_n", "lambda_t", "gap", "gamma_n", "gamma_t", "gamma_n_pre",
           "lambda_b", "kv_force", "residual", "iterations", "method", "status", "n_active")
+#: written only when present (position projection on)
+OPTIONAL_ARRAYS = ("projection_residual", "projection_iterations")
 
 
 @dataclass
@@ -53,6 +58,8 @@ class Trajectory:
     metadata: dict[str, Any] = field(default_factory=dict)
     contact_labels: list[str] = field(default_factory=list)
     model: Any = field(default=None, repr=False, compare=False)
+    projection_residual: NDArray[np.float64] | None = None
+    projection_iterations: NDArray[np.int64] | None = None
 
     # ------------------------------------------------------------------ summaries
     @property
@@ -86,7 +93,18 @@ class Trajectory:
             "min_gap": float(self.gap.min()) if self.gap.size else None,
             **self._state_gap_stats(),
             "n_events": len(self.events),
+            **self._projection_stats(),
         }
+
+    def _projection_stats(self) -> dict[str, Any]:
+        """``projection_max_residual`` (m), ``projection_steps`` (steps with a correction)
+        and ``projection_unconverged_steps`` (status 4) of a run with the projection on."""
+        if self.projection_residual is None:
+            return {}
+        r, its = self.projection_residual, self.projection_iterations
+        return {"projection_max_residual": float(r.max()) if r.size else 0.0,
+                "projection_steps": int(np.count_nonzero(its)) if its is not None else 0,
+                "projection_unconverged_steps": int(np.count_nonzero(self.status == 4))}
 
     def _state_gap_stats(self) -> dict[str, Any]:
         """``min_gap_states`` (m) and ``min_gap_states_t`` (s): the deepest penetration of the
@@ -123,6 +141,8 @@ class Trajectory:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         arrays = {k: getattr(self, k) for k in ARRAYS}
+        arrays.update({k: getattr(self, k) for k in OPTIONAL_ARRAYS
+                       if getattr(self, k) is not None})
         arrays["events_json"] = np.array(json.dumps(self.events))
         arrays["metadata_json"] = np.array(json.dumps(self.metadata, default=_jsonable))
         arrays["contact_labels_json"] = np.array(json.dumps(list(self.contact_labels)))
@@ -135,6 +155,7 @@ class Trajectory:
         """Read a file written by :meth:`save`."""
         with np.load(Path(path), allow_pickle=False) as z:
             kw = {k: z[k] for k in ARRAYS}
+            kw.update({k: z[k] for k in OPTIONAL_ARRAYS if k in z.files})
             events = json.loads(str(z["events_json"]))
             meta = json.loads(str(z["metadata_json"]))
             labels = json.loads(str(z["contact_labels_json"]))

@@ -67,7 +67,7 @@ def simulate_grasp(p: GraspParams, *, progress: bool = False, **kw: Any):
 
     model, state0, ctrl = build(p)
     opts = dict(h=p.h, t_final=p.t_final, controller=ctrl, solver=p.solver, tol=p.tol,
-                gap_tol=p.gap_tol, progress=progress,
+                gap_tol=p.gap_tol, projection=p.projection, progress=progress,
                 metadata={"problem": f"nonfixed-grasp {p.scenario}", "parameters": p.as_dict()})
     opts.update(kw)
     return simulate(model, state0, **opts)
@@ -183,7 +183,8 @@ def make_build(scenario: str):
     def build_setup(params: dict[str, Any]) -> SceneSetup:
         p = params_from_cli(scenario, params)
         model, state0, ctrl = build(p)
-        return SceneSetup(model, state0, ctrl, {"tol": p.tol, "gap_tol": p.gap_tol})
+        return SceneSetup(model, state0, ctrl, {"tol": p.tol, "gap_tol": p.gap_tol,
+                                                "projection": p.projection})
 
     return build_setup
 

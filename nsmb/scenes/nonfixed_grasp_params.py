@@ -31,7 +31,7 @@ PROVENANCE: dict[str, str] = {
     "step": "P", "t_step": "P", "step_joint": "T",
     "x_o0": "P", "y_o0": "P", "phi_o0": "P", "grasp_angle_deg": "P",
     "delta_ref": "P", "gap0": "P",
-    "contact": "P", "k": "P", "b": "P", "solver": "P", "gap_tol": "I",
+    "contact": "P", "k": "P", "b": "P", "solver": "P", "gap_tol": "I", "projection": "P",
 }
 
 
@@ -102,6 +102,11 @@ class GraspParams:
         Activation threshold of the step's active set, ``g_N(q_M) ≤ gap_tol`` (m) [I 0: spec
         §5.2 step 3 / §11 #3, "no margin"; the engine's own default is 1e-9 m, which removes
         the rare one-step micro-releases of a resting contact, see docs/nonfixed-grasp.md].
+    projection : bool
+        Position projection of the active contacts after every step
+        (``simulate(..., projection=True)``, :mod:`nsmb.projection`) [P False: the thesis's
+        scheme has none; on, it restores first order in h after stick–slip,
+        docs/nonfixed-grasp.md].
     """
 
     l1: float = 0.30
@@ -143,6 +148,7 @@ class GraspParams:
     b: float = 200.0
     solver: str = "prox"
     gap_tol: float = 0.0
+    projection: bool = False
     scenario: str = field(default="S1", compare=False)
 
     def __post_init__(self) -> None:
@@ -188,6 +194,8 @@ class GraspParams:
             raise ValueError(
                 f"GraspParams.grasp_angle_deg must lie in (0, 90), got {self.grasp_angle_deg!r}"
             )
+        if not isinstance(self.projection, bool):
+            raise ValueError(f"GraspParams.projection must be a bool, got {self.projection!r}")
         if self.contact not in CONTACT_MODELS:
             raise ValueError(
                 f"GraspParams.contact must be one of {CONTACT_MODELS}, got {self.contact!r}"
