@@ -316,20 +316,23 @@ def _solve_problem(G, c, mu, nb, lam, lam2, xi, solver, tol, max_iter, max_pivot
 
 
 @njit(cache=True)
-def _project(fm, w, q_E, u_E, half, na, nb, lam, tol, max_newton):
+def _project(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_n, ch_base, ch_len, ct_kind, ct_a,
+             ct_b, ct_k, pt_frame, pt_local, pt_radius, hp_point, hp_normal, pin_a, pin_b,
+             ang_a, ang_b, ang_val, M, L, pose2, J2, gN2, WN2, WT2, gB2, WB2, sc, act, prow, Wp,
+             Yp, Gp, cp, Pp, wp, Pacc, gp, qN, q_E, u_E, half, na, nb, lam, tol, max_newton):
     """Position projection of the step's active rigid contacts (:mod:`nsmb.projection`).
 
     Moves ``q_E`` along ``M_M^{-1} W_P`` so that at the next midpoint ``q_E + h/2 u_E`` the
     loaded contacts (``Λ_N > 0``) have ``g = 0`` and the other active ones ``g ≥ 0``
     (bilateral rows held to first order, ``W_B^T Δq = 0``); ``u_E`` is not changed.
     ``lam`` holds the step's impulses ``[bilateral, normals, tangents]`` of the ``na``
-    active contacts in ``w.act``.
+    active contacts in ``act``. Explicit arrays (not the model/work tuples): a call with
+    the tuples costs microseconds of reference counting.
 
     Returns ``(n_p, newton_iterations, residual)``: projected rows, corrections applied and
     the final projection residual (m); ``(0, 0, 0.0)`` when no rigid contact is active.
     """
     nu = q_E.shape[0]
-    act, prow, ct_k = w.act, w.prow, fm.ct_k
     n_ld = 0
     for a in range(na):
         i = act[a]
@@ -346,7 +349,6 @@ def _project(fm, w, q_E, u_E, half, na, nb, lam, tol, max_newton):
         return 0, 0, 0.0
     m = nb + n_p
     n_eq = nb + n_ld
-    Wp, Yp, cp, Pp, wp, Pacc, gp, qN = w.Wp, w.Yp, w.cp, w.Pp, w.wp, w.Pacc, w.gp, w.qN
     for r in range(m):
         Pacc[r] = 0.0
     it = 0
@@ -354,26 +356,26 @@ def _project(fm, w, q_E, u_E, half, na, nb, lam, tol, max_newton):
     for it in range(max_newton + 1):
         for j in range(nu):
             qN[j] = q_E[j] + half * u_E[j]
-        _frames_at(fm, qN, w.pose2, w.J2)
-        all_contacts(fm.ct_kind, fm.ct_a, fm.ct_b, fm.pt_frame, fm.pt_local, fm.pt_radius,
-                     fm.hp_point, fm.hp_normal, w.pose2, w.J2, w.gN2, w.WN2, w.WT2, w.sc)
+        compute_frames(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_base, ch_len, qN,
+                       pose2, J2)
+        all_contacts(ct_kind, ct_a, ct_b, pt_frame, pt_local, pt_radius, hp_point, hp_normal,
+                     pose2, J2, gN2, WN2, WT2, sc)
         for a in range(n_p):
-            gp[a] = w.gN2[prow[a]]
+            gp[a] = gN2[prow[a]]
         res = projection_residual(gp[:n_p], n_ld, Pacc[nb:m])
         if res <= tol or it == max_newton:
             break
         if nb > 0:
-            bilateral_kinematics(fm.pt_frame, fm.pt_local, fm.pt_radius, fm.pin_a, fm.pin_b,
-                                 fm.ang_a, fm.ang_b, fm.ang_val, w.pose2, w.J2, w.gB2, w.WB2,
-                                 w.sc)
+            bilateral_kinematics(pt_frame, pt_local, pt_radius, pin_a, pin_b, ang_a, ang_b,
+                                 ang_val, pose2, J2, gB2, WB2, sc)
         for r in range(m):
             for j in range(nu):
-                Wp[r, j] = w.WB2[r, j] if r < nb else w.WN2[prow[r - nb], j]
+                Wp[r, j] = WB2[r, j] if r < nb else WN2[prow[r - nb], j]
                 Yp[r, j] = Wp[r, j]
-            mass_solve(fm.rb_off, fm.ch_off, fm.ch_n, w.M, w.L, Yp[r])
+            mass_solve(rb_off, ch_off, ch_n, M, L, Yp[r])
             cp[r] = 0.0 if r < nb else gp[r - nb]
             Pp[r] = 0.0
-        G = _delassus(Wp, Yp, w.Gp, m, nu, True)
+        G = _delassus(Wp, Yp, Gp, m, nu, True)
         mixed_lcp_pgs(G, cp[:m], n_eq, Pp[:m], wp[:m], 0.01 * tol, 1000)
         for r in range(m):
             pr = Pp[r]
@@ -424,6 +426,10 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
     Wa, Y, Gbuf, cvec, lam, lam2, xi = w.Wa, w.Y, w.Gbuf, w.c, w.lam, w.lam2, w.xi
     mu_a, kv_f, warmN, warmT, warmB = w.mu_a, w.kv_f, w.warmN, w.warmT, w.warmB
     sc, cs, wN, wT = w.sc, w.cs, w.wN, w.wT
+    pin_a, pin_b, ang_a, ang_b, ang_val = fm.pin_a, fm.pin_b, fm.ang_a, fm.ang_b, fm.ang_val
+    pose2, J2, gN2, WN2, WT2, gB2, WB2 = w.pose2, w.J2, w.gN2, w.WN2, w.WT2, w.gB2, w.WB2
+    prow, Wp, Yp, Gp, cp, Pp, wp = w.prow, w.Wp, w.Yp, w.Gp, w.cp, w.Pp, w.wp
+    Pacc, gproj, qN = w.Pacc, w.gp, w.qN
     nu = Q.shape[1]
     nc = gaps.shape[0]
     nb = gB.shape[0]
@@ -433,6 +439,9 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
     half = 0.5 * h
     use_lu = scheme == SCHEME_THETA and stdep
     th_c = theta if scheme == SCHEME_THETA else 0.5  # where q_E sits between q_A and u_E
+    # the projection's last kinematics were evaluated at the next midpoint: reused (copied)
+    # when that is bit for bit this step's q_M
+    reuse = False
     for k in range(k0, k1):
         t_A = t0 + k * h
         q_A = Q[k]
@@ -447,8 +456,16 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
         elif ctrl == CTRL_COMPILED:
             eval_law(law, t_A + half, qM, u_A, law_fp, law_ip, tau)
         # 2. M, h at the midpoint
-        compute_frames(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_base, ch_len, qM,
-                       pose, J)
+        if reuse:
+            for j in range(nu):
+                if qM[j] != qN[j]:
+                    reuse = False
+        if reuse:
+            pose[:, :] = pose2
+            J[:, :, :] = J2
+        else:
+            compute_frames(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_base, ch_len, qM,
+                           pose, J)
         if n_ch > 0:
             mass_matrix(rb_off, rb_mass, rb_inertia, ch_off, ch_n, ch_len, ch_com, ch_mass,
                         ch_inertia, ch_base, qM, M, cs)
@@ -477,8 +494,14 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
         for j in range(nu):
             ufree[j] += u_A[j]
         # 3. contact kinematics at q_M, active set by gap prediction
-        all_contacts(ct_kind, ct_a, ct_b, pt_frame, pt_local, pt_radius, hp_point, hp_normal,
-                     pose, J, gaps, WN, WT, sc)
+        if reuse:
+            gaps[:] = gN2
+            WN[:, :] = WN2
+            WT[:, :] = WT2
+        else:
+            all_contacts(ct_kind, ct_a, ct_b, pt_frame, pt_local, pt_radius, hp_point,
+                         hp_normal, pose, J, gaps, WN, WT, sc)
+        reuse = False
         if nb > 0:
             bilateral_kinematics(pt_frame, pt_local, pt_radius, fm.pin_a, fm.pin_b, fm.ang_a,
                                  fm.ang_b, fm.ang_val, pose, J, gB, WB, sc)
@@ -610,9 +633,15 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
             if not (np.isfinite(q_E[j]) and np.isfinite(u_E[j])):
                 finite = False
         if proj and finite:
-            n_p, p_it, p_res = _project(fm, w, q_E, u_E, half, na, nb, lam, proj_tol, proj_iter)
+            n_p, p_it, p_res = _project(
+                fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_n, ch_base, ch_len, ct_kind, ct_a,
+                ct_b, ct_k, pt_frame, pt_local, pt_radius, hp_point, hp_normal, pin_a, pin_b,
+                ang_a, ang_b, ang_val, M, L, pose2, J2, gN2, WN2, WT2, gB2, WB2, sc, act, prow,
+                Wp, Yp, Gp, cp, Pp, wp, Pacc, gproj, qN, q_E, u_E, half, na, nb, lam, proj_tol,
+                proj_iter)
             PRES[k] = p_res
             PITS[k] = p_it
+            reuse = n_p > 0
             if n_p > 0 and not p_res <= proj_tol and st == STATUS_OK:
                 STAT[k] = STATUS_PROJECTION
             for j in range(nu):

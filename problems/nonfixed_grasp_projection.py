@@ -10,6 +10,7 @@ the times ``--times``.
 
     python problems/nonfixed_grasp_projection.py --f 1 2 4 8 16 --t-final 1.0
     python problems/nonfixed_grasp_projection.py --json out.json
+    python problems/nonfixed_grasp_projection.py --cost 3     # µs/step off/on, S1 1 s, h 4e-5
 """
 
 from __future__ import annotations
@@ -47,13 +48,31 @@ def run(f: int, projection: bool, t_final: float) -> dict:
     }
 
 
+def cost(repeat: int) -> int:
+    """Median µs/step of S1 (1 s, h = 4e-5, tolerance 1e-9) without / with the projection,
+    runs alternating so that both see the same machine load."""
+    us: dict[bool, list[float]] = {False: [], True: []}
+    for _ in range(repeat + 1):            # the first round loads the compiled kernels
+        for proj in (False, True):
+            tr = simulate_grasp(scenario_params("S1", t_final=1.0), projection=proj)
+            us[proj].append(float(tr.metadata["us_per_step"]))
+    for proj, v in us.items():
+        print(f"projection={'on' if proj else 'off'}: median {np.median(v[1:]):.2f} us/step "
+              f"({', '.join(f'{x:.2f}' for x in v[1:])})")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--f", type=int, nargs="+", default=[1, 2, 4, 8, 16])
     ap.add_argument("--t-final", type=float, default=1.0)
     ap.add_argument("--times", type=float, nargs="+", default=[0.1, 0.21, 0.25, 0.3, 0.5, 1.0])
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--cost", type=int, default=0,
+                    help="only time S1 (1 s, h = 4e-5) off/on, alternating, this many times")
     a = ap.parse_args(argv)
+    if a.cost:
+        return cost(a.cost)
     times = [t for t in a.times if t <= a.t_final + 1e-12]
     out: dict = {"f": a.f, "times": times, "runs": [], "ratios": {}}
     for proj in (False, True):
