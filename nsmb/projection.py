@@ -18,8 +18,10 @@ rigid contacts are moved along ``M^{-1} W_N``,
 so that the gaps at the *next* midpoint ``q_M' = q_E + h/2 u_E`` (where the next step tests
 activity and evaluates ``W``) satisfy position-level Signorini:
 
-- contacts that carry load in this step (``Λ_N > 0``) are closed, ``g(q_M') = 0``
-  (equality rows, ``P`` free: position-level complementarity ``Λ_N > 0 ⇒ g = 0``);
+- contacts that carry load in this step (``Λ_N > 0``) and are not a rebounding impact are
+  closed, ``g(q_M') = 0`` (equality rows, ``P`` free: position-level complementarity
+  ``Λ_N > 0 ⇒ g = 0``); a rebounding impact (``e_N > 0``) is loaded but separates, so it
+  only gets the push-out row below (closing it would pull the body back to the surface);
 - other active contacts are not allowed to penetrate: ``0 ≤ P ⊥ g(q_M') ≥ 0``;
 - bilateral rows (pins, welds) are held to first order, ``W_B^T Δq = 0``: the correction
   moves along the joints instead of opening them; the second-order remainder
@@ -32,6 +34,15 @@ by projected Gauss–Seidel (:func:`mixed_lcp_pgs`); iterations stop when the pr
 residual (:func:`projection_residual`) is ``≤ tol``. A contact that carried load stays in
 the next step's index set while ``g(q_M') ≤ tol`` (hysteresis by exactly the projection's
 tolerance), so the ``±tol`` the projection leaves cannot open it.
+
+With the projection on, Newton's impact law acts on *resolvable* impacts only: an active
+contact approaching faster than the normal velocity one step of free flight adds,
+``γ_N^A < -|W_N^T(u_free - u_A)|``, gets ``ξ_N = γ_N^E + e_N γ_N^A``; slower ones (and
+separating or resting ones, spec §11 #4's variant) get ``e_N = 0``. Without this, a body
+with ``e_N > 0`` pressed onto a surface never settles once its penetration is removed: the
+Zeno tail of ever smaller bounces ends at approach speeds ``≈ a h`` and repeats there for
+ever (the plain scheme ends it only through its residual penetration, which keeps the contact
+in the index set). The threshold vanishes with ``h``, so the bounce sequence converges.
 
 Consistency: the correction is ``O(h²)`` per step on a persistent contact (the size of the
 drift it removes) and ``O(penetration)`` once after an impact, velocities untouched, so the

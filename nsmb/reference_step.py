@@ -233,7 +233,9 @@ def reference_step(model: Model, q_A: np.ndarray, u_A: np.ndarray, h: float,
     """One midpoint step (spec §5.2). Returns ``(q_E, u_E, Lambda_N, Lambda_T, gaps)``.
 
     ``projection``: the position projection of :mod:`nsmb.projection` after the step
-    (:func:`reference_projection`); ``loaded`` (bool per contact: ``Λ_N > 0`` in the previous
+    (:func:`reference_projection`; equality rows for the loaded contacts that are not a
+    rebounding impact, restitution on resolvable impacts only, as in the compiled loop);
+    ``loaded`` (bool per contact: ``Λ_N > 0`` in the previous
     step) keeps a contact active while ``g_N(q_M) ≤ projection_tol``.
     """
     import contact
@@ -257,6 +259,7 @@ def reference_step(model: Model, q_A: np.ndarray, u_A: np.ndarray, h: float,
     nb = gB.size
     LN = np.zeros(len(items))
     LT = np.zeros(len(items))
+    imp = np.zeros(len(act), bool)
     if not act and nb == 0:
         u_E = u_free
     else:
@@ -266,6 +269,10 @@ def reference_step(model: Model, q_A: np.ndarray, u_A: np.ndarray, h: float,
         eT = np.array([items[i][0].e_T for i in act])
         E = np.concatenate([np.zeros(nb), eN, eT])
         G = W.T @ np.linalg.solve(M, W)
+        if projection:   # Newton's law on resolvable impacts only (see nsmb.stepping)
+            vf, va = W.T @ u_free, W.T @ u_A
+            imp = (va[nb:nb + len(act)] < -np.abs(vf - va)[nb:nb + len(act)]) & (eN > 0)
+            E[nb:nb + len(act)] = np.where(imp, eN, 0.0)
         c = W.T @ u_free + E * (W.T @ u_A)
         c[:nb] += beta * gB / (0.5 * h)
         for a, i in enumerate(act):  # compliant (Kelvin–Voigt) normal rows, see Contact
@@ -289,8 +296,11 @@ def reference_step(model: Model, q_A: np.ndarray, u_A: np.ndarray, h: float,
     q_E = q_M + 0.5 * h * u_E
     if projection:
         rigid = [i for i in act if not items[i][0].compliant]
-        q_E, _, _ = reference_projection(model, q_E, u_E, h, M, [i for i in rigid if LN[i] > 0],
-                                         [i for i in rigid if not LN[i] > 0],
+        # closed: loaded and not a rebounding impact (that one only gets the push-out row)
+        rebound = {i for a, i in enumerate(act) if imp[a]}
+        closed = [i for i in rigid if LN[i] > 0 and i not in rebound]
+        q_E, _, _ = reference_projection(model, q_E, u_E, h, M, closed,
+                                         [i for i in rigid if i not in closed],
                                          tol=projection_tol)
     return q_E, u_E, LN, LT, gaps
 

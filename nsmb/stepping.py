@@ -158,6 +158,7 @@ class Work(NamedTuple):
     wp: np.ndarray
     Pacc: np.ndarray
     gp: np.ndarray
+    imp: np.ndarray
 
 
 def make_work(fm) -> Work:
@@ -182,7 +183,7 @@ def make_work(fm) -> Work:
         qN=z(nu), gN2=z(nc), WN2=z((nc, nu)), WT2=z((nc, nu)), gB2=z(nb), WB2=z((nb, nu)),
         prow=np.zeros(nc, dtype=np.int64), Wp=z((nb + nc, nu)), Yp=z((nb + nc, nu)),
         Gp=z((nb + nc) ** 2), cp=z(nb + nc), Pp=z(nb + nc), wp=z(nb + nc), Pacc=z(nb + nc),
-        gp=z(nb + nc),
+        gp=z(nb + nc), imp=np.zeros(nc, dtype=np.int64),
     )
 
 
@@ -319,15 +320,16 @@ def _solve_problem(G, c, mu, nb, lam, lam2, xi, solver, tol, max_iter, max_pivot
 def _project(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_n, ch_base, ch_len, ct_kind, ct_a,
              ct_b, ct_k, pt_frame, pt_local, pt_radius, hp_point, hp_normal, pin_a, pin_b,
              ang_a, ang_b, ang_val, M, L, pose2, J2, gN2, WN2, WT2, gB2, WB2, sc, act, prow, Wp,
-             Yp, Gp, cp, Pp, wp, Pacc, gp, qN, q_E, u_E, half, na, nb, lam, tol, max_newton):
+             Yp, Gp, cp, Pp, wp, Pacc, gp, qN, q_E, u_E, half, na, nb, lam, imp, tol,
+             max_newton):
     """Position projection of the step's active rigid contacts (:mod:`nsmb.projection`).
 
     Moves ``q_E`` along ``M_M^{-1} W_P`` so that at the next midpoint ``q_E + h/2 u_E`` the
-    loaded contacts (``Λ_N > 0``) have ``g = 0`` and the other active ones ``g ≥ 0``
-    (bilateral rows held to first order, ``W_B^T Δq = 0``); ``u_E`` is not changed.
-    ``lam`` holds the step's impulses ``[bilateral, normals, tangents]`` of the ``na``
-    active contacts in ``act``. Explicit arrays (not the model/work tuples): a call with
-    the tuples costs microseconds of reference counting.
+    closed contacts (loaded, ``Λ_N > 0``, and not a rebounding impact, ``imp[i] == 0``)
+    have ``g = 0`` and the other active ones ``g ≥ 0`` (bilateral rows held to first order,
+    ``W_B^T Δq = 0``); ``u_E`` is not changed. ``lam`` holds the step's impulses
+    ``[bilateral, normals, tangents]`` of the ``na`` active contacts in ``act``; ``imp``
+    flags the contacts whose impact rebounds (restitution applied this step).
 
     Returns ``(n_p, newton_iterations, residual)``: projected rows, corrections applied and
     the final projection residual (m); ``(0, 0, 0.0)`` when no rigid contact is active.
@@ -336,13 +338,13 @@ def _project(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_n, ch_base, ch_len, 
     n_ld = 0
     for a in range(na):
         i = act[a]
-        if ct_k[i] == np.inf and lam[nb + a] > 0.0:
+        if ct_k[i] == np.inf and lam[nb + a] > 0.0 and imp[i] == 0:
             prow[n_ld] = i
             n_ld += 1
     n_p = n_ld
     for a in range(na):
         i = act[a]
-        if ct_k[i] == np.inf and not lam[nb + a] > 0.0:
+        if ct_k[i] == np.inf and not (lam[nb + a] > 0.0 and imp[i] == 0):
             prow[n_p] = i
             n_p += 1
     if n_p == 0:
@@ -429,7 +431,7 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
     pin_a, pin_b, ang_a, ang_b, ang_val = fm.pin_a, fm.pin_b, fm.ang_a, fm.ang_b, fm.ang_val
     pose2, J2, gN2, WN2, WT2, gB2, WB2 = w.pose2, w.J2, w.gN2, w.WN2, w.WT2, w.gB2, w.WB2
     prow, Wp, Yp, Gp, cp, Pp, wp = w.prow, w.Wp, w.Yp, w.Gp, w.cp, w.Pp, w.wp
-    Pacc, gproj, qN = w.Pacc, w.gp, w.qN
+    Pacc, gproj, qN, imp = w.Pacc, w.gp, w.qN, w.imp
     nu = Q.shape[1]
     nc = gaps.shape[0]
     nb = gB.shape[0]
@@ -560,6 +562,14 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
                         s_c = ct_d[i] + th_c * h * kc
                         cvec[r] = vf + kc * (gaps[i] + h * (0.5 - th_c) * va) / s_c
                         G[r, r] += 1.0 / (h * s_c)
+                    elif proj:
+                        # with the projection, Newton's law acts on resolvable impacts only:
+                        # approaching faster than one step's free-flight change |vf - va|
+                        # (spec §11 #4 variant e = 0 for gamma_A >= 0, plus that threshold);
+                        # slower ones close inelastically and are held by the projection
+                        e_i = ct_eN[i] if va < -abs(vf - va) else 0.0
+                        imp[i] = 1 if e_i > 0.0 else 0
+                        cvec[r] = vf + e_i * va
                     else:
                         cvec[r] = vf + ct_eN[i] * va
                     lam[r] = warmN[i]
@@ -637,8 +647,8 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
                 fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_n, ch_base, ch_len, ct_kind, ct_a,
                 ct_b, ct_k, pt_frame, pt_local, pt_radius, hp_point, hp_normal, pin_a, pin_b,
                 ang_a, ang_b, ang_val, M, L, pose2, J2, gN2, WN2, WT2, gB2, WB2, sc, act, prow,
-                Wp, Yp, Gp, cp, Pp, wp, Pacc, gproj, qN, q_E, u_E, half, na, nb, lam, proj_tol,
-                proj_iter)
+                Wp, Yp, Gp, cp, Pp, wp, Pacc, gproj, qN, q_E, u_E, half, na, nb, lam, imp,
+                proj_tol, proj_iter)
             PRES[k] = p_res
             PITS[k] = p_it
             reuse = n_p > 0

@@ -73,6 +73,13 @@ def step_data(p: GraspParams, traj: object) -> StepData:
     xiN = gEN + p.e_N * gAN
     xiT = gET + p.e_T * gAT
     active = gap <= p.gap_tol          # the step's active set (spec §5.2 step 3)
+    if p.projection:
+        # the engine's projection keeps a contact loaded in the previous step active while
+        # g_N(q_M) <= projection_tol (nsmb.projection): the same rule here
+        meta = getattr(traj, "metadata", None) or {}
+        loaded = np.zeros_like(active)
+        loaded[1:] = LN[:-1] > 0.0
+        active |= loaded & (gap <= float(meta.get("projection_tol", 1e-10)))
     mode = np.full(LN.shape, OPEN, dtype=np.int64)
     closed = active & (LN > 0.0)
     mode[closed & (np.abs(xiT) <= SLIP_TOL)] = STICK

@@ -222,3 +222,27 @@ def test_default_off_writes_no_projection_arrays(tmp_path):
     np.testing.assert_array_equal(back.projection_residual, on.projection_residual)
     np.testing.assert_array_equal(back.projection_iterations, on.projection_iterations)
     assert Trajectory.load(off.save(tmp_path / "o.npz")).projection_residual is None
+
+
+def test_bouncing_ball_keeps_its_apexes_and_comes_to_rest_with_the_projection():
+    """e = 0.8: a rebounding impact only gets the push-out row (closing it would pull the
+    ball back to the ground), and Newton's law acts on resolvable impacts only, so the
+    Zeno tail ends (t∞ ≈ 4.06 s) instead of bouncing at g h for ever."""
+    sc = get_scene("bouncing-ball")
+    setup = sc.build(sc.params({}))
+    h = 1e-4
+    runs = {p: simulate(setup.model, setup.state0, h=h, t_final=6.0, projection=p)
+            for p in (False, True)}
+    apex = {}
+    for p, tr in runs.items():
+        uy = tr.u[:, 1]
+        k = np.nonzero((uy[:-1] > 0) & (uy[1:] <= 0))[0][:6]
+        apex[p] = tr.q[k, 1]
+    exact = 1.0 * 0.8 ** (2 * np.arange(1, 7)) + 0.1
+    assert np.max(np.abs(apex[True] - exact) / exact) < 5e-4
+    assert np.max(np.abs(apex[True] - apex[False])) < 5e-5
+    on = runs[True]
+    late = [e for e in on.events if e["time"] > 4.2]
+    assert late == [] and len(on.events) <= len(runs[False].events)
+    k = int(round(4.2 / h))
+    assert np.abs(on.q[k:, 1] - 0.1).max() <= 1e-10 and np.abs(on.u[k:, 1]).max() < 1e-9

@@ -13,6 +13,7 @@ import pytest
 from nsmb.scenes import get_scene
 from nsmb.scenes.base import parse_overrides, run_scene
 from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp
+from nsmb.scenes.nonfixed_grasp_checks import acceptance, step_data
 
 T = 0.3
 
@@ -51,6 +52,19 @@ def test_the_sliding_fingertip_stays_closed_and_within_tolerance(projected):
         assert np.all(tr.status == 0) and tr.residual.max() <= 1e-13
 
 
+def test_a1_to_a4_hold_on_every_step_with_the_projection(projected):
+    """The per-step checks recomputed from the saved states (the projection moved them):
+    complementarity, friction cone, zero impulse on inactive contacts (active set with the
+    projection's hysteresis), residual."""
+    p = scenario_params("S1", h=4e-5, tol=1e-13, t_final=T, projection=True)
+    tr = projected[1]
+    a = acceptance(p, tr, step_data(p, tr))
+    violations = {k: v for k, v in a.items() if k.endswith("_viol") and v > 0.0}
+    assert violations == {}, violations
+    assert a["A2_inactive_max"] == 0.0
+    assert a["n_sliding_contact_steps"] > 1000
+
+
 def test_without_the_projection_the_contact_opens_and_recloses(projected):
     plain = simulate_grasp(scenario_params("S1", h=4e-5, tol=1e-13, t_final=T))
     cycles = _window(plain, ("impact",))
@@ -74,3 +88,16 @@ def test_scene_option_through_the_set_parser():
         parse_overrides(sc, ["projection=maybe"])
     with pytest.raises(ValueError, match="projection"):
         scenario_params("S1", projection="on")
+
+
+def test_impact_scenario_settles_with_the_projection():
+    """S2 (e_N = 0.99): the bounce train keeps its restitution and ends; no open/close
+    cycles after it (the plain scheme's last impact is at 0.126 s, 859 impacts to 1 s)."""
+    tr = simulate_grasp(scenario_params("S2", t_final=0.3, projection=True))
+    imp = [e for e in tr.events if e["type"] == "impact"]
+    assert imp[0]["time"] == pytest.approx(0.0341, abs=2e-4)
+    assert imp[-1]["time"] < 0.11
+    assert [e for e in tr.events if e["time"] > 0.11 and e["type"] in ("open", "close")] == []
+    first = imp[0]
+    assert first["gamma_n_post"] / first["gamma_n_pre"] == pytest.approx(-0.99, abs=0.01)
+    assert np.all(tr.status == 0) and tr.projection_residual.max() <= 1e-10
