@@ -18,7 +18,7 @@ import ast
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-__all__ = ["parse_assignments", "parse_value"]
+__all__ = ["parse_assignments", "parse_number_lists", "parse_value"]
 
 _TRUE = ("1", "true", "yes", "on")
 _FALSE = ("0", "false", "no", "off")
@@ -102,3 +102,24 @@ def parse_assignments(
             )
         out[key] = parse_value(key, text, defaults[key])
     return out
+
+
+def parse_number_lists(argv: list[str], defaults: Mapping[str, str],
+                       out: str) -> tuple[str, dict[str, tuple[float, ...]]]:
+    """Arguments ``[OUT] key=v1,v2 ...`` of a study script (``problems/*_contact_models.py``).
+
+    ``defaults`` maps each known key to its default text; every value is read as a
+    comma-separated list of numbers. Returns ``(OUT or out, {key: (v1, v2, ...)})``.
+
+    Raises
+    ------
+    SystemExit
+        an unknown key (the message lists the known ones).
+    """
+    path = argv[0] if argv and "=" not in argv[0] else out
+    sets = dict(a.split("=", 1) for a in argv if "=" in a)
+    unknown = set(sets) - set(defaults)
+    if unknown:
+        raise SystemExit(f"unknown keys {sorted(unknown)}; known: {', '.join(defaults)}")
+    return path, {k: tuple(float(v) for v in sets.get(k, d).split(","))
+                  for k, d in defaults.items()}

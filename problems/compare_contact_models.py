@@ -29,6 +29,7 @@ if __package__ in (None, ""):  # run as a script from a checkout: import this ch
 
 import numpy as np  # noqa: E402
 
+from nsmb.overrides import parse_number_lists  # noqa: E402
 from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp  # noqa: E402
 from nsmb.scenes.nonfixed_grasp_kinematics import contact_kinematics_batch  # noqa: E402
 
@@ -115,14 +116,9 @@ def write_outputs(rows: list[dict], out: Path) -> list[Path]:
 
 
 def main(argv: list[str]) -> int:
-    out = Path(argv[0] if argv and "=" not in argv[0] else "runs/contact-models")
-    sets = dict(a.split("=", 1) for a in argv if "=" in a)
-    unknown = set(sets) - {"t_final", "k", "h"}
-    if unknown:
-        raise SystemExit(f"unknown keys {sorted(unknown)}; known: t_final, k, h")
-    t_final = float(sets.get("t_final", 0.5))
-    ks = tuple(float(v) for v in sets.get("k", "1e4,1e5,1e6,1e7").split(","))
-    hs = tuple(float(v) for v in sets.get("h", "4e-5,4e-4").split(","))
+    path, v = parse_number_lists(argv, {"t_final": "0.5", "k": "1e4,1e5,1e6,1e7",
+                                        "h": "4e-5,4e-4"}, "runs/contact-models")
+    out, t_final, ks, hs = Path(path), v["t_final"][0], v["k"], v["h"]
     rows = compare(ks, hs, t_final)
     write_outputs(rows, out)
     print(table_markdown(rows))

@@ -32,6 +32,7 @@ if __package__ in (None, ""):  # run as a script from a checkout: import this ch
 
 import numpy as np  # noqa: E402
 
+from nsmb.overrides import parse_number_lists  # noqa: E402
 from nsmb.scenes.fixed_grasp import simulate, summarize  # noqa: E402
 
 #: (label, scene overrides)
@@ -106,14 +107,9 @@ def table_markdown(rows: list[dict]) -> str:
 
 
 def main(argv: list[str]) -> int:
-    out = Path(argv[0] if argv and "=" not in argv[0] else "runs/fixed-grasp-contact-models")
-    sets = dict(a.split("=", 1) for a in argv if "=" in a)
-    unknown = set(sets) - {"t_final", "h", "s_env"}
-    if unknown:
-        raise SystemExit(f"unknown keys {sorted(unknown)}; known: t_final, h, s_env")
-    t_final = float(sets.get("t_final", 1.0))
-    hs = tuple(float(v) for v in sets.get("h", "1e-4,4e-4").split(","))
-    s_envs = tuple(float(v) for v in sets.get("s_env", "1e4,1e6").split(","))
+    path, v = parse_number_lists(argv, {"t_final": "1.0", "h": "1e-4,4e-4",
+                                        "s_env": "1e4,1e6"}, "runs/fixed-grasp-contact-models")
+    out, t_final, hs, s_envs = Path(path), v["t_final"][0], v["h"], v["s_env"]
     rows = compare(hs, s_envs, t_final)
     out.mkdir(parents=True, exist_ok=True)
     (out / "fixed_grasp_contact_models.md").write_text(table_markdown(rows) + "\n")
