@@ -385,7 +385,9 @@ def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
                     h: float = 1e-4, t_final: float = 1.0, record_every: int = 10,
                     solver: str = "prox", tol: float = 1e-9, beta: float = 1.0,
                     task=None, contact: str = "kelvin-voigt",
-                    mu_env: float | None = None) -> FixedGraspResult:
+                    mu_env: float | None = None, projection: bool = False,
+                    projection_tol: float = 1e-10,
+                    projection_welds: str = "close") -> FixedGraspResult:
     """Integrate the fixed grasp with the spatial engine (welds + the environment contact).
 
     ``contact``/``mu_env`` pick the environment model (:func:`spatial_model`). With a contact
@@ -399,6 +401,9 @@ def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
     §9.2 ``task`` (a :class:`~nsmb.cooperative.task.FixedGraspTask` whose ``commanded`` and
     ``squeeze`` the controller uses) the controller runs compiled
     (:class:`CompiledEngineCascade`); without it, through the Python controller object.
+    ``projection``/``projection_tol``/``projection_welds``: the spatial engine's position
+    projection (:mod:`nsmb.spatial.projection`: welds closed at position level or held, a
+    rigid environment contact held at ``g = 0``), passed to :func:`nsmb.spatial.simulate`.
     """
     if isinstance(record_every, bool) or not isinstance(record_every, int | np.integer) \
             or record_every < 1:
@@ -419,7 +424,8 @@ def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
         adapter = EngineCascade(controller, system, model.n_u, float(h), int(record_every))
     t_s = time.perf_counter()
     r = simulate(model, s0, h=h, t_final=t_final, controller=adapter, solver=solver, tol=tol,
-                 beta=beta)
+                 beta=beta, projection=projection, projection_tol=projection_tol,
+                 projection_welds=projection_welds)
     wall_total = time.perf_counter() - t_s
     if isinstance(adapter, CompiledEngineCascade):
         adapter.finish()
@@ -485,6 +491,12 @@ def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
             "unconverged_steps": r.unconverged_steps,
             "direct_steps": int(np.count_nonzero(r.method == 2)),
             "us_per_step": r.us_per_step,
+            "projection": bool(projection),
+            **({"projection_tol": projection_tol, "projection_welds": projection_welds,
+                "projection_max_residual": r.meta["projection_max_residual"],
+                "projection_steps": r.meta["projection_steps"],
+                "projection_unconverged_steps": r.meta["projection_unconverged_steps"]}
+               if projection else {}),
         },
         "lemma35_W": _w_summary(adapter.log["lemma35_W"], r.t[: n : record_every]),
         "environment": _env_summary(model, r, contact, mu, qs.start, h),

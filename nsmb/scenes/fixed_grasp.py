@@ -70,6 +70,8 @@ DEFAULTS: dict[str, Any] = {
     "tol": 0.0,
     "contact": "kelvin-voigt",
     "mu_env": None,
+    "projection": False,
+    "projection_welds": "close",
 }
 # tol = 0 (auto): the step problem's tolerance 1e-9 (thesis) at h = 1e-4, scaled by (h/1e-4)².
 # The weld wrench the sensors and figures see is Λ/h, and the internal-force error left by a
@@ -108,6 +110,12 @@ def _params(overrides: dict[str, Any]) -> dict[str, Any]:
                          "spec §7 has the explicit Kelvin–Voigt force only)")
     if not (np.isfinite(p["tol"]) and p["tol"] >= 0.0):
         raise ValueError(f"tol must be >= 0 (0: auto), got {p['tol']!r}")
+    if p["projection_welds"] not in ("close", "hold"):
+        raise ValueError(f"projection_welds must be one of ('close', 'hold'), got "
+                         f"{p['projection_welds']!r}")
+    if p["projection"] and p["closure"] != "engine":
+        raise ValueError("projection=on needs closure='engine' (the spatial engine's position "
+                         "projection; the accel solve has no velocity step to project after)")
     if not 0.0 <= p["bilateral_beta"] <= 1.0:
         raise ValueError(f"bilateral_beta must be in [0, 1], got {p['bilateral_beta']!r}")
     return p
@@ -116,9 +124,9 @@ def _params(overrides: dict[str, Any]) -> dict[str, Any]:
 def _as_bool(name: str, v: Any) -> bool:
     if isinstance(v, bool):
         return v
-    if str(v).lower() in ("1", "true", "yes"):
+    if str(v).lower() in ("1", "true", "yes", "on"):
         return True
-    if str(v).lower() in ("0", "false", "no"):
+    if str(v).lower() in ("0", "false", "no", "off"):
         return False
     raise ValueError(f"{name} must be a boolean, got {v!r}")
 
@@ -168,7 +176,9 @@ def simulate(solver: str = "prox", **overrides: Any) -> tuple[FixedGraspResult, 
         tol = p["tol"] or max(AUTO_TOL_REF[0] * (p["h"] / AUTO_TOL_REF[1]) ** 2, 1e-13)
         res = simulate_engine(system, ctrl, solver=check_solver(solver), tol=tol,
                               beta=p["bilateral_beta"], task=task if p["compiled"] else None,
-                              contact=p["contact"], mu_env=p["mu_env"], **kw)
+                              contact=p["contact"], mu_env=p["mu_env"],
+                              projection=p["projection"],
+                              projection_welds=p["projection_welds"], **kw)
     else:
         if solver != "prox":
             raise ValueError(f"solver={solver!r}: closure='accel' is the Cholesky solve of spec "
@@ -247,6 +257,9 @@ def summarize(res: FixedGraspResult, f_contact: float = 5.0, b_env: float = 1.0)
         out["engine"] = {k: eng[k] for k in ("max_drift_p", "max_drift_R", "max_residual",
                                              "mean_iterations", "max_iterations",
                                              "unconverged_steps", "direct_steps")}
+        for k in ("projection_max_residual", "projection_steps", "projection_unconverged_steps"):
+            if k in eng:
+                out["engine"][k] = eng[k]
         out["engine"]["tol"] = res.meta.get("tol")
     if res.meta.get("environment") is not None:
         out["environment"] = res.meta["environment"]

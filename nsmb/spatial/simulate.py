@@ -27,12 +27,15 @@ from nsmb import hooks
 from nsmb.control.base import Sensors
 from nsmb.spatial import step as _step
 from nsmb.spatial.model import SpatialModel, SpatialState
+from nsmb.spatial.projection import make_proj_work
 
 Array = NDArray[np.float64]
 
 SPATIAL_SOLVERS = ("prox", "cholesky", "clarabel", "clarabel-desaxce")
 PLANAR_ONLY_SOLVERS = ("lemke", "osqp", "osqp-desaxce")
 METHOD_NAMES = {0: "none", 1: "prox", 2: "cholesky", 3: "external"}
+#: ``projection_welds`` choices (indices: ``nsmb.spatial.projection.WELDS_CLOSE``, ``WELDS_HOLD``)
+PROJECTION_WELDS = ("close", "hold")
 
 
 class StopSimulation(Exception):  # noqa: N818 (a signal, not an error)
@@ -50,8 +53,11 @@ class SpatialResult:
     velocities after the step), ``kv_force`` (N), ``drift`` (``(n, 2)``: closure error at the
     step's end, max over welds, m and rad), ``residual`` (natural-map residual of the step
     problem), ``iterations``, ``method`` (0 none, 1 prox, 2 Cholesky fallback, 3 external),
-    ``step_status`` (0 ok, 1 unconverged, 2 non-finite, 3 mass matrix not SPD; a step the
-    controller stopped (status 4) is not part of the result).
+    ``step_status`` (0 ok, 1 unconverged, 2 non-finite, 3 mass matrix not SPD, 4 solved but
+    the position projection missed its tolerance; a step the controller stopped is not part
+    of the result). With ``projection=True``: ``projection_residual`` (``(n,)``, the
+    projection's final residual per step, m / rad, 0 where nothing was projected) and
+    ``projection_iterations`` (Newton corrections per step); both ``None`` when it is off.
     """
 
     t: Array
@@ -73,6 +79,8 @@ class SpatialResult:
     status: str = "ok"
     loop_wall_s: float = 0.0
     meta: dict = field(default_factory=dict)
+    projection_residual: Array | None = None
+    projection_iterations: NDArray[np.int64] | None = None
 
     @property
     def steps(self) -> int:
@@ -81,6 +89,11 @@ class SpatialResult:
     @property
     def unconverged_steps(self) -> int:
         return int(np.count_nonzero(self.step_status != 0))
+
+    @property
+    def projection_unconverged_steps(self) -> int:
+        """Steps flagged ``4`` (projection missed its tolerance); 0 when it is off."""
+        return int(np.count_nonzero(self.step_status == _step.STATUS_PROJECTION))
 
     @property
     def us_per_step(self) -> float:
@@ -128,7 +141,8 @@ def check_state(model: SpatialModel, state0: SpatialState) -> tuple[Array, Array
 def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: float,
              controller: Any = None, tau: Array | None = None, solver: str = "prox",
              tol: float = 1e-9, max_iter: int = 10_000, beta: float = 1.0,
-             gap_tol: float = 1e-9) -> SpatialResult:
+             gap_tol: float = 1e-9, projection: bool = False, projection_tol: float = 1e-10,
+             projection_max_iter: int = 5, projection_welds: str = "close") -> SpatialResult:
     """Integrate ``model`` from ``state0`` with the spatial midpoint Moreau step.
 
     Parameters
@@ -155,6 +169,19 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
         Drift-stabilisation gain of the bilateral rows, in ``[0, 1]`` (1: full correction).
     gap_tol : float
         Point contacts with ``g_N(q_M) <= gap_tol`` are active.
+    projection : bool
+        Position projection after each step (:mod:`nsmb.spatial.projection`): welds closed at
+        ``q_E``, loaded rigid contacts closed and the other active ones pushed out at the next
+        midpoint; velocities untouched. Off (default): every operation is the plain step's.
+    projection_tol : float
+        Its tolerance: weld errors (m, rad) and gaps (m), ``> 0``.
+    projection_max_iter : int
+        Newton passes per step (``>= 1``); a step that misses ``projection_tol`` gets
+        ``step_status = 4``.
+    projection_welds : {"close", "hold"}
+        ``"close"``: welds closed at position level at ``q_E`` (their errors ≤
+        ``projection_tol``); ``"hold"``: held to first order while contacts are projected
+        (the β-term keeps their drift; energy-consistent, see :mod:`nsmb.spatial.projection`).
     """
     if not isinstance(model, SpatialModel):
         raise ValueError(f"model must be a SpatialModel, got {type(model).__name__}")
@@ -174,6 +201,17 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
         raise ValueError(f"gap_tol must be a number, got {gap_tol!r}") from None
     if not math.isfinite(gap_tol):
         raise ValueError(f"gap_tol must be finite, got {gap_tol!r}")
+    if not isinstance(projection, bool | np.bool_):
+        raise ValueError(f"projection must be a bool, got {projection!r}")
+    projection = bool(projection)
+    projection_tol = _positive("projection_tol", projection_tol)
+    if (isinstance(projection_max_iter, bool)
+            or not isinstance(projection_max_iter, int | np.integer) or projection_max_iter < 1):
+        raise ValueError(f"projection_max_iter must be a positive integer, got "
+                         f"{projection_max_iter!r}")
+    if projection_welds not in PROJECTION_WELDS:
+        raise ValueError(f"projection_welds must be one of {PROJECTION_WELDS}, got "
+                         f"{projection_welds!r}")
     if controller is not None and not callable(controller):
         raise ValueError(f"controller must be callable, got {type(controller).__name__}")
     nu = model.n_u
@@ -188,6 +226,7 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
     n = int(round(t_final / h))
     fl = model.flatten()
     w = _step.make_work(fl)
+    pw = make_proj_work(fl, projection)
     nb, nc, nkv = model.n_bilateral, len(model.contacts), len(model.kelvin_voigt)
     z = np.zeros
     Q, U = z((n + 1, model.n_q)), z((n + 1, nu))
@@ -196,6 +235,10 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
                GT=z((n, nc, 2)), KV=z((n, nkv)), DRIFT=z((n, 2)), RES=z(n),
                ITS=np.zeros(n, np.int64), METH=np.zeros(n, np.int64),
                STAT=np.zeros(n, np.int64), NACT=np.zeros(n, np.int64))
+    PRES = np.zeros(n if projection else 1)
+    PITS = np.zeros(n if projection else 1, np.int64)
+    pargs = (projection, projection_tol, int(projection_max_iter),
+             PROJECTION_WELDS.index(projection_welds), pw, PRES, PITS)
     t0 = float(state0.t)
     stop = np.zeros(1, dtype=np.int64)
     stop_msg: list[str] = []
@@ -238,10 +281,11 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
     try:
         # zero-step call first: loads/compiles the kernel outside the timed loop
         _step.run_steps(fl, w, 0, 0, t0, h, solver_i, tol, int(max_iter), beta, gap_tol,
-                        cb is not None, tau_arr, stop, Q, U, *rec.values())
+                        cb is not None, tau_arr, stop, Q, U, *rec.values(), *pargs)
         t_s = time.perf_counter()
         last = _step.run_steps(fl, w, 0, n, t0, h, solver_i, tol, int(max_iter), beta,
-                               gap_tol, cb is not None, tau_arr, stop, Q, U, *rec.values())
+                               gap_tol, cb is not None, tau_arr, stop, Q, U, *rec.values(),
+                               *pargs)
         wall = time.perf_counter() - t_s
     finally:
         hooks.CONTROLLER_SLOT[0], hooks.SOLVER_SLOT[0] = prev
@@ -259,7 +303,16 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
         gamma_t=cut["GT"], kv_force=cut["KV"], drift=cut["DRIFT"], residual=cut["RES"],
         iterations=cut["ITS"], method=cut["METH"], step_status=cut["STAT"],
         n_active=cut["NACT"], status=status, loop_wall_s=wall,
+        projection_residual=PRES[:m] if projection else None,
+        projection_iterations=PITS[:m] if projection else None,
         meta={"model": model.name, "h": h, "t_final": t_final, "solver": solver, "tol": tol,
               "max_iter": int(max_iter), "beta": beta, "gap_tol": gap_tol,
+              "projection": projection,
+              **({"projection_tol": projection_tol, "projection_welds": projection_welds,
+                  "projection_max_iter": int(projection_max_iter),
+                  "projection_max_residual": float(PRES[:m].max(initial=0.0)),
+                  "projection_steps": int(np.count_nonzero(PITS[:m])),
+                  "projection_unconverged_steps": int(np.count_nonzero(
+                      cut["STAT"] == _step.STATUS_PROJECTION))} if projection else {}),
               "controller": type(controller).__name__ if controller is not None else None},
     )

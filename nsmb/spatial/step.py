@@ -27,7 +27,10 @@ For a step ``[t_A, t_E]`` of length ``h`` (spec nonsmooth-contact §5.2, thesis 
    ``solver = "cholesky"`` solves pure-equality steps by Cholesky first (exact to round-off,
    no tolerance bias; prox on steps with active unilateral rows); any other
    :func:`contact.solve` method runs through the Python hook;
-7. ``u_E = u_free + M⁻¹ W Λ``, ``q_E = q_M ⊕ (h/2) u_E``.
+7. ``u_E = u_free + M⁻¹ W Λ``, ``q_E = q_M ⊕ (h/2) u_E``;
+8. opt-in (``proj``): the position projection of :mod:`nsmb.spatial.projection` moves
+   ``q_E`` so that the welds hold at position level and the active rigid contacts have
+   ``g_N ≥ 0`` (loaded ones ``= 0``) at the next midpoint; velocities are not touched.
 
 Everything is compiled and allocation-free per step except small scratch arrays inside the
 robot kernels. (numba's ``cache=True`` does not track callees in other files: an edit of
@@ -45,6 +48,7 @@ from numba import njit
 
 from contact.kernels import natural_map_residual_spatial, prox_spatial
 from nsmb.hooks import call_controller, call_solver
+from nsmb.spatial.dense import cholesky, cholesky_solve
 from nsmb.spatial.kinematics import (
     advance,
     chain_fk,
@@ -53,6 +57,7 @@ from nsmb.spatial.kinematics import (
     smooth_dynamics,
     weld_rows,
 )
+from nsmb.spatial.projection import project, weld_error
 
 SOLVER_PROX = 0
 SOLVER_CHOLESKY = 1
@@ -65,7 +70,11 @@ STATUS_OK = 0
 STATUS_UNCONVERGED = 1
 STATUS_NONFINITE = 2
 STATUS_NOT_SPD = 3
-STATUS_STOPPED = 4
+#: the step was solved but the position projection (``projection=True``) missed its tolerance
+#: within its Newton passes (flagged, the run goes on; the planar engine's code)
+STATUS_PROJECTION = 4
+#: the controller stopped the run before this step (internal: the step is not in the result)
+STATUS_STOPPED = 5
 
 
 class Work(NamedTuple):
@@ -129,47 +138,11 @@ def make_work(fl) -> Work:
     )
 
 
-# --------------------------------------------------------------------------- dense Cholesky
-@njit(cache=True)
-def cholesky(A, L, n):
-    """Lower Cholesky factor of ``A[:n, :n]`` into ``L``; False if not positive definite."""
-    for j in range(n):
-        s = A[j, j]
-        for k in range(j):
-            s -= L[j, k] * L[j, k]
-        if not s > 0.0:
-            return False
-        d = np.sqrt(s)
-        L[j, j] = d
-        for i in range(j + 1, n):
-            t = A[i, j]
-            for k in range(j):
-                t -= L[i, k] * L[j, k]
-            L[i, j] = t / d
-        for i in range(j):
-            L[i, j] = 0.0
-    return True
-
-
-@njit(cache=True)
-def cholesky_solve(L, x, n):
-    """``x ← A⁻¹ x`` with ``A = L Lᵀ`` (in place)."""
-    for i in range(n):
-        v = x[i]
-        for k in range(i):
-            v -= L[i, k] * x[k]
-        x[i] = v / L[i, i]
-    for i in range(n - 1, -1, -1):
-        v = x[i]
-        for k in range(i + 1, n):
-            v -= L[k, i] * x[k]
-        x[i] = v / L[i, i]
-
-
 # --------------------------------------------------------------------------- the loop
 @njit(cache=True)
 def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ctrl, tau,
-              stop, Q, U, LB, LN, LT, GAP, GN, GT, KV, DRIFT, RES, ITS, METH, STAT, NACT):
+              stop, Q, U, LB, LN, LT, GAP, GN, GT, KV, DRIFT, RES, ITS, METH, STAT, NACT,
+              proj, proj_tol, proj_iter, proj_welds, pw, PRES, PITS):
     """Integrate steps ``k0 .. k1-1`` in place; returns the index of the last state written.
 
     ``Q[k], U[k]`` is the state at ``t0 + k h``; row ``k`` of the per-step arrays describes
@@ -180,11 +153,20 @@ def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ct
     (rad)), ``RES``/``ITS``/``METH``/``STAT`` the solver record, ``NACT`` the active contacts.
     With ``has_ctrl`` the Python controller in ``nsmb.hooks.CONTROLLER_SLOT`` is called as
     ``(k, t_M)`` after ``w.qM`` holds ``q_M``; it reads ``U[k]`` and writes ``tau``; if it
-    sets ``stop[0] = 1`` the run ends before step ``k`` (returns ``k``, ``STAT[k] = 4``).
+    sets ``stop[0] = 1`` the run ends before step ``k`` (returns ``k``, ``STAT[k] = 5``).
     ``solver``: 0 compiled prox (Cholesky fallback for pure-equality problems), 1 Cholesky
     first on pure-equality steps (prox when unilateral rows are active or G is singular),
     2 the Python solver in ``nsmb.hooks.SOLVER_SLOT``. Stops early on a non-finite state or a
     non-SPD mass matrix.
+
+    ``proj``: position projection of the welds and the active rigid contacts after each step
+    (:func:`nsmb.spatial.projection.project`, tolerance ``proj_tol``, at most ``proj_iter``
+    Newton passes, welds closed (``proj_welds = 0``) or held to first order (1), work arrays
+    ``pw``; ``PRES``/``PITS`` its residual and passes per step,
+    ``STAT[k] = 4`` when it misses ``proj_tol``). With ``proj`` a contact loaded in the previous
+    step stays active while ``g_N(q_M) <= proj_tol``, and restitution acts on resolvable
+    impacts only. With ``proj`` False nothing of this runs (``pw``, ``PRES``, ``PITS`` may be
+    length-1 placeholders) and every operation is that of the plain step.
     """
     qM, M, L, hv, ufree = w.qM, w.M, w.L, w.hv, w.ufree
     FP, FR, FJ = w.FP, w.FR, w.FJ
@@ -230,7 +212,8 @@ def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ct
         if nc > 0:
             contact_rows(fl, FP, FJ, gaps, WN, WT1, WT2)
             for i in range(nc):
-                if gaps[i] <= gap_tol:
+                if gaps[i] <= gap_tol or (proj and warmN[i] > 0.0 and gaps[i] <= proj_tol
+                                          and fl.ct_k[i] == np.inf):
                     act[na] = i
                     na += 1
         m = nb + 3 * na
@@ -282,6 +265,13 @@ def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ct
                         s_c = fl.ct_d[i] + half * kc
                         cvec[r] = vf + kc * gaps[i] / s_c
                         G[r, r] += 1.0 / (h * s_c)
+                    elif proj:
+                        # with the projection, Newton's law acts on resolvable impacts only
+                        # (approach faster than one step's free-flight change |vf − va|); the
+                        # slower ones close inelastically and are held by the projection
+                        e_i = fl.ct_eN[i] if va < -abs(vf - va) else 0.0
+                        pw.imp[i] = 1 if e_i > 0.0 else 0
+                        cvec[r] = vf + e_i * va
                     else:
                         cvec[r] = vf + fl.ct_eN[i] * va
                     lam[r] = warmN[i]
@@ -380,21 +370,24 @@ def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ct
             GT[k, i, 1] = g2
         for i in range(nkv):
             KV[k, i] = w.kv_f[i]
+        if proj:
+            finite = True
+            for j in range(nu):
+                if not (np.isfinite(q_E[j]) and np.isfinite(u_E[j])):
+                    finite = False
+            if finite:
+                n_p, p_it, p_res = project(fl, w, pw, q_E, u_E, half, na, nb, lam, proj_tol,
+                                           proj_iter, proj_welds)
+                PRES[k] = p_res
+                PITS[k] = p_it
+                if n_p > 0 and not p_res <= proj_tol and st == STATUS_OK:
+                    STAT[k] = STATUS_PROJECTION
         if nb > 0:
             # closure drift at q_E (positions only, no Jacobians)
             chain_fk(fl, q_E, w.Tbuf, w.qbuf)
             frames_at(fl, q_E, w.Tbuf, FP, FR, FJ, False)
             weld_rows(fl, FP, FR, FJ, gE, WB, False)
-            dp = 0.0
-            dr = 0.0
-            for ww in range(nw):
-                a2 = 0.0
-                b2 = 0.0
-                for r in range(3):
-                    a2 += gE[6 * ww + r] ** 2
-                    b2 += gE[6 * ww + 3 + r] ** 2
-                dp = max(dp, np.sqrt(a2))
-                dr = max(dr, np.sqrt(b2))
+            dp, dr = weld_error(gE, nw)
             DRIFT[k, 0] = dp
             DRIFT[k, 1] = dr
         finite = True
