@@ -137,11 +137,19 @@ def main(argv: list[str] | None = None) -> None:
         r = D.solve_step(d, tol=a.tol, max_iter=a.max_iter)
         hy = []
         for k in a.hybrid:
-            lam_k, sk, res_k, _ = nsgs(d, None, a.tol, k)
+            lam_k, sk, res_k, t_k = nsgs(d, None, a.tol, k)
+            h = tot.setdefault(f"hybrid {k}", {"sweeps": 0, "admm": 0, "fact": 0, "ms": 0.0,
+                                               "fail": 0})
+            h["sweeps"] += sk
+            h["ms"] += 1e3 * t_k
             if res_k <= a.tol:
                 hy.append(f"{sk} sweeps, no ADMM")
                 continue
             rk = D.solve_step(d, lam0=lam_k, tol=a.tol, max_iter=a.max_iter)
+            h["admm"] += rk["iterations"]
+            h["fact"] += rk["factorizations"]
+            h["ms"] += 1e3 * (rk["factor_s"] + rk["iterate_s"])
+            h["fail"] += rk["status"] != 0
             hy.append(f"{rk['iterations']}/{rk['factorizations']}"
                       + ("" if rk["status"] == 0 else f" (res {rk['residual']:.1e})"))
         ts, ti, tf, nnz = unit_costs(d)
@@ -162,6 +170,11 @@ def main(argv: list[str] | None = None) -> None:
     print(f"# {tot['n']} steps: NSGS {tot['nsgs']} sweeps, {tot['nsgs_ms']:.0f} ms, "
           f"{tot['nsgs_fail']} not converged | ADMM {tot['admm']} iterations, {tot['fact']} "
           f"factorisations, {tot['admm_ms']:.0f} ms, {tot['admm_fail']} not converged")
+    for k in a.hybrid:
+        h = tot.get(f"hybrid {k}")
+        if h:
+            print(f"#   NSGS {k} -> ADMM: {h['sweeps']} sweeps + {h['admm']} iterations, "
+                  f"{h['fact']} factorisations, {h['ms']:.0f} ms, {h['fail']} not converged")
 
 
 if __name__ == "__main__":
