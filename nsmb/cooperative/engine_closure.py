@@ -383,7 +383,7 @@ def _env_summary(model: SpatialModel, r, contact: str, mu: float, qo: int, h: fl
 
 def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
                     h: float = 1e-4, t_final: float = 1.0, record_every: int = 10,
-                    solver: str = "prox", tol: float = 1e-9, beta: float = 1.0,
+                    solver: str = "prox", tol: float = 1e-9, beta: float | None = None,
                     task=None, contact: str = "kelvin-voigt",
                     mu_env: float | None = None, projection: bool = False,
                     projection_tol: float = 1e-10,
@@ -481,7 +481,7 @@ def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
         "h": h, "t_final": t_final, "form": "engine",
         "controller_path": "compiled" if task is not None else "python", "solver": solver,
         "tol": tol,
-        "bilateral_beta": beta, "tau_f": system.tau_f, "wall_total_s": wall_total,
+        "bilateral_beta": r.meta["beta"], "tau_f": system.tau_f, "wall_total_s": wall_total,
         "engine": {
             "max_drift_p": float(r.drift[:, 0].max()) if n else 0.0,
             "max_drift_R": float(r.drift[:, 1].max()) if n else 0.0,

@@ -24,6 +24,10 @@ means 0 for the explicit force and 0.3 for the rows. ``clamp_env`` concerns the 
 only (the rows never pull). The controller's environment model (``h_ext,c`` (3.120), the
 commanded height for 5 N) keeps
 ``s_env`` in every case.
+
+``projection=on`` (engine closure): the spatial engine's position projection
+(:mod:`nsmb.spatial.projection`) — welds closed at position level (``bilateral_beta`` then
+defaults to 0) or, with ``projection_welds=hold``, only a rigid environment contact projected.
 """
 
 from __future__ import annotations
@@ -113,6 +117,8 @@ def _params(overrides: dict[str, Any]) -> dict[str, Any]:
     if p["projection_welds"] not in ("close", "hold"):
         raise ValueError(f"projection_welds must be one of ('close', 'hold'), got "
                          f"{p['projection_welds']!r}")
+    if p["projection"] and p["projection_welds"] == "close" and "bilateral_beta" not in overrides:
+        p["bilateral_beta"] = 0.0  # the projection holds the welds (see nsmb.spatial.simulate)
     if p["projection"] and p["closure"] != "engine":
         raise ValueError("projection=on needs closure='engine' (the spatial engine's position "
                          "projection; the accel solve has no velocity step to project after)")

@@ -45,13 +45,13 @@ tolerance) and applies Newton's restitution to *resolvable* impacts only,
 **What it costs** (measured, docs/fixed-grasp.md "Position projection"): positions move,
 velocities do not, so the next step's velocity law removes the normal velocity that the
 moved configuration leaves, an ``O(h)`` dissipation (the planar note's caveat, for welds as
-well as for contacts). With β = 1 the plain weld step is energy-consistent — its ``O(h²)``
-closure error is exactly the offset for which the β-target reverses the normal velocity — so
-closing the welds trades a bounded 3e-7 m error (welded pendulum, 0.5 rad, h = 1e-3) for a
-first-order period error (−3.2e-5 against −3e-7) and the fixed grasp's free-motion
-internal-force error grows 2.7e-3 → 8.3e-3 N. The projection is worth it where the plain
-scheme really drifts: β = 0, rigid contacts on rotating bodies (open/close cycles ∝ 1/h),
-penetration left by impacts.
+well as for contacts): a freely swinging welded pendulum's period error becomes first order
+(−1.3e-4 at h = 1e-3, plain β = 1: −3e-7). With the welds closed the step's β-term is set to 0
+by default (:func:`nsmb.spatial.simulate`): β = 1 propagates the midpoint error as
+``g(q_M') = −g(q_M)``, an undamped mode that a rigid contact rectifies (a welded pendulum on a
+rigid floor never comes to rest, with or without the projection). The projection is worth it
+where the plain scheme really drifts: rigid contacts on rotating bodies (open/close cycles
+∝ 1/h), penetration left by impacts, closed chains resting on rigid contacts, β = 0.
 """
 
 from __future__ import annotations

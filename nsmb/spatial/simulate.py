@@ -140,7 +140,7 @@ def check_state(model: SpatialModel, state0: SpatialState) -> tuple[Array, Array
 
 def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: float,
              controller: Any = None, tau: Array | None = None, solver: str = "prox",
-             tol: float = 1e-9, max_iter: int = 10_000, beta: float = 1.0,
+             tol: float = 1e-9, max_iter: int = 10_000, beta: float | None = None,
              gap_tol: float = 1e-9, projection: bool = False, projection_tol: float = 1e-10,
              projection_max_iter: int = 5, projection_welds: str = "close") -> SpatialResult:
     """Integrate ``model`` from ``state0`` with the spatial midpoint Moreau step.
@@ -165,8 +165,12 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
         Natural-map residual tolerance of every step problem (thesis: 1e-9).
     max_iter : int
         Prox sweep budget per step.
-    beta : float
-        Drift-stabilisation gain of the bilateral rows, in ``[0, 1]`` (1: full correction).
+    beta : float, optional
+        Drift-stabilisation gain of the bilateral rows, in ``[0, 1]`` (1: full correction at
+        ``q_E``). Default: 1, or 0 when ``projection`` closes the welds
+        (``projection_welds="close"``): the projection holds them at position level, and
+        β = 1 leaves the midpoint errors an undamped alternating mode, ``g(q_M') = (1 − 2β)
+        g(q_M)``, which a rigid contact in the loop rectifies (docs/fixed-grasp.md).
     gap_tol : float
         Point contacts with ``g_N(q_M) <= gap_tol`` are active.
     projection : bool
@@ -192,9 +196,10 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
     solver = check_solver(solver)
     if isinstance(max_iter, bool) or not isinstance(max_iter, int | np.integer) or max_iter < 1:
         raise ValueError(f"max_iter must be a positive integer, got {max_iter!r}")
-    beta = _positive("beta", beta, allow_zero=True)
-    if beta > 1.0:
-        raise ValueError(f"beta must be in [0, 1], got {beta!r}")
+    if beta is not None:
+        beta = _positive("beta", beta, allow_zero=True)
+        if beta > 1.0:
+            raise ValueError(f"beta must be in [0, 1], got {beta!r}")
     try:
         gap_tol = float(gap_tol)
     except (TypeError, ValueError):
@@ -212,6 +217,8 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
     if projection_welds not in PROJECTION_WELDS:
         raise ValueError(f"projection_welds must be one of {PROJECTION_WELDS}, got "
                          f"{projection_welds!r}")
+    if beta is None:
+        beta = 0.0 if projection and projection_welds == "close" else 1.0
     if controller is not None and not callable(controller):
         raise ValueError(f"controller must be callable, got {type(controller).__name__}")
     nu = model.n_u

@@ -60,7 +60,7 @@ def test_weld_drift_grows_without_and_stays_below_tol_with_the_projection():
     d = plain.drift[:, 0]
     # the closure error accumulates (measured 5.6e-4 m at 1 s, 6.0e-3 m at 10 s)
     assert d[:1000].max() > 1e-4 and d.max() > 5.0 * d[:1000].max()
-    for beta in (0.0, 1.0):
+    for beta in (None, 1.0):  # None: the default with the projection, β = 0
         r = simulate(m, s0, h=1e-3, t_final=10.0, beta=beta, projection=True,
                      projection_tol=TOL)
         assert r.status == "ok" and r.unconverged_steps == 0
@@ -80,15 +80,41 @@ def test_weld_drift_grows_without_and_stays_below_tol_with_the_projection():
     assert np.array_equal(hold.q, b1.q[:1001]) and np.all(hold.projection_iterations == 0)
 
 
+def test_welded_pendulum_comes_to_rest_on_a_rigid_floor():
+    # the welded pendulum (1 joint + a 6-DOF ball, 6 weld rows) swings from 0.5 rad onto a
+    # frictionless floor that meets the ball at 0.3 rad (e = 0): 7 rows on 7 DOF at rest
+    from nsmb.robots import ee_pose
+
+    m0, s0, _ = _welded_pendulum(q0=-np.pi / 2 + 0.5)
+    z_floor = ee_pose(m0.chains[0], [-np.pi / 2 + 0.3])[2, 3] - 0.05
+    floor = PointContact(Frame.body(0), 0.05, (0, 0, z_floor), (0, 0, 1))
+    m = SpatialModel(chains=m0.chains, bodies=m0.bodies, welds=m0.welds, contacts=(floor,))
+    plain = simulate(m, s0, h=1e-3, t_final=1.0)
+    r = simulate(m, s0, h=1e-3, t_final=1.0, projection=True, projection_tol=TOL)
+    assert r.status == "ok" and r.unconverged_steps == 0 and r.meta["beta"] == 0.0
+    rest = r.t[1:] > 0.3
+    # at rest on the floor: g = 0, closed weld, zero velocity, Λ_N h⁻¹ carrying the torque
+    assert np.abs(r.gap[rest, 0]).max() <= TOL and r.drift[rest].max() <= TOL
+    assert np.abs(r.u[-1]).max() < 1e-12 and np.all(r.lambda_n[rest, 0] > 0)
+    np.testing.assert_allclose(r.q[-1, 0] + np.pi / 2, 0.3, atol=1e-9)
+    # plain (β = 1): the impact step's 2.4e-4 m stays, and β = 1's alternating midpoint mode
+    # g(q_M') = −g(q_M), rectified by the contact, walks the ball out at ≈ 8e-4 rad/s
+    assert plain.gap[250, 0] < -2e-4 and np.abs(plain.u[-1]).max() > 1e-4
+    assert np.count_nonzero(plain.lambda_n[rest, 0] == 0) > 0.4 * rest.sum()
+
+
 def test_fixed_grasp_closed_chain_through_the_scene_option():
     from nsmb.scenes.fixed_grasp import DEFAULTS
     from nsmb.scenes.fixed_grasp import simulate as fixed_grasp
 
-    on = parse_assignments(["projection=on", "bilateral_beta=0"], DEFAULTS)
+    on = parse_assignments(["projection=on"], DEFAULTS)
     assert on["projection"] is True
+    # the same (velocity-level) weld rows without and with the projection: β = 0, which the
+    # scene picks by itself when the projection closes the welds
     plain, _ = fixed_grasp(t_final=0.3, bilateral_beta=0.0)
     proj, p = fixed_grasp(t_final=0.3, **on)
-    assert p["projection"] is True and proj.status == "ok"
+    assert p["projection"] is True and p["bilateral_beta"] == 0.0 and proj.status == "ok"
+    assert proj.meta["bilateral_beta"] == 0.0
     e0, e1 = plain.meta["engine"], proj.meta["engine"]
     assert e0["max_drift_p"] > 1e-7 and e0["max_drift_R"] > 1e-6  # measured 7e-7 m, 6e-6 rad
     assert e1["max_drift_p"] <= TOL and e1["max_drift_R"] <= TOL
