@@ -27,6 +27,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from contact.newton import natural_map_jacobian_spatial, project_spatial
+
 __all__ = [
     "lemke_planar",
     "lu_factor",
@@ -75,6 +77,21 @@ _STALL_WINDOW = 50
 # for thousands of sweeps until a contact switches) move the same way every sweep, and
 # halving alpha there only slows them down
 _STALL_COHERENCE = 0.25
+# prox_spatial: Newton steps of one polish attempt (_polish_spatial) at a stalled window
+_POLISH_STEPS = 8
+# prox_spatial: plain sweeps after each Newton step in the polish's second try
+_POLISH_GS = 5
+# prox_spatial: estimated cost in sweeps of one Newton step of the polish, per (m + 1):
+# one least-squares solve of an m x m system against one O(m^2) sweep (measured ratio 27
+# at m = 9, 95 at m = 30). An attempt (two tries of _POLISH_STEPS steps) costs about
+# C = 2 _POLISH_STEPS _POLISH_COST (m + 1) sweeps; the first waits until sweep C, and after a
+# failed attempt at sweep k the next waits until sweep 2 k + C, so the attempts never cost
+# more than the sweeps they interrupt
+_POLISH_COST = 3
+# prox_spatial: a window is stalled for the polish if its largest change fell by less than
+# this factor from the previous window's (>= 1150 sweeps per decade; a coherent drift along
+# a near-null space keeps the change constant to 1e-4 per window)
+_POLISH_FLAT = 0.99
 
 
 @njit(cache=True)
@@ -412,6 +429,89 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
 
 
 @njit(cache=True)
+def _gs_sweep_spatial(G, c, mu, n_bil, lam):
+    """One plain (alpha = 1) prox Gauss–Seidel sweep of :func:`prox_spatial`, in place."""
+    m = G.shape[0]
+    nc = (m - n_bil) // 3
+    dfloor = _diag_floor(G, m)
+    for i in range(n_bil):
+        gii = G[i, i] if G[i, i] > dfloor else dfloor
+        lam[i] -= _row_dot(G, c, lam, i, m) / gii
+    for k in range(nc):
+        i = n_bil + k
+        gii = G[i, i] if G[i, i] > dfloor else dfloor
+        new = lam[i] - _row_dot(G, c, lam, i, m) / gii
+        if new < 0.0:
+            new = 0.0
+        lam[i] = new
+        t = n_bil + nc + 2 * k
+        s1 = _row_dot(G, c, lam, t, m)
+        s2 = _row_dot(G, c, lam, t + 1, m)
+        gtt = G[t, t] if G[t, t] > G[t + 1, t + 1] else G[t + 1, t + 1]
+        if gtt < dfloor:
+            gtt = dfloor
+        v1 = lam[t] - s1 / gtt
+        v2 = lam[t + 1] - s2 / gtt
+        bnd = mu[k] * new
+        nv = np.sqrt(v1 * v1 + v2 * v2)
+        if nv > bnd:
+            sc = bnd / nv
+            v1 *= sc
+            v2 *= sc
+        lam[t] = v1
+        lam[t + 1] = v2
+
+
+@njit(cache=True)
+def _polish_spatial(G, c, mu, n_bil, lam, tol):
+    """Try to finish a stalled ``prox_spatial`` run by projected semismooth Newton.
+
+    Up to :data:`_POLISH_STEPS` full steps ``x <- proj(x + d)``, ``J d = -F(x)`` solved in
+    the least-squares, minimum-norm sense (``J`` is singular along the null space of a
+    hyperstatic ``G``), on the natural map of :mod:`contact.newton`, starting from ``lam``.
+    If that does not reach ``tol``, a second try from ``lam`` follows each Newton step by
+    :data:`_POLISH_GS` plain Gauss–Seidel sweeps (on a near-singular ``G`` the full steps
+    can cycle between two active sets; the sweeps settle the well-conditioned part before
+    the next linearization). Returns ``True`` and overwrites ``lam`` only if an iterate
+    reached a natural-map residual ``<= tol``; otherwise ``lam`` is left untouched and the
+    Gauss–Seidel run continues exactly as without the attempt. Allocates its work arrays
+    (a rare path).
+    """
+    m = G.shape[0]
+    x = np.empty(m)
+    xi = np.empty(m)
+    F = np.empty(m)
+    J = np.empty((m, m))
+    for variant in range(2):
+        for i in range(m):
+            x[i] = lam[i]
+        for _ in range(_POLISH_STEPS):
+            natural_map_jacobian_spatial(G, c, mu, n_bil, x, xi, F, J)
+            for i in range(m):
+                F[i] = -F[i]
+            d = np.linalg.lstsq(J, F, 1e-14)[0]
+            for i in range(m):
+                x[i] += d[i]
+            project_spatial(x, n_bil, mu)
+            r = natural_map_residual_spatial(G, c, mu, n_bil, x, xi)
+            if r <= tol:
+                for i in range(m):
+                    lam[i] = x[i]
+                return True
+            if variant == 1:
+                for _s in range(_POLISH_GS):
+                    _gs_sweep_spatial(G, c, mu, n_bil, x)
+                r = natural_map_residual_spatial(G, c, mu, n_bil, x, xi)
+                if r <= tol:
+                    for i in range(m):
+                        lam[i] = x[i]
+                    return True
+            if not np.isfinite(r):
+                break
+    return False
+
+
+@njit(cache=True)
 def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
     """Spatial (dim = 3) twin of :func:`prox_planar`.
 
@@ -419,6 +519,18 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
     updated together, ``lam_T <- proj_D(lam_T - r_T xi_T)`` with the radial projection on
     the disk ``D = {|lam_T| <= mu lam_N}`` (spec §3.4) and ``r_T = alpha / max(G_T1T1,
     G_T2T2)``.  Same stopping rule, restarts and status codes as :func:`prox_planar`.
+
+    In addition (not in the spec), at the end of a stalled window (its largest change not
+    below the previous window's, the test of the stall rule) the kernel tries to finish
+    by a few projected semismooth Newton steps on the natural map (:func:`_polish_spatial`),
+    and returns converged if they reach a natural-map residual ``<= tol``; a failed attempt
+    changes nothing. Attempts are rationed so that they cost at most as much as the sweeps
+    (:data:`_POLISH_COST`). This finishes the hyperstatic steps on which Gauss–Seidel
+    creeps: e.g. a compliant tripod whose three feet's six tangential impulses are
+    statically indeterminate (``G`` of rank 6 + O(1e-9)) while two feet slide at
+    ~5e-8: the sweeps drift along the near-null space at a constant change and residual
+    (≈ 5e-8) for more than 10 000 sweeps, Newton ends it in 2–3 steps
+    (``contact/fixtures/spatial_tripod_k1e5_step*.npz``).
     """
     m = G.shape[0]
     nc = (m - n_bil) // 3
@@ -432,6 +544,7 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
     for i in range(m):
         xi[i] = lam[i]
     snap_ok = True
+    polish_at = 2 * _POLISH_STEPS * _POLISH_COST * (m + 1)
     it = 0
     while it < max_iter:
         it += 1
@@ -485,6 +598,12 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
             if res == np.inf:
                 return it, PROX_DIVERGED
             snap_ok = False
+        stalled = wcount + 1 == _STALL_WINDOW and max(wmax, delta) >= _POLISH_FLAT * pwmax
+        if stalled and it >= polish_at:
+            if _polish_spatial(G, c, mu, n_bil, lam, tol):
+                natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)
+                return it, PROX_CONVERGED
+            polish_at = 2 * it + 2 * _POLISH_STEPS * _POLISH_COST * (m + 1)
         alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, snap_ok, action = _relax_control(
             delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, lam, xi, snap_ok, tol
         )

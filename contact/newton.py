@@ -1,0 +1,126 @@
+"""Semismooth-Newton pieces for the natural map of the spatial contact law (numba).
+
+The natural map (spec nonsmooth-contact §5.3, ``ρ = 1``) of thesis (D.13), (D.15)–(D.18)
+with bilateral rows is ``F(Λ) = 0`` with, for ``ξ = G Λ + c``,
+
+* bilateral rows: ``F_B = ξ_B``;
+* normals: ``F_N = Λ_N − max(0, Λ_N − ξ_N)``;
+* tangent pairs: ``F_T = Λ_T − proj_D(Λ_T − ξ_T)``, ``D = {|Λ_T| ≤ μ Λ_N⁺}``.
+
+``max|F|`` (Euclidean per tangent pair) is exactly
+:func:`contact.kernels.natural_map_residual_spatial`. :func:`natural_map_jacobian_spatial`
+writes ``F`` and one element of its (B-)generalized Jacobian, piece by piece:
+
+* an active normal (``Λ_N − ξ_N > 0``) has the row ``G_N``, an inactive one ``e_N``;
+* a tangent pair inside the disk (sticking) has the rows ``G_T``;
+* outside (sliding), with ``w = Λ_T − ξ_T``, ``ŵ = w/|w|``, ``R = μ Λ_N⁺``:
+  ``dF_T = dΛ_T − μ ŵ dΛ_N − (R/|w|)(I − ŵŵᵀ)(dΛ_T − G_T dΛ)``.
+
+This is the global nonsmooth Newton of the Alart–Curnier family (Alart & Curnier 1991;
+Siconos's ``fc3d_nonsmooth_Newton_*`` solvers), used by :func:`contact.kernels.prox_spatial`
+only to finish problems on which its Gauss–Seidel sweeps stall. Never imports ``nsmb``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["natural_map_jacobian_spatial", "project_spatial"]
+
+
+@njit(cache=True)
+def natural_map_jacobian_spatial(G, c, mu, n_bil, lam, xi, F, J):
+    """Write ``xi = G lam + c``, the natural map ``F(lam)`` and a generalized Jacobian ``J``.
+
+    Parameters
+    ----------
+    G : (m, m) float64 array
+        Delassus matrix, layout ``[bilateral, normals (n_c), tangent pairs (2 n_c)]``.
+    c : (m,) float64 array
+        Free velocity term.
+    mu : (n_c,) float64 array
+        Friction coefficients.
+    n_bil : int
+        Number of bilateral rows (first).
+    lam : (m,) float64 array
+        Impulse at which ``F`` and ``J`` are evaluated.
+    xi, F : (m,) float64 arrays
+        Output: ``G lam + c`` and ``F(lam)``.
+    J : (m, m) float64 array
+        Output: the Jacobian element described in the module docstring.
+    """
+    m = G.shape[0]
+    nc = (m - n_bil) // 3
+    for i in range(m):
+        s = c[i]
+        for j in range(m):
+            s += G[i, j] * lam[j]
+        xi[i] = s
+        for j in range(m):
+            J[i, j] = 0.0
+    for i in range(n_bil):
+        F[i] = xi[i]
+        for j in range(m):
+            J[i, j] = G[i, j]
+    for k in range(nc):
+        i = n_bil + k
+        if lam[i] - xi[i] > 0.0:
+            F[i] = xi[i]
+            for j in range(m):
+                J[i, j] = G[i, j]
+        else:
+            F[i] = lam[i]
+            J[i, i] = 1.0
+        t = n_bil + nc + 2 * k
+        r = mu[k] * lam[i] if lam[i] > 0.0 else 0.0
+        w1 = lam[t] - xi[t]
+        w2 = lam[t + 1] - xi[t + 1]
+        nw = np.sqrt(w1 * w1 + w2 * w2)
+        if nw <= r:
+            F[t] = xi[t]
+            F[t + 1] = xi[t + 1]
+            for j in range(m):
+                J[t, j] = G[t, j]
+                J[t + 1, j] = G[t + 1, j]
+        else:
+            h1 = w1 / nw
+            h2 = w2 / nw
+            F[t] = lam[t] - r * h1
+            F[t + 1] = lam[t + 1] - r * h2
+            g = r / nw
+            p11 = 1.0 - h1 * h1
+            p12 = -h1 * h2
+            p22 = 1.0 - h2 * h2
+            for j in range(m):
+                a1 = -G[t, j]  # d w = d lam_T - G_T d lam
+                a2 = -G[t + 1, j]
+                if j == t:
+                    a1 += 1.0
+                elif j == t + 1:
+                    a2 += 1.0
+                J[t, j] = -g * (p11 * a1 + p12 * a2)
+                J[t + 1, j] = -g * (p12 * a1 + p22 * a2)
+            J[t, t] += 1.0
+            J[t + 1, t + 1] += 1.0
+            if lam[i] > 0.0:
+                J[t, i] -= mu[k] * h1
+                J[t + 1, i] -= mu[k] * h2
+
+
+@njit(cache=True)
+def project_spatial(lam, n_bil, mu):
+    """Project ``lam`` in place on the admissible set: ``Λ_N ≥ 0``, ``|Λ_T| ≤ μ Λ_N``
+    (radially, spec §3.4); bilateral rows are free."""
+    nc = mu.shape[0]
+    for k in range(nc):
+        i = n_bil + k
+        if lam[i] < 0.0:
+            lam[i] = 0.0
+        t = n_bil + nc + 2 * k
+        r = mu[k] * lam[i]
+        nv = np.sqrt(lam[t] * lam[t] + lam[t + 1] * lam[t + 1])
+        if nv > r:
+            s = r / nv if nv > 0.0 else 0.0
+            lam[t] *= s
+            lam[t + 1] *= s
