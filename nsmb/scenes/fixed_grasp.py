@@ -69,7 +69,7 @@ DEFAULTS: dict[str, Any] = {
     "arms": "robots",
     "form": "joint-space",
     "closure": "engine",
-    "bilateral_beta": 1.0,
+    "bilateral_beta": None,  # auto: 1, or 0 when projection=on closes the welds
     "compiled": True,
     "tol": 0.0,
     "contact": "kelvin-voigt",
@@ -90,7 +90,7 @@ def _params(overrides: dict[str, Any]) -> dict[str, Any]:
         raise ValueError(f"unknown fixed-grasp parameter(s): {sorted(unknown)}")
     p = dict(DEFAULTS)
     for k, v in overrides.items():
-        if DEFAULTS[k] is None:  # mu_env: a number, or None / "auto" (decided by the model)
+        if DEFAULTS[k] is None:  # mu_env, bilateral_beta: a number, or None / "auto"
             p[k] = None if v is None or str(v).strip().lower() in ("none", "auto") else v
         elif isinstance(DEFAULTS[k], bool):
             p[k] = _as_bool(k, v)
@@ -117,8 +117,13 @@ def _params(overrides: dict[str, Any]) -> dict[str, Any]:
     if p["projection_welds"] not in ("close", "hold"):
         raise ValueError(f"projection_welds must be one of ('close', 'hold'), got "
                          f"{p['projection_welds']!r}")
-    if p["projection"] and p["projection_welds"] == "close" and "bilateral_beta" not in overrides:
-        p["bilateral_beta"] = 0.0  # the projection holds the welds (see nsmb.spatial.simulate)
+    if p["bilateral_beta"] is None:  # the projection holds closed welds (nsmb.spatial.simulate)
+        p["bilateral_beta"] = 0.0 if p["projection"] and p["projection_welds"] == "close" else 1.0
+    try:
+        p["bilateral_beta"] = float(p["bilateral_beta"])
+    except (TypeError, ValueError):
+        raise ValueError(f"bilateral_beta must be a number in [0, 1] or auto, got "
+                         f"{p['bilateral_beta']!r}") from None
     if p["projection"] and p["closure"] != "engine":
         raise ValueError("projection=on needs closure='engine' (the spatial engine's position "
                          "projection; the accel solve has no velocity step to project after)")

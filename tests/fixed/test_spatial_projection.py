@@ -125,6 +125,23 @@ def test_fixed_grasp_closed_chain_through_the_scene_option():
         fixed_grasp(closure="accel", projection=True, t_final=0.01)
 
 
+def test_cli_projection_option(tmp_path):
+    import json
+
+    from nsmb.cli import main
+
+    assert main(["run", "fixed-grasp", "--out", str(tmp_path), "--t-final", "0.05",
+                 "--set", "projection=on", "--set", "record_every=10"]) == 0
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["params"]["projection"] is True and s["params"]["bilateral_beta"] == 0.0
+    assert s["engine"]["projection_steps"] > 0 and s["engine"]["projection_unconverged_steps"] == 0
+    assert s["engine"]["max_drift_p"] <= TOL and s["engine"]["max_drift_R"] <= TOL
+    assert main(["run", "fixed-grasp", "--out", str(tmp_path), "--t-final", "0.01",
+                 "--set", "projection=on", "--set", "bilateral_beta=1",
+                 "--set", "record_every=10"]) == 0
+    assert json.loads((tmp_path / "summary.json").read_text())["params"]["bilateral_beta"] == 1.0
+
+
 @pytest.mark.parametrize("z0", [0.2, R0 - 1e-4])
 def test_rigid_sphere_rests_at_zero_gap(z0):
     # dropped 0.1 m (the detection step leaves ~h/2 |v| = 1 mm inside for ever) or started
