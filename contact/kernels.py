@@ -429,20 +429,30 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
 
 
 @njit(cache=True)
-def _gs_sweep_spatial(G, c, mu, n_bil, lam):
-    """One plain (alpha = 1) prox Gauss–Seidel sweep of :func:`prox_spatial`, in place."""
+def _sweep_spatial(G, c, mu, n_bil, lam, alpha, dfloor):
+    """One prox Gauss–Seidel sweep of :func:`prox_spatial` with relaxation ``alpha``, in
+    place; returns the largest change of an unknown (``nan``/``inf`` if non-finite)."""
     m = G.shape[0]
     nc = (m - n_bil) // 3
-    dfloor = _diag_floor(G, m)
+    delta = 0.0
     for i in range(n_bil):
+        s = _row_dot(G, c, lam, i, m)
         gii = G[i, i] if G[i, i] > dfloor else dfloor
-        lam[i] -= _row_dot(G, c, lam, i, m) / gii
+        new = lam[i] - (alpha / gii) * s
+        d = abs(new - lam[i])
+        if not (d <= delta):
+            delta = d
+        lam[i] = new
     for k in range(nc):
         i = n_bil + k
+        s = _row_dot(G, c, lam, i, m)
         gii = G[i, i] if G[i, i] > dfloor else dfloor
-        new = lam[i] - _row_dot(G, c, lam, i, m) / gii
+        new = lam[i] - (alpha / gii) * s
         if new < 0.0:
             new = 0.0
+        d = abs(new - lam[i])
+        if not (d <= delta):
+            delta = d
         lam[i] = new
         t = n_bil + nc + 2 * k
         s1 = _row_dot(G, c, lam, t, m)
@@ -450,16 +460,21 @@ def _gs_sweep_spatial(G, c, mu, n_bil, lam):
         gtt = G[t, t] if G[t, t] > G[t + 1, t + 1] else G[t + 1, t + 1]
         if gtt < dfloor:
             gtt = dfloor
-        v1 = lam[t] - s1 / gtt
-        v2 = lam[t + 1] - s2 / gtt
+        r = alpha / gtt
+        v1 = lam[t] - r * s1
+        v2 = lam[t + 1] - r * s2
         bnd = mu[k] * new
         nv = np.sqrt(v1 * v1 + v2 * v2)
         if nv > bnd:
             sc = bnd / nv
             v1 *= sc
             v2 *= sc
+        d = max(abs(v1 - lam[t]), abs(v2 - lam[t + 1]))
+        if not (d <= delta):
+            delta = d
         lam[t] = v1
         lam[t + 1] = v2
+    return delta
 
 
 @njit(cache=True)
@@ -478,6 +493,7 @@ def _polish_spatial(G, c, mu, n_bil, lam, tol):
     (a rare path).
     """
     m = G.shape[0]
+    dfloor = _diag_floor(G, m)
     x = np.empty(m)
     xi = np.empty(m)
     F = np.empty(m)
@@ -500,7 +516,7 @@ def _polish_spatial(G, c, mu, n_bil, lam, tol):
                 return True
             if variant == 1:
                 for _s in range(_POLISH_GS):
-                    _gs_sweep_spatial(G, c, mu, n_bil, x)
+                    _sweep_spatial(G, c, mu, n_bil, x, 1.0, dfloor)
                 r = natural_map_residual_spatial(G, c, mu, n_bil, x, xi)
                 if r <= tol:
                     for i in range(m):
@@ -533,7 +549,6 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
     (``contact/fixtures/spatial_tripod_k1e5_step*.npz``).
     """
     m = G.shape[0]
-    nc = (m - n_bil) // 3
     if m == 0:
         return 0, PROX_CONVERGED
     dfloor = _diag_floor(G, m)
@@ -548,46 +563,7 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
     it = 0
     while it < max_iter:
         it += 1
-        delta = 0.0
-        for i in range(n_bil):
-            s = _row_dot(G, c, lam, i, m)
-            gii = G[i, i] if G[i, i] > dfloor else dfloor
-            new = lam[i] - (alpha / gii) * s
-            d = abs(new - lam[i])
-            if not (d <= delta):
-                delta = d
-            lam[i] = new
-        for k in range(nc):
-            i = n_bil + k
-            s = _row_dot(G, c, lam, i, m)
-            gii = G[i, i] if G[i, i] > dfloor else dfloor
-            new = lam[i] - (alpha / gii) * s
-            if new < 0.0:
-                new = 0.0
-            d = abs(new - lam[i])
-            if not (d <= delta):
-                delta = d
-            lam[i] = new
-            t = n_bil + nc + 2 * k
-            s1 = _row_dot(G, c, lam, t, m)
-            s2 = _row_dot(G, c, lam, t + 1, m)
-            gtt = G[t, t] if G[t, t] > G[t + 1, t + 1] else G[t + 1, t + 1]
-            if gtt < dfloor:
-                gtt = dfloor
-            r = alpha / gtt
-            v1 = lam[t] - r * s1
-            v2 = lam[t + 1] - r * s2
-            bnd = mu[k] * new
-            nv = np.sqrt(v1 * v1 + v2 * v2)
-            if nv > bnd:
-                sc = bnd / nv
-                v1 *= sc
-                v2 *= sc
-            d = max(abs(v1 - lam[t]), abs(v2 - lam[t + 1]))
-            if not (d <= delta):
-                delta = d
-            lam[t] = v1
-            lam[t + 1] = v2
+        delta = _sweep_spatial(G, c, mu, n_bil, lam, alpha, dfloor)
         if not np.isfinite(delta):
             natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)
             return it, PROX_DIVERGED
