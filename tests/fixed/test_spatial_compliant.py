@@ -67,9 +67,9 @@ def _tripod(theta, mu, k, d, m=1.0, h=1e-3, t_final=0.6):
 @pytest.mark.parametrize("theta_deg,mu", [(20.0, 0.5), (30.0, 0.2)])
 def test_compliant_tripod_sticks_or_slides_as_coulomb_says(theta_deg, mu):
     th = math.radians(theta_deg)
-    # k = 1e6: at k = 1e5 the landing steps of the sticking tripod (tangential impulses
-    # statically indeterminate: 6 unknowns, 3 in-plane DOF) leave prox at a residual of
-    # 5e-8 after 10 000 sweeps — a solver limit on a singular G, flagged as unconverged
+    # k = 1e6 (every step in 1-2 sweeps). k = 1e5, whose landing steps (tangential impulses
+    # statically indeterminate: 6 unknowns, 3 in-plane DOF) made plain prox sweeps creep, is
+    # covered since session 4 by tests/fixed/test_tripod_prox_k1e5.py (the Newton polish)
     k, m, h = 1e6, 1.0, 1e-3
     d = 2.0 * math.sqrt(k * m / 3.0)  # ≈ critical per foot
     r, n = _tripod(th, mu, k, d, m, h)
