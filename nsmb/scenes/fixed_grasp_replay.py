@@ -61,8 +61,12 @@ def replay_arrays(res: FixedGraspResult, z_env: float, radius: float) -> dict[st
     dt = np.diff(res.t)
     gap = (res.chi_o[:-1, 2] - radius - z_env)[:, None]
     lam_n = (np.maximum(-res.h_ext[:-1, 2], 0.0) * dt)[:, None]
+    # tangential impulse on the object (world x, y, as gamma_t): -h_ext is the recorded mean
+    # contact force on it; nonzero only for the frictional row (contact=kelvin-voigt-coulomb,
+    # rigid with mu_env > 0)
+    lam_t = -res.h_ext[:-1, 0:2] * dt[:, None]
     return {
-        "t": res.t, "q": q, "u": u, "lambda_n": lam_n, "lambda_t": np.zeros((n1 - 1, 2)),
+        "t": res.t, "q": q, "u": u, "lambda_n": lam_n, "lambda_t": lam_t,
         "gap": gap, "gamma_n": res.nu_o[1:, 2:3], "gamma_t": res.nu_o[1:, 0:2],
         "residual": np.zeros(n1 - 1), "iterations": np.zeros(n1 - 1, dtype=np.int64),
     }  # fmt: skip
@@ -118,9 +122,11 @@ def write_replay_files(res: FixedGraspResult, out: Path, z_env: float, radius: f
 def as_trajectory(res: FixedGraspResult, z_env: float, radius: float, metadata: dict):
     """The run as an engine :class:`nsmb.trajectory.Trajectory` (what ``nsmb run`` writes).
 
-    Per-interval arrays describe the sphere–plane contact; ``kv_force`` is the Kelvin–Voigt
-    force |h_ext,z| (N). With the engine closure, ``lambda_b`` is the weld wrench ``h`` times the
-    recorded interval (12 per interval: arm 1, arm 2, on the object) and ``residual``,
+    Per-interval arrays describe the sphere–plane contact: ``lambda_n``, ``lambda_t`` (world
+    x, y) are the recorded contact force on the object times the interval; ``kv_force`` is the
+    Kelvin–Voigt force |h_ext,z| (N). With the engine closure, ``lambda_b`` is the weld
+    wrench ``h`` times the recorded interval (12 per interval: arm 1, arm 2, on the object)
+    and ``residual``,
     ``iterations``, ``status`` are the worst step problem inside each interval; with the accel
     closure ``lambda_b`` is empty (the closure is not an engine weld) and the solver record zero.
     """

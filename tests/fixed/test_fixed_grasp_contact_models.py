@@ -56,6 +56,19 @@ def test_frictional_row_respects_coulomb_and_the_object_balance(runs):
     assert res.h_ext[res.sigma == 0, :].max() == 0.0  # no force while separated
 
 
+def test_trajectory_file_carries_the_rows_tangential_impulse(runs):
+    from nsmb.scenes.fixed_grasp_replay import as_trajectory
+
+    res, _, p = runs["row"]
+    tr = as_trajectory(res, p["z_env"], 0.1, {"problem": "fixed-grasp", "parameters": p})
+    ln, lt = tr.lambda_n[:, 0], np.linalg.norm(tr.lambda_t, axis=1)
+    assert lt.max() / (2 * H) > 0.1  # the plane carries a tangential load (N; record_every=2)
+    assert np.all(lt <= p["mu_env"] * ln * (1 + 1e-6) + 1e-15)  # inside the Coulomb cone
+    assert np.all(lt[ln == 0.0] == 0.0)
+    kv, _, pk = runs["kv"]  # the thesis's explicit force has no friction
+    assert np.abs(as_trajectory(kv, pk["z_env"], 0.1, {}).lambda_t).max() == 0.0
+
+
 def test_rigid_plane_is_not_penetrated(runs):
     res, s, _ = runs["rigid"]
     assert res.status == "ok" and s["engine"]["unconverged_steps"] == 0
