@@ -142,21 +142,7 @@ def _nat_res(nc, mu, lam, xi):
     """Natural-map residual (``rho = 1``), as :func:`disk_pile_kernels.residual`."""
     res = 0.0
     for c in range(nc):
-        v = lam[c] - xi[c]
-        if v < 0.0:
-            v = 0.0
-        rr = abs(lam[c] - v)
-        if not (rr <= res):
-            res = rr
-        bnd = mu * lam[c] if lam[c] > 0.0 else 0.0
-        v = lam[nc + c] - xi[nc + c]
-        if v > bnd:
-            v = bnd
-        elif v < -bnd:
-            v = -bnd
-        rr = abs(lam[nc + c] - v)
-        if not (rr <= res):
-            res = rr
+        res = K.law_residual(res, lam[c], lam[nc + c], xi[c], xi[nc + c], mu)
     if not np.isfinite(res):
         return np.inf
     return res

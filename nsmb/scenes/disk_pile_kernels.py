@@ -209,24 +209,32 @@ def residual(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, r, mu, e):
     res = 0.0
     for c in range(nc):
         gn, gt = _rel_vel(c, ca, cb, nx, ny, ux, uy, uw, r)
-        xin = gn + e * gpre[c]
-        v = ln[c] - xin
-        if v < 0.0:
-            v = 0.0
-        rr = abs(ln[c] - v)
-        if not (rr <= res):
-            res = rr
-        bnd = mu * ln[c] if ln[c] > 0.0 else 0.0
-        v = lt[c] - gt
-        if v > bnd:
-            v = bnd
-        elif v < -bnd:
-            v = -bnd
-        rr = abs(lt[c] - v)
-        if not (rr <= res):
-            res = rr
+        res = law_residual(res, ln[c], lt[c], gn + e * gpre[c], gt, mu)
     if not np.isfinite(res):
         return np.inf
+    return res
+
+
+@njit(cache=True)
+def law_residual(res, lam_n, lam_t, xi_n, xi_t, mu):
+    """``max(res, |lam_N - max(0, lam_N - xi_N)|, |lam_T - clip(lam_T - xi_T, +-mu lam_N^+)|)``:
+    one contact's natural-map term (``rho = 1``), shared by :func:`residual` and the ADMM
+    solver's stop (a non-finite term propagates as in the loop it came from)."""
+    v = lam_n - xi_n
+    if v < 0.0:
+        v = 0.0
+    rr = abs(lam_n - v)
+    if not (rr <= res):
+        res = rr
+    bnd = mu * lam_n if lam_n > 0.0 else 0.0
+    v = lam_t - xi_t
+    if v > bnd:
+        v = bnd
+    elif v < -bnd:
+        v = -bnd
+    rr = abs(lam_t - v)
+    if not (rr <= res):
+        res = rr
     return res
 
 
