@@ -228,7 +228,7 @@ def reference_projection(model: Model, q_E: np.ndarray, u_E: np.ndarray, h: floa
 
 def reference_step(model: Model, q_A: np.ndarray, u_A: np.ndarray, h: float,
                    tau: np.ndarray | None = None, *, tol: float = 1e-12, gap_tol: float = 1e-9,
-                   beta: float = 1.0, projection: bool = False, projection_tol: float = 1e-10,
+                   beta: float = 0.5, projection: bool = False, projection_tol: float = 1e-10,
                    loaded: np.ndarray | None = None):
     """One midpoint step (spec §5.2). Returns ``(q_E, u_E, Lambda_N, Lambda_T, gaps)``.
 
@@ -236,7 +236,8 @@ def reference_step(model: Model, q_A: np.ndarray, u_A: np.ndarray, h: float,
     (:func:`reference_projection`; equality rows for the loaded contacts that are not a
     rebounding impact, restitution on resolvable impacts only, as in the compiled loop);
     ``loaded`` (bool per contact: ``Λ_N > 0`` in the previous
-    step) keeps a contact active while ``g_N(q_M) ≤ projection_tol``.
+    step) keeps a contact active while ``g_N(q_M) ≤ projection_tol``. ``beta``: the bilateral
+    rows' drift gain, default that of :func:`nsmb.simulate.simulate` (``BILATERAL_BETA``).
     """
     import contact
 

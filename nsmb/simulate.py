@@ -47,6 +47,9 @@ from nsmb.trajectory import Trajectory
 COMPILED_SOLVERS = {"prox": SOLVER_PROX, "lemke": SOLVER_LEMKE}
 EXTERNAL_SOLVERS = ("osqp", "osqp-desaxce", "clarabel", "clarabel-desaxce")
 SCHEMES = {"midpoint": SCHEME_MIDPOINT, "theta": SCHEME_THETA}
+#: default drift-correction gain of the bilateral rows: deadbeat at the midpoints (the weld
+#: error propagates as ``g_B(q_M') = (1 − 2β) g_B(q_M) + O(h²)``; docs/engine.md "Bilateral")
+BILATERAL_BETA = 0.5
 
 
 def _finite_pos(name: str, v: Any) -> float:
@@ -57,6 +60,16 @@ def _finite_pos(name: str, v: Any) -> float:
     if not (math.isfinite(x) and x > 0.0):
         raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
     return x
+
+
+def _check_beta(beta: Any) -> float:
+    try:
+        b = float(beta)
+    except (TypeError, ValueError):
+        raise ValueError(f"bilateral_beta must be a number in [0, 1], got {beta!r}") from None
+    if isinstance(beta, bool) or not 0.0 <= b <= 1.0:
+        raise ValueError(f"bilateral_beta must be a number in [0, 1], got {beta!r}")
+    return b
 
 
 def _check_inputs(model: Model, state0: State, h: float, t_final: float, solver: str,
@@ -100,8 +113,9 @@ def _check_inputs(model: Model, state0: State, h: float, t_final: float, solver:
 def simulate(model: Model, state0: State, *, h: float, t_final: float,
              controller: Any = None, solver: str = "prox", tol: float = 1e-9,
              max_iter: int = 10_000, max_pivots: int | None = None,
-             scheme: str = "midpoint", theta: float = 0.5, bilateral_beta: float = 1.0,
-             progress: bool = False, metadata: dict | None = None,
+             scheme: str = "midpoint", theta: float = 0.5,
+             bilateral_beta: float = BILATERAL_BETA, progress: bool = False,
+             metadata: dict | None = None,
              slip_tol: float = 1e-6, impact_tol: float = 1e-6,
              gap_tol: float = 1e-9, compiled_controller: bool = True,
              projection: bool = False, projection_tol: float = 1e-10,
@@ -139,7 +153,14 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     theta : float
         θ of the θ-method, in (0, 1].
     bilateral_beta : float
-        Position-drift correction of bilateral constraints (0 = pure velocity level).
+        Position-drift correction of bilateral constraints, in ``[0, 1]``: the rows impose
+        ``W_Bᵀ u_E = −(2β/h) g_B(q_M)``, so the error propagates from midpoint to midpoint as
+        ``g_B(q_M') = (1 − 2β) g_B(q_M) + O(h²)`` (θ-method: the predicted error
+        ``g_B(q_M) + (1/2 − θ) h W_Bᵀ u_A`` by ``1 − β/θ``). Default 1/2: deadbeat at the
+        midpoints. β = 1 (the default until session 5) leaves an undamped alternating mode
+        (``−1``) that every tolerance-limited solve feeds and a rigid contact rectifies (a
+        welded arm resting on a rigid floor creeps); 0 = pure velocity level (the error
+        integrates).
     progress : bool
         Show a progress bar on stderr.
     metadata : dict, optional
@@ -175,6 +196,7 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     Trajectory
     """
     n = _check_inputs(model, state0, h, t_final, solver, tol, scheme, theta, controller)
+    bilateral_beta = _check_beta(bilateral_beta)
     if not isinstance(projection, bool | np.bool_):
         raise ValueError(f"projection must be a bool, got {projection!r}")
     projection = bool(projection)
@@ -360,8 +382,8 @@ def _external_solver(method: str, tol: float):
 
 
 def step_problem(model: Model, state: State, h: float, *, tau: np.ndarray | None = None,
-                 scheme: str = "midpoint", theta: float = 0.5, bilateral_beta: float = 1.0,
-                 gap_tol: float = 1e-9):
+                 scheme: str = "midpoint", theta: float = 0.5,
+                 bilateral_beta: float = BILATERAL_BETA, gap_tol: float = 1e-9):
     """The per-step contact problem of the step starting at ``state`` (for fixtures).
 
     Returns ``(problem, active)``: a :class:`contact.ContactProblem` (unknowns

@@ -28,6 +28,8 @@ commanded height for 5 N) keeps
 ``projection=on`` (engine closure): the spatial engine's position projection
 (:mod:`nsmb.spatial.projection`) — welds closed at position level (``bilateral_beta`` then
 defaults to 0) or, with ``projection_welds=hold``, only a rigid environment contact projected.
+Without it ``bilateral_beta`` defaults to 0.5, the gain that is deadbeat at the midpoints
+(docs/fixed-grasp.md, "Weld stabilisation β").
 """
 
 from __future__ import annotations
@@ -49,6 +51,7 @@ from nsmb.cooperative.object import KelvinVoigtPlane, SphereObject
 from nsmb.cooperative.setup import CHI_O0, R_O0, dh_arm_pair, initial_joints
 from nsmb.cooperative.so3 import euler_zyx_from_R
 from nsmb.cooperative.task import FixedGraspTask
+from nsmb.spatial.simulate import BETA_DEFAULT
 
 NAME = "fixed-grasp"
 DEFAULTS: dict[str, Any] = {
@@ -69,7 +72,7 @@ DEFAULTS: dict[str, Any] = {
     "arms": "robots",
     "form": "joint-space",
     "closure": "engine",
-    "bilateral_beta": None,  # auto: 1, or 0 when projection=on closes the welds
+    "bilateral_beta": None,  # auto: 0.5 (deadbeat midpoints); 0 when projection=on closes welds
     "compiled": True,
     "tol": 0.0,
     "contact": "kelvin-voigt",
@@ -118,7 +121,8 @@ def _params(overrides: dict[str, Any]) -> dict[str, Any]:
         raise ValueError(f"projection_welds must be one of ('close', 'hold'), got "
                          f"{p['projection_welds']!r}")
     if p["bilateral_beta"] is None:  # the projection holds closed welds (nsmb.spatial.simulate)
-        p["bilateral_beta"] = 0.0 if p["projection"] and p["projection_welds"] == "close" else 1.0
+        p["bilateral_beta"] = (0.0 if p["projection"] and p["projection_welds"] == "close"
+                               else BETA_DEFAULT)
     try:
         p["bilateral_beta"] = float(p["bilateral_beta"])
     except (TypeError, ValueError):

@@ -49,9 +49,11 @@ well as for contacts): a freely swinging welded pendulum's period error becomes 
 (−1.3e-4 at h = 1e-3, plain β = 1: −3e-7). With the welds closed the step's β-term is set to 0
 by default (:func:`nsmb.spatial.simulate`): β = 1 propagates the midpoint error as
 ``g(q_M') = −g(q_M)``, an undamped mode that a rigid contact rectifies (a welded pendulum on a
-rigid floor never comes to rest, with or without the projection). The projection is worth it
-where the plain scheme really drifts: rigid contacts on rotating bodies (open/close cycles
-∝ 1/h), penetration left by impacts, closed chains resting on rigid contacts, β = 0.
+rigid floor never comes to rest, with or without the projection); the plain step's default
+β = 1/2 (deadbeat at the midpoints, session 5) rests there without the projection, inside
+the floor by the impact's penetration. The projection is worth it where the plain scheme
+really drifts: rigid contacts on rotating bodies (open/close cycles ∝ 1/h), penetration left
+by impacts, β = 0.
 """
 
 from __future__ import annotations

@@ -36,6 +36,9 @@ PLANAR_ONLY_SOLVERS = ("lemke", "osqp", "osqp-desaxce")
 METHOD_NAMES = {0: "none", 1: "prox", 2: "cholesky", 3: "external"}
 #: ``projection_welds`` choices (indices: ``nsmb.spatial.projection.WELDS_CLOSE``, ``WELDS_HOLD``)
 PROJECTION_WELDS = ("close", "hold")
+#: default weld-stabilisation gain of the plain step: deadbeat at the midpoints,
+#: ``g(q_M') = (1 − 2β) g(q_M) + O(h²) = O(h²)`` (docs/fixed-grasp.md, "Weld stabilisation β")
+BETA_DEFAULT = 0.5
 
 
 class StopSimulation(Exception):  # noqa: N818 (a signal, not an error)
@@ -166,11 +169,14 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
     max_iter : int
         Prox sweep budget per step.
     beta : float, optional
-        Drift-stabilisation gain of the bilateral rows, in ``[0, 1]`` (1: full correction at
-        ``q_E``). Default: 1, or 0 when ``projection`` closes the welds
-        (``projection_welds="close"``): the projection holds them at position level, and
-        β = 1 leaves the midpoint errors an undamped alternating mode, ``g(q_M') = (1 − 2β)
-        g(q_M)``, which a rigid contact in the loop rectifies (docs/fixed-grasp.md).
+        Drift-stabilisation gain of the bilateral rows, in ``[0, 1]``: the weld error
+        propagates from midpoint to midpoint as ``g(q_M') = (1 − 2β) g(q_M) + O(h²)``
+        (:mod:`nsmb.spatial.step`). Default: 1/2, deadbeat at the midpoints; β = 1 (the
+        default until session 5) zeroes the first-order prediction at ``q_E`` but leaves an
+        undamped alternating mode ``g(q_M') = −g(q_M)``, fed by every tolerance-limited solve
+        and rectified by a rigid contact in the loop (docs/fixed-grasp.md, "Weld
+        stabilisation β"). 0 when ``projection`` closes the welds
+        (``projection_welds="close"``): the projection holds them at position level.
     gap_tol : float
         Point contacts with ``g_N(q_M) <= gap_tol`` are active.
     projection : bool
@@ -218,7 +224,7 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
         raise ValueError(f"projection_welds must be one of {PROJECTION_WELDS}, got "
                          f"{projection_welds!r}")
     if beta is None:
-        beta = 0.0 if projection and projection_welds == "close" else 1.0
+        beta = 0.0 if projection and projection_welds == "close" else BETA_DEFAULT
     if controller is not None and not callable(controller):
         raise ValueError(f"controller must be callable, got {type(controller).__name__}")
     nu = model.n_u

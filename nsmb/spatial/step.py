@@ -17,10 +17,15 @@ For a step ``[t_A, t_E]`` of length ``h`` (spec nonsmooth-contact §5.2, thesis 
    (:mod:`nsmb.stepping`, midpoint θ = 1/2); its tangents, the solvers and the residual are
    those of a rigid contact;
 5. **drift stabilisation on the bilateral rows** (velocity level, the planar engine's choice):
-   ``c_B = W_Bᵀ u_free + (2β/h) g_B(q_M)``, i.e. ``ξ_B = 0`` imposes the first-order
-   prediction ``g_B(q_E) ≈ g_B(q_M) + (h/2) W_Bᵀ u_E = 0`` (β = 1: full correction each
-   step). The closure error left at ``q_E`` is the second-order remainder of that
-   prediction, ``O(h² |u|²)`` per step and not accumulated (measured every step: ``DRIFT``);
+   ``c_B = W_Bᵀ u_free + (2β/h) g_B(q_M)``, i.e. ``ξ_B = 0`` sets ``(h/2) W_Bᵀ u_E =
+   −β g_B(q_M)``. To first order the weld error then propagates from midpoint to midpoint as
+   ``g_B(q_M') = (1 − 2β) g_B(q_M) + (h²/2) κ + h ε`` (``κ`` the rows' curvature term
+   ``Ẇ_Bᵀ u``, ``ε`` the solve's residual on the rows) and ``g_B(q_E) = (1 − β) g_B(q_M) +
+   (h²/8) κ + (h/2) ε``. β = 1/2 (default) is deadbeat at the midpoints, where the rows and
+   the forces are evaluated; β = 1 zeroes the first-order prediction at ``q_E`` but leaves
+   ``g_B(q_M)`` an undamped alternating mode (``(1 − 2β) = −1``); β = 0 integrates the error.
+   The closure error left at ``q_E`` is ``O(h² |u|²)`` and not accumulated for 0 < β < 1
+   (measured every step: ``DRIFT``);
 6. solved by :func:`contact.kernels.prox_spatial` (warm-started with the previous step's
    impulses); if prox does not converge on a pure-equality problem (welds only) the
    bilateral system ``G Λ = −c`` is solved by Cholesky instead (exact; ``METH = 2``).

@@ -173,9 +173,12 @@ def test_projection_holds_bilateral_rows_and_matches_reference():
     assert off.gap[1:][off.lambda_n[:-1] > 0].min() < -1e-5      # the impact's penetration
     weld = [np.linalg.norm(chain.point(q[:2]) - q[2:4]) for q in tr.q]
     weld_off = [np.linalg.norm(chain.point(q[:2]) - q[2:4]) for q in off.q]
-    # the impact's 8e-5 m correction leaves O(Δq²/ℓ) ≈ 2e-8 m (measured 3.0e-8, plain
-    # scheme 1.3e-8), gone at the end (2.57e-9 m in both runs)
-    assert max(weld) < 5e-8
+    # the impact's 8e-5 m correction leaves O(Δq²/ℓ) ≈ 2e-8 m on top of the plain scheme's
+    # remainder, gone at the end. The plain remainder at q_E is (1 − β) g_B(q_M) + h²κ/8 =
+    # 3h²κ/8 with the default β = 1/2 (measured 3.72e-8; 1.34e-8 = h²κ/8 with β = 1, 2.8×);
+    # the projection's part is 2.0e-8 (β = 1: 1.7e-8)
+    assert max(weld_off) < 4e-8
+    assert max(weld) < max(weld_off) + 2.5e-8
     assert weld[-1] < 1.1 * weld_off[-1] + 1e-10
     Q, U, _, _ = reference_run(model, s0, h, n, projection=True)
     assert tr.q == pytest.approx(Q, abs=1e-8)

@@ -66,13 +66,30 @@ def test_B5_constraint_violation_and_newton_euler(full_run):
     res, s = full_run
     assert s["closure"] == "engine"
     # closure drift measured at the end of every step (not only at the records):
-    # bound 1e-9 m / 1e-8 rad (measured 1.4e-10 m, 1.6e-9 rad; O(h²))
+    # bound 1e-9 m / 1e-8 rad (measured 4.3e-10 m, 4.7e-9 rad; O(h²)). With β = 1/2 the
+    # error at q_E is (1 − β) g(q_M) + h²κ/8 = 3h²κ/8, three times β = 1's h²κ/8 (1.4e-10 m)
     assert s["engine"]["max_drift_p"] < 1e-9 and s["engine"]["max_drift_R"] < 1e-8
     assert s["max_closure_e_p"] <= s["engine"]["max_drift_p"]
     assert s["engine"]["unconverged_steps"] == 0 and s["engine"]["max_residual"] <= 1e-9
     # object impulse–momentum balance of every recorded step, from the weld impulses
     assert s["max_newton_euler_residual"] < 1e-9
     assert np.all(res.step_residual <= 1e-9)
+
+
+def test_B9_internal_wrench_at_1s_has_no_weld_mode_floor(full_run):
+    # |Δf_I|, |Δμ_I| at 1 s are the accel closure's and the exact (Cholesky) weld solve's
+    # 1.2e-5 N, 7.7e-7 N m, the same at h = 1e-4, 5e-5, 2.5e-5 (1.161e-5 N each). With β = 1
+    # the prox tolerance fed the undamped alternating weld mode, whose wrench the records of
+    # one step parity see as a bias: 9.0e-5 N, 9.0e-6 N m (and 2.6e-4 N at h = 5e-5)
+    res, s = full_run
+    assert s["end_df_I"] < 2e-5 and s["end_dmu_I"] < 2e-6
+    # record_every = 5 is odd: consecutive records are steps of opposite parity, so an
+    # alternating weld wrench shows as a second difference (measured 5.0e-7 N rms over
+    # t ≥ 0.9 s; β = 1: 6.8e-5 N)
+    late = res.t >= 0.9
+    H = res.h[late]
+    d2 = (H[2:] - 2 * H[1:-1] + H[:-2]) / 4
+    assert np.sqrt(np.mean(d2**2)) < 5e-6
 
 
 def test_B7_lemma35_det_W_along_the_run(full_run):

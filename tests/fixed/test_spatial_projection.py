@@ -89,7 +89,7 @@ def test_welded_pendulum_comes_to_rest_on_a_rigid_floor():
     z_floor = ee_pose(m0.chains[0], [-np.pi / 2 + 0.3])[2, 3] - 0.05
     floor = PointContact(Frame.body(0), 0.05, (0, 0, z_floor), (0, 0, 1))
     m = SpatialModel(chains=m0.chains, bodies=m0.bodies, welds=m0.welds, contacts=(floor,))
-    plain = simulate(m, s0, h=1e-3, t_final=1.0)
+    plain = simulate(m, s0, h=1e-3, t_final=1.0, beta=1.0)  # the default until session 5
     r = simulate(m, s0, h=1e-3, t_final=1.0, projection=True, projection_tol=TOL)
     assert r.status == "ok" and r.unconverged_steps == 0 and r.meta["beta"] == 0.0
     rest = r.t[1:] > 0.3
@@ -97,8 +97,9 @@ def test_welded_pendulum_comes_to_rest_on_a_rigid_floor():
     assert np.abs(r.gap[rest, 0]).max() <= TOL and r.drift[rest].max() <= TOL
     assert np.abs(r.u[-1]).max() < 1e-12 and np.all(r.lambda_n[rest, 0] > 0)
     np.testing.assert_allclose(r.q[-1, 0] + np.pi / 2, 0.3, atol=1e-9)
-    # plain (β = 1): the impact step's 2.4e-4 m stays, and β = 1's alternating midpoint mode
-    # g(q_M') = −g(q_M), rectified by the contact, walks the ball out at ≈ 8e-4 rad/s
+    # plain β = 1: the impact step's 2.4e-4 m stays, and β = 1's alternating midpoint mode
+    # g(q_M') = −g(q_M), rectified by the contact, walks the ball out at ≈ 8e-4 rad/s (the
+    # plain default β = 1/2 rests: test_weld_beta.py)
     assert plain.gap[250, 0] < -2e-4 and np.abs(plain.u[-1]).max() > 1e-4
     assert np.count_nonzero(plain.lambda_n[rest, 0] == 0) > 0.4 * rest.sum()
 

@@ -110,9 +110,13 @@ def test_weld_closed_pendulum_period_and_drift():
         drift[h] = r.drift.max(axis=0)
         # amplitude 0.05 rad: T = T0 (1 + θ0²/16 + …)
         assert abs(_period(r.t, r.q[:, 0] + np.pi / 2) / (T0 * (1 + 0.05**2 / 16)) - 1) < 2e-4
-    # closure drift: bounded, second order in h (measured 3.2e-9 m and 8.1e-10 m)
-    assert drift[1e-3][0] < 5e-9 and drift[1e-3][1] < 1e-12
+    # closure drift: bounded, second order in h (measured 9.7e-9 m and 2.4e-9 m). With the
+    # default β = 1/2 the error left at q_E is (1 − β) g(q_M) + h²κ/8 = 3h²κ/8 (the midpoint
+    # error is h²κ/(4β)), three times β = 1's h²κ/8 (3.2e-9 m): checked against a β = 1 run
+    assert drift[1e-3][0] < 1.5e-8 and drift[1e-3][1] < 1e-12
     assert 3.0 < drift[1e-3][0] / drift[5e-4][0] < 5.0
+    old = simulate(m, s0, h=1e-3, t_final=2.0, beta=1.0)
+    assert 2.7 < drift[1e-3][0] / old.drift[:, 0].max() < 3.3
 
 
 def test_weld_to_an_off_centre_body_point():
@@ -122,7 +126,8 @@ def test_weld_to_an_off_centre_body_point():
     r = simulate(m, s0, h=5e-4, t_final=2.0)
     assert r.status == "ok" and r.unconverged_steps == 0
     assert abs(_period(r.t, r.q[:, 0] + np.pi / 2) / (T0 * (1 + 0.05**2 / 16)) - 1) < 2e-4
-    assert r.drift[:, 0].max() < 2e-9 and r.drift[:, 1].max() < 1e-8
+    # 3h²κ/8 with the default β = 1/2 (measured 2.44e-9 m; β = 1: h²κ/8 = 8.1e-10 m)
+    assert r.drift[:, 0].max() < 3e-9 and r.drift[:, 1].max() < 1e-8
 
 
 @pytest.mark.parametrize("theta_deg, mu", [(30.0, 0.1), (20.0, 0.3)])
