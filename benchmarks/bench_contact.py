@@ -6,6 +6,8 @@ Run from the repository root::
     python benchmarks/bench_contact.py --quick    # 1, 2, 4, 8 contacts only
     python benchmarks/bench_contact.py --robustness 3000   # failure counts on random problems
     python benchmarks/bench_contact.py --hyperstatic       # prox on the saved hard steps (~1 min)
+    python benchmarks/bench_contact.py --spatial-robustness 2000 --seed 0  # prox_spatial, random
+    python benchmarks/bench_contact.py --box-grid 20       # prox_spatial, box on n x n contacts
 
 Problems are grasp-like: for 2 contacts the Delassus matrix of the non-fixed grasp at S1's
 ``q(0)`` (spec nonsmooth-contact §8.6, order N1, N2, T1, T2) with a free term for which both
@@ -40,7 +42,7 @@ sys.path.insert(0, str(ROOT))
 
 from contact import METHODS, ContactProblem, solve  # noqa: E402
 from contact.fixtures.handmade import G_GRASP  # noqa: E402
-from contact.kernels import lemke_planar, prox_planar  # noqa: E402
+from contact.kernels import lemke_planar, prox_planar, prox_spatial  # noqa: E402
 
 C_SLIP = np.array([-0.5, -0.4, 0.3, -0.2])
 MU = 0.3
@@ -218,6 +220,62 @@ def hyperstatic(max_iter: int = 200_000) -> None:
     print(f"contact/fixtures: {len(paths())} problems, {total} sweeps in all, not solved: {failed}")
 
 
+def _prox_spatial_record(G, c, mu, n_bil, max_iter=10_000) -> tuple[int, int, float]:
+    """``prox_spatial`` from a cold start at tol 1e-9: status, sweeps, kernel seconds."""
+    lam, xi = np.zeros(len(c)), np.empty(len(c))
+    t = time.perf_counter()
+    it, st = prox_spatial(G, c, mu, n_bil, lam, xi, 1e-9, max_iter)
+    return int(st), int(it), time.perf_counter() - t
+
+
+def spatial_robustness(n: int, seed: int = 0) -> None:
+    """``prox_spatial`` on session 4's random spatial problems
+    (``tests/contact/reference.random_spatial_problems``: ``n`` full-rank, ``n``
+    rank-deficient): how many end unconverged (10 000 sweeps), the sweeps, the kernel time
+    and the unsolved ones by name (``full|rankdef_s{seed}_{index}``)."""
+    sys.path.insert(0, str(ROOT / "tests" / "contact"))
+    from reference import random_spatial_problems
+
+    prox_spatial(np.eye(3), -np.ones(3), np.ones(1), 0, np.zeros(3), np.empty(3), 1e-9, 5)
+    rec: dict[bool, list] = {True: [], False: []}
+    for full, idx, G, c, mu, n_b in random_spatial_problems(n, seed):
+        rec[full].append((idx, *_prox_spatial_record(G, c, mu, n_b)))
+    for full, rows in rec.items():
+        kind = "full" if full else "rankdef"
+        bad = [f"{kind}_s{seed}_{i:04d}" for i, st, _, _ in rows if st != 0]
+        sweeps = np.array([r[2] for r in rows])
+        q = np.percentile(sweeps, [50, 99, 100]).astype(int).tolist()
+        print(
+            f"{kind} (seed {seed}): {len(rows)} problems, not solved {len(bad)}, sweeps "
+            f"{int(sweeps.sum())} (p50/p99/max {q}), "
+            f"kernel {sum(r[3] for r in rows):.3f} s; unsolved: {bad}"
+        )
+
+
+def box_grid(n_seeds: int) -> None:
+    """``prox_spatial`` on a rigid box resting on an ``n × n`` grid of point contacts
+    (``tests/contact/reference.box_grid_problem``, seeds ``1000 n + 0 … n_seeds - 1``,
+    rigid and with Kelvin–Voigt normals, k = 1e5): ``G`` of rank ≤ 6 (rigid) or 6 + n²
+    for ``3 n²`` unknowns. Unsolved count (10 000 sweeps), sweeps, kernel time."""
+    sys.path.insert(0, str(ROOT / "tests" / "contact"))
+    from reference import box_grid_problem
+
+    prox_spatial(np.eye(3), -np.ones(3), np.ones(1), 0, np.zeros(3), np.empty(3), 1e-9, 5)
+    for n in (3, 5, 7, 10):
+        for k in (None, 1e5):
+            rows = [
+                (s, *_prox_spatial_record(*box_grid_problem(n, 1000 * n + s, k=k), 0))
+                for s in range(n_seeds)
+            ]
+            bad = [s for s, st, _, _ in rows if st != 0]
+            print(
+                f"box {n}x{n} ({'rigid' if k is None else 'k = 1e5'}, m = {3 * n * n}): "
+                f"{n_seeds} problems, not solved {len(bad)} (seeds {bad}), sweeps "
+                f"{sum(r[2] for r in rows)} (max {max(r[2] for r in rows)}), "
+                f"kernel {sum(r[3] for r in rows):.3f} s"
+            )
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="only 1, 2, 4, 8 contacts")
@@ -234,7 +292,28 @@ def main(argv: list[str] | None = None) -> None:
         action="store_true",
         help="instead of timing, run prox on the saved disk-pile steps and contact/fixtures",
     )
+    ap.add_argument(
+        "--spatial-robustness",
+        type=int,
+        metavar="N",
+        default=0,
+        help="instead of timing, run prox_spatial on 2 N random spatial problems",
+    )
+    ap.add_argument("--seed", type=int, default=0, help="seed of --spatial-robustness")
+    ap.add_argument(
+        "--box-grid",
+        type=int,
+        metavar="SEEDS",
+        default=0,
+        help="instead of timing, run prox_spatial on boxes resting on n x n point contacts",
+    )
     args = ap.parse_args(argv)
+    if args.spatial_robustness:
+        spatial_robustness(args.spatial_robustness, args.seed)
+        return
+    if args.box_grid:
+        box_grid(args.box_grid)
+        return
     if args.hyperstatic:
         hyperstatic()
         return

@@ -478,6 +478,22 @@ def _sweep_spatial(G, c, mu, n_bil, lam, alpha, dfloor):
 
 
 @njit(cache=True)
+def _polish_due(w, pw, tol, cost):
+    """Whether a window whose largest change is ``w`` (previous window ``pw``) is slow
+    enough for a polish attempt costing ``cost`` sweeps: the change fell by less than
+    :data:`_POLISH_FLAT` (a stall or a creep), or at the window's linear rate
+    ``q = w / pw`` the sweeps need more than ``cost`` further sweeps to bring the change
+    to ``tol`` (``_STALL_WINDOW log(tol / w) / log q > cost``)."""
+    if not (w >= 0.0 and pw > 0.0):
+        return False
+    if w >= _POLISH_FLAT * pw:
+        return True
+    if w <= tol or w == 0.0:
+        return False
+    return _STALL_WINDOW * np.log(tol / w) / np.log(w / pw) > cost
+
+
+@njit(cache=True)
 def _polish_spatial(G, c, mu, n_bil, lam, tol):
     """Try to finish a stalled ``prox_spatial`` run by projected semismooth Newton.
 
@@ -559,7 +575,8 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
     for i in range(m):
         xi[i] = lam[i]
     snap_ok = True
-    polish_at = 2 * _POLISH_STEPS * _POLISH_COST * (m + 1)
+    polish_cost = 2 * _POLISH_STEPS * _POLISH_COST * (m + 1)
+    polish_at = polish_cost
     it = 0
     while it < max_iter:
         it += 1
@@ -574,12 +591,15 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
             if res == np.inf:
                 return it, PROX_DIVERGED
             snap_ok = False
-        stalled = wcount + 1 == _STALL_WINDOW and max(wmax, delta) >= _POLISH_FLAT * pwmax
-        if stalled and it >= polish_at:
+        if wcount + 1 == _STALL_WINDOW and it >= polish_at:
+            stalled = _polish_due(max(wmax, delta), pwmax, tol, polish_cost)
+        else:
+            stalled = False
+        if stalled:
             if _polish_spatial(G, c, mu, n_bil, lam, tol):
                 natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)
                 return it, PROX_CONVERGED
-            polish_at = 2 * it + 2 * _POLISH_STEPS * _POLISH_COST * (m + 1)
+            polish_at = 2 * it + polish_cost
         alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, snap_ok, action = _relax_control(
             delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, lam, xi, snap_ok, tol
         )

@@ -184,3 +184,67 @@ def residual_spatial(G, c, mu, n_bil, lam):
     scale = np.where(nv > b, b / np.where(nv > 0, nv, 1.0), 1.0)
     parts.append(np.linalg.norm(lt - v * scale[:, None], axis=1))
     return max((float(np.max(p)) for p in parts if p.size), default=0.0)
+
+
+def random_spatial_problems(n, seed=0):
+    """Session 4's random spatial problems (``/work/notes/s4/tripod/spatial_robust.py``):
+    ``n`` with full-rank ``G`` (``n_dof = m + 0..3``), then ``n`` rank-deficient ones
+    (``n_dof < m``); ``G = Wᵀ D W``, ``c = Wᵀ v``, 1–10 contacts, 0–2 bilateral rows,
+    ``μ ~ U[0, 1.5]``. Yields ``(full, index, G, c, mu, n_bil)``; the stream is the one
+    that gave session 4's figures (seeded ``default_rng``)."""
+    rng = np.random.default_rng(seed)
+    for full in (True, False):
+        for idx in range(n):
+            n_c, n_b = int(rng.integers(1, 11)), int(rng.integers(0, 3))
+            m = n_b + 3 * n_c
+            n_dof = m + int(rng.integers(0, 4)) if full else max(1, m - int(rng.integers(1, m)))
+            W = rng.normal(size=(n_dof, m))
+            G = W.T @ np.diag(rng.uniform(0.2, 5.0, n_dof)) @ W
+            c = W.T @ rng.normal(size=n_dof)
+            yield full, idx, 0.5 * (G + G.T), c, rng.uniform(0, 1.5, n_c), n_b
+
+
+def box_grid_problem(n, seed, k=None, h=1e-3):
+    """A rigid box on an ``n × n`` grid of point contacts (spatial, hyperstatic).
+
+    Seeded: box mass ``U[0.5, 5]`` kg, half extents ``U[0.1, 0.5]`` m, support plane tilted
+    by ``N(0, 0.05)`` rad about x and y, grid points on the bottom face jittered by 1 mm,
+    velocity ``u0`` (linear ``N(0, 0.3)`` in-plane, ``-0.2 + N(0, 0.03)`` normal, angular
+    ``N(0, 0.5)``; with probability 0.4 scaled by 1e-3: nearly at rest), gravity over a step
+    ``h``; ``μ`` per contact ``U[0.1, 1]`` or one value for all (probability 0.5). ``G = Wᵀ
+    M⁻¹ W`` has rank ≤ 6 for ``3 n²`` unknowns. With ``k`` the normals get an implicit
+    Kelvin–Voigt compliance (stiffness ``k / n²`` per contact, damping ``2√(k_i m / n²)``):
+    ``1 / (h (k_i h / 2 + d_i))`` on the normal diagonal, as the spatial engine adds it,
+    so only the tangential impulses stay indeterminate (the tripod's case, larger).
+    Returns ``G, c, mu`` (layout ``[normals (n²), tangent pairs]``)."""
+    rng = np.random.default_rng(seed)
+    mass = rng.uniform(0.5, 5.0)
+    a, b, hz = rng.uniform(0.1, 0.5, 3)
+    inertia = mass / 3 * np.array([b * b + hz * hz, a * a + hz * hz, a * a + b * b])
+    minv = np.diag(np.r_[np.full(3, 1 / mass), 1 / inertia])
+    th = rng.normal(scale=0.05, size=2)
+    cx, sx, cy, sy = np.cos(th[0]), np.sin(th[0]), np.cos(th[1]), np.sin(th[1])
+    rot = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]]) @ np.array(
+        [[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]]
+    )
+    nrm, t1, t2 = rot[:, 2], rot[:, 0], rot[:, 1]
+    pts = np.array([[x, y, -hz] for x in np.linspace(-a, a, n) for y in np.linspace(-b, b, n)])
+    pts += rng.normal(scale=1e-3, size=pts.shape)
+    nc = n * n
+    W = np.zeros((6, 3 * nc))
+    for i, r in enumerate(pts):
+        for col, d in ((i, nrm), (nc + 2 * i, t1), (nc + 2 * i + 1, t2)):
+            W[:3, col] = d
+            W[3:, col] = np.cross(r, d)
+    G = W.T @ minv @ W
+    if k is not None:
+        ki = k / nc
+        di = 2 * np.sqrt(ki * mass / nc)
+        G[np.arange(nc), np.arange(nc)] += 1 / (h * (ki * h / 2 + di))
+    v0 = rng.normal(scale=0.3, size=3) * [1, 1, 0.1] + [0, 0, -0.2]
+    u0 = np.r_[v0, rng.normal(scale=0.5, size=3)]
+    if rng.random() < 0.4:
+        u0 *= 1e-3
+    c = W.T @ (u0 + h * minv @ np.r_[0.0, 0.0, -9.81 * mass, 0.0, 0.0, 0.0])
+    mu = rng.uniform(0.1, 1.0, nc) if rng.random() < 0.5 else np.full(nc, rng.uniform(0.1, 1.0))
+    return 0.5 * (G + G.T), c, mu
