@@ -9,7 +9,8 @@ steps) prints, from the step's warm start to the scene's natural-map residual ``
 * TNNMG: outer (Tresca) problems, iterations (= sweeps), truncated corrections, sparse
   solves (SuperLU factorisations of the body-space KKT matrix), residual, wall ms (of which
   in the sparse solves);
-* the unit costs on this machine: one NSGS sweep (compiled loop) and one sparse solve.
+* the unit costs in the same run: one NSGS sweep (its run's wall over its sweeps) and one
+  sparse solve (build + SuperLU + solve, from Python), and their ratio.
 
 The TNNMG loop runs from Python (sweeps compiled): compare iteration and solve counts, and
 wall times only within one run.
@@ -71,7 +72,7 @@ def main(argv: list[str] | None = None) -> None:
             continue
         sw, res_n, t_n = nsgs(d, a.tol, a.nsgs_cap)
         r = T.solve_step(d, tol=a.tol, max_outer=a.max_outer)
-        t_sweep = nsgs(d, 0.0, 200)[2] / 200
+        t_sweep = t_n / max(sw, 1)
         t_solve = r["solve_s"] / max(r["solves"], 1)
         print(f"{f.name} | {int(d['nc'])} | {sw} ({res_n:.1e}, {1e3 * t_n:.1f}) | "
               f"{r['outer']} / {r['iterations']} / {r['corrections']} / {r['solves']} "
