@@ -32,6 +32,7 @@ from nsmb.cooperative.closed_chain import (
     _Recorder,
     initial_sensor_wrench,
 )
+from nsmb.cooperative.contact_steps import contact_steps
 from nsmb.cooperative.grasp import decompose
 from nsmb.cooperative.so3 import euler_zyx
 from nsmb.cooperative.tuning import lemma35_W
@@ -505,4 +506,6 @@ def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
     out.step_iterations = it_iv
     out.step_unconverged = np.array([np.count_nonzero(r.step_status[a:b]) for a, b in iv],
                                     dtype=np.int64)
+    if env is not None:
+        out.contact_steps = contact_steps(model, r, h, idx)
     return out

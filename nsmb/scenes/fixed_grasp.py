@@ -291,7 +291,9 @@ def summarize(res: FixedGraspResult, f_contact: float = 5.0, b_env: float = 1.0)
 def save_trajectory(res: FixedGraspResult, out: Path, params: dict) -> Path:
     """Run files: ``trajectory.npz`` (engine file contract, see
     :mod:`nsmb.scenes.fixed_grasp_replay`), ``events.json``, ``stats.json``, ``visual.json``
-    (meshcat replay), ``signals.npz`` (all recorded signals), ``scene.json`` (arm geometry)."""
+    (meshcat replay), ``signals.npz`` (all recorded signals), ``scene.json`` (arm geometry) and,
+    with the engine closure, ``contact_steps.npz`` (the environment contact at every step,
+    :mod:`nsmb.cooperative.contact_steps`)."""
     from nsmb.robots.models import coop_arm_pair
     from nsmb.scenes.fixed_grasp_replay import as_trajectory, write_replay_files
 
@@ -303,6 +305,8 @@ def save_trajectory(res: FixedGraspResult, out: Path, params: dict) -> Path:
     st.update(steps=int(res.steps), recorded_states=len(res.t), status=res.status)
     (out / "stats.json").write_text(json.dumps(st, indent=1))
     write_replay_files(res, out, params["z_env"], 0.1)
+    if res.contact_steps is not None:  # every step's environment contact
+        np.savez(out / "contact_steps.npz", **res.contact_steps)
     scene = {
         "name": NAME,
         "q_layout": "arm joints (12), object position (3), quaternion w,x,y,z (4), then the poses "

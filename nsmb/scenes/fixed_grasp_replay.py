@@ -2,6 +2,8 @@
 
 ``trajectory.npz`` follows the engine's file contract (``t``, ``q``, ``u``, per-interval
 ``lambda_n``, ``lambda_t``, ``gap``, ``gamma_n``, ``gamma_t`` for the one sphere–plane contact).
+With the engine closure the interval's ``lambda_n``, ``lambda_t`` are the sums of its steps'
+impulses, and ``contact_steps.npz`` holds every step (:mod:`nsmb.cooperative.contact_steps`).
 ``q`` holds the coordinates first — arm joints (12), object position (3) and
 quaternion w, x, y, z (4) — then, for drawing, the world pose (position + quaternion) of each arm
 segment (upper arm, forearm, hand; 6 bodies), so that ``visual.json`` needs only data pose sources.
@@ -14,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from nsmb.cooperative.closed_chain import FixedGraspResult
+from nsmb.cooperative.contact_steps import interval_sums
 
 _SEGMENTS = ((1, 2), (3, 4), (5, 6))  # frame-origin pairs with nonzero length (a2, d4, d6)
 _SEG_NAMES = ("upper", "fore", "hand")
@@ -60,11 +63,13 @@ def replay_arrays(res: FixedGraspResult, z_env: float, radius: float) -> dict[st
     u[:, 12:15] = res.nu_o[:, :3]
     dt = np.diff(res.t)
     gap = (res.chi_o[:-1, 2] - radius - z_env)[:, None]
-    lam_n = (np.maximum(-res.h_ext[:-1, 2], 0.0) * dt)[:, None]
-    # tangential impulse on the object (world x, y, as gamma_t): -h_ext is the recorded mean
-    # contact force on it; nonzero only for the frictional row (contact=kelvin-voigt-coulomb,
-    # rigid with mu_env > 0)
-    lam_t = -res.h_ext[:-1, 0:2] * dt[:, None]
+    if res.contact_steps is not None:
+        # engine closure: the interval's impulse, the sum of its steps' (contact_steps.npz)
+        lam_n, lam_t = interval_sums(res.contact_steps)
+    else:
+        # accel closure: the force at the record times the interval (no per-step record)
+        lam_n = (np.maximum(-res.h_ext[:-1, 2], 0.0) * dt)[:, None]
+        lam_t = -res.h_ext[:-1, 0:2] * dt[:, None]
     return {
         "t": res.t, "q": q, "u": u, "lambda_n": lam_n, "lambda_t": lam_t,
         "gap": gap, "gamma_n": res.nu_o[1:, 2:3], "gamma_t": res.nu_o[1:, 0:2],
@@ -123,7 +128,11 @@ def as_trajectory(res: FixedGraspResult, z_env: float, radius: float, metadata: 
     """The run as an engine :class:`nsmb.trajectory.Trajectory` (what ``nsmb run`` writes).
 
     Per-interval arrays describe the sphere–plane contact: ``lambda_n``, ``lambda_t`` (world
-    x, y) are the recorded contact force on the object times the interval; ``kv_force`` is the
+    x, y) are the impulse on the object over the interval — the sum of its steps' impulses with
+    the engine closure (:func:`nsmb.cooperative.contact_steps.interval_sums`), the recorded
+    force times the interval with the accel closure; ``gap`` is the object's height above the
+    surface at the record, ``gamma_n``/``gamma_t`` the object centre's velocity (the per-step
+    contact-point values are in ``contact_steps.npz``); ``kv_force`` is the
     Kelvin–Voigt force |h_ext,z| (N). With the engine closure, ``lambda_b`` is the weld
     wrench ``h`` times the recorded interval (12 per interval: arm 1, arm 2, on the object)
     and ``residual``,

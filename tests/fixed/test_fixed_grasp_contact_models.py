@@ -69,6 +69,75 @@ def test_trajectory_file_carries_the_rows_tangential_impulse(runs):
     assert np.abs(as_trajectory(kv, pk["z_env"], 0.1, {}).lambda_t).max() == 0.0
 
 
+@pytest.mark.parametrize("name", ["row", "rigid"])
+def test_per_step_impulses_satisfy_the_contact_law(runs, name):
+    # every step of the run (contact_steps): Λ_N ≥ 0 ⊥ ξ_N ≥ 0 and the Coulomb disk, within
+    # each step's recorded natural-map residual; ξ_N = γ_N (rigid, e_N = 0) or the compliant
+    # row's γ_N + Λ_N/(h s) + k g/s
+    res, _, p = runs[name]
+    s = res.contact_steps
+    ln, lt, xi, gt, r = s["lambda_n"], s["lambda_t"], s["xi_n"], s["gamma_t"], s["residual"]
+    a = s["active"] > 0
+    assert len(ln) == res.steps == round(T / H) and np.allclose(np.diff(s["t"]), H)
+    assert a.sum() > 400 and np.count_nonzero(ln > 0) > 400  # in contact from ≈ 0.5 s
+    assert np.all(ln >= 0.0) and np.all(r <= 1.6e-8 * (1 + 1e-9))
+    assert np.all(ln[~a] == 0.0) and np.all(lt[~a] == 0.0) and np.all(s["gap"][~a] > 1e-9)
+    lt_n = np.linalg.norm(lt, axis=1)
+    assert np.all(lt_n <= p["mu_env"] * ln + r + 1e-15)  # inside the Coulomb disk
+    assert lt_n.max() > 0.1 * H  # the plane carries a tangential load (> 0.1 N)
+    assert np.all(xi[a] >= -r[a] - 1e-15)
+    assert np.all(np.abs(np.minimum(ln[a], xi[a])) <= r[a] + 1e-15)  # complementarity
+    assert np.all(ln[a] * np.abs(xi[a]) <= r[a] * np.maximum(ln[a], np.abs(xi[a])) + 1e-30)
+    # sticking inside the disk: no slip; slipping: on the disk's rim, opposing the slip
+    gt_n = np.linalg.norm(gt, axis=1)
+    stick = a & (lt_n < p["mu_env"] * ln - 2 * r)
+    assert stick.sum() > 400 and np.all(gt_n[stick] <= r[stick] + 1e-15)
+    slip = a & (gt_n > 1e-6)
+    assert slip.sum() >= 1  # the landing step
+    assert np.all(lt_n[slip] >= p["mu_env"] * ln[slip] - r[slip])
+    assert np.all(np.sum(lt[slip] * gt[slip], axis=1) < 0.0)
+
+
+def test_trajectory_intervals_are_the_sums_of_the_steps(runs, tmp_path):
+    from nsmb.scenes.fixed_grasp import save_trajectory
+    from nsmb.trajectory import Trajectory
+
+    for name in ("kv", "row"):
+        res, _, p = runs[name]
+        out = save_trajectory(res, tmp_path / name, p)
+        tr = Trajectory.load(out / "trajectory.npz")
+        with np.load(out / "contact_steps.npz") as z:
+            s = {k: z[k] for k in z.files}
+        idx = s["record_steps"]
+        assert len(idx) == len(tr.t) and idx[-1] == res.steps
+        np.testing.assert_allclose(s["t"][idx], tr.t, rtol=0, atol=1e-12)
+        for j in range(len(idx) - 1):  # the interval's impulse = Σ of its steps' impulses
+            a, b = idx[j], idx[j + 1]
+            assert tr.lambda_n[j, 0] == pytest.approx(s["lambda_n"][a:b].sum(), abs=1e-15)
+            np.testing.assert_allclose(tr.lambda_t[j], s["lambda_t"][a:b].sum(axis=0),
+                                       rtol=0, atol=1e-15)
+        k = idx[:-1]
+        # independent paths: with the row, the recorded wrench h_ext at a record is that step's
+        # mean contact force (kv: the force at the recorded state, checked step by step below);
+        # the gap the step tested is the object's height at q_M = q_A + (h/2) u_A
+        if name == "row":
+            np.testing.assert_allclose(s["lambda_n"][k] / H, -res.h_ext[:-1, 2], rtol=0,
+                                       atol=1e-9)
+            np.testing.assert_allclose(s["lambda_t"][k] / H, -res.h_ext[:-1, 0:2], rtol=0,
+                                       atol=1e-9)
+        z_M = res.chi_o[:-1, 2] + 0.5 * H * res.nu_o[:-1, 2]
+        np.testing.assert_allclose(s["gap"][k], z_M - 0.1 - p["z_env"], rtol=0, atol=1e-14)
+    # the explicit thesis force (3.119) at (q_M, u_A), step by step: Λ_N = h (−s g − b ġ) in
+    # contact (ġ = the previous step's γ_N), 0 when separated
+    res, _, p = runs["kv"]
+    s = res.contact_steps
+    g, gn, ln = s["gap"][1:], s["gamma_n"][:-1], s["lambda_n"][1:]
+    f = np.where(g <= 0.0, -p["s_env"] * g - p["b_env"] * gn, 0.0)
+    assert np.count_nonzero(g <= 0.0) > 400
+    np.testing.assert_allclose(ln, H * f, rtol=0, atol=1e-12)
+    assert "xi_n" not in s and np.all(s["lambda_t"] == 0.0)
+
+
 def test_rigid_plane_is_not_penetrated(runs):
     res, s, _ = runs["rigid"]
     assert res.status == "ok" and s["engine"]["unconverged_steps"] == 0

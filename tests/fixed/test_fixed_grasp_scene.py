@@ -127,7 +127,8 @@ def test_run_writes_files(tmp_path):
     s = run(tmp_path, t_final=0.02, record_every=20)
     files = ("trajectory.npz", "signals.npz", "visual.json", "scene.json", "stats.json",
              "events.json",
-             "summary.json", "fig_3_6_motion.png", "fig_3_7_forces.png")  # fmt: skip
+             "summary.json", "fig_3_6_motion.png", "fig_3_7_forces.png",
+             "contact_steps.npz")  # fmt: skip
     for f in files:
         assert (tmp_path / f).exists(), f
     d = np.load(tmp_path / "trajectory.npz")
