@@ -27,7 +27,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from contact.newton import natural_map_jacobian_spatial, project_spatial
+from contact.newton import (
+    natural_map_jacobian_planar,
+    natural_map_jacobian_spatial,
+    project_planar,
+    project_spatial,
+)
 
 __all__ = [
     "lemke_planar",
@@ -92,6 +97,10 @@ _POLISH_COST = 3
 # this factor from the previous window's (>= 1150 sweeps per decade; a coherent drift along
 # a near-null space keeps the change constant to 1e-4 per window)
 _POLISH_FLAT = 0.99
+# prox_planar: the polish (full Newton steps only, _polish_planar) is tried only on problems
+# with at most this many unknowns (lstsq is O(m^3); on the disk piles, m = 60 ... 600, a
+# planar Newton from the Gauss–Seidel iterate did not finish the hard steps, session 4)
+_POLISH_PLANAR_MAX = 64
 
 
 @njit(cache=True)
@@ -312,6 +321,39 @@ def _relax_control(
 
 
 @njit(cache=True)
+def _polish_planar(G, c, mu, n_bil, lam, tol):
+    """Planar twin of the first try of :func:`_polish_spatial`: up to
+    :data:`_POLISH_STEPS` full projected Newton steps on the planar natural map
+    (:func:`contact.newton.natural_map_jacobian_planar`, least squares, minimum norm) from
+    ``lam``. Returns ``True`` and overwrites ``lam`` only if an iterate reached a
+    natural-map residual ``<= tol``; otherwise ``lam`` is untouched. Allocates its work
+    arrays (a rare path)."""
+    m = G.shape[0]
+    x = np.empty(m)
+    xi = np.empty(m)
+    F = np.empty(m)
+    J = np.empty((m, m))
+    for i in range(m):
+        x[i] = lam[i]
+    for _ in range(_POLISH_STEPS):
+        natural_map_jacobian_planar(G, c, mu, n_bil, x, xi, F, J)
+        for i in range(m):
+            F[i] = -F[i]
+        d = np.linalg.lstsq(J, F, 1e-14)[0]
+        for i in range(m):
+            x[i] += d[i]
+        project_planar(x, n_bil, mu)
+        r = natural_map_residual_planar(G, c, mu, n_bil, x, xi)
+        if r <= tol:
+            for i in range(m):
+                lam[i] = x[i]
+            return True
+        if not np.isfinite(r):
+            break
+    return False
+
+
+@njit(cache=True)
 def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
     """Projected (prox) Gauss–Seidel with r-factors, spec §5.3, in place.
 
@@ -333,6 +375,15 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
     the drift along the null space of a hyperstatic ``G`` that precedes a contact switch)
     keeps ``alpha``: halving it there only slows the drift down.  ``xi`` serves as the
     window's snapshot of ``lam`` until the end.
+
+    Also not in the spec: for ``m <= _POLISH_PLANAR_MAX`` unknowns, at the end of a slow
+    window (:func:`_polish_due`) and rationed like the spatial polish (first after
+    ``_POLISH_STEPS _POLISH_COST (m + 1)`` sweeps, after a failed attempt at sweep ``k``
+    the next after ``2 k`` + that), full projected Newton steps on the planar natural
+    map try to finish (:func:`_polish_planar`); the run returns converged only if they
+    reach a residual ``<= tol``, and a failed attempt changes nothing. This finishes the
+    rank-deficient problems on which the sweeps converge linearly but slowly
+    (``tests/contact/test_prox_polish_planar.py``).
 
     Parameters
     ----------
@@ -367,6 +418,8 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
     for i in range(m):
         xi[i] = lam[i]
     snap_ok = True
+    polish_cost = _POLISH_STEPS * _POLISH_COST * (m + 1)
+    polish_at = polish_cost if m <= _POLISH_PLANAR_MAX else max_iter + 1
     it = 0
     while it < max_iter:
         it += 1
@@ -413,6 +466,12 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
             if res == np.inf:
                 return it, PROX_DIVERGED
             snap_ok = False
+        if wcount + 1 == _STALL_WINDOW and it >= polish_at:
+            if _polish_due(max(wmax, delta), pwmax, tol, polish_cost):
+                if _polish_planar(G, c, mu, n_bil, lam, tol):
+                    natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
+                    return it, PROX_CONVERGED
+                polish_at = 2 * it + polish_cost
         alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, snap_ok, action = _relax_control(
             delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, lam, xi, snap_ok, tol
         )

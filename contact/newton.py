@@ -1,4 +1,5 @@
-"""Semismooth-Newton pieces for the natural map of the spatial contact law (numba).
+"""Semismooth-Newton pieces for the natural map of the contact law (numba; spatial, and
+the planar twins :func:`natural_map_jacobian_planar`, :func:`project_planar`).
 
 The natural map (spec nonsmooth-contact §5.3, ``ρ = 1``) of thesis (D.13), (D.15)–(D.18)
 with bilateral rows is ``F(Λ) = 0`` with, for ``ξ = G Λ + c``,
@@ -18,7 +19,8 @@ writes ``F`` and one element of its (B-)generalized Jacobian, piece by piece:
 
 This is the global nonsmooth Newton of the Alart–Curnier family (Alart & Curnier 1991;
 Siconos's ``fc3d_nonsmooth_Newton_*`` solvers), used by :func:`contact.kernels.prox_spatial`
-only to finish problems on which its Gauss–Seidel sweeps stall. Never imports ``nsmb``.
+(and the planar pieces by :func:`contact.kernels.prox_planar`) only to finish problems on
+which the Gauss–Seidel sweeps stall or converge slowly. Never imports ``nsmb``.
 """
 
 from __future__ import annotations
@@ -26,7 +28,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["natural_map_jacobian_spatial", "project_spatial"]
+__all__ = [
+    "natural_map_jacobian_planar",
+    "natural_map_jacobian_spatial",
+    "project_planar",
+    "project_spatial",
+]
 
 
 @njit(cache=True)
@@ -124,3 +131,68 @@ def project_spatial(lam, n_bil, mu):
             s = r / nv if nv > 0.0 else 0.0
             lam[t] *= s
             lam[t + 1] *= s
+
+
+@njit(cache=True)
+def natural_map_jacobian_planar(G, c, mu, n_bil, lam, xi, F, J):
+    """Planar (dim = 2) twin of :func:`natural_map_jacobian_spatial`.
+
+    Layout ``[bilateral, normals (n_c), tangents (n_c)]``; the tangent term is
+    ``F_T = Λ_T − clip(Λ_T − ξ_T, ±μ Λ_N⁺)`` (max-norm: exactly
+    :func:`contact.kernels.natural_map_residual_planar`). Jacobian rows: ``G`` for
+    bilateral rows, active normals and sticking tangents (``|Λ_T − ξ_T| ≤ μ Λ_N⁺``);
+    ``e_N`` for inactive normals; ``e_T − μ s e_N`` (``e_T`` if ``Λ_N ≤ 0``) for a sliding
+    tangent, ``s = sign(Λ_T − ξ_T)``. The map is piecewise linear, so a Newton step from
+    a point whose pieces are those of a solution lands on it.
+    """
+    m = G.shape[0]
+    nc = (m - n_bil) // 2
+    for i in range(m):
+        s = c[i]
+        for j in range(m):
+            s += G[i, j] * lam[j]
+        xi[i] = s
+        for j in range(m):
+            J[i, j] = 0.0
+    for i in range(n_bil):
+        F[i] = xi[i]
+        for j in range(m):
+            J[i, j] = G[i, j]
+    for k in range(nc):
+        i = n_bil + k
+        if lam[i] - xi[i] > 0.0:
+            F[i] = xi[i]
+            for j in range(m):
+                J[i, j] = G[i, j]
+        else:
+            F[i] = lam[i]
+            J[i, i] = 1.0
+        t = n_bil + nc + k
+        r = mu[k] * lam[i] if lam[i] > 0.0 else 0.0
+        w = lam[t] - xi[t]
+        if abs(w) <= r:
+            F[t] = xi[t]
+            for j in range(m):
+                J[t, j] = G[t, j]
+        else:
+            sg = 1.0 if w > 0.0 else -1.0
+            F[t] = lam[t] - r * sg
+            J[t, t] = 1.0
+            if lam[i] > 0.0:
+                J[t, i] -= mu[k] * sg
+
+
+@njit(cache=True)
+def project_planar(lam, n_bil, mu):
+    """Project ``lam`` in place on ``Λ_N ≥ 0``, ``|Λ_T| ≤ μ Λ_N`` (planar layout)."""
+    nc = mu.shape[0]
+    for k in range(nc):
+        i = n_bil + k
+        if lam[i] < 0.0:
+            lam[i] = 0.0
+        t = n_bil + nc + k
+        r = mu[k] * lam[i]
+        if lam[t] > r:
+            lam[t] = r
+        elif lam[t] < -r:
+            lam[t] = -r
