@@ -18,24 +18,13 @@ from nsmb.robots.planar import planar_rr
 from nsmb.simulate import BILATERAL_BETA
 from nsmb.simulate import simulate as simulate_planar
 from nsmb.spatial import Frame, PointContact, SpatialModel, simulate
-from nsmb.spatial import step as _step
-from nsmb.spatial.kinematics import advance, chain_fk, frames_at, weld_rows
+from nsmb.spatial.diagnostics import alternating_part, midpoint_weld_errors
 from nsmb.spatial.simulate import BETA_DEFAULT
 from tests.fixed.test_spatial_step import _welded_pendulum
 
 
 def _midpoint_weld_errors(model, r, h):
-    """``g_B(q_M)`` of every step (6 per weld), recomputed with the engine's kernels."""
-    fl = model.flatten()
-    w = _step.make_work(fl)
-    out = np.zeros((r.q.shape[0] - 1, w.gB.shape[0]))
-    for k in range(out.shape[0]):
-        advance(fl, r.q[k], r.u[k], 0.5 * h, w.qM)
-        chain_fk(fl, w.qM, w.Tbuf, w.qbuf)
-        frames_at(fl, w.qM, w.Tbuf, w.FP, w.FR, w.FJ, False)
-        weld_rows(fl, w.FP, w.FR, w.FJ, w.gB, w.WB, False)
-        out[k] = w.gB
-    return out
+    return midpoint_weld_errors(model, r.q, r.u, h)
 
 
 def _perturbed_pendulum_at_rest():
@@ -157,3 +146,34 @@ def test_planar_bilateral_beta_rejected(bad):
     with pytest.raises(ValueError, match="bilateral_beta"):
         simulate_planar(model, State(0.0, [*q_arm, *tip, 0.0], np.zeros(5)), h=1e-3,
                         t_final=1e-3, bilateral_beta=bad)
+
+
+def test_alternating_part_and_bad_input():
+    k = np.arange(200.0)
+    smooth = np.sin(0.001 * k)  # second difference / 4: 2.5e-7 sin
+    x = np.column_stack([smooth, smooth + 3e-3 * (-1.0) ** k])
+    a = alternating_part(x)
+    assert a[0] < 3e-7 and abs(a[1] - 3e-3) < 1e-6
+    m, s0 = _perturbed_pendulum_at_rest()
+    with pytest.raises(ValueError, match="h must"):
+        midpoint_weld_errors(m, np.array([s0.q, s0.q]), np.zeros((2, m.n_u)), 0.0)
+    with pytest.raises(ValueError, match="state rows"):
+        midpoint_weld_errors(m, np.array([s0.q]), np.zeros((2, m.n_u)), 1e-3)
+
+
+def test_beta_study_script(tmp_path):
+    # problems/fixed_grasp_beta.py (the docs' β tables) on its short parts
+    import json
+
+    from problems.fixed_grasp_beta import main
+
+    assert main([str(tmp_path), "grasp=0", "t_pend=2.0", "beta=1,0.5"]) == 0
+    rows = json.loads((tmp_path / "fixed_grasp_beta.json").read_text())
+    free = {(r["beta"], r["h"]): r for r in rows if r["case"] == "pendulum-free"}
+    # the end-of-step remainder 3h²κ/8 (β = 1/2) vs h²κ/8 (β = 1)
+    assert 2.7 < free[0.5, 1e-3]["max_drift_E_m"] / free[1.0, 1e-3]["max_drift_E_m"] < 3.3
+    assert abs(free[0.5, 1e-3]["period_s"] - free[1.0, 1e-3]["period_s"]) < 2e-6
+    floor = {r["beta"]: r for r in rows if r["case"] == "pendulum-floor"}
+    assert floor[0.5]["u_end"] < 1e-8 < 1e-4 < floor[1.0]["u_end"]
+    with pytest.raises(SystemExit, match="beta"):
+        main([str(tmp_path), "beta=1.5"])
