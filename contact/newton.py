@@ -37,6 +37,35 @@ __all__ = [
 
 
 @njit(cache=True)
+def _bilateral_and_normal_rows(G, c, n_bil, nc, lam, xi, F, J):
+    """The rows both layouts share: write ``xi = G lam + c``, zero ``J``, and fill ``F`` and
+    ``J`` for the bilateral rows (``G``) and the normals (``G_N`` if active, else ``e_N``);
+    the tangent rows are left to :func:`natural_map_jacobian_spatial` /
+    :func:`natural_map_jacobian_planar`."""
+    m = G.shape[0]
+    for i in range(m):
+        s = c[i]
+        for j in range(m):
+            s += G[i, j] * lam[j]
+        xi[i] = s
+        for j in range(m):
+            J[i, j] = 0.0
+    for i in range(n_bil):
+        F[i] = xi[i]
+        for j in range(m):
+            J[i, j] = G[i, j]
+    for k in range(nc):
+        i = n_bil + k
+        if lam[i] - xi[i] > 0.0:
+            F[i] = xi[i]
+            for j in range(m):
+                J[i, j] = G[i, j]
+        else:
+            F[i] = lam[i]
+            J[i, i] = 1.0
+
+
+@njit(cache=True)
 def natural_map_jacobian_spatial(G, c, mu, n_bil, lam, xi, F, J):
     """Write ``xi = G lam + c``, the natural map ``F(lam)`` and a generalized Jacobian ``J``.
 
@@ -59,26 +88,9 @@ def natural_map_jacobian_spatial(G, c, mu, n_bil, lam, xi, F, J):
     """
     m = G.shape[0]
     nc = (m - n_bil) // 3
-    for i in range(m):
-        s = c[i]
-        for j in range(m):
-            s += G[i, j] * lam[j]
-        xi[i] = s
-        for j in range(m):
-            J[i, j] = 0.0
-    for i in range(n_bil):
-        F[i] = xi[i]
-        for j in range(m):
-            J[i, j] = G[i, j]
+    _bilateral_and_normal_rows(G, c, n_bil, nc, lam, xi, F, J)
     for k in range(nc):
         i = n_bil + k
-        if lam[i] - xi[i] > 0.0:
-            F[i] = xi[i]
-            for j in range(m):
-                J[i, j] = G[i, j]
-        else:
-            F[i] = lam[i]
-            J[i, i] = 1.0
         t = n_bil + nc + 2 * k
         r = mu[k] * lam[i] if lam[i] > 0.0 else 0.0
         w1 = lam[t] - xi[t]
@@ -147,26 +159,9 @@ def natural_map_jacobian_planar(G, c, mu, n_bil, lam, xi, F, J):
     """
     m = G.shape[0]
     nc = (m - n_bil) // 2
-    for i in range(m):
-        s = c[i]
-        for j in range(m):
-            s += G[i, j] * lam[j]
-        xi[i] = s
-        for j in range(m):
-            J[i, j] = 0.0
-    for i in range(n_bil):
-        F[i] = xi[i]
-        for j in range(m):
-            J[i, j] = G[i, j]
+    _bilateral_and_normal_rows(G, c, n_bil, nc, lam, xi, F, J)
     for k in range(nc):
         i = n_bil + k
-        if lam[i] - xi[i] > 0.0:
-            F[i] = xi[i]
-            for j in range(m):
-                J[i, j] = G[i, j]
-        else:
-            F[i] = lam[i]
-            J[i, i] = 1.0
         t = n_bil + nc + k
         r = mu[k] * lam[i] if lam[i] > 0.0 else 0.0
         w = lam[t] - xi[t]
