@@ -12,6 +12,7 @@ import nsmb.scenes.disk_pile_kernels as K
 from contact.kernels import natural_map_residual_planar
 from nsmb.scenes import run_scene
 from nsmb.scenes.disk_pile import DEFAULTS, DiskPile, initial_positions
+from tests.sweep.step_checks import assert_solves_step_like_lemke
 
 
 @pytest.fixture(scope="module")
@@ -107,23 +108,6 @@ def test_bad_parameters_raise(key, val):
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
 
 
-def _velocities(d, lam):
-    """Body velocities u = u_free + M^-1 W lam, assembled independently with scipy."""
-    nc, n = int(d["nc"]), d["fx"].shape[0]
-    u = np.zeros(3 * n)
-    u[0::3], u[1::3], u[2::3] = d["fx"], d["fy"], d["fw"]
-    for c in range(nc):
-        a, b = int(d["ca"][c]), int(d["cb"][c])
-        nx_, ny_ = float(d["nx"][c]), float(d["ny"][c])
-        pn, pt = lam[c], lam[nc + c]
-        for body, sg in ((a, 1.0), (b, -1.0)):
-            if body >= 0:
-                u[3 * body] += sg * (nx_ * pn - ny_ * pt) / float(d["m"])
-                u[3 * body + 1] += sg * (ny_ * pn + nx_ * pt) / float(d["m"])
-                u[3 * body + 2] -= float(d["r"]) * pt / float(d["inertia"])
-    return u
-
-
 @pytest.mark.parametrize("aa_mem", [0, 10])
 @pytest.mark.parametrize("name", ["disk_pile_hard_n30.npz", "disk_pile_hard_n100.npz"])
 def test_hard_step_converges_and_agrees_with_lemke(name, aa_mem):
@@ -137,9 +121,6 @@ def test_hard_step_converges_and_agrees_with_lemke(name, aa_mem):
     the body velocities must agree with ``contact``'s Lemke solution (the impulses need not:
     the hexagonal pile is hyperstatic, G is rank deficient, the impulse set is not a point).
     """
-    import contact
-    from nsmb.scenes.disk_pile import problem_from_step_data
-
     d = dict(np.load(FIXTURES / name))
     nc, n = int(d["nc"]), d["fx"].shape[0]
     tol = DEFAULTS["tol"]
@@ -154,17 +135,4 @@ def test_hard_step_converges_and_agrees_with_lemke(name, aa_mem):
         w = A.make_aa_workspace(nc, aa_mem)
         its, st, res = A.nsgs_aa(*args, DEFAULTS["aa_start"], *(w[k] for k in A.AA_KEYS))
     assert st == K.CONVERGED and res <= tol, (its, st, res)
-    prob = problem_from_step_data(d)
-    lam = np.concatenate([ln, lt])
-    xi = np.zeros(2 * nc)
-    dense_res = natural_map_residual_planar(prob.G, prob.c, prob.mu, 0, lam, xi)
-    assert dense_res <= tol
-    np.testing.assert_allclose(dense_res, res, rtol=1e-9, atol=1e-15)
-    u = _velocities(d, lam)
-    np.testing.assert_allclose(u[0::3], ux, atol=1e-12)
-    np.testing.assert_allclose(u[1::3], uy, atol=1e-12)
-    lem = contact.solve(prob, method="lemke", tol=1e-9)
-    assert lem.success, lem.message
-    # rim speeds r*omega (the velocities the contacts see) and translations agree to ~tol
-    scale = np.tile([1.0, 1.0, float(d["r"])], n)
-    np.testing.assert_allclose(scale * u, scale * _velocities(d, lem.impulse), atol=10 * tol)
+    assert_solves_step_like_lemke(d, np.concatenate([ln, lt]), res, ux, tol, uy=uy)

@@ -8,28 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import contact
-from contact.kernels import natural_map_residual_planar
 from nsmb.scenes import disk_pile_admm as D
 from nsmb.scenes.disk_pile import DEFAULTS, problem_from_step_data
+from tests.sweep.step_checks import assert_solves_step_like_lemke
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
-
-
-def _velocities(d, lam):
-    """Body velocities ``u_free + M^-1 W lam``, contact by contact (as test_disk_pile's)."""
-    nc, n = int(d["nc"]), d["fx"].shape[0]
-    u = np.zeros(3 * n)
-    u[0::3], u[1::3], u[2::3] = d["fx"], d["fy"], d["fw"]
-    m, inertia, r = float(d["m"]), float(d["inertia"]), float(d["r"])
-    for c in range(nc):
-        nx_, ny_, pn, pt = float(d["nx"][c]), float(d["ny"][c]), lam[c], lam[nc + c]
-        for body, sg in ((int(d["ca"][c]), 1.0), (int(d["cb"][c]), -1.0)):
-            if body >= 0:
-                u[3 * body] += sg * (nx_ * pn - ny_ * pt) / m
-                u[3 * body + 1] += sg * (ny_ * pn + nx_ * pt) / m
-                u[3 * body + 2] -= r * pt / inertia
-    return u
 
 
 def test_body_space_solve_is_the_inverse_of_g_plus_a():
@@ -55,7 +38,7 @@ def test_admm_solves_hard_steps_like_lemke(name, max_its):
     """Plain NSGS needs ~2e4 / 6e4 sweeps on these steps; ADMM 59 / 499 iterations
     (benchmarks/disk_pile_admm.py). The bound on iterations is that measurement with room."""
     d = dict(np.load(FIXTURES / name))
-    nc, n = int(d["nc"]), d["fx"].shape[0]
+    nc = int(d["nc"])
     tol = DEFAULTS["tol"]
     r = D.solve_step(d, tol=tol, max_iter=5000)
     assert r["status"] == D.CONVERGED, r
@@ -63,17 +46,7 @@ def test_admm_solves_hard_steps_like_lemke(name, max_its):
     lam = r["lam"]
     assert np.all(lam[:nc] >= 0.0)
     assert np.all(np.abs(lam[nc:]) <= float(d["mu"]) * lam[:nc] + 1e-14)
-    prob = problem_from_step_data(d)
-    xi = np.zeros(2 * nc)
-    dense_res = natural_map_residual_planar(prob.G, prob.c, prob.mu, 0, lam, xi)
-    assert dense_res <= tol
-    np.testing.assert_allclose(dense_res, r["residual"], rtol=1e-9, atol=1e-15)
-    u = _velocities(d, lam)
-    np.testing.assert_allclose(u[0::3], r["u"][0], atol=1e-12)
-    lem = contact.solve(prob, method="lemke", tol=1e-9)
-    assert lem.success, lem.message
-    scale = np.tile([1.0, 1.0, float(d["r"])], n)
-    np.testing.assert_allclose(scale * u, scale * _velocities(d, lem.impulse), atol=10 * tol)
+    assert_solves_step_like_lemke(d, lam, r["residual"], r["u"][0], tol)
 
 
 @pytest.mark.parametrize("key,val", [("tol", 0.0), ("max_iter", 0), ("mu_prox", 0.0),

@@ -9,11 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import contact
-from contact.kernels import natural_map_residual_planar
 from nsmb.scenes import disk_pile_tnnmg as T
 from nsmb.scenes.disk_pile import DEFAULTS, problem_from_step_data
-from tests.sweep.test_disk_pile_admm import _velocities
+from tests.sweep.step_checks import assert_solves_step_like_lemke
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
 
@@ -46,7 +44,7 @@ def test_tnnmg_solves_hard_steps_like_lemke(name, max_corr):
     """NSGS needs 20 398 / 61 027 sweeps on these steps; TNNMG 38 / 21 corrections
     (benchmarks/disk_pile_tnnmg.py). The bound is that measurement with room."""
     d = dict(np.load(FIXTURES / name))
-    nc, n = int(d["nc"]), d["fx"].shape[0]
+    nc = int(d["nc"])
     tol = DEFAULTS["tol"]
     r = T.solve_step(d, tol=tol)
     assert r["status"] == T.CONVERGED, r
@@ -57,17 +55,7 @@ def test_tnnmg_solves_hard_steps_like_lemke(name, max_corr):
     # the cone: its excess over mu lam_N is part of the natural-map residual, so <= tol
     excess = np.abs(lam[nc:]) - float(d["mu"]) * lam[:nc]
     assert excess.max() <= r["residual"] * (1 + 1e-9)
-    prob = problem_from_step_data(d)
-    xi = np.zeros(2 * nc)
-    dense_res = natural_map_residual_planar(prob.G, prob.c, prob.mu, 0, lam, xi)
-    assert dense_res <= tol
-    np.testing.assert_allclose(dense_res, r["residual"], rtol=1e-9, atol=1e-15)
-    u = _velocities(d, lam)
-    np.testing.assert_allclose(u[0::3], r["u"][0], atol=1e-12)
-    lem = contact.solve(prob, method="lemke", tol=1e-9)
-    assert lem.success, lem.message
-    scale = np.tile([1.0, 1.0, float(d["r"])], n)
-    np.testing.assert_allclose(scale * u, scale * _velocities(d, lem.impulse), atol=10 * tol)
+    assert_solves_step_like_lemke(d, lam, r["residual"], r["u"][0], tol)
 
 
 def test_max_outer_reached_is_reported():
