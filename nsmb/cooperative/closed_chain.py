@@ -71,9 +71,10 @@ class FixedGraspResult:
     Wrenches are stacked per arm (6 each), applied to the object, world frame. ``e_p``/``e_R`` are
     the max-norm closure errors over the arms. ``status`` is ``"ok"`` or names the failure.
     ``step_residual``, ``step_iterations``, ``step_unconverged`` (one per recorded interval:
-    the worst step inside it) and ``contact_steps`` (every step's environment contact) are
-    filled by the engine closure (:func:`nsmb.cooperative.engine_closure.simulate_engine`) and
-    empty (``None``) otherwise.
+    the worst step inside it), ``interval_lambda_b`` (one per recorded interval: the sum of its
+    steps' weld impulses on the object, N s, in the layout of ``h``) and ``contact_steps``
+    (every step's environment contact) are filled by the engine closure
+    (:func:`nsmb.cooperative.engine_closure.simulate_engine`) and empty (``None``) otherwise.
     """
 
     t: Array
@@ -101,6 +102,8 @@ class FixedGraspResult:
     step_residual: Array = field(default_factory=lambda: np.zeros(0))
     step_iterations: Array = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     step_unconverged: Array = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    #: engine closure: the weld impulses of each recorded interval, Σ over its steps
+    interval_lambda_b: Array = field(default_factory=lambda: np.zeros((0, 0)))
     #: engine closure: the environment contact at every step
     #: (:mod:`nsmb.cooperative.contact_steps`); ``None`` otherwise
     contact_steps: dict | None = None

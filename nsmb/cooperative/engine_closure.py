@@ -506,6 +506,9 @@ def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
     out.step_iterations = it_iv
     out.step_unconverged = np.array([np.count_nonzero(r.step_status[a:b]) for a, b in iv],
                                     dtype=np.int64)
+    # the interval's weld impulses: the sum of its steps' (the engine's per-step record)
+    out.interval_lambda_b = (np.add.reduceat(r.lambda_b, idx[:-1], axis=0) if n > 0
+                             else np.zeros((0, r.lambda_b.shape[1])))
     if env is not None:
         out.contact_steps = contact_steps(model, r, h, idx)
     return out

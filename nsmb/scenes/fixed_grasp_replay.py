@@ -134,10 +134,11 @@ def as_trajectory(res: FixedGraspResult, z_env: float, radius: float, metadata: 
     surface at the record, ``gamma_n``/``gamma_t`` the object centre's velocity (the per-step
     contact-point values are in ``contact_steps.npz``); ``kv_force`` is the
     Kelvin–Voigt force |h_ext,z| (N). With the engine closure, ``lambda_b`` is the weld
-    wrench ``h`` times the recorded interval (12 per interval: arm 1, arm 2, on the object)
-    and ``residual``,
-    ``iterations``, ``status`` are the worst step problem inside each interval; with the accel
-    closure ``lambda_b`` is empty (the closure is not an engine weld) and the solver record zero.
+    impulse on the object over the interval, the sum of its steps' impulses
+    (``FixedGraspResult.interval_lambda_b``; 12 per interval: arm 1, arm 2, each force and
+    moment in the layout of ``h``, world frame), and ``residual``, ``iterations``, ``status``
+    are the worst step problem inside each interval; with the accel closure ``lambda_b`` is
+    empty (the closure is not an engine weld) and the solver record zero.
     """
     from nsmb.trajectory import Trajectory
 
@@ -146,7 +147,6 @@ def as_trajectory(res: FixedGraspResult, z_env: float, radius: float, metadata: 
     kv = np.maximum(-res.h_ext[:-1, 2], 0.0)[:, None]
     ok = res.status == "ok"
     engine = len(res.step_residual) == n
-    dt = np.diff(res.t)[:, None]
     meta = {
         "h": float(res.meta.get("h", 0.0)), "loop_wall_s": float(res.loop_wall_s),
         "us_per_step": float(1e6 * res.loop_wall_s / max(res.steps, 1)),
@@ -156,7 +156,7 @@ def as_trajectory(res: FixedGraspResult, z_env: float, radius: float, metadata: 
     return Trajectory(
         t=a["t"], q=a["q"], u=a["u"], lambda_n=a["lambda_n"], lambda_t=a["lambda_t"],
         gap=a["gap"], gamma_n=a["gamma_n"], gamma_t=a["gamma_t"], gamma_n_pre=a["gamma_n"],
-        lambda_b=res.h[:-1] * dt if engine else np.zeros((n, 0)), kv_force=kv,
+        lambda_b=res.interval_lambda_b if engine else np.zeros((n, 0)), kv_force=kv,
         residual=res.step_residual if engine else a["residual"],
         iterations=res.step_iterations if engine else a["iterations"],
         method=np.full(n, 1 if engine else 3, dtype=np.int64),

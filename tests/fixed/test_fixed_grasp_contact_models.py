@@ -180,3 +180,46 @@ def test_comparison_script_rows(tmp_path):
     assert len(md) == 2 + len(MODELS)
     with pytest.raises(SystemExit, match="unknown keys"):
         main([str(tmp_path), "mu=1"])
+
+
+def test_trajectory_weld_impulses_close_the_objects_momentum(runs, tmp_path):
+    # trajectory.npz's lambda_b per interval is the sum of the interval's weld impulses: with
+    # the interval's contact impulse and gravity it is the change of the object's linear
+    # momentum, m Δv = Σ_k (f_1 + f_2 + Λ_c)_k + m g Δt (each step's balance is exact, the
+    # velocity update applies the solved impulses; measured 9e-17 N s; one recorded step's
+    # wrench × the interval misses by 3e-5 N s of ≤ 9e-5)
+    from nsmb.cooperative.engine_closure import spatial_model
+    from nsmb.scenes.fixed_grasp import build, save_trajectory
+    from nsmb.trajectory import Trajectory
+
+    for name in ("kv", "row"):
+        res, _, p = runs[name]
+        system = build(**{k: p[k] for k in ("contact", "mu_env")})[0]
+        model, _ = spatial_model(system, p["contact"], p["mu_env"])
+        tr = Trajectory.load(save_trajectory(res, tmp_path / name, p) / "trajectory.npz")
+        dt = np.diff(tr.t)
+        assert tr.lambda_b.shape == (len(dt), 12) and np.allclose(dt, 2 * H)
+        P = tr.lambda_b[:, 0:3] + tr.lambda_b[:, 6:9] + system.obj.mass * np.outer(
+            dt, model.gravity)
+        P[:, 2] += tr.lambda_n[:, 0]
+        P[:, 0:2] += tr.lambda_t
+        dp = system.obj.mass * np.diff(tr.u[:, 12:15], axis=0)  # object centre velocity
+        f_w = tr.lambda_b[:, 0:3] + tr.lambda_b[:, 6:9]
+        assert np.abs(f_w[:, 2]).max() > 5e-4  # the welds carry the object (≈ 1 N · 2h)
+        np.testing.assert_allclose(dp, P, rtol=0, atol=1e-14)
+
+
+def test_trajectory_weld_impulses_are_the_per_step_record():
+    # the same run recorded at every step: each interval is one step, whose recorded wrench
+    # h = Λ_B/h (force and moment per arm) gives lambda_b = h·h_rec; recorded every 2 steps,
+    # the interval's lambda_b is the sum of the two steps' (moments included)
+    from nsmb.scenes.fixed_grasp_replay import as_trajectory
+
+    r1, p1 = simulate(h=H, t_final=T, record_every=1)
+    r2, p2 = simulate(h=H, t_final=T, record_every=2)
+    lb1 = as_trajectory(r1, p1["z_env"], 0.1, {}).lambda_b
+    lb2 = as_trajectory(r2, p2["z_env"], 0.1, {}).lambda_b
+    assert r1.steps == r2.steps == 2 * len(lb2) == len(lb1)
+    np.testing.assert_allclose(lb1, H * r1.h[:-1], rtol=1e-12, atol=1e-20)
+    np.testing.assert_allclose(lb2, lb1[0::2] + lb1[1::2], rtol=0, atol=1e-15)
+    assert np.abs(lb1[0::2] - lb1[1::2]).max() > 1e-7  # the steps differ (what a copy misses)
