@@ -23,7 +23,7 @@ import numpy as np
 from nsmb import __version__
 from nsmb.actuation import ControlLaw, law_of
 from nsmb.control.base import Sensors
-from nsmb.events import detect_events
+from nsmb.events import RELEASE_MARGIN, detect_events
 from nsmb.forces import flat_mass_matrix
 from nsmb.hooks import CONTROLLER_SLOT as _CONTROLLER_SLOT
 from nsmb.hooks import SOLVER_SLOT as _SOLVER_SLOT
@@ -305,7 +305,8 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     t = t0 + h * np.arange(n_done + 1)
     labels = model.contact_labels
     events = detect_events(t, LN[:n_done], GN[:n_done], GT[:n_done], GNPRE[:n_done], labels,
-                           v_tol=slip_tol, impact_tol=impact_tol)
+                           v_tol=slip_tol, impact_tol=impact_tol, gap=GAP[:n_done],
+                           release_gap=gap_tol + RELEASE_MARGIN)
     meta = {
         "model": model.name, "h": h, "t_final": float(t_final), "t0": t0, "steps": n_done,
         "scheme": scheme, "theta": theta, "solver": solver, "tol": tol,

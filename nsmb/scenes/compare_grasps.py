@@ -9,8 +9,9 @@ Signorini–Coulomb contacts** (thesis §3.2.2). The commanded step — hence th
 acceleration — is swept until the contact grasp slips or lets go.
 
 Measured per step amplitude: object trajectory difference (centre, angle), slip distance
-∫|γ_T| dt per fingertip, whether a contact opened (Λ_N = 0), squeeze (normal) force of each
-fingertip in both models and the weld's moment, which a fingertip contact cannot carry.
+∫|γ_T| dt per fingertip, whether a contact opened (open in a step after the squeeze settled,
+micro-releases merged: :mod:`nsmb.events`), squeeze (normal) force of each fingertip in both
+models and the weld's moment, which a fingertip contact cannot carry.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from nsmb.events import OPEN, RELEASE_MARGIN, contact_modes, slip_speed
 from nsmb.model import Model, Pin, State, Weld
 from nsmb.scenes.nonfixed_grasp_control import grasp_arms, grasp_controller
 from nsmb.scenes.nonfixed_grasp_params import ARM_JOINTS, GraspParams, initial_state, s1_params
@@ -140,7 +142,10 @@ def pair_metrics(p: GraspParams, tf, tc, fixed: str = "weld") -> dict:
     fn_c, _ = grasp_forces(p, tc, "contact")
     fn_f, mom_f = grasp_forces(p, tf, fixed)
     settle = tc.t[1:] > 0.05  # after the initial settling of the squeeze
-    opened = np.nonzero(settle & np.any(fn_c <= 0.0, axis=1))[0]
+    # opened: a contact open in a step after the settling, micro-releases merged (nsmb.events)
+    modes = contact_modes(tc.lambda_n, slip_speed(tc.gamma_t, tc.lambda_n.shape[1]), tc.gap,
+                          release_gap=p.gap_tol + RELEASE_MARGIN)
+    opened = np.nonzero(settle & np.any(modes.mode == OPEN, axis=1))[0]
     slipping = np.cumsum(np.abs(tc.gamma_t) * h, axis=0).max(axis=1) > SLIP_TOL
     i_slip = np.nonzero(slipping)[0]
     # the squeeze before the step: after the settling of the squeeze (or the first half of

@@ -26,10 +26,13 @@ from typing import Any
 from nsmb.model import ChainBody, CompliantContact, Contact, Disk, Model, RigidBody, State
 from nsmb.scenes.base import Scene, SceneSetup
 from nsmb.scenes.nonfixed_grasp_control import grasp_arms, grasp_controller
-from nsmb.scenes.nonfixed_grasp_params import GraspParams, initial_state, s1_params, s2_params
+from nsmb.scenes.nonfixed_grasp_params import (
+    GraspParams,
+    initial_state,
+    s1_params,
+    s2_params,
+)
 from nsmb.trajectory import Trajectory
-
-CONTACT_LABELS = ("disk/arm1", "disk/arm3")
 
 
 def build_model(p: GraspParams) -> Model:

@@ -15,22 +15,22 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from nsmb.events import MODE_NAMES, OPEN, RELEASE_MARGIN, SLIP, STICK, contact_modes
+from nsmb.events import SLIP_TOL as EV_SLIP_TOL
 from nsmb.scenes.nonfixed_grasp_kinematics import contact_kinematics_batch
-from nsmb.scenes.nonfixed_grasp_params import GraspParams
+from nsmb.scenes.nonfixed_grasp_params import CONTACT_LABELS, GraspParams
 
 _Arr = NDArray[np.float64]
 
-#: Sliding threshold on |ξ_T| (m/s), spec §10 A3.
-SLIP_TOL = 1e-6
+#: Sliding threshold on |ξ_T| (m/s), spec §10 A3 (the event log's, :mod:`nsmb.events`).
+SLIP_TOL = EV_SLIP_TOL
 #: A closing contact is an impact if its pre-step normal velocity is below −IMPACT_TOL (m/s).
 IMPACT_TOL = 1e-3
-#: An interval without normal impulse whose midpoint gaps all stay below gap_tol + GAP_TOL (m) is a
-#: *micro-release* (the gap drifted a few picometres positive, tolerance-induced), not an
-#: opening: it is counted separately and the contact is reported as maintained.
-GAP_TOL = 1e-9
+#: An open run whose midpoint gaps all stay below gap_tol + GAP_TOL (m) is a *micro-release*
+#: (:mod:`nsmb.events`): not an opening; counted separately, the contact is maintained.
+GAP_TOL = RELEASE_MARGIN
 
-OPEN, STICK, SLIP = 0, 1, 2
-_MODE_NAME = {OPEN: "open", STICK: "stick", SLIP: "slip"}
+_MODE_NAME = MODE_NAMES
 
 
 def _get(traj: object, name: str) -> _Arr:
@@ -56,6 +56,7 @@ class StepData:
     xi_N: _Arr
     xi_T: _Arr
     mode: NDArray[np.int64]
+    #: merged open runs ``(contact, first_step, last_step)`` (:func:`nsmb.events.contact_modes`)
     micro_releases: list[tuple[int, int, int]] = field(default_factory=list)
 
 
@@ -80,40 +81,10 @@ def step_data(p: GraspParams, traj: object) -> StepData:
         loaded = np.zeros_like(active)
         loaded[1:] = LN[:-1] > 0.0
         active |= loaded & (gap <= float(meta.get("projection_tol", 1e-10)))
-    mode = np.full(LN.shape, OPEN, dtype=np.int64)
-    closed = active & (LN > 0.0)
-    mode[closed & (np.abs(xiT) <= SLIP_TOL)] = STICK
-    mode[closed & (np.abs(xiT) > SLIP_TOL)] = SLIP
-    micro = _merge_micro_releases(mode, gap, p.gap_tol + GAP_TOL)
-    return StepData(t[:-1] + 0.5 * h, gap, active, LN, LT, gAN, gAT, gEN, gET, xiN, xiT, mode,
-                    micro)
-
-
-def _merge_micro_releases(mode: NDArray[np.int64], gap: _Arr,
-                          limit: float) -> list[tuple[int, int, int]]:
-    """Relabel open intervals with all gaps ≤ ``limit`` as the preceding closed mode, in place.
-
-    Returns ``(contact, first_step, last_step)`` of every merged interval.
-    """
-    merged = []
-    n = mode.shape[0]
-    for k in range(mode.shape[1]):
-        m = mode[:, k]
-        i = 0
-        while i < n:
-            if m[i] != OPEN:
-                i += 1
-                continue
-            j = i
-            while j < n and m[j] == OPEN:
-                j += 1
-            if np.max(gap[i:j, k]) <= limit:
-                fill = m[i - 1] if i > 0 else (m[j] if j < n else OPEN)
-                if fill != OPEN:
-                    m[i:j] = fill
-                    merged.append((k, i, j - 1))
-            i = j
-    return merged
+    modes = contact_modes(np.where(active, LN, 0.0), np.abs(xiT), gap, v_tol=SLIP_TOL,
+                          release_gap=p.gap_tol + GAP_TOL)
+    return StepData(t[:-1] + 0.5 * h, gap, active, LN, LT, gAN, gAT, gEN, gET, xiN, xiT,
+                    modes.mode, [(c, i, j) for c, i, j, _ in modes.micro_releases])
 
 
 def natural_map_residual(p: GraspParams, s: StepData) -> _Arr:
@@ -182,7 +153,7 @@ def transitions(s: StepData) -> list[dict]:
         for i in changes:
             old, new = int(m[i - 1]), int(m[i])
             ev = {"t": float(s.t_M[i]), "step": int(i), "contact": k,
-                  "kind": f"{_MODE_NAME[old]}->{_MODE_NAME[new]}"}
+                  "label": CONTACT_LABELS[k], "kind": f"{_MODE_NAME[old]}->{_MODE_NAME[new]}"}
             if old == OPEN and s.gamma_A_N[i, k] < -IMPACT_TOL:
                 ev["impact"] = True
                 ev["gamma_minus"] = float(s.gamma_A_N[i, k])
@@ -191,6 +162,7 @@ def transitions(s: StepData) -> list[dict]:
             events.append(ev)
         if n and m[0] != OPEN:
             events.append({"t": float(s.t_M[0]), "step": 0, "contact": k,
+                           "label": CONTACT_LABELS[k],
                            "kind": f"initial {_MODE_NAME[int(m[0])]}"})
     events.sort(key=lambda e: (e["t"], e["contact"]))
     return events
@@ -205,7 +177,7 @@ def event_counts(events: list[dict]) -> dict[str, int]:
     """Counts per event kind, plus ``impacts``, per contact and in total."""
     counts: dict[str, int] = {}
     for e in events:
-        key = f"{e['kind']} (contact {e['contact'] + 1})"
+        key = f"{e['kind']} ({CONTACT_LABELS[e['contact']]})"
         counts[key] = counts.get(key, 0) + 1
         if e.get("impact"):
             counts["impacts"] = counts.get("impacts", 0) + 1
@@ -311,12 +283,15 @@ def report(p: GraspParams, traj: object) -> dict:
     per_contact = {}
     for k in (0, 1):
         m = s.mode[:, k]
-        per_contact[f"contact {k + 1}"] = {
+        per_contact[CONTACT_LABELS[k]] = {
             "closings": int(np.sum((m[1:] != OPEN) & (m[:-1] == OPEN))),
             "openings": int(np.sum((m[1:] == OPEN) & (m[:-1] != OPEN))),
             "stick_to_slip": int(np.sum((m[1:] == SLIP) & (m[:-1] == STICK))),
             "slip_to_stick": int(np.sum((m[1:] == STICK) & (m[:-1] == SLIP))),
-            "impacts": sum(1 for e in ev if e.get("impact") and e["contact"] == k),
+            # the event log's definition (nsmb.events): a loaded step approaching faster
+            # than IMPACT_TOL, also where it ends a micro-release
+            "impacts": int(np.sum((s.LN[:, k] > 0.0) & s.active[:, k]
+                                  & (s.gamma_A_N[:, k] < -IMPACT_TOL))),
             "micro_releases": sum(1 for c, _, _ in s.micro_releases if c == k),
             "maintained": contact_maintained(s, k),
         }

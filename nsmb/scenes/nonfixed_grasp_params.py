@@ -36,6 +36,9 @@ PROVENANCE: dict[str, str] = {
 
 
 CONTACT_MODELS = ("rigid", "kelvin-voigt", "kelvin-voigt-coulomb")
+#: The two fingertip contacts, named by the arm (thesis: arms 1 and 3 hold object 2); the
+#: engine's contact labels and the keys of ``grasp_report.json``.
+CONTACT_LABELS = ("disk/arm1", "disk/arm3")
 
 
 @dataclass(frozen=True)

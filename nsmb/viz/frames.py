@@ -17,11 +17,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from nsmb.events import OPEN, RELEASE_MARGIN, SLIP, STICK, contact_modes, slip_speed
+
+__all__ = ["OPEN", "SLIP", "STICK", "Frames", "frame_times", "sample", "step_states"]
 from nsmb.viz.replay_data import ReplayData
 
 F64 = NDArray[np.float64]
 
-OPEN, STICK, SLIP = 0, 1, 2
 
 
 @dataclass
@@ -71,21 +73,21 @@ def step_states(data: ReplayData, v_slip: float = 1e-6,
                 impact_tol: float = 1e-6) -> tuple[NDArray, NDArray]:
     """Per-step contact state (OPEN/STICK/SLIP) and impact flags, (n, n_c) each.
 
-    An impact is a closed step with pre-step normal velocity ``γ_N⁻ < −impact_tol``
-    when the run records ``gamma_n_pre``; otherwise a step where the contact closes.
+    The modes are the event log's (:func:`nsmb.events.contact_modes`: closed when
+    ``Λ_N > 0``, micro-releases below the run's ``gap_tol`` + 1e-9 m merged). An impact is a
+    closed step with pre-step normal velocity ``γ_N⁻ < −impact_tol`` when the run records
+    ``gamma_n_pre``; otherwise a step where the contact closes.
     """
     ln = data.lambda_n
-    scale = float(np.max(np.abs(ln))) if ln.size else 0.0
-    closed = ln > max(1e-14, 1e-9 * scale)
     nc = ln.shape[1]
-    gt = data.gamma_t
-    if gt.shape[1] == 2 * nc:  # two tangents per contact: slip speed is the norm
-        speed_t = np.hypot(gt[:, 0::2], gt[:, 1::2])
-    else:
-        speed_t = np.abs(gt)
-    state = np.where(closed, np.where(speed_t > v_slip, SLIP, STICK), OPEN).astype(np.int8)
+    gap_tol = data.meta.get("gap_tol") if isinstance(data.meta, dict) else None
+    gap = data.gap if data.gap.shape == ln.shape else None
+    release = None if gap_tol is None else float(gap_tol) + RELEASE_MARGIN
+    modes = contact_modes(ln, slip_speed(data.gamma_t, nc), gap, v_tol=v_slip,
+                          release_gap=release)
+    state = modes.mode.astype(np.int8)
+    closed = ln > 0.0
     if data.gamma_n_pre is not None and data.gamma_n_pre.shape == closed.shape:
-        # the engine's definition (nsmb/events.py): closed with an approaching pre-step velocity
         impact = closed & (data.gamma_n_pre < -impact_tol)
     else:
         impact = np.zeros_like(closed)

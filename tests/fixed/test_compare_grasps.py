@@ -27,7 +27,7 @@ T_FINAL = 0.35
 
 @pytest.fixture(scope="module")
 def results():
-    return sweep((0.0, 0.02, 0.1), t_final=T_FINAL)
+    return sweep((0.0, 0.02, 0.1, 0.2), t_final=T_FINAL)
 
 
 def test_static_grasp_both_models_balance_gravity(results):
@@ -74,12 +74,19 @@ def test_sweep_finds_where_the_rigid_grasp_assumption_breaks(results):
     # 0.02 rad: no slip and no separation, but the disk rolls on the fingertips
     assert max(m[1]["slip_m"]) < SLIP_TOL and not m[1]["contact_opened"]
     assert m[1]["max_dphi_rad"] > 1e-2
-    # 0.1 rad: the contact grasp slips and a fingertip lets go
-    assert max(m[2]["slip_m"]) > 10 * SLIP_TOL and m[2]["contact_opened"]
+    # 0.1 rad: the contact grasp slips, but the fingertips stay on the disk: its unloaded
+    # steps are micro-releases (midpoint gaps below 1e-9 m), not openings
+    assert max(m[2]["slip_m"]) > 10 * SLIP_TOL and not m[2]["contact_opened"]
     assert m[2]["max_dc_m"] > 10 * DC_TOL
+    tc = results[2].contact
+    unloaded = (tc.t[1:, None] > 0.05) & (tc.lambda_n <= 0.0)
+    assert unloaded.any() and tc.gap[unloaded].max() < 1e-9
+    # 0.2 rad: a fingertip lets go (the gap opens by millimetres)
+    assert m[3]["contact_opened"] and results[3].contact.gap.max() > 1e-3
     b = breakdown(results)
     assert b["rigid_assumption_fails_at_step_rad"] == 0.02
     assert b["first_slip_step_rad"] == 0.1
+    assert b["first_open_step_rad"] == 0.2
 
 
 def test_engine_weld_forces_match_acceleration_level_solve():
