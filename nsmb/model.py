@@ -492,6 +492,27 @@ class Model:
             off += b.n_dof
         raise ValueError(f"unknown body name {name!r}")
 
+    @property
+    def coordinate_names(self) -> list[str]:
+        """One name per coordinate of ``q``: ``body.x``, ``body.y``, ``body.phi`` for a rigid
+        body (its centre of mass and angle), ``chain.q1`` … ``chain.qn`` for a chain's
+        relative joint angles."""
+        names: list[str] = []
+        for b in self.bodies:
+            if isinstance(b, RigidBody):
+                names += [f"{b.name}.x", f"{b.name}.y", f"{b.name}.phi"]
+            else:
+                names += [f"{b.name}.q{i + 1}" for i in range(b.n_dof)]
+        return names
+
+    @property
+    def coordinate_units(self) -> list[str]:
+        """The unit of each coordinate of ``q`` (``m`` or ``rad``); velocities per second."""
+        units: list[str] = []
+        for b in self.bodies:
+            units += ["m", "m", "rad"] if isinstance(b, RigidBody) else ["rad"] * b.n_dof
+        return units
+
     def body(self, name: str) -> Body:
         for b in self.bodies:
             if b.name == name:

@@ -21,16 +21,45 @@ def _fig(rows: int, title: str) -> tuple[Figure, list]:
     return fig, axes
 
 
+def _coordinate_axes(traj, n: int) -> tuple[list[str], list[str]]:
+    """Names and units of the ``n`` coordinates: the model's, the metadata's
+    (``coordinate_names``, ``coordinate_units``) or ``q[i]`` without a unit."""
+    model = getattr(traj, "model", None)
+    meta = getattr(traj, "metadata", {}) or {}
+    names = getattr(model, "coordinate_names", None) or meta.get("coordinate_names")
+    units = getattr(model, "coordinate_units", None) or meta.get("coordinate_units")
+    if not names or len(names) != n:
+        names = [f"q[{i}]" for i in range(n)]
+    if not units or len(units) != n:
+        units = [""] * n
+    return list(names), list(units)
+
+
+def _unit_label(quantity: str, units: list[str], rate: bool) -> str:
+    """``"position (m, rad)"`` from the units plotted on one axis."""
+    distinct = [u for u in dict.fromkeys(units) if u]
+    if not distinct:
+        return quantity
+    return f"{quantity} ({', '.join(u + '/s' if rate else u for u in distinct)})"
+
+
 def plot_coordinates(traj, indices=None, labels=None) -> Figure:
-    """Generalized coordinates ``q_i(t)`` and velocities ``u_i(t)``."""
-    idx = list(range(traj.q.shape[1])) if indices is None else list(indices)
+    """Generalized coordinates ``q_i(t)`` and velocities ``u_i(t)``, named and with units
+    from the model (:attr:`nsmb.model.Model.coordinate_names`)."""
+    n = traj.q.shape[1]
+    idx = list(range(n)) if indices is None else list(indices)
+    names, units = _coordinate_axes(traj, n)
     fig, (a1, a2) = _fig(2, traj.metadata.get("problem", "trajectory"))
     for j, i in enumerate(idx):
-        lab = labels[j] if labels else f"q[{i}]"
+        lab = labels[j] if labels else f"{names[i]}" + (f" ({units[i]})" if units[i] else "")
         a1.plot(traj.t, traj.q[:, i], label=lab)
-        a2.plot(traj.t, traj.u[:, i], label=lab.replace("q", "u", 1))
-    a1.set_ylabel("q")
-    a2.set_ylabel("u")
+        a2.plot(traj.t, traj.u[:, i], label=lab)
+    for name, curve in (getattr(traj, "analytic", None) or {}).items():
+        if name in names and names.index(name) in idx:
+            a1.plot(traj.t, curve, "k--", lw=1.0, label=f"{name} analytic")
+    shown = [units[i] for i in idx]
+    a1.set_ylabel(_unit_label("coordinate q", shown, rate=False))
+    a2.set_ylabel(_unit_label("velocity u", shown, rate=True))
     a2.set_xlabel("t (s)")
     a1.legend(fontsize="small", ncol=min(len(idx), 4))
     return fig

@@ -58,6 +58,8 @@ class Trajectory:
     metadata: dict[str, Any] = field(default_factory=dict)
     contact_labels: list[str] = field(default_factory=list)
     model: Any = field(default=None, repr=False, compare=False)
+    #: in memory only: closed-form coordinates of a validation scene, by coordinate name
+    analytic: dict[str, Any] | None = field(default=None, repr=False, compare=False)
     projection_residual: NDArray[np.float64] | None = None
     projection_iterations: NDArray[np.int64] | None = None
 

@@ -46,6 +46,10 @@ class Scene:
     run : callable, optional
         ``run(params, *, h, t_final, solver, progress) -> Trajectory`` for scenes that need
         more than one :func:`simulate` call; overrides ``build``.
+    analytic : callable, optional
+        ``analytic(params, t) -> {coordinate name: array}``: the closed-form answer of a
+        validation scene at the run's times, drawn beside the simulated coordinates
+        (``Trajectory.analytic``, :func:`nsmb.plots.plot_coordinates`).
     """
 
     name: str
@@ -55,6 +59,7 @@ class Scene:
     h: float = 1e-4
     t_final: float = 1.0
     run: Callable[..., Any] | None = None
+    analytic: Callable[[dict[str, Any], Any], dict[str, Any]] | None = None
 
     def params(self, overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
         """Defaults updated with ``overrides``; unknown keys raise ``ValueError``."""
@@ -94,6 +99,8 @@ def run_scene(scene: Scene | str, overrides: Mapping[str, Any] | None = None, *,
         kw.update(simulate_kwargs)
         traj = simulate(setup.model, setup.state0, h=h, t_final=t_final,
                         controller=setup.controller, solver=solver, progress=progress, **kw)
+    if scene.analytic is not None:
+        traj.analytic = scene.analytic(params, traj.t)
     traj.metadata["problem"] = scene.name
     traj.metadata["parameters"] = {k: (list(v) if isinstance(v, tuple) else v)
                                    for k, v in params.items()}

@@ -33,5 +33,15 @@ def build(p: dict) -> SceneSetup:
     return SceneSetup(model, State(0.0, [c[0], c[1], th], [0.0, 0.0, 0.0]))
 
 
+def analytic(p: dict, t: np.ndarray) -> dict[str, np.ndarray]:
+    """``block.x``, ``block.y`` of the exact answer: at rest for ``tan θ <= μ``, else sliding
+    down the incline from rest with ``a = g (sin θ - μ cos θ)``."""
+    th = math.radians(p["theta_deg"])
+    a = 0.0 if math.tan(th) <= p["mu"] else p["g"] * (math.sin(th) - p["mu"] * math.cos(th))
+    s = 0.5 * a * np.asarray(t, dtype=float) ** 2
+    c = 0.5 * p["height"] * np.array([-math.sin(th), math.cos(th)])
+    return {"block.x": c[0] - s * math.cos(th), "block.y": c[1] - s * math.sin(th)}
+
+
 SCENE = Scene("block-incline", "box released on an incline (stick iff tan θ ≤ μ)", DEFAULTS,
-              build, h=1e-3, t_final=1.0)
+              build, h=1e-3, t_final=1.0, analytic=analytic)

@@ -30,5 +30,22 @@ def build(p: dict) -> SceneSetup:
     return SceneSetup(model, State(0.0, [c[0], c[1], 0.0], [0.0, 0.0, 0.0]))
 
 
+def analytic(p: dict, t: np.ndarray) -> dict[str, np.ndarray]:
+    """``disk.x``, ``disk.y``, ``disk.phi`` of the exact answer from rest: rolling without
+    slipping (``a = 2/3 g sin θ``, ``φ = s / r``) for ``tan θ <= 3 μ``, else sliding with
+    ``a = g (sin θ - μ cos θ)`` and spinning up at ``2 μ g cos θ / r``."""
+    th, r, g, mu = math.radians(p["theta_deg"]), p["r"], p["g"], p["mu"]
+    t = np.asarray(t, dtype=float)
+    if math.tan(th) <= 3.0 * mu:
+        a = 2.0 / 3.0 * g * math.sin(th)
+        s = 0.5 * a * t**2
+        phi = s / r
+    else:
+        s = 0.5 * g * (math.sin(th) - mu * math.cos(th)) * t**2
+        phi = mu * g * math.cos(th) / r * t**2
+    c = r * np.array([-math.sin(th), math.cos(th)])
+    return {"disk.x": c[0] - s * math.cos(th), "disk.y": c[1] - s * math.sin(th), "disk.phi": phi}
+
+
 SCENE = Scene("disk-incline", "uniform disk on an incline (rolls iff tan θ ≤ 3μ)", DEFAULTS,
-              build, h=1e-3, t_final=1.0)
+              build, h=1e-3, t_final=1.0, analytic=analytic)
