@@ -3,8 +3,8 @@
 nsmb's ``disk-pile`` (sparse grid broad phase + warm-started NSGS, optionally
 Anderson-accelerated with ``--aa-mem``, and an exact natural-map-residual stop,
 :mod:`nsmb.scenes.disk_pile_step`) beside the pymunk peer
-(``../shared/peers/pymunk_disk_pile.py``, same box and start grid) when pymunk is installed,
-and the Siconos peer (``../shared/peers/siconos_disk_pile.py``, Debian's
+(``benchmarks/peers/pymunk_disk_pile.py``, same box and start grid) when pymunk is installed,
+and the Siconos peer (``benchmarks/peers/siconos_disk_pile.py``, Debian's
 ``/usr/bin/python3``) for the sizes given to ``--siconos``. Compile time is measured apart
 (first call) and not in the loop figures; the load average is printed (shared machine).
 
@@ -15,7 +15,6 @@ Usage: python benchmarks/bench_disk_pile.py [N ...] [--T T] [--h H] [--tol TOL]
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import os
 import subprocess
 import sys
@@ -27,18 +26,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from benchmarks.peers import PEERS, have, siconos_python, skipped  # noqa: E402
 from nsmb.scenes.disk_pile import DEFAULTS, DiskPile  # noqa: E402
-
-
-# shared/ sits beside the repository (CI: beside the clone; a worktree: two levels up)
-def _peer(name: str) -> Path:
-    return next((d / "shared" / "peers" / name for d in ROOT.parents
-                 if (d / "shared" / "peers" / name).exists()),
-                ROOT.parent / "shared" / "peers" / name)
-
-
-PEER = _peer("pymunk_disk_pile.py")
-SICONOS = _peer("siconos_disk_pile.py")
 
 
 def bench(n: int, T: float, h: float, tol: float, max_iter: int, aa_mem: int) -> dict:
@@ -95,20 +84,21 @@ def main() -> None:
               f"{r['sweeps_max']:>6} {r['max_res']:>8.1e} {r['pen_max']:>9.2e} "
               f"{r['pen_end']:>9.2e} {r['inside']}", flush=True)
     if a.siconos:
-        if SICONOS.exists() and Path("/usr/bin/python3").exists():
-            cmd = ["/usr/bin/python3", str(SICONOS), *map(str, a.siconos), "--h", str(a.h),
-                   "--T", str(a.T)]
+        python = siconos_python()
+        if python is not None:
+            cmd = [python, str(PEERS / "siconos_disk_pile.py"), *map(str, a.siconos),
+                   "--h", str(a.h), "--T", str(a.T)]
             print("# peer:", " ".join(cmd[1:]), flush=True)
             subprocess.run(cmd, check=False)
         else:
-            print(f"# Siconos peer skipped (script found: {SICONOS.exists()})")
+            print(skipped("Siconos", "Debian's python3-siconos for /usr/bin/python3"))
     if a.no_peer:
         return
-    if importlib.util.find_spec("pymunk") is None or not PEER.exists():
-        print(f"# pymunk peer skipped (pymunk installed: "
-              f"{importlib.util.find_spec('pymunk') is not None}, script: {PEER.exists()})")
+    if not have("pymunk"):
+        print(skipped("pymunk", "pip install pymunk"))
         return
-    cmd = [sys.executable, str(PEER), *map(str, a.N), "--h", str(a.h), "--T", str(a.T)]
+    cmd = [sys.executable, str(PEERS / "pymunk_disk_pile.py"), *map(str, a.N), "--h", str(a.h),
+           "--T", str(a.T)]
     print("# peer:", " ".join(cmd[1:]), flush=True)
     subprocess.run(cmd, check=False)
 

@@ -1,7 +1,7 @@
 """µs/step of the engine on the bouncing ball, beside Siconos and MuJoCo from the same run.
 
 Ball r = 0.1 m, m = 1 kg, dropped with gap 1 m, e = 0.8, h = 1e-4, 10 s (100 000 steps) —
-the set-up of ``../shared/peers/siconos_bouncing_ball.py`` and ``mujoco_bouncing_ball.py``.
+the set-up of ``benchmarks/peers/siconos_bouncing_ball.py`` and ``mujoco_bouncing_ball.py``.
 nsmb is timed on the stepping loop only (compilation / cache loading reported apart), best of
 ``--repeat`` runs; the peers are run as subprocesses and their own printed figures parsed:
 
@@ -29,10 +29,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-_CANDIDATES = [ROOT.parent / "shared" / "peers", ROOT.parent.parent / "shared" / "peers"]
-PEERS = Path(os.environ.get("NSMB_PEERS", next((p for p in _CANDIDATES if p.is_dir()),
-                                               _CANDIDATES[0])))
 
+from benchmarks.peers import PEERS, have, siconos_python, skipped  # noqa: E402
 from nsmb.scenes import run_scene  # noqa: E402
 
 H, T, E, H0, R = 1e-4, 10.0, 0.8, 1.0, 0.1
@@ -79,11 +77,13 @@ def bench_nsmb(repeat: int, controller: bool = False) -> dict:
 
 
 def bench_siconos() -> dict | None:
-    script = PEERS / "siconos_bouncing_ball.py"
-    if not (Path("/usr/bin/python3").exists() and script.exists()):
+    python = siconos_python()
+    if python is None:
+        print(skipped("Siconos", "Debian's python3-siconos for /usr/bin/python3"))
         return None
     try:
-        r = subprocess.run(["/usr/bin/python3", str(script), str(H)], capture_output=True,
+        r = subprocess.run([python, str(PEERS / "siconos_bouncing_ball.py"), str(H)],
+                           capture_output=True,
                            text=True, timeout=600)
     except (OSError, subprocess.TimeoutExpired):
         return None
@@ -99,11 +99,8 @@ def bench_siconos() -> dict | None:
 
 def bench_mujoco() -> dict | None:
     script = PEERS / "mujoco_bouncing_ball.py"
-    try:
-        import mujoco  # noqa: F401
-    except ImportError:
-        return None
-    if not script.exists():
+    if not have("mujoco"):
+        print(skipped("MuJoCo", "pip install mujoco"))
         return None
     try:
         r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,

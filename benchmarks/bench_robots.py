@@ -5,9 +5,12 @@ compile/cache-load time is reported separately) for
 
 * the compiled kernels called directly with preallocated outputs (what an engine's hot
   loop pays), and
-* the validated Python API (``crba``, ``bias``, ``mass_bias``) including argument checks.
+* the validated Python API (``crba``, ``bias``, ``mass_bias``) including argument checks;
+* Pinocchio (``pip install pin``) on the same chain
+  (:func:`benchmarks.peers.pinocchio_chain.build_pinocchio`): ``crba`` and
+  ``nonLinearEffects`` from Python, skipped with a message when Pinocchio is absent.
 
-Target (issue #4): Puma M + h <= 50 µs.
+Target: Puma M + h <= 50 µs.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from numba import njit
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
 
+from benchmarks.peers import have, skipped  # noqa: E402
 from nsmb.robots import coop_arm, planar_rr, puma560  # noqa: E402
 from nsmb.robots import dynamics as D  # noqa: E402
 from nsmb.robots.kernels import serial_crba, serial_mass_bias, serial_rnea  # noqa: E402
@@ -86,6 +90,27 @@ def bench_serial(ch, repeat: int) -> dict[str, float]:
     }
 
 
+def bench_pinocchio(ch, repeat: int) -> dict[str, float]:
+    """µs per Pinocchio ``crba`` / ``nonLinearEffects`` call on the chain's own model."""
+    import pinocchio as pin
+
+    from benchmarks.peers.pinocchio_chain import build_pinocchio
+
+    model, _, _ = build_pinocchio(ch)
+    data = model.createData()
+    rng = np.random.default_rng(0)
+    q = rng.uniform(-np.pi, np.pi, ch.n)
+    qd = rng.normal(0, 1, ch.n)
+    return {
+        "Pinocchio crba": per_call_us(lambda: pin.crba(model, data, q), repeat),
+        "Pinocchio nonLinearEffects": per_call_us(
+            lambda: pin.nonLinearEffects(model, data, q, qd), repeat),
+        "Pinocchio crba + nonLinearEffects": per_call_us(
+            lambda: (pin.crba(model, data, q), pin.nonLinearEffects(model, data, q, qd)),
+            repeat),
+    }
+
+
 def bench_planar(repeat: int) -> dict[str, float]:
     ch = planar_rr()
     q = np.array([-1.777901, 0.972123])
@@ -118,12 +143,19 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=20000)
     args = ap.parse_args()
-    print(f"load average before the run: {os.getloadavg()[0]:.2f} (2-core machine)")
-    for title, res in (("Puma 560 (6R, standard DH, armature)", bench_serial(puma560(),
-                                                                          args.repeat)),
-                       ("fixed-grasp arm (6R, spec coop §9.2)", bench_serial(coop_arm(1),
-                                                                          args.repeat)),
-                       ("planar RR (spec §8.5)", bench_planar(args.repeat))):
+    print(f"load average before the run: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    pin = have("pinocchio")
+    if not pin:
+        print(skipped("Pinocchio", "pip install pin"))
+    rows = []
+    for title, ch in (("Puma 560 (6R, standard DH, armature)", puma560()),
+                      ("fixed-grasp arm (6R, modified DH)", coop_arm(1))):
+        res = bench_serial(ch, args.repeat)
+        if pin:
+            res.update(bench_pinocchio(ch, args.repeat))
+        rows.append((title, res))
+    rows.append(("planar RR", bench_planar(args.repeat)))
+    for title, res in rows:
         print(title)
         for k, v in res.items():
             unit = "" if k.startswith("first") else " µs"

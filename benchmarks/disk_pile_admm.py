@@ -5,7 +5,7 @@ For each saved step (``DiskPile.step_data()`` dumps; default: the two regression
 
 * plain NSGS (``disk_pile_kernels.pgs``, the scene's solver) from the step's warm start:
   sweeps to the natural-map residual ``tol`` and wall time;
-* the ADMM of :mod:`nsmb.scenes.disk_pile_admm` from the same warm start: iterations,
+* the ADMM of :mod:`benchmarks.solvers.admm` from the same warm start: iterations,
   factorisations (one SuperLU of ``a M + W W^T`` per ``rho``), the scene's residual at the
   end, wall time split into factorisations and compiled iterations;
 * for each ``--hybrid K``: NSGS for ``K`` sweeps, then ADMM from that iterate;
@@ -35,7 +35,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from nsmb.scenes import disk_pile_admm as D  # noqa: E402
+from benchmarks.solvers import admm as D  # noqa: E402
 from nsmb.scenes import disk_pile_kernels as K  # noqa: E402
 from nsmb.scenes.disk_pile import DEFAULTS, DiskPile  # noqa: E402
 

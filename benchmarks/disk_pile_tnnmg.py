@@ -1,4 +1,4 @@
-"""Truncated nonsmooth Newton (TNNMG-type, :mod:`nsmb.scenes.disk_pile_tnnmg`) vs plain NSGS
+"""Truncated nonsmooth Newton (TNNMG-type, :mod:`benchmarks.solvers.tnnmg`) vs plain NSGS
 on saved hard disk-pile steps.
 
 For each saved step (``DiskPile.step_data()`` dumps; default: the two regression fixtures in
@@ -32,8 +32,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from benchmarks.solvers import tnnmg as T  # noqa: E402
 from nsmb.scenes import disk_pile_kernels as K  # noqa: E402
-from nsmb.scenes import disk_pile_tnnmg as T  # noqa: E402
 from nsmb.scenes.disk_pile import DEFAULTS  # noqa: E402
 
 FIXTURES = ROOT / "tests" / "sweep" / "fixtures"

@@ -1,8 +1,8 @@
-"""Cross-library validation (issue #4 item 5): nsmb's serial-chain algorithms vs Pinocchio.
+"""Cross-library validation: nsmb's serial-chain algorithms vs Pinocchio.
 
-The Pinocchio models are built here from the same DH and inertia *data* (the model's
-constructor inputs) with Pinocchio's own model API (SE3 placements, JointModelRZ,
-Inertia) — never from nsmb's kinematics or dynamics outputs. At 100 seeded random
+The Pinocchio models come from :func:`benchmarks.peers.pinocchio_chain.build_pinocchio`: the
+same DH and inertia *data* (the model's constructor inputs) through Pinocchio's own model API —
+never from nsmb's kinematics or dynamics outputs. At 100 seeded random
 configurations and velocities M, C qd, g, J and J'qd agree to 1e-9, relative to the
 magnitude of the Pinocchio value (max-abs error / max-abs entry).
 """
@@ -15,62 +15,10 @@ from nsmb.robots import dynamics as D
 
 pin = pytest.importorskip("pinocchio")
 
+from benchmarks.peers.pinocchio_chain import build_pinocchio  # noqa: E402
+
 RTOL = 1e-9
 N_SAMPLES = 100
-
-
-def _rz(t):
-    return pin.SE3(pin.utils.rotate("z", t), np.zeros(3))
-
-
-def _rx(t):
-    return pin.SE3(pin.utils.rotate("x", t), np.zeros(3))
-
-
-def _tz(d):
-    return pin.SE3(np.eye(3), np.array([0.0, 0.0, d]))
-
-
-def _tx(a):
-    return pin.SE3(np.eye(3), np.array([a, 0.0, 0.0]))
-
-
-def build_pinocchio(ch: SerialChain):
-    """Pinocchio model of the chain from its DH table and link inertias.
-
-    Returns (model, frame ids of each link's DH frame, frame id of the tool)."""
-    model = pin.Model()
-    model.gravity = pin.Motion(np.asarray(ch.gravity), np.zeros(3))
-    base = pin.SE3(np.asarray(ch.base[:3, :3]), np.asarray(ch.base[:3, 3]))
-    parent = 0
-    link_frames = []
-    after_joint = []  # DH frame i expressed in joint i's frame
-    for i in range(ch.n):
-        if ch.convention == "standard":
-            # joint i turns about z_{i-1}; frame i = joint frame * Rz(off) Tz(d) Tx(a) Rx(alpha)
-            if i == 0:
-                placement = base
-            else:
-                placement = after_joint[i - 1]
-            X = _rz(ch.offset[i]) * _tz(ch.d[i]) * _tx(ch.a[i]) * _rx(ch.alpha[i])
-        else:
-            # modified: frame i = frame_{i-1} Rx(alpha_{i-1}) Tx(a_{i-1}) | Rz(q + off) Tz(d)
-            prev = base if i == 0 else after_joint[i - 1]
-            placement = prev * _rx(ch.alpha[i]) * _tx(ch.a[i])
-            X = _rz(ch.offset[i]) * _tz(ch.d[i])
-        jid = model.addJoint(parent, pin.JointModelRZ(), placement, f"j{i}")
-        inertia = pin.Inertia(float(ch.masses[i]), np.asarray(ch.com[i]),
-                              np.asarray(ch.inertia[i]))
-        model.appendBodyToJoint(jid, inertia, X)
-        fid = model.addFrame(pin.Frame(f"link{i}", jid, X, pin.FrameType.OP_FRAME))
-        link_frames.append(fid)
-        after_joint.append(X)
-        parent = jid
-    tool = pin.SE3(np.asarray(ch.tool[:3, :3]), np.asarray(ch.tool[:3, 3]))
-    tid = model.addFrame(pin.Frame("tool", parent, after_joint[-1] * tool,
-                                   pin.FrameType.OP_FRAME))
-    model.armature = np.asarray(ch.armature).copy()
-    return model, link_frames, tid
 
 
 def random_modified_chain(seed=7):

@@ -1,4 +1,4 @@
-"""The ADMM step solver of ``disk-pile`` (:mod:`nsmb.scenes.disk_pile_admm`): its body-space
+"""The ADMM step solver for ``disk-pile`` steps (:mod:`benchmarks.solvers.admm`): its body-space
 Woodbury solve is ``(G + a I)^-1``, and on the saved hard steps it reaches the scene's
 tolerance with the contact law checked by ``contact`` on the independently assembled dense
 problem and the same body velocities as ``contact``'s Lemke solution."""
@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from nsmb.scenes import disk_pile_admm as D
+from benchmarks.solvers import admm as D
 from nsmb.scenes.disk_pile import DEFAULTS, problem_from_step_data
 from tests.sweep.step_checks import assert_solves_step_like_lemke
 

@@ -1,4 +1,4 @@
-"""The truncated nonsmooth Newton solver of ``disk-pile`` (:mod:`nsmb.scenes.disk_pile_tnnmg`):
+"""The truncated nonsmooth Newton solver for ``disk-pile`` steps (:mod:`benchmarks.solvers.tnnmg`):
 on a frozen friction bound it is a monotone energy method that solves the convex Tresca problem
 exactly in a few iterations, and on the saved hard steps it reaches the scene's tolerance with
 the contact law checked by ``contact`` on the independently assembled dense problem and the
@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from nsmb.scenes import disk_pile_tnnmg as T
+from benchmarks.solvers import tnnmg as T
 from nsmb.scenes.disk_pile import DEFAULTS, problem_from_step_data
 from tests.sweep.step_checks import assert_solves_step_like_lemke
 

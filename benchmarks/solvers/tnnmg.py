@@ -27,7 +27,8 @@ residual (it is one of its terms), unlike NSGS's iterates, which are in the cone
 
 Why this is not the scene's solver: the iteration counts are nearly flat in N (tens of
 corrections where NSGS needs 10^3–10^5 sweeps), but each correction costs sparse
-factorisations (docs/dev-notes/session-5/tnnmg.md, ``benchmarks/disk_pile_tnnmg.py``).
+factorisations (``benchmarks/disk_pile_tnnmg.py`` measures it, ``docs/sweeps.md`` records
+the figures).
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spl
 from numba import njit
 
-from nsmb.scenes import disk_pile_admm as D
+from benchmarks.solvers import admm as D
 from nsmb.scenes import disk_pile_kernels as K
 
 CONVERGED, MAX_ITER, NONFINITE = 0, 1, 2
