@@ -229,7 +229,7 @@ def _prox_spatial_record(G, c, mu, n_bil, max_iter=10_000) -> tuple[int, int, fl
 
 
 def spatial_robustness(n: int, seed: int = 0) -> None:
-    """``prox_spatial`` on session 4's random spatial problems
+    """``prox_spatial`` on seeded random spatial problems
     (``tests/contact/reference.random_spatial_problems``: ``n`` full-rank, ``n``
     rank-deficient): how many end unconverged (10 000 sweeps), the sweeps, the kernel time
     and the unsolved ones by name (``full|rankdef_s{seed}_{index}``)."""

@@ -20,8 +20,7 @@ excluded; the best of ``--repeat`` runs is reported, the machine is shared):
 * ``engine alone, environment as a compliant row`` — the floor with
   ``contact=kelvin-voigt-coulomb`` (μ = 0.3; the arms fall, the object never touches: the
   rows' cost only shows in the scene rows of docs/fixed-grasp.md);
-* ``accel (spec §7)`` — the acceleration-level Cholesky + Baumgarte loop
-  (``closure=accel``, the previous session's default, ≈ 1.2 ms/step then).
+* ``accel`` — the acceleration-level Cholesky + Baumgarte loop (``closure=accel``).
 """
 
 from __future__ import annotations

@@ -6,8 +6,8 @@ range of stiffnesses and two time steps.
 
 Usage::
 
-    python problems/compare_contact_models.py [OUT_DIR] [t_final=0.5] [k=1e4,1e5,1e6,1e7]
-                                              [h=4e-5,4e-4]
+    python problems/compare_contact_models.py --out results/contact-models \
+        [--set t_final=0.5 k=1e4,1e5,1e6,1e7 h=4e-5,4e-4]
 
 For every (model, k, h): max and final deviation of ``q`` from the rigid run at the same h
 and μ, max penetration, steps not solved, non-finite stop, µs/step. Writes
@@ -20,16 +20,16 @@ from __future__ import annotations
 
 import csv
 import json
-import sys
 import time
 from pathlib import Path
 
-if __package__ in (None, ""):  # run as a script from a checkout: import this checkout's nsmb
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+try:  # imported as problems.NAME (tests) or run as a script (problems/ on sys.path)
+    from problems import _cli
+except ModuleNotFoundError:
+    import _cli
 
 import numpy as np  # noqa: E402
 
-from nsmb.overrides import parse_number_lists  # noqa: E402
 from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp  # noqa: E402
 from nsmb.scenes.nonfixed_grasp_kinematics import contact_kinematics_batch  # noqa: E402
 
@@ -115,9 +115,11 @@ def write_outputs(rows: list[dict], out: Path) -> list[Path]:
                               "fig_contact_models.png")]
 
 
-def main(argv: list[str]) -> int:
-    path, v = parse_number_lists(argv, {"t_final": "0.5", "k": "1e4,1e5,1e6,1e7",
-                                        "h": "4e-5,4e-4"}, "runs/contact-models")
+def main(argv: list[str] | None = None) -> int:
+    """Run every case of the ``--set`` lists; write and print the results."""
+    a = _cli.parser(__doc__, "results/contact-models").parse_args(argv)
+    path, v = a.out, _cli.number_lists(a.set, {"t_final": "0.5", "k": "1e4,1e5,1e6,1e7",
+                                        "h": "4e-5,4e-4"})
     out, t_final, ks, hs = Path(path), v["t_final"][0], v["k"], v["h"]
     rows = compare(ks, hs, t_final)
     write_outputs(rows, out)
@@ -126,4 +128,4 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main(sys.argv[1:]))
+    raise SystemExit(main())

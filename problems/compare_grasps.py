@@ -1,34 +1,38 @@
-"""Fixed vs non-fixed grasp (issue 8 item 5): the planar two-arm disk scene of the non-fixed
-grasp, once with the fingertips welded to the disk (bilateral constraints, the fixed-grasp
+"""Thesis ch. 3, fixed vs non-fixed grasp: the planar two-arm disk scene of the non-fixed grasp
+(§3.4.2), once with the fingertips welded to the disk (bilateral constraints, the fixed-grasp
 model) and once with frictional unilateral contacts, under the same PD + gravity controller,
 squeeze and commanded step; the step amplitude (the commanded object acceleration) is swept
 until the contact grasp slips or lets go.
 
 Usage::
 
-    python problems/compare_grasps.py [OUT_DIR] [key=value ...]
+    python problems/compare_grasps.py --out results/compare-grasps [--set mu=0.3 ...]
 
 keys: ``steps=(0.0,0.02,0.1)``, ``mu=0.3``, ``delta_ref=0.005``, ``t_step=0.2``,
 ``fixed=weld|pin``, ``t_final=0.5``, ``h=4e-5``. Writes ``compare_table.md/.csv``,
-``compare_summary.json``, ``fig_compare_grasps.png`` and both runs of every amplitude.
+``compare_summary.json``, ``fig_compare_grasps.png`` (the figure of ``docs/compare-grasps.md``)
+and both runs of every amplitude.
 """
 
 from __future__ import annotations
 
 import ast
 import json
-import sys
 from pathlib import Path
 
-if __package__ in (None, ""):  # run as a script from a checkout: import this checkout's nsmb
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+try:  # imported as problems.NAME (tests) or run as a script (problems/ on sys.path)
+    from problems import _cli
+except ModuleNotFoundError:
+    import _cli
 
-from nsmb.scenes.compare_grasps import DEFAULTS, sweep, table_markdown, write_outputs  # noqa: E402
 
+def main(argv: list[str] | None = None) -> int:
+    """Sweep the amplitudes, write the outputs, print the table and the breakdown."""
+    from nsmb.scenes.compare_grasps import DEFAULTS, sweep, table_markdown, write_outputs
 
-def main(argv: list[str]) -> int:
-    out = Path(argv[0] if argv and "=" not in argv[0] else "runs/compare-grasps")
-    sets = dict(a.split("=", 1) for a in argv if "=" in a)
+    a = _cli.parser(__doc__, "results/compare-grasps").parse_args(argv)
+    out = Path(a.out)
+    sets = _cli.assignments(a.set)
     params = dict(DEFAULTS)
     t_final, h = float(sets.pop("t_final", 0.5)), float(sets.pop("h", 4e-5))
     for k, v in sets.items():
@@ -44,4 +48,4 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main(sys.argv[1:]))
+    raise SystemExit(main())

@@ -16,8 +16,8 @@ The weld rows impose ``W_Bᵀ u_E = −(2β/h) g_B(q_M)``; the midpoint error pr
 
 Usage::
 
-    python problems/fixed_grasp_beta.py [OUT_DIR] [beta=1,0.5,0] [h=1e-4,5e-5,2.5e-5]
-        [t_final=1.0] [t_pend=5.0] [grasp=1] [pendulum=1] [planar=1]
+    python problems/fixed_grasp_beta.py --out results/fixed-grasp-beta \
+        [--set beta=1,0.5,0 h=1e-4,5e-5,2.5e-5 t_final=1.0 t_pend=5.0 grasp=1 pendulum=1 planar=1]
 
 Writes ``fixed_grasp_beta.json`` (one row per case) and prints each row as it is measured.
 """
@@ -25,15 +25,14 @@ Writes ``fixed_grasp_beta.json`` (one row per case) and prints each row as it is
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
-if __package__ in (None, ""):  # run as a script from a checkout: import this checkout's nsmb
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+try:  # imported as problems.NAME (tests) or run as a script (problems/ on sys.path)
+    from problems import _cli
+except ModuleNotFoundError:
+    import _cli
 
 import numpy as np  # noqa: E402
-
-from nsmb.overrides import parse_number_lists  # noqa: E402
 
 GRASP_KEYS = ("motion_max_dchi", "motion_max_dphi", "contact_max_df_I", "contact_max_dmu_I",
               "contact_force_1pct_settled_t", "end_h_ext_z", "end_dchi", "end_dphi",
@@ -136,10 +135,12 @@ def planar_rows(betas) -> list[dict]:
     return rows
 
 
-def main(argv: list[str]) -> int:
-    path, v = parse_number_lists(argv, {"beta": "1,0.5,0", "h": "1e-4,5e-5,2.5e-5",
+def main(argv: list[str] | None = None) -> int:
+    """Run every case of the ``--set`` lists; write and print the results."""
+    a = _cli.parser(__doc__, "results/fixed-grasp-beta").parse_args(argv)
+    path, v = a.out, _cli.number_lists(a.set, {"beta": "1,0.5,0", "h": "1e-4,5e-5,2.5e-5",
                                         "t_final": "1.0", "t_pend": "5.0", "grasp": "1",
-                                        "pendulum": "1", "planar": "1"}, "runs/fixed-grasp-beta")
+                                        "pendulum": "1", "planar": "1"})
     betas = v["beta"]
     for b in betas:
         if not 0.0 <= b <= 1.0:
@@ -160,4 +161,4 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main(sys.argv[1:]))
+    raise SystemExit(main())

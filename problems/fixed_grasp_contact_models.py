@@ -10,8 +10,8 @@ sphere on the plane of (3.119) modelled as
 
 Usage::
 
-    python problems/fixed_grasp_contact_models.py [OUT_DIR] [t_final=1.0] [h=1e-4,4e-4]
-                                                  [s_env=1e4,1e6]
+    python problems/fixed_grasp_contact_models.py --out results/fixed-grasp-contact-models \
+        [--set t_final=1.0 h=1e-4,4e-4 s_env=1e4,1e6]
 
 For every (h, s_env, model): status, |h_ext,z| at the end (target 5 N), the time from which it
 stays within 1 %, the post-contact internal-force transient max |Δf_I|, max penetration, max
@@ -24,15 +24,15 @@ The controller's environment model (3.120) keeps ``s_env`` in every run.
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
-if __package__ in (None, ""):  # run as a script from a checkout: import this checkout's nsmb
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+try:  # imported as problems.NAME (tests) or run as a script (problems/ on sys.path)
+    from problems import _cli
+except ModuleNotFoundError:
+    import _cli
 
 import numpy as np  # noqa: E402
 
-from nsmb.overrides import parse_number_lists  # noqa: E402
 from nsmb.scenes.fixed_grasp import simulate, summarize  # noqa: E402
 
 #: (label, scene overrides)
@@ -106,9 +106,11 @@ def table_markdown(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str]) -> int:
-    path, v = parse_number_lists(argv, {"t_final": "1.0", "h": "1e-4,4e-4",
-                                        "s_env": "1e4,1e6"}, "runs/fixed-grasp-contact-models")
+def main(argv: list[str] | None = None) -> int:
+    """Run every case of the ``--set`` lists; write and print the results."""
+    a = _cli.parser(__doc__, "results/fixed-grasp-contact-models").parse_args(argv)
+    path, v = a.out, _cli.number_lists(a.set, {"t_final": "1.0", "h": "1e-4,4e-4",
+                                        "s_env": "1e4,1e6"})
     out, t_final, hs, s_envs = Path(path), v["t_final"][0], v["h"], v["s_env"]
     rows = compare(hs, s_envs, t_final)
     out.mkdir(parents=True, exist_ok=True)
@@ -119,4 +121,4 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main(sys.argv[1:]))
+    raise SystemExit(main())

@@ -1,11 +1,15 @@
-"""What sets Table 2.1's max force error row: study 2 under modelling and numerical variants.
+"""Thesis Table 2.1, its max force error row: what sets it, study 2 under modelling and
+numerical variants.
 
-Each variant runs study 2 (tracking, 50 % uncertainty) for both controllers over ``--seeds``
-perturbation draws and reports the linear/FT ratio of the max force error (median, range,
+Each variant runs study 2 (tracking, 50 % uncertainty, thesis §2.7) for both controllers over
+``seeds`` perturbation draws and reports the linear/FT ratio of the max force error (median, range,
 seeds where FT is smaller), the time of the maxima and the same ratio with the metric
-started at 1 s and 2 s. Writes ``--out/max_force_variants.md`` and ``.json``.
+started at 1 s and 2 s. Writes ``OUT/max_force_variants.md`` and ``.json``.
 
-    python problems/ft_impedance_max_force.py --out runs/max-force --seeds 10
+Usage::
+
+    python problems/ft_impedance_max_force.py --out results/max-force [--set seeds=10 \
+        variants=base,single]
 
 Variants: ``base`` (the thesis-like default: semi-implicit Euler, h = 0.5 ms, ZOH controller,
 set-valued friction); ``single`` (linear baseline ``K_f e_f``, spec §10 #5); ``h1e-4``;
@@ -15,14 +19,15 @@ set-valued friction); ``single`` (linear baseline ``K_f e_f``, spec §10 #5); ``
 
 from __future__ import annotations
 
-import argparse
 import json
-import sys
 from pathlib import Path
 
-import numpy as np
+try:  # imported as problems.NAME (tests) or run as a script (problems/ on sys.path)
+    from problems import _cli
+except ModuleNotFoundError:
+    import _cli
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import numpy as np  # noqa: E402
 
 from nsmb.robots import JointFriction  # noqa: E402
 from nsmb.scenes.ft_impedance import FTImpedanceConfig, build  # noqa: E402
@@ -95,19 +100,17 @@ def table(results: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", required=True)
-    ap.add_argument("--seeds", type=int, default=10)
-    ap.add_argument("--variants", default=",".join(VARIANTS),
-                    help=f"comma-separated subset of {sorted(VARIANTS)}")
-    args = ap.parse_args(argv)
-    names = [v.strip() for v in args.variants.split(",") if v.strip()]
+    """Every variant over the seeds; writes and prints the table."""
+    a = _cli.parser(__doc__, "results/max-force").parse_args(argv)
+    sets = _cli.assignments(a.set, {"seeds": 10, "variants": ",".join(VARIANTS)})
+    seeds = int(sets.get("seeds", 10))
+    names = [v.strip() for v in sets.get("variants", ",".join(VARIANTS)).split(",") if v.strip()]
     bad = [v for v in names if v not in VARIANTS]
-    if bad or args.seeds < 1:
-        ap.error(f"unknown variants {bad} or seeds < 1 (known: {sorted(VARIANTS)})")
-    out = Path(args.out)
+    if bad or seeds < 1:
+        raise SystemExit(f"unknown variants {bad} or seeds < 1 (known: {sorted(VARIANTS)})")
+    out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    results = {name: study(name, args.seeds) for name in names}
+    results = {name: study(name, seeds) for name in names}
     (out / "max_force_variants.json").write_text(json.dumps(results, indent=1))
     md = table(results)
     (out / "max_force_variants.md").write_text(md)

@@ -1,15 +1,22 @@
-"""Study 1 / App. B.1: approach, contact transition and a −10 N force set-point (thesis §2.7).
+"""Thesis §2.7 study 1 and App. B.1: the Puma 560 approaches a compliant wall, makes contact and
+holds a −10 N force set-point, under finite-time (FT-HIC) or linear hybrid impedance control.
 
-    python problems/ft_impedance_setpoint.py --out runs/sp-ft --set controller=finite-time
-    python problems/ft_impedance_setpoint.py --out runs/sp-lin-u --set controller=linear \
-        --set uncertainty=0.5 --set seed=0
+Usage::
+
+    python problems/ft_impedance_setpoint.py --out results/sp-ft --set controller=finite-time
+    python problems/ft_impedance_setpoint.py --out results/sp-lin-u \\
+        --set controller=linear uncertainty=0.5 seed=0
+
+The keys are those of ``nsmb problems``' ``ft-impedance-setpoint`` entry. Writes the figures
+and ``metrics.md`` (the Table 2.1 metrics of the run) and prints the metrics.
 """
 
-import sys
-from pathlib import Path
+from __future__ import annotations
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _ft_impedance_cli import main  # noqa: E402
+try:
+    from problems import _ft_impedance
+except ModuleNotFoundError:
+    import _ft_impedance
 
 if __name__ == "__main__":
-    raise SystemExit(main("ft-impedance-setpoint"))
+    raise SystemExit(_ft_impedance.main("ft-impedance-setpoint", __doc__))

@@ -1,7 +1,7 @@
-"""Table 2.1 and the U checks over a seed ensemble (thesis §2.7, spec §9 U).
+"""Thesis Table 2.1 and the robustness checks over a seed ensemble (thesis §2.7).
 
-Runs study 2 (tracking, 50 % uncertainty) for both controllers over ``--seeds`` perturbation
-draws and writes, into ``--out``:
+Runs study 2 (tracking, 50 % uncertainty) for both controllers over ``seeds`` perturbation
+draws and writes, into ``OUT``:
 
 * ``table_2_1.md`` / ``.csv`` — our Table 2.1 (seed 0 and the ensemble median) next to the
   thesis's, with the linear/FT ratios (median, min–max over seeds);
@@ -13,22 +13,27 @@ draws and writes, into ``--out``:
 * ``nominal.md`` — App. B.1 (exact model): settling times in the accurate mode;
 * thesis-style figures of seed 0 (``tracking-<controller>-*.png``, ``setpoint-*.png``).
 
-    python problems/ft_impedance_table.py --out runs/table --seeds 10
+Usage::
+
+    python problems/ft_impedance_table.py --out results/table [--set seeds=10]
+
+``docs/ft-impedance.md`` shows the table this writes.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
-import sys
 from pathlib import Path
 
-import numpy as np
+try:  # imported as problems.NAME (tests) or run as a script (problems/ on sys.path)
+    from problems import _cli
+except ModuleNotFoundError:
+    import _cli
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import numpy as np  # noqa: E402
 
 from nsmb.scenes.ft_impedance import FTImpedanceConfig, run  # noqa: E402
-from nsmb.scenes.ft_impedance_report import (  # noqa: E402
+from nsmb.scenes.ft_impedance_report import (
     ROWS,
     THESIS_TABLE_2_1,
     _fmt,
@@ -225,13 +230,14 @@ def nominal(out: Path) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", required=True)
-    ap.add_argument("--seeds", type=int, default=10)
-    args = ap.parse_args(argv)
-    out = Path(args.out)
+    """The ensemble, every table and the figures of seed 0."""
+    a = _cli.parser(__doc__, "results/table").parse_args(argv)
+    n = int(_cli.assignments(a.set, {"seeds": 10}).get("seeds", 10))
+    if n < 1:
+        raise SystemExit("seeds must be >= 1")
+    out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    seeds = range(args.seeds)
+    seeds = range(n)
     ens = _ensemble("tracking", seeds)
     (out / "ensemble_tracking.json").write_text(json.dumps(ens, indent=1))
     print(table_2_1(ens, out))

@@ -1,44 +1,43 @@
-"""Reproduce the thesis's non-fixed-grasp simulations (§3.4.2 Figs. 3.8–3.11, App. F
-Figs. F.1–F.5) on the nsmb engine.
+"""Thesis §3.4.2, Figs. 3.8–3.11 (scenario S1) and App. F, Figs. F.1–F.5 (S2): two RR arms hold
+a disk through frictional unilateral contacts.
 
-    python problems/nonfixed_grasp.py [--scenario S1|S2|both] [--out results/nonfixed-grasp]
-                                      [--set key=value ...]
+Usage::
 
-Writes per scenario ``OUT/<scenario>/``: ``trajectory.npz``, ``events.json``, ``stats.json``
-(the engine's files), the PNG figures and ``grasp_report.json`` (acceptance checks A1–A4,
-event counts, impact energies). Parameters (spec §8.5) are overridable with ``--set``.
+    python problems/nonfixed_grasp.py --out results/nonfixed-grasp [--set mu=0.5 step=0.1 ...]
+
+Runs ``nsmb run nonfixed-grasp`` (S1) and ``nsmb run nonfixed-grasp-impact`` (S2) with the same
+``--set`` assignments into ``OUT/S1`` and ``OUT/S2``: ``trajectory.npz``, ``events.json``,
+``stats.json``, ``grasp_report.json`` (acceptance checks, event counts, impact energies) and the
+thesis-style figures. ``--set scenario=S1`` (or ``S2``) runs one of them; ``h`` and
+``t_final`` set the step and the horizon; the other keys are listed by ``nsmb problems``.
 """
 
 from __future__ import annotations
 
-import argparse
-import sys
-from dataclasses import fields
-from pathlib import Path
+try:  # imported as problems.NAME (tests) or run as a script (problems/ on sys.path)
+    from problems import _cli
+except ModuleNotFoundError:
+    import _cli
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
-
-from nsmb.overrides import parse_assignments  # noqa: E402
-from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp, write_results  # noqa: E402
+PROBLEMS = {"S1": "nonfixed-grasp", "S2": "nonfixed-grasp-impact"}
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scenario", default="both", choices=["S1", "S2", "both"])
-    ap.add_argument("--out", default="results/nonfixed-grasp")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    args = ap.parse_args(argv)
-    for sc in (["S1", "S2"] if args.scenario == "both" else [args.scenario]):
-        base = scenario_params(sc)
-        defaults = {f.name: getattr(base, f.name) for f in fields(base)}
-        p = scenario_params(sc, **parse_assignments(args.set, defaults, f" for scenario {sc}"))
-        traj = simulate_grasp(p, progress=True)
-        out = Path(args.out) / sc
-        traj.write_dir(out)
-        paths = write_results(p, traj, out)
-        st = traj.stats()
-        print(f"{sc}: {st.get('steps')} steps, {st.get('us_per_step', float('nan')):.1f} µs/step"
-              f" -> {out} ({len(paths)} figure/report files)")
+    """One ``nsmb run`` per scenario; returns the first non-zero exit status."""
+    from nsmb.cli import main as nsmb
+
+    a = _cli.parser(__doc__, "results/nonfixed-grasp").parse_args(argv)
+    sets = _cli.assignments(a.set)
+    scenarios = [sets.pop("scenario")] if "scenario" in sets else list(PROBLEMS)
+    step = [arg for k in ("h", "t_final") if k in sets
+            for arg in (f"--{k.replace('_', '-')}", sets.pop(k))]
+    for sc in scenarios:
+        if sc not in PROBLEMS:
+            raise SystemExit(f"unknown scenario {sc!r}; known: {', '.join(PROBLEMS)}")
+        args = ["run", PROBLEMS[sc], "--out", f"{a.out}/{sc}", *step]
+        rc = nsmb(args + [arg for k, v in sets.items() for arg in ("--set", f"{k}={v}")])
+        if rc:
+            return rc
     return 0
 
 

@@ -1,20 +1,25 @@
-"""Write the A10 solver fixtures ``contact/fixtures/grasp_*.npz`` from S1 and S2 runs.
+"""Thesis §3.4.2 and App. F (S1 and S2): write the solver fixtures
+``contact/fixtures/grasp_*.npz`` from the two scenarios' runs.
 
-    python problems/nonfixed_grasp_fixtures.py [--out contact/fixtures] [--per-category 6]
+Usage::
+
+    python problems/nonfixed_grasp_fixtures.py [--out contact/fixtures] [--set per_category=4]
 
 Runs both scenarios for 1 s on the engine, picks sticking, sliding, impact and opening
 steps (:func:`nsmb.scenes.nonfixed_grasp_fixtures.select_steps`) and saves the engine's
 per-step contact problem of each, with the trajectory's impulses and the step's start
-state alongside. Deterministic: the same code gives the same files.
+state alongside. Deterministic: the same code gives the same files. ``tests/contact`` checks
+every solver of ``contact`` on them.
 """
 
 from __future__ import annotations
 
-import argparse
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
+try:  # imported as problems.NAME (tests) or run as a script (problems/ on sys.path)
+    from problems import _cli
+except ModuleNotFoundError:
+    import _cli
 
 from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp  # noqa: E402
 from nsmb.scenes.nonfixed_grasp_checks import step_data  # noqa: E402
@@ -22,11 +27,11 @@ from nsmb.scenes.nonfixed_grasp_fixtures import select_steps, write_fixtures  # 
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "contact"
-                                         / "fixtures"))
-    ap.add_argument("--per-category", type=int, default=4)
-    args = ap.parse_args(argv)
+    """Both scenarios' fixtures into ``--out``."""
+    args = _cli.parser(__doc__, str(Path(__file__).resolve().parents[1] / "contact"
+                                    / "fixtures")).parse_args(argv)
+    args.per_category = int(_cli.assignments(args.set, {"per_category": 4})
+                            .get("per_category", 4))
     for scenario in ("S1", "S2"):
         p = scenario_params(scenario)
         traj = simulate_grasp(p)

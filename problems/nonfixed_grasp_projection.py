@@ -1,28 +1,33 @@
-"""Convergence in h of the non-fixed grasp (S1) with and without the position projection.
+"""Thesis §3.4.2 (S1, Figs. 3.8–3.11): convergence in h of the non-fixed grasp with and
+without the position projection.
 
-For h = 4e-5/f, f = 1, 2, 4, ... (``--f``), runs S1 to ``--t-final`` (tolerance 1e-13, so
+For h = 4e-5/f, f = 1, 2, 4, ... (``f``), runs S1 to ``t_final`` (tolerance 1e-13, so
 the solver's absolute tolerance does not mask the discretisation error) with
 ``projection`` off and on, and prints per run: open/close/impact/total events in
 0.2–0.3 s, the deepest recorded midpoint gap over the whole run and after 0.21 s, the
 largest projection residual, µs/step; then the successive differences
 ``e_f(t) = max |q_f(t) - q_2f(t)|`` and their ratios ``e_f / e_2f`` (2 = first order) at
-the times ``--times``.
+the times ``times``; writes it all to ``OUT/projection.json``. ``--set cost=K`` only times S1
+(1 s, h = 4e-5) off and on, alternating, K times. ``docs/engine.md`` quotes the results.
 
-    python problems/nonfixed_grasp_projection.py --f 1 2 4 8 16 --t-final 1.0
-    python problems/nonfixed_grasp_projection.py --json out.json
-    python problems/nonfixed_grasp_projection.py --cost 3     # µs/step off/on, S1 1 s, h 4e-5
+Usage::
+
+    python problems/nonfixed_grasp_projection.py --out results/projection \
+        [--set f=1,2,4,8,16 t_final=1.0 times=0.1,0.21,0.25,0.3,0.5,1.0]
+    python problems/nonfixed_grasp_projection.py --set cost=3
 """
 
 from __future__ import annotations
 
-import argparse
 import json
-import sys
 from pathlib import Path
 
-import numpy as np
+try:  # imported as problems.NAME (tests) or run as a script (problems/ on sys.path)
+    from problems import _cli
+except ModuleNotFoundError:
+    import _cli
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import numpy as np  # noqa: E402
 
 from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp  # noqa: E402
 
@@ -63,20 +68,17 @@ def cost(repeat: int) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--f", type=int, nargs="+", default=[1, 2, 4, 8, 16])
-    ap.add_argument("--t-final", type=float, default=1.0)
-    ap.add_argument("--times", type=float, nargs="+", default=[0.1, 0.21, 0.25, 0.3, 0.5, 1.0])
-    ap.add_argument("--json", type=Path, default=None)
-    ap.add_argument("--cost", type=int, default=0,
-                    help="only time S1 (1 s, h = 4e-5) off/on, alternating, this many times")
-    a = ap.parse_args(argv)
-    if a.cost:
-        return cost(a.cost)
-    times = [t for t in a.times if t <= a.t_final + 1e-12]
-    out: dict = {"f": a.f, "times": times, "runs": [], "ratios": {}}
+    """The convergence study (or, with ``cost``, the timing only)."""
+    a = _cli.parser(__doc__, "results/projection").parse_args(argv)
+    v = _cli.number_lists(a.set, {"f": "1,2,4,8,16", "t_final": "1.0",
+                                  "times": "0.1,0.21,0.25,0.3,0.5,1.0", "cost": "0"})
+    if v["cost"][0]:
+        return cost(int(v["cost"][0]))
+    fs, t_final = [int(f) for f in v["f"]], v["t_final"][0]
+    times = [t for t in v["times"] if t <= t_final + 1e-12]
+    out: dict = {"f": fs, "times": times, "runs": [], "ratios": {}}
     for proj in (False, True):
-        runs = [run(f, proj, a.t_final) for f in a.f]
+        runs = [run(f, proj, t_final) for f in fs]
         print(f"\nprojection={'on' if proj else 'off'}")
         print(" f  events(0.2-0.3)  open/close/impact  min gap     min gap>0.21  proj res   "
               "us/step")
@@ -101,8 +103,10 @@ def main(argv: list[str] | None = None) -> int:
         for r in runs:
             r.pop("traj")
             out["runs"].append(r)
-    if a.json:
-        a.json.write_text(json.dumps(out, indent=1))
+    path = Path(a.out) / "projection.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(out, indent=1))
+    print(f"wrote {path}")
     return 0
 
 

@@ -1,21 +1,25 @@
-"""Item 5 study: force wind-up of IMPACT in contact, and the freeze / saturation options.
+"""Thesis ch. 4 beyond its figures: the force wind-up of IMPACT when the teleoperated slave
+pushes a wall, and the estimator freeze and saturation options that bound it.
 
 Runs the ``teleop-contact`` scene (engine-simulated RR arm, delayed channel) for plain PERR,
 IMPACT, IMPACT with estimator freeze and IMPACT with saturation, on a rigid and on a
-Kelvin–Voigt wall, and writes ``windup_<surface>.png`` and ``summary.json``:
+Kelvin–Voigt wall, and writes ``windup_rigid.png``, ``windup_compliant.png`` and
+``summary.json`` (the figures of ``docs/teleop.md``).
 
-    python problems/teleop_contact.py --out out/teleop-contact [--t-final 30] [--set Td=0.25 ...]
+Usage::
+
+    python problems/teleop_contact.py --out results/teleop-contact [--set t_final=30 Td=0.25]
+
+``t_final`` (default 30 s) and ``h`` (5e-4 s) set the horizon and the step; the other keys are
+those of ``nsmb problems``' ``teleop-contact`` entry.
 """
 
-import argparse
-import sys
-from pathlib import Path
+from __future__ import annotations
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from nsmb.scenes import teleop_contact as tc  # noqa: E402
-from nsmb.teleop.plots import contact_figure  # noqa: E402
-from nsmb.teleop.problem import parse_sets, write_outputs  # noqa: E402
+try:  # imported as problems.NAME (tests) or run as a script (problems/ on sys.path)
+    from problems import _cli
+except ModuleNotFoundError:
+    import _cli
 
 VARIANTS = {
     "plain PERR": dict(mode="plain"),
@@ -25,20 +29,25 @@ VARIANTS = {
 }
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="out/teleop-contact")
-    ap.add_argument("--t-final", type=float, default=30.0)
-    ap.add_argument("--h", type=float, default=5e-4)
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    a = ap.parse_args(argv)
-    base = parse_sets(a.set, tc.DEFAULTS)
+def main(argv: list[str] | None = None) -> int:
+    """Every variant on both surfaces; prints the written paths."""
+    from nsmb.scenes import teleop_contact as tc
+    from nsmb.teleop.plots import contact_figure
+    from nsmb.teleop.problem import parse_sets, write_outputs
+
+    a = _cli.parser(__doc__, "results/teleop-contact").parse_args(argv)
+    sets = _cli.assignments(a.set)
+    h, t_final = float(sets.pop("h", 5e-4)), float(sets.pop("t_final", 30.0))
+    try:
+        base = parse_sets([f"{k}={v}" for k, v in sets.items()], tc.DEFAULTS)
+    except ValueError as exc:
+        raise SystemExit(f"error: {exc}") from None
     figures, summary = {}, {}
     for surface in ("rigid", "compliant"):
         logs = {}
         for label, kw in VARIANTS.items():
             p = dict(base, surface=surface, **kw)
-            tr = tc.run(p, h=a.h, t_final=a.t_final)
+            tr = tc.run(p, h=h, t_final=t_final)
             logs[label] = {k[4:]: v for k, v in tr.signals.items()}
             summary[f"{surface} / {label}"] = tr.summary
         figures[f"windup_{surface}"] = contact_figure(

@@ -1,14 +1,22 @@
-"""Thesis Sec. 4.5 (Figs. 4.13–4.25): IMPACT on the identified robot axes, vs scattering.
+"""Thesis §4.5, Figs. 4.13–4.25: IMPACT on the identified robot axes, compared with the
+scattering-based bilateral controller.
 
-    python problems/teleop_robots.py --out out/teleop-robots [--set part=experiment ...]
+Usage::
+
+    python problems/teleop_robots.py --out results/teleop-robots [--set part=experiment ...]
+
+The keys are those of ``nsmb problems``' ``teleop-robots`` entry (``part=all`` runs every
+figure). Writes one PNG per figure and ``summary.json``.
 """
 
-import sys
-from pathlib import Path
+from __future__ import annotations
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from nsmb.scenes.teleop_robots import main  # noqa: E402
+try:  # imported as problems.NAME or run as a script (problems/ on sys.path)
+    from problems import _teleop
+except ModuleNotFoundError:
+    import _teleop
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from nsmb.scenes import teleop_robots
+
+    raise SystemExit(_teleop.main(teleop_robots, __doc__))

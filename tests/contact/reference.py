@@ -187,11 +187,11 @@ def residual_spatial(G, c, mu, n_bil, lam):
 
 
 def random_spatial_problems(n, seed=0):
-    """Session 4's random spatial problems (``/work/notes/s4/tripod/spatial_robust.py``):
+    """The random spatial problems of ``benchmarks/bench_contact.py --spatial-robustness``:
     ``n`` with full-rank ``G`` (``n_dof = m + 0..3``), then ``n`` rank-deficient ones
     (``n_dof < m``); ``G = Wᵀ D W``, ``c = Wᵀ v``, 1–10 contacts, 0–2 bilateral rows,
-    ``μ ~ U[0, 1.5]``. Yields ``(full, index, G, c, mu, n_bil)``; the stream is the one
-    that gave session 4's figures (seeded ``default_rng``)."""
+    ``μ ~ U[0, 1.5]``. Yields ``(full, index, G, c, mu, n_bil)``; the stream is fixed by
+    ``seed`` (``default_rng``), so a problem is named by its seed and index."""
     rng = np.random.default_rng(seed)
     for full in (True, False):
         for idx in range(n):

@@ -1,15 +1,15 @@
 """prox_spatial's Newton polish on random spatial problems where the sweeps converge slowly.
 
-The problems (``tests/contact/fixtures/spatial_random_*.npz``) come from session 4's random
+The problems (``tests/contact/fixtures/spatial_random_*.npz``) come from the random
 spatial generator (``G = Wᵀ D W``, ``c = Wᵀ v``, 1–10 contacts, 0–2 bilateral rows,
 ``μ ~ U[0, 1.5]``; ``full`` has ``n_dof ≥ m``, ``rankdef`` ``n_dof < m``), named by seed and
 index in the stream (``benchmarks/bench_contact.py --spatial-robustness``). The seven
-``rankdef_s0_*`` are the 7 / 2000 failures the session-4 kernel left at ``max_iter`` (10 000
-sweeps, residual 8e-9 … 4e-4). Their sweeps converge linearly (no cycling, no contact
+``rankdef_s0_*`` are the 7 / 2000 problems a kernel with the stall trigger alone leaves at
+``max_iter`` (10 000 sweeps, residual 8e-9 … 4e-4). Their sweeps converge linearly (no cycling, no contact
 switch): the largest change falls by a constant 1.3–6 % per 50-sweep window, so the
-polish trigger of session 4 (a fall of less than 1 %) never fired; plain sweeps reach the
-tolerance only after 11 681 … 49 696 sweeps. The kernel now also tries the polish when the
-window's linear rate predicts more remaining sweeps than an attempt costs.
+stall trigger (a fall of less than 1 %) never fires; plain sweeps reach the tolerance only
+after 11 681 … 49 696 sweeps. The kernel also tries the polish when the window's linear rate
+predicts more remaining sweeps than an attempt costs.
 """
 
 from pathlib import Path
@@ -69,7 +69,7 @@ def test_polish_trigger():
     """The window test of the polish (pure arithmetic: when an attempt is worth its cost)."""
     cost = 480  # sweeps: 2 _POLISH_STEPS _POLISH_COST (m + 1) at m = 9
     assert _polish_due(1.0, 1.0, TOL, cost)  # no decrease: a stall or a creep
-    assert _polish_due(0.995, 1.0, TOL, cost)  # less than 1 % per window (session 4's test)
+    assert _polish_due(0.995, 1.0, TOL, cost)  # less than 1 % per window (the stall trigger)
     # 3.5 % per window (rankdef_s0_0448): 50 ln(1e-9 / 1e-3) / ln(0.965) ≈ 19 400 sweeps left
     assert _polish_due(1e-3, 1e-3 / 0.965, TOL, cost)
     assert _polish_due(2e-9, 2e-9 / 0.965, TOL, cost)  # ≈ 970 left

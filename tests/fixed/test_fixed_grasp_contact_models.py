@@ -170,7 +170,7 @@ def test_comparison_script_rows(tmp_path):
     # the table of docs/fixed-grasp.md comes from this script; a 0.1 s run (free motion only)
     from problems.fixed_grasp_contact_models import MODELS, main
 
-    assert main([str(tmp_path), "t_final=0.1", "h=4e-4", "s_env=1e4"]) == 0
+    assert main(["--out", str(tmp_path), "--set", "t_final=0.1", "h=4e-4", "s_env=1e4"]) == 0
     rows = json.loads((tmp_path / "fixed_grasp_contact_models.json").read_text())
     assert [r["model"] for r in rows] == [m[0] for m in MODELS]
     assert rows[0]["dev_chi"] == 0.0 and all(r["status"] == "ok" for r in rows)
@@ -178,8 +178,8 @@ def test_comparison_script_rows(tmp_path):
     assert max(r["dev_chi"] for r in rows) < 1e-12
     md = (tmp_path / "fixed_grasp_contact_models.md").read_text().strip().splitlines()
     assert len(md) == 2 + len(MODELS)
-    with pytest.raises(SystemExit, match="unknown keys"):
-        main([str(tmp_path), "mu=1"])
+    with pytest.raises(SystemExit, match="unknown key 'mu'"):
+        main(["--out", str(tmp_path), "--set", "mu=1"])
 
 
 def test_trajectory_weld_impulses_close_the_objects_momentum(runs, tmp_path):

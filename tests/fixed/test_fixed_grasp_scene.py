@@ -179,7 +179,8 @@ def test_problem_script_runs(tmp_path):
     root = Path(__file__).resolve().parents[2]
     out = tmp_path / "run"
     r = subprocess.run(
-        [sys.executable, "problems/fixed_grasp.py", str(out), "t_final=0.01", "record_every=20"],
+        [sys.executable, "problems/fixed_grasp.py", "--out", str(out),
+         "--set", "t_final=0.01", "record_every=20"],
         cwd=root, capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert r.returncode == 0, r.stderr

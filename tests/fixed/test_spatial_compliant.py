@@ -69,7 +69,7 @@ def test_compliant_tripod_sticks_or_slides_as_coulomb_says(theta_deg, mu):
     th = math.radians(theta_deg)
     # k = 1e6 (every step in 1-2 sweeps). k = 1e5, whose landing steps (tangential impulses
     # statically indeterminate: 6 unknowns, 3 in-plane DOF) made plain prox sweeps creep, is
-    # covered since session 4 by tests/fixed/test_tripod_prox_k1e5.py (the Newton polish)
+    # covered by tests/fixed/test_tripod_prox_k1e5.py (the Newton polish)
     k, m, h = 1e6, 1.0, 1e-3
     d = 2.0 * math.sqrt(k * m / 3.0)  # ≈ critical per foot
     r, n = _tripod(th, mu, k, d, m, h)

@@ -89,7 +89,7 @@ def test_welded_pendulum_comes_to_rest_on_a_rigid_floor():
     z_floor = ee_pose(m0.chains[0], [-np.pi / 2 + 0.3])[2, 3] - 0.05
     floor = PointContact(Frame.body(0), 0.05, (0, 0, z_floor), (0, 0, 1))
     m = SpatialModel(chains=m0.chains, bodies=m0.bodies, welds=m0.welds, contacts=(floor,))
-    plain = simulate(m, s0, h=1e-3, t_final=1.0, beta=1.0)  # the default until session 5
+    plain = simulate(m, s0, h=1e-3, t_final=1.0, beta=1.0)  # undamped midpoint mode
     r = simulate(m, s0, h=1e-3, t_final=1.0, projection=True, projection_tol=TOL)
     assert r.status == "ok" and r.unconverged_steps == 0 and r.meta["beta"] == 0.0
     rest = r.t[1:] > 0.3

@@ -1,8 +1,8 @@
-"""The bilateral rows' drift gain β (spatial and planar engines; session 5).
+"""The bilateral rows' drift gain β (spatial and planar engines).
 
 The weld rows impose ``W_Bᵀ u_E = −(2β/h) g_B(q_M)``, so to first order the weld error
 propagates from midpoint to midpoint as ``g_B(q_M') = (1 − 2β) g_B(q_M)``. The default
-β = 1/2 is deadbeat there; β = 1 (the default until session 5) leaves an undamped alternating
+β = 1/2 is deadbeat there; β = 1 leaves an undamped alternating
 mode that a rigid contact in the loop turns into motion (docs/fixed-grasp.md, "Weld
 stabilisation β").
 """
@@ -167,7 +167,7 @@ def test_beta_study_script(tmp_path):
 
     from problems.fixed_grasp_beta import main
 
-    assert main([str(tmp_path), "grasp=0", "t_pend=2.0", "beta=1,0.5"]) == 0
+    assert main(["--out", str(tmp_path), "--set", "grasp=0", "t_pend=2.0", "beta=1,0.5"]) == 0
     rows = json.loads((tmp_path / "fixed_grasp_beta.json").read_text())
     free = {(r["beta"], r["h"]): r for r in rows if r["case"] == "pendulum-free"}
     # the end-of-step remainder 3h²κ/8 (β = 1/2) vs h²κ/8 (β = 1)
@@ -176,4 +176,4 @@ def test_beta_study_script(tmp_path):
     floor = {r["beta"]: r for r in rows if r["case"] == "pendulum-floor"}
     assert floor[0.5]["u_end"] < 1e-8 < 1e-4 < floor[1.0]["u_end"]
     with pytest.raises(SystemExit, match="beta"):
-        main([str(tmp_path), "beta=1.5"])
+        main(["--out", str(tmp_path), "--set", "beta=1.5"])

@@ -82,15 +82,16 @@ def test_run_scene_writes_figures_and_table(tmp_path):
     assert z["q"].shape == (1001, 6)
     with pytest.raises(ValueError, match="unknown scene"):
         run_scene("ft-impedance-nothing", tmp_path)
-    from problems._ft_impedance_cli import main
+    from problems._ft_impedance import main
 
-    assert main("ft-impedance-setpoint", ["--out", str(tmp_path), "--set", "controller=pid"]) == 2
+    assert main("ft-impedance-setpoint", "A run.", ["--out", str(tmp_path),
+                                                    "--set", "controller=pid"]) == 2
 
 
 def test_problem_script_cli(tmp_path):
     out = tmp_path / "run"
     r = subprocess.run([sys.executable, "problems/ft_impedance_setpoint.py", "--out", str(out),
-                        "--set", "controller=linear", "--set", "t_final=0.2"],
+                        "--set", "controller=linear", "t_final=0.2"],
                        cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert (out / "metrics.md").exists() and (out / "normal_force.png").exists()

@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parents[2]
 def test_teleop_delay_script(tmp_path):
     out = tmp_path / "td"
     cmd = [sys.executable, "problems/teleop_delay.py", "--out", str(out), "--set", "case=fig4.8",
-           "--set", "horizon=250", "--set", "Td=1.0", "--set", "eps=0.25"]
+           "horizon=250", "Td=1.0", "--set", "eps=0.25"]
     subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, timeout=300)
     s = json.loads((out / "summary.json").read_text())
     assert (out / "fig4_8.png").stat().st_size > 10_000
@@ -83,7 +83,7 @@ def test_bad_sets():
         teleop_robots.run(dict(part="ramp", eps=0.0))
     with pytest.raises(ValueError, match="part"):
         teleop_robots.run(dict(part="nope"))
-    with pytest.raises(ValueError, match="cycles must be >= 2"):  # was a numpy reduction error
+    with pytest.raises(ValueError, match="cycles must be >= 2"):  # not a numpy reduction error
         teleop_robots.run(dict(part="experiment", cycles=1))
     r = subprocess.run([sys.executable, "problems/teleop_delay.py", "--set", "bogus=1"], cwd=ROOT,
                        capture_output=True, text=True, timeout=120)

@@ -1,6 +1,7 @@
 """Real-browser check: headless Chromium renders the offline HTML and the animation plays.
 
-Flags from ../shared/notes/ecosystem.md (SwiftShader WebGL; not --use-gl=swiftshader).
+Chromium renders WebGL through SwiftShader (``--enable-unsafe-swiftshader``; the flag
+``--use-gl=swiftshader`` does not work headless).
 CI's ``.ci/run`` installs Debian's chromium; the test skips, saying so, only where
 no chromium executable exists.
 """
