@@ -10,7 +10,7 @@ Run from the repository root::
     python benchmarks/bench_contact.py --box-grid 20       # prox_spatial, box on n x n contacts
 
 Problems are grasp-like: for 2 contacts the Delassus matrix of the non-fixed grasp at S1's
-``q(0)`` (spec nonsmooth-contact §8.6, order N1, N2, T1, T2) with a free term for which both
+``q(0)`` (order N1, N2, T1, T2) with a free term for which both
 contacts slip, ``c = (-0.5, -0.4, 0.3, -0.2)``; for 1 contact its (N1, T1) block; for
 ``n_c >= 4`` ``n_c / 2`` copies of that grasp, coupled by a random positive semidefinite term
 (bodies shared between grasps), with the slip free term plus a small seeded perturbation.

@@ -76,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
         "engine + no-op Python controller": lambda T: _engine_alone(a.h, min(T, 0.02), True),
         "engine alone, env. compliant row": lambda T: _engine_alone(
             a.h, min(T, 0.02), contact="kelvin-voigt-coulomb"),
-        "accel (spec §7)": lambda T: _scene(a.h, T, closure="accel"),
+        "accel (closure=accel)": lambda T: _scene(a.h, T, closure="accel"),
     }
     out = {}
     for name, f in rows.items():

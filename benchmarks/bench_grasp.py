@@ -1,4 +1,4 @@
-"""µs per step of the non-fixed grasp S1 (issue 5 target: ≤ 25 µs/step, 1 s = 25,000 steps
+"""µs per step of the non-fixed grasp S1 (target: ≤ 25 µs/step, 1 s = 25,000 steps
 in < 0.65 s of loop time), with a breakdown of where the time goes.
 
     python benchmarks/bench_grasp.py [--repeat 3] [--t-final 1.0]

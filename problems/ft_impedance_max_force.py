@@ -12,7 +12,7 @@ Usage::
         variants=base,single]
 
 Variants: ``base`` (the thesis-like default: semi-implicit Euler, h = 0.5 ms, ZOH controller,
-set-valued friction); ``single`` (linear baseline ``K_f e_f``, spec §10 #5); ``h1e-4``;
+set-valued friction); ``single`` (linear baseline ``K_f e_f``, the (2.47) reading); ``h1e-4``;
 ``no-saturation``; ``no-friction``; ``smooth`` (``tanh(1000 θ̇)`` friction, semi-implicit);
 ``smooth-rk4`` (the same friction, RK4 at h = 0.1 ms, continuous-time controller; 3 seeds).
 """

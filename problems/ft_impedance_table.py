@@ -6,9 +6,9 @@ draws and writes, into ``OUT``:
 * ``table_2_1.md`` / ``.csv`` — our Table 2.1 (seed 0 and the ensemble median) next to the
   thesis's, with the linear/FT ratios (median, min–max over seeds);
 * ``max_force.md`` — the max force error row under the two readings of the linear
-  baseline's force term (spec §10 #5), with where the peaks occur and the peak normal
+  baseline's force term ((2.56) and (2.47) at α = 1), with where the peaks occur and the peak normal
   disturbance ``Ξ_n`` that sets them (the force error is ``G⁻¹(Ξ_n)`` of the force law);
-* ``robustness.md`` — spec §5 on seed 0: ``max ‖Ξ̃‖`` against the bound (2.90);
+* ``robustness.md`` — thesis §2.6 on seed 0: ``max ‖Ξ̃‖`` against the bound (2.90);
 * ``study1_uncertain.md`` — study 1 (contact transition) summary over the same seeds;
 * ``nominal.md`` — App. B.1 (exact model): settling times in the accurate mode;
 * thesis-style figures of seed 0 (``tracking-<controller>-*.png``, ``setpoint-*.png``).
@@ -42,7 +42,7 @@ from nsmb.scenes.ft_impedance_report import (
 )
 
 CTLS = ("linear", "finite-time")
-# the linear baseline with K_f e_f, the (2.47) reading of spec §10 #5 (study 2 only)
+# the linear baseline with K_f e_f, the (2.47) reading (study 2 only)
 SINGLE = "linear-single"
 
 
@@ -105,14 +105,14 @@ def _phase(t: float) -> str:
 
 
 def max_force_table(ens: list[dict], out: Path) -> str:
-    """The max force error row under both readings of the linear force term (spec §10 #5)."""
+    """The max force error row under both readings of the linear force term ((2.56) and (2.47) at α = 1)."""
     from scipy.optimize import brentq
 
     ft = np.array([e["finite-time"]["max_force"] for e in ens])
     lines = ["| linear baseline force term | lin max force error: median [min, max] | "
              "FT: median [min, max] | ratio lin/FT: median [min, max] | FT smaller in | "
              "thesis |", "|---|---|---|---|---|---|"]
-    for ctl, label in (("linear", "2 K_f e_f ((2.56) at α = 1, spec default)"),
+    for ctl, label in (("linear", "2 K_f e_f ((2.56) at α = 1, default)"),
                        (SINGLE, "K_f e_f ((2.47) at α = 1)")):
         lin = np.array([e[ctl]["max_force"] for e in ens])
         r = lin / ft
