@@ -105,7 +105,8 @@ def _phase(t: float) -> str:
 
 
 def max_force_table(ens: list[dict], out: Path) -> str:
-    """The max force error row under both readings of the linear force term ((2.56) and (2.47) at α = 1)."""
+    """The max force error row under both readings of the linear force term ((2.56) and
+    (2.47) at α = 1)."""
     from scipy.optimize import brentq
 
     ft = np.array([e["finite-time"]["max_force"] for e in ens])

@@ -5,8 +5,8 @@ spatial generator (``G = Wᵀ D W``, ``c = Wᵀ v``, 1–10 contacts, 0–2 bila
 ``μ ~ U[0, 1.5]``; ``full`` has ``n_dof ≥ m``, ``rankdef`` ``n_dof < m``), named by seed and
 index in the stream (``benchmarks/bench_contact.py --spatial-robustness``). The seven
 ``rankdef_s0_*`` are the 7 / 2000 problems a kernel with the stall trigger alone leaves at
-``max_iter`` (10 000 sweeps, residual 8e-9 … 4e-4). Their sweeps converge linearly (no cycling, no contact
-switch): the largest change falls by a constant 1.3–6 % per 50-sweep window, so the
+``max_iter`` (10 000 sweeps, residual 8e-9 … 4e-4). Their sweeps converge linearly (no cycling,
+no contact switch): the largest change falls by a constant 1.3–6 % per 50-sweep window, so the
 stall trigger (a fall of less than 1 %) never fires; plain sweeps reach the tolerance only
 after 11 681 … 49 696 sweeps. The kernel also tries the polish when the window's linear rate
 predicts more remaining sweeps than an attempt costs.

@@ -3,9 +3,10 @@
 The steps (``contact/fixtures/spatial_tripod_k1e5_step01..10.npz``) are logged from
 ``tests/fixed/test_spatial_compliant.py``'s tripod (three point feet on an implicit
 Kelvin–Voigt plane, θ = 20°, μ = 0.5, h = 1e-3, k = 1e5, d = 2√(k/3)) through the spatial
-engine's solver hook (each step's ``ContactProblem`` saved with ``ContactProblem.save``). ``G`` is 9 × 9 with three
-eigenvalues of 1e-11 … 5e-9 next to six of 2.9 … 6.4: the six tangential impulses of the
-three feet are statically indeterminate (three in-plane DOF), and the slight tilt of the
+engine's solver hook (each step's ``ContactProblem`` saved with ``ContactProblem.save``).
+``G`` is 9 × 9 with three eigenvalues of 1e-11 … 5e-9 next to six of 2.9 … 6.4: the six
+tangential impulses of the three feet are statically indeterminate (three in-plane DOF), and
+the slight tilt of the
 landing body leaves the null space only near-singular. In the solution foot 0 sticks and
 feet 1, 2 slide on the boundary of their disks at |ξ_T| ≈ 1e-8 … 5e-8.
 
