@@ -1,4 +1,4 @@
-"""The weld stabilisation gain β measured (docs/fixed-grasp.md, "Weld stabilisation β").
+"""Thesis §3.4.1 (Figs. 3.6–3.7) under the weld stabilisation gain β: what each β changes.
 
 The weld rows impose ``W_Bᵀ u_E = −(2β/h) g_B(q_M)``; the midpoint error propagates as
 ``g_B(q_M') = (1 − 2β) g_B(q_M) + O(h²)`` (:mod:`nsmb.spatial.step`). For each β:
