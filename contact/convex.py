@@ -27,7 +27,7 @@ Coulomb's law is non-associated, so the exact problem is not one convex program
 ``clarabel_desaxce`` (method ``"clarabel-desaxce"``)
     The De Saxcé fixed point on the CCP with Clarabel, planar and spatial.
 
-Backend gotchas handled here (see ``shared/notes/ecosystem.md``): OSQP and Clarabel
+Backend gotchas handled here: OSQP and Clarabel
 need sparse CSC ``P``/``A``; OSQP 1.x is called with ``raise_error=False`` and its
 ``status_val`` is checked before ``x`` is used (``x`` is garbage on failure); Clarabel
 returns Python lists. Neither backend's status is taken as proof: the caller computes

@@ -99,7 +99,7 @@ _POLISH_COST = 3
 _POLISH_FLAT = 0.99
 # prox_planar: the polish (full Newton steps only, _polish_planar) is tried only on problems
 # with at most this many unknowns (lstsq is O(m^3); on the disk piles, m = 60 ... 600, a
-# planar Newton from the Gauss–Seidel iterate did not finish the hard steps, session 4)
+# planar Newton from the Gauss–Seidel iterate does not finish the hard steps)
 _POLISH_PLANAR_MAX = 64
 
 

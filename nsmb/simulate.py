@@ -157,7 +157,7 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
         ``W_Bᵀ u_E = −(2β/h) g_B(q_M)``, so the error propagates from midpoint to midpoint as
         ``g_B(q_M') = (1 − 2β) g_B(q_M) + O(h²)`` (θ-method: the predicted error
         ``g_B(q_M) + (1/2 − θ) h W_Bᵀ u_A`` by ``1 − β/θ``). Default 1/2: deadbeat at the
-        midpoints. β = 1 (the default until session 5) leaves an undamped alternating mode
+        midpoints. β = 1 leaves an undamped alternating mode
         (``−1``) that every tolerance-limited solve feeds and a rigid contact rectifies (a
         welded arm resting on a rigid floor creeps); 0 = pure velocity level (the error
         integrates).

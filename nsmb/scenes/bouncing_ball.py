@@ -2,8 +2,8 @@
 
 Analytic answer (Newton restitution ``e``, drop gap ``h0``): apex gaps ``h0 e^{2k}``, first impact
 at ``sqrt(2 h0 / g)``, rest (Zeno) time ``sqrt(2 h0/g) (1+e)/(1-e)`` (:func:`analytic`). The
-same ball as the Siconos and MuJoCo peers of ``benchmarks/bench_engine.py`` (r = 0.1 m,
-m = 1 kg, h0 = 1 m, e = 0.8).
+same ball as ``benchmarks/peers/siconos_bouncing_ball.py`` and ``mujoco_bouncing_ball.py``
+(r = 0.1 m, m = 1 kg, h0 = 1 m, e = 0.8).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 Disks of radius ``r`` = 0.05 m and mass ``m`` = 1 kg (inertia ``m r^2 / 2``), friction ``mu`` =
 0.3 and Newton restitution ``e`` = 0.5 against each other, the floor ``y = 0`` and the walls
 ``x = +-width/2`` with ``width = max(1, sqrt(N) * 0.12)`` m, released at rest from the jittered
-grid of ``../shared/peers/pymunk_disk_pile.py`` (same seed, same draws: the same start as the
+grid of ``benchmarks/peers/pymunk_disk_pile.py`` (same seed, same draws: the same start as the
 pymunk peer). h = 1e-3 s, 2 s.
 
 The step is the compiled sparse Moreau midpoint step of :mod:`nsmb.scenes.disk_pile_step`

@@ -4,8 +4,8 @@ Two planar RR manipulators hang from a ceiling (y = 0, y up, gravity along −y)
 a disk through two unilateral frictional fingertip contacts. The thesis gives the
 structure, the time step, the solver tolerance and the restitution coefficients but no
 dimensions or masses; every number it omits is a named, settable field of
-:class:`GraspParams` with the default proposed in ``shared/spec/nonsmooth-contact.md``
-§8.5–§8.6. Provenance is recorded per field in :data:`PROVENANCE`: ``T`` stated in the
+:class:`GraspParams` with a proposed default (docs/nonfixed-grasp.md lists them).
+Provenance is recorded per field in :data:`PROVENANCE`: ``T`` stated in the
 thesis, ``P`` a project proposal (the thesis is silent).
 
 Coordinates (spec §8.3): ``q = [θ11, θ12, x_o, y_o, φ_o, θ31, θ32]``, link-1 angle

@@ -1,6 +1,6 @@
 """Position projection of welds and active rigid contacts after a spatial Moreau step (opt-in).
 
-The spatial counterpart of :mod:`nsmb.projection` (the planar engine's, session 3). The midpoint
+The spatial counterpart of :mod:`nsmb.projection` (the planar engine's). The midpoint
 step (:mod:`nsmb.spatial.step`) imposes the welds and Signorini's condition on velocity level
 only; between two midpoints a closed contact's gap changes by second-order terms
 ``O(h² |u|² |r|)`` that the velocity law does not see (a point contact on a rotating body: the
@@ -50,7 +50,7 @@ well as for contacts): a freely swinging welded pendulum's period error becomes 
 by default (:func:`nsmb.spatial.simulate`): β = 1 propagates the midpoint error as
 ``g(q_M') = −g(q_M)``, an undamped mode that a rigid contact rectifies (a welded pendulum on a
 rigid floor never comes to rest, with or without the projection); the plain step's default
-β = 1/2 (deadbeat at the midpoints, session 5) rests there without the projection, inside
+β = 1/2 (deadbeat at the midpoints) rests there without the projection, inside
 the floor by the impact's penetration. The projection is worth it where the plain scheme
 really drifts: rigid contacts on rotating bodies (open/close cycles ∝ 1/h), penetration left
 by impacts, β = 0.

@@ -171,8 +171,8 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
     beta : float, optional
         Drift-stabilisation gain of the bilateral rows, in ``[0, 1]``: the weld error
         propagates from midpoint to midpoint as ``g(q_M') = (1 − 2β) g(q_M) + O(h²)``
-        (:mod:`nsmb.spatial.step`). Default: 1/2, deadbeat at the midpoints; β = 1 (the
-        default until session 5) zeroes the first-order prediction at ``q_E`` but leaves an
+        (:mod:`nsmb.spatial.step`). Default: 1/2, deadbeat at the midpoints; β = 1
+        zeroes the first-order prediction at ``q_E`` but leaves an
         undamped alternating mode ``g(q_M') = −g(q_M)``, fed by every tolerance-limited solve
         and rectified by a rigid contact in the loop (docs/fixed-grasp.md, "Weld
         stabilisation β"). 0 when ``projection`` closes the welds

@@ -5,7 +5,7 @@
 * ``dask``: :class:`distributed.Client` on ``scheduler`` (an address such as
   ``tcp://host:8786``) or, without one, a local process cluster
   (``LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-  dashboard_address=None)``, ``../shared/notes/ecosystem.md``); ``client.map`` then
+  dashboard_address=None)``); ``client.map`` then
   ``as_completed`` for the bar, and the rows are put back in grid order.
 
 Both backends run the same pure function on the same picklable tasks with seeds spawned from one

@@ -1,8 +1,8 @@
 """One sweep task: a picklable config, run in a worker, returning a flat summary row.
 
 The task carries only plain data (problem name, parameter dict, seed, step settings); the worker
-rebuilds the model from it through the scene registry (live simulator objects are not pickled,
-``../shared/notes/ecosystem.md``). Any exception inside the run is caught and recorded in the row
+rebuilds the model from it through the scene registry (live simulator objects are not
+pickled). Any exception inside the run is caught and recorded in the row
 (``status = "error"``, ``error = "Type: message"``) so one bad grid point never stops a sweep.
 """
 

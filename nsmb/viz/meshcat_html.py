@@ -6,7 +6,7 @@ self-contained page of ``Visualizer.static_html()`` (bundled ``main.min.js``,
 every command inlined as base64 msgpack) without starting a server, a port or a
 subprocess. :func:`serve_live` replays the recorded commands into a real
 meshcat server on 127.0.0.1 and shuts it down by killing its process (meshcat
-0.3.2's ``Visualizer.close()`` is broken, ../shared/notes/ecosystem.md).
+0.3.2's ``Visualizer.close()`` is broken).
 
 meshcat is optional (``pip install .[viz]``) and imported lazily; poses and
 quaternions come from :mod:`nsmb.viz.transforms`, never from

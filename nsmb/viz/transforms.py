@@ -1,8 +1,8 @@
 """SE(2)/SE(3) helpers for the replay, always on float64 arrays.
 
 meshcat 0.3.2's ``meshcat.transformations`` calls ``numpy.array(..., copy=False)``
-and raises under numpy 2 for anything that is not already a float64 ndarray
-(../shared/notes/ecosystem.md), so the replay never calls it: every pose,
+and raises under numpy 2 for anything that is not already a float64 ndarray,
+so the replay never calls it: every pose,
 quaternion and arrow frame is built here.
 
 Conventions: homogeneous 4×4 matrices ``T = [[R, p], [0, 1]]``; planar poses
