@@ -45,7 +45,7 @@ steps in one call. A Python controller is called once per step from inside the c
 (``numba.objmode``), so the rest stays compiled; the same hook runs any Python
 :func:`contact.solve` method on the assembled problem. A controller that is one of the
 engine's compiled laws (:mod:`nsmb.actuation`) is evaluated in the loop instead, without the
-hook. :mod:`nsmb.reference_step` is the plain-numpy twin the tests compare against.
+hook. ``tests/engine/reference_step.py`` is the plain-numpy twin the tests compare against.
 """
 
 from __future__ import annotations

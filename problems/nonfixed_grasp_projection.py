@@ -3,7 +3,7 @@ without the position projection.
 
 For h = 4e-5/f, f = 1, 2, 4, ... (``f``), runs S1 to ``t_final`` (tolerance 1e-13, so
 the solver's absolute tolerance does not mask the discretisation error) with
-``projection`` off and on, and prints per run: open/close/impact/total events in
+``projection`` off and on, and prints per run: open/close/impact/micro-release/total events in
 0.2–0.3 s, the deepest recorded midpoint gap over the whole run and after 0.21 s, the
 largest projection residual, µs/step; then the successive differences
 ``e_f(t) = max |q_f(t) - q_2f(t)|`` and their ratios ``e_f / e_2f`` (2 = first order) at
@@ -42,8 +42,8 @@ def run(f: int, projection: bool, t_final: float) -> dict:
         "f": f, "h": h, "projection": projection, "traj": tr,
         "events_02_03": len(win),
         "events_02_03_by_type": {k: sum(e["type"] == k for e in win)
-                                 for k in ("open", "close", "impact", "stick_to_slip",
-                                           "slip_to_stick")},
+                                 for k in ("open", "close", "impact", "micro_release",
+                                           "stick_to_slip", "slip_to_stick")},
         "min_gap": float(tr.gap.min()), "min_gap_after_0.21": float(tr.gap[k21:].min()),
         "max_residual": float(tr.residual.max()),
         "unconverged": int(np.count_nonzero(tr.status)),
@@ -80,13 +80,14 @@ def main(argv: list[str] | None = None) -> int:
     for proj in (False, True):
         runs = [run(f, proj, t_final) for f in fs]
         print(f"\nprojection={'on' if proj else 'off'}")
-        print(" f  events(0.2-0.3)  open/close/impact  min gap     min gap>0.21  proj res   "
-              "us/step")
+        print(" f  events(0.2-0.3)  open/close/impact/micro  min gap     min gap>0.21  "
+              "proj res   us/step")
         for r in runs:
             b = r["events_02_03_by_type"]
             pr = r["projection_max_residual"]
             print(f"{r['f']:2d}  {r['events_02_03']:15d}  {b['open']:4d}/{b['close']:d}/"
-                  f"{b['impact']:d}{'':8s} {r['min_gap']:.2e}  {r['min_gap_after_0.21']:.2e}"
+                  f"{b['impact']:d}/{b['micro_release']:d}{'':8s} {r['min_gap']:.2e}  "
+                  f"{r['min_gap_after_0.21']:.2e}"
                   f"     {'-' if pr is None else f'{pr:.1e}':8s} {r['us_per_step']:.2f}")
         diffs = {}
         for t in times:

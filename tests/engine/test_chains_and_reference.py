@@ -19,11 +19,11 @@ from nsmb.model import (
     State,
     Weld,
 )
-from nsmb.reference_step import reference_run
 from nsmb.robots.friction import JointFriction
 from nsmb.robots.planar import planar_rr
 from nsmb.scenes import get_scene
 from nsmb.simulate import simulate, step_problem
+from tests.engine.reference_step import reference_run
 
 
 class HoldPD:

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from nsmb.model import Box, CompliantContact, Contact, Disk, HalfPlane, Model, RigidBody, State
-from nsmb.reference_step import reference_run
 from nsmb.simulate import simulate
+from tests.engine.reference_step import reference_run
 
 G0 = 9.81
 

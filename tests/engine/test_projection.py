@@ -27,10 +27,10 @@ from nsmb.model import (
     Weld,
 )
 from nsmb.projection import mixed_lcp_pgs
-from nsmb.reference_step import _mixed_lcp_enumerate, reference_run
 from nsmb.robots.planar import planar_rr
 from nsmb.scenes import get_scene
 from nsmb.simulate import simulate
+from tests.engine.reference_step import _mixed_lcp_enumerate, reference_run
 
 G = 9.81
 
