@@ -1,8 +1,17 @@
 """The ``nsmb`` command line: ``nsmb problems`` and ``nsmb run PROBLEM --out DIR ...``.
 
 ``nsmb run`` writes ``DIR/trajectory.npz`` (the arrays of :mod:`nsmb.trajectory`),
-``DIR/events.json`` (the event log) and ``DIR/stats.json`` (``steps``, ``loop_wall_s``,
-``us_per_step`` — the stepping loop only, no start-up — and solver statistics).
+``DIR/events.json`` (the event log), ``DIR/stats.json`` (``steps``, ``loop_wall_s``,
+``us_per_step`` — the stepping loop only, no start-up — solver statistics and
+``stopped_early``) and ``DIR/manifest.json`` (the files of the run, :mod:`nsmb.outdir`).
+``DIR`` is checked before the run starts and every file is written atomically.
+
+Exit status: 0 the run finished with every step solved; 2 nothing was run or written (bad
+input, unusable ``--out``, a refused run size, a failure while writing: one ``nsmb: error:``
+line); 3 the run is saved but steps were flagged (``status != 0``) or it stopped early
+(non-finite state, non-SPD mass matrix); 130 / 143 interrupted by SIGINT / SIGTERM (the steps
+done are saved, ``stopped_early`` says so). The last line on stdout is a JSON summary with
+the flagged-step count.
 """
 
 from __future__ import annotations
@@ -10,24 +19,34 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
+
+EXIT_OK, EXIT_ERROR, EXIT_FLAGGED = 0, 2, 3
 
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="nsmb",
         description="Nonsmooth multibody simulation (Moreau time-stepping with impacts and "
-                    "Coulomb friction).")
+                    "Coulomb friction).",
+        epilog="exit status of `nsmb run`: 0 ok, 2 error (nothing written), 3 saved with "
+               "flagged steps or stopped early, 130/143 interrupted (steps done saved)")
     sub = p.add_subparsers(dest="command", required=True)
     sub.add_parser("problems", help="list the runnable problems and their parameters")
     r = sub.add_parser("run", help="run a problem and write trajectory.npz, events.json, "
-                                   "stats.json")
+                                   "stats.json, manifest.json",
+                       epilog="exit status: 0 ok, 2 error (nothing written), 3 saved with "
+                              "flagged steps or stopped early, 130/143 interrupted by "
+                              "SIGINT/SIGTERM (the steps done are saved)")
     r.add_argument("problem", help="problem name (see `nsmb problems`)")
-    r.add_argument("--out", required=True, help="output directory")
+    r.add_argument("--out", required=True,
+                   help="output directory: new, empty, or written by an earlier nsmb run "
+                        "(whose files are replaced)")
     r.add_argument("--h", type=float, default=None, help="time step (s)")
     r.add_argument("--t-final", type=float, default=None, help="duration (s)")
-    r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a problem parameter (repeatable)")
-    r.add_argument("--solver", default="prox",
+    r.add_argument("--set", action="extend", nargs="+", default=[], metavar="KEY=VALUE",
+                   help="override problem parameters: --set a=1 b=2 (repeatable)")
+    r.add_argument("--solver", default=None,
                    help="per-step solver: prox (default), lemke, osqp, osqp-desaxce, "
                         "clarabel (Anitescu CCP: flagged in slip), clarabel-desaxce; "
                         "spatial scenes (fixed-grasp): prox, cholesky (weld-only steps), "
@@ -48,38 +67,117 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``nsmb`` console script; returns the exit status."""
+    from nsmb import interrupt
+
+    with interrupt.installed():
+        try:
+            return _main(argv)
+        except interrupt.Interrupted as exc:
+            print(f"nsmb: interrupted by {exc.name}", file=sys.stderr)
+            return exc.exit_status
+        except KeyboardInterrupt:
+            print("nsmb: interrupted", file=sys.stderr)
+            return 130
+
+
+def _main(argv: list[str] | None) -> int:
     args = _parser().parse_args(argv)
     if args.command in ("replay", "sweep"):
         return args.func(args)
-    from nsmb.scenes import all_scenes, get_scene, parse_overrides, run_scene
-
     if args.command == "problems":
+        from nsmb.scenes import all_scenes
+
         for name, sc in sorted(all_scenes().items()):
             print(f"{name:24s} {sc.description}")
             print(f"{'':24s}   h={sc.h:g} t_final={sc.t_final:g}; --set "
                   + " ".join(f"{k}={v!r}" for k, v in sc.defaults.items()))
-        return 0
+        return EXIT_OK
+    return run_command(args)
+
+
+def _given_options(args: argparse.Namespace) -> list[str]:
+    given = [o for o in ("h", "t_final", "solver", "scheme") if getattr(args, o) is not None]
+    return given + (["progress"] if args.progress else [])
+
+
+def run_command(args: argparse.Namespace) -> int:
+    """``nsmb run``: validate, simulate, write the run directory; returns the exit status."""
+    from nsmb import interrupt
+    from nsmb.outdir import RunDir
+    from nsmb.scenes import get_scene, parse_overrides, run_scene
+
     try:
         scene = get_scene(args.problem)
         overrides = parse_overrides(scene, args.set)
+        scene.check_options(_given_options(args))
+        run_dir = RunDir.open(args.out)
         kw = {} if args.scheme is None else {"scheme": args.scheme}
         traj = run_scene(scene, overrides, h=args.h, t_final=args.t_final,
-                         solver=args.solver, progress=args.progress, **kw)
-    except ValueError as exc:
-        print(f"nsmb: error: {exc}", file=sys.stderr)
-        return 2
-    out = traj.write_dir(args.out)
-    if args.plots:
-        from nsmb.plots import save_standard_figures
+                         solver=args.solver or "prox", progress=args.progress, **kw)
+    except (ValueError, MemoryError) as exc:
+        print(f"nsmb: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_ERROR
+    if interrupt.requested() is not None and not traj.metadata.get("stopped_early"):
+        traj.metadata["stopped_early"] = interrupt.reason()
+    try:
+        summary, rc = _write_run(args, run_dir, scene.name, traj)
+    except interrupt.Interrupted as exc:
+        print(f"nsmb: interrupted by {exc.name} while writing {args.out}; the directory keeps "
+              f"its earlier contents", file=sys.stderr)
+        return exc.exit_status
+    except (OSError, ValueError) as exc:
+        print(f"nsmb: error: cannot write the results into {args.out}: {_one_line(exc)}; "
+              f"the directory keeps its earlier contents", file=sys.stderr)
+        return EXIT_ERROR
+    stopped, flagged = summary["stopped_early"], summary["unconverged_steps"]
+    if stopped:
+        print(f"nsmb: run stopped early ({stopped}) after {summary['steps']} steps; the steps "
+              f"done are saved in {args.out}", file=sys.stderr)
+    if flagged:
+        print(f"nsmb: {flagged} of {summary['steps']} steps flagged (status != 0, see "
+              f"trajectory.npz 'status')", file=sys.stderr)
+    print(json.dumps(summary))
+    return rc
 
-        save_standard_figures(traj, out)
+
+def _write_run(args: argparse.Namespace, run_dir, problem: str, traj) -> tuple[dict, int]:
+    """Stage every file of the run, commit it; returns the summary line and exit status."""
+    from nsmb import interrupt
+    from nsmb.outdir import strict_json
     from nsmb.viz import cli as viz_cli
 
-    rc = viz_cli.after_run(args, out, traj=traj)
     st = traj.stats()
-    print(json.dumps({k: st[k] for k in ("steps", "loop_wall_s", "us_per_step",
-                                           "unconverged_steps", "n_events")}))
-    return rc
+    stopped = traj.metadata.get("stopped_early") or None
+    flagged = int(st.get("unconverged_steps", 0))
+    rc = interrupt.exit_status() or (EXIT_FLAGGED if (flagged or stopped) else EXIT_OK)
+    with run_dir.staging() as stage:
+        traj.write_dir(stage)
+        if args.plots:
+            from nsmb.plots import save_standard_figures
+
+            save_standard_figures(traj, stage)
+        html = getattr(args, "html", None)
+        if html:  # a replay file inside the run directory is staged with the rest
+            target = Path(html).resolve()
+            root = run_dir.path.resolve()
+            if target.is_relative_to(root):
+                args.html = str(stage / target.relative_to(root))
+                Path(args.html).parent.mkdir(parents=True, exist_ok=True)
+        viz_rc = viz_cli.after_run(args, stage, traj=traj)
+        if rc == EXIT_OK:
+            rc = viz_rc
+        run_dir.commit(stage, {"command": "run", "problem": problem,
+                               "complete": not stopped, "stopped_early": stopped,
+                               "flagged_steps": flagged, "exit_status": rc})
+    keys = ("steps", "loop_wall_s", "us_per_step", "unconverged_steps", "n_events")
+    summary = strict_json({k: st.get(k) for k in keys})
+    summary.update(stopped_early=stopped, exit_status=rc)
+    return summary, rc
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return text or type(exc).__name__
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,14 +1,16 @@
 """``simulate(model, state0, ...) -> Trajectory``: the Moreau time-stepping loop.
 
-Input is validated before any step (``ValueError`` naming the parameter). Without a Python
-controller all steps run inside one compiled call (:func:`nsmb.stepping.run_steps`, chunked
-only for the progress bar); with a controller the compiled loop calls it once per step at the
-midpoint ``(t_M, q_M, u_A)`` (zero-order hold, spec §11 #13) through ``numba.objmode``, unless
-the controller offers one of the engine's compiled laws (``compiled_law()``,
-:mod:`nsmb.actuation`), which the loop then evaluates itself with the same arguments.
-Solvers ``"prox"`` (default) and ``"lemke"`` run compiled, each with the other as fallback;
-any other :func:`contact.solve` method (e.g. ``"osqp"``, ``"clarabel"``) runs through a
-Python loop around the same compiled assembly.
+Input is validated before any step (``ValueError`` naming the parameter; a stored trajectory above
+:func:`nsmb.runlimits.memory_bound` is refused with the estimate). The steps run in compiled batches
+(:func:`nsmb.stepping.run_steps`) of about 0.1 s each, between which the progress bar advances and a
+stop request (Ctrl-C / SIGTERM under ``nsmb``, :mod:`nsmb.interrupt`) ends the run with
+``metadata["stopped_early"]`` set. With a Python controller the compiled loop calls it once per step
+at the midpoint ``(t_M, q_M, u_A)`` (zero-order hold, spec §11 #13) through ``numba.objmode``,
+unless the controller offers one of the engine's compiled laws (``compiled_law()``,
+:mod:`nsmb.actuation`), which the loop then evaluates itself with the same arguments. Solvers
+``"prox"`` (default) and ``"lemke"`` run compiled, each with the other as fallback; any other
+:func:`contact.solve` method (e.g. ``"osqp"``, ``"clarabel"``) runs through a Python loop around the
+same compiled assembly.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from nsmb import __version__
+from nsmb import __version__, interrupt
 from nsmb.actuation import ControlLaw, law_of
 from nsmb.control.base import Sensors
 from nsmb.events import RELEASE_MARGIN, detect_events
@@ -29,6 +31,7 @@ from nsmb.hooks import CONTROLLER_SLOT as _CONTROLLER_SLOT
 from nsmb.hooks import SOLVER_SLOT as _SOLVER_SLOT
 from nsmb.model import Model, State
 from nsmb.progress import ProgressBar
+from nsmb.runlimits import check_memory
 from nsmb.stepping import (
     CTRL_COMPILED,
     CTRL_NONE,
@@ -209,9 +212,11 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     projection_max_iter = int(projection_max_iter)
     h = float(h)
     fm = model.flatten()
-    w = make_work(fm)
     nu, nc = fm.n_u, model.n_contacts
     nb, nkv = model.n_bilateral, fm.kv_kind.shape[0]
+    # Q, U per state; 6 contact arrays, LB, KV, RES and 4 integer arrays per step
+    check_memory(n + 1, 8 * (2 * nu + 6 * nc + nb + nkv + 5 + (2 if projection else 0)))
+    w = make_work(fm)
     Q = np.empty((n + 1, nu))
     U = np.empty((n + 1, nu))
     Q[0], U[0] = state0.q, state0.u
@@ -272,7 +277,7 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
              proj_args, state0, h, ctrl, law_kind, law_fp, law_ip)
     compile_s = time.perf_counter() - tc
     ext = _external_solver(solver, tol) if solver_i == SOLVER_EXTERNAL else None
-    chunk = n if not progress else max(1, min(n, 20_000))
+    batches = interrupt.Batches(n)
     done = 0
     wall = 0.0
     stop = None
@@ -280,15 +285,20 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     _CONTROLLER_SLOT[0] = _cb
     _SOLVER_SLOT[0] = ext
     try:
-        with ProgressBar(n, enabled=progress) as bar:
+        with ProgressBar(n, enabled=progress) as bar, interrupt.armed():
             while done < n:
-                k1 = min(n, done + chunk)
+                if interrupt.requested() is not None:
+                    stop = f"{interrupt.reason()} after step {done}"
+                    n = done
+                    break
+                k1 = batches.next(done)
                 t_s = time.perf_counter()
                 last = run_steps(fm, w, done, k1, t0, h, scheme_i, theta, stdep, solver_i, tol,
                                  max_iter, mp, bilateral_beta, gap_tol, *proj_args, ctrl,
                                  law_kind, law_fp, law_ip, *args_tail)
                 wall += time.perf_counter() - t_s
-                bar.update(k1)
+                batches.measured(k1 - done)
+                bar.update(last)
                 if last < k1:
                     stop = f"mass matrix not positive definite at step {last}"
                     n = last

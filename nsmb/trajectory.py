@@ -22,6 +22,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from nsmb.outdir import atomic_path, write_json
+
 METHOD_NAMES = ("none", "prox", "lemke", "external")
 ARRAYS = ("t", "q", "u", "lambda_n", "lambda_t", "gap", "gamma_n", "gamma_t", "gamma_n_pre",
           "lambda_b", "kv_force", "residual", "iterations", "method", "status", "n_active")
@@ -96,6 +98,7 @@ class Trajectory:
             **self._state_gap_stats(),
             "n_events": len(self.events),
             **self._projection_stats(),
+            "stopped_early": self.metadata.get("stopped_early"),
         }
 
     def _projection_stats(self) -> dict[str, Any]:
@@ -139,7 +142,11 @@ class Trajectory:
 
     # ------------------------------------------------------------------ files
     def save(self, path: str | Path) -> Path:
-        """Write a lossless ``.npz`` (arrays verbatim; events/metadata/labels as JSON)."""
+        """Write a lossless ``.npz`` (arrays verbatim; events/metadata/labels as JSON).
+
+        The file is written under a temporary name beside ``path`` and moved into place
+        (:func:`nsmb.outdir.atomic_path`): an error or interrupt never leaves a truncated file.
+        """
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         arrays = {k: getattr(self, k) for k in ARRAYS}
@@ -148,7 +155,7 @@ class Trajectory:
         arrays["events_json"] = np.array(json.dumps(self.events))
         arrays["metadata_json"] = np.array(json.dumps(self.metadata, default=_jsonable))
         arrays["contact_labels_json"] = np.array(json.dumps(list(self.contact_labels)))
-        with open(path, "wb") as fh:
+        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
             np.savez(fh, **arrays)
         return path
 
@@ -164,12 +171,16 @@ class Trajectory:
         return cls(**kw, events=events, metadata=meta, contact_labels=labels)
 
     def write_dir(self, out: str | Path) -> Path:
-        """Write ``trajectory.npz``, ``events.json``, ``stats.json`` into directory ``out``."""
+        """Write ``trajectory.npz``, ``events.json``, ``stats.json`` into directory ``out``.
+
+        Each file is written atomically; the JSON files are strict JSON (a non-finite value
+        is ``null``, :func:`nsmb.outdir.strict_json`).
+        """
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         self.save(out / "trajectory.npz")
-        (out / "events.json").write_text(json.dumps(self.events, indent=1))
-        (out / "stats.json").write_text(json.dumps(self.stats(), indent=1))
+        write_json(out / "events.json", self.events, default=_jsonable)
+        write_json(out / "stats.json", self.stats())
         return out
 
 

@@ -8,12 +8,20 @@ returns a :class:`SceneSetup` (model, initial state, optional controller and ext
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 from nsmb.model import Model, State
 from nsmb.overrides import parse_assignments
+from nsmb.runlimits import check_step
+
+#: the ``nsmb run`` options a scene may take (``--h``, ``--t-final``, ``--solver``, ...)
+CLI_OPTIONS = ("h", "t_final", "solver", "scheme", "progress")
+
+
+def _flag(option: str) -> str:
+    return "--" + option.replace("_", "-")
 
 
 @dataclass
@@ -50,6 +58,10 @@ class Scene:
         ``analytic(params, t) -> {coordinate name: array}``: the closed-form answer of a
         validation scene at the run's times, drawn beside the simulated coordinates
         (``Trajectory.analytic``, :func:`nsmb.plots.plot_coordinates`).
+    options : tuple of str, optional
+        The ``nsmb run`` options the scene takes (names from :data:`CLI_OPTIONS`); giving
+        another one is an error (:meth:`check_options`). Default: all of them for a
+        ``build`` scene, all but ``scheme`` for a ``run`` scene.
     """
 
     name: str
@@ -60,6 +72,29 @@ class Scene:
     t_final: float = 1.0
     run: Callable[..., Any] | None = None
     analytic: Callable[[dict[str, Any], Any], dict[str, Any]] | None = None
+    options: tuple[str, ...] | None = None
+
+    def uses(self) -> tuple[str, ...]:
+        """The ``nsmb run`` options this scene takes (see ``options``)."""
+        if self.options is not None:
+            return tuple(self.options)
+        return tuple(o for o in CLI_OPTIONS if self.run is None or o != "scheme")
+
+    def check_options(self, given: Iterable[str]) -> None:
+        """Refuse options the scene would silently ignore.
+
+        Raises
+        ------
+        ValueError
+            Some of ``given`` (option names, e.g. ``"solver"``) are not in :meth:`uses`;
+            the message names them and the ones the scene takes.
+        """
+        unused = [o for o in given if o not in self.uses()]
+        if unused:
+            takes = ", ".join(_flag(o) for o in self.uses()) or "none"
+            raise ValueError(f"problem {self.name!r} does not use "
+                             f"{', '.join(_flag(o) for o in unused)} (it would be ignored); "
+                             f"options it takes: {takes}")
 
     def params(self, overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
         """Defaults updated with ``overrides``; unknown keys raise ``ValueError``."""
@@ -81,7 +116,10 @@ def parse_overrides(scene: Scene, items: list[str] | None) -> dict[str, Any]:
 def run_scene(scene: Scene | str, overrides: Mapping[str, Any] | None = None, *,
               h: float | None = None, t_final: float | None = None, solver: str = "prox",
               progress: bool = False, **simulate_kwargs: Any):
-    """Build and simulate a scene; the trajectory's metadata records problem and parameters."""
+    """Build and simulate a scene; the trajectory's metadata records problem and parameters.
+
+    A step ``h`` longer than a positive ``t_final`` is refused (``ValueError``).
+    """
     from nsmb.simulate import simulate
 
     if isinstance(scene, str):
@@ -91,6 +129,7 @@ def run_scene(scene: Scene | str, overrides: Mapping[str, Any] | None = None, *,
     params = scene.params(overrides)
     h = scene.h if h is None else h
     t_final = scene.t_final if t_final is None else t_final
+    check_step(float(h), float(t_final))
     if scene.run is not None:
         traj = scene.run(params, h=h, t_final=t_final, solver=solver, progress=progress)
     else:

@@ -322,6 +322,7 @@ def _scene():
         description="fixed (welded) vs non-fixed (frictional contact) planar disk grasp, "
         "swept over the commanded step until the contact grasp slips",
         defaults=DEFAULTS, h=4e-5, t_final=0.5, run=_cli_run,
+        options=("h", "t_final", "solver"),
     )  # fmt: skip
 
 

@@ -403,6 +403,7 @@ def _scene():
         description="thesis §3.4.1: two 6-DOF arms squeeze, move and press a sphere "
         "(cascade impedance control, figs 3.6-3.7)",
         defaults=defaults, h=DEFAULTS["h"], t_final=DEFAULTS["t_final"], run=_cli_run,
+        options=("h", "t_final", "solver"),
     )  # fmt: skip
 
 

@@ -101,4 +101,5 @@ def scene(study: str) -> Scene:
             "tracking": "Puma 560 FT-HIC vs linear HIC: tracking in contact, sinusoidal force "
                         "(thesis §2.7 study 2, Table 2.1)"}[study]
     return Scene(name=f"ft-impedance-{study}", description=desc, defaults=defaults,
-                 run=run_fn, h=base.h, t_final=base.duration)
+                 run=run_fn, h=base.h, t_final=base.duration,
+                 options=("h", "t_final"))

@@ -183,7 +183,7 @@ def _scene():
     from nsmb.scenes.base import Scene
 
     return Scene(NAME, "IMPACT delay compensation, Sec. 4.4 (Figs. 4.8-4.11, Table 4.1)",
-                 DEFAULTS, run=_cli_run, h=TABLE41_TS, t_final=300.0)
+                 DEFAULTS, run=_cli_run, h=TABLE41_TS, t_final=300.0, options=())
 
 
 SCENE = _scene()

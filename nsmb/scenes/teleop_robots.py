@@ -278,7 +278,7 @@ def _scene():
     from nsmb.scenes.base import Scene
 
     return Scene(NAME, "IMPACT on the identified robot axes, Sec. 4.5 (Figs. 4.13-4.25)",
-                 DEFAULTS, run=_cli_run, h=1e-3, t_final=100.0)
+                 DEFAULTS, run=_cli_run, h=1e-3, t_final=100.0, options=())
 
 
 SCENE = _scene()

@@ -1,14 +1,16 @@
 """``simulate(model, state0, ...) -> SpatialResult``: the spatial Moreau time-stepping loop.
 
-Inputs are validated before any step (``ValueError`` naming the parameter). All steps run in
-one compiled call (:func:`nsmb.spatial.step.run_steps`); a Python controller (the interface of
+Inputs are validated before any step (``ValueError`` naming the parameter; a stored trajectory above
+:func:`nsmb.runlimits.memory_bound` is refused). The steps run in compiled batches of about 0.1 s
+(:func:`nsmb.spatial.step.run_steps`), between which a stop request (:mod:`nsmb.interrupt`) ends the
+run with ``status = "interrupted by ..."``; a Python controller (the interface of
 :mod:`nsmb.control.base`) is called once per step at the midpoint ``(t_M, q_M, u_A)`` through
 ``numba.objmode`` (zero-order hold). Solvers: ``"prox"`` (compiled
-:func:`contact.kernels.prox_spatial`, default), ``"cholesky"`` (pure-equality steps by a
-direct solve, the rest by prox) and the :func:`contact.solve` methods that accept
-spatial problems, ``"clarabel"`` (Anitescu's relaxation) and ``"clarabel-desaxce"``, called per
-step from Python on the same assembled problem. ``"lemke"``, ``"osqp"`` and ``"osqp-desaxce"``
-are planar-only in :mod:`contact` and are refused.
+:func:`contact.kernels.prox_spatial`, default), ``"cholesky"`` (pure-equality steps by a direct
+solve, the rest by prox) and the :func:`contact.solve` methods that accept spatial problems,
+``"clarabel"`` (Anitescu's relaxation) and ``"clarabel-desaxce"``, called per step from Python on
+the same assembled problem. ``"lemke"``, ``"osqp"`` and ``"osqp-desaxce"`` are planar-only in
+:mod:`contact` and are refused.
 """
 
 from __future__ import annotations
@@ -23,8 +25,9 @@ from numpy.typing import NDArray
 
 from contact import ContactProblem
 from contact import solve as contact_solve
-from nsmb import hooks
+from nsmb import hooks, interrupt
 from nsmb.control.base import Sensors
+from nsmb.runlimits import check_memory
 from nsmb.spatial import step as _step
 from nsmb.spatial.model import SpatialModel, SpatialState
 from nsmb.spatial.projection import make_proj_work
@@ -237,10 +240,11 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
             raise ValueError(f"tau must be finite with shape ({nu},), got {t_.shape}")
         tau_arr[:] = t_
     n = int(round(t_final / h))
+    nb, nc, nkv = model.n_bilateral, len(model.contacts), len(model.kelvin_voigt)
+    check_memory(n + 1, 8 * (model.n_q + nu + nb + 9 * nc + nkv + 7 + (2 if projection else 0)))
     fl = model.flatten()
     w = _step.make_work(fl)
     pw = make_proj_work(fl, projection)
-    nb, nc, nkv = model.n_bilateral, len(model.contacts), len(model.kelvin_voigt)
     z = np.zeros
     Q, U = z((n + 1, model.n_q)), z((n + 1, nu))
     Q[0], U[0] = q0, u0
@@ -295,15 +299,31 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
         # zero-step call first: loads/compiles the kernel outside the timed loop
         _step.run_steps(fl, w, 0, 0, t0, h, solver_i, tol, int(max_iter), beta, gap_tol,
                         cb is not None, tau_arr, stop, Q, U, *rec.values(), *pargs)
-        t_s = time.perf_counter()
-        last = _step.run_steps(fl, w, 0, n, t0, h, solver_i, tol, int(max_iter), beta,
-                               gap_tol, cb is not None, tau_arr, stop, Q, U, *rec.values(),
-                               *pargs)
-        wall = time.perf_counter() - t_s
+        batches = interrupt.Batches(n)
+        done = last = 0
+        wall = 0.0
+        interrupted = None
+        with interrupt.armed():
+            while done < n:
+                if interrupt.requested() is not None:
+                    interrupted = f"{interrupt.reason()} after step {done}"
+                    break
+                k1 = batches.next(done)
+                t_s = time.perf_counter()
+                last = _step.run_steps(fl, w, done, k1, t0, h, solver_i, tol, int(max_iter),
+                                       beta, gap_tol, cb is not None, tau_arr, stop, Q, U,
+                                       *rec.values(), *pargs)
+                wall += time.perf_counter() - t_s
+                batches.measured(k1 - done)
+                if last < k1:
+                    break
+                done = k1
     finally:
         hooks.CONTROLLER_SLOT[0], hooks.SOLVER_SLOT[0] = prev
     status = "ok"
-    if last < n:
+    if interrupted is not None:
+        status = interrupted
+    elif last < n:
         code = int(rec["STAT"][last])
         status = (stop_msg[0] if code == _step.STATUS_STOPPED and stop_msg else
                   f"mass matrix not positive definite at step {last}" if code == 3 else

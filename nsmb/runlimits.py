@@ -1,0 +1,71 @@
+"""Run sizes refused before a run starts: a step longer than the run, or a stored trajectory
+larger than the memory bound.
+
+The bound is ``NSMB_MAX_TRAJECTORY_BYTES`` from the environment when set, else half of the
+machine's physical memory. ``record_every`` (decimation) shrinks the stored part of a long run.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+__all__ = ["check_memory", "check_step", "format_bytes", "memory_bound"]
+
+
+def format_bytes(n: float) -> str:
+    """``n`` bytes as ``"1.5 GiB"``."""
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if abs(n) < 1024 or unit == "PiB":
+            return f"{n:.3g} {unit}"
+        n /= 1024
+    return f"{n:.3g} PiB"  # pragma: no cover
+
+
+def memory_bound() -> int:
+    """The largest stored trajectory a run may allocate (bytes), see the module docstring."""
+    env = os.environ.get("NSMB_MAX_TRAJECTORY_BYTES")
+    if env:
+        try:
+            v = int(float(env))
+        except ValueError:
+            raise ValueError(f"NSMB_MAX_TRAJECTORY_BYTES must be a number of bytes, got "
+                             f"{env!r}") from None
+        if v <= 0:
+            raise ValueError(f"NSMB_MAX_TRAJECTORY_BYTES must be > 0, got {env!r}")
+        return v
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2
+    except (ValueError, OSError, AttributeError):  # pragma: no cover (non-POSIX)
+        return 8 * 1024**3
+
+
+def check_step(h: float, t_final: float) -> None:
+    """Refuse a step longer than a positive duration (the run would be one oversized step).
+
+    Raises
+    ------
+    ValueError
+        ``h > t_final > 0``.
+    """
+    if math.isfinite(h) and math.isfinite(t_final) and 0.0 < t_final < h:
+        raise ValueError(f"h = {h:g} s is longer than t_final = {t_final:g} s: the run would "
+                         f"be one step of {h:g} s; give h <= t_final")
+
+
+def check_memory(n_records: float, bytes_per_record: float, what: str = "trajectory") -> None:
+    """Refuse to allocate ``n_records × bytes_per_record`` bytes above :func:`memory_bound`.
+
+    Raises
+    ------
+    ValueError
+        The estimate (stated in the message) exceeds the bound.
+    """
+    need = float(n_records) * float(bytes_per_record)
+    bound = memory_bound()
+    if not need <= bound:
+        raise ValueError(
+            f"the stored {what} would need {format_bytes(need)} ({n_records:.4g} records x "
+            f"{int(bytes_per_record)} B), more than the bound of {format_bytes(bound)} "
+            f"(NSMB_MAX_TRAJECTORY_BYTES); shorten t_final, increase h or record fewer states "
+            f"(record_every)")
