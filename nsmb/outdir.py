@@ -199,7 +199,8 @@ class RunDir:
         finally:
             shutil.rmtree(stage, ignore_errors=True)
 
-    def commit(self, stage: Path, info: Mapping[str, Any]) -> dict[str, Any]:
+    def commit(self, stage: Path, info: Mapping[str, Any],
+               in_place: tuple[str, ...] = ()) -> dict[str, Any]:
         """Move the staged files into place, write the manifest, remove stale files.
 
         Parameters
@@ -209,6 +210,9 @@ class RunDir:
         info : mapping
             Manifest entries besides ``format`` and ``files`` (``command``, ``problem``,
             ``complete``, ``stopped_early``, ``flagged_steps``, ``exit_status``).
+        in_place : tuple of str
+            Files this command wrote directly into the directory (see :meth:`begin`), listed
+            too.
 
         Returns
         -------
@@ -224,11 +228,26 @@ class RunDir:
             if dst.is_dir():
                 shutil.rmtree(dst)
             os.replace(stage / rel, dst)
-        manifest = {"format": FORMAT, **info, "files": files}
+        for rel in in_place:
+            if rel not in files and (self.path / rel).is_file():
+                files[rel] = (self.path / rel).stat().st_size
+        manifest = {"format": FORMAT, **info, "files": dict(sorted(files.items()))}
         write_json(self.path / MANIFEST, manifest)
         self._remove_stale(set(files))
         self.old = manifest
         return manifest
+
+    def begin(self, info: Mapping[str, Any], files: list[str]) -> None:
+        """Record, before a long command writes ``files`` in place (a sweep's row log), a
+        manifest with ``complete = false`` that lists them with the earlier run's files, so
+        an interrupted command leaves a directory a rerun accepts and :meth:`commit` cleans."""
+        old = dict(self.old["files"]) if self.old else {}
+        for rel in files:
+            p = self.path / rel
+            old[rel] = p.stat().st_size if p.is_file() else 0
+        manifest = {"format": FORMAT, **info, "complete": False, "files": old}
+        write_json(self.path / MANIFEST, manifest)
+        self.old = manifest
 
     def add(self, rel: str) -> None:
         """Record a file written into the directory after :meth:`commit` (e.g. a replay)."""

@@ -8,7 +8,11 @@ from typing import TextIO
 
 
 class ProgressBar:
-    """``with ProgressBar(total) as bar: bar.update(n_done)``; silent if ``enabled`` is False."""
+    """``with ProgressBar(total) as bar: bar.update(n_done)``; silent if ``enabled`` is False.
+
+    On exit the bar shows the last count given to :meth:`update`, so a run that stopped early
+    does not show 100 %.
+    """
 
     def __init__(self, total: int, *, label: str = "steps", enabled: bool = True,
                  stream: TextIO | None = None, width: int = 30) -> None:
@@ -21,12 +25,13 @@ class ProgressBar:
         self._last = -1.0
         self._done = -1
 
-    def update(self, done: int) -> None:
-        if not self.enabled or done == self._done:
+    def update(self, done: int, *, force: bool = False) -> None:
+        """Show ``done`` of ``total`` (at most every 0.2 s unless finished or ``force``)."""
+        if not self.enabled or (done == self._done and not force):
             return
         self._done = done
         now = time.perf_counter()
-        if done < self.total and now - self._last < 0.2:
+        if done < self.total and now - self._last < 0.2 and not force:
             return
         self._last = now
         frac = min(done / self.total, 1.0)
@@ -41,7 +46,7 @@ class ProgressBar:
         return self
 
     def __exit__(self, *exc: object) -> None:
-        if self.enabled:
-            self.update(self.total)
+        if self.enabled:  # the count reached, not the total: a stopped run shows where
+            self.update(max(self._done, 0), force=True)
             self.stream.write("\n")
             self.stream.flush()

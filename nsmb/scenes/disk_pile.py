@@ -229,7 +229,9 @@ def problem_from_step_data(d: dict[str, Any], cls=None):
 def run(p: dict[str, Any], *, h: float, t_final: float, solver: str = "prox",
         progress: bool = False):
     """Simulate the pile; returns a :class:`~nsmb.trajectory.Trajectory` (see module doc)."""
+    from nsmb import interrupt
     from nsmb.progress import ProgressBar
+    from nsmb.runlimits import check_memory
     from nsmb.trajectory import Trajectory
 
     if solver != "prox":
@@ -244,6 +246,7 @@ def run(p: dict[str, Any], *, h: float, t_final: float, solver: str = "prox",
            "st": np.zeros(n_steps, np.int64), "nc": np.zeros(n_steps, np.int64),
            "pen": np.zeros(n_steps), "lemke": np.zeros(n_steps, np.int64)}
     n_rec = (n_steps + every - 1) // every
+    check_memory(n_rec + 1, 8 * (2 * 3 * pile.n + 5))
     Q = np.empty((n_rec + 1, 3 * pile.n))
     U = np.empty_like(Q)
     T = np.empty(n_rec + 1)
@@ -253,8 +256,12 @@ def run(p: dict[str, Any], *, h: float, t_final: float, solver: str = "prox",
     compile_s = time.perf_counter() - c0
     loop = 0.0
     done = 0
-    with ProgressBar(n_steps, enabled=progress) as bar:
+    stop = None
+    with ProgressBar(n_steps, enabled=progress) as bar, interrupt.armed():
         for j in range(n_rec):
+            if interrupt.requested() is not None:
+                stop, n_rec = f"{interrupt.reason()} after step {done}", j
+                break
             k = min(every, n_steps - done)
             t0 = time.perf_counter()
             got = pile.step(k, out, done)
@@ -262,6 +269,10 @@ def run(p: dict[str, Any], *, h: float, t_final: float, solver: str = "prox",
             done += got
             Q[j + 1], U[j + 1], T[j + 1] = pile.q, pile.u, pile.t
             bar.update(done)
+            if not (np.all(np.isfinite(pile.q)) and np.all(np.isfinite(pile.u))):
+                out["st"][done - 1] = 2  # flagged: non-finite (status code of nsmb.trajectory)
+                stop, n_rec = f"non-finite state after step {done - 1}", j + 1
+                break
             if got < k:
                 n_rec = j + 1
                 break
@@ -285,7 +296,7 @@ def run(p: dict[str, Any], *, h: float, t_final: float, solver: str = "prox",
             "max_sweeps": int(out["its"][:done].max()) if done else 0,
             "mean_sweeps": float(out["its"][:done].mean()) if done else 0.0,
             "contacts_end": int(out["nc"][done - 1]) if done else 0,
-            "inside": pile.inside()}
+            "inside": pile.inside(), "stopped_early": stop}
     return Trajectory(t=T[: n_rec + 1], q=Q[: n_rec + 1], u=U[: n_rec + 1], lambda_n=z,
                       lambda_t=z, gap=z, gamma_n=z, gamma_t=z, gamma_n_pre=z, lambda_b=z,
                       kv_force=z, residual=res, iterations=its,

@@ -1,12 +1,16 @@
 """Running a grid of :class:`~nsmb.sweep.tasks.SweepTask` on joblib (loky) or dask.distributed.
 
-* ``loky`` (default): :class:`joblib.Parallel` with ``return_as="generator"`` (results come
-  back in grid order while the bar advances); ``workers=1`` runs in this process.
+* ``loky`` (default): loky's reusable process pool (the one under :class:`joblib.Parallel`),
+  one future per task; a worker that dies fails only the task it ran (:func:`_run_loky`);
+  ``workers=1`` runs in this process.
 * ``dask``: :class:`distributed.Client` on ``scheduler`` (an address such as
   ``tcp://host:8786``) or, without one, a local process cluster
   (``LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
   dashboard_address=None)``); ``client.map`` then
   ``as_completed`` for the bar, and the rows are put back in grid order.
+
+Every finished row is handed to ``on_row`` at once (``nsmb sweep`` appends it to a file), and
+rows of an earlier run can be passed back as ``done_rows`` so a rerun skips them.
 
 Both backends run the same pure function on the same picklable tasks with seeds spawned from one
 :class:`numpy.random.SeedSequence`, so the tables agree value for value apart from the wall-clock
@@ -64,19 +68,55 @@ def _check(backend: str, workers: int) -> None:
         raise ValueError(f"workers must be >= 1, got {workers!r}")
 
 
-def _run_loky(tasks: list[SweepTask], workers: int, tick: Callable[[], None]) -> list[dict]:
-    from joblib import Parallel, delayed
+def _crashed_row(task: SweepTask, exc: BaseException) -> dict[str, Any]:
+    """The row of a task whose worker process died (recorded as failed, the sweep goes on)."""
+    return {"index": task.index, "seed": task.seed(), **task.params, "status": "error",
+            "error": f"worker process died: {type(exc).__name__}: {' '.join(str(exc).split())}",
+            "wall_s": float("nan")}
 
-    rows = []
-    par = Parallel(n_jobs=workers, backend="loky", return_as="generator")
-    for row in par(delayed(run_task)(t) for t in tasks):
+
+def _run_loky(tasks: list[SweepTask], workers: int, on_row: Callable[[dict], None],
+              fn: Callable[[SweepTask], dict] = run_task) -> list[dict]:
+    """Run ``tasks`` on loky's process pool; a dying worker does not end the sweep.
+
+    A worker that dies (killed, segfault, out of memory) breaks the pool and fails every
+    unfinished task with ``TerminatedWorkerError``. Those tasks are run again, each alone in
+    a one-worker pool: one that dies there too is recorded as failed
+    (:func:`_crashed_row`), the others give their rows. ``fn`` is the task function.
+    """
+    from concurrent.futures import as_completed
+
+    from joblib.externals.loky import get_reusable_executor
+    from joblib.externals.loky.process_executor import BrokenProcessPool
+
+    rows: list[dict] = []
+
+    def got(row: dict) -> None:
         rows.append(row)
-        tick()
+        on_row(row)
+
+    if workers == 1:
+        for t in tasks:
+            got(fn(t))
+        return rows
+    ex = get_reusable_executor(max_workers=workers)
+    futures = {ex.submit(fn, t): t for t in tasks}
+    broken: list[SweepTask] = []
+    for fut in as_completed(futures):
+        try:
+            got(fut.result())
+        except BrokenProcessPool:
+            broken.append(futures[fut])
+    for t in sorted(broken, key=lambda t: t.index):  # isolate the one that kills its worker
+        try:
+            got(get_reusable_executor(max_workers=1).submit(fn, t).result())
+        except BrokenProcessPool as exc:
+            got(_crashed_row(t, exc))
     return rows
 
 
 def _run_dask(tasks: list[SweepTask], workers: int, scheduler: str | None,
-              tick: Callable[[], None]) -> list[dict]:
+              on_row: Callable[[dict], None]) -> list[dict]:
     from distributed import Client, LocalCluster, as_completed
 
     cluster = None
@@ -93,13 +133,10 @@ def _run_dask(tasks: list[SweepTask], workers: int, scheduler: str | None,
         for fut in as_completed(futures):
             i = index[fut.key]
             if fut.status == "error":  # the worker itself failed (run_task never raises)
-                exc = fut.exception()
-                t = tasks[i]
-                rows[i] = {"index": t.index, "seed": t.seed(), **t.params, "status": "error",
-                           "error": f"{type(exc).__name__}: {exc}", "wall_s": float("nan")}
+                rows[i] = _crashed_row(tasks[i], fut.exception())
             else:
                 rows[i] = fut.result()
-            tick()
+            on_row(rows[i])
         return [r for r in rows if r is not None]
     finally:
         client.close()
@@ -110,7 +147,8 @@ def _run_dask(tasks: list[SweepTask], workers: int, scheduler: str | None,
 def run_sweep(problem: str, grid: Mapping[str, Sequence[Any]], *, backend: str = "loky",
               workers: int = 2, scheduler: str | None = None, root_seed: int = 0,
               h: float | None = None, t_final: float | None = None, solver: str = "prox",
-              progress: bool = False) -> SweepResult:
+              progress: bool = False, done_rows: Mapping[int, dict] | None = None,
+              on_row: Callable[[dict], None] | None = None) -> SweepResult:
     """Run ``problem`` at every point of the Cartesian ``grid``.
 
     Parameters
@@ -131,11 +169,17 @@ def run_sweep(problem: str, grid: Mapping[str, Sequence[Any]], *, backend: str =
         Passed to every run (``None``: the scene's defaults).
     progress : bool
         Text progress bar on stderr (one tick per finished task).
+    done_rows : mapping, optional
+        Rows of an earlier run of the same sweep by grid index; those points are not run
+        again (a resumed sweep).
+    on_row : callable, optional
+        Called with every new row as soon as it is finished (e.g. to append it to a file).
 
     Returns
     -------
     SweepResult
-        One row per grid point, in grid order; failed runs have ``status == "error"``.
+        One row per grid point, in grid order; failed runs have ``status == "error"``
+        (a task whose worker process died included).
     """
     from nsmb.progress import ProgressBar
     from nsmb.scenes import get_scene
@@ -150,17 +194,26 @@ def run_sweep(problem: str, grid: Mapping[str, Sequence[Any]], *, backend: str =
                              f"valid keys: {', '.join(sorted(scene.defaults))}")
     grid = {k: list(v) for k, v in grid.items()}
     tasks = make_tasks(problem, grid, root_seed=root_seed, h=h, t_final=t_final, solver=solver)
+    kept = {i: dict(r) for i, r in (done_rows or {}).items() if 0 <= i < len(tasks)}
+    todo = [t for t in tasks if t.index not in kept]
     with ProgressBar(len(tasks), label="runs", enabled=progress) as bar:
-        done = [0]
+        done = [len(kept)]
+        bar.update(done[0])
 
-        def tick() -> None:
+        def tick(row: dict) -> None:
+            if on_row is not None:
+                on_row(row)
             done[0] += 1
             bar.update(done[0])
 
-        if backend == "loky":
-            rows = _run_loky(tasks, int(workers), tick)
+        if not todo:
+            new_rows = []
+        elif backend == "loky":
+            new_rows = _run_loky(todo, int(workers), tick)
         else:
-            rows = _run_dask(tasks, int(workers), scheduler, tick)
+            new_rows = _run_dask(todo, int(workers), scheduler, tick)
+    by_index = {**kept, **{r["index"]: r for r in new_rows}}
+    rows = [by_index[i] for i in sorted(by_index)]
     return SweepResult(problem, grid, rows, backend, int(workers), int(root_seed),
                        meta={"h": h, "t_final": t_final, "solver": solver,
                              "scheduler": scheduler})

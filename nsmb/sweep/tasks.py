@@ -61,9 +61,11 @@ def run_task(task: SweepTask) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``index``, ``seed``, the grid parameters, ``status`` (``"ok"`` or ``"error"``),
-        ``error`` (empty when ok), the scene summary (:func:`nsmb.sweep.summaries.summarize`)
-        and ``wall_s`` (the whole task, model build included).
+        ``index``, ``seed``, the grid parameters, ``status`` (``"ok"``, ``"stopped"`` for a
+        run that ended early, e.g. on a non-finite state, with the reason in ``error``, or
+        ``"error"``), ``error`` (empty when ok), the scene summary
+        (:func:`nsmb.sweep.summaries.summarize`) and ``wall_s`` (the whole task, model build
+        included).
     """
     t0 = time.perf_counter()
     seed = task.seed()
@@ -78,7 +80,8 @@ def run_task(task: SweepTask) -> dict[str, Any]:
             overrides["seed"] = seed
         traj = run_scene(scene, overrides, h=task.h, t_final=task.t_final, solver=task.solver)
         summary = summarize(task.problem, traj, scene.params(overrides))
-        row.update(status="ok", error="")
+        stopped = traj.metadata.get("stopped_early")
+        row.update(status="stopped" if stopped else "ok", error=stopped or "")
         row.update(summary)
     except Exception as exc:  # noqa: BLE001 — recorded in the table, by design
         row.update(status="error", error=f"{type(exc).__name__}: {exc}")

@@ -63,12 +63,16 @@ def replay(path, *, html=None, gif=None, live=False, live_seconds=None, fps=30.0
            t_start=None, t_end=None, force_scale=None, normals=True, forces=True, events=True,
            scene=None, out=None) -> dict:
     """Library form of ``nsmb replay``; returns what was written (paths, frames, sizes)."""
+    from nsmb.outdir import record_in_manifest, write_text
     from nsmb.viz.frames import sample
     from nsmb.viz.group import is_group, load_group
     from nsmb.viz.replay_data import ReplayData, load_replay
     from nsmb.viz.resolve import resolve_scene
 
     out = out or sys.stdout
+    for opt, target in (("--html", html), ("--gif", gif)):
+        if target is not None and not Path(target).resolve().parent.is_dir():
+            raise ValueError(f"{opt} {target}: directory {Path(target).parent} does not exist")
     if scene is None and not isinstance(path, ReplayData) and is_group(path):
         data, vscene, message = load_group(path)  # sub-runs: list them, replay the overlay
         print(f"nsmb replay: {message}", file=out)
@@ -88,7 +92,9 @@ def replay(path, *, html=None, gif=None, live=False, live_seconds=None, fps=30.0
                              show_events=events)
         built = build_replay(vscene, data, frames, opts)
         if html is not None:
-            Path(html).write_text(render_html(built, vscene, data, frames), encoding="utf-8")
+            write_text(html, render_html(built, vscene, data, frames))
+            if data.source is not None:
+                record_in_manifest(data.source, html)
             size = Path(html).stat().st_size
             result.update(html=str(html), html_bytes=size)
             print(f"nsmb replay: wrote {html} ({size / 1e6:.2f} MB, {frames.n_frames} frames, "
@@ -96,9 +102,13 @@ def replay(path, *, html=None, gif=None, live=False, live_seconds=None, fps=30.0
         if live:
             result["server_pid"] = serve_live(built, live_seconds, out=out)
     if gif is not None:
+        from nsmb.outdir import atomic_path
         from nsmb.viz.animate2d import write_animation
 
-        n = write_animation(gif, vscene, data, frames, force_scale=force_scale)
+        with atomic_path(gif) as tmp:
+            n = write_animation(tmp, vscene, data, frames, force_scale=force_scale)
+        if data.source is not None:
+            record_in_manifest(data.source, gif)
         result.update(gif=str(gif), gif_frames=n)
         print(f"nsmb replay: wrote {gif} ({n} frames)", file=out)
     return result
@@ -117,8 +127,8 @@ def run_replay(args: argparse.Namespace) -> int:
     except MeshcatMissing as exc:
         print(f"nsmb replay: {exc}", file=sys.stderr)
         return 3
-    except ValueError as exc:
-        print(f"nsmb replay: error: {exc}", file=sys.stderr)
+    except (ValueError, OSError) as exc:
+        print(f"nsmb replay: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     return 0
 

@@ -16,6 +16,7 @@ engine that keeps this contract.
 from __future__ import annotations
 
 import json
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -116,9 +117,23 @@ def load_replay(path: str | Path) -> ReplayData:
     Raises
     ------
     ValueError
-        If the path is not a run, or an array's shape breaks the file contract.
+        If the path is not a run, a file is corrupt or truncated, or an array's shape breaks
+        the file contract.
     """
     run_dir, npz_path = _resolve(path)
+    try:
+        return _load(run_dir, npz_path)
+    except (OSError, EOFError, KeyError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
+        raise ValueError(f"{str(npz_path)!r} is corrupt or truncated, not a readable "
+                         f"trajectory file ({type(exc).__name__}: {exc})") from None
+    except ValueError as exc:
+        if "lacks arrays" in str(exc) or "trajectory array" in str(exc):
+            raise
+        raise ValueError(f"{str(npz_path)!r} is corrupt or truncated, not a readable "
+                         f"trajectory file ({exc})") from None
+
+
+def _load(run_dir: Path, npz_path: Path) -> ReplayData:
     with np.load(npz_path, allow_pickle=False) as z:
         missing = [k for k in ("t", "q", "u", *_STEP_ARRAYS) if k not in z.files]
         if missing:
