@@ -2,7 +2,8 @@
 larger than the memory bound.
 
 The bound is ``NSMB_MAX_TRAJECTORY_BYTES`` from the environment when set, else half of the
-machine's physical memory. ``record_every`` (decimation) shrinks the stored part of a long run.
+machine's physical memory. Scenes with a ``record_every`` parameter (``disk-pile``,
+``fixed-grasp``) store every N-th state and so shrink the stored part of a long run.
 """
 
 from __future__ import annotations
@@ -67,5 +68,5 @@ def check_memory(n_records: float, bytes_per_record: float, what: str = "traject
         raise ValueError(
             f"the stored {what} would need {format_bytes(need)} ({n_records:.4g} records x "
             f"{int(bytes_per_record)} B), more than the bound of {format_bytes(bound)} "
-            f"(NSMB_MAX_TRAJECTORY_BYTES); shorten t_final, increase h or record fewer states "
-            f"(record_every)")
+            f"(NSMB_MAX_TRAJECTORY_BYTES); shorten t_final or increase h (problems with a "
+            f"record_every parameter store every N-th state)")

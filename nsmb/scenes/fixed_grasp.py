@@ -51,6 +51,7 @@ from nsmb.cooperative.object import KelvinVoigtPlane, SphereObject
 from nsmb.cooperative.setup import CHI_O0, R_O0, dh_arm_pair, initial_joints
 from nsmb.cooperative.so3 import euler_zyx_from_R
 from nsmb.cooperative.task import FixedGraspTask
+from nsmb.outdir import write_json
 from nsmb.spatial.simulate import BETA_DEFAULT
 
 NAME = "fixed-grasp"
@@ -303,7 +304,7 @@ def save_trajectory(res: FixedGraspResult, out: Path, params: dict) -> Path:
     traj.write_dir(out)
     st = json.loads((out / "stats.json").read_text())
     st.update(steps=int(res.steps), recorded_states=len(res.t), status=res.status)
-    (out / "stats.json").write_text(json.dumps(st, indent=1))
+    write_json(out / "stats.json", st)
     write_replay_files(res, out, params["z_env"], 0.1)
     if res.contact_steps is not None:  # every step's environment contact
         np.savez(out / "contact_steps.npz", **res.contact_steps)

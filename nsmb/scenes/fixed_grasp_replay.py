@@ -151,7 +151,7 @@ def as_trajectory(res: FixedGraspResult, z_env: float, radius: float, metadata: 
         "h": float(res.meta.get("h", 0.0)), "loop_wall_s": float(res.loop_wall_s),
         "us_per_step": float(1e6 * res.loop_wall_s / max(res.steps, 1)),
         "sim_steps": int(res.steps), "record_every": int(metadata.get("record_every", 1)),
-        "status": res.status, **metadata,
+        "status": res.status, "stopped_early": None if ok else res.status, **metadata,
     }  # fmt: skip
     return Trajectory(
         t=a["t"], q=a["q"], u=a["u"], lambda_n=a["lambda_n"], lambda_t=a["lambda_t"],

@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nsmb.control.ft_impedance import HybridImpedanceController, ImpedanceGains, TaskFrame
+from nsmb.outdir import write_json
 from nsmb.quaternion import quat_normalize, rot_from_quat
 from nsmb.references import Study2Reference
 from nsmb.robots import SerialChain, puma560
@@ -270,7 +271,7 @@ def write_outputs(res: ArmRun, cfg: FTImpedanceConfig, out: Path) -> dict:
              "saturated_fraction": float(res.saturated.mean()),
              "max_xi": float(res.xi.max()), "max_xi_tilde": rob["max_xi_tilde"],
              "bound_2_90_violations_in_scope": rob["violations_in_scope"]}
-    (out / "stats.json").write_text(json.dumps(stats, indent=2))
+    write_json(out / "stats.json", stats, indent=2)
     (out / "config.json").write_text(json.dumps(asdict(cfg), indent=2))
     m = metrics(res)
     write_metrics({cfg.controller: m}, out / "metrics")

@@ -1,0 +1,49 @@
+"""``nsmb sweep``: rows kept as they finish, resumed, a dying worker fails only its task."""
+
+from __future__ import annotations
+
+import json
+
+from nsmb.sweep.runner import TIMING_COLUMNS, _run_loky, make_tasks
+from nsmb.sweep.table import physics_view, read_csv
+from tests.reliability.helpers import crash_on_second, nsmb
+
+GRID = ("--grid", "e=0.2,0.5,0.8")
+SHORT = ("--h", "1e-3", "--t-final", "0.2", "--no-progress", "--workers", "1")
+
+
+def test_dying_worker_fails_only_its_task():
+    tasks = make_tasks("bouncing-ball", {"e": [0.2, 0.5, 0.8]}, h=1e-3, t_final=0.1)
+    seen = []
+    rows = _run_loky(tasks, 2, seen.append, fn=crash_on_second)
+    by = {r["index"]: r for r in rows}
+    assert sorted(by) == [0, 1, 2] and len(seen) == 3
+    assert by[1]["status"] == "error" and "worker process died" in by[1]["error"]
+    assert by[0]["status"] == by[2]["status"] == "ok"
+
+
+def test_all_rows_failing_is_a_failure(tmp_path):
+    r = nsmb("sweep", "bouncing-ball", *GRID, "--out", str(tmp_path), "--h", "1e-3",
+             "--t-final", "0.2", "--solver", "lemke-typo", "--no-progress", "--workers", "1")
+    assert r.returncode == 3, r.stderr
+    info = json.loads(r.stdout.strip().splitlines()[-1])
+    assert info["failed"] == info["runs"] == 3
+
+
+def test_rows_are_logged_and_a_rerun_skips_the_finished_ones(tmp_path):
+    r = nsmb("sweep", "bouncing-ball", *GRID, "--out", str(tmp_path), *SHORT)
+    assert r.returncode == 0, r.stderr
+    log = (tmp_path / "sweep_rows.jsonl").read_text().splitlines()
+    assert len(log) == 1 + 3
+    first = read_csv(tmp_path / "sweep.csv")
+    # drop one finished row, as if the sweep had been killed before it: the rerun runs it only
+    (tmp_path / "sweep_rows.jsonl").write_text("\n".join(log[:-1]) + "\n")
+    r = nsmb("sweep", "bouncing-ball", *GRID, "--out", str(tmp_path), *SHORT)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout.strip().splitlines()[-1])["resumed"] == 2
+    again = read_csv(tmp_path / "sweep.csv")
+    assert physics_view(again, TIMING_COLUMNS) == physics_view(first, TIMING_COLUMNS)
+    # another grid into the same directory starts afresh and leaves no stale rows
+    r = nsmb("sweep", "bouncing-ball", "--grid", "e=0.3", "--out", str(tmp_path), *SHORT)
+    assert r.returncode == 0, r.stderr
+    assert len((tmp_path / "sweep_rows.jsonl").read_text().splitlines()) == 2
