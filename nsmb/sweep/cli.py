@@ -85,6 +85,10 @@ def main(args: argparse.Namespace) -> int:
         print(f"nsmb sweep: interrupted by {exc.name}; the finished rows are kept in "
               f"{Path(args.out) / ROWS}, rerun the same command to resume", file=sys.stderr)
         return exc.exit_status
+    if interrupt.requested() is not None:  # in-process runs stop early and return
+        print(f"nsmb sweep: {interrupt.reason()}; the finished rows are kept in "
+              f"{Path(args.out) / ROWS}, rerun the same command to resume", file=sys.stderr)
+        return interrupt.exit_status() or 130
     try:
         info = _write(args, run_dir, grid, res, len(done), time.perf_counter() - t0)
     except OSError as exc:

@@ -100,18 +100,23 @@ def _run_loky(tasks: list[SweepTask], workers: int, on_row: Callable[[dict], Non
             got(fn(t))
         return rows
     ex = get_reusable_executor(max_workers=workers)
-    futures = {ex.submit(fn, t): t for t in tasks}
-    broken: list[SweepTask] = []
-    for fut in as_completed(futures):
-        try:
-            got(fut.result())
-        except BrokenProcessPool:
-            broken.append(futures[fut])
-    for t in sorted(broken, key=lambda t: t.index):  # isolate the one that kills its worker
-        try:
-            got(get_reusable_executor(max_workers=1).submit(fn, t).result())
-        except BrokenProcessPool as exc:
-            got(_crashed_row(t, exc))
+    try:
+        futures = {ex.submit(fn, t): t for t in tasks}
+        broken: list[SweepTask] = []
+        for fut in as_completed(futures):
+            try:
+                got(fut.result())
+            except BrokenProcessPool:
+                broken.append(futures[fut])
+        for t in sorted(broken, key=lambda t: t.index):  # isolate the one that kills its worker
+            ex = get_reusable_executor(max_workers=1)
+            try:
+                got(ex.submit(fn, t).result())
+            except BrokenProcessPool as exc:
+                got(_crashed_row(t, exc))
+    except BaseException:  # interrupted: stop the workers now instead of waiting for them
+        ex.shutdown(wait=False, kill_workers=True)
+        raise
     return rows
 
 

@@ -47,3 +47,33 @@ def test_rows_are_logged_and_a_rerun_skips_the_finished_ones(tmp_path):
     r = nsmb("sweep", "bouncing-ball", "--grid", "e=0.3", "--out", str(tmp_path), *SHORT)
     assert r.returncode == 0, r.stderr
     assert len((tmp_path / "sweep_rows.jsonl").read_text().splitlines()) == 2
+
+
+def test_interrupted_sweep_keeps_finished_rows_and_resumes(tmp_path):
+    """SIGINT during the second of three in-process runs: exit 130, row 0 kept; the rerun
+    runs rows 1 and 2 only."""
+    import signal
+    import time
+
+    from tests.reliability.helpers import popen
+
+    args = ("sweep", "bouncing-ball", *GRID, "--out", str(tmp_path), "--t-final", "600",
+            "--no-progress", "--workers", "1")
+    p = popen(*args)
+    log = tmp_path / "sweep_rows.jsonl"
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 300:
+        if log.is_file() and len(log.read_text().splitlines()) >= 2:
+            break
+        time.sleep(0.05)
+    p.send_signal(signal.SIGINT)
+    _, stderr = p.communicate(timeout=120)
+    assert p.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    rows = [json.loads(ln) for ln in log.read_text().splitlines()[1:]]
+    assert [r["index"] for r in rows if r["status"] == "ok"] == [0]
+    assert not (tmp_path / "sweep.csv").exists()
+    r = nsmb(*args)
+    assert r.returncode == 0, r.stderr
+    info = json.loads(r.stdout.strip().splitlines()[-1])
+    assert info["resumed"] == 1 and info["runs"] == 3 and info["failed"] == 0
