@@ -31,11 +31,15 @@ Backend gotchas handled here: OSQP and Clarabel
 need sparse CSC ``P``/``A``; OSQP 1.x is called with ``raise_error=False`` and its
 ``status_val`` is checked before ``x`` is used (``x`` is garbage on failure); Clarabel
 returns Python lists. Neither backend's status is taken as proof: the caller computes
-the natural-map residual.
+the natural-map residual. Both are silent unless ``verbose=True``: OSQP 1.x prints
+"Polishing not needed…" through Python's ``sys.stdout`` even with ``verbose=False``, so its
+calls run with ``sys.stdout`` redirected to a discarded buffer.
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -121,7 +125,12 @@ def _nan_result(problem, it, inner, message) -> ConvexResult:
 
 
 # ---------------------------------------------------------------------------- OSQP
-def _osqp(P, q, A, l, u):
+def _quiet(verbose: bool):
+    """Context that discards what OSQP prints unless ``verbose``."""
+    return contextlib.nullcontext() if verbose else contextlib.redirect_stdout(io.StringIO())
+
+
+def _osqp(P, q, A, l, u, verbose: bool):
     prob = osqp.OSQP()
     prob.setup(
         P,
@@ -129,7 +138,7 @@ def _osqp(P, q, A, l, u):
         A,
         l,
         u,
-        verbose=False,
+        verbose=verbose,
         eps_abs=_OSQP_EPS,
         eps_rel=_OSQP_EPS,
         polishing=True,
@@ -229,16 +238,21 @@ class _WarmOSQP:
     as :func:`_fixed_point` wants.
     """
 
-    def __init__(self, P, A, l, u, q, warm: bool):
+    def __init__(self, P, A, l, u, q, warm: bool, verbose: bool = False):
         self._setup = dict(P=P, A=A, l=l, u=u, q=q)
         self._warm = warm
+        self._verbose = verbose
         self._prob = None
         self._y = None
 
     def solve(self, k: int, x: NDArray, **data):
+        with _quiet(self._verbose):
+            return self._solve(k, x, **data)
+
+    def _solve(self, k: int, x: NDArray, **data):
         if self._prob is None:
             s = {**self._setup, **data}
-            self._prob = _osqp(s["P"], s["q"], s["A"], s["l"], s["u"])
+            self._prob = _osqp(s["P"], s["q"], s["A"], s["l"], s["u"], self._verbose)
             if self._warm:
                 self._prob.warm_start(x=x)
         else:
@@ -257,6 +271,7 @@ def _osqp_tresca(
     tol: float = 1e-9,
     max_outer: int = DEFAULT_MAX_OUTER,
     warm_start: ArrayLike | None = None,
+    verbose: bool = False,
 ) -> ConvexResult:
     """Frictionless QP (spec §7.1) or Tresca fixed point of box QPs (§7.2 route 1) with OSQP.
 
@@ -275,6 +290,7 @@ def _osqp_tresca(
         u,
         np.asarray(problem.c),
         warm_start is not None,
+        verbose,
     )
 
     def solve_next(x, k):
@@ -304,6 +320,7 @@ def _osqp_desaxce(
     tol: float = 1e-9,
     max_outer: int = DEFAULT_MAX_OUTER,
     warm_start: ArrayLike | None = None,
+    verbose: bool = False,
 ) -> ConvexResult:
     """De Saxcé fixed point (spec §7.2 route 3) of Anitescu QPs with OSQP (planar)."""
     _require_planar(problem, "osqp-desaxce")
@@ -311,7 +328,9 @@ def _osqp_desaxce(
     l = np.concatenate([np.full(m, -np.inf), np.zeros(2 * nc)])
     l[problem.normal_slice] = 0.0
     u = np.full(m + 2 * nc, np.inf)
-    qp = _WarmOSQP(_P(problem), _cone_rows(problem), l, u, None, warm_start is not None)
+    qp = _WarmOSQP(
+        _P(problem), _cone_rows(problem), l, u, None, warm_start is not None, verbose
+    )
 
     def solve_next(x, k):
         x_new, it, failure, _ = qp.solve(k, x, q=_desaxce_q(problem, x))
@@ -353,13 +372,13 @@ def _clarabel_cones(problem: ContactProblem):
     return A, np.zeros(len(all_rows)), cones
 
 
-def _clarabel_solve(P, q, A, b, cones):
+def _clarabel_solve(P, q, A, b, cones, verbose: bool = False):
     """One Clarabel solve at tolerance 1e-12; if that stalls (``InsufficientProgress``,
     ``NumericalError``: it happens on ~1 % of random problems), once more at 1e-10."""
     iters = 0
     for tol in _CLARABEL_TOLS:
         st = clarabel.DefaultSettings()
-        st.verbose = False
+        st.verbose = verbose
         st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = tol
         st.presolve_enable = False  # keep every row, so the cone layout stays ours
         sol = clarabel.DefaultSolver(P, q, A, b, cones, st).solve()
@@ -372,7 +391,7 @@ def _clarabel_solve(P, q, A, b, cones):
 
 
 def _clarabel_ccp(
-    problem: ContactProblem, tol=None, max_outer=None, warm_start=None
+    problem: ContactProblem, tol=None, max_outer=None, warm_start=None, verbose: bool = False
 ) -> ConvexResult:
     """Anitescu's convex relaxation (spec §7.2 route 2) as one Clarabel conic program.
 
@@ -382,7 +401,9 @@ def _clarabel_ccp(
     A, b, cones = _clarabel_cones(problem)
     if problem.size == 0:
         return ConvexResult(np.zeros(0), 1, 0, True, "converged", "empty problem")
-    x, ok, it, status = _clarabel_solve(_P(problem), np.asarray(problem.c), A, b, cones)
+    x, ok, it, status = _clarabel_solve(
+        _P(problem), np.asarray(problem.c), A, b, cones, verbose
+    )
     if not ok:
         return ConvexResult(x, 1, it, False, "backend_failed", f"Clarabel status {status}")
     return ConvexResult(
@@ -395,6 +416,7 @@ def _clarabel_desaxce(
     tol: float = 1e-9,
     max_outer: int = DEFAULT_MAX_OUTER,
     warm_start: ArrayLike | None = None,
+    verbose: bool = False,
 ) -> ConvexResult:
     """De Saxcé fixed point (spec §7.2 route 3) of Anitescu CCPs with Clarabel.
 
@@ -405,7 +427,7 @@ def _clarabel_desaxce(
     P = _P(problem)
 
     def solve_next(x, k):
-        x_new, ok, it, status = _clarabel_solve(P, _desaxce_q(problem, x), A, b, cones)
+        x_new, ok, it, status = _clarabel_solve(P, _desaxce_q(problem, x), A, b, cones, verbose)
         return x_new, it, None if ok else f"Clarabel status {status} on CCP {k}", ""
 
     return _fixed_point(
@@ -429,13 +451,13 @@ def _impulse_scale(problem: ContactProblem) -> float:
     return 1.0
 
 
-def _scaled(route, problem, tol, max_outer, warm_start) -> ConvexResult:
+def _scaled(route, problem, tol, max_outer, warm_start, verbose=False) -> ConvexResult:
     sigma = _impulse_scale(problem)
     ps = ContactProblem._trusted(
         problem.G, problem.c / sigma, problem.mu, problem.n_bilateral, problem.dim
     )
     w = None if warm_start is None else np.asarray(warm_start, dtype=float) / sigma
-    r = route(ps, tol / sigma, max_outer, w)
+    r = route(ps, tol / sigma, max_outer, w, verbose)
     return ConvexResult(
         r.impulse * sigma,
         r.iterations,
@@ -446,37 +468,41 @@ def _scaled(route, problem, tol, max_outer, warm_start) -> ConvexResult:
     )
 
 
-def osqp_tresca(problem, tol=1e-9, max_outer=DEFAULT_MAX_OUTER, warm_start=None) -> ConvexResult:
+def osqp_tresca(
+    problem, tol=1e-9, max_outer=DEFAULT_MAX_OUTER, warm_start=None, *, verbose=False
+) -> ConvexResult:
     """Frictionless QP (spec §7.1) or Tresca fixed point of box QPs (§7.2 route 1), OSQP.
 
     The friction bounds start from ``μ Λ_N`` of ``warm_start`` (zero if absent); the loop
     stops when the natural-map residual is ``<= tol`` or the iterates stall. Planar only.
     """
     _require_planar(problem, "osqp")
-    return _scaled(_osqp_tresca, problem, tol, max_outer, warm_start)
+    return _scaled(_osqp_tresca, problem, tol, max_outer, warm_start, verbose)
 
 
-def osqp_desaxce(problem, tol=1e-9, max_outer=DEFAULT_MAX_OUTER, warm_start=None) -> ConvexResult:
+def osqp_desaxce(
+    problem, tol=1e-9, max_outer=DEFAULT_MAX_OUTER, warm_start=None, *, verbose=False
+) -> ConvexResult:
     """De Saxcé fixed point (spec §7.2 route 3) of Anitescu QPs with OSQP (planar)."""
     _require_planar(problem, "osqp-desaxce")
-    return _scaled(_osqp_desaxce, problem, tol, max_outer, warm_start)
+    return _scaled(_osqp_desaxce, problem, tol, max_outer, warm_start, verbose)
 
 
-def clarabel_ccp(problem: ContactProblem) -> ConvexResult:
+def clarabel_ccp(problem: ContactProblem, *, verbose: bool = False) -> ConvexResult:
     """Anitescu's convex relaxation (spec §7.2 route 2) as one Clarabel conic program.
 
     Differs from Coulomb in sliding: the solution has ``ξ_N = μ|ξ_T|`` (see module
     docstring); the caller's residual flags it.
     """
-    return _scaled(_clarabel_ccp, problem, 1.0, 1, None)
+    return _scaled(_clarabel_ccp, problem, 1.0, 1, None, verbose)
 
 
 def clarabel_desaxce(
-    problem, tol=1e-9, max_outer=DEFAULT_MAX_OUTER, warm_start=None
+    problem, tol=1e-9, max_outer=DEFAULT_MAX_OUTER, warm_start=None, *, verbose=False
 ) -> ConvexResult:
     """De Saxcé fixed point (spec §7.2 route 3) of Anitescu CCPs with Clarabel.
 
     ``c_N`` is shifted by ``μ ||ξ_T^k||`` with ``ξ^k = G Λ^k + c``, starting from
     ``warm_start`` (zero if absent); fixed points satisfy the exact Coulomb law.
     """
-    return _scaled(_clarabel_desaxce, problem, tol, max_outer, warm_start)
+    return _scaled(_clarabel_desaxce, problem, tol, max_outer, warm_start, verbose)

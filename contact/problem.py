@@ -26,7 +26,8 @@ from numpy.typing import ArrayLike, NDArray
 __all__ = ["ContactProblem"]
 
 _FORMAT = "contact.ContactProblem/1"
-# relative tolerances of the symmetry and semidefiniteness checks (round-off of W^T M^-1 W)
+# tolerances of the symmetry and semidefiniteness checks relative to max|G| (round-off of
+# W^T M^-1 W): the same G in any units passes or fails alike
 _SYM_RTOL = 1e-9
 _PSD_RTOL = 1e-9
 
@@ -48,10 +49,13 @@ def _as_float_array(name: str, value: ArrayLike, ndim: int) -> NDArray[np.float6
 
 
 def _check_psd(G: NDArray[np.float64]) -> None:
+    """Symmetry ``|G - Gᵀ| <= 1e-9 max|G|`` and ``λ_min(G) >= -1e-9 m max|G|``."""
     m = G.shape[0]
     if m == 0:
         return
-    scale = max(1.0, float(np.max(np.abs(G))))
+    scale = float(np.max(np.abs(G)))
+    if scale == 0.0:  # G = 0: symmetric and semidefinite
+        return
     asym = np.abs(G - G.T)
     if asym.max() > _SYM_RTOL * scale:
         i, j = np.unravel_index(int(np.argmax(asym)), asym.shape)
@@ -68,7 +72,10 @@ def _check_psd(G: NDArray[np.float64]) -> None:
         pass
     lam_min = float(np.linalg.eigvalsh(0.5 * (G + G.T))[0])
     if lam_min < -shift:
-        raise ValueError(f"G must be positive semidefinite; its smallest eigenvalue is {lam_min!r}")
+        raise ValueError(
+            f"G must be positive semidefinite; its smallest eigenvalue is {lam_min!r} "
+            f"(max|G| = {scale!r})"
+        )
 
 
 def _broadcast_mu(G: ArrayLike, mu: ArrayLike, n_bilateral: object, dim: int) -> ArrayLike:
@@ -104,7 +111,8 @@ class ContactProblem:
     ------
     ValueError
         Naming the field and the offending value, for a non-square, non-symmetric or
-        non-PSD ``G``, mismatched lengths, ``mu < 0``, non-finite entries, a bad
+        non-PSD ``G`` (both judged relative to ``max|G|``, so the verdict does not depend on
+        units), mismatched lengths, ``mu < 0``, non-finite entries, a bad
         ``dim`` or ``n_bilateral``.
     """
 

@@ -384,7 +384,8 @@ def _external_solver(method: str, tol: float):
     def hook(k, G, c, mu, nb, lam, xi, info):
         prob = contact.ContactProblem.planar(np.array(G), np.array(c), np.array(mu),
                                              n_bilateral=int(nb))
-        sol = contact.solve(prob, method=method, tol=tol, warm_start=np.array(lam))
+        sol = contact.solve(prob, method=method, tol=tol, warm_start=np.array(lam),
+                            tol_kind="absolute")  # the engine's tol is on its own scale
         lam[:] = sol.impulse
         info[0] = sol.iterations
         info[1] = 0 if sol.success else 1

@@ -285,7 +285,8 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
         def ext(k, G, c, mu, nb_, lam, xi, info):
             prob = ContactProblem(np.array(G), np.array(c), np.array(mu), n_bilateral=int(nb_),
                                   dim=3)
-            sol = contact_solve(prob, method=solver, tol=tol, warm_start=np.array(lam))
+            sol = contact_solve(prob, method=solver, tol=tol, warm_start=np.array(lam),
+                                tol_kind="absolute")  # the engine's criterion
             lam[:] = sol.impulse
             xi[:] = sol.velocity
             info[0] = sol.iterations

@@ -12,12 +12,38 @@ PLANAR_ONLY = ("lemke", "osqp", "osqp-desaxce")
 FIXTURES = paths()
 
 
+# Stored fixtures are compared to a fresh build to a few ulps of each array's scale: the
+# generator forms G = W^T M^-1 W and c = W^T v by BLAS products, whose summation order (and
+# so the last bit) depends on the BLAS build. A change of the generator moves entries by O(1).
+_ULPS = 64 * np.finfo(float).eps
+
+
+def _close_to_ulps(stored: ContactProblem, made: ContactProblem) -> None:
+    assert (stored.n_bilateral, stored.dim, stored.label) == (
+        made.n_bilateral,
+        made.dim,
+        made.label,
+    )
+    assert np.array_equal(stored.mu, made.mu)  # typed in, never computed
+    for name in ("G", "c"):
+        a, b = getattr(stored, name), getattr(made, name)
+        scale = float(np.max(np.abs(b), initial=0.0))
+        np.testing.assert_allclose(a, b, rtol=0, atol=_ULPS * scale, err_msg=name)
+
+
 def test_fixtures_present_and_handmade_reproducible():
     names = {p.stem for p in FIXTURES}
     made = problems()
     assert set(made) <= names
     for name, p in made.items():
-        assert ContactProblem.load(FIXTURES[[q.stem for q in FIXTURES].index(name)]) == p
+        _close_to_ulps(ContactProblem.load(FIXTURES[[q.stem for q in FIXTURES].index(name)]), p)
+
+
+def test_handmade_deterministic_run_against_run():
+    """Bit for bit on one machine: two builds in one process give equal problems."""
+    a, b = problems(), problems()
+    assert a.keys() == b.keys()
+    assert all(a[k] == b[k] for k in a)
 
 
 def _ccp_kkt(p: ContactProblem, lam, xi, tol=1e-6):
@@ -32,6 +58,7 @@ def _ccp_kkt(p: ContactProblem, lam, xi, tol=1e-6):
 
 @pytest.mark.parametrize("path", FIXTURES, ids=[p.stem for p in FIXTURES])
 def test_every_method_on_fixture(path):
+    """The fixtures are engine-scale steps: judged by the engine's absolute criterion."""
     p = ContactProblem.load(path)
     results = {}
     for method in METHODS:
@@ -39,7 +66,7 @@ def test_every_method_on_fixture(path):
             with pytest.raises(ValueError, match="needs a planar problem"):
                 solve(p, method)
             continue
-        s = solve(p, method)
+        s = solve(p, method, tol_kind="absolute")
         results[method] = s
         assert s.method == method
         # the one rule of contact: success <=> finished and residual below tol

@@ -55,13 +55,13 @@ def test_prox_spatial_finishes_a_slowly_converging_problem(path):
     assert np.all(ln >= 0.0)
     assert np.all(np.linalg.norm(lt, axis=1) <= mu * ln * (1 + 1e-12) + 1e-300)
     if _name(path) in AGREE:
-        ref = solve(p, method="clarabel-desaxce", tol=TOL)
+        ref = solve(p, method="clarabel-desaxce", tol=TOL, tol_kind="absolute")
         assert ref.success and ref.residual <= TOL
         np.testing.assert_allclose(xi, ref.velocity, rtol=0, atol=2 * TOL)
 
 
 def test_solve_reports_the_same_answer():
-    s = solve(ContactProblem.load(FIXTURES[0]), "prox")
+    s = solve(ContactProblem.load(FIXTURES[0]), "prox", tol_kind="absolute")
     assert s.success and s.status == "solved" and s.residual <= TOL and s.iterations <= 2000
 
 

@@ -32,10 +32,12 @@ def problems(draw, max_contacts=16, max_bilateral=2, full_rank=True):
 @settings(max_examples=60, **SETTINGS)
 @given(problems())
 def test_lemke_and_prox_reach_tolerance(p):
-    lk = solve(p, "lemke")
-    px = solve(p, "prox")
+    lk = solve(p, "lemke", tol_kind="absolute")
+    px = solve(p, "prox", tol_kind="absolute")
     assert lk.success and lk.residual <= 1e-8, lk.message
     assert px.success and px.residual <= 1e-8, px.message
+    for s in (solve(p, "lemke"), solve(p, "prox")):  # the default, scale-invariant criterion
+        assert s.success and s.relative_residual <= 1e-9, s.message
     if not p.mu.any():  # frictionless, G positive definite: unique solution
         np.testing.assert_allclose(lk.impulse, px.impulse, atol=1e-7)
 
@@ -61,10 +63,11 @@ def test_lemke_prox_agree_where_unique(p):
 @given(problems(max_contacts=8, full_rank=False))
 def test_rank_deficient_solved_or_reported(p):
     """Singular G (fewer generalized velocities than rows): never a crash or a NaN."""
-    for method in ("lemke", "prox"):
-        s = solve(p, method, max_iter=3000 if method == "prox" else None)
-        assert np.isfinite(s.residual) or not s.success
-        assert s.success == (s.residual <= 1e-9 and s.status == "solved")
+    for method, kind in (("lemke", "absolute"), ("prox", "absolute"), ("prox", "relative")):
+        s = solve(p, method, max_iter=3000 if method == "prox" else None, tol_kind=kind)
+        judged = s.residual if kind == "absolute" else s.relative_residual
+        assert np.isfinite(judged) or not s.success
+        assert s.success == (judged <= 1e-9 and s.status == "solved")
         if s.success:
             assert np.all(np.isfinite(s.impulse))
     # consistent data (c = Wᵀv): Lemke finds a solution

@@ -284,9 +284,10 @@ def reference_step(model: Model, q_A: np.ndarray, u_A: np.ndarray, h: float,
                 c[nb + a] += ct.k * gaps[i] / s_c
         mu = np.array([items[i][0].mu for i in act])
         prob = contact.ContactProblem.planar(0.5 * (G + G.T), c, mu, n_bilateral=nb)
-        sol = contact.solve(prob, method="lemke", tol=tol)
+        sol = contact.solve(prob, method="lemke", tol=tol, tol_kind="absolute")
         if not (sol.success and sol.residual <= 1e-9):
-            sol = contact.solve(prob, method="prox", tol=tol, max_iter=100_000)
+            sol = contact.solve(prob, method="prox", tol=tol, max_iter=100_000,
+                                tol_kind="absolute")
         if not (sol.success and sol.residual <= 1e-9):
             raise RuntimeError(f"reference step: no solver converged ({sol.message})")
         lam = sol.impulse
