@@ -126,7 +126,9 @@ def save_standard_figures(traj, out: str | Path) -> list[Path]:
     """Write coordinates/contacts/solver (and energy if the model is known) PNGs to ``out``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    figs = {"coordinates": plot_coordinates(traj), "solver": plot_solver(traj)}
+    figs = {"coordinates": plot_coordinates(traj)}
+    if traj.residual is not None and traj.iterations is not None and traj.status is not None:
+        figs["solver"] = plot_solver(traj)  # a scene without a per-step solver has no record
     if traj.lambda_n.shape[1]:
         figs["contacts"] = plot_contacts(traj)
     if traj.model is not None:

@@ -9,7 +9,10 @@ Array layout (the ``trajectory.npz`` contract of COORDINATION.md): ``t`` (n+1), 
 ``n_active``; ``lambda_b`` (n × n_bilateral) and ``kv_force`` (n × n_compliant).
 Runs with ``simulate(..., projection=True)`` add ``projection_residual`` (n, m) and
 ``projection_iterations`` (n) (``None`` otherwise, and then not in the file); status 4 marks
-a step whose position projection missed its tolerance.
+a step whose position projection missed its tolerance. A scene that solves no per-step
+contact problem leaves what it does not measure (:data:`UNMEASURED`: ``residual``,
+``iterations``, ``method``, ``status``) as ``None``: absent from the file, ``null`` in
+:meth:`Trajectory.stats`.
 """
 
 from __future__ import annotations
@@ -29,6 +32,8 @@ ARRAYS = ("t", "q", "u", "lambda_n", "lambda_t", "gap", "gamma_n", "gamma_t", "g
           "lambda_b", "kv_force", "residual", "iterations", "method", "status", "n_active")
 #: written only when present (position projection on)
 OPTIONAL_ARRAYS = ("projection_residual", "projection_iterations")
+#: per-step solver record a scene may leave ``None`` (not measured): not written then
+UNMEASURED = ("residual", "iterations", "method", "status")
 
 
 @dataclass
@@ -51,10 +56,10 @@ class Trajectory:
     gamma_n_pre: NDArray[np.float64]
     lambda_b: NDArray[np.float64]
     kv_force: NDArray[np.float64]
-    residual: NDArray[np.float64]
-    iterations: NDArray[np.int64]
-    method: NDArray[np.int64]
-    status: NDArray[np.int64]
+    residual: NDArray[np.float64] | None
+    iterations: NDArray[np.int64] | None
+    method: NDArray[np.int64] | None
+    status: NDArray[np.int64] | None
     n_active: NDArray[np.int64]
     events: list[dict[str, Any]] = field(default_factory=list)
     metadata: dict[str, Any] = field(default_factory=dict)
@@ -75,25 +80,34 @@ class Trajectory:
         return float(self.metadata.get("h", self.t[1] - self.t[0] if self.n_steps else 0.0))
 
     @property
-    def n_unconverged(self) -> int:
-        """Number of steps flagged as not solved (``status != 0``)."""
-        return int(np.count_nonzero(self.status))
+    def n_unconverged(self) -> int | None:
+        """Number of steps flagged as not solved (``status != 0``); ``None`` if not measured."""
+        return None if self.status is None else int(np.count_nonzero(self.status))
+
+    def _solver_stats(self) -> dict[str, Any]:
+        """The per-step solver figures; ``None`` for each one the scene does not measure."""
+        its, meth, res = self.iterations, self.method, self.residual
+        solved = None if meth is None else meth > 0
+        out: dict[str, Any] = {
+            "steps_with_contact_problem": None if meth is None else int(np.count_nonzero(meth)),
+            "lemke_steps": None if meth is None else int(np.count_nonzero(meth == 2)),
+            "max_iterations": None if its is None else (int(its.max()) if its.size else 0),
+            "mean_iterations": None,
+            "max_residual": None if res is None else (float(res.max()) if res.size else 0.0),
+        }
+        if its is not None and solved is not None:
+            out["mean_iterations"] = float(its[solved].mean()) if np.any(solved) else 0.0
+        return out
 
     def stats(self) -> dict[str, Any]:
         """Solver statistics and timing (the content of ``stats.json``)."""
-        its = self.iterations
         return {
             "steps": self.n_steps,
-            "loop_wall_s": float(self.metadata.get("loop_wall_s", float("nan"))),
-            "us_per_step": float(self.metadata.get("us_per_step", float("nan"))),
+            "loop_wall_s": _measured(self.metadata.get("loop_wall_s")),
+            "us_per_step": _measured(self.metadata.get("us_per_step")),
             "compile_s": float(self.metadata.get("compile_s", 0.0)),
             "unconverged_steps": self.n_unconverged,
-            "steps_with_contact_problem": int(np.count_nonzero(self.method)),
-            "lemke_steps": int(np.count_nonzero(self.method == 2)),
-            "max_iterations": int(its.max()) if its.size else 0,
-            "mean_iterations": float(its[self.method > 0].mean()) if np.any(self.method > 0)
-            else 0.0,
-            "max_residual": float(self.residual.max()) if self.residual.size else 0.0,
+            **self._solver_stats(),
             "min_gap": float(self.gap.min()) if self.gap.size else None,
             **self._state_gap_stats(),
             "n_events": len(self.events),
@@ -149,7 +163,7 @@ class Trajectory:
         """
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        arrays = {k: getattr(self, k) for k in ARRAYS}
+        arrays = {k: getattr(self, k) for k in ARRAYS if getattr(self, k) is not None}
         arrays.update({k: getattr(self, k) for k in OPTIONAL_ARRAYS
                        if getattr(self, k) is not None})
         arrays["events_json"] = np.array(json.dumps(self.events))
@@ -163,7 +177,8 @@ class Trajectory:
     def load(cls, path: str | Path) -> Trajectory:
         """Read a file written by :meth:`save`."""
         with np.load(Path(path), allow_pickle=False) as z:
-            kw = {k: z[k] for k in ARRAYS}
+            kw = {k: z[k] for k in ARRAYS if not (k in UNMEASURED and k not in z.files)}
+            kw.update({k: None for k in UNMEASURED if k not in z.files})
             kw.update({k: z[k] for k in OPTIONAL_ARRAYS if k in z.files})
             events = json.loads(str(z["events_json"]))
             meta = json.loads(str(z["metadata_json"]))
@@ -182,6 +197,11 @@ class Trajectory:
         write_json(out / "events.json", self.events, default=_jsonable)
         write_json(out / "stats.json", self.stats())
         return out
+
+
+def _measured(value: Any) -> float | None:
+    """A timing from ``metadata`` as a float, ``None`` where the scene did not measure it."""
+    return None if value is None else float(value)
 
 
 def _jsonable(o: Any) -> Any:

@@ -344,6 +344,9 @@ def simulate_task_space(
     ``h_i`` with ``ν_i = J_oi ν_o`` gives the object equation
     ``(M_o + Σ J_oiᵀ Λ_i J_oi) ν̇_o = Σ J_oiᵀ (h_s,i + Λ_i(u_i − J̇_oi ν_o)) + w_o``. The joints are
     carried along by ``q̇_i = J_i⁻¹ J_oi ν_o`` only to evaluate ``Λ_i(q)`` and the controller.
+
+    Stops early with ``status = "non-finite at t=…"`` when the object acceleration or a grasp
+    wrench is not finite (the last record is the step before).
     """
     import time
 
@@ -365,6 +368,7 @@ def simulate_task_space(
     n_steps = int(round(t_final / h))
     rec = _Recorder(n_steps // record_every + 2, 6 * n, 6 * n)
     sensors = Sensors(h=h, extra={})
+    status = "ok"
     t0 = time.perf_counter()
     k = 0
     for k in range(n_steps + 1):
@@ -402,6 +406,9 @@ def simulate_task_space(
         nud_o = np.linalg.solve(Ma, rhs)
         for i in range(n):
             h_act[sl[i]] = h_s[sl[i]] - Lams[i] @ (Jois[i] @ nud_o + jds[i] - u_task[i])
+        if not (np.all(np.isfinite(nud_o)) and np.all(np.isfinite(h_act))):
+            status = f"non-finite at t={t:.6g} (object acceleration or grasp wrench)"
+            break
         if k % record_every == 0:
             _record(rec, system, controller, t, q, u, chi_o, R_o, nu_o, h_act, h_s, h_ext, sig,
                     evals, ps, p_loc, R_oi, nud_o)  # fmt: skip
@@ -412,7 +419,7 @@ def simulate_task_space(
         for i, ev in enumerate(evals):
             q[sl[i]] = q[sl[i]] + h * np.linalg.solve(ev.J, J_oi(ps[i]) @ nu_o)
     wall = time.perf_counter() - t0
-    return rec.result(status="ok", steps=k, loop_wall_s=wall,
+    return rec.result(status=status, steps=k, loop_wall_s=wall,
                       meta={"h": h, "t_final": t_final, "form": "task-space"})  # fmt: skip
 
 

@@ -73,7 +73,6 @@ def replay_arrays(res: FixedGraspResult, z_env: float, radius: float) -> dict[st
     return {
         "t": res.t, "q": q, "u": u, "lambda_n": lam_n, "lambda_t": lam_t,
         "gap": gap, "gamma_n": res.nu_o[1:, 2:3], "gamma_t": res.nu_o[1:, 0:2],
-        "residual": np.zeros(n1 - 1), "iterations": np.zeros(n1 - 1, dtype=np.int64),
     }  # fmt: skip
 
 
@@ -138,7 +137,9 @@ def as_trajectory(res: FixedGraspResult, z_env: float, radius: float, metadata: 
     (``FixedGraspResult.interval_lambda_b``; 12 per interval: arm 1, arm 2, each force and
     moment in the layout of ``h``, world frame), and ``residual``, ``iterations``, ``status``
     are the worst step problem inside each interval; with the accel closure ``lambda_b`` is
-    empty (the closure is not an engine weld) and the solver record zero.
+    empty (the closure is not an engine weld) and there is no per-step solver record
+    (``residual``, ``iterations``, ``method``, ``status`` are ``None``). ``stopped_early`` in
+    the metadata is ``None`` or the loop's failure (``res.status``).
     """
     from nsmb.trajectory import Trajectory
 
@@ -153,15 +154,17 @@ def as_trajectory(res: FixedGraspResult, z_env: float, radius: float, metadata: 
         "sim_steps": int(res.steps), "record_every": int(metadata.get("record_every", 1)),
         "status": res.status, "stopped_early": None if ok else res.status, **metadata,
     }  # fmt: skip
+    if engine:
+        solver = {"residual": res.step_residual, "iterations": res.step_iterations,
+                  "method": np.full(n, 1, dtype=np.int64),
+                  "status": np.minimum(res.step_unconverged, 1) if ok
+                  else np.ones(n, dtype=np.int64)}
+    else:  # the accel closure solves no per-step problem: nothing measured
+        solver = {"residual": None, "iterations": None, "method": None, "status": None}
     return Trajectory(
         t=a["t"], q=a["q"], u=a["u"], lambda_n=a["lambda_n"], lambda_t=a["lambda_t"],
         gap=a["gap"], gamma_n=a["gamma_n"], gamma_t=a["gamma_t"], gamma_n_pre=a["gamma_n"],
         lambda_b=res.interval_lambda_b if engine else np.zeros((n, 0)), kv_force=kv,
-        residual=res.step_residual if engine else a["residual"],
-        iterations=res.step_iterations if engine else a["iterations"],
-        method=np.full(n, 1 if engine else 3, dtype=np.int64),
-        status=(np.minimum(res.step_unconverged, 1) if engine else np.zeros(n, dtype=np.int64))
-        if ok else np.ones(n, dtype=np.int64),
-        n_active=(res.sigma[:-1] > 0).astype(np.int64), metadata=meta,
+        **solver, n_active=(res.sigma[:-1] > 0).astype(np.int64), metadata=meta,
         contact_labels=["object/environment"],
     )  # fmt: skip

@@ -5,7 +5,11 @@ wall loop (:mod:`nsmb.scenes.ft_impedance`) and returns an :class:`FTTrajectory`
 :class:`~nsmb.trajectory.Trajectory` with the wall as one compliant contact (``gap``,
 ``kv_force``, impulses ``Λ_N = −f_r,n h``), whose ``write_dir`` also writes the thesis-style
 figures, the Table 2.1 metrics (CSV, Markdown), ``config.json`` and the controller-side
-arrays (``ft_impedance.npz``).
+arrays (``ft_impedance.npz``). The wall is a force law, not a contact problem: the per-step
+contact-solver record (``residual``, ``iterations``, ``method``, ``status``) is ``None``;
+what the loop does solve, the set-valued joint friction, is counted in ``stats.json``
+(``unconverged_steps`` = ``friction_unconverged_steps``: steps whose friction Gauss–Seidel
+missed its tolerance).
 """
 
 from __future__ import annotations
@@ -32,6 +36,21 @@ class FTTrajectory(Trajectory):
 
     arm: ArmRun | None = field(default=None, repr=False, compare=False)
     config: FTImpedanceConfig | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def n_unconverged(self) -> int | None:
+        """Steps whose joint-friction solve missed its tolerance (the loop's only solver)."""
+        if "friction_unconverged" not in self.metadata:
+            return None
+        return int(self.metadata["friction_unconverged"])
+
+    def stats(self) -> dict[str, Any]:
+        """The engine's ``stats.json`` plus ``friction_unconverged_steps`` and
+        ``guard_count`` (controller guard activations)."""
+        st = super().stats()
+        st["friction_unconverged_steps"] = self.n_unconverged
+        st["guard_count"] = self.metadata.get("guard_count")
+        return st
 
     def write_dir(self, out: str | Path) -> Path:
         """The engine's files, then figures, metrics, ``ft_impedance.npz`` and the
@@ -65,7 +84,6 @@ def to_trajectory(res: ArmRun, cfg: FTImpedanceConfig) -> FTTrajectory:
     gamma_pre = np.vstack(([[0.0]], gamma_n[:-1]))
     lam = f[:-1] * h
     zeros = np.zeros((n, 1))
-    i0 = np.zeros(n, dtype=np.int64)
     meta: dict[str, Any] = {
         "h": h, "loop_wall_s": res.wall_s, "us_per_step": 1e6 * res.wall_s / max(n, 1),
         "compile_s": float(res.meta.get("compile_s", 0.0)),
@@ -75,8 +93,8 @@ def to_trajectory(res: ArmRun, cfg: FTImpedanceConfig) -> FTTrajectory:
     return FTTrajectory(
         t=res.t, q=res.q, u=res.u, lambda_n=lam, lambda_t=zeros.copy(), gap=gap[:-1],
         gamma_n=gamma_n, gamma_t=zeros.copy(), gamma_n_pre=gamma_pre,
-        lambda_b=np.zeros((n, 0)), kv_force=f[:-1], residual=np.zeros(n), iterations=i0,
-        method=i0.copy(), status=i0.copy(), n_active=(f[:-1, 0] > 0).astype(np.int64),
+        lambda_b=np.zeros((n, 0)), kv_force=f[:-1], residual=None, iterations=None,
+        method=None, status=None, n_active=(f[:-1, 0] > 0).astype(np.int64),
         # contact closing/opening only: a compliant wall has no impacts (spec §6.5)
         events=detect_events(res.t, lam, gamma_n, zeros, np.zeros_like(gamma_pre), ["wall"]),
         metadata=meta, contact_labels=["wall"], arm=res, config=cfg)

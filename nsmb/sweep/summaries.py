@@ -22,17 +22,22 @@ Summary = dict[str, Any]
 HELD_TOL_M = 1e-3
 
 
+def _or_nan(value: Any) -> float:
+    """A ``stats.json`` figure as a table cell: NaN where the scene does not measure it."""
+    return float("nan") if value is None else value
+
+
 def generic_summary(traj: Any) -> Summary:
     """Solver and timing figures every scene has (the ``stats.json`` fields)."""
     st = traj.stats()
     min_gap = st.get("min_gap")
     return {
         "steps": int(st["steps"]),
-        "unconverged_steps": int(st["unconverged_steps"]),
-        "max_residual": float(st["max_residual"]),
-        "max_iterations": int(st["max_iterations"]),
+        "unconverged_steps": _or_nan(st["unconverged_steps"]),
+        "max_residual": _or_nan(st["max_residual"]),
+        "max_iterations": _or_nan(st["max_iterations"]),
         "min_gap": float("nan") if min_gap is None else float(min_gap),
-        "loop_wall_s": float(st["loop_wall_s"]),
+        "loop_wall_s": _or_nan(st["loop_wall_s"]),
     }
 
 

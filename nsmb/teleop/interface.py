@@ -17,6 +17,8 @@ The master keeps its own filter states; it is independent of the compiled loop's
 
 from __future__ import annotations
 
+import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,7 +27,13 @@ from numba import njit
 from nsmb.teleop.channel import Channel, as_delay_model
 from nsmb.teleop.filters import sos_step, ss_step
 from nsmb.teleop.models import Plant1DOF
-from nsmb.teleop.simulate import TeleopConfig, TeleopResult, _plant_advance, realize
+from nsmb.teleop.simulate import (
+    TeleopConfig,
+    TeleopResult,
+    _plant_advance,
+    loop_status,
+    realize,
+)
 
 
 @dataclass(frozen=True)
@@ -188,6 +196,8 @@ def run_linear(cfg: TeleopConfig, qref: np.ndarray, d: np.ndarray | None = None,
     rows = []
     qref_l, qd_l, qdd_l, d_l = qref.tolist(), qd.tolist(), qdd.tolist(), d.tolist()
     xm, xs = dev_m.x, dev_s.x
+    t0 = time.perf_counter()
+    stop = n
     for k in range(n):
         qm, vm = float(xm[0]), float(xm[1])
         qsp, vs = float(xs[0]), float(xs[1])
@@ -202,17 +212,23 @@ def run_linear(cfg: TeleopConfig, qref: np.ndarray, d: np.ndarray | None = None,
         tau_s, _ = slave.step(k, (qs, vs, 0.0), pkt_v)
         rows.append((qm, vm, qs, qsp, vs, pkt_m.value, master.dhat, master.mismatch, tau_m,
                      tau_s))
+        if not all(math.isfinite(x) for x in (qm, qs, tau_m, tau_s)):
+            stop = k
+            break
         dev_m.advance(tau_m)
         dev_s.advance(tau_s)
-    a = np.array(rows)
+    wall = time.perf_counter() - t0
+    a = np.full((n, 10), np.nan)
+    a[: len(rows)] = rows
     out = dict(zip(("qm", "vm", "qs", "qsp", "vs", "v", "dhat", "mis", "tm", "ts"), a.T,
                    strict=True))
+    status = loop_status(stop, n, Ts, [])
     dT1 = int(round(as_delay_model(cfg.T1).nominal / Ts))
     qdel = np.concatenate([np.full(min(dT1, n), qref[0]), qref[: n - dT1]]) if dT1 else qref.copy()
     return TeleopResult(t=np.arange(n) * Ts, qref=qref.copy(), qref_delayed=qdel, qm=out["qm"],
                         qs=out["qs"], qs_plant=out["qsp"], vm=out["vm"], vs=out["vs"], v=out["v"],
                         dhat=out["dhat"], mismatch=out["mis"], tau_m=out["tm"], tau_s=out["ts"],
-                        d=d.copy(), config=cfg)
+                        d=d.copy(), config=cfg, wall_s=wall, status=status)
 
 
 __all__ = ["Packet", "ImpactMaster", "PerrSlave", "LinearDevice", "run_linear"]

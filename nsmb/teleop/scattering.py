@@ -18,6 +18,7 @@ not hold) are integrated exactly over the sample (ZOH of the wave inputs).
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,7 +29,7 @@ from nsmb.teleop.channel import DelayModel, as_delay_model, receive_schedule
 from nsmb.teleop.design import check_delay
 from nsmb.teleop.filters import sos_from_tf_discrete, sos_step
 from nsmb.teleop.models import tustin
-from nsmb.teleop.simulate import TeleopResult
+from nsmb.teleop.simulate import TeleopResult, loop_status
 
 
 @dataclass(frozen=True)
@@ -140,6 +141,10 @@ def _loop(qref, qref_d, recv_s, recv_m, Adm, Bdm, Ads, Bds, fs, fs_u, rb, b, Ws,
         s1 = Ads[1, 0] * xs[0] + Ads[1, 1] * xs[1] + Ads[1, 2] * xs[2] + Bds[1] * us
         s2 = Ads[2, 0] * xs[0] + Ads[2, 1] * xs[1] + Ads[2, 2] * xs[2] + Bds[2] * us
         xs[0], xs[1], xs[2] = s0, s1, s2
+        if not (np.isfinite(f_m[k]) and np.isfinite(f_s[k]) and np.isfinite(xm[0])
+                and np.isfinite(xs[0])):
+            return k
+    return n
 
 
 def simulate_scattering(
@@ -167,9 +172,12 @@ def simulate_scattering(
     else:
         Ws = np.array([[1.0, 0, 0, 1.0, 0, 0]])
     arrs = {k: np.zeros(n) for k in ("qm", "vm", "qs", "vs", "um", "vsw", "fm", "fs")}
-    _loop(qref - offset, qref_d, recv_s, recv_m, Adm, Bdm, Ads, Bds, fs, fs_u, rb, cfg.b, Ws,
+    t0 = time.perf_counter()
+    stop = _loop(qref - offset, qref_d, recv_s, recv_m, Adm, Bdm, Ads, Bds, fs, fs_u, rb, cfg.b, Ws,
           cfg.K_h, cfg.D_h, arrs["qm"], arrs["vm"], arrs["qs"], arrs["vs"], arrs["um"],
           arrs["vsw"], arrs["fm"], arrs["fs"])
+    wall = time.perf_counter() - t0
+    status = loop_status(stop, n, cfg.Ts, arrs.values())
     dT1 = int(round(m1.nominal / cfg.Ts))
     qdel = np.concatenate([np.full(min(dT1, n), qref[0]), qref[: n - dT1]]) if dT1 else qref.copy()
     z = np.zeros(n)
@@ -177,5 +185,5 @@ def simulate_scattering(
         t=np.arange(n) * cfg.Ts, qref=qref.copy(), qref_delayed=qdel, qm=arrs["qm"] + offset,
         qs=arrs["qs"] + offset, qs_plant=arrs["qs"] + offset, vm=arrs["vm"], vs=arrs["vs"],
         v=arrs["um"], dhat=z, mismatch=z.copy(), tau_m=arrs["fm"], tau_s=arrs["fs"], d=z.copy(),
-        config=cfg,
+        config=cfg, wall_s=wall, status=status,
     )

@@ -38,7 +38,11 @@ class TeleopTrajectory(Trajectory):
 def make_trajectory(t, q, u, *, figures: dict, summary: dict, signals: dict,
                     metadata: dict | None = None, base: Trajectory | None = None
                     ) -> TeleopTrajectory:
-    """Wrap sampled signals (``t`` (N), ``q``, ``u`` (N × n)) or an engine ``base`` trajectory."""
+    """Wrap sampled signals (``t`` (N), ``q``, ``u`` (N × n)) or an engine ``base`` trajectory.
+
+    Sampled signals come from loops that solve no contact problem: the per-step solver
+    record (``residual``, ``iterations``, ``method``, ``status``) is ``None``, and the loop
+    timings are whatever ``metadata`` measured (absent otherwise)."""
     if base is not None:
         kw = {k: getattr(base, k) for k in base.__dataclass_fields__ if k != "model"}
         tr = TeleopTrajectory(**kw, model=base.model)
@@ -46,14 +50,12 @@ def make_trajectory(t, q, u, *, figures: dict, summary: dict, signals: dict,
         t = np.asarray(t, float)
         n = max(len(t) - 1, 0)
         z = np.zeros((n, 0))
-        zi = np.zeros(n, dtype=np.int64)
         tr = TeleopTrajectory(
             t=t, q=np.asarray(q, float), u=np.asarray(u, float), lambda_n=z, lambda_t=z.copy(),
             gap=z.copy(), gamma_n=z.copy(), gamma_t=z.copy(), gamma_n_pre=z.copy(),
-            lambda_b=z.copy(), kv_force=z.copy(), residual=np.zeros(n), iterations=zi,
-            method=zi.copy(), status=zi.copy(), n_active=zi.copy(),
-            metadata={"h": float(t[1] - t[0]) if len(t) > 1 else 0.0, "loop_wall_s": 0.0,
-                      "us_per_step": 0.0})
+            lambda_b=z.copy(), kv_force=z.copy(), residual=None, iterations=None,
+            method=None, status=None, n_active=np.zeros(n, dtype=np.int64),
+            metadata={"h": float(t[1] - t[0]) if len(t) > 1 else 0.0})
     tr.metadata.update(metadata or {})
     tr.metadata["teleop_summary"] = summary
     tr.figures, tr.summary, tr.signals = figures, summary, signals
@@ -84,6 +86,26 @@ def result_signals(runs: dict) -> dict[str, np.ndarray]:
     return sig
 
 
+def loop_record(runs: dict) -> dict[str, Any]:
+    """Measured sample-loop time of every time-domain run of a study (``loop_wall_s``,
+    ``us_per_step`` per sample, ``loop_samples``) and ``stopped_early``: the runs whose loop
+    stopped on a non-finite sample (``{}`` if none). Without time-domain runs (a
+    frequency-domain study) nothing is timed and only ``stopped_early`` is given."""
+    wall, samples, stopped = 0.0, 0, {}
+    for case, modes in runs.items():
+        for mode, r in modes.items():
+            if not hasattr(r, "wall_s"):  # recorded signals, not a simulated loop
+                continue
+            wall += r.wall_s
+            samples += len(r.t)
+            if r.status != "ok":
+                stopped[f"{case}/{mode}"] = r.status
+    out: dict[str, Any] = {"stopped_early": stopped}
+    if samples:
+        out.update(loop_wall_s=wall, us_per_step=1e6 * wall / samples, loop_samples=samples)
+    return out
+
+
 def study_trajectory(res: Any, principal: Any | None) -> TeleopTrajectory:
     """``nsmb run`` trajectory of a study result ``res`` (``figures``, ``summary``, ``runs``):
     ``q = (q_m, q_s)``, ``u = (q̇_m, q̇_s)`` of the ``principal`` run, or one zero sample."""
@@ -93,4 +115,4 @@ def study_trajectory(res: Any, principal: Any | None) -> TeleopTrajectory:
     else:
         t, q, u = np.zeros(1), np.zeros((1, 2)), np.zeros((1, 2))
     return make_trajectory(t, q, u, figures=res.figures, summary=res.summary,
-                           signals=result_signals(res.runs))
+                           signals=result_signals(res.runs), metadata=loop_record(res.runs))

@@ -16,6 +16,7 @@ is split into ``substeps`` exact-ZOH substeps with the friction force held per s
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -195,6 +196,11 @@ class TeleopResult:
     d : ndarray
         Output disturbance.
     config : TeleopConfig
+    wall_s : float
+        Measured wall time of the sample loop (s).
+    status : str
+        ``"ok"``, or ``"non-finite at t=…"``: the loop stopped at the first sample whose
+        positions or actuation were not finite; the samples after it are NaN (not simulated).
     """
 
     t: Array
@@ -212,6 +218,13 @@ class TeleopResult:
     tau_s: Array
     d: Array
     config: TeleopConfig
+    wall_s: float
+    status: str
+
+    @property
+    def ok(self) -> bool:
+        """The loop ran to the end with finite signals."""
+        return self.status == "ok"
 
     def window(self, t0: float, t1: float = np.inf) -> NDArray[np.bool_]:
         """Boolean mask of samples with ``t0 ≤ t ≤ t1``."""
@@ -302,8 +315,22 @@ def _loop(qref, qref_d, qref_dd, dist, recv_s, recv_m, d_L, Km, Ks, TA, TB, TC, 
         tsl = us + cs_tau * np.tanh(cs_alpha * vs[k])
         tau_m[k] = tm
         tau_s[k] = tsl
+        if not (np.isfinite(tm) and np.isfinite(tsl) and np.isfinite(qm[k])
+                and np.isfinite(qs[k])):
+            return k
         _plant_advance(xm, Adm, bdm, tm, n_sub_m, tauc_m, v_reg)
         _plant_advance(xs, Ads, bds, tsl, n_sub_s, tauc_s, v_reg)
+    return n
+
+
+def loop_status(stop: int, n: int, Ts: float, arrays) -> str:
+    """``"ok"`` if a sample loop ran all ``n`` samples, else the flag of its stop at sample
+    ``stop`` (first non-finite sample); the unsimulated samples of ``arrays`` become NaN."""
+    if stop >= n:
+        return "ok"
+    for a in arrays:
+        a[stop + 1:] = np.nan
+    return f"non-finite at t={stop * Ts:.6g} (sample {stop} of {n})"
 
 
 def _derivative(x: Array, Ts: float) -> Array:
@@ -356,13 +383,16 @@ def simulate_teleop(
     R = realize(cfg)
     out = {k: np.zeros(n) for k in ("qm", "vm", "qsp", "vs", "qs", "v", "dhat", "mis",
                                     "tau_m", "tau_s", "w", "m")}
-    _loop(qr, qd, qdd, d, recv_s, recv_m, cfg.d_L, R.Km, R.Ks, R.TA, R.TB, R.TC, R.TD, R.F,
+    t0 = time.perf_counter()
+    stop = _loop(qr, qd, qdd, d, recv_s, recv_m, cfg.d_L, R.Km, R.Ks, R.TA, R.TB, R.TC, R.TD, R.F,
           cfg.mode != "plain", cfg.mode == "impact", R.Adm, R.bdm, R.Ads, R.bds,
           R.n_sub_m, R.n_sub_s, cfg.master.tau_c, cfg.slave.tau_c, cfg.v_reg,
           cfg.comp_m.tau_c_hat, cfg.comp_m.alpha, cfg.comp_s.tau_c_hat, cfg.comp_s.alpha,
           bool(cfg.feedforward), cfg.master_nominal.J, cfg.master_nominal.B, float(cfg.dhat_max),
           out["qm"], out["vm"], out["qsp"], out["vs"], out["qs"], out["v"], out["dhat"],
           out["mis"], out["tau_m"], out["tau_s"], out["w"], out["m"])
+    wall = time.perf_counter() - t0
+    status = loop_status(stop, n, Ts, out.values())
     t = np.arange(n) * Ts
     dT1 = int(round(m1.nominal / Ts))
     qdel = np.concatenate([np.full(min(dT1, n), qr[0]), qr[: n - dT1]]) if dT1 > 0 else qr.copy()
@@ -370,5 +400,5 @@ def simulate_teleop(
         t=t, qref=qref.copy(), qref_delayed=qdel + offset, qm=out["qm"] + offset,
         qs=out["qs"] + offset, qs_plant=out["qsp"] + offset, vm=out["vm"], vs=out["vs"],
         v=out["v"] + offset, dhat=out["dhat"], mismatch=out["mis"], tau_m=out["tau_m"],
-        tau_s=out["tau_s"], d=d.copy(), config=cfg,
+        tau_s=out["tau_s"], d=d.copy(), config=cfg, wall_s=wall, status=status,
     )

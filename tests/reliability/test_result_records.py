@@ -1,0 +1,118 @@
+"""Result records say what was measured: unmeasured solver figures are absent (``None`` /
+``null``), never zeros; loops stop on non-finite values with a flagged status; timings are
+measured."""
+
+import dataclasses
+import json
+
+import numpy as np
+
+from nsmb.teleop.cases import TABLE41_NOMINAL
+from nsmb.teleop.scene_adapter import study_trajectory
+from nsmb.teleop.simulate import TeleopConfig, simulate_teleop
+from nsmb.trajectory import UNMEASURED, Trajectory
+
+TS = 1e-3
+
+
+def _teleop_cfg():
+    P = TABLE41_NOMINAL
+    return TeleopConfig(P, P, P, P, eps=0.25, Ts=TS, T1=0.25, T2=0.25, L=0.25, mode="impact",
+                        A0=(8.5, 1.0), n=3, T0=2.0)
+
+
+class _Study:
+    """The three attributes :func:`study_trajectory` reads from a study result."""
+
+    def __init__(self, runs):
+        self.runs, self.figures, self.summary = runs, {}, {}
+
+
+def test_teleop_record_absent_solver_and_measured_timing(tmp_path):
+    """teleop-delay / teleop-robots wrote residual = iterations = status = 0 and
+    loop_wall_s = us_per_step = 0.0."""
+    r = simulate_teleop(_teleop_cfg(), np.ones(2001))
+    assert r.ok and r.wall_s > 0.0
+    tr = study_trajectory(_Study({"case": {"impact": r}}), r)
+    for k in UNMEASURED:
+        assert getattr(tr, k) is None
+    st = tr.stats()
+    for k in ("unconverged_steps", "max_iterations", "mean_iterations", "max_residual",
+              "steps_with_contact_problem", "lemke_steps"):
+        assert st[k] is None, k
+    assert st["loop_wall_s"] == r.wall_s and st["us_per_step"] == 1e6 * r.wall_s / 2001
+    assert tr.metadata["stopped_early"] == {}
+    # the file leaves them out, stats.json says null, and a reload gives None back
+    out = tr.write_dir(tmp_path)
+    with np.load(out / "trajectory.npz") as z:
+        assert not set(UNMEASURED) & set(z.files)
+    js = json.loads((out / "stats.json").read_text())
+    assert js["max_residual"] is None and js["unconverged_steps"] is None
+    back = Trajectory.load(out / "trajectory.npz")
+    assert all(getattr(back, k) is None for k in UNMEASURED)
+    np.testing.assert_array_equal(back.q, tr.q)
+
+
+def test_teleop_loop_stops_on_non_finite():
+    """A disturbance of 1e308 overflows the slave's control: the loop stops there, flags
+    it, and leaves the unsimulated samples NaN (not zeros)."""
+    d = np.zeros(3001)
+    d[1000:] = 1e308
+    r = simulate_teleop(_teleop_cfg(), np.ones(3001), d)
+    assert not r.ok and r.status.startswith("non-finite at t=")
+    k = int(r.status.split("sample ")[1].split()[0])
+    assert 1000 <= k < 3000
+    assert np.all(np.isfinite(r.qm[:k])) and np.all(np.isnan(r.qm[k + 1:]))
+    tr = study_trajectory(_Study({"case": {"impact": r}}), r)
+    assert tr.metadata["stopped_early"] == {"case/impact": r.status}
+
+
+def test_ft_record_absent_solver_and_friction_count_in_stats():
+    """ft-impedance wrote zeros for the contact-solver record and never reported its
+    friction solver's unconverged steps in stats.json."""
+    from nsmb.scenes.ft_impedance import FTImpedanceConfig, run
+    from nsmb.scenes.ft_impedance_engine import to_trajectory
+
+    cfg = FTImpedanceConfig(study="setpoint", t_final=0.01, loop="python",
+                            uncertainty=0.5, controller="linear")
+    res = run(cfg)
+    tr = to_trajectory(res, cfg)
+    assert all(getattr(tr, k) is None for k in UNMEASURED)
+    st = tr.stats()
+    assert st["max_residual"] is None and st["max_iterations"] is None
+    assert st["friction_unconverged_steps"] == res.friction_unconverged
+    assert st["unconverged_steps"] == res.friction_unconverged
+    # the count is the run's, carried through (not a constant)
+    tr3 = to_trajectory(dataclasses.replace(res, friction_unconverged=3), cfg)
+    assert tr3.stats()["unconverged_steps"] == 3 and tr3.n_unconverged == 3
+    assert st["loop_wall_s"] == res.wall_s > 0
+
+
+def test_task_space_closed_chain_stops_on_non_finite():
+    """The reduced task-space loop returned status "ok" with NaN states."""
+    from nsmb.cooperative.closed_chain import simulate_task_space
+    from nsmb.scenes.fixed_grasp import build
+
+    system, ctrl, _, _ = build()
+
+    class Poisoned:
+        """The real controller, whose task command turns NaN from the 5th call on."""
+
+        def __init__(self, inner):
+            self._inner, self._calls = inner, 0
+
+        def __getattr__(self, name):
+            return getattr(self._inner, name)
+
+        def __call__(self, *args):
+            out = self._inner(*args)
+            self._calls += 1
+            if self._calls >= 5:
+                for u in self._inner.log.u_task:
+                    u[:] = np.nan
+            return out
+
+    res = simulate_task_space(system, Poisoned(ctrl), h=1e-4, t_final=0.01, record_every=1)
+    assert res.status.startswith("non-finite at t=0.0004"), res.status
+    assert res.steps == 4
+    assert np.all(np.isfinite(res.chi_o)) and np.all(np.isfinite(res.h_I))
