@@ -475,6 +475,7 @@ def osqp_tresca(
 
     The friction bounds start from ``μ Λ_N`` of ``warm_start`` (zero if absent); the loop
     stops when the natural-map residual is ``<= tol`` or the iterates stall. Planar only.
+    OSQP prints its progress only with ``verbose=True``.
     """
     _require_planar(problem, "osqp")
     return _scaled(_osqp_tresca, problem, tol, max_outer, warm_start, verbose)
@@ -483,7 +484,8 @@ def osqp_tresca(
 def osqp_desaxce(
     problem, tol=1e-9, max_outer=DEFAULT_MAX_OUTER, warm_start=None, *, verbose=False
 ) -> ConvexResult:
-    """De Saxcé fixed point (spec §7.2 route 3) of Anitescu QPs with OSQP (planar)."""
+    """De Saxcé fixed point (spec §7.2 route 3) of Anitescu QPs with OSQP (planar); OSQP
+    prints its progress only with ``verbose=True``."""
     _require_planar(problem, "osqp-desaxce")
     return _scaled(_osqp_desaxce, problem, tol, max_outer, warm_start, verbose)
 
@@ -492,7 +494,7 @@ def clarabel_ccp(problem: ContactProblem, *, verbose: bool = False) -> ConvexRes
     """Anitescu's convex relaxation (spec §7.2 route 2) as one Clarabel conic program.
 
     Differs from Coulomb in sliding: the solution has ``ξ_N = μ|ξ_T|`` (see module
-    docstring); the caller's residual flags it.
+    docstring); the caller's residual flags it. Clarabel prints only with ``verbose=True``.
     """
     return _scaled(_clarabel_ccp, problem, 1.0, 1, None, verbose)
 
@@ -503,6 +505,7 @@ def clarabel_desaxce(
     """De Saxcé fixed point (spec §7.2 route 3) of Anitescu CCPs with Clarabel.
 
     ``c_N`` is shifted by ``μ ||ξ_T^k||`` with ``ξ^k = G Λ^k + c``, starting from
-    ``warm_start`` (zero if absent); fixed points satisfy the exact Coulomb law.
+    ``warm_start`` (zero if absent); fixed points satisfy the exact Coulomb law. Clarabel
+    prints only with ``verbose=True``.
     """
     return _scaled(_clarabel_desaxce, problem, tol, max_outer, warm_start, verbose)

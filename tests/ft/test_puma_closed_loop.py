@@ -20,7 +20,13 @@ from nsmb.scenes.ft_impedance_taskspace import simulate_taskspace
     dict(study="setpoint", controller="finite-time", scheme="rk4", h=2e-4),
 ])
 def test_python_and_compiled_loops_agree(kw):
-    """The controller-interface loop and the numba loop are the same discrete system."""
+    """The controller-interface loop and the numba loop are the same discrete system.
+
+    They differ only in the order of floating-point operations, so each signal may differ by
+    round-off carried through the loop: 1e-11 of the signal's scale, at least 1e-11 absolute
+    (O(1) signals, and ξ, ξ̃, which at the nominal set-point are ~1e-12 differences of O(1)
+    terms). Measured worst: F_e, f_n 1.1e-11 on 127 N (395 ulps), u_task 1.2e-11 on 634,
+    τ 7.1e-11 on 816 N·m; ξ 3.5e-12; q, r_e 1–4 ulps."""
     cfg = FTImpedanceConfig(t_final=0.25, **kw)
     a = simulate_arm(*build(cfg)[:3], build(cfg)[3], t_final=cfg.duration, h=cfg.h,
                      scheme=cfg.scheme)
@@ -28,7 +34,9 @@ def test_python_and_compiled_loops_agree(kw):
                               scheme=cfg.scheme)
     for key in ("q", "u", "F_e", "r_e", "q_e", "q_de", "f_n", "r_d", "f_d", "q_d", "u_task",
                 "xi_vec", "xi_tilde"):
-        np.testing.assert_allclose(getattr(a, key), getattr(b, key), rtol=0, atol=1e-11)
+        x = getattr(a, key)
+        scale = max(1.0, float(np.max(np.abs(x))))
+        np.testing.assert_allclose(x, getattr(b, key), rtol=0, atol=1e-11 * scale, err_msg=key)
     np.testing.assert_allclose(a.tau, b.tau, rtol=1e-12, atol=1e-9)
     assert a.guard_count == b.guard_count == 0
 

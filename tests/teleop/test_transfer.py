@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from scipy import signal
 
 from nsmb.teleop.cases import TABLE41_NOMINAL, TABLE41_REAL
 from nsmb.teleop.design import a0_polynomial, sinusoid_phi
@@ -31,9 +32,17 @@ def test_gamma_coefficients_and_poles(eps):
     roots = np.sort_complex(np.roots(coef) * eps)
     expected = np.sort_complex(np.array([-1.78615, -1 - 1.27202j, -1 + 1.27202j, -0.21385]))
     assert np.max(np.abs(roots - expected)) < 1e-5
-    # Routh: every first-column entry positive for ε > 0 → N stable; slowest τ = 4.676 ε
+    # Routh: every first-column entry positive for ε > 0 → N stable; slowest τ = 4.676 ε,
+    # taken from the poles of the code's Γ (not from the constants above)
     assert np.all(roots.real < 0)
-    assert 1 / 0.21385 == pytest.approx(4.676, abs=1e-3)
+    poles = np.roots(coef)
+    tau_slow = 1.0 / np.min(np.abs(poles.real))
+    assert tau_slow == pytest.approx(4.676 * eps, rel=1e-4)
+    # and the step response of N = 1/Γ settles with that time constant: |1 - y| ∝ e^{-t/τ}
+    t = np.array([20.0, 30.0]) * eps
+    _, y = signal.step(signal.lti([1.0], coef), T=np.linspace(0.0, t[-1], 3001))
+    tail = np.abs(1.0 - y[[2000, 3000]])
+    assert np.log(tail[0] / tail[1]) / (t[1] - t[0]) == pytest.approx(1 / tau_slow, rel=1e-3)
 
 
 CASES = {
