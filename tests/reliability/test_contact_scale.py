@@ -45,8 +45,8 @@ def _impulse_tol(method: str, ref) -> float:
 @pytest.mark.parametrize("name", sorted(HANDMADE))
 @pytest.mark.parametrize("s", [1e-12, 1e12])
 def test_same_verdict_and_impulse_at_scale(name, s):
-    """The issue's case: at s = 1e-12 lemke/osqp returned Λ ≈ 0 with success=True; at 1e12
-    no method succeeded. Now each method answers as it does at s = 1."""
+    """Each method answers a problem scaled by 1e-12 or 1e12 as it answers it at s = 1: at
+    1e-12 the zero impulse is not a success, at 1e12 round-off of ξ is not a failure."""
     p = HANDMADE[name]
     q = _scaled(p, s, s)
     for method in _methods(p):
@@ -144,7 +144,7 @@ def test_relative_residual_formula():
                                                     rel=1e-10, abs=8 * EPS), name
 
 
-def test_absolute_criterion_is_the_old_one():
+def test_absolute_criterion_judges_the_data_as_given():
     """tol_kind="absolute" judges the unit-r natural map on the data as given: at 1e-12 the
     zero impulse passes it (what the engine's tolerance means on its own scale), and the
     relative criterion refuses it."""
@@ -215,7 +215,8 @@ def test_fixture_verdicts_scale_free():
 
 
 def test_osqp_and_clarabel_silent_unless_verbose(capsys):
-    """OSQP printed "Polishing not needed…" on every solve without an active set."""
+    """No output from any convex route, including OSQP's "Polishing not needed…" on a
+    problem without an active set; verbose=True lets OSQP print."""
     G = np.array([[2.0, 0.5], [0.5, 1.0]])
     p = ContactProblem.planar(G, [-1.0, 0.2], np.zeros(0), n_bilateral=2)  # no bounds at all
     for method in ("osqp", "osqp-desaxce", "clarabel", "clarabel-desaxce"):

@@ -29,8 +29,8 @@ class _Study:
 
 
 def test_teleop_record_absent_solver_and_measured_timing(tmp_path):
-    """teleop-delay / teleop-robots wrote residual = iterations = status = 0 and
-    loop_wall_s = us_per_step = 0.0."""
+    """teleop-delay / teleop-robots: no per-step solver record (None, not zeros), the loop
+    time measured."""
     r = simulate_teleop(_teleop_cfg(), np.ones(2001))
     assert r.ok and r.wall_s > 0.0
     tr = study_trajectory(_Study({"case": {"impact": r}}), r)
@@ -68,8 +68,8 @@ def test_teleop_loop_stops_on_non_finite():
 
 
 def test_ft_record_absent_solver_and_friction_count_in_stats():
-    """ft-impedance wrote zeros for the contact-solver record and never reported its
-    friction solver's unconverged steps in stats.json."""
+    """ft-impedance: no contact-solver record (None, not zeros); its friction solver's
+    unconverged steps are in stats.json."""
     from nsmb.scenes.ft_impedance import FTImpedanceConfig, run
     from nsmb.scenes.ft_impedance_engine import to_trajectory
 
@@ -89,7 +89,7 @@ def test_ft_record_absent_solver_and_friction_count_in_stats():
 
 
 def test_task_space_closed_chain_stops_on_non_finite():
-    """The reduced task-space loop returned status "ok" with NaN states."""
+    """The reduced task-space loop stops at a NaN task command with a flagged status."""
     from nsmb.cooperative.closed_chain import simulate_task_space
     from nsmb.scenes.fixed_grasp import build
 
