@@ -226,3 +226,17 @@ def test_osqp_and_clarabel_silent_unless_verbose(capsys):
     assert out.out == "" and out.err == ""
     solve(p, "osqp", verbose=True)
     assert "OSQP" in capsys.readouterr().out
+
+
+def test_absolute_path_is_the_kernels_answer():
+    """tol_kind="absolute" (the engine's hooks) runs the method on the data as given: the
+    same bits as the kernel called directly."""
+    from contact.lemke import lemke
+    from contact.prox import prox_gauss_seidel
+
+    for name, p in HANDMADE.items():
+        lam, _, it, _ = prox_gauss_seidel(p, 1e-9, 10_000)
+        s = solve(p, "prox", tol_kind="absolute")
+        assert np.array_equal(s.impulse, lam) and s.iterations == it, name
+        if p.dim == 2:
+            assert np.array_equal(solve(p, "lemke", tol_kind="absolute").impulse, lemke(p)[0])
