@@ -188,16 +188,18 @@ class ContactProblem:
         )
 
     @classmethod
-    def _trusted(cls, G, c, mu, n_bilateral: int, dim: int, label: str = "") -> ContactProblem:
-        """Internal: wrap arrays already known valid (e.g. a rescaled copy), no checks."""
+    def _trusted(
+        cls, G, c, mu, n_bilateral: int, dim: int, label: str = "", copy: bool = True
+    ) -> ContactProblem:
+        """Internal: wrap arrays already known valid (e.g. a rescaled copy), no checks;
+        ``copy=False`` takes float64 arrays the caller owns as they are (made read-only)."""
         obj = object.__new__(cls)
+        d = obj.__dict__  # frozen dataclass: fill the fields without __setattr__
         for name, value in (("G", G), ("c", c), ("mu", mu)):
-            a = np.array(value, dtype=np.float64)
+            a = np.array(value, dtype=np.float64) if copy else value
             a.setflags(write=False)
-            object.__setattr__(obj, name, a)
-        object.__setattr__(obj, "n_bilateral", int(n_bilateral))
-        object.__setattr__(obj, "dim", int(dim))
-        object.__setattr__(obj, "label", label)
+            d[name] = a
+        d["n_bilateral"], d["dim"], d["label"] = int(n_bilateral), int(dim), label
         return obj
 
     # -- sizes and views --------------------------------------------------------------

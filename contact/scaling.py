@@ -75,20 +75,34 @@ def problem_scale(problem: ContactProblem) -> ProblemScale:
     """The normalising powers of two of ``problem``."""
     if problem.size == 0:
         return ProblemScale(1.0, 1.0)
-    g = float(np.max(np.diag(problem.G)))
-    v = float(np.max(np.abs(problem.c)))
-    return ProblemScale(_pow2_floor(g), _pow2_floor(v))
+    d = problem.G.diagonal()
+    g = max(d.tolist()) if d.size <= _SMALL else float(d.max())
+    return ProblemScale(_pow2_floor(g), _pow2_floor(_max_abs(problem.c)))
+
+
+# below this size a Python loop over the values beats a numpy reduction's call overhead
+_SMALL = 64
+
+
+def _max_abs(x: NDArray) -> float:
+    """``max|x|`` (0 for an empty ``x``)."""
+    if not x.size:
+        return 0.0
+    if x.size <= _SMALL:
+        return float(max(map(abs, x.tolist())))
+    return float(np.abs(x).max())
 
 
 def normalize(problem: ContactProblem, scale: ProblemScale) -> ContactProblem:
     """``(G / g, c / v)`` with the same friction coefficients and layout (exact)."""
     return ContactProblem._trusted(
-        np.asarray(problem.G) / scale.delassus,
-        np.asarray(problem.c) / scale.velocity,
-        problem.mu,
+        problem.G / scale.delassus,
+        problem.c / scale.velocity,
+        problem.mu,  # shared, read-only
         problem.n_bilateral,
         problem.dim,
         problem.label,
+        copy=False,
     )
 
 
@@ -96,7 +110,7 @@ def relative_from_normalized(rho_hat: float, c_hat: NDArray, lam_hat: NDArray) -
     """``ρ̂ / (‖ĉ‖∞ + ‖Λ̂‖∞)`` (0 when both are 0 and ``ρ̂ = 0``; ``inf`` if not finite)."""
     if not math.isfinite(rho_hat):
         return float("inf")
-    size = float(np.max(np.abs(c_hat), initial=0.0)) + float(np.max(np.abs(lam_hat), initial=0.0))
+    size = _max_abs(c_hat) + _max_abs(lam_hat)
     if not math.isfinite(size):
         return float("inf")
     if size == 0.0:
