@@ -103,7 +103,10 @@ def _integrate(g, x0, r_d, f_d, q_d, k_e, phi0, eta_min, h, n_steps, every,
         _rhs(g, xt, r_d, f_d, q_d, k_e, phi0, eta_min, wr, k4)
         for i in range(n):
             x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    return guards
+        for i in range(n):
+            if not np.isfinite(x[i]):
+                return guards, k + 1
+    return guards, -1
 
 
 @dataclass(frozen=True)
@@ -192,12 +195,24 @@ def simulate_taskspace(
         Wall stiffness (N/m) and rest offset (m), both unknown to the controller.
     h : float
         RK4 step (s); ``every`` sets the recording decimation.
+
+    Raises
+    ------
+    ValueError
+        A non-finite or non-positive ``k_e``, ``t_final``, ``h``, a non-finite initial
+        state or reference, ``every < 1``.
+    FloatingPointError
+        The state turned non-finite (the loop stops at that step).
     """
     for name, val in (("k_e", k_e), ("t_final", t_final), ("h", h)):
         if not (np.isfinite(val) and val > 0):
             raise ValueError(f"{name} must be finite and > 0, got {val}")
     if int(every) < 1:
         raise ValueError(f"every must be >= 1, got {every}")
+    for name, val in (("r0", r0), ("r_dot0", r_dot0), ("q_e0", q_e0), ("omega0", omega0),
+                      ("r_d", r_d), ("q_d", q_d), ("f_d", f_d)):
+        if not np.all(np.isfinite(np.asarray(val, dtype=float))):
+            raise ValueError(f"{name} must be finite, got {val!r}")
     qd = np.asarray(q_d, dtype=np.float64)
     qd = qd / np.linalg.norm(qd)
     x0 = np.concatenate([np.asarray(r0, float), np.asarray(r_dot0, float),
@@ -212,8 +227,11 @@ def simulate_taskspace(
     rec_ef = np.zeros(m)
     rec_u = np.zeros((m, 6))
     rd = np.asarray(r_d, dtype=np.float64)
-    guards = _integrate(gains.packed, x0, rd, float(f_d), qd, float(k_e), float(phi0),
-                        float(eta_min), float(h), n_steps, every, rec_x, rec_ef, rec_u)
+    guards, failed = _integrate(gains.packed, x0, rd, float(f_d), qd, float(k_e), float(phi0),
+                                float(eta_min), float(h), n_steps, every, rec_x, rec_ef, rec_u)
+    if failed >= 0:
+        raise FloatingPointError(f"task-space loop diverged at step {failed} "
+                                 f"(t = {failed * h:.6f} s): non-finite state")
     t = np.arange(m) * every * h
     q_e = rec_x[:, 6:10]
     q_de = np.empty((m, 4))

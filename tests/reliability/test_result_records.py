@@ -116,3 +116,18 @@ def test_task_space_closed_chain_stops_on_non_finite():
     assert res.status.startswith("non-finite at t=0.0004"), res.status
     assert res.steps == 4
     assert np.all(np.isfinite(res.chi_o)) and np.all(np.isfinite(res.h_I))
+
+
+def test_ft_task_space_loop_stops_on_non_finite():
+    """The decoupled FT task-space loop (N1) stops when its state overflows, and rejects a
+    non-finite initial state by name."""
+    import pytest
+
+    from nsmb.control.ft_impedance import ImpedanceGains
+    from nsmb.scenes.ft_impedance_taskspace import simulate_taskspace
+
+    g = ImpedanceGains.linear()
+    with pytest.raises(FloatingPointError, match="diverged at step 1 "):
+        simulate_taskspace(g, omega0=(1e200, 0.0, 0.0), t_final=0.01, h=1e-5, every=10)
+    with pytest.raises(ValueError, match="omega0 must be finite"):
+        simulate_taskspace(g, omega0=(np.nan, 0.0, 0.0), t_final=0.01)
