@@ -105,7 +105,7 @@ class Trajectory:
             "steps": self.n_steps,
             "loop_wall_s": _measured(self.metadata.get("loop_wall_s")),
             "us_per_step": _measured(self.metadata.get("us_per_step")),
-            "compile_s": float(self.metadata.get("compile_s", 0.0)),
+            "compile_s": _measured(self.metadata.get("compile_s")),
             "unconverged_steps": self.n_unconverged,
             **self._solver_stats(),
             "min_gap": float(self.gap.min()) if self.gap.size else None,

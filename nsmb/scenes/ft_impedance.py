@@ -266,7 +266,7 @@ def write_outputs(res: ArmRun, cfg: FTImpedanceConfig, out: Path) -> dict:
     rob = robustness_outputs(res, cfg, out)
     steps = int(round(cfg.duration / cfg.h))
     stats = {"steps": steps, "loop_wall_s": res.wall_s, "us_per_step": 1e6 * res.wall_s / steps,
-             "compile_s": float(res.meta.get("compile_s", 0.0)),
+             "compile_s": res.meta.get("compile_s"),
              "guard_count": res.guard_count, "friction_unconverged": res.friction_unconverged,
              "saturated_fraction": float(res.saturated.mean()),
              "max_xi": float(res.xi.max()), "max_xi_tilde": rob["max_xi_tilde"],

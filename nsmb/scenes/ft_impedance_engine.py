@@ -86,7 +86,7 @@ def to_trajectory(res: ArmRun, cfg: FTImpedanceConfig) -> FTTrajectory:
     zeros = np.zeros((n, 1))
     meta: dict[str, Any] = {
         "h": h, "loop_wall_s": res.wall_s, "us_per_step": 1e6 * res.wall_s / max(n, 1),
-        "compile_s": float(res.meta.get("compile_s", 0.0)),
+        "compile_s": res.meta.get("compile_s"),  # the compiled loop's; None for the others
         "integrator": cfg.scheme, "loop": cfg.loop, "guard_count": res.guard_count,
         "friction_unconverged": res.friction_unconverged, "table_2_1": metrics(res),
     }

@@ -41,6 +41,7 @@ def test_teleop_record_absent_solver_and_measured_timing(tmp_path):
               "steps_with_contact_problem", "lemke_steps"):
         assert st[k] is None, k
     assert st["loop_wall_s"] == r.wall_s and st["us_per_step"] == 1e6 * r.wall_s / 2001
+    assert st["compile_s"] is None  # nothing compiled was timed
     assert tr.metadata["stopped_early"] == {}
     # the file leaves them out, stats.json says null, and a reload gives None back
     out = tr.write_dir(tmp_path)
@@ -86,6 +87,7 @@ def test_ft_record_absent_solver_and_friction_count_in_stats():
     tr3 = to_trajectory(dataclasses.replace(res, friction_unconverged=3), cfg)
     assert tr3.stats()["unconverged_steps"] == 3 and tr3.n_unconverged == 3
     assert st["loop_wall_s"] == res.wall_s > 0
+    assert st["compile_s"] is None  # the Python loop compiles nothing
 
 
 def test_task_space_closed_chain_stops_on_non_finite():
