@@ -148,7 +148,7 @@ def _write_run(args: argparse.Namespace, run_dir, problem: str, traj) -> tuple[d
 
     st = traj.stats()
     stopped = traj.metadata.get("stopped_early") or None
-    flagged = int(st.get("unconverged_steps", 0))
+    flagged = int(st.get("unconverged_steps") or 0)  # None: the scene flags no steps
     rc = interrupt.exit_status() or (EXIT_FLAGGED if (flagged or stopped) else EXIT_OK)
     with run_dir.staging() as stage:
         traj.write_dir(stage)

@@ -172,10 +172,15 @@ def simulate_scattering(
     else:
         Ws = np.array([[1.0, 0, 0, 1.0, 0, 0]])
     arrs = {k: np.zeros(n) for k in ("qm", "vm", "qs", "vs", "um", "vsw", "fm", "fs")}
+    qr = qref - offset
+
+    def loop(k: int) -> int:  # the first k samples; the outputs in the order of ``arrs``
+        return _loop(qr[:k], qref_d[:k], recv_s[:k], recv_m[:k], Adm, Bdm, Ads, Bds, fs, fs_u,
+                     rb, cfg.b, Ws, cfg.K_h, cfg.D_h, *(a[:k] for a in arrs.values()))
+
+    loop(0)  # loads (or compiles) the kernel outside the timed loop
     t0 = time.perf_counter()
-    stop = _loop(qref - offset, qref_d, recv_s, recv_m, Adm, Bdm, Ads, Bds, fs, fs_u, rb, cfg.b, Ws,
-          cfg.K_h, cfg.D_h, arrs["qm"], arrs["vm"], arrs["qs"], arrs["vs"], arrs["um"],
-          arrs["vsw"], arrs["fm"], arrs["fs"])
+    stop = loop(n)
     wall = time.perf_counter() - t0
     status = loop_status(stop, n, cfg.Ts, arrs.values())
     dT1 = int(round(m1.nominal / cfg.Ts))

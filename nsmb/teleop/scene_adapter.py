@@ -89,7 +89,7 @@ def result_signals(runs: dict) -> dict[str, np.ndarray]:
 def loop_record(runs: dict) -> dict[str, Any]:
     """Measured sample-loop time of every time-domain run of a study (``loop_wall_s``,
     ``us_per_step`` per sample, ``loop_samples``) and ``stopped_early``: the runs whose loop
-    stopped on a non-finite sample (``{}`` if none). Without time-domain runs (a
+    stopped on a non-finite sample (``None`` if none). Without time-domain runs (a
     frequency-domain study) nothing is timed and only ``stopped_early`` is given."""
     wall, samples, stopped = 0.0, 0, {}
     for case, modes in runs.items():
@@ -100,7 +100,7 @@ def loop_record(runs: dict) -> dict[str, Any]:
             samples += len(r.t)
             if r.status != "ok":
                 stopped[f"{case}/{mode}"] = r.status
-    out: dict[str, Any] = {"stopped_early": stopped}
+    out: dict[str, Any] = {"stopped_early": stopped or None}
     if samples:
         out.update(loop_wall_s=wall, us_per_step=1e6 * wall / samples, loop_samples=samples)
     return out

@@ -383,14 +383,19 @@ def simulate_teleop(
     R = realize(cfg)
     out = {k: np.zeros(n) for k in ("qm", "vm", "qsp", "vs", "qs", "v", "dhat", "mis",
                                     "tau_m", "tau_s", "w", "m")}
+
+    def loop(k: int) -> int:  # the first k samples; the outputs in the order of ``out``
+        return _loop(qr[:k], qd[:k], qdd[:k], d[:k], recv_s[:k], recv_m[:k], cfg.d_L, R.Km,
+                     R.Ks, R.TA, R.TB, R.TC, R.TD, R.F, cfg.mode != "plain",
+                     cfg.mode == "impact", R.Adm, R.bdm, R.Ads, R.bds, R.n_sub_m, R.n_sub_s,
+                     cfg.master.tau_c, cfg.slave.tau_c, cfg.v_reg, cfg.comp_m.tau_c_hat,
+                     cfg.comp_m.alpha, cfg.comp_s.tau_c_hat, cfg.comp_s.alpha,
+                     bool(cfg.feedforward), cfg.master_nominal.J, cfg.master_nominal.B,
+                     float(cfg.dhat_max), *(a[:k] for a in out.values()))
+
+    loop(0)  # loads (or compiles) the kernel outside the timed loop
     t0 = time.perf_counter()
-    stop = _loop(qr, qd, qdd, d, recv_s, recv_m, cfg.d_L, R.Km, R.Ks, R.TA, R.TB, R.TC, R.TD, R.F,
-          cfg.mode != "plain", cfg.mode == "impact", R.Adm, R.bdm, R.Ads, R.bds,
-          R.n_sub_m, R.n_sub_s, cfg.master.tau_c, cfg.slave.tau_c, cfg.v_reg,
-          cfg.comp_m.tau_c_hat, cfg.comp_m.alpha, cfg.comp_s.tau_c_hat, cfg.comp_s.alpha,
-          bool(cfg.feedforward), cfg.master_nominal.J, cfg.master_nominal.B, float(cfg.dhat_max),
-          out["qm"], out["vm"], out["qsp"], out["vs"], out["qs"], out["v"], out["dhat"],
-          out["mis"], out["tau_m"], out["tau_s"], out["w"], out["m"])
+    stop = loop(n)
     wall = time.perf_counter() - t0
     status = loop_status(stop, n, Ts, out.values())
     t = np.arange(n) * Ts

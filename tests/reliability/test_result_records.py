@@ -42,7 +42,7 @@ def test_teleop_record_absent_solver_and_measured_timing(tmp_path):
         assert st[k] is None, k
     assert st["loop_wall_s"] == r.wall_s and st["us_per_step"] == 1e6 * r.wall_s / 2001
     assert st["compile_s"] is None  # nothing compiled was timed
-    assert tr.metadata["stopped_early"] == {}
+    assert tr.metadata["stopped_early"] is None
     # the file leaves them out, stats.json says null, and a reload gives None back
     out = tr.write_dir(tmp_path)
     with np.load(out / "trajectory.npz") as z:
