@@ -389,7 +389,294 @@ def _project(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_n, ch_base, ch_len, 
 
 
 # --------------------------------------------------------------------------- the loop
-@njit(cache=True)
+def _make_loop(LU: bool, PROJ: bool, PY: bool):  # noqa: N803 (compile-time constants)
+    """Compile-time specialisation of the loop (see :func:`run_steps`).
+
+    ``LU``: θ-method with state-dependent forces (``M_hat``, LU factors); ``PROJ``: the
+    position projection; ``PY``: the ``numba.objmode`` hooks (Python controller / solver).
+    The three are closure constants, so numba prunes the branches a run does not take before
+    typing and their kernels are neither compiled nor linked. Every specialisation executes
+    the same floating-point operations as the others on the paths they share.
+    """
+    SYM = not LU  # noqa: N806 (G is symmetric unless M_hat is)
+
+    @njit(cache=True)
+    def loop(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter, max_pivots,
+             beta, gap_tol, proj, proj_tol, proj_iter, ctrl, law, law_fp, law_ip, tau, Q, U,
+             LN, LT, LB, GAP, GN, GT, GNPRE, KV, RES, ITS, METH, STAT, NACT, PRES, PITS):
+        """One specialisation of :func:`run_steps` (same arguments)."""
+        # unpack once: kernels get explicit arrays (cheap calls), see nsmb.geometry
+        fr_kind, fr_owner, fr_link = fm.fr_kind, fm.fr_owner, fm.fr_link
+        rb_off, rb_mass, rb_inertia = fm.rb_off, fm.rb_mass, fm.rb_inertia
+        ch_off, ch_n, ch_len, ch_com = fm.ch_off, fm.ch_n, fm.ch_len, fm.ch_com
+        ch_mass, ch_inertia, ch_base = fm.ch_mass, fm.ch_inertia, fm.ch_base
+        pt_frame, pt_local, pt_radius = fm.pt_frame, fm.pt_local, fm.pt_radius
+        hp_point, hp_normal = fm.hp_point, fm.hp_normal
+        ct_kind, ct_a, ct_b = fm.ct_kind, fm.ct_a, fm.ct_b
+        ct_mu, ct_eN, ct_eT = fm.ct_mu, fm.ct_eN, fm.ct_eT
+        ct_k, ct_d = fm.ct_k, fm.ct_d
+        gravity = fm.gravity
+        pose, J, M, L, hv, ufree, qM = w.pose, w.J, w.M, w.L, w.hv, w.ufree, w.qM
+        gaps, WN, WT, gB, WB, act = w.gaps, w.WN, w.WT, w.gB, w.WB, w.act
+        Wa, Y, Gbuf, cvec, lam, lam2, xi = w.Wa, w.Y, w.Gbuf, w.c, w.lam, w.lam2, w.xi
+        mu_a, kv_f, warmN, warmT, warmB = w.mu_a, w.kv_f, w.warmN, w.warmT, w.warmB
+        sc, cs, wN, wT = w.sc, w.cs, w.wN, w.wT
+        pin_a, pin_b, ang_a, ang_b, ang_val = fm.pin_a, fm.pin_b, fm.ang_a, fm.ang_b, fm.ang_val
+        pose2, J2, gN2, WN2, WT2, gB2, WB2 = w.pose2, w.J2, w.gN2, w.WN2, w.WT2, w.gB2, w.WB2
+        prow, Wp, Yp, Gp, cp, Pp, wp = w.prow, w.Wp, w.Yp, w.Gp, w.cp, w.Pp, w.wp
+        Pacc, gproj, qN, imp = w.Pacc, w.gp, w.qN, w.imp
+        nu = Q.shape[1]
+        nc = gaps.shape[0]
+        nb = gB.shape[0]
+        n_ch = ch_off.shape[0]
+        n_kv = fm.kv_kind.shape[0]
+        info = np.zeros(3)
+        half = 0.5 * h
+        th_c = theta if scheme == SCHEME_THETA else 0.5  # where q_E sits between q_A and u_E
+        # the projection's last kinematics were evaluated at the next midpoint: reused (copied)
+        # when that is bit for bit this step's q_M
+        reuse = False
+        for k in range(k0, k1):
+            t_A = t0 + k * h
+            q_A = Q[k]
+            u_A = U[k]
+            q_E = Q[k + 1]
+            u_E = U[k + 1]
+            # 1. midpoint
+            for j in range(nu):
+                qM[j] = q_A[j] + half * u_A[j]
+            if PY and ctrl == CTRL_PYTHON:
+                call_controller(k, t_A + half)
+            elif ctrl == CTRL_COMPILED:
+                eval_law(law, t_A + half, qM, u_A, law_fp, law_ip, tau)
+            # 2. M, h at the midpoint
+            if reuse:
+                for j in range(nu):
+                    if qM[j] != qN[j]:
+                        reuse = False
+            if reuse:
+                pose[:, :] = pose2
+                J[:, :, :] = J2
+            else:
+                compute_frames(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_base, ch_len, qM,
+                               pose, J)
+            if n_ch > 0:
+                mass_matrix(rb_off, rb_mass, rb_inertia, ch_off, ch_n, ch_len, ch_com, ch_mass,
+                            ch_inertia, ch_base, qM, M, cs)
+            elif k == k0:
+                mass_matrix(rb_off, rb_mass, rb_inertia, ch_off, ch_n, ch_len, ch_com, ch_mass,
+                            ch_inertia, ch_base, qM, M, cs)
+            if not mass_factor(rb_off, ch_off, ch_n, M, L):
+                STAT[k] = STATUS_NOT_SPD
+                return k
+            if LU:
+                if not _theta_free_velocity(fm, w, q_A, u_A, tau, h, theta):
+                    STAT[k] = STATUS_NOT_SPD
+                    return k
+            else:
+                rigid_gravity(rb_off, rb_mass, gravity, hv)
+                if n_ch > 0:
+                    chain_forces(ch_off, ch_n, ch_len, ch_com, ch_mass, ch_base, fm.ch_visc,
+                                 fm.ch_coul, fm.ch_fofs, fm.ch_smooth, fm.ch_rest, gravity, qM,
+                                 u_A, hv, cs)
+                if n_kv > 0:
+                    kv_forces(fm.kv_kind, fm.kv_a, fm.kv_b, fm.kv_k, fm.kv_d, pt_frame, pt_local,
+                              pt_radius, hp_point, hp_normal, pose, J, u_A, hv, kv_f, wN, wT, sc)
+                for j in range(nu):
+                    ufree[j] = h * (hv[j] + tau[j])
+                mass_solve(rb_off, ch_off, ch_n, M, L, ufree)
+            for j in range(nu):
+                ufree[j] += u_A[j]
+            # 3. contact kinematics at q_M, active set by gap prediction
+            if reuse:
+                gaps[:] = gN2
+                WN[:, :] = WN2
+                WT[:, :] = WT2
+            else:
+                all_contacts(ct_kind, ct_a, ct_b, pt_frame, pt_local, pt_radius, hp_point,
+                             hp_normal, pose, J, gaps, WN, WT, sc)
+            reuse = False
+            if nb > 0:
+                bilateral_kinematics(pt_frame, pt_local, pt_radius, fm.pin_a, fm.pin_b, fm.ang_a,
+                                     fm.ang_b, fm.ang_val, pose, J, gB, WB, sc)
+            na = 0
+            for i in range(nc):
+                if gaps[i] <= gap_tol or (PROJ and warmN[i] > 0.0 and gaps[i] <= proj_tol
+                                          and ct_k[i] == np.inf):
+                    act[na] = i
+                    na += 1
+            m = nb + 2 * na
+            for j in range(nu):
+                u_E[j] = ufree[j]
+            meth = METHOD_NONE
+            it = 0
+            res = 0.0
+            st = STATUS_OK
+            if m > 0:
+                # 4.-5. the per-step problem xi = G Lambda + c, rows [bilateral, normals, tangents]
+                for r in range(nb):
+                    for j in range(nu):
+                        Wa[r, j] = WB[r, j]
+                for a in range(na):
+                    i = act[a]
+                    for j in range(nu):
+                        Wa[nb + a, j] = WN[i, j]
+                        Wa[nb + na + a, j] = WT[i, j]
+                    mu_a[a] = ct_mu[i]
+                for r in range(m):
+                    for j in range(nu):
+                        Y[r, j] = Wa[r, j]
+                    if LU:
+                        lu_solve(w.Mhat, w.piv, Y[r])
+                    else:
+                        mass_solve(rb_off, ch_off, ch_n, M, L, Y[r])
+                G = _delassus(Wa, Y, Gbuf, m, nu, SYM)
+                for r in range(m):
+                    vf = 0.0
+                    va = 0.0
+                    for j in range(nu):
+                        vf += Wa[r, j] * ufree[j]
+                        va += Wa[r, j] * u_A[j]
+                    if r < nb:
+                        # drift correction: predicted g_B(q_E) ~ g_B(q_M) + W_B (q_E - q_M) = 0
+                        if scheme == SCHEME_THETA:
+                            cvec[r] = vf + beta * (gB[r] + h * (0.5 - theta) * va) / (theta * h)
+                        else:
+                            cvec[r] = vf + beta * gB[r] / half
+                        lam[r] = warmB[r]
+                    elif r < nb + na:
+                        i = act[r - nb]
+                        kc = ct_k[i]
+                        if kc < np.inf:
+                            # compliant (Kelvin–Voigt) row: Lambda_N = h max(0, f_E), f_E =
+                            # -k g_N(q_E) - d xi_N with g_N(q_E) ~ g_tilde + th h xi_N, i.e.
+                            # Lambda_N >= 0 _|_ xi_N + Lambda_N / (h s) + k g_tilde / s >= 0
+                            s_c = ct_d[i] + th_c * h * kc
+                            cvec[r] = vf + kc * (gaps[i] + h * (0.5 - th_c) * va) / s_c
+                            G[r, r] += 1.0 / (h * s_c)
+                        elif PROJ:
+                            # with the projection, Newton's law acts on resolvable impacts only:
+                            # approaching faster than one step's free-flight change |vf - va|
+                            # (spec §11 #4 variant e = 0 for gamma_A >= 0, plus that threshold);
+                            # slower ones close inelastically and are held by the projection
+                            e_i = ct_eN[i] if va < -abs(vf - va) else 0.0
+                            imp[i] = 1 if e_i > 0.0 else 0
+                            cvec[r] = vf + e_i * va
+                        else:
+                            cvec[r] = vf + ct_eN[i] * va
+                        lam[r] = warmN[i]
+                    else:
+                        i = act[r - nb - na]
+                        cvec[r] = vf + ct_eT[i] * va
+                        lam[r] = warmT[i]
+                c = cvec[:m]
+                mu = mu_a[:na]
+                lm = lam[:m]
+                xm = xi[:m]
+                if PY and solver > SOLVER_LEMKE:
+                    call_solver(k, G, c, mu, nb, lm, xm, info)
+                    meth = METHOD_EXTERNAL
+                    it = int(info[0])
+                    st = int(info[1])
+                    res = natural_map_residual_planar(G, c, mu, nb, lm, xm)
+                    if st == 0 and not res <= max(tol, 1e-8):
+                        st = STATUS_UNCONVERGED
+                else:
+                    meth, it, res, st = _solve_problem(G, c, mu, nb, lm, lam2[:m], xm, solver,
+                                                       tol, max_iter, max_pivots)
+                # u_E = u_free + M^{-1} W Lambda
+                for r in range(m):
+                    lr = lam[r]
+                    if lr != 0.0:
+                        for j in range(nu):
+                            u_E[j] += lr * Y[r, j]
+            # 6. end of step
+            if scheme == SCHEME_THETA:
+                for j in range(nu):
+                    q_E[j] = q_A[j] + h * ((1.0 - theta) * u_A[j] + theta * u_E[j])
+            else:
+                for j in range(nu):
+                    q_E[j] = qM[j] + half * u_E[j]
+            # warm starts and records
+            for i in range(nc):
+                warmN[i] = 0.0
+                warmT[i] = 0.0
+            for r in range(nb):
+                warmB[r] = lam[r]
+            for a in range(na):
+                i = act[a]
+                warmN[i] = lam[nb + a]
+                warmT[i] = lam[nb + na + a]
+            METH[k] = meth
+            ITS[k] = it
+            RES[k] = res
+            STAT[k] = st
+            NACT[k] = na
+            for i in range(nc):
+                LN[k, i] = warmN[i]
+                LT[k, i] = warmT[i]
+                GAP[k, i] = gaps[i]
+                gn = 0.0
+                gt = 0.0
+                gp = 0.0
+                for j in range(nu):
+                    gn += WN[i, j] * u_E[j]
+                    gt += WT[i, j] * u_E[j]
+                    gp += WN[i, j] * u_A[j]
+                GN[k, i] = gn
+                GT[k, i] = gt
+                GNPRE[k, i] = gp
+            for r in range(nb):
+                LB[k, r] = warmB[r]
+            for i in range(n_kv):
+                KV[k, i] = kv_f[i]
+            finite = True
+            for j in range(nu):
+                if not (np.isfinite(q_E[j]) and np.isfinite(u_E[j])):
+                    finite = False
+            if PROJ and finite:
+                n_p, p_it, p_res = _project(
+                    fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_n, ch_base, ch_len, ct_kind,
+                    ct_a, ct_b, ct_k, pt_frame, pt_local, pt_radius, hp_point, hp_normal, pin_a,
+                    pin_b, ang_a, ang_b, ang_val, M, L, pose2, J2, gN2, WN2, WT2, gB2, WB2, sc,
+                    act, prow, Wp, Yp, Gp, cp, Pp, wp, Pacc, gproj, qN, q_E, u_E, half, na, nb,
+                    lam, imp, proj_tol, proj_iter)
+                PRES[k] = p_res
+                PITS[k] = p_it
+                reuse = n_p > 0
+                if n_p > 0 and not p_res <= proj_tol and st == STATUS_OK:
+                    STAT[k] = STATUS_PROJECTION
+                for j in range(nu):
+                    if not np.isfinite(q_E[j]):
+                        finite = False
+            if not finite:
+                STAT[k] = STATUS_NONFINITE
+                return k + 1
+        return k1
+
+    return loop
+
+
+_LOOPS: dict[tuple[bool, bool, bool], object] = {}
+
+
+def loop_key(scheme: int, stdep: bool, proj: bool, ctrl: int, solver: int
+             ) -> tuple[bool, bool, bool]:
+    """The specialisation ``(LU, PROJ, PY)`` of the loop a run with these settings uses."""
+    lu = bool(scheme == SCHEME_THETA and stdep)
+    py = bool(ctrl == CTRL_PYTHON or solver > SOLVER_LEMKE)
+    return lu, bool(proj), py
+
+
+def compiled_loop(key: tuple[bool, bool, bool]):
+    """The numba dispatcher of specialisation ``key`` (created on first use, compiled on its
+    first call or loaded from numba's cache)."""
+    loop = _LOOPS.get(key)
+    if loop is None:
+        loop = _LOOPS[key] = _make_loop(*key)
+    return loop
+
+
 def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
               max_pivots, beta, gap_tol, proj, proj_tol, proj_iter, ctrl, law, law_fp, law_ip,
               tau, Q, U, LN, LT, LB, GAP, GN, GT, GNPRE, KV, RES, ITS, METH, STAT, NACT, PRES,
@@ -412,252 +699,8 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
     ``PRES``, ``PITS`` may have length 1 when ``proj`` is False (not written).
     Stops early (returning ``k``) on a non-finite state or a non-SPD mass matrix.
     """
-    # unpack once: kernels get explicit arrays (cheap calls), see nsmb.geometry
-    fr_kind, fr_owner, fr_link = fm.fr_kind, fm.fr_owner, fm.fr_link
-    rb_off, rb_mass, rb_inertia = fm.rb_off, fm.rb_mass, fm.rb_inertia
-    ch_off, ch_n, ch_len, ch_com = fm.ch_off, fm.ch_n, fm.ch_len, fm.ch_com
-    ch_mass, ch_inertia, ch_base = fm.ch_mass, fm.ch_inertia, fm.ch_base
-    pt_frame, pt_local, pt_radius = fm.pt_frame, fm.pt_local, fm.pt_radius
-    hp_point, hp_normal = fm.hp_point, fm.hp_normal
-    ct_kind, ct_a, ct_b = fm.ct_kind, fm.ct_a, fm.ct_b
-    ct_mu, ct_eN, ct_eT = fm.ct_mu, fm.ct_eN, fm.ct_eT
-    ct_k, ct_d = fm.ct_k, fm.ct_d
-    gravity = fm.gravity
-    pose, J, M, L, hv, ufree, qM = w.pose, w.J, w.M, w.L, w.hv, w.ufree, w.qM
-    gaps, WN, WT, gB, WB, act = w.gaps, w.WN, w.WT, w.gB, w.WB, w.act
-    Wa, Y, Gbuf, cvec, lam, lam2, xi = w.Wa, w.Y, w.Gbuf, w.c, w.lam, w.lam2, w.xi
-    mu_a, kv_f, warmN, warmT, warmB = w.mu_a, w.kv_f, w.warmN, w.warmT, w.warmB
-    sc, cs, wN, wT = w.sc, w.cs, w.wN, w.wT
-    pin_a, pin_b, ang_a, ang_b, ang_val = fm.pin_a, fm.pin_b, fm.ang_a, fm.ang_b, fm.ang_val
-    pose2, J2, gN2, WN2, WT2, gB2, WB2 = w.pose2, w.J2, w.gN2, w.WN2, w.WT2, w.gB2, w.WB2
-    prow, Wp, Yp, Gp, cp, Pp, wp = w.prow, w.Wp, w.Yp, w.Gp, w.cp, w.Pp, w.wp
-    Pacc, gproj, qN, imp = w.Pacc, w.gp, w.qN, w.imp
-    nu = Q.shape[1]
-    nc = gaps.shape[0]
-    nb = gB.shape[0]
-    n_ch = ch_off.shape[0]
-    n_kv = fm.kv_kind.shape[0]
-    info = np.zeros(3)
-    half = 0.5 * h
-    use_lu = scheme == SCHEME_THETA and stdep
-    th_c = theta if scheme == SCHEME_THETA else 0.5  # where q_E sits between q_A and u_E
-    # the projection's last kinematics were evaluated at the next midpoint: reused (copied)
-    # when that is bit for bit this step's q_M
-    reuse = False
-    for k in range(k0, k1):
-        t_A = t0 + k * h
-        q_A = Q[k]
-        u_A = U[k]
-        q_E = Q[k + 1]
-        u_E = U[k + 1]
-        # 1. midpoint
-        for j in range(nu):
-            qM[j] = q_A[j] + half * u_A[j]
-        if ctrl == CTRL_PYTHON:
-            call_controller(k, t_A + half)
-        elif ctrl == CTRL_COMPILED:
-            eval_law(law, t_A + half, qM, u_A, law_fp, law_ip, tau)
-        # 2. M, h at the midpoint
-        if reuse:
-            for j in range(nu):
-                if qM[j] != qN[j]:
-                    reuse = False
-        if reuse:
-            pose[:, :] = pose2
-            J[:, :, :] = J2
-        else:
-            compute_frames(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_base, ch_len, qM,
-                           pose, J)
-        if n_ch > 0:
-            mass_matrix(rb_off, rb_mass, rb_inertia, ch_off, ch_n, ch_len, ch_com, ch_mass,
-                        ch_inertia, ch_base, qM, M, cs)
-        elif k == k0:
-            mass_matrix(rb_off, rb_mass, rb_inertia, ch_off, ch_n, ch_len, ch_com, ch_mass,
-                        ch_inertia, ch_base, qM, M, cs)
-        if not mass_factor(rb_off, ch_off, ch_n, M, L):
-            STAT[k] = STATUS_NOT_SPD
-            return k
-        if not use_lu:
-            rigid_gravity(rb_off, rb_mass, gravity, hv)
-            if n_ch > 0:
-                chain_forces(ch_off, ch_n, ch_len, ch_com, ch_mass, ch_base, fm.ch_visc,
-                             fm.ch_coul, fm.ch_fofs, fm.ch_smooth, fm.ch_rest, gravity, qM,
-                             u_A, hv, cs)
-            if n_kv > 0:
-                kv_forces(fm.kv_kind, fm.kv_a, fm.kv_b, fm.kv_k, fm.kv_d, pt_frame, pt_local,
-                          pt_radius, hp_point, hp_normal, pose, J, u_A, hv, kv_f, wN, wT, sc)
-            for j in range(nu):
-                ufree[j] = h * (hv[j] + tau[j])
-            mass_solve(rb_off, ch_off, ch_n, M, L, ufree)
-        else:
-            if not _theta_free_velocity(fm, w, q_A, u_A, tau, h, theta):
-                STAT[k] = STATUS_NOT_SPD
-                return k
-        for j in range(nu):
-            ufree[j] += u_A[j]
-        # 3. contact kinematics at q_M, active set by gap prediction
-        if reuse:
-            gaps[:] = gN2
-            WN[:, :] = WN2
-            WT[:, :] = WT2
-        else:
-            all_contacts(ct_kind, ct_a, ct_b, pt_frame, pt_local, pt_radius, hp_point,
-                         hp_normal, pose, J, gaps, WN, WT, sc)
-        reuse = False
-        if nb > 0:
-            bilateral_kinematics(pt_frame, pt_local, pt_radius, fm.pin_a, fm.pin_b, fm.ang_a,
-                                 fm.ang_b, fm.ang_val, pose, J, gB, WB, sc)
-        na = 0
-        for i in range(nc):
-            if gaps[i] <= gap_tol or (proj and warmN[i] > 0.0 and gaps[i] <= proj_tol
-                                      and ct_k[i] == np.inf):
-                act[na] = i
-                na += 1
-        m = nb + 2 * na
-        for j in range(nu):
-            u_E[j] = ufree[j]
-        meth = METHOD_NONE
-        it = 0
-        res = 0.0
-        st = STATUS_OK
-        if m > 0:
-            # 4.-5. the per-step problem xi = G Lambda + c, rows [bilateral, normals, tangents]
-            for r in range(nb):
-                for j in range(nu):
-                    Wa[r, j] = WB[r, j]
-            for a in range(na):
-                i = act[a]
-                for j in range(nu):
-                    Wa[nb + a, j] = WN[i, j]
-                    Wa[nb + na + a, j] = WT[i, j]
-                mu_a[a] = ct_mu[i]
-            for r in range(m):
-                for j in range(nu):
-                    Y[r, j] = Wa[r, j]
-                if use_lu:
-                    lu_solve(w.Mhat, w.piv, Y[r])
-                else:
-                    mass_solve(rb_off, ch_off, ch_n, M, L, Y[r])
-            G = _delassus(Wa, Y, Gbuf, m, nu, not use_lu)
-            for r in range(m):
-                vf = 0.0
-                va = 0.0
-                for j in range(nu):
-                    vf += Wa[r, j] * ufree[j]
-                    va += Wa[r, j] * u_A[j]
-                if r < nb:
-                    # drift correction: predicted g_B(q_E) ~ g_B(q_M) + W_B (q_E - q_M) = 0
-                    if scheme == SCHEME_THETA:
-                        cvec[r] = vf + beta * (gB[r] + h * (0.5 - theta) * va) / (theta * h)
-                    else:
-                        cvec[r] = vf + beta * gB[r] / half
-                    lam[r] = warmB[r]
-                elif r < nb + na:
-                    i = act[r - nb]
-                    kc = ct_k[i]
-                    if kc < np.inf:
-                        # compliant (Kelvin–Voigt) row: Lambda_N = h max(0, f_E), f_E =
-                        # -k g_N(q_E) - d xi_N with g_N(q_E) ~ g_tilde + th h xi_N, i.e.
-                        # Lambda_N >= 0 _|_ xi_N + Lambda_N / (h s) + k g_tilde / s >= 0
-                        s_c = ct_d[i] + th_c * h * kc
-                        cvec[r] = vf + kc * (gaps[i] + h * (0.5 - th_c) * va) / s_c
-                        G[r, r] += 1.0 / (h * s_c)
-                    elif proj:
-                        # with the projection, Newton's law acts on resolvable impacts only:
-                        # approaching faster than one step's free-flight change |vf - va|
-                        # (spec §11 #4 variant e = 0 for gamma_A >= 0, plus that threshold);
-                        # slower ones close inelastically and are held by the projection
-                        e_i = ct_eN[i] if va < -abs(vf - va) else 0.0
-                        imp[i] = 1 if e_i > 0.0 else 0
-                        cvec[r] = vf + e_i * va
-                    else:
-                        cvec[r] = vf + ct_eN[i] * va
-                    lam[r] = warmN[i]
-                else:
-                    i = act[r - nb - na]
-                    cvec[r] = vf + ct_eT[i] * va
-                    lam[r] = warmT[i]
-            c = cvec[:m]
-            mu = mu_a[:na]
-            lm = lam[:m]
-            xm = xi[:m]
-            if solver <= SOLVER_LEMKE:
-                meth, it, res, st = _solve_problem(G, c, mu, nb, lm, lam2[:m], xm, solver,
-                                                   tol, max_iter, max_pivots)
-            else:
-                call_solver(k, G, c, mu, nb, lm, xm, info)
-                meth = METHOD_EXTERNAL
-                it = int(info[0])
-                st = int(info[1])
-                res = natural_map_residual_planar(G, c, mu, nb, lm, xm)
-                if st == 0 and not res <= max(tol, 1e-8):
-                    st = STATUS_UNCONVERGED
-            # u_E = u_free + M^{-1} W Lambda
-            for r in range(m):
-                lr = lam[r]
-                if lr != 0.0:
-                    for j in range(nu):
-                        u_E[j] += lr * Y[r, j]
-        # 6. end of step
-        if scheme == SCHEME_THETA:
-            for j in range(nu):
-                q_E[j] = q_A[j] + h * ((1.0 - theta) * u_A[j] + theta * u_E[j])
-        else:
-            for j in range(nu):
-                q_E[j] = qM[j] + half * u_E[j]
-        # warm starts and records
-        for i in range(nc):
-            warmN[i] = 0.0
-            warmT[i] = 0.0
-        for r in range(nb):
-            warmB[r] = lam[r]
-        for a in range(na):
-            i = act[a]
-            warmN[i] = lam[nb + a]
-            warmT[i] = lam[nb + na + a]
-        METH[k] = meth
-        ITS[k] = it
-        RES[k] = res
-        STAT[k] = st
-        NACT[k] = na
-        for i in range(nc):
-            LN[k, i] = warmN[i]
-            LT[k, i] = warmT[i]
-            GAP[k, i] = gaps[i]
-            gn = 0.0
-            gt = 0.0
-            gp = 0.0
-            for j in range(nu):
-                gn += WN[i, j] * u_E[j]
-                gt += WT[i, j] * u_E[j]
-                gp += WN[i, j] * u_A[j]
-            GN[k, i] = gn
-            GT[k, i] = gt
-            GNPRE[k, i] = gp
-        for r in range(nb):
-            LB[k, r] = warmB[r]
-        for i in range(n_kv):
-            KV[k, i] = kv_f[i]
-        finite = True
-        for j in range(nu):
-            if not (np.isfinite(q_E[j]) and np.isfinite(u_E[j])):
-                finite = False
-        if proj and finite:
-            n_p, p_it, p_res = _project(
-                fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_n, ch_base, ch_len, ct_kind, ct_a,
-                ct_b, ct_k, pt_frame, pt_local, pt_radius, hp_point, hp_normal, pin_a, pin_b,
-                ang_a, ang_b, ang_val, M, L, pose2, J2, gN2, WN2, WT2, gB2, WB2, sc, act, prow,
-                Wp, Yp, Gp, cp, Pp, wp, Pacc, gproj, qN, q_E, u_E, half, na, nb, lam, imp,
-                proj_tol, proj_iter)
-            PRES[k] = p_res
-            PITS[k] = p_it
-            reuse = n_p > 0
-            if n_p > 0 and not p_res <= proj_tol and st == STATUS_OK:
-                STAT[k] = STATUS_PROJECTION
-            for j in range(nu):
-                if not np.isfinite(q_E[j]):
-                    finite = False
-        if not finite:
-            STAT[k] = STATUS_NONFINITE
-            return k + 1
-    return k1
+    key = loop_key(scheme, stdep, proj, ctrl, solver)
+    return compiled_loop(key)(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol,
+                              max_iter, max_pivots, beta, gap_tol, proj, proj_tol, proj_iter,
+                              ctrl, law, law_fp, law_ip, tau, Q, U, LN, LT, LB, GAP, GN, GT,
+                              GNPRE, KV, RES, ITS, METH, STAT, NACT, PRES, PITS)

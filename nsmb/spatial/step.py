@@ -144,7 +144,275 @@ def make_work(fl) -> Work:
 
 
 # --------------------------------------------------------------------------- the loop
-@njit(cache=True)
+def _make_loop(PROJ: bool, PY: bool):  # noqa: N803 (compile-time constants)
+    """Compile-time specialisation of the loop (see :func:`run_steps`).
+
+    ``PROJ``: the position projection; ``PY``: the ``numba.objmode`` hooks (Python
+    controller / solver). Both are closure constants, so numba prunes the branches a run does
+    not take before typing and their kernels are neither compiled nor linked. Every
+    specialisation executes the same floating-point operations as the others on the paths
+    they share.
+    """
+
+    @njit(cache=True)
+    def loop(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ctrl, tau, stop,
+             Q, U, LB, LN, LT, GAP, GN, GT, KV, DRIFT, RES, ITS, METH, STAT, NACT, proj,
+             proj_tol, proj_iter, proj_welds, pw, PRES, PITS):
+        """One specialisation of :func:`run_steps` (same arguments)."""
+        qM, M, L, hv, ufree = w.qM, w.M, w.L, w.hv, w.ufree
+        FP, FR, FJ = w.FP, w.FR, w.FJ
+        gB, gE, WB, gaps, WN, WT1, WT2, act = w.gB, w.gE, w.WB, w.gaps, w.WN, w.WT1, w.WT2, w.act
+        Wa, Y, cvec, lam, xi, mu_a = w.Wa, w.Y, w.c, w.lam, w.xi, w.mu_a
+        warmB, warmN, warmT = w.warmB, w.warmN, w.warmT
+        nu = U.shape[1]
+        nb = gB.shape[0]
+        nw = nb // 6
+        nc = gaps.shape[0]
+        nkv = w.kv_f.shape[0]
+        info = np.zeros(3)
+        half = 0.5 * h
+        for k in range(k0, k1):
+            q_A = Q[k]
+            u_A = U[k]
+            q_E = Q[k + 1]
+            u_E = U[k + 1]
+            # 1. midpoint, controller (ZOH)
+            advance(fl, q_A, u_A, half, qM)
+            if PY and has_ctrl:
+                call_controller(k, t0 + k * h + half)
+                if stop[0] != 0:
+                    STAT[k] = STATUS_STOPPED
+                    return k
+            # 2. M, h at the midpoint
+            chain_fk(fl, qM, w.Tbuf, w.qbuf)
+            frames_at(fl, qM, w.Tbuf, FP, FR, FJ, True)
+            smooth_dynamics(fl, qM, u_A, tau, FP, FJ, M, hv, w.kv_f, w.qbuf, w.ubuf, w.Mbuf, w.bbuf)
+            if not cholesky(M, L, nu):
+                STAT[k] = STATUS_NOT_SPD
+                return k
+            for j in range(nu):
+                ufree[j] = h * hv[j]
+            cholesky_solve(L, ufree, nu)
+            for j in range(nu):
+                ufree[j] += u_A[j]
+                u_E[j] = ufree[j]
+            # 3. rows at q_M
+            if nb > 0:
+                weld_rows(fl, FP, FR, FJ, gB, WB, True)
+            na = 0
+            if nc > 0:
+                contact_rows(fl, FP, FJ, gaps, WN, WT1, WT2)
+                for i in range(nc):
+                    if gaps[i] <= gap_tol or (PROJ and warmN[i] > 0.0 and gaps[i] <= proj_tol
+                                              and fl.ct_k[i] == np.inf):
+                        act[na] = i
+                        na += 1
+            m = nb + 3 * na
+            meth = METHOD_NONE
+            it = 0
+            res = 0.0
+            st = STATUS_OK
+            if m > 0:
+                # 4.-5. xi = G Lambda + c, rows [bilateral, normals, (t1, t2) per contact]
+                for r in range(nb):
+                    for j in range(nu):
+                        Wa[r, j] = WB[r, j]
+                for a in range(na):
+                    i = act[a]
+                    t = nb + na + 2 * a
+                    for j in range(nu):
+                        Wa[nb + a, j] = WN[i, j]
+                        Wa[t, j] = WT1[i, j]
+                        Wa[t + 1, j] = WT2[i, j]
+                    mu_a[a] = fl.ct_mu[i]
+                for r in range(m):
+                    for j in range(nu):
+                        Y[r, j] = Wa[r, j]
+                    cholesky_solve(L, Y[r], nu)
+                G = w.Gbuf[: m * m].reshape(m, m)
+                for r in range(m):
+                    for s_ in range(r, m):
+                        v = 0.0
+                        for j in range(nu):
+                            v += Wa[r, j] * Y[s_, j]
+                        G[r, s_] = v
+                        G[s_, r] = v
+                for r in range(m):
+                    vf = 0.0
+                    va = 0.0
+                    for j in range(nu):
+                        vf += Wa[r, j] * ufree[j]
+                        va += Wa[r, j] * u_A[j]
+                    if r < nb:
+                        cvec[r] = vf + beta * gB[r] / half
+                        lam[r] = warmB[r]
+                    elif r < nb + na:
+                        i = act[r - nb]
+                        kc = fl.ct_k[i]
+                        if kc < np.inf:
+                            # compliant (Kelvin–Voigt) row: Λ_N = h max(0, f_E), f_E =
+                            # −k g_N(q_E) − d ξ_N with g_N(q_E) ≈ g_N(q_M) + (h/2) ξ_N, i.e.
+                            # Λ_N ≥ 0 ⊥ ξ_N + Λ_N/(h s) + k g_N(q_M)/s ≥ 0, s = d + h k/2
+                            s_c = fl.ct_d[i] + half * kc
+                            cvec[r] = vf + kc * gaps[i] / s_c
+                            G[r, r] += 1.0 / (h * s_c)
+                        elif PROJ:
+                            # with the projection, Newton's law acts on resolvable impacts only
+                            # (approach faster than one step's free-flight change |vf − va|); the
+                            # slower ones close inelastically and are held by the projection
+                            e_i = fl.ct_eN[i] if va < -abs(vf - va) else 0.0
+                            pw.imp[i] = 1 if e_i > 0.0 else 0
+                            cvec[r] = vf + e_i * va
+                        else:
+                            cvec[r] = vf + fl.ct_eN[i] * va
+                        lam[r] = warmN[i]
+                    else:
+                        a = (r - nb - na) // 2
+                        i = act[a]
+                        cvec[r] = vf + fl.ct_eT[i] * va
+                        lam[r] = warmT[i, (r - nb - na) % 2]
+                c = cvec[:m]
+                mu = mu_a[:na]
+                lm = lam[:m]
+                xm = xi[:m]
+                direct_ok = False
+                if solver == SOLVER_CHOLESKY and na == 0:
+                    # pure equality step (welds, no active unilateral row): G Λ = −c directly
+                    Lg = w.Lbuf[: m * m].reshape(m, m)
+                    if cholesky(G, Lg, m):
+                        for r in range(m):
+                            lm[r] = -c[r]
+                        cholesky_solve(Lg, lm, m)
+                        res = natural_map_residual_spatial(G, c, mu, nb, lm, xm)
+                        meth = METHOD_DIRECT
+                        direct_ok = res <= max(tol, 1e-8)
+                        if not direct_ok:
+                            for r in range(m):
+                                lm[r] = warmB[r]
+                if direct_ok:
+                    pass
+                elif PY and solver == SOLVER_EXTERNAL:
+                    call_solver(k, G, c, mu, nb, lm, xm, info)
+                    meth = METHOD_EXTERNAL
+                    it = int(info[0])
+                    st = int(info[1])
+                    res = natural_map_residual_spatial(G, c, mu, nb, lm, xm)
+                    if st == 0 and not res <= max(tol, 1e-8):
+                        st = STATUS_UNCONVERGED
+                else:
+                    it, code = prox_spatial(G, c, mu, nb, lm, xm, tol, max_iter)
+                    meth = METHOD_PROX
+                    res = natural_map_residual_spatial(G, c, mu, nb, lm, xm)
+                    if not (code == 0 and res <= tol):
+                        st = STATUS_UNCONVERGED
+                        if na == 0:
+                            # pure equality problem: G Λ = −c exactly (G = W M⁻¹ Wᵀ SPD iff
+                            # the weld rows are independent)
+                            Lg = w.Lbuf[: m * m].reshape(m, m)
+                            if cholesky(G, Lg, m):
+                                for r in range(m):
+                                    lm[r] = -c[r]
+                                cholesky_solve(Lg, lm, m)
+                                res2 = natural_map_residual_spatial(G, c, mu, nb, lm, xm)
+                                meth = METHOD_DIRECT
+                                res = res2
+                                if res2 <= max(tol, 1e-8):
+                                    st = STATUS_OK
+                for r in range(m):
+                    lr = lam[r]
+                    if lr != 0.0:
+                        for j in range(nu):
+                            u_E[j] += lr * Y[r, j]
+            # 6. end of step
+            advance(fl, qM, u_E, half, q_E)
+            # warm starts and records
+            for i in range(nc):
+                warmN[i] = 0.0
+                warmT[i, 0] = 0.0
+                warmT[i, 1] = 0.0
+            for r in range(nb):
+                warmB[r] = lam[r]
+            for a in range(na):
+                i = act[a]
+                warmN[i] = lam[nb + a]
+                warmT[i, 0] = lam[nb + na + 2 * a]
+                warmT[i, 1] = lam[nb + na + 2 * a + 1]
+            METH[k] = meth
+            ITS[k] = it
+            RES[k] = res
+            STAT[k] = st
+            NACT[k] = na
+            for r in range(nb):
+                LB[k, r] = warmB[r]
+            for i in range(nc):
+                LN[k, i] = warmN[i]
+                LT[k, i, 0] = warmT[i, 0]
+                LT[k, i, 1] = warmT[i, 1]
+                GAP[k, i] = gaps[i]
+                gn = 0.0
+                g1 = 0.0
+                g2 = 0.0
+                for j in range(nu):
+                    gn += WN[i, j] * u_E[j]
+                    g1 += WT1[i, j] * u_E[j]
+                    g2 += WT2[i, j] * u_E[j]
+                GN[k, i] = gn
+                GT[k, i, 0] = g1
+                GT[k, i, 1] = g2
+            for i in range(nkv):
+                KV[k, i] = w.kv_f[i]
+            if PROJ:
+                finite = True
+                for j in range(nu):
+                    if not (np.isfinite(q_E[j]) and np.isfinite(u_E[j])):
+                        finite = False
+                if finite:
+                    n_p, p_it, p_res = project(fl, w, pw, q_E, u_E, half, na, nb, lam, proj_tol,
+                                               proj_iter, proj_welds)
+                    PRES[k] = p_res
+                    PITS[k] = p_it
+                    if n_p > 0 and not p_res <= proj_tol and st == STATUS_OK:
+                        STAT[k] = STATUS_PROJECTION
+            if nb > 0:
+                # closure drift at q_E (positions only, no Jacobians)
+                chain_fk(fl, q_E, w.Tbuf, w.qbuf)
+                frames_at(fl, q_E, w.Tbuf, FP, FR, FJ, False)
+                weld_rows(fl, FP, FR, FJ, gE, WB, False)
+                dp, dr = weld_error(gE, nw)
+                DRIFT[k, 0] = dp
+                DRIFT[k, 1] = dr
+            finite = True
+            for j in range(nu):
+                if not np.isfinite(u_E[j]):
+                    finite = False
+            for j in range(q_E.shape[0]):
+                if not np.isfinite(q_E[j]):
+                    finite = False
+            if not finite:
+                STAT[k] = STATUS_NONFINITE
+                return k + 1
+        return k1
+
+    return loop
+
+
+_LOOPS: dict[tuple[bool, bool], object] = {}
+
+
+def loop_key(solver: int, has_ctrl: bool, proj: bool) -> tuple[bool, bool]:
+    """The specialisation ``(PROJ, PY)`` of the loop a run with these settings uses."""
+    return bool(proj), bool(has_ctrl or solver == SOLVER_EXTERNAL)
+
+
+def compiled_loop(key: tuple[bool, bool]):
+    """The numba dispatcher of specialisation ``key`` (created on first use, compiled on its
+    first call or loaded from numba's cache)."""
+    loop = _LOOPS.get(key)
+    if loop is None:
+        loop = _LOOPS[key] = _make_loop(*key)
+    return loop
+
+
 def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ctrl, tau,
               stop, Q, U, LB, LN, LT, GAP, GN, GT, KV, DRIFT, RES, ITS, METH, STAT, NACT,
               proj, proj_tol, proj_iter, proj_welds, pw, PRES, PITS):
@@ -173,236 +441,8 @@ def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ct
     impacts only. With ``proj`` False nothing of this runs (``pw``, ``PRES``, ``PITS`` may be
     length-1 placeholders) and every operation is that of the plain step.
     """
-    qM, M, L, hv, ufree = w.qM, w.M, w.L, w.hv, w.ufree
-    FP, FR, FJ = w.FP, w.FR, w.FJ
-    gB, gE, WB, gaps, WN, WT1, WT2, act = w.gB, w.gE, w.WB, w.gaps, w.WN, w.WT1, w.WT2, w.act
-    Wa, Y, cvec, lam, xi, mu_a = w.Wa, w.Y, w.c, w.lam, w.xi, w.mu_a
-    warmB, warmN, warmT = w.warmB, w.warmN, w.warmT
-    nu = U.shape[1]
-    nb = gB.shape[0]
-    nw = nb // 6
-    nc = gaps.shape[0]
-    nkv = w.kv_f.shape[0]
-    info = np.zeros(3)
-    half = 0.5 * h
-    for k in range(k0, k1):
-        q_A = Q[k]
-        u_A = U[k]
-        q_E = Q[k + 1]
-        u_E = U[k + 1]
-        # 1. midpoint, controller (ZOH)
-        advance(fl, q_A, u_A, half, qM)
-        if has_ctrl:
-            call_controller(k, t0 + k * h + half)
-            if stop[0] != 0:
-                STAT[k] = STATUS_STOPPED
-                return k
-        # 2. M, h at the midpoint
-        chain_fk(fl, qM, w.Tbuf, w.qbuf)
-        frames_at(fl, qM, w.Tbuf, FP, FR, FJ, True)
-        smooth_dynamics(fl, qM, u_A, tau, FP, FJ, M, hv, w.kv_f, w.qbuf, w.ubuf, w.Mbuf, w.bbuf)
-        if not cholesky(M, L, nu):
-            STAT[k] = STATUS_NOT_SPD
-            return k
-        for j in range(nu):
-            ufree[j] = h * hv[j]
-        cholesky_solve(L, ufree, nu)
-        for j in range(nu):
-            ufree[j] += u_A[j]
-            u_E[j] = ufree[j]
-        # 3. rows at q_M
-        if nb > 0:
-            weld_rows(fl, FP, FR, FJ, gB, WB, True)
-        na = 0
-        if nc > 0:
-            contact_rows(fl, FP, FJ, gaps, WN, WT1, WT2)
-            for i in range(nc):
-                if gaps[i] <= gap_tol or (proj and warmN[i] > 0.0 and gaps[i] <= proj_tol
-                                          and fl.ct_k[i] == np.inf):
-                    act[na] = i
-                    na += 1
-        m = nb + 3 * na
-        meth = METHOD_NONE
-        it = 0
-        res = 0.0
-        st = STATUS_OK
-        if m > 0:
-            # 4.-5. xi = G Lambda + c, rows [bilateral, normals, (t1, t2) per contact]
-            for r in range(nb):
-                for j in range(nu):
-                    Wa[r, j] = WB[r, j]
-            for a in range(na):
-                i = act[a]
-                t = nb + na + 2 * a
-                for j in range(nu):
-                    Wa[nb + a, j] = WN[i, j]
-                    Wa[t, j] = WT1[i, j]
-                    Wa[t + 1, j] = WT2[i, j]
-                mu_a[a] = fl.ct_mu[i]
-            for r in range(m):
-                for j in range(nu):
-                    Y[r, j] = Wa[r, j]
-                cholesky_solve(L, Y[r], nu)
-            G = w.Gbuf[: m * m].reshape(m, m)
-            for r in range(m):
-                for s_ in range(r, m):
-                    v = 0.0
-                    for j in range(nu):
-                        v += Wa[r, j] * Y[s_, j]
-                    G[r, s_] = v
-                    G[s_, r] = v
-            for r in range(m):
-                vf = 0.0
-                va = 0.0
-                for j in range(nu):
-                    vf += Wa[r, j] * ufree[j]
-                    va += Wa[r, j] * u_A[j]
-                if r < nb:
-                    cvec[r] = vf + beta * gB[r] / half
-                    lam[r] = warmB[r]
-                elif r < nb + na:
-                    i = act[r - nb]
-                    kc = fl.ct_k[i]
-                    if kc < np.inf:
-                        # compliant (Kelvin–Voigt) row: Λ_N = h max(0, f_E), f_E =
-                        # −k g_N(q_E) − d ξ_N with g_N(q_E) ≈ g_N(q_M) + (h/2) ξ_N, i.e.
-                        # Λ_N ≥ 0 ⊥ ξ_N + Λ_N/(h s) + k g_N(q_M)/s ≥ 0, s = d + h k/2
-                        s_c = fl.ct_d[i] + half * kc
-                        cvec[r] = vf + kc * gaps[i] / s_c
-                        G[r, r] += 1.0 / (h * s_c)
-                    elif proj:
-                        # with the projection, Newton's law acts on resolvable impacts only
-                        # (approach faster than one step's free-flight change |vf − va|); the
-                        # slower ones close inelastically and are held by the projection
-                        e_i = fl.ct_eN[i] if va < -abs(vf - va) else 0.0
-                        pw.imp[i] = 1 if e_i > 0.0 else 0
-                        cvec[r] = vf + e_i * va
-                    else:
-                        cvec[r] = vf + fl.ct_eN[i] * va
-                    lam[r] = warmN[i]
-                else:
-                    a = (r - nb - na) // 2
-                    i = act[a]
-                    cvec[r] = vf + fl.ct_eT[i] * va
-                    lam[r] = warmT[i, (r - nb - na) % 2]
-            c = cvec[:m]
-            mu = mu_a[:na]
-            lm = lam[:m]
-            xm = xi[:m]
-            direct_ok = False
-            if solver == SOLVER_CHOLESKY and na == 0:
-                # pure equality step (welds, no active unilateral row): G Λ = −c directly
-                Lg = w.Lbuf[: m * m].reshape(m, m)
-                if cholesky(G, Lg, m):
-                    for r in range(m):
-                        lm[r] = -c[r]
-                    cholesky_solve(Lg, lm, m)
-                    res = natural_map_residual_spatial(G, c, mu, nb, lm, xm)
-                    meth = METHOD_DIRECT
-                    direct_ok = res <= max(tol, 1e-8)
-                    if not direct_ok:
-                        for r in range(m):
-                            lm[r] = warmB[r]
-            if direct_ok:
-                pass
-            elif solver <= SOLVER_CHOLESKY:
-                it, code = prox_spatial(G, c, mu, nb, lm, xm, tol, max_iter)
-                meth = METHOD_PROX
-                res = natural_map_residual_spatial(G, c, mu, nb, lm, xm)
-                if not (code == 0 and res <= tol):
-                    st = STATUS_UNCONVERGED
-                    if na == 0:
-                        # pure equality problem: G Λ = −c exactly (G = W M⁻¹ Wᵀ SPD iff
-                        # the weld rows are independent)
-                        Lg = w.Lbuf[: m * m].reshape(m, m)
-                        if cholesky(G, Lg, m):
-                            for r in range(m):
-                                lm[r] = -c[r]
-                            cholesky_solve(Lg, lm, m)
-                            res2 = natural_map_residual_spatial(G, c, mu, nb, lm, xm)
-                            meth = METHOD_DIRECT
-                            res = res2
-                            if res2 <= max(tol, 1e-8):
-                                st = STATUS_OK
-            else:
-                call_solver(k, G, c, mu, nb, lm, xm, info)
-                meth = METHOD_EXTERNAL
-                it = int(info[0])
-                st = int(info[1])
-                res = natural_map_residual_spatial(G, c, mu, nb, lm, xm)
-                if st == 0 and not res <= max(tol, 1e-8):
-                    st = STATUS_UNCONVERGED
-            for r in range(m):
-                lr = lam[r]
-                if lr != 0.0:
-                    for j in range(nu):
-                        u_E[j] += lr * Y[r, j]
-        # 6. end of step
-        advance(fl, qM, u_E, half, q_E)
-        # warm starts and records
-        for i in range(nc):
-            warmN[i] = 0.0
-            warmT[i, 0] = 0.0
-            warmT[i, 1] = 0.0
-        for r in range(nb):
-            warmB[r] = lam[r]
-        for a in range(na):
-            i = act[a]
-            warmN[i] = lam[nb + a]
-            warmT[i, 0] = lam[nb + na + 2 * a]
-            warmT[i, 1] = lam[nb + na + 2 * a + 1]
-        METH[k] = meth
-        ITS[k] = it
-        RES[k] = res
-        STAT[k] = st
-        NACT[k] = na
-        for r in range(nb):
-            LB[k, r] = warmB[r]
-        for i in range(nc):
-            LN[k, i] = warmN[i]
-            LT[k, i, 0] = warmT[i, 0]
-            LT[k, i, 1] = warmT[i, 1]
-            GAP[k, i] = gaps[i]
-            gn = 0.0
-            g1 = 0.0
-            g2 = 0.0
-            for j in range(nu):
-                gn += WN[i, j] * u_E[j]
-                g1 += WT1[i, j] * u_E[j]
-                g2 += WT2[i, j] * u_E[j]
-            GN[k, i] = gn
-            GT[k, i, 0] = g1
-            GT[k, i, 1] = g2
-        for i in range(nkv):
-            KV[k, i] = w.kv_f[i]
-        if proj:
-            finite = True
-            for j in range(nu):
-                if not (np.isfinite(q_E[j]) and np.isfinite(u_E[j])):
-                    finite = False
-            if finite:
-                n_p, p_it, p_res = project(fl, w, pw, q_E, u_E, half, na, nb, lam, proj_tol,
-                                           proj_iter, proj_welds)
-                PRES[k] = p_res
-                PITS[k] = p_it
-                if n_p > 0 and not p_res <= proj_tol and st == STATUS_OK:
-                    STAT[k] = STATUS_PROJECTION
-        if nb > 0:
-            # closure drift at q_E (positions only, no Jacobians)
-            chain_fk(fl, q_E, w.Tbuf, w.qbuf)
-            frames_at(fl, q_E, w.Tbuf, FP, FR, FJ, False)
-            weld_rows(fl, FP, FR, FJ, gE, WB, False)
-            dp, dr = weld_error(gE, nw)
-            DRIFT[k, 0] = dp
-            DRIFT[k, 1] = dr
-        finite = True
-        for j in range(nu):
-            if not np.isfinite(u_E[j]):
-                finite = False
-        for j in range(q_E.shape[0]):
-            if not np.isfinite(q_E[j]):
-                finite = False
-        if not finite:
-            STAT[k] = STATUS_NONFINITE
-            return k + 1
-    return k1
+    key = loop_key(solver, has_ctrl, proj)
+    return compiled_loop(key)(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol,
+                              has_ctrl, tau, stop, Q, U, LB, LN, LT, GAP, GN, GT, KV, DRIFT,
+                              RES, ITS, METH, STAT, NACT, proj, proj_tol, proj_iter,
+                              proj_welds, pw, PRES, PITS)
