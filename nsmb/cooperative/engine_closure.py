@@ -218,7 +218,7 @@ class CompiledEngineCascade(EngineCascade):
             np.ascontiguousarray([c.base for c in chains]),
             np.ascontiguousarray([c.tool for c in chains]),
             np.array([1 if c.modified else 0 for c in chains], dtype=np.int64),
-            np.ascontiguousarray(chains[0].gravity, dtype=float),
+            np.array(chains[0].gravity, dtype=float),  # writable, like the engine's arrays
             np.zeros((len(chains), chains[0].n + 1, 4, 4)),
         )
         self._task = np.array([*task.chi0, task.z1, task.v1, task.theta1, task.t_free,
