@@ -499,7 +499,9 @@ def _make_loop(LU: bool, PROJ: bool, PY: bool):  # noqa: N803 (compile-time cons
             if nb > 0:
                 bilateral_kinematics(pt_frame, pt_local, pt_radius, fm.pin_a, fm.pin_b, fm.ang_a,
                                      fm.ang_b, fm.ang_val, pose, J, gB, WB, sc)
-            na = 0
+            # np.int64, not the literal 0: numba would type the projection's call once with
+            # na = Literal[int](0) before the loop below widens it, compiling it twice
+            na = np.int64(0)
             for i in range(nc):
                 if gaps[i] <= gap_tol or (PROJ and warmN[i] > 0.0 and gaps[i] <= proj_tol
                                           and ct_k[i] == np.inf):

@@ -61,7 +61,9 @@ def fk(model: SerialChain, q: ArrayLike) -> NDArray[np.float64]:
     """All link frames, ``(n + 1, 4, 4)``: ``[base, T_1, ..., T_n]`` in the world."""
     q = state_vector("q", q, model.n)
     out = np.empty((model.n + 1, 4, 4))
-    serial_fk(model.dh, model.modified, model.base, q, out)
+    # writable copies: the compiled engines pass writable arrays, and a read-only one is a
+    # numba type of its own (serial_fk would compile twice)
+    serial_fk(np.array(model.dh), model.modified, np.array(model.base), q, out)
     return out
 
 

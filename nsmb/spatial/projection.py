@@ -231,23 +231,23 @@ def project(fl, w, pw, q_E, u_E, half, na, nb, lam, tol, max_newton, welds):
         if n_p > 0:  # contacts at the next midpoint
             advance(fl, q_E, u_E, half, pw.qN)
             chain_fk(fl, pw.qN, w.Tbuf, w.qbuf)
-            frames_at(fl, pw.qN, w.Tbuf, w.FP, w.FR, w.FJ, True)
+            frames_at(fl, pw.qN, w.Tbuf, w.FP, w.FR, w.FJ, np.bool_(True))
             contact_rows(fl, w.FP, w.FJ, pw.gN2, pw.WN2, pw.WT1b, pw.WT2b)
             for a in range(n_p):
                 gp[a] = pw.gN2[pw.prow[a]]
             res = projection_residual(gp[:n_p], n_ld, Pacc[nb:m])
         if nb > 0 and welds == WELDS_CLOSE:  # welds at q_E
             chain_fk(fl, q_E, w.Tbuf, w.qbuf)
-            frames_at(fl, q_E, w.Tbuf, w.FP, w.FR, w.FJ, True)
-            weld_rows(fl, w.FP, w.FR, w.FJ, pw.gB2, pw.WB2, True)
+            frames_at(fl, q_E, w.Tbuf, w.FP, w.FR, w.FJ, np.bool_(True))
+            weld_rows(fl, w.FP, w.FR, w.FJ, pw.gB2, pw.WB2, np.bool_(True))
             dp, dr = weld_error(pw.gB2, nw)
             res = max(res, dp, dr)
         if res <= tol or it == max_newton:
             break
         if nb > 0 and welds == WELDS_HOLD:  # rows at q_E, error not corrected
             chain_fk(fl, q_E, w.Tbuf, w.qbuf)
-            frames_at(fl, q_E, w.Tbuf, w.FP, w.FR, w.FJ, True)
-            weld_rows(fl, w.FP, w.FR, w.FJ, pw.gB2, pw.WB2, True)
+            frames_at(fl, q_E, w.Tbuf, w.FP, w.FR, w.FJ, np.bool_(True))
+            weld_rows(fl, w.FP, w.FR, w.FJ, pw.gB2, pw.WB2, np.bool_(True))
         for r in range(m):
             for j in range(nu):
                 Wp[r, j] = pw.WB2[r, j] if r < nb else pw.WN2[pw.prow[r - nb], j]

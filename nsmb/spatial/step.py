@@ -185,7 +185,9 @@ def _make_loop(PROJ: bool, PY: bool):  # noqa: N803 (compile-time constants)
                     return k
             # 2. M, h at the midpoint
             chain_fk(fl, qM, w.Tbuf, w.qbuf)
-            frames_at(fl, qM, w.Tbuf, FP, FR, FJ, True)
+            # np.bool_: a plain bool argument, so frames_at / weld_rows compile once (a literal
+            # True and a literal False are two numba types)
+            frames_at(fl, qM, w.Tbuf, FP, FR, FJ, np.bool_(True))
             smooth_dynamics(fl, qM, u_A, tau, FP, FJ, M, hv, w.kv_f, w.qbuf, w.ubuf, w.Mbuf, w.bbuf)
             if not cholesky(M, L, nu):
                 STAT[k] = STATUS_NOT_SPD
@@ -198,8 +200,10 @@ def _make_loop(PROJ: bool, PY: bool):  # noqa: N803 (compile-time constants)
                 u_E[j] = ufree[j]
             # 3. rows at q_M
             if nb > 0:
-                weld_rows(fl, FP, FR, FJ, gB, WB, True)
-            na = 0
+                weld_rows(fl, FP, FR, FJ, gB, WB, np.bool_(True))
+            # np.int64, not the literal 0: numba would type the projection's call once with
+            # na = Literal[int](0) before the loop below widens it, compiling it twice
+            na = np.int64(0)
             if nc > 0:
                 contact_rows(fl, FP, FJ, gaps, WN, WT1, WT2)
                 for i in range(nc):
@@ -376,8 +380,8 @@ def _make_loop(PROJ: bool, PY: bool):  # noqa: N803 (compile-time constants)
             if nb > 0:
                 # closure drift at q_E (positions only, no Jacobians)
                 chain_fk(fl, q_E, w.Tbuf, w.qbuf)
-                frames_at(fl, q_E, w.Tbuf, FP, FR, FJ, False)
-                weld_rows(fl, FP, FR, FJ, gE, WB, False)
+                frames_at(fl, q_E, w.Tbuf, FP, FR, FJ, np.bool_(False))
+                weld_rows(fl, FP, FR, FJ, gE, WB, np.bool_(False))
                 dp, dr = weld_error(gE, nw)
                 DRIFT[k, 0] = dp
                 DRIFT[k, 1] = dr
