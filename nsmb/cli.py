@@ -10,8 +10,13 @@ Exit status: 0 the run finished with every step solved; 2 nothing was run or wri
 input, unusable ``--out``, a refused run size, a failure while writing: one ``nsmb: error:``
 line); 3 the run is saved but steps were flagged (``status != 0``) or it stopped early
 (non-finite state, non-SPD mass matrix); 130 / 143 interrupted by SIGINT / SIGTERM (the steps
-done are saved, ``stopped_early`` says so). The last line on stdout is a JSON summary with
-the flagged-step count.
+done are saved, ``stopped_early`` says so).
+
+Output: a progress line on stderr while the kernels compile and the run simulates (by default
+when stderr is a terminal; ``--progress`` forces it, ``--quiet`` silences it), then a summary
+on stdout (:mod:`nsmb.summary`: the solver verdict, each contact's states, the files written
+with one line each, the page to read). ``--json`` prints one JSON line instead (steps, timing,
+flagged-step count, ``stopped_early``, exit status).
 """
 
 from __future__ import annotations
@@ -53,7 +58,12 @@ def _parser() -> argparse.ArgumentParser:
                         "clarabel, clarabel-desaxce")
     r.add_argument("--scheme", default=None, choices=["midpoint", "theta"],
                    help="time-stepping scheme (default: the problem's, normally midpoint)")
-    r.add_argument("--progress", action="store_true", help="show a progress bar")
+    r.add_argument("--progress", action="store_true",
+                   help="show the progress line even when stderr is not a terminal")
+    r.add_argument("--quiet", action="store_true",
+                   help="no progress line and no summary (errors only)")
+    r.add_argument("--json", action="store_true",
+                   help="print one machine-readable JSON line instead of the summary")
     r.add_argument("--plots", action="store_true", help="also write PNG figures")
     from nsmb.viz import cli as viz_cli
 
@@ -104,6 +114,7 @@ def run_command(args: argparse.Namespace) -> int:
     """``nsmb run``: validate, simulate, write the run directory; returns the exit status."""
     from nsmb import interrupt
     from nsmb.outdir import RunDir
+    from nsmb.progress import Ticker
     from nsmb.scenes import get_scene, parse_overrides, run_scene
 
     try:
@@ -112,8 +123,13 @@ def run_command(args: argparse.Namespace) -> int:
         scene.check_options(_given_options(args))
         run_dir = RunDir.open(args.out)
         kw = {} if args.scheme is None else {"scheme": args.scheme}
-        traj = run_scene(scene, overrides, h=args.h, t_final=args.t_final,
-                         solver=args.solver or "prox", progress=args.progress, **kw)
+        show = _show_progress(args, scene)
+        # scenes without a progress bar of their own show the elapsed time (a first run's
+        # compilation included); the engine's loops replace this line with theirs
+        with Ticker(f"{scene.name}: running (a first run compiles first, about a minute)",
+                    enabled=show or _terminal(args)):
+            traj = run_scene(scene, overrides, h=args.h, t_final=args.t_final,
+                             solver=args.solver or "prox", progress=show, **kw)
     except (ValueError, MemoryError) as exc:
         print(f"nsmb: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_ERROR
@@ -136,8 +152,28 @@ def run_command(args: argparse.Namespace) -> int:
     if flagged:
         print(f"nsmb: {flagged} of {summary['steps']} steps flagged (status != 0, see "
               f"trajectory.npz 'status')", file=sys.stderr)
-    print(json.dumps(summary))
+    if args.json:
+        print(json.dumps(summary))
+    elif not args.quiet:
+        from nsmb.outdir import read_manifest
+        from nsmb.summary import run_summary
+
+        manifest = read_manifest(run_dir.path) or {}
+        print(run_summary(scene.name, str(args.out), traj, traj.stats(),
+                          [*manifest.get("files", {}), "manifest.json"], stopped))
     return rc
+
+
+def _terminal(args: argparse.Namespace) -> bool:
+    """A progress line by default: stderr is a terminal and neither --quiet nor --json."""
+    return not (args.quiet or args.json) and sys.stderr.isatty()
+
+
+def _show_progress(args: argparse.Namespace, scene) -> bool:
+    """``--progress``, or by default a terminal on stderr, for scenes that report progress."""
+    if args.progress:
+        return True
+    return "progress" in scene.uses() and _terminal(args)
 
 
 def _write_run(args: argparse.Namespace, run_dir, problem: str, traj) -> tuple[dict, int]:

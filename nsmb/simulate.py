@@ -30,7 +30,7 @@ from nsmb.forces import flat_mass_matrix
 from nsmb.hooks import CONTROLLER_SLOT as _CONTROLLER_SLOT
 from nsmb.hooks import SOLVER_SLOT as _SOLVER_SLOT
 from nsmb.model import Model, State
-from nsmb.progress import ProgressBar
+from nsmb.progress import COMPILE_MESSAGE, ProgressBar, Ticker
 from nsmb.runlimits import check_memory
 from nsmb.stepping import (
     CTRL_COMPILED,
@@ -270,12 +270,11 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     args_tail = (tau, Q, U, LN, LT, LB, GAP, GN, GT, GNPRE, KV, RES, ITS, METH, STAT, NACT,
                  PRES, PITS)
     proj_args = (projection, projection_tol, projection_max_iter)
-    compile_s = 0.0
     solver_i = COMPILED_SOLVERS.get(solver, SOLVER_EXTERNAL)
-    tc = time.perf_counter()
-    _warm_up(fm, scheme_i, theta, stdep, solver_i, tol, max_iter, mp, bilateral_beta, gap_tol,
-             proj_args, state0, h, ctrl, law_kind, law_fp, law_ip)
-    compile_s = time.perf_counter() - tc
+    with Ticker(COMPILE_MESSAGE, enabled=progress) as tk:
+        _warm_up(fm, scheme_i, theta, stdep, solver_i, tol, max_iter, mp, bilateral_beta,
+                 gap_tol, proj_args, state0, h, ctrl, law_kind, law_fp, law_ip)
+    compile_s = tk.seconds
     ext = _external_solver(solver, tol) if solver_i == SOLVER_EXTERNAL else None
     batches = interrupt.Batches(n)
     done = 0

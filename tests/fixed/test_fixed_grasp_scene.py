@@ -196,7 +196,7 @@ def test_cli_run_fixed_grasp(tmp_path):
     out = tmp_path / "cli"
     r = subprocess.run(
         [sys.executable, "-m", "nsmb", "run", "fixed-grasp", "--out", str(out), "--t-final",
-         "0.01", "--set", "record_every=20", "--set", "tau_f=0.002"],
+         "0.01", "--set", "record_every=20", "--set", "tau_f=0.002", "--json"],
         cwd=root, capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert r.returncode == 0, r.stderr

@@ -11,7 +11,8 @@ from tests.reliability.helpers import assert_one_line_error, nsmb, strict_load
 def test_non_finite_state_stops_the_run_flagged(tmp_path):
     """disk-pile with omega = -1 diverges at step 227: the run stops there, flagged, exit 3."""
     out = tmp_path / "run"
-    r = nsmb("run", "disk-pile", "--set", "omega=-1", "--t-final", "0.5", "--out", str(out))
+    r = nsmb("run", "disk-pile", "--set", "omega=-1", "--t-final", "0.5", "--out", str(out),
+             "--json")
     assert r.returncode == 3, r.stderr
     st = strict_load(out / "stats.json")  # strict JSON: no Infinity / NaN
     assert st["stopped_early"].startswith("non-finite state")
@@ -24,7 +25,7 @@ def test_non_finite_state_stops_the_run_flagged(tmp_path):
 def test_flagged_steps_give_exit_3_with_the_count_last(tmp_path):
     """The Anitescu relaxation (clarabel) is flagged on sliding steps (block at 40°)."""
     r = nsmb("run", "block-incline", "--solver", "clarabel", "--t-final", "0.05", "--set",
-             "theta_deg=40", "--out", str(tmp_path / "run"))
+             "theta_deg=40", "--out", str(tmp_path / "run"), "--json")
     assert r.returncode == 3, r.stderr
     last = json.loads(r.stdout.strip().splitlines()[-1])
     assert last["unconverged_steps"] > 0 and last["exit_status"] == 3

@@ -35,7 +35,7 @@ def _wait_for_progress(p, timeout: float = 300.0) -> None:
 
 def _interrupt(tmp_path, sig: int):
     out = tmp_path / "run"
-    p = popen(*LONG, "--out", str(out))
+    p = popen(*LONG, "--out", str(out), "--json")
     _wait_for_progress(p)
     time.sleep(0.5)
     p.send_signal(sig)
