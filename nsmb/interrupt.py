@@ -53,10 +53,14 @@ def install() -> None:
 
 @contextlib.contextmanager
 def installed() -> Iterator[None]:
-    """:func:`install` for the duration of the block; the previous handlers are restored."""
+    """:func:`install` for the duration of the block; on exit the previous handlers are
+    restored and any stop request is cleared."""
     if threading.current_thread() is not threading.main_thread():
         _state["signal"] = None
-        yield
+        try:
+            yield
+        finally:
+            _state["signal"] = None
         return
     prev = {s: signal.getsignal(s) for s in _NAMES}
     install()
@@ -66,6 +70,9 @@ def installed() -> Iterator[None]:
         for s, h in prev.items():
             signal.signal(s, h)
         _state["installed"] = False
+        # a request belongs to the command that received it: a later run in the same
+        # process (a notebook, a test session) starts clean
+        _state["signal"] = None
 
 
 def requested() -> int | None:
