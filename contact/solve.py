@@ -21,7 +21,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from contact import convex
 from contact.kernels import natural_map_residual_planar, natural_map_residual_spatial
 from contact.lemke import STATUS as LEMKE_STATUS
 from contact.lemke import default_max_pivots, lemke
@@ -142,6 +141,10 @@ def _run(problem, method, tol, max_iter, w, verbose):
         lam, _, it, code = lemke(problem, n)
         status = LEMKE_STATUS[code]
         return lam, it, code == 0, status, f"Lemke: {status} after {it} pivots"
+    # the QP/SOCP routes load OSQP, Clarabel and scipy.sparse only when asked for (~0.25 s
+    # of import that `nsmb --help` and every prox/Lemke run would otherwise pay)
+    from contact import convex
+
     n = convex.DEFAULT_MAX_OUTER if max_iter is None else int(max_iter)
     if method == "osqp":
         r = convex.osqp_tresca(problem, tol, n, w, verbose=verbose)
