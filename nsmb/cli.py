@@ -115,21 +115,23 @@ def run_command(args: argparse.Namespace) -> int:
     from nsmb import interrupt
     from nsmb.outdir import RunDir
     from nsmb.progress import Ticker
-    from nsmb.scenes import get_scene, parse_overrides, run_scene
 
+    # on a terminal a line within a second: importing the problem, compiling its kernels on a
+    # first run, simulating; the engine's progress bar replaces it when its loop starts
+    ticker = Ticker(f"{args.problem}: running (a first run compiles first, about a minute)",
+                    enabled=args.progress or _terminal(args), delay=0.3)
     try:
-        scene = get_scene(args.problem)
-        overrides = parse_overrides(scene, args.set)
-        scene.check_options(_given_options(args))
-        run_dir = RunDir.open(args.out)
-        kw = {} if args.scheme is None else {"scheme": args.scheme}
-        show = _show_progress(args, scene)
-        # scenes without a progress bar of their own show the elapsed time (a first run's
-        # compilation included); the engine's loops replace this line with theirs
-        with Ticker(f"{scene.name}: running (a first run compiles first, about a minute)",
-                    enabled=show or _terminal(args)):
+        with ticker:
+            from nsmb.scenes import get_scene, parse_overrides, run_scene
+
+            scene = get_scene(args.problem)
+            overrides = parse_overrides(scene, args.set)
+            scene.check_options(_given_options(args))
+            run_dir = RunDir.open(args.out)
+            kw = {} if args.scheme is None else {"scheme": args.scheme}
             traj = run_scene(scene, overrides, h=args.h, t_final=args.t_final,
-                             solver=args.solver or "prox", progress=show, **kw)
+                             solver=args.solver or "prox", progress=_show_progress(args, scene),
+                             **kw)
     except (ValueError, MemoryError) as exc:
         print(f"nsmb: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_ERROR
