@@ -102,14 +102,14 @@ def solver_verdict(stats: dict[str, Any], stopped: str | None) -> str:
 def contact_verdicts(traj: Any) -> list[str]:
     """One line per contact (or a count for many contacts) in the states of
     :mod:`nsmb.events`, from the run's event log and per-step impulses."""
-    from nsmb.events import OPEN, SLIP, contact_modes, slip_speed
+    from nsmb.events import OPEN, RELEASE_MARGIN, SLIP, contact_modes, slip_speed
 
     ln = getattr(traj, "lambda_n", None)
     if ln is None or ln.ndim != 2 or ln.shape[1] == 0 or ln.shape[0] == 0:
         return []
     nc = ln.shape[1]
     gap_tol = traj.metadata.get("gap_tol")
-    release = None if gap_tol is None else float(gap_tol) + 1e-9
+    release = None if gap_tol is None else float(gap_tol) + RELEASE_MARGIN
     modes = contact_modes(ln, slip_speed(traj.gamma_t, nc), traj.gap, release_gap=release)
     labels = list(traj.contact_labels) or [str(c) for c in range(nc)]
     impacts = _count_events(traj.events, "impact", nc)
