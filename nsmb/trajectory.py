@@ -1,23 +1,23 @@
 """Simulation results: :class:`Trajectory` (named arrays, per-step solver stats, events).
 
-Array layout (the ``trajectory.npz`` contract of COORDINATION.md): ``t`` (n+1), ``q``, ``u``
-(n+1 × n_q); per step and contact (n × n_contacts): ``lambda_n``, ``lambda_t`` (impulses
-``Lambda_N``, ``Lambda_T`` of the step, N·s), ``gap`` (``g_N(q_M)``, m), ``gamma_n``,
+Array layout (the ``trajectory.npz`` contract, field by field in docs/outputs.md): ``t`` (n+1),
+``q``, ``u`` (n+1 × n_q); per step and contact (n × n_contacts): ``lambda_n``, ``lambda_t``
+(impulses ``Lambda_N``, ``Lambda_T`` of the step, N·s), ``gap`` (``g_N(q_M)``, m), ``gamma_n``,
 ``gamma_t`` (``W^T u_E``, m/s), ``gamma_n_pre`` (``W_N^T u_A``); per step (n): ``residual``
 (natural-map residual), ``iterations``, ``method`` (0 none, 1 prox, 2 lemke, 3 external),
 ``status`` (0 solved, 1 unconverged and flagged, 2 non-finite, 3 non-SPD mass matrix),
-``n_active``; ``lambda_b`` (n × n_bilateral) and ``kv_force`` (n × n_compliant).
-Runs with ``simulate(..., projection=True)`` add ``projection_residual`` (n, m) and
-``projection_iterations`` (n) (``None`` otherwise, and then not in the file); status 4 marks
-a step whose position projection missed its tolerance. A scene that solves no per-step
-contact problem leaves what it does not measure (:data:`UNMEASURED`: ``residual``,
-``iterations``, ``method``, ``status``) as ``None``: absent from the file, ``null`` in
-:meth:`Trajectory.stats`.
-"""
+``n_active``; ``lambda_b`` (n × n_bilateral) and ``kv_force`` (n × n_compliant). Runs with
+``simulate(..., projection=True)`` add ``projection_residual`` (n, m) and
+``projection_iterations`` (n) (``None`` otherwise, and then not in the file); status 4 marks a
+step whose position projection missed its tolerance. A scene that solves no per-step contact
+problem leaves what it does not measure (:data:`UNMEASURED`: ``residual``, ``iterations``,
+``method``, ``status``) as ``None``: absent from the file, ``null`` in
+:meth:`Trajectory.stats`. """
 
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -65,6 +65,9 @@ class Trajectory:
     metadata: dict[str, Any] = field(default_factory=dict)
     contact_labels: list[str] = field(default_factory=list)
     model: Any = field(default=None, repr=False, compare=False)
+    #: in memory only: ``visual(traj) -> VisualScene``, the replay geometry of a run without
+    #: an engine ``model`` (:mod:`nsmb.scenes.visuals`); written by :meth:`write_dir`
+    visual: Any = field(default=None, repr=False, compare=False)
     #: in memory only: closed-form coordinates of a validation scene, by coordinate name
     analytic: dict[str, Any] | None = field(default=None, repr=False, compare=False)
     projection_residual: NDArray[np.float64] | None = None
@@ -186,17 +189,44 @@ class Trajectory:
         return cls(**kw, events=events, metadata=meta, contact_labels=labels)
 
     def write_dir(self, out: str | Path) -> Path:
-        """Write ``trajectory.npz``, ``events.json``, ``stats.json`` into directory ``out``.
+        """Write ``trajectory.npz``, ``events.json``, ``stats.json`` and ``visual.json`` into
+        directory ``out``.
 
-        Each file is written atomically; the JSON files are strict JSON (a non-finite value
-        is ``null``, :func:`nsmb.outdir.strict_json`).
+        ``visual.json`` is the replay geometry (:mod:`nsmb.viz.serialize`), made from the
+        engine ``model`` or by the scene's ``visual`` builder, so ``nsmb replay`` needs
+        nothing but the directory; a trajectory with neither writes none. Each file is
+        written atomically; the JSON files are strict JSON (a non-finite value is ``null``,
+        :func:`nsmb.outdir.strict_json`).
         """
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         self.save(out / "trajectory.npz")
         write_json(out / "events.json", self.events, default=_jsonable)
         write_json(out / "stats.json", self.stats())
+        try:
+            scene = self.visual_scene()
+        except ValueError as exc:  # the data are written; only the replay geometry is not
+            warnings.warn(f"no visual.json written: {exc}", stacklevel=2)
+            scene = None
+        if scene is not None:
+            from nsmb.viz.serialize import scene_to_dict
+
+            write_json(out / "visual.json", scene_to_dict(scene))
         return out
+
+    def visual_scene(self):
+        """The replay geometry (:class:`nsmb.viz.scene.VisualScene`) of this run, or None.
+
+        From the scene's ``visual`` builder when it has one, else from the engine ``model``
+        (:func:`nsmb.viz.from_model.run_visual`); None when there is neither.
+        """
+        if self.visual is not None:
+            return self.visual(self)
+        if self.model is not None and hasattr(self.model, "flatten"):
+            from nsmb.viz.from_model import run_visual
+
+            return run_visual(self)
+        return None
 
 
 def _measured(value: Any) -> float | None:

@@ -1,6 +1,6 @@
 """Planar n-link revolute chains: kinematics and dynamics kernels (spec nonsmooth-contact §8.3).
 
-Conventions (COORDINATION.md "robots" contract): joint angles are *relative*; link 1's
+Conventions (the robots contract, docs/robots.md): joint angles are *relative*; link 1's
 absolute angle ``phi_1 = q_1`` is measured counter-clockwise from ``+x`` at the base,
 ``phi_k = q_1 + ... + q_k``; ``y`` points up and gravity acts along ``-y``. Links are
 numbered from ``0`` in the kernels (``link = 0`` is the link next to the base). Each link

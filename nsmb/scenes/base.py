@@ -58,6 +58,10 @@ class Scene:
         ``analytic(params, t) -> {coordinate name: array}``: the closed-form answer of a
         validation scene at the run's times, drawn beside the simulated coordinates
         (``Trajectory.analytic``, :func:`nsmb.plots.plot_coordinates`).
+    visual : callable, optional
+        ``visual(traj) -> VisualScene``: the replay geometry of a ``run`` scene without an
+        engine model (:mod:`nsmb.scenes.visuals`); engine scenes derive it from the model.
+        Written as ``visual.json`` with the run.
     options : tuple of str, optional
         The ``nsmb run`` options the scene takes (names from :data:`CLI_OPTIONS`); giving
         another one is an error (:meth:`check_options`). Default: all of them for a
@@ -73,6 +77,7 @@ class Scene:
     run: Callable[..., Any] | None = None
     analytic: Callable[[dict[str, Any], Any], dict[str, Any]] | None = None
     options: tuple[str, ...] | None = None
+    visual: Callable[[Any], Any] | None = None
 
     def uses(self) -> tuple[str, ...]:
         """The ``nsmb run`` options this scene takes (see ``options``)."""
@@ -140,6 +145,8 @@ def run_scene(scene: Scene | str, overrides: Mapping[str, Any] | None = None, *,
                         controller=setup.controller, solver=solver, progress=progress, **kw)
     if scene.analytic is not None:
         traj.analytic = scene.analytic(params, traj.t)
+    if scene.visual is not None:
+        traj.visual = scene.visual
     traj.metadata["problem"] = scene.name
     traj.metadata["parameters"] = {k: (list(v) if isinstance(v, tuple) else v)
                                    for k, v in params.items()}

@@ -28,6 +28,7 @@ from nsmb.scenes import disk_pile_aa as A
 from nsmb.scenes import disk_pile_kernels as K
 from nsmb.scenes import disk_pile_step as S
 from nsmb.scenes.base import Scene
+from nsmb.scenes.visuals import disk_pile_visual
 
 # tol: natural-map residual (rho = 1) every step must reach; max_iter: sweeps per step;
 # omega: relaxation of the sweeps; aa_mem: Anderson memory (0 = plain NSGS, the default: the
@@ -313,4 +314,5 @@ def summarize(traj: Any, params: dict[str, Any]) -> dict[str, Any]:
 
 
 SCENE = Scene("disk-pile", "N disks fall into a box (sparse broad phase + projected "
-              "Gauss-Seidel; pymunk peer start)", DEFAULTS, None, h=1e-3, t_final=2.0, run=run)
+              "Gauss-Seidel; pymunk peer start)", DEFAULTS, None, h=1e-3, t_final=2.0, run=run,
+              visual=disk_pile_visual)

@@ -25,6 +25,7 @@ from nsmb.events import detect_events
 from nsmb.scenes.base import Scene
 from nsmb.scenes.ft_impedance import FTImpedanceConfig, run
 from nsmb.scenes.ft_impedance_plant import ArmRun
+from nsmb.scenes.visuals import ft_impedance_visual
 from nsmb.trajectory import Trajectory
 
 __all__ = ["FTTrajectory", "scene", "to_trajectory"]
@@ -120,4 +121,4 @@ def scene(study: str) -> Scene:
                         "(thesis §2.7 study 2, Table 2.1)"}[study]
     return Scene(name=f"ft-impedance-{study}", description=desc, defaults=defaults,
                  run=run_fn, h=base.h, t_final=base.duration,
-                 options=("h", "t_final"))
+                 options=("h", "t_final"), visual=ft_impedance_visual)

@@ -144,22 +144,11 @@ def add_run_options(run_parser: argparse.ArgumentParser) -> None:
 def after_run(args: argparse.Namespace, out_dir, scene=None, traj=None) -> int:
     """Called by ``nsmb run`` after the trajectory is saved in ``out_dir``; 0 on success.
 
-    With the in-memory trajectory ``traj`` of an engine model (``traj.model``),
-    its visual description is saved as ``out_dir/visual.json`` (when the scene did
-    not write one), so ``nsmb replay DIR`` works later even for scenes that have
-    no registry ``build``. With ``--html`` the replay is written; a run that
-    cannot be replayed reports why and returns 2 (the run itself is kept).
+    With ``--html`` the replay is written from the saved directory (its ``visual.json``,
+    written by :meth:`nsmb.trajectory.Trajectory.write_dir`); a run that cannot be replayed
+    reports why and returns 2 (the run itself is kept).
     """
     out_dir = Path(out_dir)
-    model = getattr(traj, "model", None)
-    if model is not None and hasattr(model, "flatten") \
-            and not (out_dir / "visual.json").is_file():
-        try:
-            from nsmb.viz.serialize import save_run_visual
-
-            save_run_visual(traj, out_dir)
-        except (ValueError, AttributeError, TypeError) as exc:
-            print(f"nsmb run: no visual.json written ({exc})", file=sys.stderr)
     if getattr(args, "html", None) is None:
         return 0
     from nsmb.viz.meshcat_html import MeshcatMissing

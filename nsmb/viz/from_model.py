@@ -162,126 +162,24 @@ def visual_scene(model: Any, q_samples: np.ndarray | None = None, name: str | No
                           tuple(contacts), planar=True, contact_names=safe)
 
 
-def scene_for_run(data) -> sc.VisualScene:
-    """Rebuild the model of a saved run from its metadata and convert it.
+def run_visual(traj, name: str | None = None) -> sc.VisualScene:
+    """The visual scene of an engine trajectory that carries its ``model``.
 
-    ``nsmb run`` records ``problem`` and ``parameters`` in the trajectory
-    metadata; the scene registry (:func:`nsmb.scenes.get_scene`) builds the
-    model from them (``Scene.build(params).model``).
+    The half-planes are sized to up to 50 recorded configurations; the scene is named
+    ``name``, else after the run's ``problem``, else the model.
 
     Raises
     ------
     ValueError
-        If the metadata names no problem, the problem is unknown, or its scene
-        has no ``build`` (scenes with a custom ``run`` must write ``visual.json``).
+        The trajectory has no model, or its ``q`` does not match the model's coordinates.
     """
-    problem = data.problem
-    if problem is None:
-        raise ValueError(f"run {str(data.source)!r} has no visual.json and its metadata names "
-                         "no problem to rebuild the model from")
-    if problem in _NON_MODEL_SCENES:
-        return _NON_MODEL_SCENES[problem](data)
-    from nsmb.scenes import get_scene
-
-    scene = get_scene(problem)
-    if scene.build is None:
-        raise ValueError(f"problem {problem!r} has no model builder and its run directory "
-                         f"{str(data.source)!r} has no visual.json")
-    raw = data.meta.get("parameters", {}) or {}
-    params = {k: (tuple(v) if isinstance(v, list) else v) for k, v in raw.items()
-              if k in scene.defaults}
-    model = scene.build(scene.params(params)).model
-    if model.n_q != data.q.shape[1]:
-        raise ValueError(f"problem {problem!r} rebuilt with {model.n_q} coordinates but the "
-                         f"trajectory has {data.q.shape[1]}")
-    idx = np.unique(np.linspace(0, data.t.size - 1, min(50, data.t.size)).astype(int))
-    return visual_scene(model, data.q[idx], name=problem)
-
-
-def _disk_pile_scene(data) -> sc.VisualScene:
-    """``disk-pile`` has no engine Model (own sparse step, no contact columns): n disks of
-    radius ``r`` in the box of :func:`nsmb.scenes.disk_pile.box_width` (floor y = 0, walls
-    x = ±width/2)."""
-    from nsmb.scenes.disk_pile import box_width
-
-    p = data.meta.get("parameters", {}) or {}
-    n, r = int(p.get("n", data.q.shape[1] // 3)), float(p.get("r", 0.05))
-    if 3 * n != data.q.shape[1]:
-        raise ValueError(f"disk-pile run has {data.q.shape[1]} coordinates for n={n} disks")
-    w = float(box_width(n))
-    depth, slab = 0.5 * r, 0.04 * w
-    bodies = [sc.VisualBody(f"disk{i}", (sc.Visual(sh.Disk(r, depth),
-                                                   PALETTE[i % len(PALETTE)]),),
-                            sc.PlanarPose(3 * i, 3 * i + 1, 3 * i + 2)) for i in range(n)]
-    height = float(max(data.q[:, 1::3].max() + 2 * r, w))
-    walls = (("floor", planar_pose(0.0, 0.0, 0.0), w + 2 * slab),
-             ("wall_left", planar_pose(-w / 2, height / 2, -np.pi / 2), height),
-             ("wall_right", planar_pose(w / 2, height / 2, np.pi / 2), height))
-    for name, T, length in walls:
-        bodies.append(sc.VisualBody(name, (sc.Visual(sh.Ground(length, slab, 1.2 * depth),
-                                                     OBSTACLE_COLOR),), sc.FixedPose(T)))
-    return sc.VisualScene("disk-pile", tuple(bodies))
-
-
-def _ft_impedance_scene(data) -> sc.VisualScene:
-    """``ft-impedance-*``: the Puma 560 (:func:`nsmb.robots.puma560`, standard DH, tool =
-    frame 6) against the compliant wall ``n·p = −a4``, ``n = +y`` (spec ch2 (2.33), (2.107)).
-
-    Links are capsules between consecutive frame origins (forward kinematics per frame);
-    the contact point is the end-effector origin.
-    """
-    from nsmb.robots import puma560
-    from nsmb.robots.dynamics import fk
-    from nsmb.viz.transforms import align_z, rot_x
-
-    p = data.meta.get("parameters", {}) or {}
-    a4 = float(p.get("a4", 0.6))
-    chain = puma560(friction=False)
-    if data.q.shape[1] != chain.n:
-        raise ValueError(f"ft-impedance run has {data.q.shape[1]} joints, the Puma 560 has "
-                         f"{chain.n}")
-    T0 = fk(chain, data.q[0])
-    bodies = []
-    for k in range(chain.n):
-        L = float(np.linalg.norm(T0[k + 1, :3, 3] - T0[k, :3, 3]))
-        if L < 1e-6:
-            continue
-
-        def seg(q, k=k):
-            T = fk(chain, q)
-            return from_rp(align_z(T[k + 1, :3, 3] - T[k, :3, 3]), T[k, :3, 3])
-
-        bodies.append(sc.VisualBody(f"link{k + 1}", (sc.Visual(sh.Capsule(0.035, L),
-                                                              CHAIN_COLOR),),
-                                    sc.FunctionPose(seg)))
-
-    def tool(q):
-        return fk(chain, q)[-1] @ chain.tool
-
-    bodies.append(sc.VisualBody("tool", (sc.Visual(sh.Sphere(0.03), TIP_COLOR),),
-                                sc.FunctionPose(tool)))
-    pe = np.stack([tool(q)[:3, 3] for q in data.q[:: max(1, len(data.q) // 20)]])
-    c = pe.mean(axis=0)
-    wall_T = from_rp(rot_x(-np.pi / 2)[:3, :3], (c[0], -a4, c[2]))
-    bodies.append(sc.VisualBody("wall", (sc.Visual(sh.Ground(0.8, 0.02, 0.02, spatial=True),
-                                                   OBSTACLE_COLOR, opacity=0.6),),
-                                sc.FixedPose(wall_T), frame_camera=False))
-    contacts = (sc.PointPlaneContact("tool", None, (0.0, 0.0, 0.0), (0.0, -a4, 0.0),
-                                     (0.0, 1.0, 0.0)),)
-    return sc.VisualScene(data.problem, tuple(bodies), contacts, planar=False,
-                          contact_names=("wall",), camera_dir=(1.6, 0.5, 0.6))
-
-
-def _teleop_scene(data) -> sc.VisualScene:
-    """``teleop-delay`` / ``teleop-robots``: schematic of the 1-DOF axes
-    (:func:`nsmb.viz.teleop.teleop_scene`)."""
-    from nsmb.viz.teleop import teleop_scene
-
-    return teleop_scene(data)
-
-
-_NON_MODEL_SCENES = {"disk-pile": _disk_pile_scene,
-                     "ft-impedance-setpoint": _ft_impedance_scene,
-                     "ft-impedance-tracking": _ft_impedance_scene,
-                     "teleop-delay": _teleop_scene,
-                     "teleop-robots": _teleop_scene}
+    model = getattr(traj, "model", None)
+    if model is None:
+        raise ValueError("the trajectory carries no engine model")
+    q = np.asarray(traj.q)
+    if q.ndim != 2 or q.shape[1] != model.n_q:
+        raise ValueError(f"trajectory q has shape {q.shape}, the model has {model.n_q} "
+                         "coordinates")
+    idx = np.unique(np.linspace(0, len(q) - 1, min(50, len(q))).astype(int))
+    meta = getattr(traj, "metadata", {}) or {}
+    return visual_scene(model, q[idx], name=name or meta.get("problem", model.name))

@@ -1,6 +1,6 @@
 """Reading a saved run (the engine's Trajectory file contract) for the replay.
 
-Layout (COORDINATION.md, engine contract): ``DIR/trajectory.npz`` with ``t``
+Layout (the engine's file contract, docs/outputs.md): ``DIR/trajectory.npz`` with ``t``
 (n+1), ``q``, ``u`` (n+1 × ·), ``lambda_n``, ``lambda_t``, ``gap``, ``gamma_n``,
 ``gamma_t`` (n × n_contacts; spatial runs may carry two tangent columns per
 contact in ``lambda_t``/``gamma_t``), ``residual``, ``iterations`` (n);

@@ -1,9 +1,9 @@
-"""Finding the visual scene of a saved run.
+"""Finding the visual scene of a saved run: replay reads what the run saved.
 
-Order: ``DIR/visual.json`` written next to the trajectory
-(:func:`nsmb.viz.serialize.save_scene`); otherwise the scene is rebuilt from the
-run's metadata (problem name and parameters) through the scene registry and
-converted by :func:`nsmb.viz.from_model.visual_scene`.
+``DIR/visual.json`` (:func:`nsmb.viz.serialize.save_scene`), written with every run
+(:meth:`nsmb.trajectory.Trajectory.write_dir`); the linear teleoperation studies, which have
+no geometry, are drawn as a schematic from their saved signals (:mod:`nsmb.viz.teleop`).
+Nothing is rebuilt from the problem's name, so a run replays as it was run.
 """
 
 from __future__ import annotations
@@ -17,12 +17,11 @@ from nsmb.viz.scene import VisualScene
 def resolve_scene(data: ReplayData) -> VisualScene:
     """The :class:`VisualScene` for ``data``; ``ValueError`` saying why when none is found."""
     from nsmb.viz.serialize import load_scene
+    from nsmb.viz.teleop import DEVICES, teleop_scene
 
     if data.source is not None and (Path(data.source) / "visual.json").is_file():
         return load_scene(Path(data.source) / "visual.json")
-    try:
-        from nsmb.viz.from_model import scene_for_run
-    except ImportError as exc:
-        raise ValueError(f"run {str(data.source)!r} has no visual.json and the model adapter "
-                         f"is unavailable ({exc})") from exc
-    return scene_for_run(data)
+    if data.problem in DEVICES:
+        return teleop_scene(data)
+    raise ValueError(f"run {str(data.source)!r} has no visual.json (the replay geometry every "
+                     "`nsmb run` and Trajectory.write_dir writes); re-run it to replay it")

@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nsmb.viz.shapes import Shape
-from nsmb.viz.transforms import planar_pose, quat_to_matrix, rot_z
+from nsmb.viz.transforms import align_z, from_rp, planar_pose, quat_to_matrix, rot_z
 
 F64 = NDArray[np.float64]
 
@@ -166,6 +166,70 @@ class JointPose:
 
 
 @dataclass(frozen=True, eq=False)
+class SerialChainPose:
+    """A frame of a Denavit–Hartenberg serial chain, as data (serializable).
+
+    ``dh`` is the chain's ``(n, 4)`` table ``[a, alpha, d, theta_offset]`` (standard, or
+    modified with ``modified=True``), ``base`` its 4×4 base frame, ``q[q_index[j]]`` joint
+    ``j``; the frames are those of :func:`nsmb.robots.kernels.serial_fk`
+    (``[base, T_1, ..., T_n]``). ``kind="frame"``: frame ``frame`` of the chain, times
+    ``tool`` when given (e.g. the end effector ``T_n @ tool``). ``kind="segment"``: a frame
+    at the origin of frame ``frame`` whose z axis points at the origin of frame
+    ``frame + 1``, so a :class:`~nsmb.viz.shapes.Capsule` of that length draws the link
+    between consecutive joint origins.
+    """
+
+    dh: F64
+    base: F64
+    q_index: tuple[int, ...]
+    frame: int
+    kind: str = "frame"
+    modified: bool = False
+    tool: F64 | None = None
+
+    def __post_init__(self):
+        dh = np.array(self.dh, dtype=np.float64)
+        if dh.ndim != 2 or dh.shape[1] != 4:
+            raise ValueError(f"SerialChainPose.dh must be (n, 4), got shape {dh.shape}")
+        base = np.array(self.base, dtype=np.float64)
+        if base.shape != (4, 4):
+            raise ValueError(f"SerialChainPose.base must be 4x4, got shape {base.shape}")
+        n = dh.shape[0]
+        if len(self.q_index) != n:
+            raise ValueError(f"SerialChainPose.q_index has {len(self.q_index)} entries for "
+                             f"{n} joints")
+        if self.kind not in ("frame", "segment"):
+            raise ValueError(f"SerialChainPose.kind must be 'frame' or 'segment', got "
+                             f"{self.kind!r}")
+        top = n - 1 if self.kind == "segment" else n
+        if not 0 <= self.frame <= top:
+            raise ValueError(f"SerialChainPose.frame must be in [0, {top}] for kind "
+                             f"{self.kind!r}, got {self.frame}")
+        object.__setattr__(self, "dh", dh)
+        object.__setattr__(self, "base", base)
+        object.__setattr__(self, "q_index", tuple(int(i) for i in self.q_index))
+        if self.tool is not None:
+            tool = np.array(self.tool, dtype=np.float64)
+            if tool.shape != (4, 4):
+                raise ValueError(f"SerialChainPose.tool must be 4x4, got shape {tool.shape}")
+            object.__setattr__(self, "tool", tool)
+
+    def pose(self, q: F64) -> F64:
+        from nsmb.robots.kernels import serial_fk
+
+        T = np.empty((self.dh.shape[0] + 1, 4, 4))
+        serial_fk(self.dh, self.modified, self.base,
+                  np.asarray(q, dtype=np.float64)[list(self.q_index)], T)
+        if self.kind == "frame":
+            return T[self.frame] @ self.tool if self.tool is not None else T[self.frame]
+        p0, p1 = T[self.frame, :3, 3], T[self.frame + 1, :3, 3]
+        return from_rp(align_z(p1 - p0), p0)
+
+    def check(self, nq: int) -> None:
+        _idx("SerialChainPose.q_index", list(self.q_index), nq)
+
+
+@dataclass(frozen=True, eq=False)
 class FunctionPose:
     """Any pose map ``fn(q) -> 4×4`` (e.g. forward kinematics of a 6-DOF arm's link)."""
 
@@ -178,7 +242,8 @@ class FunctionPose:
         return None
 
 
-PoseSource = FixedPose | PlanarPose | PlanarChainPose | SpatialPose | JointPose | FunctionPose
+PoseSource = (FixedPose | PlanarPose | PlanarChainPose | SpatialPose | JointPose
+              | SerialChainPose | FunctionPose)
 
 
 # --------------------------------------------------------------------------- bodies

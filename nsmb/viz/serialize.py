@@ -19,7 +19,7 @@ from nsmb.viz import shapes as sh
 _SHAPES = {c.__name__: c for c in (sh.Sphere, sh.Disk, sh.Box, sh.Link, sh.Ground, sh.Capsule,
                                    sh.Arrow)}
 _SOURCES = {c.__name__: c for c in (sc.FixedPose, sc.PlanarPose, sc.PlanarChainPose,
-                                    sc.SpatialPose, sc.JointPose)}
+                                    sc.SpatialPose, sc.JointPose, sc.SerialChainPose)}
 _CONTACTS = {c.__name__: c for c in (sc.PointPlaneContact, sc.CircleCircleContact)}
 
 
@@ -86,24 +86,13 @@ def scene_from_dict(d: dict) -> sc.VisualScene:
 
 
 def save_run_visual(traj, out_dir: str | Path, name: str | None = None) -> Path | None:
-    """Write ``out_dir/visual.json`` for an engine trajectory that carries its ``model``.
+    """Write ``out_dir/visual.json`` for an engine trajectory that carries its ``model``
+    (:func:`nsmb.viz.from_model.run_visual`); None when it has no model (nothing written)."""
+    from nsmb.viz.from_model import run_visual
 
-    Returns the path, or None when the trajectory has no model (nothing is written).
-    The half-planes are sized to up to 50 recorded configurations.
-    """
-    from nsmb.viz.from_model import visual_scene
-
-    model = getattr(traj, "model", None)
-    if model is None:
+    if getattr(traj, "model", None) is None:
         return None
-    q = np.asarray(traj.q)
-    if q.ndim != 2 or q.shape[1] != model.n_q:
-        raise ValueError(f"trajectory q has shape {q.shape}, the model has {model.n_q} "
-                         "coordinates")
-    idx = np.unique(np.linspace(0, len(q) - 1, min(50, len(q))).astype(int))
-    meta = getattr(traj, "metadata", {}) or {}
-    scene = visual_scene(model, q[idx], name=name or meta.get("problem", model.name))
-    return save_scene(scene, Path(out_dir) / "visual.json")
+    return save_scene(run_visual(traj, name=name), Path(out_dir) / "visual.json")
 
 
 def save_scene(scene: sc.VisualScene, path: str | Path) -> Path:

@@ -6,8 +6,8 @@ from PIL import Image
 
 from nsmb.viz.cli import replay
 from nsmb.viz.frames import sample
-from nsmb.viz.from_model import scene_for_run
 from nsmb.viz.replay_data import load_replay
+from nsmb.viz.resolve import resolve_scene
 
 
 def _planar_scenes():
@@ -39,7 +39,7 @@ def test_html_of_a_short_run_holds_the_model_and_every_frame(name, runs, tmp_pat
     pytest.importorskip("meshcat")
     run_dir = runs[name]
     data = load_replay(run_dir)
-    scene = scene_for_run(data)  # the model rebuilt from the run's metadata
+    scene = resolve_scene(data)  # the visual.json the run wrote
     assert scene.n_contacts == data.n_contacts
     out = tmp_path / "r.html"
     res = replay(run_dir, html=out, fps=40, speed=0.5)
@@ -74,23 +74,57 @@ def test_gif_of_a_short_run(name, runs, tmp_path):
 
 
 @pytest.mark.skipif("newtons-cradle" not in PLANAR, reason="engine scene missing")
-def test_run_hook_saves_the_visual_description_of_the_model(tmp_path):
-    """`nsmb run` hands its trajectory to after_run, which saves visual.json from traj.model."""
-    import argparse
-
+def test_write_dir_saves_the_visual_description_of_the_model(tmp_path):
+    """Trajectory.write_dir saves visual.json from traj.model; its gaps are the run's."""
     from nsmb.scenes import run_scene
-    from nsmb.viz.cli import after_run
     from nsmb.viz.serialize import load_scene
 
     traj = run_scene("newtons-cradle", t_final=0.05)
     d = traj.write_dir(tmp_path / "cradle")
-    assert after_run(argparse.Namespace(html=None), d, traj=traj) == 0
     scene = load_scene(d / "visual.json")
     assert [b.name for b in scene.bodies] == [b.name for b in traj.model.bodies]
     data = load_replay(d)
     k = data.n_steps // 2
     q_m = data.q[k] + 0.5 * (data.t[k + 1] - data.t[k]) * data.u[k]
     np.testing.assert_allclose(scene.gaps(q_m), data.gap[k], atol=1e-9)
+
+
+@pytest.mark.skipif("bouncing-ball" not in PLANAR, reason="engine scene missing")
+def test_replay_reads_the_saved_geometry_and_imports_no_problem(tmp_path):
+    """A run with a non-default radius replays with that radius, in a process that never
+    imports the problem registry (the replay reads the directory, it rebuilds nothing)."""
+    import subprocess
+    import sys
+
+    from nsmb.scenes import run_scene
+
+    d = run_scene("bouncing-ball", {"r": 0.3}, t_final=0.05).write_dir(tmp_path / "ball")
+    code = (
+        "import sys\n"
+        "from nsmb.viz.replay_data import load_replay\n"
+        "from nsmb.viz.resolve import resolve_scene\n"
+        f"scene = resolve_scene(load_replay({str(d)!r}))\n"
+        "print(max(v.shape.radius for b in scene.bodies for v in b.visuals\n"
+        "          if hasattr(v.shape, 'radius')))\n"
+        "print(sorted(m for m in sys.modules if m.startswith('nsmb.scenes')))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split("\n")
+    assert float(out[0]) == 0.3
+    assert out[1] == "[]"
+
+
+def test_a_run_without_visual_json_is_refused_with_the_reason(tmp_path):
+    from nsmb.viz.replay_data import save_replay_fixture
+
+    n = 3
+    d = save_replay_fixture(tmp_path / "bare", t=np.arange(n + 1) * 0.1,
+                            q=np.zeros((n + 1, 3)), u=np.zeros((n + 1, 3)),
+                            lambda_n=np.zeros((n, 1)), lambda_t=np.zeros((n, 1)),
+                            gap=np.ones((n, 1)), gamma_n=np.zeros((n, 1)),
+                            gamma_t=np.zeros((n, 1)), events=[],
+                            meta={"problem": "bouncing-ball"})
+    with pytest.raises(ValueError, match="no visual.json"):
+        resolve_scene(load_replay(d))
 
 
 def _registered(module: str) -> bool:
@@ -126,7 +160,7 @@ def test_ft_impedance_arm_and_wall_match_the_recorded_gap(tmp_path, decode):
 
     d = run_scene("ft-impedance-setpoint", t_final=0.1).write_dir(tmp_path / "ft")
     data = load_replay(d)
-    scene = scene_for_run(data)
+    scene = resolve_scene(data)
     assert not scene.planar and scene.n_contacts == data.n_contacts == 1
     for k in range(0, data.n_steps, 10):
         np.testing.assert_allclose(scene.gaps(data.q[k]), data.gap[k], atol=1e-12)
