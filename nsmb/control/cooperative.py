@@ -25,10 +25,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nsmb.control.base import Sensors
-from nsmb.cooperative.arms import ArmEval, ArmModel
-from nsmb.cooperative.grasp import J_oi, decompose, squeeze_wrench
-from nsmb.cooperative.kernels import cascade_step
-from nsmb.cooperative.so3 import (
+from nsmb.control.cascade_kernels import cascade_step
+from nsmb.control.cascade_tuning import (
+    ImpedanceGains,
+    ee_inertia,
+    impedance_gains,
+    lemma35,
+    object_impedance_check,
+    require_spd,
+)
+from nsmb.grasp.arm import ArmEval, ArmModel
+from nsmb.grasp.kinematics import J_oi, decompose, squeeze_wrench
+from nsmb.grasp.so3 import (
     L_dot,
     L_matrix,
     T_zyx,
@@ -38,14 +46,6 @@ from nsmb.cooperative.so3 import (
     exp_so3,
     polar_step,
     rot_error,
-)
-from nsmb.cooperative.tuning import (
-    ImpedanceGains,
-    ee_inertia,
-    impedance_gains,
-    lemma35,
-    object_impedance_check,
-    require_spd,
 )
 
 Array = NDArray[np.float64]
@@ -311,7 +311,7 @@ class CascadeController:
         return tau
 
     def _arms_numpy(self, t, evals, u, h_s, xdd_od, dt):
-        """Plain-numpy twin of :func:`nsmb.cooperative.kernels.cascade_step`."""
+        """Plain-numpy twin of :func:`nsmb.control.cascade_kernels.cascade_step`."""
         lg = self.log
         des = self._desired_ee(self.x_od, self.xd_od, xdd_od)
 

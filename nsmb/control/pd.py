@@ -15,8 +15,9 @@ spec §11 #13), so a step at ``t_s`` acts from the first step with ``t_M ≥ t_s
 Hot path: with a :class:`StepReference` and gravity given as planar chains, a call is one
 numba kernel (:func:`pd_gravity_kernel`) on preallocated arrays — a few µs from Python,
 and callable from compiled code through :meth:`PDGravityController.kernel_args`. The engine
-evaluates it inside its compiled loop (:mod:`nsmb.actuation`, law ``LAW_PD_GRAVITY_STEP``)
-through :meth:`PDGravityController.compiled_law`, with no Python call per step.
+evaluates it inside its compiled loop (:mod:`nsmb.actuation`, law ``LAW_PD_GRAVITY_STEP`` of
+:mod:`nsmb.control.laws`) through :meth:`PDGravityController.compiled_law`, with no Python
+call per step.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from nsmb.control.base import Sensors
+from nsmb.control.laws import LAW_PD_GRAVITY_STEP, ControlLaw
 from nsmb.robots.planar import planar_gravity
 
 _Arr = NDArray[np.float64]
@@ -299,8 +301,6 @@ class PDGravityController:
         callable), in which case :func:`nsmb.simulate.simulate` calls ``__call__``."""
         if not self._fast:
             return None
-        from nsmb.actuation import LAW_PD_GRAVITY_STEP, ControlLaw  # imports this module
-
         return ControlLaw(LAW_PD_GRAVITY_STEP, self.n_u, self._fp.copy(), self._ip.copy())
 
     def reset(self) -> None:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from nsmb.cooperative.arms import ArmEval
+from nsmb.grasp.arm import ArmEval
 from nsmb.robots.kernels import (
     serial_fk,
     serial_mass_bias,

@@ -23,11 +23,11 @@ from numpy.typing import NDArray
 
 from nsmb.control.base import Sensors
 from nsmb.control.cooperative import CascadeController
-from nsmb.cooperative.arms import ArmModel
-from nsmb.cooperative.grasp import J_oi, J_oi_dot, decompose, grasp_pinv_T
 from nsmb.cooperative.kernels import constrained_step
 from nsmb.cooperative.object import GRAVITY, KelvinVoigtPlane, SphereObject
-from nsmb.cooperative.so3 import cross, exp_so3, orthonormalize, rot_error
+from nsmb.grasp.arm import ArmModel
+from nsmb.grasp.kinematics import J_oi, J_oi_dot, decompose, grasp_pinv_T
+from nsmb.grasp.so3 import cross, exp_so3, orthonormalize, rot_error
 
 Array = NDArray[np.float64]
 

@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from nsmb.cooperative.arms import ArmEval
+from nsmb.grasp.arm import ArmEval
 
 Array = NDArray[np.float64]
 

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nsmb.control.base import Sensors
+from nsmb.control.cascade_tuning import lemma35_W
 from nsmb.control.cooperative import CascadeController
 from nsmb.cooperative.closed_chain import (
     FixedGraspResult,
@@ -33,9 +34,8 @@ from nsmb.cooperative.closed_chain import (
     initial_sensor_wrench,
 )
 from nsmb.cooperative.contact_steps import contact_steps
-from nsmb.cooperative.grasp import decompose
-from nsmb.cooperative.so3 import euler_zyx
-from nsmb.cooperative.tuning import lemma35_W
+from nsmb.grasp.kinematics import decompose
+from nsmb.grasp.so3 import euler_zyx
 from nsmb.spatial import (
     Frame,
     FreeBody,

@@ -6,10 +6,10 @@
 step's weld wrench (spec §7), the arm kinematics/dynamics at ``(q_M, u_A)``
 (:mod:`nsmb.robots.kernels`), the commanded task of §9.2 (:class:`~nsmb.cooperative.task.
 FixedGraspTask`), the object impedance filter (3.124), the ZYX maps (3.113)–(3.117) and the
-per-arm cascade :func:`nsmb.cooperative.kernels.cascade_step` ((3.42), (3.49), (3.61)). The
+per-arm cascade :func:`nsmb.control.cascade_kernels.cascade_step` ((3.42), (3.49), (3.61)). The
 Python path stays as the readable twin; the tests run both and compare the trajectories.
 (numba's cache does not follow callees across files: an edit of
-:mod:`nsmb.cooperative.kernels` or :mod:`nsmb.robots.kernels` needs an edit here too, or the
+:mod:`nsmb.control.cascade_kernels` or :mod:`nsmb.robots.kernels` needs an edit here too, or the
 cached :func:`engine_cascade_step` keeps the old machine code.)
 """
 
@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from nsmb.cooperative.kernels import cascade_step
+from nsmb.control.cascade_kernels import cascade_step
 from nsmb.robots.kernels import (
     serial_fk,
     serial_mass_bias,

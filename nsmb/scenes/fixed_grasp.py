@@ -49,8 +49,8 @@ from nsmb.cooperative.closed_chain import (
 )
 from nsmb.cooperative.object import KelvinVoigtPlane, SphereObject
 from nsmb.cooperative.setup import CHI_O0, R_O0, dh_arm_pair, initial_joints
-from nsmb.cooperative.so3 import euler_zyx_from_R
 from nsmb.cooperative.task import FixedGraspTask
+from nsmb.grasp.so3 import euler_zyx_from_R
 from nsmb.outdir import write_json
 from nsmb.spatial.simulate import BETA_DEFAULT
 

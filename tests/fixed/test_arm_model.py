@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
+from nsmb.control.cascade_tuning import ee_inertia
 from nsmb.cooperative.dh_arm import cooperative_arm
 from nsmb.cooperative.setup import Q1_TILTED as Q1
-from nsmb.cooperative.tuning import ee_inertia
 
 rng = np.random.default_rng(4)
 

@@ -8,9 +8,9 @@ trajectories agree to 1e-6 m over 0.1 s at h = 1e-4, and the difference is first
 import numpy as np
 import pytest
 
+from nsmb.control.cascade_tuning import lemma35_W
 from nsmb.cooperative.closed_chain import simulate_joint_space
 from nsmb.cooperative.engine_closure import simulate_engine, spatial_model
-from nsmb.cooperative.tuning import lemma35_W
 from nsmb.scenes.fixed_grasp import build, simulate
 
 

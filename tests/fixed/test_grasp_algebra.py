@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from nsmb.cooperative.grasp import (
+from nsmb.grasp.kinematics import (
     J_o,
     J_oi,
     J_oi_dot,
@@ -13,7 +13,7 @@ from nsmb.cooperative.grasp import (
     object_wrench,
     squeeze_wrench,
 )
-from nsmb.cooperative.so3 import (
+from nsmb.grasp.so3 import (
     L_dot,
     L_matrix,
     T_zyx,

@@ -7,7 +7,7 @@ from nsmb.control.base import Sensors
 from nsmb.control.cooperative import CascadeController, motion_control
 from nsmb.cooperative.pointmass import simulate_squeeze_1d
 from nsmb.cooperative.setup import CHI_O0, R_O0, initial_joints
-from nsmb.cooperative.so3 import L_matrix, exp_so3, rot_error
+from nsmb.grasp.so3 import L_matrix, exp_so3, rot_error
 
 
 def test_B8_normative_sign_converges():

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
+from nsmb.control.cascade_tuning import ee_inertia, impedance_gains, lemma35
 from nsmb.control.cooperative import CascadeController, CascadeGains
 from nsmb.cooperative.setup import CHI_O0, R_O0, initial_joints
 from nsmb.cooperative.task import FixedGraspTask
-from nsmb.cooperative.tuning import ee_inertia, impedance_gains, lemma35
 
 
 def test_impedance_gains_hand_checked():
@@ -80,7 +80,7 @@ def test_B7_lemma35_rank_diagnostics(arm_pair):
     assert lemma35(Sd, Sd + np.eye(6), R1r, p12).rank_Gamma == 2
     d = lemma35(S, S, R1r, p12)
     assert d.rank_Gamma == 2
-    from nsmb.cooperative.so3 import skew
+    from nsmb.grasp.so3 import skew
 
     np.testing.assert_allclose(d.Gamma, 0.5 * skew(R1r @ p12) @ S[:3, :3], atol=1e-10)
     St, Sc, Sa = S[:3, :3], S[:3, 3:], S[3:, 3:]

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from nsmb.cooperative.so3 import cross, skew
+from nsmb.grasp.so3 import cross, skew
 
 Array = NDArray[np.float64]
 

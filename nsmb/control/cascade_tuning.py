@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from nsmb.cooperative.so3 import skew
+from nsmb.grasp.so3 import skew
 
 Array = NDArray[np.float64]
 
