@@ -11,7 +11,8 @@ Modules, one job each:
 * :mod:`nsmb.teleop.robustness` — β(ω) (4.45), |l_a(jω)|, margins, Nyquist (Sec. 4.3.3).
 * :mod:`nsmb.teleop.channel` — the delayed packet channel (constant / time-varying / dropouts).
 * :mod:`nsmb.teleop.simulate` — the compiled per-sample loop of spec §5.5 (IMPACT, Smith, PERR).
-* :mod:`nsmb.teleop.interface` — per-sample master/slave objects of spec §10.
+* :mod:`nsmb.teleop.controllers` — IMPACT's master and slave behind the controller contract
+  (:mod:`nsmb.control.base`), the linear devices and their per-sample loop (spec §10).
 * :mod:`nsmb.teleop.scattering` — wave-variable (scattering) baseline of spec §7.3.
 * :mod:`nsmb.teleop.reference` — the App. G constant-jerk point-to-point profile.
 * :mod:`nsmb.teleop.plots` — thesis-style figures (Agg backend).

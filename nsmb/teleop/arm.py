@@ -13,12 +13,15 @@ Contact forces are not fed forward, so in contact the slave is no longer the fre
 (4.4) — exactly the situation spec §10 warns about: the estimator reads the contact as an output
 disturbance of the polynomial class, and since ``A0(0) = 1`` gives integral-type absorption the
 command is driven into the surface (force wind-up). The freeze and saturation options of
-:class:`~nsmb.teleop.interface.ImpactMaster` / :class:`~nsmb.teleop.simulate.TeleopConfig`
+:class:`~nsmb.teleop.controllers.ImpactMaster` / :class:`~nsmb.teleop.simulate.TeleopConfig`
 bound it; both are off by default.
 
 The master (thesis setting, Remark 4.1) is a simulated 1-DOF device driven by ``K_{m,1}`` and
-``q_ref``, advanced inside the controller every sample; master, channel and slave communicate
-through the per-sample interface of :mod:`nsmb.teleop.interface`.
+``q_ref``, advanced inside the controller every sample. Seen from the engine, the master station
+and the network are the slave arm's environment: :class:`TeleopArmController` runs them at the
+samples, with the IMPACT controllers of :mod:`nsmb.teleop.controllers` called through the
+controller contract and the two channels owned here, as :func:`~nsmb.teleop.controllers.
+run_linear` owns them for the linear devices.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from nsmb.control.base import SampleClock, Sensors
 from nsmb.robots.planar import (
     planar_bias,
     planar_mass_matrix,
@@ -34,7 +38,7 @@ from nsmb.robots.planar import (
     planar_point_position,
 )
 from nsmb.teleop.channel import Channel
-from nsmb.teleop.interface import ImpactMaster, LinearDevice, PerrSlave
+from nsmb.teleop.controllers import ImpactMaster, LinearDevice, PerrSlave, measurement_packet
 from nsmb.teleop.simulate import TeleopConfig
 
 
@@ -62,7 +66,11 @@ def _servo(lengths, com, masses, inertias, g, base, r, q, u, f, Js, Bs, Cs, x0, 
 
 
 class TeleopArmController:
-    """Engine controller: master device + IMPACT master + channel + slave law + tip servo.
+    """Engine controller: master device + IMPACT master + channels + slave law + tip servo.
+
+    The contract of :mod:`nsmb.control.base`: the teleoperation runs at the samples
+    ``k Ts`` (the sample clock reads the engine step's start ``t_M − h/2``), the slave law's
+    force is held between samples, and the tip servo runs at every engine step.
 
     Parameters
     ----------
@@ -95,8 +103,11 @@ class TeleopArmController:
         self.qref, self.force = qref, force
         self.g = float(gravity)
         self.ky, self.dy = float(ky), float(dy)
-        self.master = ImpactMaster(cfg, freeze_force)
+        self.master = ImpactMaster(cfg, qref, freeze_force)
         self.slave = PerrSlave(cfg)
+        self.period = cfg.Ts
+        self._clock = SampleClock(cfg.Ts)
+        self._at_m, self._at_s = Sensors(h=cfg.Ts), Sensors(h=cfg.Ts)
         self.dev_m = LinearDevice(cfg.master, cfg.Ts, cfg.substeps, cfg.v_reg)
         self.n_samples = int(n_samples)
         self._ms = Channel(cfg.T1, cfg.Ts, self.n_samples)
@@ -115,48 +126,46 @@ class TeleopArmController:
         self.reset()
 
     def reset(self) -> None:
+        """Master device at rest, controllers and channels reset, the log empty."""
         self.master.reset()
         self.slave.reset()
         self.dev_m.reset()
         self._ms.reset()
         self._sm.reset()
-        self._k = -1
+        self._clock.reset()
         self._f = 0.0
         self.log: dict[str, list] = {k: [] for k in (
             "t", "qref", "qm", "qs", "v", "dhat", "mismatch", "f_cmd", "f_e", "frozen")}
 
     def _sample(self, k: int, xs: float, vs: float, fe: float) -> None:
-        cfg = self.cfg
-        t = k * cfg.Ts
-        qr, qrd, qrdd = self.qref(t)
+        t = k * self.period
         qm, vm = float(self.dev_m.x[0]), float(self.dev_m.x[1])
         qs = xs - self.x0
-        meas_s = (qs, vs, fe)
-        self._sm.send(k, self.slave.outgoing(k, meas_s))
-        _, pkt_y = self._sm.receive(k)
-        tau_m, pkt_m = self.master.step(k, (qm, vm, qr, qrd, qrdd), pkt_y)
-        self._ms.send(k, pkt_m)
-        _, pkt_v = self._ms.receive(k)
-        self._f, _ = self.slave.step(k, meas_s, pkt_v)
+        self._sm.send(k, measurement_packet(k, qs, fe))
+        _, self._at_m.received = self._sm.receive(k)
+        tau_m = float(self.master(t, np.array([qm]), np.array([vm]), self._at_m)[0])
+        self._ms.send(k, self.master.sent)
+        _, self._at_s.received = self._ms.receive(k)
+        self._f = float(self.slave(t, np.array([qs]), np.array([vs]), self._at_s)[0])
         self.dev_m.advance(tau_m)
         lg = self.log
-        for key, val in (("t", t), ("qref", qr), ("qm", qm), ("qs", qs), ("v", pkt_m.value),
-                         ("dhat", self.master.dhat), ("mismatch", self.master.mismatch),
-                         ("f_cmd", self._f), ("f_e", fe), ("frozen", self.master.frozen)):
+        for key, val in (("t", t), ("qref", self.master.reference_sample[0]), ("qm", qm),
+                         ("qs", qs), ("v", self.master.sent.value), ("dhat", self.master.dhat),
+                         ("mismatch", self.master.mismatch), ("f_cmd", self._f), ("f_e", fe),
+                         ("frozen", self.master.frozen)):
             lg[key].append(val)
 
-    def __call__(self, t, q, u, sensors):
-        h = sensors.h
-        k_now = int(np.floor((t - 0.5 * h) / self.cfg.Ts + 1e-9))
+    def __call__(self, t: float, q: np.ndarray, u: np.ndarray, sensors: Sensors) -> np.ndarray:
+        """Joint torques of the tip servo; runs the teleoperation samples that are due."""
         ar = self._arr
-        if k_now > self._k:
+        due = self._clock.due(t - 0.5 * sensors.h)
+        if due:
             planar_point_position(ar["lengths"], ar["base"], q, 1, self._r, self._p)
             planar_point_jacobian(ar["lengths"], ar["base"], q, 1, self._r, self._J)
             xd = float(self._J[0] @ u)
             fe = float(self.force(sensors))
-            for k in range(self._k + 1, k_now + 1):
+            for k in due:
                 self._sample(k, float(self._p[0]), xd, fe)
-            self._k = k_now
         s = self.cfg.slave
         _servo(ar["lengths"], ar["com"], ar["masses"], ar["inertias"], self.g, ar["base"],
                self._r, np.asarray(q, float), np.asarray(u, float), self._f, s.J, s.B, s.C, self.x0,

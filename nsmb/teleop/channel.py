@@ -8,7 +8,8 @@ delays, or seeded jitter), optional seeded dropouts. The thesis assumes a consta
 
 Two equivalent realisations: :func:`receive_schedule` precomputes, for a whole run, which
 packet each receiver holds at every sample (used by the compiled loop); :class:`Channel` is the
-online FIFO used by the per-sample interface. A test checks they agree.
+online FIFO used by the per-sample controllers (:mod:`nsmb.teleop.controllers`). A test checks
+they agree.
 """
 
 from __future__ import annotations

@@ -1,9 +1,11 @@
-"""Check 12: the per-sample interface of spec §10 (master, channel, slave objects) reproduces the
-linear results (checks 4–7) with the same tolerances, and agrees with the compiled loop."""
+"""Check 12: the master/slave controllers of spec §10 behind the controller contract, with the
+channels between them, reproduce the linear results (checks 4–7) with the same tolerances, and
+agree with the compiled loop."""
 
 import numpy as np
 import pytest
 
+from nsmb.control.base import Controller, Sensors
 from nsmb.teleop.cases import (
     MASTER_IDENTIFIED,
     MASTER_NOMINAL_50,
@@ -13,8 +15,14 @@ from nsmb.teleop.cases import (
     TABLE41_REAL,
 )
 from nsmb.teleop.channel import DelayModel
+from nsmb.teleop.controllers import (
+    ImpactMaster,
+    Packet,
+    PerrSlave,
+    measurement_packet,
+    run_linear,
+)
 from nsmb.teleop.design import a0_polynomial, sinusoid_phi
-from nsmb.teleop.interface import ImpactMaster, Packet, PerrSlave, run_linear
 from nsmb.teleop.simulate import TeleopConfig, simulate_teleop
 
 TS = 1e-3
@@ -30,7 +38,7 @@ def _sec44(mode, A0, n, T0):
 
 
 @pytest.mark.parametrize("model, tol", [("exact", 1e-8), ("tustin", 2e-3)])
-def test_check4_through_interface(model, tol):
+def test_check4_through_the_contract(model, tol):
     P = TABLE41_NOMINAL
     Td = 1.0
     cfg = TeleopConfig(P, P, P, P, eps=0.25, T1=Td, T2=Td, L=Td, A0=(8.5, 1.0), n=3, T0=2.0,
@@ -43,7 +51,7 @@ def test_check4_through_interface(model, tol):
     assert np.max(np.abs(r.qs - ref.qs)) < 1e-12 and np.max(np.abs(r.qm - ref.qm)) < 1e-12
 
 
-def test_check7_through_interface():
+def test_check7_through_the_contract():
     t = _grid(100.0)
     d = np.where(t > 30, t - 30, 0.0)
     out = {}
@@ -58,7 +66,7 @@ def test_check7_through_interface():
 
 
 @pytest.mark.slow
-def test_check5_through_interface():
+def test_check5_through_the_contract():
     t = _grid(300.0)
     d = np.where(t > 50, 0.5 * (t - 50) ** 2, 0.0)
     r = run_linear(_sec44("impact", (8.5, 1.0), 3, 2.0), np.ones_like(t), d)
@@ -68,7 +76,7 @@ def test_check5_through_interface():
 
 
 @pytest.mark.slow
-def test_check6_through_interface():
+def test_check6_through_the_contract():
     t = _grid(300.0)
     d = np.where(t > 50, np.sin(0.1 * (t - 50)) + 0.5 * np.sin(0.25 * (t - 50)), 0.0)
     A0 = a0_polynomial("diophantine", n=5, T0=3.0, L=1.25, phi=sinusoid_phi([0.1, 0.25]))
@@ -78,7 +86,7 @@ def test_check6_through_interface():
 
 @pytest.mark.parametrize("T1, T2", [(0.0, 0.0), (0.0, 0.3), (DelayModel(0.1, jitter=0.05, seed=1),
                                                               DelayModel(0.1, drop=0.2, seed=2))])
-def test_interface_equals_compiled_loop(T1, T2):
+def test_controllers_equal_compiled_loop(T1, T2):
     """Zero, unequal, jittered and lossy channels: both realisations give the same samples."""
     cfg = _sec44("impact", (8.5, 1.0), 3, 2.0).with_(T1=T1, T2=T2, L=0.15)
     t = _grid(20.0)
@@ -92,11 +100,13 @@ def test_interface_equals_compiled_loop(T1, T2):
 def test_estimator_freeze_holds_dhat():
     """Freeze option (spec §10): while the received force exceeds the threshold, d̂ is held."""
     cfg = _sec44("impact", (8.5, 1.0), 3, 2.0)
-    m = ImpactMaster(cfg, freeze_force=1.0)
+    m = ImpactMaster(cfg, lambda t: (1.0, 0.0, 0.0), freeze_force=1.0)
     vals = []
+    sensors = Sensors(h=TS)
     for k in range(3000):
         force = 5.0 if 1500 <= k < 2500 else 0.0
-        _, pkt = m.step(k, (0.0, 0.0, 1.0, 0.0, 0.0), Packet(k - 1, 0.3 + 1e-4 * k, force))
+        sensors.received = Packet(k - 1, 0.3 + 1e-4 * k, force)
+        m(k * TS, np.zeros(1), np.zeros(1), sensors)
         vals.append((m.dhat, m.frozen))
     dh = np.array([v[0] for v in vals])
     frozen = np.array([v[1] for v in vals])
@@ -104,16 +114,46 @@ def test_estimator_freeze_holds_dhat():
     assert np.all(dh[1500:2500] == dh[1499])
     assert dh[2600] != dh[1499]
     with pytest.raises(ValueError, match="freeze_force"):
-        ImpactMaster(cfg, freeze_force=0.0)
+        ImpactMaster(cfg, lambda t: (1.0, 0.0, 0.0), freeze_force=0.0)
 
 
 def test_slave_packet_and_law():
     cfg = _sec44("impact", (1.0,), 3, 2.0)
     s = PerrSlave(cfg)
-    tau, pkt = s.step(7, (0.1, 0.0, 2.5), Packet(3, 0.2))
+    sensors = Sensors(h=TS, received=Packet(3, 0.2))
+    tau = s(7 * TS, np.array([0.1]), np.zeros(1), sensors)[0]
+    pkt = measurement_packet(7, 0.1, 2.5)
     assert pkt == Packet(7, 0.1, 2.5)
     # first sample of K_s (Tustin of (4.18)) on error 0.1: b0 · 0.1
     assert tau > 0
     s.reset()
-    tau2, _ = s.step(7, (0.1, 0.0, 2.5), Packet(3, 0.2))
+    tau2 = s(7 * TS, np.array([0.1]), np.zeros(1), sensors)[0]
     assert tau2 == tau
+
+
+def test_master_and_slave_are_sampled_data_controllers():
+    """The contract of nsmb.control.base: reset(), __call__(t, q, u, sensors); the output of
+    sample k is held until sample k + 1, whatever the calling rate."""
+    cfg = _sec44("impact", (8.5, 1.0), 3, 2.0)
+
+    def master():
+        return ImpactMaster(cfg, lambda t: (1.0, 0.0, 0.0))
+
+    m, s = master(), PerrSlave(cfg)
+    assert isinstance(m, Controller) and isinstance(s, Controller)
+    assert m.period == s.period == TS
+    sensors = Sensors(h=TS, received=Packet(0, 0.2))
+    q, u = np.array([0.05]), np.zeros(1)
+    taus = [s(t, q, u, sensors)[0] for t in (0.0, 0.4 * TS, 0.99 * TS)]
+    assert taus[0] == taus[1] == taus[2] != 0.0
+    assert s(TS, q, u, sensors)[0] != taus[0]  # sample 1: K_s's state moved on
+    # called at every other sample, a master runs the missed one on the held measurement
+    a, b = master(), master()
+    first = a(0.0, q, u, sensors)[0]
+    for k in range(1, 6):
+        ta = a(k * TS, q, u, sensors)
+        if k % 2 == 1:
+            assert b(k * TS, q, u, sensors)[0] == ta[0] and b.sent == a.sent
+    a.reset()
+    assert a.sent is None
+    assert a(0.0, q, u, sensors)[0] == first and a.sent == Packet(0, a.sent.value)
