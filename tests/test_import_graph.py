@@ -19,8 +19,8 @@ ROOT = Path(nsmb.__file__).resolve().parent
 #: Layers that must be on no import cycle.
 LAYERS = ("nsmb.control", "nsmb.cooperative", "nsmb.teleop", "nsmb.robots", "nsmb.spatial",
           "nsmb.grasp")
-#: The studies (thesis problems, their simulators and figures) and the layers above them.
-STUDIES = ("nsmb.scenes", "nsmb.cooperative", "nsmb.teleop", "nsmb.sweep", "nsmb.viz")
+#: The studies: the thesis problems and the libraries of one study each.
+STUDIES = ("nsmb.scenes", "nsmb.cooperative", "nsmb.teleop")
 #: Top-level modules that are not the engine: the command line.
 FRONT_END = ("nsmb.cli", "nsmb.__main__")
 

@@ -173,9 +173,9 @@ def run(params: dict, *, h: float = 5e-4, t_final: float = 15.0, solver: str = "
         progress: bool = False):
     """Simulate the scene; the trajectory also writes the contact figure, ``summary.json`` and
     the controller's per-sample log (``teleop_runs.npz``)."""
+    from nsmb.scenes.teleop_trajectory import make_trajectory
     from nsmb.simulate import simulate
     from nsmb.teleop.plots import contact_figure
-    from nsmb.teleop.scene_adapter import make_trajectory
 
     p = dict(DEFAULTS)
     p.update(params)

@@ -166,7 +166,7 @@ def _cli_run(params: dict, *, h: float | None = None, t_final: float | None = No
     """``nsmb run teleop-delay``: the study as a trajectory (q = (q_m, q_s) of the first
     IMPACT run) that also writes the figures, ``summary.json`` and ``teleop_runs.npz``.
     ``--h``/``--t-final`` do not apply (use ``--set Ts=…``, ``--set horizon=…``)."""
-    from nsmb.teleop.scene_adapter import normalize, study_trajectory
+    from nsmb.scenes.teleop_trajectory import normalize, study_trajectory
 
     res = run(normalize(params, DEFAULTS))
     r = next(iter(res.runs.values()))["impact"] if res.runs else None

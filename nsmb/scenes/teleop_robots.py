@@ -261,7 +261,7 @@ def _cli_run(params: dict, *, h: float | None = None, t_final: float | None = No
              solver: str = "prox", progress: bool = False):
     """``nsmb run teleop-robots``: trajectory of the first time-domain run plus the figures,
     ``summary.json`` and ``teleop_runs.npz`` (``--h``/``--t-final`` do not apply)."""
-    from nsmb.teleop.scene_adapter import normalize, study_trajectory
+    from nsmb.scenes.teleop_trajectory import normalize, study_trajectory
 
     res = run(normalize(params, DEFAULTS))
     r = next((r for modes in res.runs.values() for r in modes.values()), None)

@@ -7,8 +7,8 @@ import json
 
 import numpy as np
 
+from nsmb.scenes.teleop_trajectory import study_trajectory
 from nsmb.teleop.cases import TABLE41_NOMINAL
-from nsmb.teleop.scene_adapter import study_trajectory
 from nsmb.teleop.simulate import TeleopConfig, simulate_teleop
 from nsmb.trajectory import UNMEASURED, Trajectory
 

@@ -4,7 +4,9 @@ The linear studies are not multibody simulations, but ``nsmb run`` expects a
 :class:`nsmb.trajectory.Trajectory`. :class:`TeleopTrajectory` is one (``q = (q_m, q_s)``,
 ``u = (q̇_m, q̇_s)`` of the principal run, no contacts) that additionally writes the study's
 thesis-style figures, ``summary.json`` and the per-sample signals of every run
-(``teleop_runs.npz``) when the CLI calls :meth:`write_dir`.
+(``teleop_runs.npz``) when the CLI calls :meth:`write_dir`. It sits with the teleoperation
+scenes, not in :mod:`nsmb.teleop`: the teleoperation library knows nothing of the engine's
+trajectory format.
 """
 
 from __future__ import annotations
