@@ -144,3 +144,10 @@ def test_engine_dynamics_and_controllers_know_no_study():
     lower |= _engine_modules(graph)
     bad = {v: sorted(graph.get(v, set()) & set(STUDIES)) for v in sorted(lower)}
     assert not {v: s for v, s in bad.items() if s}, bad
+
+
+def test_the_replay_knows_no_study():
+    """``nsmb.viz`` draws what a run saved (``visual.json``, the saved signals): it imports no
+    scene, study or problem registry to rebuild a model."""
+    graph = import_graph()
+    assert not graph.get("nsmb.viz", set()) & set(STUDIES), sorted(graph["nsmb.viz"])

@@ -172,7 +172,7 @@ def _cli_run(params: dict, *, h: float | None = None, t_final: float | None = No
     r = next(iter(res.runs.values()))["impact"] if res.runs else None
     tr = study_trajectory(res, r)
     if r is not None:  # which run q is, and its delays, for `nsmb replay` (nsmb/viz/teleop.py)
-        from nsmb.viz.teleop import replay_run_info
+        from nsmb.scenes.teleop_trajectory import replay_run_info
 
         tr.metadata["replay_run"] = replay_run_info(f"{next(iter(res.runs))}/impact", r,
                                                     "rotary")

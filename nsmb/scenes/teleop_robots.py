@@ -267,7 +267,7 @@ def _cli_run(params: dict, *, h: float | None = None, t_final: float | None = No
     r = next((r for modes in res.runs.values() for r in modes.values()), None)
     tr = study_trajectory(res, r)
     if r is not None:  # which run q is, and its delays, for `nsmb replay` (nsmb/viz/teleop.py)
-        from nsmb.viz.teleop import replay_run_info
+        from nsmb.scenes.teleop_trajectory import replay_run_info
 
         key = next(f"{c}/{m}" for c, modes in res.runs.items() for m in modes)
         tr.metadata["replay_run"] = replay_run_info(key, r, "linear")

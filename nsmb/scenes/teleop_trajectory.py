@@ -118,3 +118,15 @@ def study_trajectory(res: Any, principal: Any | None) -> TeleopTrajectory:
         t, q, u = np.zeros(1), np.zeros((1, 2)), np.zeros((1, 2))
     return make_trajectory(t, q, u, figures=res.figures, summary=res.summary,
                            signals=result_signals(res.runs), metadata=loop_record(res.runs))
+
+
+def replay_run_info(key: str, result, device: str) -> dict:
+    """``metadata["replay_run"]`` for a study whose principal run is ``result`` (a
+    :class:`nsmb.teleop.simulate.TeleopResult`) stored under ``key`` in ``teleop_runs.npz``:
+    what the replay's schematic (:mod:`nsmb.viz.teleop`) reads to draw the delayed signals."""
+    from nsmb.teleop.channel import as_delay_model
+
+    cfg = result.config
+    return {"run": key, "device": device, "Ts": float(cfg.Ts),
+            "T1": float(as_delay_model(cfg.T1).nominal),
+            "T2": float(as_delay_model(cfg.T2).nominal), "mode": str(cfg.mode)}

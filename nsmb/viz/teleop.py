@@ -48,17 +48,6 @@ RAIL_COLOR, TICK_COLOR = 0x888888, 0x444444
 DEVICES = {"teleop-delay": "rotary", "teleop-robots": "linear"}
 
 
-def replay_run_info(key: str, result, device: str) -> dict:
-    """``metadata["replay_run"]`` for a study whose principal run is ``result`` (a
-    :class:`nsmb.teleop.simulate.TeleopResult`) stored under ``key`` in ``teleop_runs.npz``."""
-    from nsmb.teleop.channel import as_delay_model
-
-    cfg = result.config
-    return {"run": key, "device": device, "Ts": float(cfg.Ts),
-            "T1": float(as_delay_model(cfg.T1).nominal),
-            "T2": float(as_delay_model(cfg.T2).nominal), "mode": str(cfg.mode)}
-
-
 def delayed(x: np.ndarray, delay: float, Ts: float) -> np.ndarray:
     """``x(t − delay)`` on the sample grid; held at ``x[0]`` before the first packet arrives
     (the receivers start from the devices' common rest position, spec §5.5)."""
