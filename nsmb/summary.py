@@ -155,6 +155,9 @@ def run_summary(problem: str, out: str, traj: Any, stats: dict[str, Any],
                 files: Iterable[str], stopped: str | None) -> str:
     """The end-of-run text of ``nsmb run``."""
     lines = [f"nsmb: {problem} -> {out}", "  " + solver_verdict(stats, stopped)]
+    note = getattr(traj, "metadata", {}).get("solver_note")
+    if note:  # the scene's own word on how its steps were solved (e.g. a sweep budget)
+        lines.append(f"  {note}")
     wall, us = stats.get("loop_wall_s"), stats.get("us_per_step")
     comp = stats.get("compile_s")
     if isinstance(wall, float):

@@ -11,6 +11,17 @@ The step is the compiled sparse Moreau midpoint step of :mod:`nsmb.scenes.disk_p
 NSGS -- optionally Anderson-accelerated, ``aa_mem > 0``, :mod:`nsmb.scenes.disk_pile_aa` --
 with an exact natural-map-residual stop); the result is an engine
 :class:`~nsmb.trajectory.Trajectory`.
+
+Two modes. **Converged** (``budget = 0``, the default): a step sweeps until its exact
+natural-map residual is ``<= tol`` (at most ``max_iter`` sweeps, then the dense Lemke fallback
+for at most ``lemke_max`` contacts); a step neither reaches is flagged (status 1).
+**Fixed budget** (``budget = K > 0``, ``--set budget=K``, like a game engine's fixed
+iteration count): at most ``K`` plain NSGS sweeps per step and no fallback; the step stops
+early once its exact residual is ``<= tol``. Every step's residual is measured after its last
+sweep (one pass over the contacts on velocities rebuilt from the impulses), and a step that
+used its ``K`` sweeps without reaching ``tol`` keeps that residual with status 1 ("budget
+reached", counted as flagged), never status 0. ``metadata["mode"]``, ``["budget"]``,
+``["budget_reached_steps"]`` and ``["solver_note"]`` say which mode ran and how it ended.
 Contacts appear and vanish every step, so the per-contact arrays of the trajectory have no
 columns; per step it stores the residual, sweeps, status and the number of contacts, and the
 largest penetration per step is in ``metadata["max_penetration"]``.
@@ -35,10 +46,12 @@ from nsmb.scenes.visuals import disk_pile_visual
 # faster one over 2 s at N = 30/100; 10 converges more steps under an iteration cap at
 # N = 1000, docs/sweeps.md); aa_start: plain sweeps before the acceleration starts;
 # lemke_max: largest index set handed to the dense Lemke fallback when the sweeps do not
-# converge; record_every: steps per stored state
+# converge; budget: 0 = converged mode (the above), K > 0 = fixed-budget mode (at most K
+# plain NSGS sweeps per step, no Lemke fallback, every step's residual measured and a step
+# above tol flagged); record_every: steps per stored state
 DEFAULTS: dict[str, Any] = {"n": 10, "r": 0.05, "m": 1.0, "mu": 0.3, "e": 0.5, "g": 9.81,
                             "seed": 1, "tol": 1e-6, "max_iter": 100_000, "omega": 1.0,
-                            "aa_mem": 0, "aa_start": 20, "lemke_max": 150,
+                            "aa_mem": 0, "aa_start": 20, "lemke_max": 150, "budget": 0,
                             "record_every": 1}
 
 
@@ -83,6 +96,26 @@ def check_params(p: dict[str, Any]) -> None:
         raise ValueError(f"aa_start must be >= 0, got {p['aa_start']!r}")
     if int(p["record_every"]) < 1:
         raise ValueError(f"record_every must be >= 1, got {p['record_every']!r}")
+    budget = p.get("budget", 0)
+    if not isinstance(budget, (int, np.integer)) or isinstance(budget, bool) or budget < 0:
+        raise ValueError(f"budget must be an integer >= 0 (0 = converged mode, K > 0 = at "
+                         f"most K sweeps per step), got {budget!r}")
+    if int(budget) > 0 and int(p["aa_mem"]) > 0:
+        raise ValueError(f"budget counts plain NSGS sweeps and needs aa_mem = 0, got "
+                         f"budget={budget!r} with aa_mem={p['aa_mem']!r}")
+
+
+def sweep_cap(p: dict[str, Any]) -> tuple[int, int]:
+    """``(sweeps per step, largest index set for the Lemke fallback)`` of parameters ``p``.
+
+    Converged mode (``budget = 0``): ``(max_iter, lemke_max)``. Fixed-budget mode
+    (``budget = K > 0``): ``(K, -1)``, i.e. at most ``K`` sweeps and no fallback; a step
+    whose exact residual after them is above ``tol`` keeps that residual and status 1.
+    """
+    budget = int(p.get("budget", 0))
+    if budget > 0:
+        return budget, -1
+    return int(p["max_iter"]), int(p["lemke_max"])
 
 
 class DiskPile:
@@ -123,10 +156,11 @@ class DiskPile:
             sl = slice(offset, offset + n_steps)
             views = (out["res"][sl], out["its"][sl], out["st"][sl], out["nc"][sl],
                      out["pen"][sl], out["lemke"][sl])
+        max_iter, lemke_max = sweep_cap(p)
         done = S.run_steps(self.q, self.u, int(n_steps), self.h, self.m, self.inertia, self.r,
                            float(p["mu"]), float(p["e"]), float(p["g"]), 0.5 * self.width,
-                           float(p["tol"]), int(p["max_iter"]), float(p["omega"]),
-                           int(p["lemke_max"]), int(p["aa_start"]),
+                           float(p["tol"]), max_iter, float(p["omega"]), lemke_max,
+                           int(p["aa_start"]),
                            *(w[k] for k in A.AA_KEYS), w["grid"], w["cell_of"],
                            w["cell_start"], w["cursor"], w["order"], w["xm"], w["ym"],
                            w["ux"], w["uy"], w["uw"], w["fx"], w["fy"], w["fw"], w["ca"],
@@ -297,12 +331,37 @@ def run(p: dict[str, Any], *, h: float, t_final: float, solver: str = "prox",
             "max_sweeps": int(out["its"][:done].max()) if done else 0,
             "mean_sweeps": float(out["its"][:done].mean()) if done else 0.0,
             "contacts_end": int(out["nc"][done - 1]) if done else 0,
-            "inside": pile.inside(), "stopped_early": stop}
+            "inside": pile.inside(), "stopped_early": stop, **_mode_record(p, out, done)}
     return Trajectory(t=T[: n_rec + 1], q=Q[: n_rec + 1], u=U[: n_rec + 1], lambda_n=z,
                       lambda_t=z, gap=z, gamma_n=z, gamma_t=z, gamma_n_pre=z, lambda_b=z,
                       kv_force=z, residual=res, iterations=its,
                       method=np.ones(n_rec, np.int64), status=st, n_active=nact,
                       metadata=meta)
+
+
+def _mode_record(p: dict[str, Any], out: dict[str, np.ndarray], done: int) -> dict[str, Any]:
+    """``mode``, ``budget``, ``budget_reached_steps`` and a one-line ``solver_note`` of a run.
+
+    In fixed-budget mode a step that used its ``K`` sweeps without reaching ``tol`` is
+    "budget reached" (status 1, its measured residual in the records); every other step
+    reached ``tol``.
+    """
+    budget = int(p.get("budget", 0))
+    st, res = out["st"][:done], out["res"][:done]
+    tol = float(p["tol"])
+    if budget == 0:
+        return {"mode": "converged", "budget": 0, "budget_reached_steps": 0,
+                "solver_note": f"converged mode: sweeps until the natural-map residual is "
+                               f"<= tol {tol:.3g} (at most {int(p['max_iter'])}, then the "
+                               f"Lemke fallback for <= {int(p['lemke_max'])} contacts)"}
+    reached = int(np.count_nonzero(st == K.MAX_ITER))
+    note = (f"fixed-budget mode: at most {budget} sweeps per step; {done - reached} of {done} "
+            f"steps converged (residual <= tol {tol:.3g}), {reached} budget reached")
+    if reached:
+        note += (f" (residual {float(res[st == K.MAX_ITER].min()):.2g} to "
+                 f"{float(res[st == K.MAX_ITER].max()):.2g}, flagged)")
+    return {"mode": "fixed-budget", "budget": budget, "budget_reached_steps": reached,
+            "solver_note": note}
 
 
 def summarize(traj: Any, params: dict[str, Any]) -> dict[str, Any]:
