@@ -358,8 +358,7 @@ def _mode_record(p: dict[str, Any], out: dict[str, np.ndarray], done: int) -> di
     note = (f"fixed-budget mode: at most {budget} sweeps per step; {done - reached} of {done} "
             f"steps converged (residual <= tol {tol:.3g}), {reached} budget reached")
     if reached:
-        note += (f" (residual {float(res[st == K.MAX_ITER].min()):.2g} to "
-                 f"{float(res[st == K.MAX_ITER].max()):.2g}, flagged)")
+        note += f" (residual > tol, largest {float(res[st == K.MAX_ITER].max()):.2g}, flagged)"
     return {"mode": "fixed-budget", "budget": budget, "budget_reached_steps": reached,
             "solver_note": note}
 
