@@ -355,10 +355,13 @@ def _mode_record(p: dict[str, Any], out: dict[str, np.ndarray], done: int) -> di
                                f"<= tol {tol:.3g} (at most {int(p['max_iter'])}, then the "
                                f"Lemke fallback for <= {int(p['lemke_max'])} contacts)"}
     reached = int(np.count_nonzero(st == K.MAX_ITER))
-    note = (f"fixed-budget mode: at most {budget} sweeps per step; {done - reached} of {done} "
+    solved = int(np.count_nonzero(st == K.CONVERGED))
+    note = (f"fixed-budget mode: at most {budget} sweeps per step; {solved} of {done} "
             f"steps converged (residual <= tol {tol:.3g}), {reached} budget reached")
     if reached:
         note += f" (residual > tol, largest {float(res[st == K.MAX_ITER].max()):.2g}, flagged)"
+    if done - solved - reached:
+        note += f", {done - solved - reached} flagged otherwise (non-finite or overflow)"
     return {"mode": "fixed-budget", "budget": budget, "budget_reached_steps": reached,
             "solver_note": note}
 

@@ -9,6 +9,7 @@ import pytest
 from contact.kernels import natural_map_residual_planar
 from nsmb.scenes import run_scene
 from nsmb.scenes.disk_pile import DEFAULTS, DiskPile
+from nsmb.summary import run_summary
 
 TOL = DEFAULTS["tol"]
 
@@ -61,7 +62,10 @@ def test_run_flags_exactly_the_steps_above_tol():
     assert traj.n_unconverged == above == md["unconverged_steps"] == md["budget_reached_steps"]
     assert np.all((traj.status == 1) == (traj.residual > TOL))
     assert np.all(traj.iterations[traj.status == 1] == 10)
-    assert "budget reached" in md["solver_note"]
+    assert f"{1000 - above} of 1000 steps converged" in md["solver_note"]
+    assert f"{above} budget reached" in md["solver_note"]
+    text = run_summary("disk-pile", "OUT", traj, traj.stats(), [], None)
+    assert md["solver_note"] in text and f"{above} FLAGGED" in text
     # the budget's inexact steps keep the pile in the box and the disks from sinking through
     assert md["inside"]
     assert md["max_penetration"] < 0.2 * DEFAULTS["r"]
