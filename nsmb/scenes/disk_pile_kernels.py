@@ -101,28 +101,18 @@ def _add(k, cap, a, b, nxv, nyv, gp, ca, cb, nx, ny, gap):
 
 
 @njit(cache=True)
-def _pair(i, j, k, cap, xm, ym, r, ca, cb, nx, ny, gap):
-    a = i if i < j else j
-    b = j if i < j else i
-    dx = xm[a] - xm[b]
-    dy = ym[a] - ym[b]
-    d2 = dx * dx + dy * dy
-    if d2 < 4.0 * r * r and d2 > 0.0:
-        d = np.sqrt(d2)
-        k = _add(k, cap, a, b, dx / d, dy / d, d - 2.0 * r, ca, cb, nx, ny, gap)
-    return k
-
-
-@njit(cache=True)
 def detect(xm, ym, n, r, half_w, ncx, ncy, cell_of, cell_start, cursor, order,
            ca, cb, nx, ny, gap):
     """Index set of the step (gap ``g_N(q_M) <= 0``, thesis (D.12)): walls, then grid pairs.
 
     Returns the number of contacts found (may exceed the capacity: then only the first
-    ``capacity`` are stored and the caller flags the step).
+    ``capacity`` are stored and the caller flags the step). A pair ``(a, b)``, ``a < b``, has
+    its normal from ``b`` to ``a``. The pair test is written out in the loop: as a called
+    kernel (with the contact arrays as arguments) it made the detection 2.5-3.7x slower.
     """
     cap = ca.shape[0]
     cs = 2.0 * r
+    d2max = 4.0 * r * r
     _bin(xm, ym, n, -half_w, cs, ncx, ncy, cell_of, cell_start, cursor, order)
     k = 0
     for s in range(n):
@@ -139,20 +129,35 @@ def detect(xm, ym, n, r, half_w, ncx, ncy, cell_of, cell_start, cursor, order,
         c = cell_of[i]
         cx = c % ncx
         cy = c // ncx
-        # same cell: later entries only
-        for s2 in range(s + 1, cell_start[c + 1]):
-            k = _pair(i, order[s2], k, cap, xm, ym, r, ca, cb, nx, ny, gap)
-        # half stencil: (cx+1, cy), (cx-1..cx+1, cy+1)
-        for dc in range(4):
-            ox = 1 if dc == 0 else dc - 2
-            oy = 0 if dc == 0 else 1
-            ex = cx + ox
-            ey = cy + oy
-            if ex < 0 or ex >= ncx or ey >= ncy:
-                continue
-            e = ey * ncx + ex
-            for s2 in range(cell_start[e], cell_start[e + 1]):
-                k = _pair(i, order[s2], k, cap, xm, ym, r, ca, cb, nx, ny, gap)
+        # the same cell (later entries only), then the half stencil (cx+1, cy),
+        # (cx-1..cx+1, cy+1)
+        for dc in range(5):
+            if dc == 0:
+                lo = s + 1
+                hi = cell_start[c + 1]
+            else:
+                ex = cx + (1 if dc == 1 else dc - 3)
+                ey = cy + (0 if dc == 1 else 1)
+                if ex < 0 or ex >= ncx or ey >= ncy:
+                    continue
+                lo = cell_start[ey * ncx + ex]
+                hi = cell_start[ey * ncx + ex + 1]
+            for s2 in range(lo, hi):
+                j = order[s2]
+                a = i if i < j else j
+                b = j if i < j else i
+                dx = xm[a] - xm[b]
+                dy = ym[a] - ym[b]
+                d2 = dx * dx + dy * dy
+                if d2 < d2max and d2 > 0.0:
+                    d = np.sqrt(d2)
+                    if k < cap:
+                        ca[k] = a
+                        cb[k] = b
+                        nx[k] = dx / d
+                        ny[k] = dy / d
+                        gap[k] = d - 2.0 * r
+                    k += 1
     return k
 
 
