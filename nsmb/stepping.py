@@ -63,6 +63,7 @@ from contact.kernels import (
     prox_planar,
 )
 from nsmb.actuation import eval_law
+from nsmb.dense import delassus
 from nsmb.forces import (
     chain_forces,
     kv_forces,
@@ -254,27 +255,6 @@ def _theta_free_velocity(fm, w, q_A, u_A, tau, h, theta):
 
 
 @njit(cache=True)
-def _delassus(Wa, Y, Gbuf, m, nu, symmetric):
-    """``G = W^T M^{-1} W`` from the rows ``Wa`` (W^T) and ``Y`` (M^{-1} W, as rows)."""
-    G = Gbuf[: m * m].reshape(m, m)
-    for r in range(m):
-        for s_ in range(r, m):
-            v = 0.0
-            for k in range(nu):
-                v += Wa[r, k] * Y[s_, k]
-            G[r, s_] = v
-            if s_ != r:
-                if symmetric:
-                    G[s_, r] = v
-                else:
-                    v2 = 0.0
-                    for k in range(nu):
-                        v2 += Wa[s_, k] * Y[r, k]
-                    G[s_, r] = v2
-    return G
-
-
-@njit(cache=True)
 def _solve_problem(G, c, mu, nb, lam, lam2, xi, solver, tol, max_iter, max_pivots):
     """Primary solver (prox or lemke), the other as fallback.
 
@@ -377,7 +357,7 @@ def _project(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_n, ch_base, ch_len, 
             mass_solve(rb_off, ch_off, ch_n, M, L, Yp[r])
             cp[r] = 0.0 if r < nb else gp[r - nb]
             Pp[r] = 0.0
-        G = _delassus(Wp, Yp, Gp, m, nu, True)
+        G = delassus(Wp, Yp, Gp, m, nu, True)
         mixed_lcp_pgs(G, cp[:m], n_eq, Pp[:m], wp[:m], 0.01 * tol, 1000)
         for r in range(m):
             pr = Pp[r]
@@ -532,7 +512,7 @@ def _make_loop(LU: bool, PROJ: bool, PY: bool):  # noqa: N803 (compile-time cons
                         lu_solve(w.Mhat, w.piv, Y[r])
                     else:
                         mass_solve(rb_off, ch_off, ch_n, M, L, Y[r])
-                G = _delassus(Wa, Y, Gbuf, m, nu, SYM)
+                G = delassus(Wa, Y, Gbuf, m, nu, SYM)
                 for r in range(m):
                     vf = 0.0
                     va = 0.0

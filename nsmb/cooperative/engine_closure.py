@@ -34,6 +34,7 @@ from nsmb.cooperative.closed_chain import (
     initial_sensor_wrench,
 )
 from nsmb.cooperative.contact_steps import contact_steps
+from nsmb.cooperative.engine_kernels import CascadeLaw
 from nsmb.grasp.kinematics import decompose
 from nsmb.grasp.so3 import euler_zyx
 from nsmb.spatial import (
@@ -47,6 +48,7 @@ from nsmb.spatial import (
     simulate,
 )
 from nsmb.spatial.kinematics import quat_to_rot
+from nsmb.spatial.step import LAW_CASCADE, CompiledLaw
 
 Array = NDArray[np.float64]
 
@@ -136,6 +138,16 @@ def spatial_model(system: FixedGraspSystem, contact: str = "kelvin-voigt",
     return model, state0
 
 
+def _sensor_setup(system: FixedGraspSystem, h: float) -> tuple[float, Array, list]:
+    """Wrist-sensor filter gain ``h/τ_f`` (≤ 1), arm 2's grasp point in arm 1's frame at
+    ``q0`` (Lemma 3.5's ``p_12``) and the initial sticks ``R_o R^o_i p_i``."""
+    p_loc, R_oi = system.grasp_constants()
+    ev1, ev2 = (a.evaluate(np.asarray(q, dtype=float), np.zeros(a.n_joints))
+                for a, q in zip(system.arms[:2], system.q0[:2], strict=True))
+    ps0 = [system.R_o0 @ Roi @ pl for Roi, pl in zip(R_oi, p_loc, strict=True)]
+    return min(h / system.tau_f, 1.0), ev1.R.T @ (ev2.chi - ev1.chi), ps0
+
+
 class EngineCascade:
     """The cascade controller behind the :mod:`nsmb.control.base` interface of the engine.
 
@@ -151,13 +163,8 @@ class EngineCascade:
         self.n_arm = sum(a.n_joints for a in system.arms)
         self.n_u = n_u
         self.h = h
-        self.beta = min(h / system.tau_f, 1.0)
         self.record_every = record_every
-        p_loc, R_oi = system.grasp_constants()
-        ev1, ev2 = (a.evaluate(np.asarray(q, dtype=float), np.zeros(a.n_joints))
-                    for a, q in zip(system.arms[:2], system.q0[:2], strict=True))
-        self.p12_1 = ev1.R.T @ (ev2.chi - ev1.chi)
-        self.ps0 = [system.R_o0 @ Roi @ pl for Roi, pl in zip(R_oi, p_loc, strict=True)]
+        self.beta, self.p12_1, self.ps0 = _sensor_setup(system, h)
         self.reset()
 
     def reset(self) -> None:
@@ -198,93 +205,87 @@ class EngineCascade:
         return self.tau
 
 
-class CompiledEngineCascade(EngineCascade):
-    """:class:`EngineCascade` with the whole per-step work in one numba call
-    (:func:`nsmb.cooperative.engine_kernels.engine_cascade_step`); same records.
+class CompiledCascade:
+    """The cascade controller as the engine's compiled law (:func:`nsmb.cooperative.
+    engine_kernels.cascade_law`, evaluated inside the spatial loop; no Python per step).
 
-    Needs robots-room arms (``SerialChain``) and the §9.2 task (a
-    :class:`~nsmb.cooperative.task.FixedGraspTask`); the controller's state arrays
-    (``x_od``, ``chi_r``, ``R_r``, ...) are advanced in place, so the
-    :class:`CascadeController` object stays current.
+    Packs the controller's gains and state arrays, the wrist sensors and the records into one
+    :class:`~nsmb.cooperative.engine_kernels.CascadeLaw` (:attr:`law`, for
+    ``nsmb.spatial.simulate(..., law=)``); the controller's state arrays (``x_od``, ``chi_r``,
+    ``R_r``, ...) are advanced in place, so the :class:`CascadeController` object stays
+    current. Needs robots-room arms (``SerialChain``) and the §9.2 task (a
+    :class:`~nsmb.cooperative.task.FixedGraspTask`). After the run :meth:`finish` fills
+    :attr:`log` with the same records as :class:`EngineCascade`.
     """
 
-    def __init__(self, ctrl: CascadeController, system: FixedGraspSystem, n_u: int, h: float,
-                 record_every: int, task, n_steps: int, blowup: float = 1e4) -> None:
+    def __init__(self, ctrl: CascadeController, system: FixedGraspSystem, model: SpatialModel,
+                 h: float, record_every: int, task, n_steps: int, blowup: float = 1e4) -> None:
         chains = [a.chain for a in system.arms]
-        self._arms = (
-            np.ascontiguousarray([c.dh for c in chains]),
-            np.ascontiguousarray([c.links for c in chains]),
-            np.ascontiguousarray([c.armature for c in chains]),
-            np.ascontiguousarray([c.base for c in chains]),
-            np.ascontiguousarray([c.tool for c in chains]),
-            np.array([1 if c.modified else 0 for c in chains], dtype=np.int64),
-            np.array(chains[0].gravity, dtype=float),  # writable, like the engine's arrays
-            np.zeros((len(chains), chains[0].n + 1, 4, 4)),
-        )
-        self._task = np.array([*task.chi0, task.z1, task.v1, task.theta1, task.t_free,
-                               task.x_env_z, task.s_env, task.f_contact, task.f_squeeze,
-                               task.t_squeeze], dtype=float)
-        self._n_rec = n_steps // record_every + 1
-        super().__init__(ctrl, system, n_u, h, record_every, blowup)
-        self._warm_up()
-
-    def _warm_up(self) -> None:
-        """One throw-away kernel call on copies, so numba's compile / cache load happens here
-        and not inside the timed loop; the controller state is untouched."""
-        from nsmb.cooperative.engine_kernels import engine_cascade_step
-
-        cp = [np.array(a) for a in self._ctrl_arrays]
-        sc = [np.array(a) for a in self._scratch]
-        rec = [np.array(a) for a in self._rec]
-        q = np.zeros(self.n_u + 1)  # arms at q0 (a regular configuration), object unused
-        q[: self.n_arm] = np.concatenate([np.asarray(x, dtype=float) for x in self.system.q0])
-        engine_cascade_step(0, 0.0, self.h, q, np.zeros(self.n_u), np.zeros(len(self.h_s)),
-                            self.h_s.copy(), self.beta, self.blowup, self.ctrl.sign,
-                            *self._arms, *cp, *sc, self.tau.copy(), self.record_every, *rec)
-
-    def reset(self) -> None:
-        super().reset()
-        c = self.ctrl
-        n, nj = c.n, self.n_arm // c.n
-        # the controller's own state arrays, mutated in place by the kernel
-        c.x_od = np.array(c.x_od, dtype=float)
-        c.xd_od = np.array(c.xd_od, dtype=float)
-        self._ctrl_arrays = (
-            self._task, c._p_local, c._R_oi, c._Dinv, c._B, c._S, c.Kp, c.Kv, c.D_o_inv,
-            c.B_o_diff, c.S_o_diff, c.x_od, c.xd_od, c.chi_r, c.R_r, c.v_r, c.w_r,
-        )
+        if not all(np.array_equal(c.gravity, model.gravity) for c in chains):
+            raise ValueError("the arms' gravity must be the model's (the engine's b(q, u))")
+        fl = model.flatten()
+        n, nj = len(chains), chains[0].n
+        # weld i's frame a is arm i's grasp frame (spatial_model); its index in the frame list
+        fr = [int(fl.wd_a[i]) for i in range(n)]
+        moff = np.concatenate([[0], np.cumsum(fl.ch_n ** 2)])[:n]
+        ctrl.reset()
+        ctrl.x_od = np.array(ctrl.x_od, dtype=float)  # mutated in place by the kernel
+        ctrl.xd_od = np.array(ctrl.xd_od, dtype=float)
+        self.ctrl, self.system, self.record_every = ctrl, system, record_every
+        self.n_arm = sum(c.n for c in chains)
+        self.beta, self.p12_1, ps0 = _sensor_setup(system, h)
+        self.stop_status: str | None = None
+        nr = n_steps // record_every + 1
         z = np.zeros
-        self._scratch = (z((n, 3)), z((n, 3, 3)), z((n, 6, nj)), z((n, 6)), z((n, nj, nj)),
-                         z((n, nj)), z((n, nj)), z((n, nj)), z((n, 6)), z(6 * n), z(6 * n),
-                         z(6 * n))
-        nr = self._n_rec
-        self._rec = (z((nr, 6 * n)), z((nr, 6 * n)), z((nr, 6)), z((nr, 6)), z((nr, 6)),
-                     z((nr, 3, 3)), z((nr, 3, 3)))
-        self.h_s = np.array(self.h_s, dtype=float)
+        self.data = CascadeLaw(
+            par=np.array([h, self.beta, blowup, ctrl.sign], dtype=float),
+            ip=np.array([record_every], dtype=np.int64),
+            fr=np.array(fr, dtype=np.int64), uo=fl.ch_uo[:n].copy(),
+            boff=fl.ch_off[:n].copy(), moff=moff.astype(np.int64),
+            dh=np.ascontiguousarray([c.dh for c in chains]),
+            links=np.ascontiguousarray([c.links for c in chains]),
+            mod=np.array([1 if c.modified else 0 for c in chains], dtype=np.int64),
+            base=np.ascontiguousarray([c.base for c in chains]),
+            r_t=np.ascontiguousarray([c.tool[:3, 3] for c in chains]),
+            task=np.array([*task.chi0, task.z1, task.v1, task.theta1, task.t_free,
+                           task.x_env_z, task.s_env, task.f_contact, task.f_squeeze,
+                           task.t_squeeze], dtype=float),
+            p_local=ctrl._p_local, R_oi=ctrl._R_oi, Dinv=ctrl._Dinv, Bm=ctrl._B, Sm=ctrl._S,
+            Kp=ctrl.Kp, Kv=ctrl.Kv, D_o_inv=ctrl.D_o_inv, B_o_diff=ctrl.B_o_diff,
+            S_o_diff=ctrl.S_o_diff, x_od=ctrl.x_od, xd_od=ctrl.xd_od, chi_r=ctrl.chi_r,
+            R_r=ctrl.R_r, v_r=ctrl.v_r, w_r=ctrl.w_r,
+            h_s=np.array(initial_sensor_wrench(system, ps0), dtype=float),
+            chis=z((n, 3)), Rs=z((n, 3, 3)), Js=z((n, 6, nj)), Jdqds=z((n, 6)),
+            Ms=z((n, nj, nj)), bs=z((n, nj)), qds=z((n, nj)), qis=z((n, nj)), tau_a=z((n, nj)),
+            u_a=z((n, 6)), h_Iid=z(6 * n), m_err=z(6 * n), i_err=z(6 * n), v6=z((6, 6)),
+            m33=z((1, 3, 3)),
+            rec_hs=z((nr, 6 * n)), rec_hIid=z((nr, 6 * n)), rec_xoc=z((nr, 6)),
+            rec_xdoc=z((nr, 6)), rec_xod=z((nr, 6)), rec_R1r=z((nr, 3, 3)),
+            rec_R1d=z((nr, 3, 3)), out=z(2),
+        )
+        self.law = CompiledLaw(LAW_CASCADE, self.data)
+        self.log: dict[str, list] = {}
 
-    def __call__(self, t: float, q: Array, u: Array, sensors: Sensors) -> Array:
-        from nsmb.cooperative.engine_kernels import engine_cascade_step
+    @property
+    def h_s(self) -> Array:
+        """The wrist sensors' wrench (6 per arm)."""
+        return self.data.h_s
 
-        big = engine_cascade_step(
-            self.k, t, self.h, q, u, sensors.extra["Lambda_B"], self.h_s, self.beta,
-            self.blowup, self.ctrl.sign, *self._arms, *self._ctrl_arrays, *self._scratch,
-            self.tau, self.record_every, *self._rec,
-        )  # fmt: skip
-        if not big <= self.blowup:
-            self.stop_status = f"diverged at t={t:.6g} (max |h| = {big:.3g})"
-            raise StopSimulation(self.stop_status)
-        self.k += 1
-        return self.tau
-
-    def finish(self) -> None:
-        """Move the compiled records into the same ``log`` lists as the Python path."""
-        m = min(self._n_rec, (self.k + self.record_every - 1) // self.record_every)
-        hs, hIid, xoc, xdoc, xod, R1r, R1d = self._rec
+    def finish(self, status: str, t_stop: float) -> None:
+        """Move the compiled records into the same ``log`` lists as the Python path; a run the
+        law stopped (``status`` "stopped at …") gets :attr:`stop_status` "diverged at t=…"
+        (``t_stop`` = t_M of the step it refused), the Python path's message."""
+        d = self.data
+        k = int(d.out[1])
+        m = min(d.rec_hs.shape[0], (k + self.record_every - 1) // self.record_every)
         c = self.ctrl
-        self.log = {"h_s": list(hs[:m]), "h_Iid": list(hIid[:m]), "x_oc": list(xoc[:m]),
-                    "xd_oc": list(xdoc[:m]), "x_od": list(xod[:m]),
-                    "lemma35_W": [lemma35_W(c.imp[0].S, c.imp[1].S, R1d[j], R1r[j], self.p12_1)
-                                  for j in range(m)]}
+        self.log = {"h_s": list(d.rec_hs[:m]), "h_Iid": list(d.rec_hIid[:m]),
+                    "x_oc": list(d.rec_xoc[:m]), "xd_oc": list(d.rec_xdoc[:m]),
+                    "x_od": list(d.rec_xod[:m]),
+                    "lemma35_W": [lemma35_W(c.imp[0].S, c.imp[1].S, d.rec_R1d[j], d.rec_R1r[j],
+                                            self.p12_1) for j in range(m)]}
+        if status.startswith("stopped at"):
+            self.stop_status = f"diverged at t={t_stop:.6g} (max |h| = {d.out[0]:.3g})"
 
 
 def _w_summary(ws: list, t: Array) -> dict:
@@ -401,7 +402,8 @@ def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
     record (closure drift, natural-map residual, prox sweeps, unconverged steps). With the
     §9.2 ``task`` (a :class:`~nsmb.cooperative.task.FixedGraspTask` whose ``commanded`` and
     ``squeeze`` the controller uses) the controller runs compiled
-    (:class:`CompiledEngineCascade`); without it, through the Python controller object.
+    (:class:`CompiledCascade`, inside the engine's loop); without it, through the Python
+    controller object (:class:`EngineCascade`).
     ``projection``/``projection_tol``/``projection_welds``: the spatial engine's position
     projection (:mod:`nsmb.spatial.projection`: welds closed at position level or held, a
     rigid environment contact held at ``g = 0``), passed to :func:`nsmb.spatial.simulate`.
@@ -419,17 +421,19 @@ def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
         c_arm = -ct.radius * c_n
     if task is not None:
         n_steps = int(round(float(t_final) / float(h)))
-        adapter = CompiledEngineCascade(controller, system, model.n_u, float(h),
-                                        int(record_every), task, n_steps)
+        adapter = CompiledCascade(controller, system, model, float(h), int(record_every), task,
+                                  n_steps)
+        ctl = {"law": adapter.law}
     else:
         adapter = EngineCascade(controller, system, model.n_u, float(h), int(record_every))
+        ctl = {"controller": adapter}
     t_s = time.perf_counter()
-    r = simulate(model, s0, h=h, t_final=t_final, controller=adapter, solver=solver, tol=tol,
-                 beta=beta, projection=projection, projection_tol=projection_tol,
-                 projection_welds=projection_welds)
+    r = simulate(model, s0, h=h, t_final=t_final, solver=solver, tol=tol, beta=beta,
+                 projection=projection, projection_tol=projection_tol,
+                 projection_welds=projection_welds, **ctl)
     wall_total = time.perf_counter() - t_s
-    if isinstance(adapter, CompiledEngineCascade):
-        adapter.finish()
+    if isinstance(adapter, CompiledCascade):
+        adapter.finish(r.status, float(r.t[-1]) + 0.5 * float(h))
     n = r.steps
     (qs, us), = model.layout()["bodies"]
     n_arm = adapter.n_arm

@@ -183,17 +183,11 @@ def frames_at(fl, q, Tbuf, FP, FR, FJ, with_jac):
 
 
 @njit(cache=True)
-def smooth_dynamics(fl, q, u, tau, FP, FJ, M, hv, kv_f, qbuf, ubuf, Mbuf, bbuf):
-    """``M(q)`` and ``h = τ − b(q, u) − τ_f(u) + h_body + h_KV`` (so ``M u̇ = h + W Λ``).
-
-    Frames (with Jacobians) at ``q`` must be in ``FP``/``FJ``. ``kv_f`` gets each
-    Kelvin–Voigt normal force on the sphere (N, ``>= 0`` pressing; 0 when separated).
-    """
-    nu = M.shape[0]
-    for i in range(nu):
-        hv[i] = tau[i]
-        for j in range(nu):
-            M[i, j] = 0.0
+def chain_dynamics(fl, q, u, qbuf, ubuf, Mbuf, bbuf, fbuf):
+    """Per chain ``c``: ``M_c(q)`` into ``Mbuf`` (blocks of ``n_c²`` in chain order),
+    ``b_c = C u + g`` and, with joint friction, ``τ_f(u)`` into ``bbuf`` / ``fbuf`` (offset
+    ``ch_off[c]``): the chain part of :func:`smooth_dynamics`, which a compiled control law
+    reads before the actuation enters ``h``."""
     g = fl.gravity
     moff = 0
     for c in range(fl.ch_n.shape[0]):
@@ -210,19 +204,41 @@ def smooth_dynamics(fl, q, u, tau, FP, FJ, M, hv, kv_f, qbuf, ubuf, Mbuf, bbuf):
         links = fl.ch_links[13 * o:13 * (o + n)].reshape(n, 13)
         arm = fl.ch_arm[o:o + n]
         Mc = Mbuf[moff:moff + n * n].reshape(n, n)
-        bc = bbuf[o:o + n]
-        serial_mass_bias(dh, fl.ch_mod[c] != 0, fl.ch_base[c], links, arm, g, qc, uc, Mc, bc)
+        serial_mass_bias(dh, fl.ch_mod[c] != 0, fl.ch_base[c], links, arm, g, qc, uc, Mc,
+                         bbuf[o:o + n])
         moff += n * n
-        for i in range(n):
-            hv[uo + i] -= bc[i]
-            for j in range(n):
-                M[uo + i, uo + j] = Mc[i, j]
         if fl.ch_fsm[c, 0] > 0.0:
             fr = fl.ch_fric[o:o + n]
             joint_friction_kernel(fr[:, 0].copy(), fr[:, 1].copy(), fr[:, 2].copy(),
-                                  fl.ch_fsm[c, 1], fl.ch_fsm[c, 2] > 0.0, uc, bc)
-            for i in range(n):
-                hv[uo + i] -= bc[i]
+                                  fl.ch_fsm[c, 1], fl.ch_fsm[c, 2] > 0.0, uc, fbuf[o:o + n])
+
+
+@njit(cache=True)
+def smooth_dynamics(fl, u, tau, FP, FJ, M, hv, kv_f, Mbuf, bbuf, fbuf):
+    """``M(q)`` and ``h = τ − b(q, u) − τ_f(u) + h_body + h_KV`` (so ``M u̇ = h + W Λ``).
+
+    Frames (with Jacobians) at ``q`` must be in ``FP``/``FJ`` and the chains' ``M_c``,
+    ``b_c``, ``τ_f`` in ``Mbuf``/``bbuf``/``fbuf`` (:func:`chain_dynamics` at the same
+    ``(q, u)``). ``kv_f`` gets each Kelvin–Voigt normal force on the sphere (N, ``>= 0``
+    pressing; 0 when separated).
+    """
+    nu = M.shape[0]
+    for i in range(nu):
+        hv[i] = tau[i]
+        for j in range(nu):
+            M[i, j] = 0.0
+    g = fl.gravity
+    moff = 0
+    for c in range(fl.ch_n.shape[0]):
+        n, o, uo = fl.ch_n[c], fl.ch_off[c], fl.ch_uo[c]
+        fric = fl.ch_fsm[c, 0] > 0.0
+        for i in range(n):
+            hv[uo + i] -= bbuf[o + i]
+            if fric:
+                hv[uo + i] -= fbuf[o + i]
+            for j in range(n):
+                M[uo + i, uo + j] = Mbuf[moff + n * i + j]
+        moff += n * n
     for b in range(fl.bd_uo.shape[0]):
         uo = fl.bd_uo[b]
         m = fl.bd_mass[b]

@@ -63,8 +63,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from nsmb.dense import cholesky, cholesky_solve, delassus
 from nsmb.projection import mixed_lcp_pgs, projection_residual
-from nsmb.spatial.dense import cholesky, cholesky_solve
 from nsmb.spatial.kinematics import advance, chain_fk, contact_rows, frames_at, weld_rows
 
 #: ``welds`` of :func:`project`: close the welds at ``q_E`` / hold them to first order
@@ -111,7 +111,7 @@ def make_proj_work(fl, on: bool) -> ProjWork:
     return ProjWork(
         qN=z(nq), gB2=z(nb), WB2=z((nb, nu)), gN2=z(nc), WN2=z((nc, nu)), WT1b=z((nc, nu)),
         WT2b=z((nc, nu)), prow=np.zeros(nc, dtype=np.int64), imp=np.zeros(nc, dtype=np.int64),
-        Wp=z((m, nu)), Yp=z((m, nu)), Gp=z((m, m)), Lp=z((m, m)), Sp=z((m, m)), Zp=z((m, m)),
+        Wp=z((m, nu)), Yp=z((m, nu)), Gp=z(m * m), Lp=z((m, m)), Sp=z((m, m)), Zp=z((m, m)),
         cp=z(m), cs=z(m), Pp=z(m), wp=z(m), Pacc=z(m), gp=z(m), dq=z(nu),
     )
 
@@ -257,14 +257,7 @@ def project(fl, w, pw, q_E, u_E, half, na, nb, lam, tol, max_newton, welds):
                 cp[r] = pw.gB2[r] if welds == WELDS_CLOSE else 0.0
             else:
                 cp[r] = gp[r - nb]
-        G = pw.Gp
-        for r in range(m):
-            for s in range(r, m):
-                v = 0.0
-                for j in range(nu):
-                    v += Wp[r, j] * Yp[s, j]
-                G[r, s] = v
-                G[s, r] = v
+        G = delassus(Wp, Yp, pw.Gp, m, nu, True)
         mixed_lcp_schur(G, cp, n_eq, m, Pp, pw.wp, pw.Lp, pw.Sp, pw.Zp, pw.cs, 0.01 * tol, 1000)
         for j in range(nu):
             pw.dq[j] = 0.0

@@ -148,7 +148,8 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
              controller: Any = None, tau: Array | None = None, solver: str = "prox",
              tol: float = 1e-9, max_iter: int = 10_000, beta: float | None = None,
              gap_tol: float = 1e-9, projection: bool = False, projection_tol: float = 1e-10,
-             projection_max_iter: int = 5, projection_welds: str = "close") -> SpatialResult:
+             projection_max_iter: int = 5, projection_welds: str = "close",
+             law: _step.CompiledLaw | None = None) -> SpatialResult:
     """Integrate ``model`` from ``state0`` with the spatial midpoint Moreau step.
 
     Parameters
@@ -195,6 +196,11 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
         ``"close"``: welds closed at position level at ``q_E`` (their errors ≤
         ``projection_tol``); ``"hold"``: held to first order while contacts are projected
         (the β-term keeps their drift; energy-consistent, see :mod:`nsmb.spatial.projection`).
+    law : CompiledLaw, optional
+        A compiled control law evaluated inside the loop instead of a Python ``controller``
+        (same arguments ``(t_M, q_M, u_A)``, zero-order hold; no interpreter per step), e.g.
+        the fixed grasp's cascade (:func:`nsmb.cooperative.engine_kernels.cascade_law`). When
+        it returns more than its threshold the run ends with ``status = "stopped at t=…"``.
     """
     if not isinstance(model, SpatialModel):
         raise ValueError(f"model must be a SpatialModel, got {type(model).__name__}")
@@ -230,6 +236,12 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
         beta = 0.0 if projection and projection_welds == "close" else BETA_DEFAULT
     if controller is not None and not callable(controller):
         raise ValueError(f"controller must be callable, got {type(controller).__name__}")
+    if law is not None:
+        if not isinstance(law, _step.CompiledLaw) or law.kind not in (_step.LAW_CASCADE,):
+            raise ValueError(f"law must be a CompiledLaw of a known kind, got {law!r:.80}")
+        if controller is not None or tau is not None:
+            raise ValueError("law and controller/tau are exclusive; give one")
+    law_args = (law.kind, law.data) if law is not None else (_step.LAW_NONE, None)
     nu = model.n_u
     tau_arr = np.zeros(nu)
     if tau is not None:
@@ -299,7 +311,7 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
     try:
         # zero-step call first: loads/compiles the kernel outside the timed loop
         _step.run_steps(fl, w, 0, 0, t0, h, solver_i, tol, int(max_iter), beta, gap_tol,
-                        cb is not None, tau_arr, stop, Q, U, *rec.values(), *pargs)
+                        cb is not None, tau_arr, stop, Q, U, *rec.values(), *pargs, *law_args)
         batches = interrupt.Batches(n)
         done = last = 0
         wall = 0.0
@@ -313,7 +325,7 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
                 t_s = time.perf_counter()
                 last = _step.run_steps(fl, w, done, k1, t0, h, solver_i, tol, int(max_iter),
                                        beta, gap_tol, cb is not None, tau_arr, stop, Q, U,
-                                       *rec.values(), *pargs)
+                                       *rec.values(), *pargs, *law_args)
                 wall += time.perf_counter() - t_s
                 batches.measured(k1 - done)
                 if last < k1:
@@ -326,6 +338,9 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
         status = interrupted
     elif last < n:
         code = int(rec["STAT"][last])
+        if code == _step.STATUS_STOPPED and law is not None:
+            stop_msg.append(f"stopped at t={t0 + last * h:.6g}: the compiled law returned "
+                            f"{float(law.data.out[0]):.3g}")
         status = (stop_msg[0] if code == _step.STATUS_STOPPED and stop_msg else
                   f"mass matrix not positive definite at step {last}" if code == 3 else
                   f"non-finite state at step {last - 1}")
@@ -348,5 +363,6 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
                   "projection_steps": int(np.count_nonzero(PITS[:m])),
                   "projection_unconverged_steps": int(np.count_nonzero(
                       cut["STAT"] == _step.STATUS_PROJECTION))} if projection else {}),
-              "controller": type(controller).__name__ if controller is not None else None},
+              "controller": (type(controller).__name__ if controller is not None else
+                             f"compiled law {law.kind}" if law is not None else None)},
     )

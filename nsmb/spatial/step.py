@@ -46,16 +46,24 @@ robot kernels. (numba's ``cache=True`` does not track callees in other files: an
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
 
 from contact.kernels import natural_map_residual_spatial, prox_spatial
+from nsmb.cooperative.engine_kernels import cascade_law
+from nsmb.dense import (
+    cholesky_range,
+    cholesky_solve_range,
+    delassus_blocks,
+    solve_equalities,
+    solve_rows,
+)
 from nsmb.hooks import call_controller, call_solver
-from nsmb.spatial.dense import cholesky, cholesky_solve
 from nsmb.spatial.kinematics import (
     advance,
+    chain_dynamics,
     chain_fk,
     contact_rows,
     frames_at,
@@ -80,6 +88,19 @@ STATUS_NOT_SPD = 3
 STATUS_PROJECTION = 4
 #: the controller stopped the run before this step (internal: the step is not in the result)
 STATUS_STOPPED = 5
+#: compiled control laws the loop can evaluate in place of a Python controller (``law``)
+LAW_NONE = 0
+#: :func:`nsmb.cooperative.engine_kernels.cascade_law` (data: its ``CascadeLaw``)
+LAW_CASCADE = 1
+
+
+class CompiledLaw(NamedTuple):
+    """A compiled control law for :func:`run_steps`: its ``kind`` (:data:`LAW_CASCADE`) and its
+    ``data`` (the law's NamedTuple of arrays; ``data.par[2]`` is its stop threshold and
+    ``data.out[0]`` the value it last returned)."""
+
+    kind: int
+    data: Any
 
 
 class Work(NamedTuple):
@@ -92,6 +113,9 @@ class Work(NamedTuple):
     ubuf: np.ndarray
     Mbuf: np.ndarray
     bbuf: np.ndarray
+    fbuf: np.ndarray
+    blk: np.ndarray
+    mask: np.ndarray
     FP: np.ndarray
     FR: np.ndarray
     FJ: np.ndarray
@@ -132,9 +156,16 @@ def make_work(fl) -> Work:
     nc = fl.ct_fr.shape[0]
     m = nb + 3 * nc
     z = np.zeros
+    # M(q) is block diagonal: one block per chain and per free body, in velocity order
+    blk = sorted([(int(fl.ch_uo[c]), int(fl.ch_uo[c] + fl.ch_n[c])) for c in range(nch)]
+                 + [(int(o), int(o) + 6) for o in fl.bd_uo])
+    if len(blk) > 62:  # the row masks are int64 bit sets; one dense block beyond that
+        blk = [(0, nu)]
     return Work(
         qM=z(nq), qE2=z(nq), Tbuf=z(16 * (nl + nch)), qbuf=z(max(nl, 1)), ubuf=z(max(nl, 1)),
-        Mbuf=z(max(int((fl.ch_n ** 2).sum()), 1)), bbuf=z(max(nl, 1)), FP=z((nf, 3)),
+        Mbuf=z(max(int((fl.ch_n ** 2).sum()), 1)), bbuf=z(max(nl, 1)), fbuf=z(max(nl, 1)),
+        blk=np.array(blk, dtype=np.int64).reshape(-1, 2), mask=np.zeros(max(m, 1), dtype=np.int64),
+        FP=z((nf, 3)),
         FR=z((nf, 3, 3)), FJ=z((nf, 6, nu)), M=z((nu, nu)), L=z((nu, nu)), hv=z(nu),
         ufree=z(nu), kv_f=z(fl.kv_fr.shape[0]), gB=z(nb), gE=z(nb), WB=z((nb, nu)), gaps=z(nc),
         WN=z((nc, nu)), WT1=z((nc, nu)), WT2=z((nc, nu)), act=np.zeros(nc, dtype=np.int64),
@@ -144,20 +175,22 @@ def make_work(fl) -> Work:
 
 
 # --------------------------------------------------------------------------- the loop
-def _make_loop(PROJ: bool, PY: bool):  # noqa: N803 (compile-time constants)
+def _make_loop(PROJ: bool, PY: bool, LAW: int):  # noqa: N803 (compile-time constants)
     """Compile-time specialisation of the loop (see :func:`run_steps`).
 
     ``PROJ``: the position projection; ``PY``: the ``numba.objmode`` hooks (Python
-    controller / solver). Both are closure constants, so numba prunes the branches a run does
-    not take before typing and their kernels are neither compiled nor linked. Every
-    specialisation executes the same floating-point operations as the others on the paths
-    they share.
+    controller / solver); ``LAW``: the compiled control law evaluated in the loop
+    (:data:`LAW_NONE`, :data:`LAW_CASCADE`). All are closure constants, so numba prunes the
+    branches a run does not take before typing and their kernels are neither compiled nor
+    linked. Every specialisation executes the same floating-point operations as the others on
+    the paths they share.
     """
+    CASCADE = LAW == LAW_CASCADE  # noqa: N806 (compile-time constant)
 
     @njit(cache=True)
     def loop(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ctrl, tau, stop,
              Q, U, LB, LN, LT, GAP, GN, GT, KV, DRIFT, RES, ITS, METH, STAT, NACT, proj,
-             proj_tol, proj_iter, proj_welds, pw, PRES, PITS):
+             proj_tol, proj_iter, proj_welds, pw, PRES, PITS, law):
         """One specialisation of :func:`run_steps` (same arguments)."""
         qM, M, L, hv, ufree = w.qM, w.M, w.L, w.hv, w.ufree
         FP, FR, FJ = w.FP, w.FR, w.FJ
@@ -169,6 +202,8 @@ def _make_loop(PROJ: bool, PY: bool):  # noqa: N803 (compile-time constants)
         nw = nb // 6
         nc = gaps.shape[0]
         nkv = w.kv_f.shape[0]
+        blk, mask = w.blk, w.mask
+        nblk = blk.shape[0]
         info = np.zeros(3)
         half = 0.5 * h
         for k in range(k0, k1):
@@ -188,13 +223,24 @@ def _make_loop(PROJ: bool, PY: bool):  # noqa: N803 (compile-time constants)
             # np.bool_: a plain bool argument, so frames_at / weld_rows compile once (a literal
             # True and a literal False are two numba types)
             frames_at(fl, qM, w.Tbuf, FP, FR, FJ, np.bool_(True))
-            smooth_dynamics(fl, qM, u_A, tau, FP, FJ, M, hv, w.kv_f, w.qbuf, w.ubuf, w.Mbuf, w.bbuf)
-            if not cholesky(M, L, nu):
-                STAT[k] = STATUS_NOT_SPD
-                return k
+            chain_dynamics(fl, qM, u_A, w.qbuf, w.ubuf, w.Mbuf, w.bbuf, w.fbuf)
+            if CASCADE:
+                big = cascade_law(k, t0 + k * h + half, qM, u_A, warmB, FP, FR, FJ, w.Mbuf,
+                                  w.bbuf, tau, law)
+                if not big <= law.par[2]:
+                    STAT[k] = STATUS_STOPPED
+                    return k
+            smooth_dynamics(fl, u_A, tau, FP, FJ, M, hv, w.kv_f, w.Mbuf, w.bbuf, w.fbuf)
+            # M is block diagonal (chains, bodies): factor and solve block by block (the
+            # bits of the dense factor: the skipped terms are exact zeros)
+            for b in range(nblk):
+                if not cholesky_range(M, L, blk[b, 0], blk[b, 1]):
+                    STAT[k] = STATUS_NOT_SPD
+                    return k
             for j in range(nu):
                 ufree[j] = h * hv[j]
-            cholesky_solve(L, ufree, nu)
+            for b in range(nblk):
+                cholesky_solve_range(L, ufree, blk[b, 0], blk[b, 1])
             for j in range(nu):
                 ufree[j] += u_A[j]
                 u_E[j] = ufree[j]
@@ -229,18 +275,8 @@ def _make_loop(PROJ: bool, PY: bool):  # noqa: N803 (compile-time constants)
                         Wa[t, j] = WT1[i, j]
                         Wa[t + 1, j] = WT2[i, j]
                     mu_a[a] = fl.ct_mu[i]
-                for r in range(m):
-                    for j in range(nu):
-                        Y[r, j] = Wa[r, j]
-                    cholesky_solve(L, Y[r], nu)
-                G = w.Gbuf[: m * m].reshape(m, m)
-                for r in range(m):
-                    for s_ in range(r, m):
-                        v = 0.0
-                        for j in range(nu):
-                            v += Wa[r, j] * Y[s_, j]
-                        G[r, s_] = v
-                        G[s_, r] = v
+                solve_rows(L, Wa, Y, m, blk, mask)
+                G = delassus_blocks(Wa, Y, w.Gbuf, m, blk, mask)
                 for r in range(m):
                     vf = 0.0
                     va = 0.0
@@ -282,11 +318,7 @@ def _make_loop(PROJ: bool, PY: bool):  # noqa: N803 (compile-time constants)
                 direct_ok = False
                 if solver == SOLVER_CHOLESKY and na == 0:
                     # pure equality step (welds, no active unilateral row): G Λ = −c directly
-                    Lg = w.Lbuf[: m * m].reshape(m, m)
-                    if cholesky(G, Lg, m):
-                        for r in range(m):
-                            lm[r] = -c[r]
-                        cholesky_solve(Lg, lm, m)
+                    if solve_equalities(G, c, w.Lbuf, lm, m):
                         res = natural_map_residual_spatial(G, c, mu, nb, lm, xm)
                         meth = METHOD_DIRECT
                         direct_ok = res <= max(tol, 1e-8)
@@ -312,11 +344,7 @@ def _make_loop(PROJ: bool, PY: bool):  # noqa: N803 (compile-time constants)
                         if na == 0:
                             # pure equality problem: G Λ = −c exactly (G = W M⁻¹ Wᵀ SPD iff
                             # the weld rows are independent)
-                            Lg = w.Lbuf[: m * m].reshape(m, m)
-                            if cholesky(G, Lg, m):
-                                for r in range(m):
-                                    lm[r] = -c[r]
-                                cholesky_solve(Lg, lm, m)
+                            if solve_equalities(G, c, w.Lbuf, lm, m):
                                 res2 = natural_map_residual_spatial(G, c, mu, nb, lm, xm)
                                 meth = METHOD_DIRECT
                                 res = res2
@@ -325,8 +353,10 @@ def _make_loop(PROJ: bool, PY: bool):  # noqa: N803 (compile-time constants)
                 for r in range(m):
                     lr = lam[r]
                     if lr != 0.0:
-                        for j in range(nu):
-                            u_E[j] += lr * Y[r, j]
+                        for b in range(nblk):
+                            if mask[r] & (1 << b):
+                                for j in range(blk[b, 0], blk[b, 1]):
+                                    u_E[j] += lr * Y[r, j]
             # 6. end of step
             advance(fl, qM, u_E, half, q_E)
             # warm starts and records
@@ -400,15 +430,17 @@ def _make_loop(PROJ: bool, PY: bool):  # noqa: N803 (compile-time constants)
     return loop
 
 
-_LOOPS: dict[tuple[bool, bool], object] = {}
+_LOOPS: dict[tuple[bool, bool, int], object] = {}
 
 
-def loop_key(solver: int, has_ctrl: bool, proj: bool) -> tuple[bool, bool]:
-    """The specialisation ``(PROJ, PY)`` of the loop a run with these settings uses."""
-    return bool(proj), bool(has_ctrl or solver == SOLVER_EXTERNAL)
+def loop_key(solver: int, has_ctrl: bool, proj: bool,
+             law: int = LAW_NONE) -> tuple[bool, bool, int]:
+    """The specialisation ``(PROJ, PY, LAW)`` of the loop a run with these settings uses
+    (``has_ctrl``: a Python controller; ``law``: a compiled law, :data:`LAW_CASCADE`)."""
+    return bool(proj), bool(has_ctrl or solver == SOLVER_EXTERNAL), int(law)
 
 
-def compiled_loop(key: tuple[bool, bool]):
+def compiled_loop(key: tuple[bool, bool, int]):
     """The numba dispatcher of specialisation ``key`` (created on first use, compiled on its
     first call or loaded from numba's cache)."""
     loop = _LOOPS.get(key)
@@ -419,7 +451,8 @@ def compiled_loop(key: tuple[bool, bool]):
 
 def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ctrl, tau,
               stop, Q, U, LB, LN, LT, GAP, GN, GT, KV, DRIFT, RES, ITS, METH, STAT, NACT,
-              proj, proj_tol, proj_iter, proj_welds, pw, PRES, PITS):
+              proj, proj_tol, proj_iter, proj_welds, pw, PRES, PITS, law_kind=LAW_NONE,
+              law=None):
     """Integrate steps ``k0 .. k1-1`` in place; returns the index of the last state written.
 
     ``Q[k], U[k]`` is the state at ``t0 + k h``; row ``k`` of the per-step arrays describes
@@ -444,9 +477,19 @@ def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ct
     step stays active while ``g_N(q_M) <= proj_tol``, and restitution acts on resolvable
     impacts only. With ``proj`` False nothing of this runs (``pw``, ``PRES``, ``PITS`` may be
     length-1 placeholders) and every operation is that of the plain step.
+
+    ``law_kind``/``law``: a compiled control law evaluated in the loop at ``(t_M, q_M, u_A)``
+    after the chains' ``M_c``, ``b_c`` (zero-order hold, the Python controller's arguments),
+    writing ``tau``: :data:`LAW_CASCADE` with a
+    :class:`nsmb.cooperative.engine_kernels.CascadeLaw`; when it returns a value above
+    ``law.par[2]`` the run ends before step ``k`` (``STAT[k] = 5``, returns ``k``).
     """
-    key = loop_key(solver, has_ctrl, proj)
+    key = loop_key(solver, has_ctrl, proj, law_kind)
     return compiled_loop(key)(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol,
                               has_ctrl, tau, stop, Q, U, LB, LN, LT, GAP, GN, GT, KV, DRIFT,
                               RES, ITS, METH, STAT, NACT, proj, proj_tol, proj_iter,
-                              proj_welds, pw, PRES, PITS)
+                              proj_welds, pw, PRES, PITS, _NO_LAW if law is None else law)
+
+
+#: the ``law`` argument of the loops without a compiled law (never read)
+_NO_LAW = np.zeros(1)

@@ -51,13 +51,15 @@ def test_planar_loop_refers_only_to_the_kernels_of_its_features(lu, proj, py):
     assert {"_solve_problem", "eval_law"} <= names
 
 
+@pytest.mark.parametrize("law", [spatial_step.LAW_NONE, spatial_step.LAW_CASCADE])
 @pytest.mark.parametrize("proj", [False, True])
 @pytest.mark.parametrize("py", [False, True])
-def test_spatial_loop_refers_only_to_the_kernels_of_its_features(proj, py):
-    names = _referenced(spatial_step.compiled_loop((proj, py)))
+def test_spatial_loop_refers_only_to_the_kernels_of_its_features(proj, py, law):
+    names = _referenced(spatial_step.compiled_loop((proj, py, law)))
     assert ("project" in names) == proj
     assert ("call_controller" in names) == py
     assert ("call_solver" in names) == py
+    assert ("cascade_law" in names) == (law == spatial_step.LAW_CASCADE)
     assert {"prox_spatial", "smooth_dynamics"} <= names
 
 
@@ -81,10 +83,12 @@ def test_planar_key_follows_the_run_settings():
 
 def test_spatial_key_follows_the_run_settings():
     key = spatial_step.loop_key
-    assert key(spatial_step.SOLVER_PROX, False, False) == (False, False)
-    assert key(spatial_step.SOLVER_CHOLESKY, False, True) == (True, False)
-    assert key(spatial_step.SOLVER_PROX, True, False) == (False, True)
-    assert key(spatial_step.SOLVER_EXTERNAL, False, False) == (False, True)
+    none, cascade = spatial_step.LAW_NONE, spatial_step.LAW_CASCADE
+    assert key(spatial_step.SOLVER_PROX, False, False) == (False, False, none)
+    assert key(spatial_step.SOLVER_CHOLESKY, False, True) == (True, False, none)
+    assert key(spatial_step.SOLVER_PROX, True, False) == (False, True, none)
+    assert key(spatial_step.SOLVER_EXTERNAL, False, False) == (False, True, none)
+    assert key(spatial_step.SOLVER_PROX, False, False, cascade) == (False, False, cascade)
 
 
 _PLANAR_FIELDS = ("t", "q", "u", "lambda_n", "lambda_t", "gap", "gamma_n", "gamma_t",
