@@ -8,15 +8,14 @@ Rows (warm: every path runs once for 10 steps first, so numba's compile / cache 
 excluded; the best of ``--repeat`` runs is reported, the machine is shared):
 
 * ``engine, compiled controller`` — the default ``nsmb run fixed-grasp``: spatial Moreau step
-  (welds + Kelvin–Voigt in one dim-3 step problem, prox_spatial) with the cascade controller in
-  one numba call per step (:mod:`nsmb.cooperative.engine_kernels`);
+  (welds + Kelvin–Voigt in one dim-3 step problem, prox_spatial) with the cascade controller as
+  a compiled law inside the engine's loop (:func:`nsmb.cooperative.engine_kernels.cascade_law`);
 * ``engine, compiled, --solver cholesky`` — the weld-only step problems solved directly;
 * ``engine, Python controller`` — the same step with the ``CascadeController`` object;
 * ``engine alone (τ = 0)`` — the step without any controller (arms fall; cost floor);
 * ``engine + no-op Python controller`` — the same, with a Python controller that returns the
   same zero torques: the difference to the previous row is the per-step interpreter hop
-  (``numba.objmode`` + the call), i.e. what a controller compiled into the spatial loop (the
-  planar engine's :mod:`nsmb.actuation` path) could save at most;
+  (``numba.objmode`` + the call) that the compiled law does not pay;
 * ``engine alone, environment as a compliant row`` — the floor with
   ``contact=kelvin-voigt-coulomb`` (μ = 0.3; the arms fall, the object never touches: the
   rows' cost only shows in the scene rows of docs/fixed-grasp.md);
