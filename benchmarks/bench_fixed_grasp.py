@@ -9,7 +9,7 @@ excluded; the best of ``--repeat`` runs is reported, the machine is shared):
 
 * ``engine, compiled controller`` — the default ``nsmb run fixed-grasp``: spatial Moreau step
   (welds + Kelvin–Voigt in one dim-3 step problem, prox_spatial) with the cascade controller as
-  a compiled law inside the engine's loop (:func:`nsmb.cooperative.engine_kernels.cascade_law`);
+  a compiled law inside the engine's loop (:func:`nsmb.control.cascade_law.cascade_law`);
 * ``engine, compiled, --solver cholesky`` — the weld-only step problems solved directly;
 * ``engine, Python controller`` — the same step with the ``CascadeController`` object;
 * ``engine alone (τ = 0)`` — the step without any controller (arms fall; cost floor);

@@ -29,8 +29,8 @@ import numpy as np  # noqa: E402
 from numba import njit  # noqa: E402
 
 from contact.kernels import natural_map_residual_spatial, prox_spatial  # noqa: E402
+from nsmb.control.cascade_law import cascade_law  # noqa: E402
 from nsmb.cooperative.engine_closure import CompiledCascade, spatial_model  # noqa: E402
-from nsmb.cooperative.engine_kernels import cascade_law  # noqa: E402
 from nsmb.dense import (  # noqa: E402
     cholesky_range,
     cholesky_solve_range,

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nsmb.control.base import Sensors
+from nsmb.control.cascade_law import CascadeLaw
 from nsmb.control.cascade_tuning import lemma35_W
 from nsmb.control.cooperative import CascadeController
 from nsmb.cooperative.closed_chain import (
@@ -34,7 +35,6 @@ from nsmb.cooperative.closed_chain import (
     initial_sensor_wrench,
 )
 from nsmb.cooperative.contact_steps import contact_steps
-from nsmb.cooperative.engine_kernels import CascadeLaw
 from nsmb.grasp.kinematics import decompose
 from nsmb.grasp.so3 import euler_zyx
 from nsmb.spatial import (
@@ -206,11 +206,11 @@ class EngineCascade:
 
 
 class CompiledCascade:
-    """The cascade controller as the engine's compiled law (:func:`nsmb.cooperative.
-    engine_kernels.cascade_law`, evaluated inside the spatial loop; no Python per step).
+    """The cascade controller as the engine's compiled law (:func:`nsmb.control.cascade_law.
+    cascade_law`, evaluated inside the spatial loop; no Python per step).
 
     Packs the controller's gains and state arrays, the wrist sensors and the records into one
-    :class:`~nsmb.cooperative.engine_kernels.CascadeLaw` (:attr:`law`, for
+    :class:`~nsmb.control.cascade_law.CascadeLaw` (:attr:`law`, for
     ``nsmb.spatial.simulate(..., law=)``); the controller's state arrays (``x_od``, ``chi_r``,
     ``R_r``, ...) are advanced in place, so the :class:`CascadeController` object stays
     current. Needs robots-room arms (``SerialChain``) and the §9.2 task (a

@@ -199,7 +199,7 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
     law : CompiledLaw, optional
         A compiled control law evaluated inside the loop instead of a Python ``controller``
         (same arguments ``(t_M, q_M, u_A)``, zero-order hold; no interpreter per step), e.g.
-        the fixed grasp's cascade (:func:`nsmb.cooperative.engine_kernels.cascade_law`). When
+        the fixed grasp's cascade (:func:`nsmb.control.cascade_law.cascade_law`). When
         it returns more than its threshold the run ends with ``status = "stopped at t=…"``.
     """
     if not isinstance(model, SpatialModel):

@@ -52,7 +52,7 @@ import numpy as np
 from numba import njit
 
 from contact.kernels import natural_map_residual_spatial, prox_spatial
-from nsmb.cooperative.engine_kernels import cascade_law
+from nsmb.control.cascade_law import cascade_law
 from nsmb.dense import (
     cholesky_range,
     cholesky_solve_range,
@@ -90,7 +90,7 @@ STATUS_PROJECTION = 4
 STATUS_STOPPED = 5
 #: compiled control laws the loop can evaluate in place of a Python controller (``law``)
 LAW_NONE = 0
-#: :func:`nsmb.cooperative.engine_kernels.cascade_law` (data: its ``CascadeLaw``)
+#: :func:`nsmb.control.cascade_law.cascade_law` (data: its ``CascadeLaw``)
 LAW_CASCADE = 1
 
 
@@ -481,7 +481,7 @@ def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ct
     ``law_kind``/``law``: a compiled control law evaluated in the loop at ``(t_M, q_M, u_A)``
     after the chains' ``M_c``, ``b_c`` (zero-order hold, the Python controller's arguments),
     writing ``tau``: :data:`LAW_CASCADE` with a
-    :class:`nsmb.cooperative.engine_kernels.CascadeLaw`; when it returns a value above
+    :class:`nsmb.control.cascade_law.CascadeLaw`; when it returns a value above
     ``law.par[2]`` the run ends before step ``k`` (``STAT[k] = 5``, returns ``k``).
     """
     key = loop_key(solver, has_ctrl, proj, law_kind)

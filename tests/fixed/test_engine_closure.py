@@ -101,8 +101,8 @@ def test_lemma35_W_formula():
 
 
 def test_compiled_controller_matches_the_python_controller():
-    # the compiled law inside the engine loop (engine_kernels) vs the CascadeController object
-    # + Python glue
+    # the compiled law inside the engine loop (nsmb.control.cascade_law) vs the
+    # CascadeController object + Python glue
     a, _ = simulate(t_final=0.02, record_every=5)
     b, _ = simulate(t_final=0.02, record_every=5, compiled=False)
     assert a.meta["controller_path"] == "compiled" and b.meta["controller_path"] == "python"
