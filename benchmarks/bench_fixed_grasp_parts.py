@@ -29,15 +29,9 @@ import numpy as np  # noqa: E402
 from numba import njit  # noqa: E402
 
 from contact.kernels import natural_map_residual_spatial, prox_spatial  # noqa: E402
+from nsmb import dense  # noqa: E402
 from nsmb.control.cascade_law import cascade_law  # noqa: E402
 from nsmb.cooperative.engine_closure import CompiledCascade, spatial_model  # noqa: E402
-from nsmb.dense import (  # noqa: E402
-    cholesky_range,
-    cholesky_solve_range,
-    delassus_blocks,
-    solve_equalities,
-    solve_rows,
-)
 from nsmb.scenes.fixed_grasp import build  # noqa: E402
 from nsmb.spatial import simulate  # noqa: E402
 from nsmb.spatial.kinematics import (  # noqa: E402
@@ -96,25 +90,25 @@ def _parts(fl, w, Q, U, LB, TAU, h, beta, tol, upto, direct, law):
             smooth_dynamics(fl, U[k], TAU[k], w.FP, w.FJ, w.M, w.hv, w.kv_f, w.Mbuf, w.bbuf,
                             w.fbuf)
             for b in range(w.blk.shape[0]):
-                cholesky_range(w.M, w.L, w.blk[b, 0], w.blk[b, 1])
+                dense.cholesky_range(w.M, w.L, w.blk[b, 0], w.blk[b, 1])
             for j in range(nu):
                 w.ufree[j] = h * w.hv[j]
             for b in range(w.blk.shape[0]):
-                cholesky_solve_range(w.L, w.ufree, w.blk[b, 0], w.blk[b, 1])
+                dense.cholesky_solve_range(w.L, w.ufree, w.blk[b, 0], w.blk[b, 1])
             for j in range(nu):
                 w.ufree[j] += U[k, j]
                 u_E[j] = w.ufree[j]
         if upto >= 5:
             weld_rows(fl, w.FP, w.FR, w.FJ, w.gB, w.Wa, np.bool_(True))
-            solve_rows(w.L, w.Wa, w.Y, m, w.blk, w.mask)
+            dense.solve_rows(w.L, w.Wa, w.Y, m, w.blk, w.mask)
         if upto >= 6:
-            G = delassus_blocks(w.Wa, w.Y, w.Gbuf, m, w.blk, w.mask)
+            G = dense.delassus_blocks(w.Wa, w.Y, w.Gbuf, m, w.blk, w.mask)
             for r in range(m):
                 w.c[r] = np.dot(w.Wa[r], w.ufree) + beta * w.gB[r] / half
                 w.lam[r] = LB[max(k - 1, 0), r] if k > 0 else 0.0
         if upto >= 7:
             if direct:
-                solve_equalities(G, w.c[:m], w.Lbuf, w.lam, m)
+                dense.solve_equalities(G, w.c[:m], w.Lbuf, w.lam, m)
             else:
                 sweeps += prox_spatial(G, w.c[:m], mu, m, w.lam[:m], w.xi[:m], tol, 10_000)[0]
         if upto >= 8:
