@@ -95,12 +95,11 @@ def _main(argv: list[str] | None) -> int:
     if args.command in ("replay", "sweep"):
         return args.func(args)
     if args.command == "problems":
-        from nsmb.scenes import all_scenes
+        from nsmb.scenes import problem_listing
 
-        for name, sc in sorted(all_scenes().items()):
-            print(f"{name:24s} {sc.description}")
-            print(f"{'':24s}   h={sc.h:g} t_final={sc.t_final:g}; --set "
-                  + " ".join(f"{k}={v!r}" for k, v in sc.defaults.items()))
+        for sc in problem_listing():
+            print(f"{sc['name']:24s} {sc['description']}")
+            print(f"{'':24s}   h={sc['h']:g} t_final={sc['t_final']:g}; --set {sc['set']}")
         return EXIT_OK
     return run_command(args)
 

@@ -1,24 +1,83 @@
 """Plot helpers: functions taking a :class:`~nsmb.trajectory.Trajectory`, returning a Figure.
 
-Figures use matplotlib's object API on the Agg canvas (no display needed). Contact impulses are
-plotted per step (N·s), as the thesis's Figs. 3.11/F.4 do (spec §11 #11).
+Figures use matplotlib's object API on the Agg canvas (no display, no ``pyplot``: importing
+it costs more than drawing a figure). Contact impulses are plotted per step (N·s), as the
+thesis's Figs. 3.11/F.4 do. Long signals are drawn through :func:`thin`, which keeps per
+pixel column the first, last, smallest and largest sample, so the drawn curve covers exactly
+the same pixels as the full one (every spike and one-step event stays visible) while a
+25 000-step run draws ~4 000 points per line.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
+#: columns of :func:`thin`: more than the pixel width of any axis drawn at the figures' dpi
+THIN_BINS = 1024
+#: resolution of the PNG files
+DPI = 110
+
+
+def new_figure(figsize: tuple[float, float], rows: int = 1, cols: int = 1, *,
+               sharex: bool = False, titled: bool = False):
+    """A Figure on the Agg canvas and its ``rows × cols`` axes (squeezed like
+    ``pyplot.subplots``), without importing ``pyplot``.
+
+    The margins are fixed in inches (room for tick labels, axis labels, a suptitle and, with
+    ``titled``, axes titles) instead of a layout engine, which would lay out every text twice
+    and doubles the cost of a figure.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    w, h = figsize
+    fig = Figure(figsize=figsize)
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(rows, cols, sharex=sharex, squeeze=True)
+    gap_h = 0.45 + (0.3 if titled else 0.0) + (0.0 if sharex else 0.35)
+    fig.subplots_adjust(left=0.95 / w, right=1.0 - 0.25 / w, bottom=0.6 / h,
+                        top=1.0 - (0.75 if titled else 0.5) / h,
+                        wspace=1.2 / (w / cols), hspace=gap_h / (h / rows))
+    return fig, axes
+
+
+def thin(x: Any, y: Any, bins: int = THIN_BINS) -> tuple[np.ndarray, np.ndarray]:
+    """``(x, y)`` reduced to the first, last, minimum and maximum sample of each of ``bins``
+    equal index ranges, in their original order.
+
+    Drawn as a line, the result covers the same pixels as the full signal when ``bins`` is at
+    least the axis width in pixels. Signals shorter than ``4 bins`` or with a non-finite
+    value are returned unchanged (as arrays).
+    """
+    x, y = np.asarray(x), np.asarray(y)
+    n = y.shape[0]
+    if n <= 4 * bins or x.shape != y.shape or not np.all(np.isfinite(y)):
+        return x, y
+    per = -(-n // bins)
+    rows = -(-n // per)
+    pad = np.concatenate([y, np.full(rows * per - n, y[-1])]).reshape(rows, per)
+    start = np.arange(rows) * per
+    idx = np.concatenate([start, np.minimum(start + per - 1, n - 1),
+                          start + pad.argmin(axis=1), start + pad.argmax(axis=1)])
+    idx = np.unique(np.minimum(idx, n - 1))
+    return x[idx], y[idx]
+
+
+def line(ax, x: Any, y: Any, *args: Any, **kwargs: Any):
+    """``ax.plot`` of :func:`thin` ``(x, y)``."""
+    return ax.plot(*thin(x, y), *args, **kwargs)
 
 
 def _fig(rows: int, title: str) -> tuple[Figure, list]:
-    fig = Figure(figsize=(7.0, 2.2 * rows + 0.6), layout="constrained")
-    FigureCanvasAgg(fig)
-    axes = [fig.add_subplot(rows, 1, i + 1) for i in range(rows)]
+    fig, axes = new_figure((7.0, 2.2 * rows + 0.6), rows, 1)
     fig.suptitle(title)
-    return fig, axes
+    return fig, list(np.atleast_1d(axes))
 
 
 def _coordinate_axes(traj, n: int) -> tuple[list[str], list[str]]:
@@ -52,11 +111,11 @@ def plot_coordinates(traj, indices=None, labels=None) -> Figure:
     fig, (a1, a2) = _fig(2, traj.metadata.get("problem", "trajectory"))
     for j, i in enumerate(idx):
         lab = labels[j] if labels else f"{names[i]}" + (f" ({units[i]})" if units[i] else "")
-        a1.plot(traj.t, traj.q[:, i], label=lab)
-        a2.plot(traj.t, traj.u[:, i], label=lab)
+        line(a1, traj.t, traj.q[:, i], label=lab)
+        line(a2, traj.t, traj.u[:, i], label=lab)
     for name, curve in (getattr(traj, "analytic", None) or {}).items():
         if name in names and names.index(name) in idx:
-            a1.plot(traj.t, curve, "k--", lw=1.0, label=f"{name} analytic")
+            line(a1, traj.t, curve, "k--", lw=1.0, label=f"{name} analytic")
     shown = [units[i] for i in idx]
     a1.set_ylabel(_unit_label("coordinate q", shown, rate=False))
     a2.set_ylabel(_unit_label("velocity u", shown, rate=True))
@@ -73,11 +132,11 @@ def plot_contacts(traj, contacts=None) -> Figure:
     tm = 0.5 * (traj.t[:-1] + traj.t[1:])
     for c in cs:
         lab = traj.contact_labels[c] if traj.contact_labels else str(c)
-        axes[0].plot(tm, traj.gap[:, c], label=lab)
-        axes[1].plot(tm, traj.gamma_n[:, c], label=f"γN {lab}")
-        axes[1].plot(tm, traj.gamma_t[:, c], "--", label=f"γT {lab}")
-        axes[2].plot(tm, traj.lambda_n[:, c], label=f"ΛN {lab}")
-        axes[2].plot(tm, traj.lambda_t[:, c], "--", label=f"ΛT {lab}")
+        line(axes[0], tm, traj.gap[:, c], label=lab)
+        line(axes[1], tm, traj.gamma_n[:, c], label=f"γN {lab}")
+        line(axes[1], tm, traj.gamma_t[:, c], "--", label=f"γT {lab}")
+        line(axes[2], tm, traj.lambda_n[:, c], label=f"ΛN {lab}")
+        line(axes[2], tm, traj.lambda_t[:, c], "--", label=f"ΛT {lab}")
     axes[0].set_ylabel("gap g_N (m)")
     axes[1].set_ylabel("velocity (m/s)")
     axes[2].set_ylabel("impulse (N s)")
@@ -92,10 +151,11 @@ def plot_solver(traj) -> Figure:
     """Per-step iterations and natural-map residual; unconverged steps marked in red."""
     fig, (a1, a2) = _fig(2, "per-step solver")
     k = np.arange(traj.n_steps)
-    a1.plot(traj.t[:-1], traj.iterations, lw=0.8)
+    line(a1, traj.t[:-1], traj.iterations, lw=0.8)
     a1.set_ylabel("iterations")
     res = np.where(traj.residual > 0, traj.residual, np.nan)
-    a2.semilogy(traj.t[:-1], res, lw=0.8)
+    a2.set_yscale("log")
+    line(a2, traj.t[:-1], res, lw=0.8)
     bad = k[traj.status != 0]
     if bad.size:
         a2.plot(traj.t[bad], np.maximum(traj.residual[bad], 1e-300), "r.", label="flagged")
@@ -113,9 +173,9 @@ def plot_energy(traj, model=None) -> Figure:
     fig, (ax,) = _fig(1, "energy")
     T = kinetic_energy(m, traj.q, traj.u)
     V = potential_energy(m, traj.q)
-    ax.plot(traj.t, T, label="kinetic")
-    ax.plot(traj.t, V, label="potential")
-    ax.plot(traj.t, T + V, label="total")
+    line(ax, traj.t, T, label="kinetic")
+    line(ax, traj.t, V, label="potential")
+    line(ax, traj.t, T + V, label="total")
     ax.set_xlabel("t (s)")
     ax.set_ylabel("J")
     ax.legend()
@@ -136,6 +196,6 @@ def save_standard_figures(traj, out: str | Path) -> list[Path]:
     paths = []
     for name, fig in figs.items():
         p = out / f"{name}.png"
-        fig.savefig(p, dpi=110)
+        fig.savefig(p, dpi=DPI)
         paths.append(p)
     return paths

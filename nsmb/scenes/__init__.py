@@ -1,53 +1,125 @@
 """The scene registry behind ``nsmb problems`` / ``nsmb run NAME``.
 
 A scene module defines ``SCENE = Scene(...)`` (see :mod:`nsmb.scenes.base`) and is registered
-by **one line** in :data:`SCENE_MODULES` below. Modules are imported lazily, so a broken or
-slow scene does not slow down the others.
+by **one line** in :data:`SCENES` below (its name and module). :func:`get_scene` imports only
+the module of the scene asked for, so ``nsmb run NAME`` does not pay for the other scenes'
+dependencies (scipy.signal, matplotlib, the spatial engine). :func:`problem_listing` (the
+text of ``nsmb problems``) imports every module once and keeps the result in a cache file
+keyed by the hash of nsmb's and contact's sources (:func:`contact.jit_cache.source_hash`),
+so later calls import no scene until a source file changes.
 """
 
 from __future__ import annotations
 
-from nsmb.scenes.base import Scene, SceneSetup, parse_overrides, run_scene
+import importlib
+import json
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-SCENE_MODULES: list[str] = [
-    "nsmb.scenes.bouncing_ball",
-    "nsmb.scenes.block_incline",
-    "nsmb.scenes.disk_incline",
-    "nsmb.scenes.newtons_cradle",
-    "nsmb.scenes.ft_impedance_setpoint",
-    "nsmb.scenes.ft_impedance_tracking",
-    "nsmb.scenes.fixed_grasp",
-    "nsmb.scenes.nonfixed_grasp",
-    "nsmb.scenes.nonfixed_grasp_impact",
-    "nsmb.scenes.teleop_delay",
-    "nsmb.scenes.teleop_robots",
-    "nsmb.scenes.teleop_contact",
-    "nsmb.scenes.disk_pile",
-    "nsmb.scenes.compare_grasps",
-    # one line per scene: "nsmb.scenes.<module>",
-]
+if TYPE_CHECKING:  # pragma: no cover
+    from nsmb.scenes.base import Scene, SceneSetup, parse_overrides, run_scene
+
+#: scene name -> module defining ``SCENE`` (one line per scene)
+SCENES: dict[str, str] = {
+    "bouncing-ball": "nsmb.scenes.bouncing_ball",
+    "block-incline": "nsmb.scenes.block_incline",
+    "disk-incline": "nsmb.scenes.disk_incline",
+    "newtons-cradle": "nsmb.scenes.newtons_cradle",
+    "ft-impedance-setpoint": "nsmb.scenes.ft_impedance_setpoint",
+    "ft-impedance-tracking": "nsmb.scenes.ft_impedance_tracking",
+    "fixed-grasp": "nsmb.scenes.fixed_grasp",
+    "nonfixed-grasp": "nsmb.scenes.nonfixed_grasp",
+    "nonfixed-grasp-impact": "nsmb.scenes.nonfixed_grasp_impact",
+    "teleop-delay": "nsmb.scenes.teleop_delay",
+    "teleop-robots": "nsmb.scenes.teleop_robots",
+    "teleop-contact": "nsmb.scenes.teleop_contact",
+    "disk-pile": "nsmb.scenes.disk_pile",
+    "compare-grasps": "nsmb.scenes.compare_grasps",
+}
+#: the registered modules, in registry order
+SCENE_MODULES: list[str] = list(SCENES.values())
+
+_BASE_NAMES = ("Scene", "SceneSetup", "parse_overrides", "run_scene")
+_LISTING_VERSION = 1
+
+
+def __getattr__(name: str) -> Any:
+    if name in _BASE_NAMES:  # the scene API, without importing numpy for the registry
+        return getattr(importlib.import_module("nsmb.scenes.base"), name)
+    raise AttributeError(f"module 'nsmb.scenes' has no attribute {name!r}")
+
+
+def _load(name: str, module: str) -> Scene:
+    scene = importlib.import_module(module).SCENE
+    if scene.name != name:
+        raise ValueError(f"module {module} defines scene {scene.name!r} but is registered "
+                         f"as {name!r}")
+    return scene
 
 
 def all_scenes() -> dict[str, Scene]:
-    """Every registered scene by name (imports the scene modules)."""
-    import importlib
-
-    out: dict[str, Scene] = {}
-    for mod in SCENE_MODULES:
-        scene = importlib.import_module(mod).SCENE
-        if scene.name in out:
-            raise ValueError(f"scene name {scene.name!r} registered twice ({mod})")
-        out[scene.name] = scene
-    return out
+    """Every registered scene by name (imports every scene module)."""
+    return {name: _load(name, mod) for name, mod in SCENES.items()}
 
 
 def get_scene(name: str) -> Scene:
-    """The scene called ``name``; ``ValueError`` listing the known names otherwise."""
-    scenes = all_scenes()
-    if name not in scenes:
-        raise ValueError(f"unknown problem {name!r}; known problems: {', '.join(sorted(scenes))}")
-    return scenes[name]
+    """The scene called ``name`` (imports its module only); ``ValueError`` listing the known
+    names otherwise."""
+    if name not in SCENES:
+        raise ValueError(f"unknown problem {name!r}; known problems: {', '.join(sorted(SCENES))}")
+    return _load(name, SCENES[name])
 
 
-__all__ = ["SCENE_MODULES", "Scene", "SceneSetup", "all_scenes", "get_scene",
-           "parse_overrides", "run_scene"]
+def describe(scene: Scene) -> dict[str, Any]:
+    """What ``nsmb problems`` shows of a scene: name, description, ``h``, ``t_final`` and the
+    ``--set`` defaults as text."""
+    return {"name": scene.name, "description": scene.description, "h": float(scene.h),
+            "t_final": float(scene.t_final),
+            "set": " ".join(f"{k}={v!r}" for k, v in scene.defaults.items())}
+
+
+def _listing_cache() -> Path:
+    import contact
+    import nsmb
+    from contact.jit_cache import source_hash
+
+    digest = source_hash([Path(nsmb.__file__).parent, Path(contact.__file__).parent])
+    return Path(__file__).parent / "__pycache__" / f"problems-{digest}.json"
+
+
+def problem_listing(*, use_cache: bool = True) -> list[dict[str, Any]]:
+    """:func:`describe` of every scene, sorted by name.
+
+    Read from the cache file of the current sources when there is one (see the module
+    docstring); otherwise every scene module is imported and the cache written (silently
+    skipped where the package is read-only). ``NSMB_PROBLEMS_CACHE=0`` or
+    ``use_cache=False`` always imports.
+    """
+    use_cache = use_cache and os.environ.get("NSMB_PROBLEMS_CACHE", "1") != "0"
+    path = _listing_cache() if use_cache else None
+    if path is not None:
+        try:
+            data = json.loads(path.read_text())
+            if data.get("version") == _LISTING_VERSION and \
+                    [p["name"] for p in data["problems"]] == sorted(SCENES):
+                return data["problems"]
+        except (OSError, ValueError, KeyError, TypeError):
+            pass
+    listing = [describe(sc) for _, sc in sorted(all_scenes().items())]
+    if path is not None:
+        try:
+            from nsmb.outdir import write_text
+
+            path.parent.mkdir(exist_ok=True)
+            for old in path.parent.glob("problems-*.json"):  # listings of older sources
+                if old != path:
+                    old.unlink(missing_ok=True)
+            write_text(path, json.dumps({"version": _LISTING_VERSION, "problems": listing}))
+        except OSError:
+            pass
+    return listing
+
+
+__all__ = ["SCENES", "SCENE_MODULES", "Scene", "SceneSetup", "all_scenes", "describe",
+           "get_scene", "parse_overrides", "problem_listing", "run_scene"]

@@ -4,22 +4,24 @@ Every function takes a trajectory-like object exposing the engine's arrays (attr
 mapping keys): ``t`` (n+1), ``q`` (n+1 × 7), and per step and contact ``lambda_n``,
 ``lambda_t``, ``gamma_n``, ``gamma_t`` (n × 2). Per-step quantities are drawn at the
 step midpoints ``t_M``. Impulses are the per-step totals Λ (N·s) the thesis plots
-(spec §11 #17), with the friction bounds ±μΛ_N drawn so rolling (|Λ_T| < μΛ_N) and
-sliding (|Λ_T| = μΛ_N) can be read off.
+(thesis Figs. 3.11, F.4), with the friction bounds ±μΛ_N drawn so rolling (|Λ_T| < μΛ_N)
+and sliding (|Λ_T| = μΛ_N) can be read off. Figures are built with :func:`nsmb.plots.new_figure`
+and their lines drawn through :func:`nsmb.plots.thin` (same pixels, fewer points).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import matplotlib
+import numpy as np
+from numpy.typing import NDArray
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from numpy.typing import NDArray  # noqa: E402
+from nsmb.plots import DPI, line, new_figure
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
 
 _JOINT_LABELS = (r"$\theta_{11}$", r"$\theta_{12}$", r"$\theta_{31}$", r"$\theta_{32}$")
 _JOINTS = (0, 1, 5, 6)
@@ -44,31 +46,29 @@ def joints_figure(
     """Reference and actual joint angles (Figs. 3.8, F.1); ``reference(t)`` → (len t, 4)."""
     t, q = _get(traj, "t"), _get(traj, "q")
     qref = reference(t)
-    fig, axes = plt.subplots(2, 2, figsize=(9, 5.5), sharex=True)
+    fig, axes = new_figure((9, 5.5), 2, 2, sharex=True)
     for a, (ax, j, lab) in enumerate(zip(axes.flat, _JOINTS, _JOINT_LABELS, strict=True)):
-        ax.plot(t, q[:, j], label="actual")
-        ax.plot(t, qref[:, a], "--", label="reference")
+        line(ax, t, q[:, j], label="actual")
+        line(ax, t, qref[:, a], "--", label="reference")
         ax.set_ylabel(lab + " (rad)")
         ax.grid(alpha=0.3)
     axes[0, 0].legend(loc="best", fontsize=8)
     for ax in axes[1]:
         ax.set_xlabel("t (s)")
     fig.suptitle("Reference and actual robot motions")
-    fig.tight_layout()
     return fig
 
 
 def object_figure(traj: object) -> Figure:
     """Object position and orientation x, y, φ (Figs. 3.9, F.2)."""
     t, q = _get(traj, "t"), _get(traj, "q")
-    fig, axes = plt.subplots(3, 1, figsize=(7, 6.5), sharex=True)
+    fig, axes = new_figure((7, 6.5), 3, 1, sharex=True)
     for ax, j, lab in zip(axes, (2, 3, 4), ("x (m)", "y (m)", r"$\phi$ (rad)"), strict=True):
-        ax.plot(t, q[:, j])
+        line(ax, t, q[:, j])
         ax.set_ylabel(lab)
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("t (s)")
     fig.suptitle("Object position and orientation")
-    fig.tight_layout()
     return fig
 
 
@@ -79,11 +79,11 @@ def velocities_figure(traj: object, window: tuple[float, float] | None = None) -
     sel = slice(None)
     if window is not None:
         sel = (t >= window[0]) & (t <= window[1])
-    fig, axes = plt.subplots(2, 2, figsize=(9, 5.5), sharex=True)
+    fig, axes = new_figure((9, 5.5), 2, 2, sharex=True, titled=True)
     for k in (0, 1):
-        axes[0, k].plot(t[sel], gN[sel, k], lw=0.8)
+        line(axes[0, k], t[sel], gN[sel, k], lw=0.8)
         axes[0, k].set_ylabel(rf"$\gamma_{{N_{k + 1}}}$ (m/s)")
-        axes[1, k].plot(t[sel], gT[sel, k], lw=0.8, color="C1")
+        line(axes[1, k], t[sel], gT[sel, k], lw=0.8, color="C1")
         axes[1, k].set_ylabel(rf"$\gamma_{{T_{k + 1}}}$ (m/s)")
         axes[1, k].set_xlabel("t (s)")
         axes[0, k].set_title(f"contact {k + 1}")
@@ -91,7 +91,6 @@ def velocities_figure(traj: object, window: tuple[float, float] | None = None) -
             ax.grid(alpha=0.3)
     title = "Normal and tangential contact velocities"
     fig.suptitle(title + (" (zoomed)" if window is not None else ""))
-    fig.tight_layout()
     return fig
 
 
@@ -99,21 +98,20 @@ def impulses_figure(traj: object, mu: float) -> Figure:
     """Normal and tangential contact impulses Λ_N, Λ_T with ±μΛ_N (Figs. 3.11, F.4)."""
     t = _midpoints(_get(traj, "t"))
     LN, LT = _get(traj, "lambda_n"), _get(traj, "lambda_t")
-    fig, axes = plt.subplots(2, 2, figsize=(9, 5.5), sharex=True)
+    fig, axes = new_figure((9, 5.5), 2, 2, sharex=True, titled=True)
     for k in (0, 1):
-        axes[0, k].plot(t, LN[:, k], lw=0.8)
+        line(axes[0, k], t, LN[:, k], lw=0.8)
         axes[0, k].set_ylabel(rf"$\Lambda_{{N_{k + 1}}}$ (N s)")
         axes[0, k].set_title(f"contact {k + 1}")
-        axes[1, k].plot(t, LT[:, k], lw=0.8, color="C1", label=r"$\Lambda_T$")
-        axes[1, k].plot(t, mu * LN[:, k], "k--", lw=0.6, label=r"$\pm\mu\Lambda_N$")
-        axes[1, k].plot(t, -mu * LN[:, k], "k--", lw=0.6)
+        line(axes[1, k], t, LT[:, k], lw=0.8, color="C1", label=r"$\Lambda_T$")
+        line(axes[1, k], t, mu * LN[:, k], "k--", lw=0.6, label=r"$\pm\mu\Lambda_N$")
+        line(axes[1, k], t, -mu * LN[:, k], "k--", lw=0.6)
         axes[1, k].set_ylabel(rf"$\Lambda_{{T_{k + 1}}}$ (N s)")
         axes[1, k].set_xlabel("t (s)")
         for ax in axes[:, k]:
             ax.grid(alpha=0.3)
     axes[1, 0].legend(loc="best", fontsize=8)
     fig.suptitle("Normal and tangential contact impulses")
-    fig.tight_layout()
     return fig
 
 
@@ -160,7 +158,6 @@ def save_grasp_figures(
     paths = []
     for name, fig in figs:
         path = out / name
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        fig.savefig(path, dpi=DPI)
         paths.append(path)
     return paths
