@@ -21,15 +21,18 @@ flagged-step count, ``stopped_early``, exit status).
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
-from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # pragma: no cover
+    import argparse
 
 EXIT_OK, EXIT_ERROR, EXIT_FLAGGED = 0, 2, 3
 
 
 def _parser() -> argparse.ArgumentParser:
+    import argparse
+
     p = argparse.ArgumentParser(
         prog="nsmb",
         description="Nonsmooth multibody simulation (Moreau time-stepping with impacts and "
@@ -76,7 +79,13 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``nsmb`` console script; returns the exit status."""
+    """Entry point of the ``nsmb`` console script; returns the exit status.
+
+    The signal handlers are installed before anything heavier than the standard library is
+    imported (this module imports only ``sys``; numpy, numba and the problem's modules are
+    loaded inside), so Ctrl-C while the command is still starting prints one line and exits
+    130 like Ctrl-C anywhere else.
+    """
     from nsmb import interrupt
 
     with interrupt.installed():
@@ -154,6 +163,8 @@ def run_command(args: argparse.Namespace) -> int:
         print(f"nsmb: {flagged} of {summary['steps']} steps flagged (status != 0, see "
               f"trajectory.npz 'status')", file=sys.stderr)
     if args.json:
+        import json
+
         print(json.dumps(summary))
     elif not args.quiet:
         from nsmb.outdir import read_manifest
@@ -195,6 +206,8 @@ def _write_run(args: argparse.Namespace, run_dir, problem: str, traj) -> tuple[d
             save_standard_figures(traj, stage)
         html = getattr(args, "html", None)
         if html:  # a replay file inside the run directory is staged with the rest
+            from pathlib import Path
+
             target = Path(html).resolve()
             root = run_dir.path.resolve()
             if target.is_relative_to(root):

@@ -16,9 +16,9 @@ def nsmb(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=timeout)
 
 
-def popen(*args: str) -> subprocess.Popen:
+def popen(*args: str, env: dict[str, str] | None = None) -> subprocess.Popen:
     """``python -m nsmb ARGS`` started in the background (stdout/stderr piped)."""
-    return subprocess.Popen([sys.executable, "-m", "nsmb", *args], cwd=ROOT,
+    return subprocess.Popen([sys.executable, "-m", "nsmb", *args], cwd=ROOT, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
