@@ -61,6 +61,12 @@ def _parser() -> argparse.ArgumentParser:
                         "clarabel, clarabel-desaxce")
     r.add_argument("--scheme", default=None, choices=["midpoint", "theta"],
                    help="time-stepping scheme (default: the problem's, normally midpoint)")
+    r.add_argument("--record-every", default=None, metavar="N",
+                   help="store every N-th state and the last one (default 1: every state), "
+                        "for long runs; the solver record (flagged steps, residuals) still "
+                        "covers every step, the event log is not detected; problems on the "
+                        "generic engine path only (bouncing-ball, block-incline, "
+                        "disk-incline, newtons-cradle)")
     r.add_argument("--progress", action="store_true",
                    help="show the progress line even when stderr is not a terminal")
     r.add_argument("--quiet", action="store_true",
@@ -114,8 +120,19 @@ def _main(argv: list[str] | None) -> int:
 
 
 def _given_options(args: argparse.Namespace) -> list[str]:
-    given = [o for o in ("h", "t_final", "solver", "scheme") if getattr(args, o) is not None]
+    given = [o for o in ("h", "t_final", "solver", "scheme", "record_every")
+             if getattr(args, o) is not None]
     return given + (["progress"] if args.progress else [])
+
+
+def _record_every(value: str | None) -> int | None:
+    """``--record-every`` as an int >= 1 (``None`` when not given)."""
+    if value is None:
+        return None
+    text = value.strip().lstrip("+")
+    if not (text.isdigit() and text.isascii() and int(text) >= 1):
+        raise ValueError(f"--record-every must be an integer >= 1, got {value!r}")
+    return int(text)
 
 
 def run_command(args: argparse.Namespace) -> int:
@@ -132,11 +149,14 @@ def run_command(args: argparse.Namespace) -> int:
         with ticker:
             from nsmb.scenes import get_scene, parse_overrides, run_scene
 
+            every = _record_every(args.record_every)
             scene = get_scene(args.problem)
             overrides = parse_overrides(scene, args.set)
             scene.check_options(_given_options(args))
             run_dir = RunDir.open(args.out)
             kw = {} if args.scheme is None else {"scheme": args.scheme}
+            if every is not None:
+                kw["record_every"] = every
             traj = run_scene(scene, overrides, h=args.h, t_final=args.t_final,
                              solver=args.solver or "prox", progress=_show_progress(args, scene),
                              **kw)

@@ -107,13 +107,16 @@ class Batches:
 
     The first batch is ``first`` steps; each next one is scaled by the measured wall time
     per step (growth at most ×8 a batch), so a stop request is seen within about
-    ``target_s`` even for slow steps.
+    ``target_s`` even for slow steps. ``max_size`` caps a batch (a loop that steps into a
+    fixed window of rows, e.g. a run storing every N-th state).
     """
 
-    def __init__(self, total: int, *, target_s: float = 0.1, first: int = 16) -> None:
+    def __init__(self, total: int, *, target_s: float = 0.1, first: int = 16,
+                 max_size: int | None = None) -> None:
         self.total = int(total)
         self.target_s = float(target_s)
-        self.size = max(1, min(int(first), self.total))
+        self.max_size = None if max_size is None else max(1, int(max_size))
+        self.size = max(1, min(int(first), self.total, self.max_size or int(first)))
         self._t = 0.0
 
     def next(self, done: int) -> int:
@@ -128,4 +131,4 @@ class Batches:
             return
         per = dt / steps
         want = int(self.target_s / per) if per > 0 else 8 * self.size
-        self.size = max(1, min(want, 8 * self.size))
+        self.size = max(1, min(want, 8 * self.size, self.max_size or 8 * self.size))

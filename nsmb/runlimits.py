@@ -2,8 +2,9 @@
 larger than the memory bound.
 
 The bound is ``NSMB_MAX_TRAJECTORY_BYTES`` from the environment when set, else half of the
-machine's physical memory. Scenes with a ``record_every`` parameter (``disk-pile``,
-``fixed-grasp``) store every N-th state and so shrink the stored part of a long run.
+machine's physical memory. ``nsmb run --record-every N`` (``simulate(..., record_every=N)``)
+stores every N-th state and so shrinks the stored part of a long run; the scenes with a
+``record_every`` parameter (``disk-pile``, ``fixed-grasp``) do the same with ``--set``.
 """
 
 from __future__ import annotations
@@ -54,19 +55,30 @@ def check_step(h: float, t_final: float) -> None:
                          f"be one step of {h:g} s; give h <= t_final")
 
 
-def check_memory(n_records: float, bytes_per_record: float, what: str = "trajectory") -> None:
-    """Refuse to allocate ``n_records × bytes_per_record`` bytes above :func:`memory_bound`.
+def check_memory(n_records: float, bytes_per_record: float, what: str = "trajectory", *,
+                 per_step: tuple[float, float] = (0, 0), decimates: bool = True) -> None:
+    """Refuse to allocate ``n_records × bytes_per_record`` (+ ``steps × bytes`` of
+    ``per_step``, what a run stores of every step whatever it records) above
+    :func:`memory_bound`.
 
     Raises
     ------
     ValueError
-        The estimate (stated in the message) exceeds the bound.
+        The estimate (stated in the message) exceeds the bound; the message suggests
+        ``--record-every`` when the caller ``decimates`` and the recorded part dominates.
     """
-    need = float(n_records) * float(bytes_per_record)
+    steps, step_bytes = float(per_step[0]), float(per_step[1])
+    stored = float(n_records) * float(bytes_per_record)
+    need = stored + steps * step_bytes
     bound = memory_bound()
     if not need <= bound:
+        detail = f"{n_records:.4g} records x {int(bytes_per_record)} B"
+        if steps:
+            detail += f" + {steps:.4g} steps x {int(step_bytes)} B"
+        hint = "shorten t_final or increase h"
+        if decimates and stored > steps * step_bytes:
+            hint = ("shorten t_final, increase h, or store every N-th state (--record-every N; "
+                    "--set record_every=N where the problem has that parameter)")
         raise ValueError(
-            f"the stored {what} would need {format_bytes(need)} ({n_records:.4g} records x "
-            f"{int(bytes_per_record)} B), more than the bound of {format_bytes(bound)} "
-            f"(NSMB_MAX_TRAJECTORY_BYTES); shorten t_final or increase h (problems with a "
-            f"record_every parameter store every N-th state)")
+            f"the stored {what} would need {format_bytes(need)} ({detail}), more than the "
+            f"bound of {format_bytes(bound)} (NSMB_MAX_TRAJECTORY_BYTES); {hint}")

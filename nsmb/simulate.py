@@ -55,6 +55,137 @@ SCHEMES = {"midpoint": SCHEME_MIDPOINT, "theta": SCHEME_THETA}
 BILATERAL_BETA = 0.5
 
 
+#: steps of the batch window of a run storing every N-th state (at least N): its scratch rows
+WINDOW_STEPS = 4096
+
+
+def check_record_every(record_every: Any) -> int:
+    """``record_every`` as an int >= 1; ``ValueError`` naming it otherwise."""
+    if isinstance(record_every, bool) or not isinstance(record_every, int | np.integer) \
+            or record_every < 1:
+        raise ValueError(f"record_every must be an integer >= 1, got {record_every!r}")
+    return int(record_every)
+
+
+class _Record:
+    """The arrays the compiled loop writes and the ones the run keeps.
+
+    ``every == 1``: one set of full-length arrays, the loop writes them in place (rows =
+    step indices). ``every > 1``: the loop writes a window of at most ``window`` steps
+    (rows offset by ``kb``, the window's first step); :meth:`take` copies every step's
+    solver record into full-length arrays, every N-th state and the per-contact rows of the
+    steps starting there into the stored arrays, and keeps the gap minima of every step.
+    """
+
+    _CONTACT = ("LN", "LT", "GAP", "GN", "GT", "GNPRE")
+    _SOLVER = ("RES", "ITS", "METH", "STAT", "NACT")
+
+    def __init__(self, n: int, every: int, nu: int, nc: int, nb: int, nkv: int,
+                 projection: bool) -> None:
+        self.n, self.every, self.projection, self.kb = n, every, projection, 0
+        z = np.zeros
+        self.RES = z(n)
+        self.ITS, self.METH, self.STAT, self.NACT = (np.zeros(n, np.int64) for _ in range(4))
+        self.PRES = z(n if projection else 1)
+        self.PITS = np.zeros(n if projection else 1, np.int64)
+        m = -(-n // every)  # stored steps
+        self.Q, self.U = np.empty((m + 1, nu)), np.empty((m + 1, nu))
+        for name in self._CONTACT:
+            setattr(self, name, z((m, nc)))
+        self.LB, self.KV = z((m, nb)), z((m, nkv))
+        self.window: int | None = None
+        if every == 1:
+            return
+        self.window = wn = max(1, min(n, max(every, WINDOW_STEPS)))
+        self.wQ, self.wU = np.empty((wn + 1, nu)), np.empty((wn + 1, nu))
+        self.w = {name: z((wn, nc)) for name in self._CONTACT}
+        self.w.update(LB=z((wn, nb)), KV=z((wn, nkv)), RES=z(wn),
+                      PRES=z(wn if projection else 1),
+                      PITS=np.zeros(wn if projection else 1, np.int64),
+                      **{k: np.zeros(wn, np.int64) for k in ("ITS", "METH", "STAT", "NACT")})
+        self.min_gap = np.inf
+        self.state_min = np.full(nc, np.inf)
+        self.state_arg = np.full(nc, -1, dtype=np.int64)
+
+    def rows(self, done: int, k1: int) -> tuple[int, int, int]:
+        """``(k0, k1, kb)`` of the loop call for steps ``done .. k1-1``."""
+        if self.every == 1:
+            return done, k1, 0
+        if done == 0:
+            self.wQ[0], self.wU[0] = self.Q[0], self.U[0]
+        self.kb = done
+        return 0, k1 - done, done
+
+    def arrays(self) -> tuple:
+        """``Q, U, LN, LT, LB, GAP, GN, GT, GNPRE, KV, RES, ITS, METH, STAT, NACT, PRES,
+        PITS`` as the loop writes them."""
+        if self.every == 1:
+            return (self.Q, self.U, self.LN, self.LT, self.LB, self.GAP, self.GN, self.GT,
+                    self.GNPRE, self.KV, self.RES, self.ITS, self.METH, self.STAT, self.NACT,
+                    self.PRES, self.PITS)
+        w = self.w
+        return (self.wQ, self.wU, w["LN"], w["LT"], w["LB"], w["GAP"], w["GN"], w["GT"],
+                w["GNPRE"], w["KV"], w["RES"], w["ITS"], w["METH"], w["STAT"], w["NACT"],
+                w["PRES"], w["PITS"])
+
+    def state_u(self, k: int) -> np.ndarray:
+        """The velocity row of step ``k``'s start as the loop sees it."""
+        return self.U[k] if self.every == 1 else self.wU[k - self.kb]
+
+    def take(self, done: int, last: int, fm) -> None:
+        """Keep what the window holds of steps ``done .. last-1`` (states up to ``last``)."""
+        if self.every == 1 or last <= done:
+            return
+        from nsmb.geometry import state_gap_minima
+
+        b, N, w = last - done, self.every, self.w
+        for name in self._SOLVER:
+            getattr(self, name)[done:last] = w[name][:b]
+        if self.projection:
+            self.PRES[done:last], self.PITS[done:last] = w["PRES"][:b], w["PITS"][:b]
+        ks = np.arange(-(-done // N) * N, last, N)  # stored steps
+        for name in (*self._CONTACT, "LB", "KV"):
+            getattr(self, name)[ks // N] = w[name][ks - done]
+        ss = np.arange(-(-(done + 1) // N) * N, last + 1, N)  # stored states
+        self.Q[ss // N], self.U[ss // N] = self.wQ[ss - done], self.wU[ss - done]
+        if w["GAP"].shape[1]:
+            self.min_gap = min(self.min_gap, float(w["GAP"][:b].min()))
+            first = 0 if done == 0 else 1
+            gmin, arg = state_gap_minima(fm, self.wQ[first:b + 1])
+            better = gmin < self.state_min
+            self.state_min[better] = gmin[better]
+            self.state_arg[better] = done + first + arg[better]
+        self.wQ[0], self.wU[0] = self.wQ[b], self.wU[b]
+
+    def result(self, n_done: int, t0: float, h: float) -> dict[str, Any]:
+        """The :class:`Trajectory` arrays of a run of ``n_done`` steps."""
+        N = self.every
+        idx = np.arange(0, n_done + 1, N)
+        if idx[-1] != n_done:  # the last state, kept in the window's first row
+            idx = np.append(idx, n_done)
+            self.Q[idx.size - 1], self.U[idx.size - 1] = self.wQ[0], self.wU[0]
+        m = idx.size - 1
+        out = {"t": t0 + h * idx, "q": self.Q[:m + 1], "u": self.U[:m + 1]}
+        names = {"lambda_n": "LN", "lambda_t": "LT", "gap": "GAP", "gamma_n": "GN",
+                 "gamma_t": "GT", "gamma_n_pre": "GNPRE", "lambda_b": "LB", "kv_force": "KV"}
+        out.update({k: getattr(self, v)[:m] for k, v in names.items()})
+        solver = {"residual": "RES", "iterations": "ITS", "method": "METH", "status": "STAT",
+                  "n_active": "NACT"}
+        out.update({k: getattr(self, v)[:n_done] for k, v in solver.items()})
+        out["projection_residual"] = self.PRES[:n_done] if self.projection else None
+        out["projection_iterations"] = self.PITS[:n_done] if self.projection else None
+        return out
+
+    def gap_minima(self) -> dict[str, Any]:
+        """``min_gap`` and ``min_gap_states`` (with its time index) over every step of a
+        decimated run (``None`` without contacts)."""
+        if not self.state_min.size or not np.isfinite(self.min_gap):
+            return {"min_gap": None, "min_gap_states": None, "min_gap_states_step": None}
+        i = int(np.argmin(self.state_min))
+        return {"min_gap": self.min_gap, "min_gap_states": float(self.state_min[i]),
+                "min_gap_states_step": int(self.state_arg[i])}
+
+
 def _finite_pos(name: str, v: Any) -> float:
     try:
         x = float(v)
@@ -122,8 +253,8 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
              slip_tol: float = 1e-6, impact_tol: float = 1e-6,
              gap_tol: float = 1e-9, compiled_controller: bool = True,
              projection: bool = False, projection_tol: float = 1e-10,
-             projection_max_iter: int = 5) -> Trajectory:
-    """Integrate ``model`` from ``state0`` with Moreau's scheme (spec §5.2).
+             projection_max_iter: int = 5, record_every: int = 1) -> Trajectory:
+    """Integrate ``model`` from ``state0`` with Moreau's scheme (thesis (3.39)–(3.41)).
 
     Parameters
     ----------
@@ -193,6 +324,17 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
         Tolerance of the projection on the gaps (m), > 0.
     projection_max_iter : int
         Newton corrections per step of the (nonlinear) projection, >= 1.
+    record_every : int
+        Store every N-th state (and the last one), >= 1. With N > 1 ``q``, ``u``, ``t`` hold
+        the states of steps ``0, N, 2N, ..., n`` and the per-contact arrays (``lambda_n``,
+        ``gap``, ``gamma_n``, ...) the step starting at each stored state but the last, while
+        the solver record (``residual``, ``iterations``, ``method``, ``status``,
+        ``n_active``, the projection's) keeps every step, so the flagged-step count, the
+        largest residual and a non-finite stop cover the whole run. ``min_gap`` and
+        ``min_gap_states`` are taken over every step too (in ``metadata``); the event log
+        is not detected (it needs every step's contact arrays): ``events`` is empty and
+        ``metadata["events_detected"]`` is False. The stored states are bit for bit those
+        of the full run.
 
     Returns
     -------
@@ -210,23 +352,22 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
         raise ValueError(f"projection_max_iter must be an integer >= 1, got "
                          f"{projection_max_iter!r}")
     projection_max_iter = int(projection_max_iter)
+    every = check_record_every(record_every)
     h = float(h)
     fm = model.flatten()
     nu, nc = fm.n_u, model.n_contacts
     nb, nkv = model.n_bilateral, fm.kv_kind.shape[0]
-    # Q, U per state; 6 contact arrays, LB, KV, RES and 4 integer arrays per step
-    check_memory(n + 1, 8 * (2 * nu + 6 * nc + nb + nkv + 5 + (2 if projection else 0)))
+    # stored: Q, U per stored state, 6 contact arrays, LB, KV per stored step; every step:
+    # RES and 4 integer arrays (and the projection's 2)
+    n_rec = -(-n // every)
+    check_memory(n_rec + 1, 8 * (2 * nu + 6 * nc + nb + nkv),
+                 per_step=(n, 8 * (5 + (2 if projection else 0))))
     w = make_work(fm)
-    Q = np.empty((n + 1, nu))
-    U = np.empty((n + 1, nu))
+    rec = _Record(n, every, nu, nc, nb, nkv, projection)
+    Q, U = rec.Q, rec.U
     Q[0], U[0] = state0.q, state0.u
+    STAT = rec.STAT
     z = np.zeros
-    LN, LT, GAP, GN, GT, GNPRE = (z((n, nc)) for _ in range(6))
-    LB, KV = z((n, nb)), z((n, nkv))
-    RES = z(n)
-    ITS, METH, STAT, NACT = (np.zeros(n, dtype=np.int64) for _ in range(4))
-    PRES = z(n if projection else 1)
-    PITS = np.zeros(n if projection else 1, dtype=np.int64)
     tau = z(nu)
     scheme_i = SCHEMES[scheme]
     stdep = bool(fm.ch_off.shape[0] > 0 or nkv > 0)
@@ -258,7 +399,7 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
         qM = w.qM
 
         def _cb(k: int, t: float) -> None:
-            out = controller(t, qM, U[k], sensors)
+            out = controller(t, qM, rec.state_u(k), sensors)
             try:
                 tau[:] = out
             except (ValueError, TypeError):
@@ -267,8 +408,6 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     else:
         ctrl, _cb = CTRL_NONE, None
 
-    args_tail = (tau, Q, U, LN, LT, LB, GAP, GN, GT, GNPRE, KV, RES, ITS, METH, STAT, NACT,
-                 PRES, PITS)
     proj_args = (projection, projection_tol, projection_max_iter)
     solver_i = COMPILED_SOLVERS.get(solver, SOLVER_EXTERNAL)
     with Ticker(COMPILE_MESSAGE, enabled=progress) as tk:
@@ -276,7 +415,7 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
                  gap_tol, proj_args, state0, h, ctrl, law_kind, law_fp, law_ip)
     compile_s = tk.seconds
     ext = _external_solver(solver, tol) if solver_i == SOLVER_EXTERNAL else None
-    batches = interrupt.Batches(n)
+    batches = interrupt.Batches(n, max_size=rec.window)
     done = 0
     wall = 0.0
     stop = None
@@ -291,12 +430,14 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
                     n = done
                     break
                 k1 = batches.next(done)
+                r0, r1, kb = rec.rows(done, k1)
                 t_s = time.perf_counter()
-                last = run_steps(fm, w, done, k1, t0, h, scheme_i, theta, stdep, solver_i, tol,
-                                 max_iter, mp, bilateral_beta, gap_tol, *proj_args, ctrl,
-                                 law_kind, law_fp, law_ip, *args_tail)
+                last = kb + run_steps(fm, w, r0, r1, t0, h, scheme_i, theta, stdep, solver_i,
+                                      tol, max_iter, mp, bilateral_beta, gap_tol, *proj_args,
+                                      ctrl, law_kind, law_fp, law_ip, tau, *rec.arrays(), kb)
                 wall += time.perf_counter() - t_s
                 batches.measured(k1 - done)
+                rec.take(done, last, fm)
                 bar.update(last)
                 if last < k1:
                     stop = f"mass matrix not positive definite at step {last}"
@@ -310,12 +451,17 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     finally:
         _CONTROLLER_SLOT[0], _SOLVER_SLOT[0] = prev
 
-    n_done = min(n, Q.shape[0] - 1)
-    t = t0 + h * np.arange(n_done + 1)
+    n_done = min(n, rec.n)
+    out = rec.result(n_done, t0, h)
+    t = out["t"]
+    STAT = out["status"]
     labels = model.contact_labels
-    events = detect_events(t, LN[:n_done], GN[:n_done], GT[:n_done], GNPRE[:n_done], labels,
-                           v_tol=slip_tol, impact_tol=impact_tol, gap=GAP[:n_done],
-                           release_gap=gap_tol + RELEASE_MARGIN)
+    events = []
+    if every == 1:
+        events = detect_events(t, out["lambda_n"], out["gamma_n"], out["gamma_t"],
+                               out["gamma_n_pre"], labels, v_tol=slip_tol,
+                               impact_tol=impact_tol, gap=out["gap"],
+                               release_gap=gap_tol + RELEASE_MARGIN)
     meta = {
         "model": model.name, "h": h, "t_final": float(t_final), "t0": t0, "steps": n_done,
         "scheme": scheme, "theta": theta, "solver": solver, "tol": tol,
@@ -328,16 +474,18 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
         "loop_wall_s": wall, "us_per_step": 1e6 * wall / max(n_done, 1),
         "compile_s": compile_s, "nsmb_version": __version__, "numpy": np.__version__,
         "python": platform.python_version(), "n_contacts": nc, "n_bilateral": nb,
-        "stopped_early": stop,
+        "stopped_early": stop, "record_every": every,
     }
+    if every > 1:
+        meta.update(rec.gap_minima(), events_detected=False)
     p_res = p_its = None
     if projection:
-        p_res, p_its = PRES[:n_done], PITS[:n_done]
+        p_res, p_its = out["projection_residual"], out["projection_iterations"]
         meta.update({
             "projection_tol": projection_tol, "projection_max_iter": projection_max_iter,
             "projection_max_residual": float(p_res.max()) if n_done else 0.0,
             "projection_steps": int(np.count_nonzero(p_its)),
-            "projection_unconverged_steps": int(np.count_nonzero(STAT[:n_done] == 4)),
+            "projection_unconverged_steps": int(np.count_nonzero(STAT == 4)),
         })
     try:
         import numba
@@ -346,12 +494,8 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     except ImportError:  # pragma: no cover
         pass
     meta.update(metadata or {})
-    return Trajectory(t=t, q=Q[: n_done + 1], u=U[: n_done + 1], lambda_n=LN[:n_done],
-                      lambda_t=LT[:n_done], gap=GAP[:n_done], gamma_n=GN[:n_done],
-                      gamma_t=GT[:n_done], gamma_n_pre=GNPRE[:n_done], lambda_b=LB[:n_done],
-                      kv_force=KV[:n_done], residual=RES[:n_done], iterations=ITS[:n_done],
-                      method=METH[:n_done], status=STAT[:n_done], n_active=NACT[:n_done],
-                      events=events, metadata=meta, contact_labels=labels, model=model,
+    del out["projection_residual"], out["projection_iterations"]
+    return Trajectory(**out, events=events, metadata=meta, contact_labels=labels, model=model,
                       projection_residual=p_res, projection_iterations=p_its)
 
 

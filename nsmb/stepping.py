@@ -383,7 +383,7 @@ def _make_loop(LU: bool, PROJ: bool, PY: bool):  # noqa: N803 (compile-time cons
     @njit(cache=True)
     def loop(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter, max_pivots,
              beta, gap_tol, proj, proj_tol, proj_iter, ctrl, law, law_fp, law_ip, tau, Q, U,
-             LN, LT, LB, GAP, GN, GT, GNPRE, KV, RES, ITS, METH, STAT, NACT, PRES, PITS):
+             LN, LT, LB, GAP, GN, GT, GNPRE, KV, RES, ITS, METH, STAT, NACT, PRES, PITS, kb):
         """One specialisation of :func:`run_steps` (same arguments)."""
         # unpack once: kernels get explicit arrays (cheap calls), see nsmb.geometry
         fr_kind, fr_owner, fr_link = fm.fr_kind, fm.fr_owner, fm.fr_link
@@ -417,7 +417,7 @@ def _make_loop(LU: bool, PROJ: bool, PY: bool):  # noqa: N803 (compile-time cons
         # when that is bit for bit this step's q_M
         reuse = False
         for k in range(k0, k1):
-            t_A = t0 + k * h
+            t_A = t0 + (kb + k) * h
             q_A = Q[k]
             u_A = U[k]
             q_E = Q[k + 1]
@@ -426,7 +426,7 @@ def _make_loop(LU: bool, PROJ: bool, PY: bool):  # noqa: N803 (compile-time cons
             for j in range(nu):
                 qM[j] = q_A[j] + half * u_A[j]
             if PY and ctrl == CTRL_PYTHON:
-                call_controller(k, t_A + half)
+                call_controller(kb + k, t_A + half)
             elif ctrl == CTRL_COMPILED:
                 eval_law(law, t_A + half, qM, u_A, law_fp, law_ip, tau)
             # 2. M, h at the midpoint
@@ -556,7 +556,7 @@ def _make_loop(LU: bool, PROJ: bool, PY: bool):  # noqa: N803 (compile-time cons
                 lm = lam[:m]
                 xm = xi[:m]
                 if PY and solver > SOLVER_LEMKE:
-                    call_solver(k, G, c, mu, nb, lm, xm, info)
+                    call_solver(kb + k, G, c, mu, nb, lm, xm, info)
                     meth = METHOD_EXTERNAL
                     it = int(info[0])
                     st = int(info[1])
@@ -662,11 +662,13 @@ def compiled_loop(key: tuple[bool, bool, bool]):
 def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
               max_pivots, beta, gap_tol, proj, proj_tol, proj_iter, ctrl, law, law_fp, law_ip,
               tau, Q, U, LN, LT, LB, GAP, GN, GT, GNPRE, KV, RES, ITS, METH, STAT, NACT, PRES,
-              PITS):
+              PITS, kb=0):
     """Integrate steps ``k0 .. k1-1`` in place; returns the index of the last state written.
 
-    ``Q[k], U[k]`` is the state at ``t0 + k h``; row ``k`` of the per-step arrays describes
-    step ``k -> k+1``. ``ctrl``: ``CTRL_NONE`` (``tau`` fixed), ``CTRL_PYTHON`` (the
+    ``Q[k], U[k]`` is the state at ``t0 + (kb + k) h``; row ``k`` of the per-step arrays
+    describes step ``kb + k -> kb + k + 1`` (``kb`` > 0: the arrays hold a window of a longer
+    run, e.g. one batch of a run that stores every N-th state; the hooks get ``kb + k``).
+    ``ctrl``: ``CTRL_NONE`` (``tau`` fixed), ``CTRL_PYTHON`` (the
     Python controller installed in ``nsmb.hooks.CONTROLLER_SLOT`` is called once per step as
     ``(k, t_M)`` after ``w.qM`` holds ``q_M``; it reads ``U[k]`` and writes ``tau``) or
     ``CTRL_COMPILED`` (compiled law ``law`` with data ``law_fp``, ``law_ip`` evaluated at
@@ -685,4 +687,4 @@ def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
     return compiled_loop(key)(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol,
                               max_iter, max_pivots, beta, gap_tol, proj, proj_tol, proj_iter,
                               ctrl, law, law_fp, law_ip, tau, Q, U, LN, LT, LB, GAP, GN, GT,
-                              GNPRE, KV, RES, ITS, METH, STAT, NACT, PRES, PITS)
+                              GNPRE, KV, RES, ITS, METH, STAT, NACT, PRES, PITS, int(kb))

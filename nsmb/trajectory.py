@@ -6,13 +6,19 @@ Array layout (the ``trajectory.npz`` contract, field by field in docs/outputs.md
 ``gamma_t`` (``W^T u_E``, m/s), ``gamma_n_pre`` (``W_N^T u_A``); per step (n): ``residual``
 (natural-map residual), ``iterations``, ``method`` (0 none, 1 prox, 2 lemke, 3 external),
 ``status`` (0 solved, 1 unconverged and flagged, 2 non-finite, 3 non-SPD mass matrix),
-``n_active``; ``lambda_b`` (n × n_bilateral) and ``kv_force`` (n × n_compliant). Runs with
-``simulate(..., projection=True)`` add ``projection_residual`` (n, m) and
-``projection_iterations`` (n) (``None`` otherwise, and then not in the file); status 4 marks a
-step whose position projection missed its tolerance. A scene that solves no per-step contact
-problem leaves what it does not measure (:data:`UNMEASURED`: ``residual``, ``iterations``,
-``method``, ``status``) as ``None``: absent from the file, ``null`` in
-:meth:`Trajectory.stats`. """
+``n_active``; ``lambda_b`` (n × n_bilateral) and ``kv_force`` (n × n_compliant).
+A run that stores every N-th state (``metadata["record_every"]`` = N > 1, ``nsmb run
+--record-every N``) holds the m+1 states of steps 0, N, 2N, …, n in ``t``, ``q``, ``u`` and
+m rows of the per-contact arrays (the step starting at each stored state but the last),
+while the solver record (``residual``, ``iterations``, ``method``, ``status``,
+``n_active``) keeps all n steps.
+Runs with ``simulate(..., projection=True)`` add ``projection_residual`` (n, m) and
+``projection_iterations`` (n) (``None`` otherwise, and then not in the file); status 4 marks
+a step whose position projection missed its tolerance. A scene that solves no per-step
+contact problem leaves what it does not measure (:data:`UNMEASURED`: ``residual``,
+``iterations``, ``method``, ``status``) as ``None``: absent from the file, ``null`` in
+:meth:`Trajectory.stats`.
+"""
 
 from __future__ import annotations
 
@@ -75,7 +81,15 @@ class Trajectory:
 
     # ------------------------------------------------------------------ summaries
     @property
+    def record_every(self) -> int:
+        """N of a run that stores every N-th state (1: every state)."""
+        return int(self.metadata.get("record_every") or 1)
+
+    @property
     def n_steps(self) -> int:
+        """Steps of the run (all of them, also when only every N-th state is stored)."""
+        if self.record_every > 1:
+            return int(self.metadata["steps"])
         return int(self.t.shape[0] - 1)
 
     @property
@@ -114,9 +128,23 @@ class Trajectory:
             "min_gap": float(self.gap.min()) if self.gap.size else None,
             **self._state_gap_stats(),
             "n_events": len(self.events),
+            "record_every": self.record_every,
+            **self._decimated_stats(),
             **self._projection_stats(),
             "stopped_early": self.metadata.get("stopped_early"),
         }
+
+    def _decimated_stats(self) -> dict[str, Any]:
+        """A run storing every N-th state: the gap minima over every step (kept by the run,
+        not recomputed from the stored rows) and no event count (the log is not detected)."""
+        if self.record_every == 1:
+            return {}
+        m = self.metadata
+        out: dict[str, Any] = {"min_gap": m.get("min_gap"), "n_events": None}
+        if m.get("min_gap_states") is not None:
+            out["min_gap_states"] = m["min_gap_states"]
+            out["min_gap_states_t"] = float(m.get("t0", 0.0) + self.h * m["min_gap_states_step"])
+        return out
 
     def _projection_stats(self) -> dict[str, Any]:
         """``projection_max_residual`` (m), ``projection_steps`` (steps with a correction)

@@ -1,6 +1,6 @@
 """What a scene is: a name, a description, a defaults dict and a builder.
 
-Every parameter a scene leaves open is a key of ``defaults`` (the spec's value), settable with
+Every parameter a scene leaves open is a key of ``defaults`` (the thesis's value), settable with
 ``nsmb run NAME --set key=value`` and recorded in the trajectory metadata. ``build(params)``
 returns a :class:`SceneSetup` (model, initial state, optional controller and extra
 :func:`nsmb.simulate.simulate` keywords); a scene with its own loop may give ``run`` instead.
@@ -17,7 +17,9 @@ from nsmb.overrides import parse_assignments
 from nsmb.runlimits import check_step
 
 #: the ``nsmb run`` options a scene may take (``--h``, ``--t-final``, ``--solver``, ...)
-CLI_OPTIONS = ("h", "t_final", "solver", "scheme", "progress")
+CLI_OPTIONS = ("h", "t_final", "solver", "scheme", "progress", "record_every")
+#: options only the generic engine path (a ``build`` scene) takes
+BUILD_ONLY = ("scheme", "record_every")
 
 
 def _flag(option: str) -> str:
@@ -65,7 +67,7 @@ class Scene:
     options : tuple of str, optional
         The ``nsmb run`` options the scene takes (names from :data:`CLI_OPTIONS`); giving
         another one is an error (:meth:`check_options`). Default: all of them for a
-        ``build`` scene, all but ``scheme`` for a ``run`` scene.
+        ``build`` scene, all but ``scheme`` and ``record_every`` for a ``run`` scene.
     """
 
     name: str
@@ -83,7 +85,7 @@ class Scene:
         """The ``nsmb run`` options this scene takes (see ``options``)."""
         if self.options is not None:
             return tuple(self.options)
-        return tuple(o for o in CLI_OPTIONS if self.run is None or o != "scheme")
+        return tuple(o for o in CLI_OPTIONS if self.run is None or o not in BUILD_ONLY)
 
     def check_options(self, given: Iterable[str]) -> None:
         """Refuse options the scene would silently ignore.
@@ -97,9 +99,11 @@ class Scene:
         unused = [o for o in given if o not in self.uses()]
         if unused:
             takes = ", ".join(_flag(o) for o in self.uses()) or "none"
+            own = ("; it stores every N-th state with --set record_every=N"
+                   if "record_every" in unused and "record_every" in self.defaults else "")
             raise ValueError(f"problem {self.name!r} does not use "
                              f"{', '.join(_flag(o) for o in unused)} (it would be ignored); "
-                             f"options it takes: {takes}")
+                             f"options it takes: {takes}{own}")
 
     def params(self, overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
         """Defaults updated with ``overrides``; unknown keys raise ``ValueError``."""
@@ -124,6 +128,9 @@ def run_scene(scene: Scene | str, overrides: Mapping[str, Any] | None = None, *,
     """Build and simulate a scene; the trajectory's metadata records problem and parameters.
 
     A step ``h`` longer than a positive ``t_final`` is refused (``ValueError``).
+    ``simulate_kwargs`` (e.g. ``scheme``, ``record_every``) go to
+    :func:`nsmb.simulate.simulate` and so need a ``build`` scene: a ``run`` scene refuses
+    them (``ValueError`` naming them) instead of ignoring them.
     """
     from nsmb.simulate import simulate
 
@@ -136,6 +143,9 @@ def run_scene(scene: Scene | str, overrides: Mapping[str, Any] | None = None, *,
     t_final = scene.t_final if t_final is None else t_final
     check_step(float(h), float(t_final))
     if scene.run is not None:
+        if simulate_kwargs:
+            raise ValueError(f"problem {scene.name!r} runs its own loop and does not take "
+                             f"{', '.join(sorted(simulate_kwargs))}")
         traj = scene.run(params, h=h, t_final=t_final, solver=solver, progress=progress)
     else:
         setup = scene.build(params)

@@ -253,7 +253,8 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
         tau_arr[:] = t_
     n = int(round(t_final / h))
     nb, nc, nkv = model.n_bilateral, len(model.contacts), len(model.kelvin_voigt)
-    check_memory(n + 1, 8 * (model.n_q + nu + nb + 9 * nc + nkv + 7 + (2 if projection else 0)))
+    check_memory(n + 1, 8 * (model.n_q + nu + nb + 9 * nc + nkv + 7 + (2 if projection else 0)),
+                 decimates=False)
     fl = model.flatten()
     w = _step.make_work(fl)
     pw = make_proj_work(fl, projection)
