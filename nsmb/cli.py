@@ -166,7 +166,7 @@ def run_command(args: argparse.Namespace) -> int:
     if interrupt.requested() is not None and not traj.metadata.get("stopped_early"):
         traj.metadata["stopped_early"] = interrupt.reason()
     try:
-        summary, rc = _write_run(args, run_dir, scene.name, traj)
+        summary, rc, stats = _write_run(args, run_dir, scene.name, traj)
     except interrupt.Interrupted as exc:
         print(f"nsmb: interrupted by {exc.name} while writing {args.out}; the directory keeps "
               f"its earlier contents", file=sys.stderr)
@@ -191,7 +191,7 @@ def run_command(args: argparse.Namespace) -> int:
         from nsmb.summary import run_summary
 
         manifest = read_manifest(run_dir.path) or {}
-        print(run_summary(scene.name, str(args.out), traj, traj.stats(),
+        print(run_summary(scene.name, str(args.out), traj, stats,
                           [*manifest.get("files", {}), "manifest.json"], stopped))
     return rc
 
@@ -208,8 +208,10 @@ def _show_progress(args: argparse.Namespace, scene) -> bool:
     return "progress" in scene.uses() and _terminal(args)
 
 
-def _write_run(args: argparse.Namespace, run_dir, problem: str, traj) -> tuple[dict, int]:
-    """Stage every file of the run, commit it; returns the summary line and exit status."""
+def _write_run(args: argparse.Namespace, run_dir, problem: str, traj
+               ) -> tuple[dict, int, dict]:
+    """Stage every file of the run, commit it; returns the summary line, the exit status and
+    the run's statistics (``stats.json``)."""
     from nsmb import interrupt
     from nsmb.outdir import strict_json
     from nsmb.viz import cli as viz_cli
@@ -242,7 +244,7 @@ def _write_run(args: argparse.Namespace, run_dir, problem: str, traj) -> tuple[d
     keys = ("steps", "loop_wall_s", "us_per_step", "unconverged_steps", "n_events")
     summary = strict_json({k: st.get(k) for k in keys})
     summary.update(stopped_early=stopped, exit_status=rc)
-    return summary, rc
+    return summary, rc, st
 
 
 def _one_line(exc: BaseException) -> str:

@@ -7,8 +7,8 @@ Compiled kernels over :class:`nsmb.model.FlatModel`:
   ``M = sum_i m_i J_ci^T J_ci + I_i J_wi^T J_wi`` and
   ``h = -sum_i m_i J_ci^T a_ci + sum_i m_i J_ci^T g - tau_f(u)`` where ``a_ci = dJ_ci/dt u`` is the
   velocity-product acceleration of link ``i``'s centre of mass (so ``M du/dt - h`` is the
-  Lagrangian ``M du/dt + C(q,u)u + g(q) + tau_f(u)`` of spec §8.3 with the joint friction
-  map of :mod:`nsmb.robots.friction` (Sec. 2.7),
+  Lagrangian ``M du/dt + C(q,u)u + g(q) + tau_f(u)`` of an RR arm (thesis (3.33)) with the
+  joint friction map of :mod:`nsmb.robots.friction` (Sec. 2.7),
   evaluated explicitly; use its smooth ``tanh`` option for Coulomb terms);
 * Kelvin–Voigt contacts: ``f = max(0, k δ + d δ̇)`` for penetration ``δ = -g_N > 0``, acting as
   ``+w_N f`` (a smooth force, like a spring).

@@ -3,9 +3,9 @@
 Compiled (numba) kernels over the flat arrays of :class:`nsmb.model.FlatModel`, used by the
 hot loop of :mod:`nsmb.stepping`. All write into caller-provided arrays.
 
-Conventions (spec nonsmooth-contact §2, §8.4): for a contact between feature ``a`` (a circle
-of radius ``r_a`` centred at a point of a body) and ``b`` (a half-plane, or a circle of radius
-``r_b``), the normal ``n`` points from ``b`` into ``a``, the tangent is ``t = R90 n``,
+Conventions (thesis (3.27), outward normals after (3.17)): for a contact between feature ``a`` (a
+circle of radius ``r_a`` centred at a point of a body) and ``b`` (a half-plane, or a circle of
+radius ``r_b``), the normal ``n`` points from ``b`` into ``a``, the tangent is ``t = R90 n``,
 ``g_N = n·(p_a - p_b) - r_a - r_b`` (half-plane: distance to its boundary minus ``r_a``), and
 ``gamma_N = W_N^T u``, ``gamma_T = W_T^T u`` are the velocities of the contact point of ``a``
 relative to that of ``b`` (D.23):
@@ -198,7 +198,8 @@ def min_gaps_over_states(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_base, ch
     """Per contact, the minimum of ``g_N(q_k)`` over the rows ``q_k`` of ``Q`` and its row.
 
     This is the penetration of the stored states, as opposed to the midpoint gaps
-    ``g_N(q_M)`` the stepper tests for activation (spec §5.2), which run ahead of the states
+    ``g_N(q_M)`` the stepper tests for activation (a contact is active when
+    ``g_N(q_M) <= gap_tol``), which run ahead of the states
     by ``h/2 · γ_N`` on an impact step.
     """
     nf = fr_kind.shape[0]

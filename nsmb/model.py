@@ -8,7 +8,7 @@ description into the flat arrays the compiled step (:mod:`nsmb.stepping`) works 
 
 Coordinates: a rigid body contributes ``(x, y, phi)`` of its centre of mass in a world
 frame with y up; a planar chain contributes its relative joint angles. Gravity acts
-along ``-y`` by default (spec nonsmooth-contact §8.5).
+along ``-y`` by default (9.81 m/s²; the thesis's arms hang from a ceiling, so ``y`` is up).
 """
 
 from __future__ import annotations
@@ -152,7 +152,8 @@ class ChainBody:
         ``friction``, a :class:`nsmb.robots.friction.JointFriction`), e.g.
         :func:`nsmb.robots.planar.planar_rr`. Its ``gravity`` must match the model's.
     tip_radius : float
-        Fingertip radius (m), spec §8.4 (0.02 m).
+        Fingertip radius (m) (0.02 m: a circular fingertip, the thesis leaves the finger
+        surface open).
     tip_offset : (float, float) or None
         Fingertip centre in the last link frame; ``None`` = ``(l_n, 0)``.
     """
@@ -243,7 +244,8 @@ class Contact:
     """A unilateral frictional contact pair between ``a`` and ``b`` (names).
 
     ``a`` must be a body; ``b`` a body or an obstacle. The normal points from ``b`` into
-    ``a`` (spec §2, convention 1), so ``Lambda_N > 0`` pushes ``a`` away from ``b``. A box
+    ``a`` (the outward normal of ``b``, thesis after (3.17)), so ``Lambda_N > 0`` pushes ``a``
+    away from ``b``. A box
     or segment expands into one contact point per corner / end circle.
 
     Parameters
@@ -340,7 +342,8 @@ Constraint = Pin | Weld
 # --------------------------------------------------------------------------- state
 @dataclass(frozen=True)
 class State:
-    """The state ``(t, q, u)``; ``u = dq/dt`` almost everywhere (spec §2)."""
+    """The state ``(t, q, u)``; ``u = dq/dt`` almost everywhere (``u`` of bounded
+    variation with jumps at impacts, thesis App. D.3)."""
 
     t: float
     q: NDArray[np.float64]

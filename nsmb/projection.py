@@ -1,6 +1,7 @@
-"""Position projection of active contacts after a Moreau step (opt-in, spec §5.3 remark).
+"""Position projection of active contacts after a Moreau step (opt-in; the thesis
+mentions no position correction, so the plain scheme has none).
 
-The midpoint scheme (spec §5.2, thesis (D.10)–(D.16)) imposes Signorini's condition on
+The midpoint scheme (thesis (3.39)–(3.41), (D.10)–(D.16)) imposes Signorini's condition on
 velocity level only, ``0 ≤ Λ_N ⊥ ξ_N = γ_N^E + e γ_N^A ≥ 0`` with ``γ = W_N(q_M)^T u``.
 Between two midpoints the gap then changes by second-order terms,
 ``g(q_M') - g(q_M) = O(h² |u|² κ)`` (curved profiles, rotating normals), which the velocity
@@ -34,12 +35,11 @@ by projected Gauss–Seidel (:func:`mixed_lcp_pgs`); iterations stop when the pr
 residual (:func:`projection_residual`) is ``≤ tol``. A contact that carried load stays in
 the next step's index set while ``g(q_M') ≤ tol`` (hysteresis by exactly the projection's
 tolerance), so the ``±tol`` the projection leaves cannot open it.
-
-With the projection on, Newton's impact law acts on *resolvable* impacts only: an active
-contact approaching faster than the normal velocity one step of free flight adds,
-``γ_N^A < -|W_N^T(u_free - u_A)|``, gets ``ξ_N = γ_N^E + e_N γ_N^A``; slower ones (and
-separating or resting ones, spec §11 #4's variant) get ``e_N = 0``. Without this, a body
-with ``e_N > 0`` pressed onto a surface never settles once its penetration is removed: the
+ With the projection on, Newton's impact law acts on *resolvable* impacts only: an active contact
+approaching faster than the normal velocity one step of free flight adds, ``γ_N^A < -|W_N^T(u_free
+- u_A)|``, gets ``ξ_N = γ_N^E + e_N γ_N^A``; slower ones (and separating or resting ones:
+restitution only for approaching contacts) get ``e_N = 0``. Without this, a body with ``e_N > 0``
+pressed onto a surface never settles once its penetration is removed: the
 Zeno tail of ever smaller bounces ends at approach speeds ``≈ a h`` and repeats there for
 ever (the plain scheme ends it only through its residual penetration, which keeps the contact
 in the index set). The threshold vanishes with ``h``, so the bounce sequence converges.

@@ -5,7 +5,7 @@ Input is validated before any step (``ValueError`` naming the parameter; a store
 (:func:`nsmb.stepping.run_steps`) of about 0.1 s each, between which the progress bar advances and a
 stop request (Ctrl-C / SIGTERM under ``nsmb``, :mod:`nsmb.interrupt`) ends the run with
 ``metadata["stopped_early"]`` set. With a Python controller the compiled loop calls it once per step
-at the midpoint ``(t_M, q_M, u_A)`` (zero-order hold, spec §11 #13) through ``numba.objmode``,
+at the midpoint ``(t_M, q_M, u_A)`` (zero-order hold over the step) through ``numba.objmode``,
 unless the controller offers one of the engine's compiled laws (``compiled_law()``,
 :mod:`nsmb.actuation`), which the loop then evaluates itself with the same arguments. Solvers
 ``"prox"`` (default) and ``"lemke"`` run compiled, each with the other as fallback; any other
@@ -281,7 +281,8 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     tol : float
         Solver tolerance (thesis: 1e-9, §3.4.2).
     max_iter, max_pivots : int
-        Prox sweep limit (spec §5.3: 1e4); Lemke pivot limit (default ``50 m``).
+        Prox sweep limit (1e4, after which the step goes to the fallback solver); Lemke
+        pivot limit (default ``50 m``).
     scheme : {"midpoint", "theta"}
         Moreau midpoint (normative) or Moreau–Jean θ-method.
     theta : float

@@ -165,7 +165,12 @@ def run_summary(problem: str, out: str, traj: Any, stats: dict[str, Any],
         if isinstance(comp, float):
             t += f", kernels ready in {comp:.3g} s"
         lines.append(t)
-    verdicts = contact_verdicts(traj)
+    every = int((getattr(traj, "metadata", None) or {}).get("record_every") or 1)
+    verdicts = contact_verdicts(traj) if every == 1 else [
+        f"not classified: the contact arrays of one step in {every} are stored "
+        f"(--record-every {every}); the event log is empty"]
+    if every > 1:
+        lines.append(f"  stored: one state in {every} and the last one")
     if verdicts:
         lines.append("  contacts:")
         lines += [f"    {v}" for v in verdicts]

@@ -160,10 +160,10 @@ class Trajectory:
         """``min_gap_states`` (m) and ``min_gap_states_t`` (s): the deepest penetration of the
         stored states ``q_k``, min over k and contacts of ``g_N(q_k)``.
 
-        ``min_gap`` is the minimum of the recorded midpoint gaps ``g_N(q_M)`` (the activation
-        test of spec §5.2), which on an impact step lie up to ``h/2 |γ_N^-|`` below any state
-        of the trajectory; both are reported. Empty without a model in memory (e.g. after
-        :meth:`load`) or without unilateral contacts.
+        ``min_gap`` is the minimum of the recorded midpoint gaps ``g_N(q_M)`` (the activation test
+        of the midpoint scheme, thesis (3.39)–(3.41)), which on an impact step lie up to ``h/2
+        |γ_N^-|`` below any state of the trajectory; both are reported. Empty without a model in
+        memory (e.g. after :meth:`load`) or without unilateral contacts.
         """
         if self.model is None or not self.gap.size:
             return {}

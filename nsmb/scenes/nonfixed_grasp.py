@@ -1,11 +1,11 @@
 """The non-fixed grasp (thesis §3.2.2, §3.4.2, App. F) on the nsmb engine.
 
-Two planar RR manipulators hang from the ceiling and hold a disk through two unilateral
-frictional fingertip contacts (spec ``nonsmooth-contact.md`` §8). Bodies in coordinate
-order: manipulator 1 (``θ11, θ12``), the disk (``x_o, y_o, φ_o``), manipulator 3
-(``θ31, θ32``), i.e. ``q`` of spec §8.3. Contacts: ``disk/arm1`` and ``disk/arm3`` with
-the normal from the fingertip into the disk and relative velocities of the disk point
-with respect to the finger point (thesis (3.27)).
+Two planar RR manipulators hang from the ceiling and hold a disk through two unilateral frictional
+fingertip contacts (circular fingertips of radius ``r_f``). Bodies in coordinate order: manipulator
+1 (``θ11, θ12``), the disk (``x_o, y_o, φ_o``), manipulator 3 (``θ31, θ32``), i.e. ``q = [θ11, θ12,
+x_o, y_o, φ_o, θ31, θ32]``. Contacts: ``disk/arm1`` and ``disk/arm3`` with the normal from the
+fingertip into the disk and relative velocities of the disk point with respect to the finger point
+(thesis (3.27)).
 
 Scenarios: ``S1`` (:func:`~nsmb.scenes.nonfixed_grasp_params.s1_params`, §3.4.2: initial
 contact, ``e_N = e_T = 0``) and ``S2`` (``s2_params``, App. F: 10 mm initial gap,
@@ -36,7 +36,7 @@ from nsmb.trajectory import Trajectory
 
 
 def build_model(p: GraspParams) -> Model:
-    """The engine model of spec §8.3–§8.4 for parameters ``p``."""
+    """The engine model (two RR arms with fingertips, the disk) for parameters ``p``."""
     arm1, arm3 = grasp_arms(p)
     bodies = (
         ChainBody("arm1", arm1, tip_radius=p.r_f),
@@ -111,7 +111,7 @@ def write_results(p: GraspParams, traj: Any, out: str | Path) -> list[Path]:
 
 
 def _compliant_view(p: GraspParams, traj: Any) -> dict[str, Any]:
-    """Figure arrays of a Kelvin–Voigt run: contact velocities from spec §8.4 at ``q_M``,
+    """Figure arrays of a Kelvin–Voigt run: contact velocities ``W^T u`` at ``q_M``,
     "impulses" ``F_kv Δt`` (frictionless, so ``Λ_T = 0``)."""
     import numpy as np
 

@@ -1,9 +1,9 @@
-"""Per-step acceptance checks A1–A9 of spec §10 on a non-fixed-grasp trajectory.
+"""Per-step acceptance checks A1–A9 (:func:`report`) on a non-fixed-grasp trajectory.
 
 The checks recompute the step quantities from the saved ``t, q, u`` with the closed-form
 kinematics of :mod:`nsmb.scenes.nonfixed_grasp_kinematics` (independent of the engine):
 midpoint ``q_M = q_A + h/2 u_A``, force directions ``W(q_M)``, ``γ_A = Wᵀu_A``,
-``γ_E = Wᵀu_E`` and ``ξ = γ_E + E γ_A`` (spec §5.2), and hold the saved impulses
+``γ_E = Wᵀu_E`` and ``ξ = γ_E + E γ_A`` (thesis (3.39)–(3.41)), and hold the saved impulses
 ``Λ_N, Λ_T`` against the Signorini–Coulomb–Newton laws on impulse level (§3.3) at every
 step. Contact-mode classification and transition events are derived the same way.
 """
@@ -22,7 +22,7 @@ from nsmb.scenes.nonfixed_grasp_params import CONTACT_LABELS, GraspParams
 
 _Arr = NDArray[np.float64]
 
-#: Sliding threshold on |ξ_T| (m/s), spec §10 A3 (the event log's, :mod:`nsmb.events`).
+#: Sliding threshold on |ξ_T| (m/s), A3 (the event log's, :mod:`nsmb.events`).
 SLIP_TOL = EV_SLIP_TOL
 #: A closing contact is an impact if its pre-step normal velocity is below −IMPACT_TOL (m/s).
 IMPACT_TOL = 1e-3
@@ -73,7 +73,7 @@ def step_data(p: GraspParams, traj: object) -> StepData:
     gET = np.einsum("nik,ni->nk", WT, u[1:])
     xiN = gEN + p.e_N * gAN
     xiT = gET + p.e_T * gAT
-    active = gap <= p.gap_tol          # the step's active set (spec §5.2 step 3)
+    active = gap <= p.gap_tol          # the step's active set: g_N(q_M) <= gap_tol
     if p.projection:
         # the engine's projection keeps a contact loaded in the previous step active while
         # g_N(q_M) <= projection_tol (nsmb.projection): the same rule here
@@ -88,7 +88,8 @@ def step_data(p: GraspParams, traj: object) -> StepData:
 
 
 def natural_map_residual(p: GraspParams, s: StepData) -> _Arr:
-    """Per-step natural-map residual ρ of spec §5.3 over active contacts (0 if none)."""
+    """Per-step natural-map residual ρ (thesis (D.13), (D.15)–(D.18)) over active contacts
+    (0 if none)."""
     rN = np.abs(s.LN - np.maximum(0.0, s.LN - s.xi_N))
     bound = p.mu * s.LN
     rT = np.abs(s.LT - np.clip(s.LT - s.xi_T, -bound, bound))
@@ -97,7 +98,8 @@ def natural_map_residual(p: GraspParams, s: StepData) -> _Arr:
 
 
 def acceptance(p: GraspParams, traj: object, s: StepData | None = None) -> dict[str, float]:
-    """Worst-case values of the per-step quantities bounded by A1–A4 (spec §10).
+    """Worst-case values of the per-step quantities bounded by A1–A4 (sign, complementarity,
+    friction law, residual).
 
     Returns a dict of floats; each ``*_viol`` entry must be ``<= 0`` for the check to pass
     (it is the largest excess over the spec's bound), the other entries are diagnostics.
@@ -257,7 +259,7 @@ def impact_energy(p: GraspParams, traj: object, s: StepData) -> list[dict]:
     """Kinetic energy ``T = ½uᵀM(q)u`` just before and after each impact step (A6 d).
 
     With ``e_N = 0.99``, ``e_T = 0`` and friction the Newton-type law is not energetically
-    consistent in general (spec §10 A6 d): the balance is reported, not asserted.
+    consistent in general: the balance is reported, not asserted.
     """
     from nsmb.scenes.nonfixed_grasp_kinematics import mass_matrix
 

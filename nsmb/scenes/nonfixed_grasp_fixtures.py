@@ -1,6 +1,6 @@
 """Per-step contact problems of the non-fixed grasp from a trajectory (A10 fixtures).
 
-Two independent builds of the Moreau midpoint problem of spec §5.2 for step ``k``:
+Two independent builds of the Moreau midpoint problem (thesis (3.39)–(3.41)) for step ``k``:
 
 - :func:`engine_step_problem` — the engine's own assembly
   (:func:`nsmb.simulate.step_problem`) at the saved state with the controller's torque;
@@ -12,7 +12,7 @@ Two independent builds of the Moreau midpoint problem of spec §5.2 for step ``k
   ``[normals..., tangents...]``.
 
 Their agreement, and solving either back to the trajectory's impulses, is the check that the
-engine integrates the model of spec §8. Steps are picked by :func:`select_steps`
+engine integrates the closed-form model. Steps are picked by :func:`select_steps`
 (sticking, sliding, impact, opening).
 """
 
@@ -52,7 +52,7 @@ class StepProblem:
 
 def step_problem(p: GraspParams, traj: object, k: int, category: str = "",
                  controller: object | None = None) -> StepProblem:
-    """Rebuild the contact problem of step ``k`` (spec §5.2 elimination of ``u_E``).
+    """Rebuild the contact problem of step ``k`` (``u_E`` eliminated: ``ξ = G Λ + c``).
 
     ``controller`` defaults to a fresh :func:`grasp_controller` (pass one to rebuild many).
     """

@@ -1,4 +1,5 @@
-"""Closed-form dynamics and contact kinematics of the non-fixed grasp (spec §8.3–§8.4).
+"""Closed-form dynamics and contact kinematics of the non-fixed grasp (RR arms, circular
+fingertips, the disk).
 
 Plain numpy, written from the spec's formulas, independent of the engine and the robot
 library: it is the reference the tests hold the engine's model against (A11), and it

@@ -8,7 +8,7 @@ dimensions or masses; every number it omits is a named, settable field of
 Provenance is recorded per field in :data:`PROVENANCE`: ``T`` stated in the
 thesis, ``P`` a project proposal (the thesis is silent).
 
-Coordinates (spec §8.3): ``q = [θ11, θ12, x_o, y_o, φ_o, θ31, θ32]``, link-1 angle
+Coordinates: ``q = [θ11, θ12, x_o, y_o, φ_o, θ31, θ32]``, link-1 angle
 absolute from +x, link-2 angle relative.
 """
 
@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 #: Provenance of each parameter: "T" = thesis, "P" = proposal (thesis silent),
-#: "I" = the spec's inferred normative choice (spec §11).
+#: "I" = inferred from the thesis where it is ambiguous.
 PROVENANCE: dict[str, str] = {
     "l1": "P", "l2": "P", "m1": "P", "m2": "P", "lc1": "P", "lc2": "P", "I1": "P", "I2": "P",
     "base1_x": "P", "base1_y": "P", "base3_x": "P", "base3_y": "P",
@@ -43,7 +43,8 @@ CONTACT_LABELS = ("disk/arm1", "disk/arm3")
 
 @dataclass(frozen=True)
 class GraspParams:
-    """All parameters of the non-fixed grasp scene (spec §8.5, §8.6).
+    """All parameters of the non-fixed grasp scene (thesis values where it gives
+    them, :data:`PROVENANCE`).
 
     Fields left at ``None`` are derived in ``__post_init__``: ``lc = l/2`` (CoM at mid-link),
     ``I = m l²/12`` (slender rod about its CoM), ``J_o = m_o R²/2`` (uniform disk).

@@ -6,7 +6,7 @@ playback second, so frame ``k`` shows the recorded state nearest to
 ``t_0 + k·speed/fps``. Impulses of the steps between two frames are summed and
 divided by the elapsed time (mean contact force over the window), so an impact
 that falls between two frames still shows up. Contact states per step follow
-the contact law (spec §10 A2/A3): closed where ``Λ_N > 0``, slipping where
+the contact laws of :mod:`nsmb.events`: closed where ``Λ_N > 0``, slipping where
 closed and ``|γ_T| > v_slip``, an impact where a contact closes.
 """
 

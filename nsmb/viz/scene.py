@@ -10,7 +10,7 @@ contact a *contact geometry* that maps ``q`` to the contact point, the normal
 Force convention for the impulse arrows: contact ``k`` between body ``a`` and
 body ``b`` has its normal pointing from ``b`` towards ``a``, and the contact
 impulse acting on ``a`` is ``Λ_N n + Λ_T t`` (thesis (3.39): ``W_N Λ_N + W_T Λ_T``
-restricted to body ``a``); planar tangents are ``t = R_90 n`` (spec §8.4).
+restricted to body ``a``); planar tangents are ``t = R_90 n`` (``n`` turned by +90°).
 """
 
 from __future__ import annotations
@@ -388,7 +388,7 @@ class VisualScene:
         """Normal gaps ``g_N`` (n_contacts,) of the visual contact geometry at ``q``.
 
         Point–plane: ``n·(p_a − p_plane) − r``; circle–circle: ``|c_a − c_b| − r_a − r_b``
-        (spec §8.4) — the replay's check that it draws the engine's contacts.
+        (the engine's gap functions) — the replay's check that it draws the engine's contacts.
         """
         poses = self.poses(q)
         index = {b.name: i for i, b in enumerate(self.bodies)}

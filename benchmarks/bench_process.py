@@ -1,0 +1,107 @@
+"""Whole-process wall times of the ``nsmb`` commands a user types, beside the peers' scripts.
+
+Every command runs as a fresh process (``python -m nsmb ...`` of this checkout), once untimed to
+warm numba's cache and the ``nsmb problems`` listing, then ``--repeat`` times; the table gives
+the best and the median wall time from process start to exit, with the target of each. The
+peers' whole scripts (Siconos and MuJoCo bouncing balls, :mod:`benchmarks.peers`) run the same
+way where installed and are skipped with a line otherwise. The load average is printed before
+and after: on a shared machine every figure grows with it.
+
+    python benchmarks/bench_process.py [--repeat 5] [--no-peers]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from benchmarks.peers import PEERS, have, siconos_python, skipped  # noqa: E402
+
+#: (label, nsmb arguments, target seconds on an idle machine with a warm cache)
+COMMANDS = [
+    ("nsmb --help", ["--help"], 0.5),
+    ("nsmb problems", ["problems"], 0.5),
+    ("nsmb run bouncing-ball", ["run", "bouncing-ball", "--quiet"], 1.2),
+    ("nsmb run nonfixed-grasp (its 4 figures)", ["run", "nonfixed-grasp", "--quiet"], 2.0),
+    ("nsmb run nonfixed-grasp --plots (+4 generic figures)",
+     ["run", "nonfixed-grasp", "--quiet", "--plots"], None),
+]
+
+
+def _load() -> str:
+    try:
+        return " ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:  # pragma: no cover (non-POSIX)
+        return "n/a"
+
+
+def _time(cmd: list[str], out: Path | None, env: dict[str, str]) -> float:
+    """Wall time (s) of one run of ``cmd``; ``out`` is removed first (a fresh run directory)."""
+    if out is not None:
+        shutil.rmtree(out, ignore_errors=True)
+    t0 = time.perf_counter()
+    r = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
+    dt = time.perf_counter() - t0
+    if r.returncode != 0:
+        raise SystemExit(f"{' '.join(cmd)} exited {r.returncode}: {r.stderr.strip()[-400:]}")
+    return dt
+
+
+def measure(cmd: list[str], repeat: int, out: Path | None, env: dict[str, str]
+            ) -> tuple[float, float]:
+    """``(best, median)`` of ``repeat`` timed runs after one untimed warm-up run."""
+    _time(cmd, out, env)
+    times = [_time(cmd, out, env) for _ in range(repeat)]
+    return min(times), statistics.median(times)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeat", type=int, default=5, help="timed runs per command (best of)")
+    ap.add_argument("--no-peers", action="store_true", help="skip the peers' scripts")
+    args = ap.parse_args(argv)
+    if args.repeat < 1:
+        ap.error(f"--repeat must be >= 1, got {args.repeat}")
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    rows = []
+    print(f"# load average before: {_load()}; best / median of {args.repeat} warm runs")
+    with tempfile.TemporaryDirectory(prefix="nsmb-bench-process-") as tmp:
+        for label, nsmb_args, target in COMMANDS:
+            out = Path(tmp) / "run" if nsmb_args[0] == "run" else None
+            cmd = [sys.executable, "-m", "nsmb", *nsmb_args, *(["--out", str(out)] if out else [])]
+            best, med = measure(cmd, args.repeat, out, env)
+            rows.append((label, best, med, target))
+        if not args.no_peers:
+            sico = siconos_python()
+            if sico is None:
+                print(skipped("Siconos", "apt install python3-siconos"))
+            else:
+                cmd = [sico, str(PEERS / "siconos_bouncing_ball.py"), "1e-4"]
+                rows.append(("Siconos bouncing-ball script (h = 1e-4, 10 s)",
+                             *measure(cmd, args.repeat, None, env), None))
+            if not have("mujoco"):
+                print(skipped("MuJoCo", "pip install mujoco"))
+            else:
+                cmd = [sys.executable, str(PEERS / "mujoco_bouncing_ball.py")]
+                rows.append(("MuJoCo bouncing-ball script (calibration + run)",
+                             *measure(cmd, args.repeat, None, env), None))
+    print("| command | best (s) | median (s) | target (s) |")
+    print("|---|---|---|---|")
+    for label, best, med, target in rows:
+        print(f"| `{label}` | {best:.2f} | {med:.2f} | {'' if target is None else target} |")
+    print(f"# load average after: {_load()}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
