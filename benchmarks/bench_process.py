@@ -4,8 +4,10 @@ Every command runs as a fresh process (``python -m nsmb ...`` of this checkout),
 warm numba's cache and the ``nsmb problems`` listing, then ``--repeat`` times; the table gives
 the best and the median wall time from process start to exit, with the target of each. The
 peers' whole scripts (Siconos and MuJoCo bouncing balls, :mod:`benchmarks.peers`) run the same
-way where installed and are skipped with a line otherwise. The load average is printed before
-and after: on a shared machine every figure grows with it.
+way where installed and are skipped with a line otherwise, and two references give the floor
+of any such process: ``import numpy``, and one call of a cached ``@njit`` function (numba's own
+import and target set-up, which every nsmb run pays). The load average is printed before and
+after: on a shared machine every figure grows with it.
 
     python benchmarks/bench_process.py [--repeat 5] [--no-peers]
 """
@@ -26,6 +28,15 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks.peers import PEERS, have, siconos_python, skipped  # noqa: E402
+
+#: a cached numba function: what any numba program pays before its first compiled call
+_FLOOR = """from numba import njit
+
+
+@njit(cache=True)
+def f(x):
+    return x + 1.0
+"""
 
 #: (label, nsmb arguments, target seconds on an idle machine with a warm cache)
 COMMANDS = [
@@ -49,8 +60,9 @@ def _time(cmd: list[str], out: Path | None, env: dict[str, str]) -> float:
     """Wall time (s) of one run of ``cmd``; ``out`` is removed first (a fresh run directory)."""
     if out is not None:
         shutil.rmtree(out, ignore_errors=True)
+    cwd = env.get("PYTHONPATH", ROOT)
     t0 = time.perf_counter()
-    r = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
+    r = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True)
     dt = time.perf_counter() - t0
     if r.returncode != 0:
         raise SystemExit(f"{' '.join(cmd)} exited {r.returncode}: {r.stderr.strip()[-400:]}")
@@ -81,6 +93,15 @@ def main(argv: list[str] | None = None) -> int:
             cmd = [sys.executable, "-m", "nsmb", *nsmb_args, *(["--out", str(out)] if out else [])]
             best, med = measure(cmd, args.repeat, out, env)
             rows.append((label, best, med, target))
+        floor = Path(tmp) / "floor"
+        floor.mkdir()
+        (floor / "floor_kernel.py").write_text(_FLOOR)
+        for label, code in (("python -c 'import numpy' (reference)", "import numpy"),
+                            ("one cached @njit call: numba's own start-up (reference)",
+                             "import floor_kernel; floor_kernel.f(1.0)")):
+            cmd = [sys.executable, "-c", code]
+            rows.append((label, *measure(cmd, args.repeat, None,
+                                         {**env, "PYTHONPATH": str(floor)}), None))
         if not args.no_peers:
             sico = siconos_python()
             if sico is None:

@@ -167,11 +167,16 @@ class Trajectory:
         """
         if self.model is None or not self.gap.size:
             return {}
+        cached = self.__dict__.get("_gap_states")  # stats() runs twice per `nsmb run`
+        if cached is not None and cached[0] is self.q and cached[1] is self.model:
+            return dict(cached[2])
         from nsmb.geometry import state_gap_minima
 
         gmin, arg = state_gap_minima(self.model.flatten(), self.q)
         i = int(np.argmin(gmin))
-        return {"min_gap_states": float(gmin[i]), "min_gap_states_t": float(self.t[arg[i]])}
+        out = {"min_gap_states": float(gmin[i]), "min_gap_states_t": float(self.t[arg[i]])}
+        self.__dict__["_gap_states"] = (self.q, self.model, out)
+        return dict(out)
 
     def kinetic_energy(self, model: Any = None) -> NDArray[np.float64]:
         """``T_k = 1/2 u_k^T M(q_k) u_k`` at every stored state."""
