@@ -1,6 +1,6 @@
 """Unit quaternions and the orientation-error kinematics of thesis ch. 2.
 
-Conventions (spec ``ch2-finite-time-impedance.md`` §0, §1.4): a unit quaternion is
+Conventions (thesis (2.16)–(2.31)): a unit quaternion is
 ``q = [eta, eps]`` with ``eta = cos(gamma/2)`` and ``eps = beta sin(gamma/2)`` (2.16);
 ``R(q)`` is the Rodrigues formula (2.22) (an active rotation, ``R(q) = R(-q)``);
 angular velocities are base-frame (spatial), ``q_dot = 1/2 T(q) omega`` (2.18)
@@ -79,7 +79,8 @@ def skew(x: ArrayLike) -> Array:
 
 
 def quat_mul(q1: ArrayLike, q2: ArrayLike) -> Array:
-    """Quaternion product ``q1 ⊗ q2 = [e1 e2 - ε1·ε2; e1 ε2 + e2 ε1 + ε1 × ε2]`` (spec §0)."""
+    """Quaternion product ``q1 ⊗ q2 = [e1 e2 - ε1·ε2; e1 ε2 + e2 ε1 + ε1 × ε2]`` (as in (2.18),
+    (2.25)–(2.26))."""
     q1 = np.asarray(q1, dtype=np.float64)
     q2 = np.asarray(q2, dtype=np.float64)
     e1, v1 = q1[0], q1[1:]
@@ -106,7 +107,8 @@ def quat_normalize(q: ArrayLike) -> Array:
 
 
 def quat_error(q_d: ArrayLike, q_e: ArrayLike) -> Array:
-    """Base-frame orientation error ``q_de = q_d ⊗ q_e*`` (spec §1.4).
+    """Base-frame orientation error ``q_de = q_d ⊗ q_e*`` (the quaternion of ``R_d R_e^T``,
+    Prop. 2.14).
 
     Its scalar part equals (2.25), ``eta_de = eta_e eta_d + eps_e·eps_d``; its vector
     part is ``eps_de = R_e eps^e_de = eta_e eps_d - eta_d eps_e + S(eps_e) eps_d``,
@@ -134,7 +136,7 @@ def quat_from_rot(R: ArrayLike, prev: ArrayLike | None = None) -> Array:
         Rotation matrix.
     prev : (4,) array_like, optional
         A previous sample; the sign of the result is chosen so that ``q·prev >= 0``
-        (continuous sign branch, spec §3.7 step 3). Without it ``eta >= 0``.
+        (the sign branch stays continuous from sample to sample). Without it ``eta >= 0``.
     """
     R = np.asarray(R, dtype=np.float64)
     if R.shape != (3, 3) or not np.all(np.isfinite(R)):
@@ -221,7 +223,7 @@ def E_inv_T(eta: float, eps: ArrayLike) -> Array:
     """Inverse transpose ``E^{-T} = eta I - S(eps) + eps eps^T / eta`` (2.96).
 
     Valid for a unit quaternion with ``eta != 0``; raises ``ValueError`` at ``eta = 0``
-    (the controller guards this case itself, spec §3.7 step 7).
+    (the controller guards this case itself: ``|eta_de| < 0.05`` is replaced by ``±0.05``).
     """
     if eta == 0.0:
         raise ValueError("eta must be nonzero for E^{-T} (2.96), got 0")

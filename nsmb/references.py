@@ -1,14 +1,14 @@
 """Reference trajectories of thesis ch. 2 and App. G.
 
 * :class:`JerkLimitedProfile` — the third-order (jerk-limited) point-to-point profile
-  of App. G, in the corrected form of spec ``ch2-finite-time-impedance.md`` §8.3
-  (the printed (G.1)–(G.7) have wrong cubic terms, a wrong ``v_5`` and circular
-  durations; see the spec's errata list).
-* :func:`quintic` — rest-to-rest fifth-order polynomial (study 2, spec §6.4).
+  of App. G, restated with the durations (G.5)–(G.7) computed from the displacement and
+  the bounds v̄, ā, j̄ (the printed (G.1)–(G.7) have wrong cubic terms, a wrong ``v_5`` and
+  circular durations).
+* :func:`quintic` — rest-to-rest fifth-order polynomial (study 2 of Sec. 2.7).
 * :func:`cycloidal` — the joint move (2.110).
-* :func:`half_circle` — the whiteboard half circle of Sec. 2.8.2 (spec §8.2).
+* :func:`half_circle` — the whiteboard half circle of Sec. 2.8.2.
 * :class:`Study2Reference` — tangential, force and orientation references of study 2
-  (spec §6.4), with ``q_d`` integrated from (2.108).
+  (Sec. 2.7, Figs. 2.6–2.9), with ``q_d`` integrated from (2.108).
 
 Every reference returns position, velocity and acceleration together.
 """
@@ -58,7 +58,8 @@ def _endpoints(n0: str, v0: ArrayLike, n1: str, v1: ArrayLike) -> tuple[Array, A
 
 @dataclass(frozen=True)
 class JerkLimitedProfile:
-    """Jerk-limited rest-to-rest profile of App. G, corrected (spec §8.3).
+    """Jerk-limited rest-to-rest profile of App. G, corrected (durations (G.5)–(G.7) from the
+    displacement and the bounds).
 
     Seven phases (jerk +j̄, accel ā, jerk −j̄, cruise v̄, jerk −j̄, decel −ā, jerk +j̄)
     with durations ``t_j = ā/j̄`` (G.5), ``t_a = v̄/ā − ā/j̄`` (G.6) and
@@ -184,7 +185,7 @@ class JerkLimitedProfile:
 
 
 def quintic(t: ArrayLike, t1: float, r0: ArrayLike, r1: ArrayLike) -> tuple[Array, Array, Array]:
-    """Rest-to-rest quintic ``r0 + (r1 − r0)(10 s³ − 15 s⁴ + 6 s⁵)``, ``s = t/t1`` (spec §6.4).
+    """Rest-to-rest quintic ``r0 + (r1 − r0)(10 s³ − 15 s⁴ + 6 s⁵)``, ``s = t/t1``.
 
     Holds ``r0`` for ``t <= 0`` and ``r1`` for ``t >= t1``. Returns ``(r, r_dot, r_ddot)``
     with shape ``(..., len(r0))``.
@@ -225,7 +226,7 @@ def half_circle(
     radius: float,
     varpi0: float = -0.5 * np.pi,
 ) -> tuple[Array, Array, Array]:
-    """Half circle of Sec. 2.8.2 (spec §8.2), parametrised by the path angle ``ς``.
+    """Half circle of Sec. 2.8.2, parametrised by the path angle ``ς``.
 
     ``r = [r1c − R cos(ϖ0 + ς); r2c + R (1 + sin(ϖ0 + ς))]``; with ``ϖ0 = −π/2`` the
     start point is ``(r1c, r2c)``. ``ς, ς̇, ς̈`` typically come from
@@ -245,7 +246,7 @@ def half_circle(
 
 
 class Study2Reference:
-    """References of simulation study 2 (spec §6.4): tracking while in contact.
+    """References of simulation study 2 (Sec. 2.7): tracking while in contact.
 
     * tangential: quintic from ``r_t0`` to ``r_t0 + offset`` on ``[0, t1]``, then
       ``r_t(t1) + 0.075 (1 − cos(t − t1))`` on both components;
@@ -291,7 +292,8 @@ class Study2Reference:
 
     @staticmethod
     def omega(t: float) -> tuple[Array, Array]:
-        """``ω_d(t)`` and ``ω̇_d(t)`` (spec §6.4 decision, base frame)."""
+        """``ω_d(t)`` and ``ω̇_d(t)``, base frame: the printed ω_d read as the vector
+        ``s(t) [0.2 cos 0.5t, 0.1 sin 0.5t, 0]``, ``s = 1 − exp(−0.1 t³)``."""
         s = 1.0 - np.exp(-0.1 * t**3)
         sd = 0.3 * t**2 * np.exp(-0.1 * t**3)
         w = np.array([0.2 * np.cos(0.5 * t), 0.1 * np.sin(0.5 * t), 0.0])

@@ -1,4 +1,5 @@
-"""Planar n-link revolute chains: kinematics and dynamics kernels (spec nonsmooth-contact §8.3).
+"""Planar n-link revolute chains: kinematics and dynamics kernels (the arms of
+thesis §3.4.2).
 
 Conventions (the robots contract, docs/robots.md): joint angles are *relative*; link 1's
 absolute angle ``phi_1 = q_1`` is measured counter-clockwise from ``+x`` at the base,
@@ -377,7 +378,7 @@ def planar_rr(l1: float = 0.3, l2: float = 0.3, m1: float = 1.0, m2: float = 1.0
               I1: float | None = None, I2: float | None = None,
               base: ArrayLike = (0.0, 0.0), gravity: float = 9.81,
               friction: JointFriction | None = None, name: str = "planar_rr") -> PlanarChain:
-    """Planar RR arm (spec nonsmooth-contact §8.3, defaults = §8.5).
+    """Planar RR arm (the non-fixed grasp's arms with the defaults below).
 
     Defaults: 0.3 m links, 1 kg each, centre of mass at mid-link, slender-rod inertia
     ``I_k = m_k l_k² / 12`` (0.0075 kg m²), base at the origin.

@@ -330,7 +330,8 @@ SCENE = _scene()
 
 
 def weld_forces_acceleration_level(p: GraspParams, model: Model, q, u, tau) -> np.ndarray:
-    """Constraint forces of the welded model from the acceleration-level solve of spec §7.
+    """Constraint forces of the welded model from the acceleration-level closed-chain solve
+    (Cholesky, Baumgarte-stabilised).
 
     Independent of the engine's step: ``M`` and ``h`` from the closed-form model of
     :mod:`nsmb.scenes.nonfixed_grasp_kinematics`, the constraint ``g_B(q)`` from this module's

@@ -11,7 +11,7 @@ tip behave as the identified slave axis (4.55) (:mod:`nsmb.teleop.arm`); the mas
 simulated axis (4.54) following a single App. G stroke of ``stroke`` metres from ``t_start``
 (the operator "presses" ``stroke − gap0`` into the wall).
 
-Force wind-up (spec §10): in contact the position error cannot vanish, IMPACT reads it as an
+Force wind-up: in contact the position error cannot vanish, IMPACT reads it as an
 output disturbance and its integral-type absorption (A0(0) = 1) keeps raising the command, so the
 contact force grows without bound on a rigid wall (on a compliant one until the penetration
 absorbs the estimate). ``freeze_force`` (freeze d̂ while the measured force exceeds it) and

@@ -5,8 +5,8 @@
 * Figs. 4.10/4.11: |l_a| and β for n ∈ {9, 6, 3} (T0 = 1) and T0 ∈ {10, 5, 1} (n = 3), ε = 0.1;
   plus the Nyquist plot of the uncertainty loop for the n = 3, T0 = 1 case.
 
-Each time-domain case also runs Smith-only and plain PERR for comparison. Open values
-(spec §7.1 [P]): disturbance onset 50 s, horizons 300 s / 500 s, unit step reference.
+Each time-domain case also runs Smith-only and plain PERR for comparison. Values the thesis
+leaves open (project choices): disturbance onset 50 s, horizons 300 s / 500 s, unit step reference.
 """
 
 from __future__ import annotations

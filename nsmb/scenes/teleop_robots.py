@@ -11,7 +11,7 @@ Parts (``--set part=...``):
 * ``compare`` — Figs. 4.17/4.18, Table 4.2: IMPACT (ε = 0.0165, n = 2, T0 = 0.65, T_d = 0.2,
   L = 0.25) vs the wave-variable baseline on the App. G reference (Δ = 0.1 m [P]).
 * ``experiment`` — Figs. 4.20–4.25 on the linear identified plants with Coulomb friction
-  under-compensated by 20 % (τ_c = 1.2 τ̂_c [P], spec §9 #16) and the tanh compensation
+  under-compensated by 20 % (τ_c = 1.2 τ̂_c, a project choice) and the tanh compensation
   (4.52)–(4.53), Ts = 2 ms, App. G reference.
 
 Overrides ``Td``, ``L``, ``eps``, ``n``, ``T0`` (default None = the thesis value of each
@@ -67,7 +67,7 @@ DEFAULTS: dict = {
     "Ts": 1e-3,
 }
 
-#: Figs. 4.20–4.25 configurations (spec §7.4): mode, ε, T_d, n, T0, L (None = T_d).
+#: Figs. 4.20–4.25 configurations: mode, ε, T_d, n, T0, L (None = T_d).
 EXPERIMENTS = {
     "fig4_20": dict(mode="plain", eps=0.045, Td=0.0),
     "fig4_21": dict(mode="plain", eps=0.09, Td=0.25),
@@ -170,7 +170,8 @@ def _compare(p: dict, res: ProblemResult) -> None:
                                             "Fig. 4.18: control inputs")
     res.summary["compare"] = {"impact": imp.metrics(), "scattering": wav.metrics(),
                               "Td": Td, "L": L, "eps": eps, "n": n, "T0": T0,
-                              "note": "Table 4.3 is not reproducible (spec §7.3, §9 #11)"}
+                              "note": "Table 4.3 is not reproducible: the thesis gives neither its "
+                                      "reference nor its metrics"}
 
 
 def _experiment(p: dict, res: ProblemResult) -> None:
