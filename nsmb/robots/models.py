@@ -1,4 +1,5 @@
-"""Ready-made arms: the Puma 560 (spec ch2 §6.2) and the fixed-grasp 6R pair (spec coop §9.2)."""
+"""Ready-made arms: the Puma 560 (Corke's model, for ch. 2) and the fixed-grasp 6R pair (a
+project proposal: the thesis gives no arm data for §3.4.1)."""
 
 from __future__ import annotations
 
@@ -12,10 +13,10 @@ __all__ = ["puma560", "PUMA560_TORQUE_LIMITS", "PUMA560_CONFIGURATIONS", "coop_a
 
 _PI2 = np.pi / 2
 
-#: Widely quoted Puma 560 actuator limits (N m), spec ch2 §6.2 (not checked against [9]).
+#: Widely quoted Puma 560 actuator limits (N m) (not checked against [9]).
 PUMA560_TORQUE_LIMITS = np.array([97.6, 186.4, 89.4, 24.2, 20.1, 21.3])
 
-# Corke's mdl_puma560 (standard DH), spec ch2 §6.2 table: per joint
+# Corke's mdl_puma560 (standard DH): per joint
 # d, a, alpha, m, r_c, (Ixx, Iyy, Izz), J_m, G, B, Tc+, Tc-
 _PUMA = [
     (0.0, 0.0, _PI2, 0.0, (0.0, 0.0, 0.0), (0.0, 0.35, 0.0),
@@ -38,23 +39,24 @@ PUMA560_CONFIGURATIONS = {
     "qr": np.array([0.0, _PI2, -_PI2, 0.0, 0.0, 0.0]),  # "ready": arm straight up
     "qs": np.array([0.0, 0.0, -_PI2, 0.0, 0.0, 0.0]),   # "stretch": arm horizontal
     "qn": np.array([0.0, np.pi / 4, np.pi, 0.0, np.pi / 4, 0.0]),  # "nominal": a dextrous pose
-    # spec ch2 §6.3 [R]: IK branch for p_e(0) = (0.17, -0.55, 0.014), q_e(0) = (-.5, .5, .5, .5)
+    # the IK branch (chosen here) for study 1's p_e(0) = (0.17, -0.55, 0.014),
+    # q_e(0) = (-.5, .5, .5, .5)
     "study1": np.deg2rad([-57.7154, 51.4345, -187.2161, 41.3979, -126.1273, 27.4630]),
 }
 
 
 def puma560(*, friction: bool = True, smoothing: float = 0.0, offset_at_rest: bool = True,
             armature: bool = True, name: str = "puma560") -> SerialChain:
-    """The Puma 560 of Corke's ``mdl_puma560`` (standard DH), spec ch2 §6.2.
+    """The Puma 560 of Corke's ``mdl_puma560`` (standard DH).
 
     Link masses, centres of mass and inertias are Armstrong, Khatib & Burdick (1986) via
-    Corke & Armstrong-Hélouvry (1994), as tabulated in the spec. Gravity ``-9.81 e_z``,
+    Corke & Armstrong-Hélouvry (1994), as in Corke's toolbox. Gravity ``-9.81 e_z``,
     base at the origin, tool = frame 6.
 
     Parameters
     ----------
     friction : bool
-        Attach the joint-side friction of the thesis form (spec §6.2 [D]):
+        Attach the joint-side friction of the thesis form:
         ``tau_cou1 = |G| (Tc+ - Tc-)/2``, ``tau_cou2 = |G| (Tc+ + Tc-)/2``, ``tau_visc = B G²``.
     smoothing : float
         ``alpha`` of the smooth signum ``tanh(alpha v)``; ``0`` = exact signum (thesis).
@@ -93,7 +95,7 @@ def puma560(*, friction: bool = True, smoothing: float = 0.0, offset_at_rest: bo
         inertia_check="psd", name=name)
 
 
-# spec cooperative-manipulation §9.2 [P]: anthropomorphic arm, spherical wrist, standard DH
+# proposal (the thesis gives no data): anthropomorphic arm, spherical wrist, standard DH
 _COOP_A = [0.0, 0.30, 0.0, 0.0, 0.0, 0.0]
 _COOP_ALPHA = [_PI2, 0.0, _PI2, -_PI2, _PI2, 0.0]
 _COOP_D = [0.0, 0.0, 0.0, 0.28, 0.0, 0.10]
@@ -101,7 +103,7 @@ _COOP_M = [1.0, 2.0, 0.5, 1.5, 0.3, 0.5]
 _COOP_COM = [(0, 0, 0), (-0.15, 0, 0), (0, 0, 0), (0, 0.14, 0), (0, 0, 0), (0, 0, -0.05)]
 _COOP_I = [(0.002, 0.002, 0.002), (0.001, 0.015, 0.015), (0.001, 0.001, 0.001),
            (0.0098, 0.0005, 0.0098), (5e-4, 5e-4, 5e-4), (6e-4, 6e-4, 3e-4)]
-#: Initial joints of the tilted grasp (spec coop §9.2), arm 1; arm 2 mirrors q1, q4, q6.
+#: Initial joints of the tilted grasp, arm 1; arm 2 mirrors q1, q4, q6.
 COOP_Q0_TILTED = np.array([0.532039, 0.720918, -0.019059, -1.395765, 0.965561, -2.398490])
 COOP_Q0_UNTILTED = np.array([0.519146, 0.63694, -0.020239, -1.13458, 1.279765, -2.589831])
 _MIRROR = np.array([-1.0, 1.0, 1.0, -1.0, 1.0, -1.0])
@@ -109,7 +111,8 @@ _MIRROR = np.array([-1.0, 1.0, 1.0, -1.0, 1.0, -1.0])
 
 def coop_arm(index: int = 1, *, base: tuple[float, float, float] | None = None,
              name: str | None = None) -> SerialChain:
-    """One arm of the fixed-grasp pair (spec cooperative-manipulation §9.2, proposal [P]).
+    """One arm of the fixed-grasp pair (a project proposal: the thesis gives no
+    arm data).
 
     Parameters
     ----------
@@ -136,13 +139,14 @@ def coop_arm(index: int = 1, *, base: tuple[float, float, float] | None = None,
 
 
 def coop_arm_pair() -> tuple[SerialChain, SerialChain]:
-    """The two identical 6R arms of the fixed grasp (spec coop §9.2), bases ``(0, ∓0.40, 0.60)``."""
+    """The two identical 6R arms of the fixed grasp, bases ``(0, ∓0.40, 0.60)``."""
     return coop_arm(1), coop_arm(2)
 
 
 def perturb(model: SerialChain, rng: np.random.Generator | None = None, spread: float = 0.5, *,
             scale: float | None = None, com: bool = True) -> SerialChain:
-    """Controller-side model with uncertain link parameters (spec ch2 §6.2 [R]).
+    """Controller-side model with uncertain link parameters (the thesis's "50 %
+    uncertainty").
 
     Each link's mass, each component of its centre of mass (if ``com``) and its inertia
     tensor are multiplied by independent factors ``s ~ U[1 - spread, 1 + spread]`` drawn

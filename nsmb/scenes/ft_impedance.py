@@ -1,19 +1,20 @@
 """Scenes ``ft-impedance-setpoint`` and ``ft-impedance-tracking`` (thesis §2.7, App. B.1).
 
-A Puma 560 (:func:`nsmb.robots.puma560`, spec §6.2) pushes on the compliant wall
-``y = −0.6`` m (``k_e = 10⁵`` N/m, (2.107)) under the finite-time hybrid impedance
-controller or its linear baseline (:mod:`nsmb.control.ft_impedance`).
+A Puma 560 (:func:`nsmb.robots.puma560`, Corke's model: the thesis gives no robot data) pushes on
+the compliant wall ``y = −0.6`` m (``k_e = 10⁵`` N/m, (2.107)) under the finite-time hybrid
+impedance controller or its linear baseline (:mod:`nsmb.control.ft_impedance`).
 
-* **setpoint** (study 1 / App. B.1, spec §6.3): start 5 cm from the wall at
+* **setpoint** (study 1 / App. B.1): start 5 cm from the wall at
   ``p_e = (0.17, −0.55, 0.014)``, approach, contact transition, ``f_d,n = −10`` N,
   constant ``q_d``, tangential set-point ``+3`` cm in ``x`` and ``z``; 5 s.
-* **tracking** (study 2, spec §6.4): start in contact equilibrium; quintic + cosine
+* **tracking** (study 2): start in contact equilibrium; quintic + cosine
   tangential reference, ``f_d,n = −10(1 + 0.5 sin t)``, ``q_d`` from (2.108); 20 s.
 
-``uncertainty = 0`` is the nominal case (exact model, frictionless plant, no saturation,
-App. B.1); ``uncertainty = 0.5`` perturbs the controller's masses, centres of mass and
-inertias by seeded ``U[0.5, 1.5]`` factors, adds the thesis-form joint friction to the
-plant (not compensated) and saturates the torques (spec §6.2, §10 #7, #13).
+``uncertainty = 0`` is the nominal case (exact model, frictionless plant, no saturation, App. B.1);
+``uncertainty = 0.5`` perturbs the controller's masses, centres of mass and inertias by seeded
+``U[0.5, 1.5]`` factors, adds the thesis-form joint friction to the plant (not compensated) and
+saturates the torques (the thesis's "50 % uncertainty" read as multiplicative ``U[0.5, 1.5]``
+factors with a fixed seed; App. B.1 runs without saturation).
 """
 
 from __future__ import annotations
@@ -74,7 +75,8 @@ class FTImpedanceConfig:
     alpha1 : float
         FT exponent (ignored by the linear controller).
     force_term : {"double", "single"}
-        Linear baseline force term ``2 K_f e_f`` or ``K_f e_f`` (spec §10 #5).
+        Linear baseline force term ``2 K_f e_f`` or ``K_f e_f`` ((2.56) or (2.47): the thesis
+        prints both).
     every : int
         Record every ``every``-th step.
     loop : {"compiled", "python", "spatial"}
