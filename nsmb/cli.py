@@ -103,6 +103,11 @@ def main(argv: list[str] | None = None) -> int:
         except KeyboardInterrupt:
             print("nsmb: interrupted", file=sys.stderr)
             return 130
+        except BrokenPipeError:  # the reader of stdout left (`nsmb problems | head -3`)
+            import os
+
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no flush error
+            return 141  # 128 + SIGPIPE, as a shell reports a command killed by the pipe
 
 
 def _main(argv: list[str] | None) -> int:
