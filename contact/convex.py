@@ -1,12 +1,13 @@
-"""Convex (QP / SOCP) routes to the contact problem: OSQP and Clarabel (spec §7).
+"""Convex (QP / SOCP) routes to the contact problem: OSQP and Clarabel.
 
 Coulomb's law is non-associated, so the exact problem is not one convex program
-(spec §7.2). Three routes are implemented, all on the dual (impulse) variables
+(its cone complementarity is not the optimality system of one). Three routes are implemented, all
+on the dual (impulse) variables
 ``min ½ ΛᵀGΛ + cᵀΛ``:
 
 ``osqp_tresca`` (method ``"osqp"``)
-    Frictionless / bilateral problems are one QP (spec §7.1: ``Λ_N >= 0``, ``Λ_T = 0``,
-    ``Λ_B`` free). With friction: the Tresca fixed point (spec §7.2 route 1), a sequence of
+    Frictionless / bilateral problems are one QP (``Λ_N >= 0``, ``Λ_T = 0``,
+    ``Λ_B`` free). With friction: the Tresca fixed point (route 1), a sequence of
     box QPs ``Λ_N >= 0, |Λ_T| <= s_k`` with ``s_{k+1} = μ Λ_N^{k+1}``, re-solved warm with
     ``OSQP.update``. Fixed points are exact Coulomb solutions; convergence is not
     guaranteed for large ``μ``. Planar only.
@@ -155,7 +156,7 @@ def _fixed_point(
     solve_next: Callable[[NDArray, int], tuple[NDArray | None, int, str | None, str]],
     what: tuple[str, str, str],
 ) -> ConvexResult:
-    """The outer loop of the fixed-point routes (spec §7.2 routes 1 and 3), one for all.
+    """The outer loop of the fixed-point routes (routes 1 and 3), one for all.
 
     Parameters
     ----------
@@ -217,7 +218,7 @@ def _fixed_point(
 
 
 def _desaxce_q(problem: ContactProblem, x: NDArray) -> NDArray:
-    """``c`` with ``c_N`` shifted by ``μ ||ξ_T||``, ``ξ = G Λ + c`` (spec §7.2 route 3)."""
+    """``c`` with ``c_N`` shifted by ``μ ||ξ_T||``, ``ξ = G Λ + c`` (route 3)."""
     c = np.asarray(problem.c)
     xi_t = (problem.G @ x + c)[problem.tangent_slice]
     q = c.copy()
@@ -273,7 +274,7 @@ def _osqp_tresca(
     warm_start: ArrayLike | None = None,
     verbose: bool = False,
 ) -> ConvexResult:
-    """Frictionless QP (spec §7.1) or Tresca fixed point of box QPs (§7.2 route 1) with OSQP.
+    """Frictionless QP or Tresca fixed point of box QPs (route 1) with OSQP.
 
     The friction bounds ``|Λ_T| <= μ Λ_N^k`` start from ``warm_start`` (zero if absent).
     """
@@ -322,7 +323,7 @@ def _osqp_desaxce(
     warm_start: ArrayLike | None = None,
     verbose: bool = False,
 ) -> ConvexResult:
-    """De Saxcé fixed point (spec §7.2 route 3) of Anitescu QPs with OSQP (planar)."""
+    """De Saxcé fixed point (route 3) of Anitescu QPs with OSQP (planar)."""
     _require_planar(problem, "osqp-desaxce")
     m, nc = problem.size, problem.n_contacts
     l = np.concatenate([np.full(m, -np.inf), np.zeros(2 * nc)])
@@ -393,7 +394,7 @@ def _clarabel_solve(P, q, A, b, cones, verbose: bool = False):
 def _clarabel_ccp(
     problem: ContactProblem, tol=None, max_outer=None, warm_start=None, verbose: bool = False
 ) -> ConvexResult:
-    """Anitescu's convex relaxation (spec §7.2 route 2) as one Clarabel conic program.
+    """Anitescu's convex relaxation (route 2) as one Clarabel conic program.
 
     Differs from Coulomb in sliding: the solution has ``ξ_N = μ|ξ_T|`` (see module
     docstring); the caller's residual flags it.
@@ -418,7 +419,7 @@ def _clarabel_desaxce(
     warm_start: ArrayLike | None = None,
     verbose: bool = False,
 ) -> ConvexResult:
-    """De Saxcé fixed point (spec §7.2 route 3) of Anitescu CCPs with Clarabel.
+    """De Saxcé fixed point (route 3) of Anitescu CCPs with Clarabel.
 
     ``c_N`` is shifted by ``μ ||ξ_T^k||`` with ``ξ^k = G Λ^k + c``, starting from
     ``warm_start`` (zero if absent); fixed points satisfy the exact Coulomb law.
@@ -471,7 +472,7 @@ def _scaled(route, problem, tol, max_outer, warm_start, verbose=False) -> Convex
 def osqp_tresca(
     problem, tol=1e-9, max_outer=DEFAULT_MAX_OUTER, warm_start=None, *, verbose=False
 ) -> ConvexResult:
-    """Frictionless QP (spec §7.1) or Tresca fixed point of box QPs (§7.2 route 1), OSQP.
+    """Frictionless QP or Tresca fixed point of box QPs (route 1), OSQP.
 
     The friction bounds start from ``μ Λ_N`` of ``warm_start`` (zero if absent); the loop
     stops when the natural-map residual is ``<= tol`` or the iterates stall. Planar only.
@@ -484,14 +485,14 @@ def osqp_tresca(
 def osqp_desaxce(
     problem, tol=1e-9, max_outer=DEFAULT_MAX_OUTER, warm_start=None, *, verbose=False
 ) -> ConvexResult:
-    """De Saxcé fixed point (spec §7.2 route 3) of Anitescu QPs with OSQP (planar); OSQP
+    """De Saxcé fixed point (route 3) of Anitescu QPs with OSQP (planar); OSQP
     prints its progress only with ``verbose=True``."""
     _require_planar(problem, "osqp-desaxce")
     return _scaled(_osqp_desaxce, problem, tol, max_outer, warm_start, verbose)
 
 
 def clarabel_ccp(problem: ContactProblem, *, verbose: bool = False) -> ConvexResult:
-    """Anitescu's convex relaxation (spec §7.2 route 2) as one Clarabel conic program.
+    """Anitescu's convex relaxation (route 2) as one Clarabel conic program.
 
     Differs from Coulomb in sliding: the solution has ``ξ_N = μ|ξ_T|`` (see module
     docstring); the caller's residual flags it. Clarabel prints only with ``verbose=True``.
@@ -502,7 +503,7 @@ def clarabel_ccp(problem: ContactProblem, *, verbose: bool = False) -> ConvexRes
 def clarabel_desaxce(
     problem, tol=1e-9, max_outer=DEFAULT_MAX_OUTER, warm_start=None, *, verbose=False
 ) -> ConvexResult:
-    """De Saxcé fixed point (spec §7.2 route 3) of Anitescu CCPs with Clarabel.
+    """De Saxcé fixed point (route 3) of Anitescu CCPs with Clarabel.
 
     ``c_N`` is shifted by ``μ ||ξ_T^k||`` with ``ξ^k = G Λ^k + c``, starting from
     ``warm_start`` (zero if absent); fixed points satisfy the exact Coulomb law. Clarabel

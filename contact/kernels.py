@@ -2,8 +2,8 @@
 
 All kernels work on the dense planar layout of :class:`contact.ContactProblem`,
 unknowns ordered ``[bilateral (n_bil)..., normals (n_c)..., tangents (n_c)...]``,
-with ``xi = G @ lam + c`` (the impulse-level velocities ξ of thesis (D.32)–(D.34),
-spec nonsmooth-contact §5.2). The law is
+with ``xi = G @ lam + c`` (the impulse-level velocities ξ of thesis (D.32)–(D.34)
+in the Moreau midpoint step). The law is
 
 * bilateral rows: ``xi_B = 0``, ``lam_B`` free;
 * Signorini (D.15)–(D.17): ``0 <= lam_N  ⊥  xi_N >= 0``;
@@ -64,7 +64,7 @@ LEMKE_CHECK_TOL = 1e-10
 # LEMKE_RESIDUAL_TOL * max(1, max|c|); otherwise the status is LEMKE_NUMERICAL
 LEMKE_RESIDUAL_TOL = 1e-9
 
-# prox: number of consecutive growing sweeps before alpha is halved (spec §5.3), counted
+# prox: number of consecutive growing sweeps before alpha is halved, counted
 # only once the change exceeds every change seen since the (re)start: Gauss–Seidel has
 # transient rises of the change (non-normal iteration matrix), which are not divergence
 _GROW_SWEEPS = 10
@@ -133,7 +133,7 @@ def natural_map_residual_planar(G, c, mu, n_bil, lam, xi):
     Parameters
     ----------
     G : (m, m) float64 array
-        Delassus matrix (spec §5.2).
+        Delassus matrix ``W^T M^{-1} W`` at the step's midpoint.
     c : (m,) float64 array
         Free velocity term.
     mu : (n_c,) float64 array
@@ -149,7 +149,7 @@ def natural_map_residual_planar(G, c, mu, n_bil, lam, xi):
     -------
     float
         ``max`` over the rows of ``|xi_B|``, ``|lam_N - max(0, lam_N - xi_N)|`` and
-        ``|lam_T - clip(lam_T - xi_T, -mu lam_N^+, mu lam_N^+)|`` (spec §5.3), i.e. zero
+        ``|lam_T - clip(lam_T - xi_T, -mu lam_N^+, mu lam_N^+)|`` (unit r-factors), i.e. zero
         exactly at solutions of (D.15)–(D.18) with bilateral rows; ``inf`` if any entry
         is not finite.
     """
@@ -240,7 +240,7 @@ def natural_map_residual_spatial(G, c, mu, n_bil, lam, xi):
 
 
 # ---------------------------------------------------------------------------
-# projected / prox Gauss–Seidel (spec §5.3)
+# projected / prox Gauss–Seidel
 # ---------------------------------------------------------------------------
 
 
@@ -259,7 +259,7 @@ def _diag_floor(G, m):
 def _relax_control(
     delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, lam, snap, snap_ok, tol
 ):
-    """The relaxation bookkeeping after a sweep whose change is ``delta`` (spec §5.3).
+    """The relaxation bookkeeping after a sweep whose change is ``delta``.
 
     Counts growing sweeps (``grow``, from the largest change ``peak`` before the growth,
     ``grow_from``) and the stall window (``wmax`` this window, ``pwmax`` the previous one,
@@ -355,16 +355,17 @@ def _polish_planar(G, c, mu, n_bil, lam, tol):
 
 @njit(cache=True)
 def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
-    """Projected (prox) Gauss–Seidel with r-factors, spec §5.3, in place.
+    """Projected (prox) Gauss–Seidel with r-factors, in place.
 
     One sweep visits the bilateral rows as free (unprojected) Gauss–Seidel rows
     ``lam_B <- lam_B - r xi_B``, then every contact ``k``:
     ``lam_N <- max(0, lam_N - r_N xi_N)`` and
-    ``lam_T <- clip(lam_T - r_T xi_T, -mu lam_N, mu lam_N)`` (the prox forms of §3.4),
+    ``lam_T <- clip(lam_T - r_T xi_T, -mu lam_N, mu lam_N)`` (the proximal-point forms of Signorini
+    and Coulomb),
     with ``r_X = alpha / G_XX`` and ``alpha = 1``.  If the sweep-to-sweep change
     ``||lam - lam_old||_inf`` grows for 10 consecutive sweeps and beyond every change
     seen since the (re)start (transient rises are not divergence), ``alpha`` is halved and
-    the iteration restarts from ``lam = 0`` (spec §5.3).  In addition (not in the spec),
+    the iteration restarts from ``lam = 0``.  In addition (beyond that basic scheme),
     if the largest change over a window of 50 sweeps is not below the previous window's
     **and** either the iterate came back near where the window started (net displacement
     below a quarter of 50 × the largest change: the non-associated friction law makes the
@@ -376,7 +377,7 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
     keeps ``alpha``: halving it there only slows the drift down.  ``xi`` serves as the
     window's snapshot of ``lam`` until the end.
 
-    Also not in the spec: for ``m <= _POLISH_PLANAR_MAX`` unknowns, at the end of a slow
+    Also beyond the basic scheme: for ``m <= _POLISH_PLANAR_MAX`` unknowns, at the end of a slow
     window (:func:`_polish_due`) and rationed like the spatial polish (first after
     ``_POLISH_STEPS _POLISH_COST (m + 1)`` sweeps, after a failed attempt at sweep ``k``
     the next after ``2 k`` + that), full projected Newton steps on the planar natural
@@ -608,10 +609,10 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
 
     Per contact the normal row is projected on ``R_+`` and the two tangent rows are
     updated together, ``lam_T <- proj_D(lam_T - r_T xi_T)`` with the radial projection on
-    the disk ``D = {|lam_T| <= mu lam_N}`` (spec §3.4) and ``r_T = alpha / max(G_T1T1,
+    the disk ``D = {|lam_T| <= mu lam_N}`` and ``r_T = alpha / max(G_T1T1,
     G_T2T2)``.  Same stopping rule, restarts and status codes as :func:`prox_planar`.
 
-    In addition (not in the spec), at the end of a stalled window (its largest change not
+    In addition (beyond the basic scheme), at the end of a stalled window (its largest change not
     below the previous window's, the test of the stall rule) the kernel tries to finish
     by a few projected semismooth Newton steps on the natural map (:func:`_polish_spatial`),
     and returns converged if they reach a natural-map residual ``<= tol``; a failed attempt
@@ -675,7 +676,7 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
 
 
 # ---------------------------------------------------------------------------
-# Lemke's complementary pivoting (spec §6)
+# Lemke's complementary pivoting on the two-sided-tangent LCP
 # ---------------------------------------------------------------------------
 @njit(cache=True)
 def lu_factor(A, piv, tiny):
@@ -1032,7 +1033,7 @@ def _schur_bilateral(G, c, n_bil):
 
 @njit(cache=True)
 def lemke_planar(G, c, mu, n_bil, lam, xi, max_pivots):
-    """Lemke's method on the two-sided-tangent LCP of spec §6, in place.
+    """Lemke's method on the two-sided-tangent LCP, in place.
 
     Bilateral unknowns are eliminated first by a Schur complement,
     ``lam_B = -pinv(G_BB) (c_B + G_BU lam_U)``; the reduced (still PSD) unilateral
@@ -1043,7 +1044,7 @@ def lemke_planar(G, c, mu, n_bil, lam, xi, max_pivots):
     ``b = [cn; ct; -ct; 0]``
 
     (contacts with ``mu = 0`` keep only their normal row and get ``lam_T = 0``: the
-    spec's frictionless bookkeeping, which also drops their degenerate rows), and solved
+    frictionless bookkeeping, which also drops their degenerate rows), and solved
     by complementary pivoting with covering vector ``e`` and a lexicographic
     minimum-ratio test (degenerate pivots cannot cycle); tableau entries below
     ``LEMKE_PIVOT_TOL`` (relative to their column) are not pivot candidates, so round-off
@@ -1081,8 +1082,8 @@ def lemke_planar(G, c, mu, n_bil, lam, xi, max_pivots):
         Gr = G
         cr = c
         P = np.zeros((0, 0))
-    # frictionless contacts (mu = 0) keep only their normal row: Lambda_T = 0 (spec §6,
-    # "frictionless bookkeeping"); the others get beta+, beta-, sigma
+    # frictionless contacts (mu = 0) keep only their normal row: Lambda_T = 0
+    # (frictionless bookkeeping); the others get beta+, beta-, sigma
     fidx = np.empty(nc, dtype=np.int64)
     nf = 0
     for k in range(nc):

@@ -1,4 +1,4 @@
-"""Lemke's complementary pivoting for the planar Signorini–Coulomb problem (spec §6).
+"""Lemke's complementary pivoting for the planar Signorini–Coulomb problem.
 
 The friction impulse is split ``Λ_T = β⁺ - β⁻`` (two-sided tangent augmentation) and a
 slack ``σ`` (≈ sliding speed) is added, giving the LCP ``w = A z + b >= 0, z >= 0,
@@ -12,7 +12,7 @@ zᵀw = 0`` in ``z = [Λ_N; β⁺; β⁻; σ]`` with
 when one is reachable, and otherwise ends on a ray, which is reported (never hidden).
 Bilateral rows (the mixed problem) are eliminated first by a Schur complement with
 the pseudo-inverse of ``G_BB``; frictionless contacts (``μ = 0``) keep only their normal
-row (``Λ_T = 0``, spec §6 "frictionless bookkeeping"). The pivoting runs in
+row (``Λ_T = 0``, their ``β``, ``σ`` rows dropped). The pivoting runs in
 :func:`contact.kernels.lemke_planar`.
 """
 
@@ -35,7 +35,7 @@ def default_max_pivots(problem: ContactProblem) -> int:
 
 
 def lcp_matrices(problem: ContactProblem) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The full LCP ``(A, b)`` of spec §6 (all ``4 n_c`` rows) for a planar problem
+    """The full LCP ``(A, b)`` above (all ``4 n_c`` rows) for a planar problem
     without bilateral rows; :func:`lemke` solves the same LCP, minus the rows of
     frictionless contacts."""
     if problem.dim != 2 or problem.n_bilateral:

@@ -1,7 +1,7 @@
 """Semismooth-Newton pieces for the natural map of the contact law (numba; spatial, and
 the planar twins :func:`natural_map_jacobian_planar`, :func:`project_planar`).
 
-The natural map (spec nonsmooth-contact §5.3, ``ρ = 1``) of thesis (D.13), (D.15)–(D.18)
+The natural map (unit r-factors, ``ρ = 1``) of thesis (D.13), (D.15)–(D.18)
 with bilateral rows is ``F(Λ) = 0`` with, for ``ξ = G Λ + c``,
 
 * bilateral rows: ``F_B = ξ_B``;
@@ -130,7 +130,7 @@ def natural_map_jacobian_spatial(G, c, mu, n_bil, lam, xi, F, J):
 @njit(cache=True)
 def project_spatial(lam, n_bil, mu):
     """Project ``lam`` in place on the admissible set: ``Λ_N ≥ 0``, ``|Λ_T| ≤ μ Λ_N``
-    (radially, spec §3.4); bilateral rows are free."""
+    (radially); bilateral rows are free."""
     nc = mu.shape[0]
     for k in range(nc):
         i = n_bil + k

@@ -1,6 +1,6 @@
 """The per-step contact problem as plain, validated, savable data.
 
-One Moreau step (spec nonsmooth-contact §5.2, thesis (3.39)–(3.41), (D.28)–(D.34))
+One Moreau midpoint step (thesis (3.39)–(3.41), (D.28)–(D.34))
 reduces to: find the impulse ``Λ`` with velocity ``ξ = G Λ + c`` such that
 
 * bilateral rows: ``ξ_B = 0`` (``Λ_B`` free);
@@ -95,7 +95,7 @@ class ContactProblem:
     Attributes
     ----------
     G : (m, m) ndarray
-        Delassus matrix ``W^T M^{-1} W`` (spec §5.2), symmetric positive semidefinite.
+        Delassus matrix ``W^T M^{-1} W`` at the midpoint, symmetric positive semidefinite.
     c : (m,) ndarray
         Free term ``W^T u_free + E W^T u_A``.
     mu : (n_c,) ndarray

@@ -1,7 +1,7 @@
-"""Projected (prox) Gauss–Seidel with r-factors (spec nonsmooth-contact §5.3).
+"""Projected (prox) Gauss–Seidel with r-factors.
 
 The thesis's per-step solver terminates at an absolute tolerance of 1e-9 (§3.4.2). The
-iteration is the prox form (spec §3.4) of Signorini (D.15)–(D.17) and Coulomb (D.18)
+iteration is the proximal-point form of Signorini (D.15)–(D.17) and Coulomb (D.18)
 applied row by row: bilateral rows as free Gauss–Seidel rows, then per contact
 
 ``Λ_N <- max(0, Λ_N - r_N ξ_N)``, ``Λ_T <- proj_{D(Λ_N)}(Λ_T - r_T ξ_T)``,
@@ -21,7 +21,7 @@ from contact.problem import ContactProblem
 
 __all__ = ["DEFAULT_MAX_SWEEPS", "STATUS", "prox_gauss_seidel"]
 
-DEFAULT_MAX_SWEEPS = 10_000  # k_max of spec §5.3
+DEFAULT_MAX_SWEEPS = 10_000  # sweeps before the step is flagged unconverged
 STATUS = {0: "converged", 1: "max_iter", 2: "diverged"}
 
 
@@ -42,7 +42,7 @@ def prox_gauss_seidel(
     max_iter : int
         Sweep budget (restarts included).
     warm_start : array_like, optional
-        Initial impulse (default zero: the cold start of spec §8.7).
+        Initial impulse (default zero: a cold start).
 
     Returns
     -------

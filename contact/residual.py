@@ -1,7 +1,7 @@
 """Natural-map residual of the full contact law, computed by ``contact`` for every method.
 
-For a candidate impulse ``Λ`` with ``ξ = G Λ + c`` the residual is (spec §5.3, with unit
-r-factors; the prox forms of §3.4):
+For a candidate impulse ``Λ`` with ``ξ = G Λ + c`` the residual is (the natural map, with unit
+r-factors, of the proximal-point forms of the laws):
 
 * bilateral rows: ``|ξ_B|``;
 * normals (Signorini (D.15)–(D.17)): ``|Λ_N - max(0, Λ_N - ξ_N)| = |min(Λ_N, ξ_N)|``;

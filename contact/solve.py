@@ -174,8 +174,8 @@ def solve(
     problem : ContactProblem
         The problem ``ξ = G Λ + c`` with Signorini–Coulomb and bilateral rows.
     method : str
-        ``"prox"`` (default; prox Gauss–Seidel, spec §5.3; planar and spatial),
-        ``"lemke"`` (complementary pivoting on the LCP of spec §6; planar),
+        ``"prox"`` (default; prox Gauss–Seidel; planar and spatial),
+        ``"lemke"`` (complementary pivoting on the two-sided-tangent LCP; planar),
         ``"osqp"`` (QP, or the Tresca fixed point with friction, §7.1–7.2; planar),
         ``"osqp-desaxce"`` (De Saxcé fixed point with OSQP; planar),
         ``"clarabel"`` (Anitescu's CCP, one conic program — a relaxation: in sliding it

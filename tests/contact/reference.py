@@ -13,7 +13,7 @@ import numpy as np
 
 
 def gs_sweeps(G, c, mu, n_bil, lam, sweeps):
-    """``sweeps`` prox Gauss–Seidel sweeps with alpha = 1 (spec §5.3), plain Python."""
+    """``sweeps`` prox Gauss–Seidel sweeps with alpha = 1, plain Python."""
     m = G.shape[0]
     nc = (m - n_bil) // 2
     lam = np.array(lam, dtype=float)
@@ -29,7 +29,7 @@ def gs_sweeps(G, c, mu, n_bil, lam, sweeps):
 
 
 def residual(G, c, mu, n_bil, lam):
-    """Natural-map residual (spec §5.3), numpy, planar."""
+    """Natural-map residual (unit r-factors), numpy, planar."""
     nc = (G.shape[0] - n_bil) // 2
     xi = G @ lam + c
     ln, lt = lam[n_bil : n_bil + nc], lam[n_bil + nc :]
@@ -148,7 +148,7 @@ def gs_sweeps_spatial(G, c, mu, n_bil, lam, sweeps, alpha=1.0):
 
     Normals projected on ``R_+``; the tangent pair of contact ``k`` (rows ``n_bil + n_c +
     2k``, ``+1``) updated together with ``r_T = alpha / max(G_T1T1, G_T2T2)`` and projected
-    radially on the disk ``|Λ_T| <= μ Λ_N`` (spec §3.4), as ``contact.kernels.prox_spatial``.
+    radially on the disk ``|Λ_T| <= μ Λ_N``, as ``contact.kernels.prox_spatial``.
     """
     m = G.shape[0]
     nc = (m - n_bil) // 3
@@ -170,7 +170,7 @@ def gs_sweeps_spatial(G, c, mu, n_bil, lam, sweeps, alpha=1.0):
 
 
 def residual_spatial(G, c, mu, n_bil, lam):
-    """Natural-map residual (spec §5.3), numpy, spatial (Euclidean norm per tangent pair)."""
+    """Natural-map residual (unit r-factors), numpy, spatial (Euclidean norm per tangent pair)."""
     m = G.shape[0]
     nc = (m - n_bil) // 3
     xi = G @ lam + c

@@ -1,4 +1,4 @@
-"""Spec §10 A10: on >= 200 random problems, prox, Lemke and the De Saxcé / Tresca fixed
+"""On >= 200 random problems, prox, Lemke and the De Saxcé / Tresca fixed
 points agree to 1e-7 N·s where the solution is unique; the Anitescu CCP reproduces
 frictionless and sticking answers and shows ξ_N = μ|ξ_T| in slip."""
 

@@ -47,7 +47,8 @@ def test_residual_kernel_matches_numpy_spatial():
 
 
 def test_prox_sweeps_match_reference():
-    """Before any relaxation change (< 10 sweeps) the kernel performs exactly the spec's sweeps."""
+    """Before any relaxation change (< 10 sweeps) the kernel performs exactly the plain (α = 1)
+    sweeps."""
     rng = np.random.default_rng(12)
     for trial in range(20):
         nb = trial % 3
@@ -168,8 +169,9 @@ def test_lemke_highly_degenerate_duplicated_contacts():
 
 
 def test_prox_relaxation_rescues_a_cycling_single_contact():
-    """With α = 1 the spec's sweeps cycle on this single contact (|Λ_T| hits μΛ_N and
-    bounces); the kernel's α-halving (spec §5.3 plus the stall window) converges to the
+    """With α = 1 the plain sweeps cycle on this single contact (|Λ_T| hits μΛ_N and
+    bounces); the kernel's α-halving (after 10 growing sweeps, plus the stall window) converges to
+    the
     unique solution found by Lemke."""
     G = np.array([[0.477545, 0.554313], [0.554313, 0.660262]])
     c = np.array([-0.193803, -1.694992])
@@ -187,7 +189,7 @@ def test_prox_relaxation_rescues_a_cycling_single_contact():
 
 def test_lemke_reduced_frictionless_rows_match_full_lcp():
     """Contacts with μ = 0 are pivoted on their normal row only; the answer must solve the
-    full spec §6 LCP as well (checked by Lemke on the full matrix)."""
+    full two-sided-tangent LCP as well (checked by Lemke on the full matrix)."""
     rng = np.random.default_rng(16)
     for _ in range(20):
         n_c = int(rng.integers(2, 7))

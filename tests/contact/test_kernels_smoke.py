@@ -4,7 +4,7 @@ import numpy as np
 
 from contact.kernels import lemke_planar, natural_map_residual_planar, prox_planar
 
-# spec nonsmooth-contact §8.6, order N1, N2, T1, T2
+# Delassus matrix of the non-fixed grasp S1 at q(0), order N1, N2, T1, T2
 G_GRASP = np.array(
     [
         [4.8338, -1.0, 0.955, -1.7321],

@@ -25,7 +25,8 @@ FIXTURE = FIXTURE_DIR / "lemke_redundant_corners.npz"
 
 
 def _planar_lcp(G, c, mu):
-    """The spec §6 LCP (all contacts frictional, no bilateral rows), as the kernel builds it."""
+    """The two-sided-tangent LCP (all contacts frictional, no bilateral rows), as the kernel builds
+    it."""
     k = len(mu)
     gnn, gnt, gtn, gtt = G[:k, :k], G[:k, k:], G[k:, :k], G[k:, k:]
     eye, zero = np.eye(k), np.zeros((k, k))

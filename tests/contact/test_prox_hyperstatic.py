@@ -56,7 +56,7 @@ def test_prox_converges_on_a_hyperstatic_disk_pile_step():
 
 
 def test_prox_keeps_alpha_one_through_a_coherent_drift():
-    """During the drift (sweeps 150-750 here) the kernel performs exactly the spec's α = 1
+    """During the drift (sweeps 150-750 here) the kernel performs exactly the plain α = 1
     sweeps; the old rule had halved α at sweep 300 (and again at 450)."""
     G, c, mu = disk_pile_problem(FIXTURE)
     m = G.shape[0]

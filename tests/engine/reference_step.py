@@ -1,4 +1,4 @@
-"""Plain-numpy reference of the Moreau midpoint step (spec §5.2), for the tests.
+"""Plain-numpy reference of the Moreau midpoint step, for the tests.
 
 Independent of the compiled path in :mod:`nsmb.stepping`: positions of contact features are
 computed from the model objects with numpy, the force directions ``W_N``, ``W_T`` are central
@@ -230,7 +230,7 @@ def reference_step(model: Model, q_A: np.ndarray, u_A: np.ndarray, h: float,
                    tau: np.ndarray | None = None, *, tol: float = 1e-12, gap_tol: float = 1e-9,
                    beta: float = 0.5, projection: bool = False, projection_tol: float = 1e-10,
                    loaded: np.ndarray | None = None):
-    """One midpoint step (spec §5.2). Returns ``(q_E, u_E, Lambda_N, Lambda_T, gaps)``.
+    """One Moreau midpoint step. Returns ``(q_E, u_E, Lambda_N, Lambda_T, gaps)``.
 
     ``projection``: the position projection of :mod:`nsmb.projection` after the step
     (:func:`reference_projection`; equality rows for the loaded contacts that are not a
