@@ -2,7 +2,7 @@
 
 Cholesky factor and solve of the small SPD systems (the mass matrix ``M(q_M)``, a weld Delassus
 block) and the Delassus assembly ``G = Wᵀ M⁻¹ W`` of the step problem (thesis (3.39)–(3.41),
-spec nonsmooth-contact §5.2), shared by the planar step (:mod:`nsmb.stepping`), the spatial
+in Moreau's midpoint form), shared by the planar step (:mod:`nsmb.stepping`), the spatial
 step (:mod:`nsmb.spatial.step`) and the spatial projection (:mod:`nsmb.spatial.projection`).
 
 A mass matrix that is block diagonal (the spatial model's: one block per chain and per free

@@ -11,7 +11,7 @@ One contract, for the engine's continuous-time controllers and for sampled-data 
     measured state; :class:`Sensors` carries everything else a controller may measure.
 
 The engine evaluates a controller once per time step at the step's midpoint
-``(t_M, q_M, u_A)`` with a zero-order hold over the step (spec nonsmooth-contact §11 #13) and
+``(t_M, q_M, u_A)`` with a zero-order hold over the step (the thesis does not say how) and
 adds ``tau`` to the smooth forces ``h`` of (3.39). Controllers never reach into the engine.
 
 Three optional parts, each used where it applies and nowhere else:

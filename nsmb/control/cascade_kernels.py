@@ -1,7 +1,8 @@
 """Numba kernel of the cascade controller's per-step work (twin of the numpy code).
 
 :func:`cascade_step` does, for every arm, the desired end-effector trajectory from the desired
-object trajectory (spec §4.3), the internal-wrench error (3.16) with the squeeze of spec §6, the
+object trajectory (through the grasp constraints), the internal-wrench error (3.16) with the
+squeeze ``h_Iid = [f_Id p̂_i; 0]``, the
 internal-force impedance (3.61) and the task-space inverse dynamics (3.42)/(3.49), and advances the
 reference states in place. :class:`nsmb.control.cooperative.CascadeController` keeps a plain-numpy
 path with the same arithmetic; the tests compare the two.
@@ -30,7 +31,10 @@ def _Lmat(Rt, Ra, out):
 
 @njit(cache=True)
 def _Ldmat(Rt, wt, Ra, wa, out):
-    """``out = L̇ = −½ Σ_c (Λ(ω_t × c_t)Λ(c_a) + Λ(c_t)Λ(ω_a × c_a))`` (spec §8.1)."""
+    """``out = L̇ = −½ Σ_c (Λ(ω_t × c_t)Λ(c_a) + Λ(c_t)Λ(ω_a × c_a))``
+
+    The time derivative of ``L`` of (3.46), for which the thesis refers to its ref. [90].
+    """
     tr = 0.0
     for i in range(3):
         for j in range(3):
@@ -147,8 +151,9 @@ def cascade_step(
 
     ``x_od`` position, ``w_od``/``wd_od`` angular velocity/acceleration and ``a_od`` linear
     acceleration of the desired object motion; ``R_od`` its orientation; the linear velocity is
-    passed in ``x_od[3:6]``. Desired ee trajectory (spec §4.3), internal wrench error (3.16)
-    with the squeeze of spec §6, internal-force impedance (3.61), task-space inverse dynamics
+    passed in ``x_od[3:6]``. Desired ee trajectory (through the grasp constraints), internal wrench
+    error (3.16) with the squeeze ``h_Iid = [f_Id p̂_i; 0]``, internal-force impedance (3.61),
+    task-space inverse dynamics
     (3.42)/(3.49). Written without temporaries (a fixed handful of scratch arrays per call);
     the numpy twin is :meth:`nsmb.control.cooperative.CascadeController._arms_numpy`.
     """
@@ -184,7 +189,7 @@ def cascade_step(
         p_id, chi_id, v_id, a_id = V[0], V[1], V[2], V[3]
         dh, e, ed, edd, rhs, wd_r = V[4], V[5], V[6], V[7], V[8], V[9]
         tw, u = V[10], V[11]
-        # desired ee trajectory (spec §4.3)
+        # desired ee trajectory from the desired object trajectory and the grasp constants
         for r in range(3):
             for c in range(3):
                 R_id[r, c] = R_od[r, 0] * R_oi[i, 0, c] + R_od[r, 1] * R_oi[i, 1, c] \

@@ -7,7 +7,8 @@ study packs its data (:class:`nsmb.cooperative.engine_closure.CompiledCascade`).
 :func:`cascade_law` does inside :func:`nsmb.spatial.step.run_steps` what
 :class:`nsmb.cooperative.engine_closure.EngineCascade` does with Python glue around
 :class:`nsmb.control.cooperative.CascadeController`: the wrist-sensor filter on the previous
-step's weld wrench (spec §7), the commanded task of §9.2 (:class:`~nsmb.cooperative.task.
+step's weld wrench (time constant 1 ms), the commanded task of the Sec. 3.4.1 scene
+(:class:`~nsmb.cooperative.task.
 FixedGraspTask`), the object impedance filter (3.124), the ZYX maps (3.113)–(3.117) and the
 per-arm cascade :func:`nsmb.control.cascade_kernels.cascade_step` ((3.42), (3.49), (3.61)). The
 arms' grasp-frame poses, Jacobians ``J_i``, ``M_i(q)`` and ``b_i(q, q̇)`` at ``(q_M, u_A)`` are
@@ -75,7 +76,8 @@ def commanded(task, t, x, xd, xdd):
 
 @njit(cache=True)
 def euler_zyx(a, b, c, R):
-    """``R = R_z(a) R_y(b) R_x(c)`` (spec §2) into ``R``."""
+    """``R = R_z(a) R_y(b) R_x(c)`` (ZYX Euler angles, this project's choice for (3.113)) into
+    ``R``."""
     ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
     R[0, 0] = ca * cb
     R[0, 1] = ca * sb * sc - sa * cc

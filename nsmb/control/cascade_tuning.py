@@ -81,7 +81,7 @@ def impedance_gains(D: Array, S0: Array, B0: Array) -> ImpedanceGains:
 
 @dataclass(frozen=True)
 class Lemma35Diagnostics:
-    """Rank/σ of Γ (3.105) and Ψ (3.106) for two arms (spec §8.3; logged at t = 0)."""
+    """Rank/σ of Γ (3.105) and Ψ (3.106) for two arms (Lemma 3.5; logged at t = 0)."""
 
     Gamma: Array
     Psi: Array
@@ -118,7 +118,7 @@ def object_impedance_check(D_o: Array, B_diff: Array, S_diff: Array) -> None:
 
 @dataclass(frozen=True)
 class Lemma35W:
-    """W of (3.110) at one instant with ``ΔR̃_1 = R_1d − R_1r ≠ 0`` (spec §8.3, check B7).
+    """W of (3.110) at one instant with ``ΔR̃_1 = R_1d − R_1r ≠ 0`` (Lemma 3.5, App. E).
 
     ``det_normalized = det W / Π_k ‖W_k‖`` (rows ``W_k``) is 0 for a singular and ±1 for an
     orthogonal W; the raw ``det`` scales like ``‖ΔR̃_1‖³``.

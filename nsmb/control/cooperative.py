@@ -1,18 +1,22 @@
-"""Three-level cascade controller for a fixed grasp (thesis §3.3, Fig. 3.4; spec §8).
+"""Three-level cascade controller for a fixed grasp (thesis §3.3, Fig. 3.4).
 
 1. outer: external-force-based object impedance (3.112)/(3.124) turns the commanded object
    trajectory ``x_oc`` into the desired one ``x_od``; the desired end-effector trajectories ``x_id``
-   follow from the grasp kinematics (spec §4.3);
+   follow from the grasp kinematics (3.6)–(3.11), (3.80)–(3.84);
 2. middle: internal-force-based impedance (3.61) per arm turns ``x_id`` and the internal-wrench
    error into the reference ``x_ir``;
 3. inner: task-space inverse dynamics (3.42), (3.49) per arm tracks ``x_ir``.
 
-Sign of the internal-force error (spec §8.2, normative): ``Δh_Ii = h_Ii − h_Iid`` with ``h`` the
+Sign of the internal-force error: ``Δh_Ii = h_Ii − h_Iid`` with ``h`` the
 wrench applied *to the object*; ``internal_force_sign="thesis"`` gives the literal (3.61),
-``Δh_Ii = h_Iid − h_Ii``, which diverges (check B8) and exists only to demonstrate that.
+``Δh_Ii = h_Iid − h_Ii``, which is positive feedback when ``h`` is the wrench on the object (too
+little
+compression makes the reference retract) and diverges; it exists only to demonstrate that. The
+thesis's form is right if ``h`` is read as the wrench on the end-effector (a wrist-sensor reading).
 
 The controller reads the measured wrist wrenches from ``sensors.extra["wrench"]`` (stacked
-``h_s``, 6 per arm, world frame, applied to the object): the first-order F/T sensor model of spec §7
+``h_s``, 6 per arm, world frame, applied to the object): a first-order F/T sensor model (time
+constant 1 ms)
 breaks the algebraic loop of the ``J_iᵀ h_i`` feed-forward in (3.42).
 """
 
@@ -154,7 +158,8 @@ class CascadeController:
     commanded : callable
         ``t -> (x_oc, ẋ_oc, ẍ_oc)``, 6-vectors ``[χ; φ_ZYX]`` and rates.
     squeeze : callable
-        ``t -> f_Id`` desired compression (N), applied along p̂_i (spec §6).
+        ``t -> f_Id`` desired compression (N), applied along p̂_i (from grasp i to the object's
+        centre).
     gains : CascadeGains
     internal_force_sign : {"normative", "thesis"}
     arm_slices : sequence of slice, optional
@@ -218,7 +223,8 @@ class CascadeController:
         self.chi_o0 = np.asarray(chi_o0, dtype=float).copy()
         self.R_o0 = np.asarray(R_o0, dtype=float).copy()
         self.q0 = [np.asarray(q, dtype=float).copy() for q in q0]
-        # grasp constants and impedance matrices, computed once at t = 0 (spec §8.5, #14)
+        # grasp constants and impedance matrices, computed once at t = 0 and kept constant
+        # (3.133)–(3.135)
         self.p_local: list[Array] = []
         self.R_oi: list[Array] = []
         self.imp: list[ImpedanceGains] = []
@@ -250,7 +256,8 @@ class CascadeController:
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
-        """x_od(0) = x_oc(0), ẋ_od(0) = 0; x_ir(0) = x_id(0); ẋ_ir(0) = ẋ_id(0) (spec §9.2)."""
+        """x_od(0) = x_oc(0), ẋ_od(0) = 0; x_ir(0) = x_id(0); ẋ_ir(0) = ẋ_id(0) (the thesis gives
+        no initial states)."""
         x_oc, xd_oc, _ = self.commanded(0.0)
         self.x_od = x_oc.copy()
         self.xd_od = xd_oc.copy()
@@ -261,7 +268,8 @@ class CascadeController:
         self.w_r = np.array([d[2][3:] for d in des])
 
     def _desired_ee(self, x_od: Array, xd_od: Array, xdd_od: Array) -> list[tuple]:
-        """x_id, ẋ_id, ẍ_id of every arm from the desired object trajectory (spec §4.3)."""
+        """x_id, ẋ_id, ẍ_id of every arm from the desired object trajectory and the grasp
+        constants."""
         phi, phid, phidd = x_od[3:], xd_od[3:], xdd_od[3:]
         R_od = euler_zyx(phi)
         T = T_zyx(phi)

@@ -1,15 +1,17 @@
 """Finite-time stable hybrid impedance control (FT-HIC), thesis ch. 2, and its linear baseline.
 
-Task-space law (spec ``ch2-finite-time-impedance.md`` §3):
+Task-space law (thesis §2.4):
 
 * translational (2.56): ``u_r = r̈_d + M_dr⁻¹(B_dr Sig(ė_r)^α2 + K_dr Sig(e_r)^α1
   − K_f (e_f + Sig(e_f)^α1))`` with ``e_r = r_d − r_e``, ``e_f = f_r − f_d``;
 * rotational (2.53): ``u_φ = E⁻ᵀ(Ė ω_d + E ω̇_d − Ėᵀ ω_e + 2 M_dφ⁻¹(B_dφ Sig(ε̇_de)^α2
   + K_dφ Sig(ε_de)^α1))`` with ``E = E(η_de, ε_de)``, ``(η_de, ε_de) = q_d ⊗ q_e*``;
-* joint torque (2.45), with the spec's errata (𝕁̇ for J̇, 𝕁_r⁻ᵀ for the wrench):
+* joint torque (2.45), with two misprints corrected: the thesis prints J̇ where 𝕁̇ = 𝕁_r J̇
+  belongs ((2.42), (2.45)), and maps the wrench with 𝕁⁻ᵀ where ``𝕁_r⁻ᵀ`` belongs (forces map with
+  the inverse transpose, from ``f_eᵀ ṗ_e = f_rᵀ ṙ_e``):
   ``τ = M̂ 𝕁⁻¹(u − 𝕁̇θ̇) + Ĉθ̇ + τ̂_f + ĝ + Jᵀ F_e``, then saturated.
 
-The linear baseline (§3.5) is the same law with ``α1 = α2 = 1`` (force term ``2 K_f e_f``;
+The linear baseline (Sec. 2.7) is the same law with ``α1 = α2 = 1`` (force term ``2 K_f e_f``;
 ``force_term="single"`` gives the ``K_f e_f`` reading of (2.47)).
 
 :func:`task_law` is the compiled kernel every simulation uses; :func:`task_law_reference`
@@ -50,9 +52,9 @@ _N_GAINS = 24
 
 @dataclass(frozen=True)
 class ImpedanceGains:
-    """Gains and exponents of (2.49)–(2.53), checked against Prop. 2.14 (spec §3.6).
+    """Gains and exponents of (2.49)–(2.53), checked against Prop. 2.14.
 
-    Defaults are the simulation gains of Sec. 2.7 (spec §6.1) with the FT exponents.
+    Defaults are the simulation gains of Sec. 2.7 with the FT exponents.
     Task ordering is ``[normal, tangential 1, tangential 2]`` (``Σ = diag(1, 0, 0)``).
 
     Parameters
@@ -61,7 +63,8 @@ class ImpedanceGains:
         Desired mass, damping and stiffness, tangential and normal (2.49)–(2.51).
         ``m, b > 0``, ``k_t > 0`` (unique equilibrium, (A.6)), ``k_n >= 0`` (0 in the thesis).
     k_f : float or (3,) array_like
-        Force gain ``K_f,r`` (2.52); a 3-vector gives a diagonal ``K_f`` (spec §10 #18). ``> 0``.
+        Force gain ``K_f,r`` (2.52); a 3-vector gives a diagonal ``K_f`` (the experiment of Sec. 2.8
+        uses ``diag(0.9, 0.35, 0.35)``). ``> 0``.
     M_phi, B_phi, K_phi : float or (3,) array_like
         Diagonal rotational gains (2.53), ``> 0``.
     alpha1 : float
@@ -70,7 +73,8 @@ class ImpedanceGains:
         Must equal ``2 α1 / (1 + α1)`` (Prop. 2.14); computed when omitted.
     force_term : {"double", "single"}
         ``"double"``: ``K_f (e_f + Sig(e_f)^α1)`` (2.56); ``"single"``: ``K_f e_f``, allowed only
-        for the linear law (the (2.47) reading of the baseline, spec §10 #5).
+        for the linear law (the (2.47) reading of the baseline: the thesis sets ``α1 = 1`` "in the
+        feedback terms of (2.47) and (2.53)").
     """
 
     m_t: float = 1.0
@@ -182,7 +186,7 @@ def task_law(g, e_r, de_r, e_f, rdd_d, q_de, w_d, wd_d, w_e, eta_min, out):
     w_d, wd_d, w_e : ndarray (3,)
         ``ω_d``, ``ω̇_d`` and measured ``ω_e`` (base frame).
     eta_min : float
-        Singularity guard of spec §3.7 step 7 (``|η_de| < η_min`` ⇒ ``±η_min`` in ``E⁻ᵀ``).
+        Singularity guard (``|η_de| < η_min`` ⇒ ``±η_min`` in ``E⁻ᵀ``).
     out : ndarray (6,)
 
     Returns
@@ -264,8 +268,9 @@ class TaskFrame:
     """Planar-surface task coordinates (2.37): ``r_e = [n·p + a4, t1·p, t2·p]``.
 
     ``J_r = [n; t1; t2]`` is constant and orthonormal, so ``f_r = J_r⁻ᵀ f_e = J_r f_e``
-    (spec §1.3 erratum). Defaults: the thesis wall ``y = −0.6`` m with ``ψ = (p_x, p_z)``
-    (spec §6.3, §10 #17).
+    (the thesis's (2.41) prints ``J_r⁻¹``; forces map with ``J_r⁻ᵀ``). Defaults: the thesis wall
+    ``y = −0.6`` m (2.107) with ``ψ = (p_x, p_z)``, as in the experiment (the thesis does not
+    name the tangential coordinates of its simulations).
     """
 
     normal: tuple = (0.0, 1.0, 0.0)
@@ -338,7 +343,8 @@ class ControllerLog:
 class HybridImpedanceController:
     """FT-HIC / linear HIC on an arm, behind :class:`nsmb.control.base.Controller`.
 
-    Implements the per-step algorithm of spec §3.7.
+    Per step: kinematics and the sign-continuous ``q_e``, errors, ``u`` from (2.56) and (2.53),
+    ``τ`` from (2.45) with the controller's model, then saturation.
 
     Parameters
     ----------
@@ -356,9 +362,11 @@ class HybridImpedanceController:
     tau_max : (n,) array_like, optional
         Actuator limits (symmetric); ``None`` = no saturation.
     eta_min : float
-        Singularity guard (spec §3.7 step 7).
+        Singularity guard: ``|η_de| < η_min`` uses ``±η_min`` in ``E⁻ᵀ`` (the thesis leaves
+        the handling of ``η_de = 0`` to its ref. [89]).
     q_e0 : (4,) array_like, optional
-        Initial sign branch of ``q_e`` (spec §10 #16, thesis ``[-0.5, 0.5, 0.5, 0.5]``).
+        Initial sign branch of ``q_e`` (the thesis's ``[-0.5, 0.5, 0.5, 0.5]``, although it states
+        ``η ≥ 0``; the law is invariant under ``q_de -> -q_de``).
     """
 
     def __init__(
@@ -408,7 +416,8 @@ class HybridImpedanceController:
         return np.zeros(6)
 
     def task_state(self, q: Array, u: Array) -> tuple:
-        """Kinematic quantities of spec §3.7 steps 2–4 (advances the ``q_e`` sign branch)."""
+        """Kinematics, ``J``, ``J̇θ̇``, sign-continuous ``q_e``, ``r_e``, ``f_r`` (advances the
+        ``q_e`` sign branch)."""
         p, R, J, Jdu = self.model.kinematics(q, u)
         q_e = quat_from_rot(R, self._q_prev)
         return p, R, J, Jdu, q_e

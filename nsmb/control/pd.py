@@ -9,8 +9,8 @@ arm's own weight is cancelled and the contact forces are what the PD law balance
 
 The reference is piecewise constant in time: a base value plus steps that switch on at
 given times (the "step reference on the second link of the first manipulator" of §3.4.2).
-The engine calls the controller once per step at the midpoint ``t_M`` (zero-order hold,
-spec §11 #13), so a step at ``t_s`` acts from the first step with ``t_M ≥ t_s``.
+The engine calls the controller once per step at the midpoint ``t_M`` (zero-order hold),
+so a step at ``t_s`` acts from the first step with ``t_M ≥ t_s``.
 
 Hot path: with a :class:`StepReference` and gravity given as planar chains, a call is one
 numba kernel (:func:`pd_gravity_kernel`) on preallocated arrays — a few µs from Python,

@@ -33,7 +33,8 @@ _PUMA = [
      3.3e-5, 76.686, 3.67e-5, 0.00396, -0.0105),
 ]
 
-#: Named Puma configurations (rad): Corke's qz/qr/qs/qn and the spec's Study-1 start.
+#: Named Puma configurations (rad): Corke's qz/qr/qs/qn and the Study-1 start
+#: (this project's inverse-kinematics branch; the thesis gives only the start pose).
 PUMA560_CONFIGURATIONS = {
     "qz": np.zeros(6),                                  # zero angles, "L"-shaped pose
     "qr": np.array([0.0, _PI2, -_PI2, 0.0, 0.0, 0.0]),  # "ready": arm straight up
@@ -72,7 +73,7 @@ def puma560(*, friction: bool = True, smoothing: float = 0.0, offset_at_rest: bo
     (0.066 + 0.0125 < 0.086). The model is therefore built with ``inertia_check="psd"``.
     Torque limits: :data:`PUMA560_TORQUE_LIMITS`; named configurations
     ``qz, qr, qs, qn, study1``. The shoulder height is ``d_1 = 0`` (base frame at the
-    shoulder, as in MATLAB ``mdl_puma560`` and the spec); some roboticstoolbox-python versions
+    shoulder, as in MATLAB ``mdl_puma560``); some roboticstoolbox-python versions
     use ``d_1 = 0.672`` (mounting surface to shoulder), which would move every Cartesian
     position by 0.672 m in ``z``.
     """

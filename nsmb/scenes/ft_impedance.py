@@ -52,7 +52,7 @@ P_E0_STUDY1 = np.array([0.17, -0.55, 0.014])
 
 @dataclass(frozen=True)
 class FTImpedanceConfig:
-    """Every setting of the two scenes (``--set key=value``), with the spec's defaults.
+    """Every setting of the two scenes (``--set key=value``), with their defaults.
 
     Attributes
     ----------
@@ -282,7 +282,8 @@ def write_outputs(res: ArmRun, cfg: FTImpedanceConfig, out: Path) -> dict:
 
 
 def robustness_outputs(res: ArmRun, cfg: FTImpedanceConfig, out: Path) -> dict:
-    """Spec §5 along the run: ``robustness.json`` (the workspace bounds of (2.77)–(2.88),
+    """The robustness quantities of Sec. 2.6 along the run: ``robustness.json`` (the workspace
+    bounds of (2.77)–(2.88),
     the summary of ``‖Ξ̃‖`` against ``ϱ`` of (2.90)) and ``robustness.npz`` (the series).
 
     Uses at most ~2000 samples (:func:`nsmb.scenes.ft_impedance_robust.robustness`).

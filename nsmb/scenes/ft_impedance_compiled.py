@@ -78,7 +78,7 @@ def _stage(dh, modified, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c, 
     for i in range(3):
         p[i] = Tn[i, 3] + Tn[i, 0] * tool_r[0] + Tn[i, 1] * tool_r[1] + Tn[i, 2] * tool_r[2]
     v = J @ u
-    # wall (2.34), sign of spec §2
+    # wall (2.34), as the force on the surface: k_e min(h, 0) along the outward n
     hgap = wn[0] * p[0] + wn[1] * p[1] + wn[2] * p[2] + a4
     for i in range(6):
         F[i] = 0.0
@@ -88,7 +88,7 @@ def _stage(dh, modified, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c, 
             fmag = 0.0
         for i in range(3):
             F[i] = fmag * wn[i]
-    # controller, spec §3.7 (the controller's kinematics equal the plant's)
+    # controller (2.56), (2.53), (2.45) (the controller's kinematics equal the plant's)
     R = np.ascontiguousarray(Tn[:3, :3])
     quat_from_rot_into(R, q_prev, q_e)
     for i in range(4):
@@ -209,7 +209,7 @@ def _loop(dh, modified, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c, f
                          Jdu, F, tau, tau_cmd, u6, q_e, q_de, r_e, f_r, k1, rhs)
         guards += gd
         # the step's mean acceleration (= θ̈ of the stage unless set-valued friction acts,
-        # whose impulse per step makes θ̈ a measure): Ξ is evaluated from it (spec §5)
+        # whose impulse per step makes θ̈ a measure): Ξ (2.70) is evaluated from it
         if scheme == 1:
             for i in range(n):
                 acc[i] = k1[i]

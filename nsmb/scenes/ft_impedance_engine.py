@@ -55,7 +55,7 @@ class FTTrajectory(Trajectory):
 
     def write_dir(self, out: str | Path) -> Path:
         """The engine's files, then figures, metrics, ``ft_impedance.npz`` and the
-        robustness quantities of spec §5 (``robustness.json``/``.npz``)."""
+        robustness quantities of Sec. 2.6 (``robustness.json``/``.npz``)."""
         from nsmb.scenes.ft_impedance import robustness_outputs
         from nsmb.scenes.ft_impedance_report import metrics, save_figures, write_metrics
 
@@ -96,7 +96,8 @@ def to_trajectory(res: ArmRun, cfg: FTImpedanceConfig) -> FTTrajectory:
         gamma_n=gamma_n, gamma_t=zeros.copy(), gamma_n_pre=gamma_pre,
         lambda_b=np.zeros((n, 0)), kv_force=f[:-1], residual=None, iterations=None,
         method=None, status=None, n_active=(f[:-1, 0] > 0).astype(np.int64),
-        # contact closing/opening only: a compliant wall has no impacts (spec §6.5)
+        # contact closing/opening only: a compliant wall has no impacts
+        # (no Zeno behaviour, Sec. 2.7)
         events=detect_events(res.t, lam, gamma_n, zeros, np.zeros_like(gamma_pre), ["wall"]),
         metadata=meta, contact_labels=["wall"], arm=res, config=cfg)
 

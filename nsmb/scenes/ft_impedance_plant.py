@@ -1,6 +1,7 @@
 """A spatial arm against a compliant unilateral wall, integrated with a fixed step.
 
-The wall is (2.33)–(2.35) with the sign decision of spec §2: the sensor reports the
+The wall is (2.33)–(2.35) read with the sign that fits ``f_d,n = −10`` N and (2.58)–(2.59)
+(literally, (2.34) is the reaction on the end-effector): the sensor reports the
 wrench the end-effector exerts on the surface, ``F_e = [k_e min(h, 0) n; 0]`` with
 ``h = n·p_e + a4`` (a Kelvin–Voigt surface with damping ``b = 0`` by default), and the
 robot feels ``−F_e`` in (2.32):
@@ -12,9 +13,9 @@ fixed-step integrator for the smooth spatial closed loop (no contact LCP is need
 wall force is a smooth function of the state). Two schemes:
 
 * ``"rk4"``: classical RK4 with the controller evaluated at every stage
-  (a continuous-time controller; spec §9 "accurate mode"). Joint friction must then be
+  (a continuous-time controller; the accurate mode for checks). Joint friction must then be
   smooth (``tanh``) or absent.
-* ``"semi-implicit"``: the thesis's setting (spec §10 #12): the controller is sampled
+* ``"semi-implicit"``: the thesis's "implicit Euler" at 0.5 ms, read as: the controller is sampled
   once per step (zero-order hold) and the plant takes a semi-implicit Euler step,
   implicit in the joint velocity for the viscous and the set-valued Coulomb friction
   (solved exactly per step by projected Gauss–Seidel on the friction impulses), then
@@ -50,7 +51,8 @@ __all__ = [
 
 @dataclass(frozen=True)
 class CompliantWall:
-    """Unilateral compliant plane ``h = n·p + a4`` (2.33), force (2.34) with spec §2's sign.
+    """Unilateral compliant plane ``h = n·p + a4`` (2.33), force (2.34) as the force on the surface,
+    ``k_e min(h, 0) n``.
 
     Parameters
     ----------
@@ -99,7 +101,9 @@ class CompliantWall:
 class SerialArmModel:
     """:class:`nsmb.control.ft_impedance.ArmModel` for a :class:`SerialChain`.
 
-    The end-effector point is the tool frame (frame 6 origin for the Puma, spec §10 #22).
+    The end-effector point is the tool frame (frame 6 origin for the Puma, no tool offset: the
+    thesis
+    does not give one).
 
     Parameters
     ----------
@@ -133,7 +137,8 @@ class SerialArmModel:
 
 
 def perturbed_chain(chain: SerialChain, level: float, seed: int) -> SerialChain:
-    """The controller's model with ``50 %``-type uncertainty (spec §6.2, §10 #7).
+    """The controller's model with ``50 %``-type uncertainty (independent factors
+    ``U[0.5, 1.5]`` per mass, centre-of-mass component and inertia; the thesis does not define it).
 
     Each link's mass, each component of its centre of mass and its inertia tensor are
     multiplied by independent factors ``s ~ U[1 − level, 1 + level]`` from
@@ -217,7 +222,7 @@ class ArmRun:
     xi : (m,) ndarray
         ``‖Ξ‖`` (2.70)–(2.71), see ``xi_vec``.
     xi_vec : (m, 6) ndarray
-        ``Ξ = 𝕁θ̈ + 𝕁̇θ̇ − u`` with the plant's true acceleration (spec §5), task order
+        ``Ξ = 𝕁θ̈ + 𝕁̇θ̇ − u`` with the plant's true acceleration (2.70), task order
         ``[n, t1, t2, ω]``. RK4: ``θ̈`` at the step start (continuous-time controller).
         Semi-implicit: the step's mean acceleration ``(θ̇_{k+1} − θ̇_k)/h``; it equals
         ``θ̈`` with smooth friction and, under set-valued Coulomb friction (where ``θ̈``

@@ -1,4 +1,4 @@
-"""Table 2.1 metrics and thesis-style figures for the FT-HIC scenes (spec §6.4, §6.5)."""
+"""Table 2.1 metrics and thesis-style figures for the FT-HIC scenes (Sec. 2.7)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Robustness quantities of thesis Sec. 2.6 (spec §5): ``Ξ``, ``Ξ̃ = 𝔗Ξ``, the bound (2.90).
+"""Robustness quantities of thesis Sec. 2.6: ``Ξ``, ``Ξ̃ = 𝔗Ξ``, the bound (2.90).
 
 With the controller's model ``(M̂, Ĉ, ĝ, τ̂_f = 0)`` the closed loop is ``v̇ = u + Ξ`` (2.70),
 
@@ -15,10 +15,11 @@ term by term from (A.30)–(A.39), with ``x = [e_r; ε_de; ė_r; ε̇_de]`` and
 Corrections to the printed constants (2.91)–(2.95), each needed for the inequality to hold:
 
 1. ``‖𝕁‖ ≤ 𝕁_M = max(J_r,M, 1) J_M`` multiplies the ``α_M`` term too ((A.32) drops ``J_M``).
-2. (A.36) is ``𝕁M⁻¹`` (spec §5 erratum), so the Coriolis term is ``𝕁_M (C_M + Ĉ_M)/M_m``
+2. (A.36) is ``𝕁M⁻¹`` (printed ``𝕁M``), so the Coriolis term is ``𝕁_M (C_M + Ĉ_M)/M_m``
    (printed: ``M_M C_M``, and ``M M_M C_M`` in (2.95)).
 3. ``‖θ̇‖² ≤ 𝕁̃_M²‖v‖²``: the quadratic terms carry ``𝕁̃_M²`` (printed: ``𝕁̃_M``).
-4. The linear force-feedback term is ``K_E = k_f k_e Σ`` (spec §3.4); ``k_f k_e^α1`` is in
+4. The linear force-feedback term is ``K_E = k_f k_e Σ`` ((2.60) drops ``k_f``); ``k_f k_e^α1`` is
+in
    ``K̄_d,r`` (printed (2.94): ``k_f k_e^α1`` on ``‖x‖``).
 5. ``‖v‖ ≤ ‖𝔗⁻¹‖(𝒱 + ‖ė‖)`` by (A.34) (printed: ``‖e‖``).
 6. Time-varying ``f_d`` (study 2): ``v_d`` carries ``ḟ_d/k_e`` in its normal entry, and
@@ -222,7 +223,7 @@ def rho_coefficients(wb: WorkspaceBounds, *, T_inv: Array, T_dot: Array, acc_d: 
     if g[23] > 0.5:                     # force term K_f (e_f + Sig(e_f)^α1) of (2.56)
         kd[0] += kf[0] * k_e**a1        # K̄_d,r (2.60); "single" (K_f e_f) has only K_E
     beta, kappa = np.max(b / m), np.max(kd / m)
-    kappa_E = kf[0] * k_e / m[0]        # K_E = k_f k_e Σ (spec §3.4)
+    kappa_E = kf[0] * k_e / m[0]        # K_E = k_f k_e Σ ((2.60) drops k_f)
     c1, c2 = 6.0 ** ((1 - a1) / 2), 6.0 ** ((1 - a2) / 2)
     a = wb.JJ_M * wb.alpha_M * wb.JJinv_M
     s = wb.JJ_M / wb.M_m

@@ -1,9 +1,10 @@
-"""The decoupled (task-space) closed loop of FT-HIC, spec §9 check N1.
+"""The decoupled (task-space) closed loop of FT-HIC (2.46).
 
 With an exact model and no saturation, the inverse-dynamics law (2.45) turns the arm
 into ``v̇ = u`` (2.46): a double integrator in the task coordinates, ``r̈_e = u_r`` and
 ``ω̇_e = u_φ``, with the orientation carried by ``q̇_e = ½ [0; ω_e] ⊗ q_e`` (2.18). The
-wall enters only through the measured force ``f_r,n = k_e min(r_e,n − φ0, 0)`` (spec §2),
+wall enters only through the measured force ``f_r,n = k_e min(r_e,n − φ0, 0)`` (2.34) (the
+force on the surface along the outward normal),
 because the ``Jᵀ F_e`` feed-forward cancels the physical contact force.
 
 :func:`simulate_taskspace` integrates this loop with fixed-step RK4 (continuous-time
@@ -183,7 +184,7 @@ def simulate_taskspace(
 ) -> TaskspaceResult:
     """Integrate the decoupled closed loop (N1) for constant references with RK4.
 
-    Defaults are study 1 / App. B.1 (spec §6.3): start 5 cm from the wall, ``+3`` cm
+    Defaults are study 1 / App. B.1: start 5 cm from the wall, ``+3`` cm
     tangential set-point, ``f_d,n = −10`` N, the thesis ``q_e(0)`` and (normalised) ``q_d``.
 
     Parameters

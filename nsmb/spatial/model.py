@@ -197,7 +197,7 @@ def _unit(name: str, n: ArrayLike) -> Array:
 
 @dataclass(frozen=True)
 class KelvinVoigtContact:
-    """Compliant sphere–plane contact (thesis (3.119)–(3.121); spec coop §5.2).
+    """Compliant sphere–plane contact (thesis (3.119)–(3.121)).
 
     The sphere of ``radius`` is centred at the origin of ``sphere``; the world plane passes
     through ``plane_point`` with outward unit normal ``plane_normal``. Gap

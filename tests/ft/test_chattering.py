@@ -1,4 +1,4 @@
-"""Spec §9 N7, ZOH part: the FT law's sampled residual is tiny next to a discontinuous law's.
+"""No chattering, ZOH part: the FT law's sampled residual is tiny next to a discontinuous law's.
 
 The tangential closed loop (2.55)-type, ``ë = u``, with the controller sampled every ``T_s``
 (zero-order hold, exact integration of the double integrator between samples). FT:

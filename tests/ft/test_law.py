@@ -1,5 +1,5 @@
 """The FT-HIC law: Prop. 2.14 admissible ranges, the compiled kernel against its numpy twin,
-the closed loops (2.55)/(2.57) it produces, and the linear reduction (spec §3, §9 N8)."""
+the closed loops (2.55)/(2.57) it produces, and the linear reduction (α1 = α2 = 1)."""
 
 import numpy as np
 import pytest
@@ -85,7 +85,8 @@ def test_law_gives_closed_loops_255_257():
 
 
 def test_sign_invariance_and_guard():
-    """u_phi is unchanged by q_de -> -q_de (spec §3.3); the guard clamps eta in E^{-T} only."""
+    """u_phi is unchanged by q_de -> -q_de (so the quaternion hemisphere does not
+    matter to the law); the guard clamps eta in E^{-T} only."""
     rng = np.random.default_rng(5)
     g = ImpedanceGains.finite_time()
     o1, o2 = np.zeros(6), np.zeros(6)

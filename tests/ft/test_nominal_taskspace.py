@@ -1,4 +1,5 @@
-"""N checks on the decoupled nominal closed loop (spec §9 N1–N6, N8), study 1 / App. B.1.
+"""N checks on the decoupled nominal closed loop (decoupling, finite-time vs exponential
+convergence, force tracking, the Lyapunov monitor, the linear reduction), study 1 / App. B.1.
 
 The loop integrated here is (2.46) ``v̇ = u`` with the compiled FT-HIC law and the compliant
 wall fed back as a measured force (see :mod:`nsmb.scenes.ft_impedance_taskspace`); the
@@ -23,7 +24,7 @@ def runs():
 
 def test_n2_finite_time_vs_exponential(runs):
     ft, lin = runs["ft"], runs["lin"]
-    # settling times of the spec table (RK4, h = 1e-5): FT
+    # settling times of this decoupled model (RK4, h = 1e-5; not thesis data): FT
     assert ft.time_below(ft.e_f, 1e-6) == pytest.approx(0.337, abs=2e-3)
     assert ft.time_below(ft.e_t, 1e-9) == pytest.approx(0.266, abs=2e-3)
     assert ft.time_below(ft.q_de[:, 1:], 1e-9) == pytest.approx(0.893, abs=2e-3)
@@ -71,7 +72,7 @@ def test_n5_quaternion_to_identity(runs):
 
 
 def _lyapunov(res, gains, k_e=1e5, f_d=-10.0, phi0=0.0):
-    """V of (2.62)/(A.1) with K_e = k_f k_e (spec §3.4 erratum), in the contact phase."""
+    """V of (2.62)/(A.1) with K_e = k_f k_e ((2.60) drops k_f), in the contact phase."""
     a1 = gains.alpha1
     e_n = (phi0 + f_d / k_e) - res.r[:, 0]
     de = -res.r_dot
@@ -138,7 +139,8 @@ def test_n4_force_tracking_unknown_wall(k_e, a4):
 
 @pytest.mark.parametrize("gains,v_term", [(FT, 0.440), (LIN, 1.000)])
 def test_n4_terminal_approach_speed(gains, v_term):
-    """Free motion with k_d,n = 0: b sig(v)^α2 = k_f (e_f + sig(e_f)^α1), e_f = 10 N (spec §3.4)."""
+    """Free motion with k_d,n = 0: b sig(v)^α2 = k_f (e_f + sig(e_f)^α1), e_f = 10 N (the plus
+    sign of (2.56) with f_r = 0; (2.61) prints a minus)."""
     res = simulate_taskspace(gains, r0=(1.5, 0.17, 0.014), t_final=1.2, h=1e-4, every=10)
     assert np.all(res.f_n == 0.0)  # still in free space
     v_exact = ((10.0 + 10.0 ** gains.alpha1) / 20.0) ** (1.0 / gains.alpha2)

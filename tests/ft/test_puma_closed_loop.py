@@ -1,4 +1,5 @@
-"""The full Puma 560 closed loop (spec §9 N1, N2, N4, N7, N8) and the two loop implementations.
+"""The full Puma 560 closed loop (decoupling, finite-time convergence, force tracking,
+no chattering, the linear reduction) and the two loop implementations.
 
 Nominal runs use the accurate mode: RK4 with the controller evaluated at every stage
 (a continuous-time controller), exact model, frictionless plant, no saturation (App. B.1).
@@ -78,7 +79,7 @@ def test_n2_n5_finite_time_on_the_arm(nominal):
 
     The floor of RK4 on the non-Lipschitz law scales like h^3.3 (2.9e-7 N, 2.9e-12 m at
     h = 1e-4; 2.8e-9 N at 2.5e-5) and is the same on the arm and on the decoupled model at
-    equal h; the spec's 1e-8 criterion at h = 1e-5 is checked on the decoupled model.
+    equal h; the 1e-8 criterion at h = 1e-5 is checked on the decoupled model.
     """
     ft, lin = nominal["finite-time"], nominal["linear"]
     k = np.searchsorted(ft.t, 1.2 * 0.893)
@@ -97,7 +98,8 @@ def test_n2_n5_finite_time_on_the_arm(nominal):
     np.testing.assert_allclose(ft.q_e[-1], ft.q_d[-1], atol=1e-8)
     assert np.abs(np.diff(ft.q_e, axis=0)).max() < 0.05
     assert ft.guard_count == 0 and lin.guard_count == 0
-    # the spec §6.3 IK branch stays away from singularities on the nominal path (N5)
+    # the study-1 IK branch (this project's choice) stays away from singularities on the nominal
+    # path (N5)
     from nsmb.robots import puma560
     from nsmb.robots.dynamics import jacobian
 
@@ -133,7 +135,7 @@ def test_n7_torque_continuous_no_chattering():
 
 
 def test_n7_zoh_residual_shrinks_with_sampling_time():
-    """ZOH at T_s: FT leaves a small residual oscillation that shrinks with T_s (spec §9 N7)."""
+    """ZOH at T_s: FT leaves a small residual oscillation that shrinks with T_s."""
     res = {}
     for Ts in (5e-4, 2.5e-4):
         r = run(FTImpedanceConfig(h=Ts, t_final=2.0))

@@ -1,4 +1,4 @@
-"""K1–K3: sig, quaternion identities and the error kinematics (2.29)–(2.31) (spec §9)."""
+"""K1–K3: sig, quaternion identities and the error kinematics (2.29)–(2.31)."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,5 @@
-"""K4: the App. G jerk-limited profile, corrected (spec §8.3), and the other references."""
+"""K4: the App. G jerk-limited profile, corrected ((t − t_i)³ for t³ − t_i³, v_5 = v̄ − j̄t_j̄²/2),
+and the other references."""
 
 import numpy as np
 import pytest
@@ -84,7 +85,8 @@ def _printed_appg(t, t0, p0, v, a, j, D):
 
 
 def test_printed_formulas_fail():
-    """Regression: the literal App. G formulas jump at the switches (spec §8.3 errata)."""
+    """Regression: the literal App. G formulas jump at the switches (t³ − t_i³ printed for
+    (t − t_i)³)."""
     t0, D = 1.5, 0.1
     prof = JerkLimitedProfile(t0=t0, D=D, **APPG)
     ts = prof.switch_times
@@ -154,7 +156,7 @@ def test_quintic_cycloidal_and_study2():
         qdot = (ref.orientation(t - d)[0] - ref.orientation(t - 3 * d)[0]) / (2 * d)
         np.testing.assert_allclose(2 * quat_mul(qdot, quat_conj(ref.orientation(t - 2 * d)[0]))[1:],
                                    ref.omega(t - 2 * d)[0], atol=1e-7)
-    # tangential: C^1 at t1 with the 0.075 m/s^2 acceleration jump (spec §6.4 [D])
+    # tangential: C^1 at t1 with the 0.075 m/s^2 acceleration jump (quintic then cosine)
     a = ref.tangential(1.0 - 1e-9)
     b = ref.tangential(1.0 + 1e-9)
     np.testing.assert_allclose(a[0], b[0], atol=1e-10)

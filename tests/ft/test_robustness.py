@@ -1,10 +1,10 @@
-"""Spec §5 (thesis Sec. 2.6) and the max force error of Table 2.1.
+"""The robustness quantities of thesis Sec. 2.6 and the max force error of Table 2.1.
 
 * ``Ξ = v̇ − u`` logged by the loops equals (2.71) evaluated from the two models;
   ``Ξ̃ = 𝔗Ξ``, ``‖𝔗‖ = 1`` (2.86); the bound (2.90) holds along nominal and perturbed runs.
 * In study 2 the normal force error is a memoryless function of the normal component of
   ``Ξ``: the wall is stiff (``r_n = f/k_e``, so ``r̈_n ≈ 0``), hence ``u_n ≈ −Ξ_n`` and
-  ``G(e_f) ≈ Ξ_n`` with ``G(e) = e + sig(e)^α1`` (FT, (2.56)), ``2e`` (linear, spec §10 #5)
+  ``G(e_f) ≈ Ξ_n`` with ``G(e) = e + sig(e)^α1`` (FT, (2.56)), ``2e`` (linear, (2.56) at α1 = 1)
   or ``e`` (the (2.47) reading). ``G_FT(e) < 2e`` for ``|e| > 1`` N, which is why the FT
   maximum can exceed the linear one when ``|Ξ_n|`` peaks above 2 m/s².
 """

@@ -43,7 +43,7 @@ def test_initial_states_match_the_spec():
         np.testing.assert_allclose(T[:3, 3], p0, atol=1e-12)
         np.testing.assert_allclose(T[:3, :3], [[0, 1, 0], [0, 0, 1], [1, 0, 0]], atol=1e-12)
         assert np.linalg.svd(jacobian(plant, q0))[1].min() > 0.2
-        # the spec §6.3 branch (tracking: the same branch, reached by Newton from it)
+        # the study-1 IK branch (tracking: the same branch, reached by Newton from it)
         tol = 1e-3 if study == "setpoint" else 10.0
         np.testing.assert_allclose(np.degrees(q0), np.degrees(plant.configuration("study1")),
                                    atol=tol)

@@ -1,4 +1,4 @@
-"""U checks (spec §9): the uncertain studies reproduce Table 2.1's direction and magnitude.
+"""Uncertain-model checks: the uncertain studies reproduce Table 2.1's direction and magnitude.
 
 Perturbed controller model (seeded U[0.5, 1.5] factors), uncompensated thesis-form joint
 friction, torque saturation; semi-implicit Euler with a 0.5 ms ZOH controller (the thesis's

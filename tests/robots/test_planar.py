@@ -1,4 +1,4 @@
-"""Planar chain kernels against the closed forms of spec nonsmooth-contact §8.3 and §8.6."""
+"""Planar chain kernels against the RR closed forms and the S1 start."""
 
 import pickle
 

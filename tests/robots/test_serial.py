@@ -1,4 +1,4 @@
-"""Spatial serial chains: spec check data, finite differences, energy, planar special case."""
+"""Spatial serial chains: reference data, finite differences, energy, planar special case."""
 
 import pickle
 
@@ -15,14 +15,15 @@ def puma():
 
 
 def test_puma_study1_pose_matches_spec(puma):
-    """spec ch2 §6.3: the 'study1' branch puts the tool at p_e(0), R_e(0) of the thesis."""
+    """Sec. 2.7: the 'study1' branch puts the tool at p_e(0), R_e(0) of the thesis."""
     T = D.ee_pose(puma, puma.configuration("study1"))
     np.testing.assert_allclose(T[:3, 3], [0.17, -0.55, 0.014], atol=5e-6)
     np.testing.assert_allclose(T[:3, :3], [[0, 1, 0], [0, 0, 1], [1, 0, 0]], atol=5e-6)
 
 
 def test_puma_data(puma):
-    """Torque limits, armature and the joint-side friction numbers of spec ch2 §6.2."""
+    """Torque limits, armature and the joint-side friction numbers (Corke's Puma 560
+    converted to the thesis's friction form)."""
     np.testing.assert_allclose(puma.torque_limits, [97.6, 186.4, 89.4, 24.2, 20.1, 21.3])
     np.testing.assert_allclose(puma.armature, [0.784, 2.325, 0.577, 0.191, 0.171, 0.194],
                                atol=6e-4)
@@ -42,7 +43,8 @@ def test_puma_data(puma):
 
 
 def test_coop_arm_matches_spec_check_data():
-    """spec coop §9.2 check data at q_1(0): tool pose, eig(M_1), diag and eig of D_1 (3.133)."""
+    """Fixed-grasp arm reference data at q_1(0): tool pose, eig(M_1), diag and eig of D_1
+    (3.133)."""
     a1, a2 = coop_arm_pair()
     q1 = a1.configuration("q0")
     T = D.ee_pose(a1, q1)
