@@ -1,4 +1,4 @@
-"""Teleoperation through the simulator (spec §10): an engine-simulated planar RR arm as slave.
+"""Teleoperation through the simulator: an engine-simulated planar RR arm as slave.
 
 The teleoperated coordinate is the fingertip's x position, pushed against a surface (a
 Kelvin–Voigt or a rigid unilateral wall normal to x). A local low-level servo (evaluated at
@@ -10,7 +10,8 @@ every engine step, like a robot's current loop) shapes the free-motion tip dynam
 ``τ = M(q) J⁻¹ (a − J̇q̇) + C(q, q̇)q̇ + g(q)``.
 
 Contact forces are not fed forward, so in contact the slave is no longer the free-motion model
-(4.4) — exactly the situation spec §10 warns about: the estimator reads the contact as an output
+(4.4) — a situation outside the thesis's free-motion results: the estimator reads the contact as an
+output
 disturbance of the polynomial class, and since ``A0(0) = 1`` gives integral-type absorption the
 command is driven into the surface (force wind-up). The freeze and saturation options of
 :class:`~nsmb.teleop.controllers.ImpactMaster` / :class:`~nsmb.teleop.simulate.TeleopConfig`

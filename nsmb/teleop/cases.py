@@ -1,10 +1,11 @@
-"""Parameter sets of the thesis's teleoperation cases (spec §7), shared by problems and tests."""
+"""Parameter sets of the thesis's teleoperation cases (Sec. 4.4, 4.5), shared by problems and
+tests."""
 
 from __future__ import annotations
 
 from nsmb.teleop.models import Plant1DOF
 
-#: Sec. 4.4, Table 4.1: "real" devices and nominal models (B unit read as N m s/rad, spec §9 #18).
+#: Sec. 4.4, Table 4.1: "real" devices and nominal models (B unit printed kg m², read as N m s/rad).
 TABLE41_REAL = Plant1DOF(1.0, 0.1)
 TABLE41_NOMINAL = Plant1DOF(1.1, 0.11)
 TABLE41_TS = 1e-3

@@ -1,4 +1,4 @@
-"""The delayed communication channel of spec §10.
+"""The delayed communication channel between master and slave.
 
 Packets ``(k', payload)`` sent at sample ``k'`` are delivered at ``k ≥ k' + d(k')``; the
 receiver holds the newest delivered sample (zero-order hold) and drops packets older than the
@@ -26,7 +26,7 @@ from nsmb.teleop.design import check_delay
 
 
 def delay_samples(T: float, Ts: float, name: str = "delay") -> int:
-    """Delay in samples ``round(T/Ts)``; warns when ``T/Ts`` is not an integer (spec §9 #17)."""
+    """Delay in samples ``round(T/Ts)``; warns when ``T/Ts`` is not an integer."""
     T = check_delay(name, T)
     if Ts <= 0:
         raise ValueError(f"Ts must be positive, got {Ts!r}")
@@ -48,7 +48,7 @@ class DelayModel:
         Base delay (s), ≥ 0.
     jitter : float
         Extra delay, uniformly distributed in ``[0, jitter]`` seconds per packet (0 = constant).
-        Successive delays are clamped to ``d(k+1) ≥ d(k) − 1`` so packets stay in order (spec §10).
+        Successive delays are clamped to ``d(k+1) ≥ d(k) − 1`` so packets stay in order.
     drop : float
         Probability that a packet is lost, in ``[0, 1)``.
     seed : int
@@ -122,7 +122,7 @@ def receive_schedule(delays: NDArray[np.int64], dropped: NDArray[np.bool_]) -> N
 
 
 class Channel:
-    """Online packet channel (one direction) with newest-sample hold (spec §10).
+    """Online packet channel (one direction) with newest-sample hold.
 
     Parameters
     ----------

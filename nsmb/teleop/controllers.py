@@ -1,15 +1,16 @@
-"""IMPACT's master and slave controllers behind the controller contract (spec §10, ch. 4).
+"""IMPACT's master and slave controllers behind the controller contract (thesis ch. 4).
 
 Both are sampled-data controllers of :mod:`nsmb.control.base`: ``reset()``,
 ``__call__(t, q, u, sensors) -> tau`` with ``tau`` of length 1 (a 1-DOF device), a sample
 ``period = Ts``, the output held between samples. The message from the other station arrives in
 ``sensors.received``; packets are :class:`Packet` ``(stamp, value, force)``.
 
-* :class:`ImpactMaster` — master side of IMPACT (spec §5.5 steps 1–4) with modes ``impact``,
+* :class:`ImpactMaster` — master side of IMPACT (Smith predictor and estimator) with modes
+``impact``,
   ``smith`` and ``plain`` (PERR (4.1)); it holds the round-trip model delay ``d_L`` of (4.20)
   as two ring buffers, and sends the command ``v`` (``sent``); optional estimator freeze (while
   the received contact force exceeds ``freeze_force``) and saturation ``|d̂| ≤ d̂_max``
-  (spec §10, both off by default).
+  (against force wind-up in contact, both off by default).
 * :class:`PerrSlave` — slave law (4.2) with the command ``v`` in place of ``q_m`` (step 5).
 * :func:`measurement_packet` — what the slave station transmits: its measured position and
   contact force, sent before any law of the sample runs.
@@ -62,7 +63,7 @@ class Packet:
 
 def measurement_packet(k: int, q_s: float, f_e: float = 0.0) -> Packet:
     """The slave station's message of sample ``k``: measured position ``q_s`` (including a
-    virtual output disturbance, if any) and contact force ``f_e`` (spec §5.5 step 5)."""
+    virtual output disturbance, if any) and contact force ``f_e``."""
     return Packet(k, float(q_s), float(f_e))
 
 
@@ -89,7 +90,8 @@ class SampledReference:
 @njit(cache=True)
 def _master_kernel(Km, zKm, TA, TB, TC, TD, xT1, xT2, tmp, F, zF, w_buf, m_buf, est,
                    k, d_L, use_smith, use_est, frozen, dhat_max, qm, qref, y, ff):
-    """Spec §5.5 steps 2–4 for one sample; ring buffers of length ``d_L`` hold w and m."""
+    """Smith predictor, estimator and master law for one sample; ring buffers of length ``d_L``
+    hold w and m."""
     i = k % d_L
     w = ss_step(TA, TB, TC, TD, xT1, tmp, qm)
     w_del = w_buf[i]  # value written at k − d_L (zero before)
@@ -115,7 +117,7 @@ def _master_kernel(Km, zKm, TA, TB, TC, TD, xT1, xT2, tmp, F, zF, w_buf, m_buf, 
 
 
 class ImpactMaster:
-    """Master-side controller of spec §5.5/§10 (IMPACT, Smith-only or plain PERR).
+    """Master-side controller (IMPACT, Smith-only or plain PERR).
 
     A sampled-data controller (period ``cfg.Ts``) of the contract of :mod:`nsmb.control.base`.
     At sample ``k`` it reads the master device ``q = [q_m]``, ``u = [q̇_m]``, the reference
@@ -260,7 +262,7 @@ def run_linear(cfg: TeleopConfig, qref: np.ndarray, d: np.ndarray | None = None,
                freeze_force: float = np.inf) -> TeleopResult:
     """Master device + channels + slave device, the controllers called through the contract.
 
-    Per sample ``k`` (spec §5.5): the slave station sends its measurement
+    Per sample ``k``: the slave station sends its measurement
     (:func:`measurement_packet`), the master reads the newest delivered one and sends ``v``,
     the slave reads the newest delivered command; then both devices advance one sample with
     the actuation held (ZOH). Deviation coordinates; the same signals as

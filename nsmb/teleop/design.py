@@ -1,4 +1,4 @@
-"""Disturbance-estimator design of thesis Sec. 4.3.2, (4.25)–(4.38), spec §5.4.
+"""Disturbance-estimator design of thesis Sec. 4.3.2, (4.25)–(4.38).
 
 The estimator is ``F(s) = A(s)/(R(s) C(s)) = (εs+1)² A0(s)/(T0 s+1)^n`` ((4.28)–(4.30)) with
 ``A0`` chosen so that the disturbance class is absorbed:
@@ -65,7 +65,8 @@ def sinusoid_phi(omegas: list[float] | NDArray) -> Poly:
 def _diophantine(phi: Poly, n: int, T0: float, L: float, N: int) -> tuple[Poly, Poly]:
     """Solve (4.37) ``A0 Σ_{k≤N} (−2Ls)^k/k! + B Φ = C`` by equating coefficients.
 
-    Degrees (spec §5.4 [D]): ``deg A0 = deg Φ − 1``, ``deg B = deg A0 + N − deg Φ``.
+    Degrees (the ones that reproduce (4.51); the thesis does not state them):
+    ``deg A0 = deg Φ − 1``, ``deg B = deg A0 + N − deg Φ``.
     """
     p = len(phi) - 1
     if p < 1:
@@ -136,7 +137,8 @@ def a0_polynomial(
     n, T0 : int, float
         ``C(s) = (T0 s + 1)^n``.
     L : float
-        Nominal one-way delay (the design uses the nominal round trip 2L, spec §9 #4).
+        Nominal one-way delay (the design uses the nominal round trip 2L, which (4.51)
+        confirms).
     phi : ndarray, optional
         Absorption polynomial Φ for ``"diophantine"``/``"interpolate"``.
     N : int
@@ -166,7 +168,7 @@ def a0_polynomial(
 
 
 def diophantine_b(phi: Poly, n: int, T0: float, L: float, N: int = 4) -> Poly:
-    """The cofactor B(s) of (4.37) (for reporting; spec §5.4 lists it)."""
+    """The cofactor B(s) of (4.37) (for reporting)."""
     return _diophantine(np.asarray(phi, float), n, T0, L, N)[1]
 
 
@@ -201,6 +203,7 @@ def estimator_freqresp(
 
 
 def estimator_filter(eps: float, A0: Poly, n: int, T0: float, Ts: float) -> NDArray[np.float64]:
-    """Tustin image ``F_z`` of the estimator as second-order sections (spec §5.5)."""
+    """Tustin image ``F_z`` of the estimator as second-order sections, built from
+    zeros, poles and gain (a direct form of ``(T0 s + 1)^n`` is unstable by round-off)."""
     z, p, k = estimator_zpk(eps, A0, n, T0)
     return sos_from_zpk_continuous(z, p, k, Ts)

@@ -1,4 +1,5 @@
-"""Discrete filters as cascades of second-order sections (spec §5.5, check 11).
+"""Discrete filters as cascades of second-order sections (a direct-form
+realisation of ``(T0 s + 1)^n`` is unstable by round-off: its poles map to ``z ≈ 1``).
 
 Every discrete operator of the teleoperation loop (local controllers, the nominal loop
 ``T̃_z``, the estimator ``F_z``) is stored as an ``(n_sections, 6)`` SOS array

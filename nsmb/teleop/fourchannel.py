@@ -1,4 +1,5 @@
-"""The common bilateral template of spec §3 (position form of the four-channel scheme), [L].
+"""The common bilateral template (position form of the Lawrence / Hashtrudi-Zaad–Salcudean
+four-channel scheme; the thesis describes the architectures of Sec. 4.2 only qualitatively).
 
 ``Z_m Q_m = F_h + U_m``, ``Z_s Q_s = U_s − F_e`` with ``Z_i = J_i s² + B_i s + C_i`` and
 

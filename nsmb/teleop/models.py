@@ -2,7 +2,7 @@
 
 Polynomials are numpy arrays, highest power first (the ``scipy.signal`` convention). Only
 low-order polynomials (degree ≤ 3) are ever formed here; the high-order estimator filter is
-built from poles and zeros in :mod:`nsmb.teleop.filters` (spec §5.5, check 11).
+built from poles and zeros in :mod:`nsmb.teleop.filters`.
 """
 
 from __future__ import annotations
@@ -124,7 +124,7 @@ def freqresp_tf(num: Poly, den: Poly, s: NDArray[np.complex128]) -> NDArray[np.c
 
 
 def tustin(num: Poly, den: Poly, Ts: float) -> tuple[Poly, Poly]:
-    """Tustin (bilinear) discretisation without prewarping (spec §4, [T]).
+    """Tustin (bilinear) discretisation without prewarping (the thesis mentions none).
 
     Returns discrete ``(num_z, den_z)`` in powers of ``z^{-1}`` with ``den_z[0] = 1``.
     """
@@ -168,7 +168,8 @@ def zoh_plant_tf(plant: Plant1DOF, Ts: float) -> tuple[Poly, Poly]:
 def sampled_data_loop(
     plant_nominal: Plant1DOF, eps: float, Ts: float
 ) -> tuple[Poly, Poly]:
-    """Sampled-data exact nominal slave loop ``K_z G̃_zoh/(1 + K_z G̃_zoh)`` (spec §5.5 option).
+    """Sampled-data exact nominal slave loop ``K_z G̃_zoh/(1 + K_z G̃_zoh)`` (an option beside
+    the Tustin image of ``1/(ε s + 1)²``).
 
     ``K_z`` is the Tustin image of (4.18)/(4.19), ``G̃_zoh`` the exact ZOH plant. Third/fourth
     order, formed as polynomials (low order, well conditioned).
@@ -194,7 +195,7 @@ def tustin_ss(num: Poly, den: Poly, Ts: float):
 
 
 def sampled_data_loop_ss(plant_nominal: Plant1DOF, eps: float, Ts: float):
-    """State space of the sampled-data nominal loop ``K_z G̃_zoh/(1 + K_z G̃_zoh)`` (spec §5.5).
+    """State space of the sampled-data nominal loop ``K_z G̃_zoh/(1 + K_z G̃_zoh)``.
 
     Built from the same matrices the simulation uses (ZOH plant, Tustin controller), so with
     exact models the IMC mismatch ℰ vanishes to round-off (check 4). States ``(q, q̇, x_K)``.
@@ -223,7 +224,7 @@ def coulomb_compensation(qdot: float, tau_c_hat: float, alpha: float) -> float:
 class FrictionCompensation:
     """Compensation term φ̂(q, q̇) of Fig. 4.6: ``τ̂_c tanh(α q̇)`` (+ ĝ(q) ≡ 0), (4.52)–(4.53).
 
-    The thesis values are α = 50, τ̂_c,m = 1, τ̂_c,s = 0.6 (spec §2).
+    The thesis values are α = 50, τ̂_c,m = 1, τ̂_c,s = 0.6 ((4.52)–(4.53)).
     """
 
     tau_c_hat: float = 0.0

@@ -1,6 +1,6 @@
 """Thesis-style figures for the teleoperation studies (Agg backend, no display needed).
 
-Layout of Figs. 4.8, 4.9, 4.13, 4.20–4.25 (spec §7): 2×2 panels — upper left q_ref (dashed)
+Layout of Figs. 4.8, 4.9, 4.13, 4.20–4.25: 2×2 panels — upper left q_ref (dashed)
 and q_m (solid), upper right the master error; lower left q_ref(t − T_d) (dashed), q_s (solid)
 and, where present, 0.01·d (dash-dot); lower right the slave error.
 """

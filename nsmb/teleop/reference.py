@@ -1,4 +1,4 @@
-"""Operator references of the teleoperation studies: the repetitive App. G profile (spec §7.5).
+"""Operator references of the teleoperation studies: the repetitive App. G profile.
 
 The single stroke is :class:`nsmb.references.JerkLimitedProfile` (App. G, corrected; shared with
 the ch. 2 studies). The experiments of Sec. 4.5.3 repeat it out and back; the stroke and dwell are

@@ -1,4 +1,4 @@
-"""Robust-stability analysis of thesis Sec. 4.3.3, (4.39)–(4.47), spec §6.
+"""Robust-stability analysis of thesis Sec. 4.3.3, (4.39)–(4.47).
 
 Additive uncertainty on the delayed slave loop, ``G^d_scl = T̃ e^{−2Ls} + l_a`` (4.39)–(4.40);
 sufficient condition (4.41) ``|l_a(jω)| < β(ω)`` with β of (4.45). Equivalently ``β = 1/|Q_e|``
@@ -22,7 +22,7 @@ Cplx = NDArray[np.complex128]
 
 
 def default_grid(w_min: float = 1e-4, w_max: float = 1e3, per_decade: int = 2000) -> NDArray:
-    """Log frequency grid (rad/s), ≥ 2000 points/decade to resolve the delay ripples (spec §6)."""
+    """Log frequency grid (rad/s), ≥ 2000 points/decade to resolve the delay ripples."""
     if not (0 < w_min < w_max):
         raise ValueError(f"need 0 < w_min < w_max, got {w_min!r}, {w_max!r}")
     n = int(np.ceil(np.log10(w_max / w_min) * per_decade)) + 1
@@ -41,7 +41,8 @@ def beta(omega: NDArray, eps: float, L: float, n: int, T0: float, A0) -> NDArray
 
 
 def q_e(omega: NDArray, eps: float, L: float, n: int, T0: float, A0) -> Cplx:
-    """IMC gain ``Q_e = W (C − A0(Γ+E))/(Γ C)`` from ℰ to V (spec §6 [D]); ``β = 1/|Q_e|``."""
+    """IMC gain ``Q_e = W (C − A0(Γ+E))/(Γ C)`` from ℰ to V; ``β = 1/|Q_e|`` (equivalent to
+    (4.45))."""
     s = 1j * np.asarray(omega, float)
     C = (T0 * s + 1.0) ** n
     G = Gamma(s, eps)
@@ -51,7 +52,7 @@ def q_e(omega: NDArray, eps: float, L: float, n: int, T0: float, A0) -> Cplx:
 def additive_uncertainty(
     omega: NDArray, plant: Plant1DOF, nominal: Plant1DOF, eps: float, Td: float, L: float
 ) -> Cplx:
-    """``l_a(jω) = K_s G_s/(1 + K_s G_s) e^{−2T_d jω} − e^{−2Ljω}/(εjω+1)²`` (spec §6).
+    """``l_a(jω) = K_s G_s/(1 + K_s G_s) e^{−2T_d jω} − e^{−2Ljω}/(εjω+1)²`` (4.39)–(4.40).
 
     ``K_s`` is designed on ``nominal`` (4.14); ``plant`` is the "real" slave of the case.
     """
@@ -95,7 +96,7 @@ def robustness_margin(
     T0: float,
     A0,
 ) -> Margin:
-    """``min_ω β/|l_a|`` and its arg-min on the grid ``omega`` (spec §6, check 8)."""
+    """``min_ω β/|l_a|`` and its arg-min on the grid ``omega``."""
     b = beta(omega, eps, L, n, T0, A0)
     la = np.abs(additive_uncertainty(omega, plant, nominal, eps, Td, L))
     with np.errstate(divide="ignore"):

@@ -1,4 +1,5 @@
-"""Wave-variable (scattering) baseline for the comparison of Sec. 4.5.2 (spec §7.3, [L/P]).
+"""Wave-variable (scattering) baseline for the comparison of Sec. 4.5.2 (the standard
+Niemeyer–Slotine form: the structure of the thesis's ref. [97] is not in the text).
 
 The filtered wave-variable scheme of Miyoshi et al. [97] is not written out in the thesis; this is
 the standard Niemeyer–Slotine form with the Table 4.2 values, ``G_cm = G_cs = 1`` (the roles of
@@ -34,7 +35,7 @@ from nsmb.teleop.simulate import TeleopResult, loop_status
 
 @dataclass(frozen=True)
 class ScatteringConfig:
-    """Table 4.2 scattering column (spec §7.3).
+    """Table 4.2 scattering column.
 
     Attributes
     ----------

@@ -1,6 +1,6 @@
-"""The compiled per-sample teleoperation loop of spec §5.5 (IMPACT, Smith-only, plain PERR).
+"""The compiled per-sample teleoperation loop (IMPACT, Smith-only, plain PERR).
 
-One sample ``t_k = k Ts`` (spec §5.5 steps 1–5):
+One sample ``t_k = k Ts``:
 
 1. master reads ``q_m[k]``, ``q_ref[k]`` and the newest received slave position ``y[k]``;
 2. Smith: ``w = T̃_z{q_m}``, ``q_sp = w + y − w[k − d_L]`` (plain PERR: ``q_sp = y``);
@@ -44,7 +44,7 @@ Array = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class TeleopConfig:
-    """One position-error teleoperation set-up with optional IMPACT (spec §3–§5).
+    """One position-error teleoperation set-up with optional IMPACT (thesis Sec. 4.2–4.3).
 
     Attributes
     ----------
@@ -66,17 +66,22 @@ class TeleopConfig:
         Estimator ``F = (εs+1)² A0/(T0 s+1)^n`` (4.28)–(4.30).
     model : {"tustin", "exact"}
         Discrete nominal loop ``T̃_z``: Tustin of 1/(εs+1)² (default, literal (4.20)) or the
-        sampled-data exact loop ``K_{s,z} G̃_{s,zoh}/(1+K_{s,z} G̃_{s,zoh})`` (spec §5.5).
+        sampled-data exact loop ``K_{s,z} G̃_{s,zoh}/(1+K_{s,z} G̃_{s,zoh})`` (an option; the
+        default is
+        the Tustin image of ``1/(ε s + 1)²``, literal (4.20)).
     comp_m, comp_s : FrictionCompensation
         Coulomb compensation (4.52)–(4.53); zero by default.
     feedforward : bool
-        Master feedforward ``J̃_m q̈_ref + B̃_m q̇_ref`` (spec §4 [P], off by default).
+        Master feedforward ``J̃_m q̈_ref + B̃_m q̇_ref`` (the thesis mentions feedforward without
+        values; off
+        by default).
     substeps : int
         Plant substeps per sample when a device has Coulomb friction.
     v_reg : float
         Velocity scale of the regularised true Coulomb friction (m/s or rad/s).
     dhat_max : float
-        Saturation ``|d̂| ≤ d̂_max`` of the estimate (spec §10; ``inf`` = off).
+        Saturation ``|d̂| ≤ d̂_max`` of the estimate (against force wind-up in contact; ``inf`` =
+        off).
     """
 
     master: Plant1DOF
@@ -231,7 +236,7 @@ class TeleopResult:
         return (self.t >= t0 - 1e-12) & (self.t <= t1 + 1e-12)
 
     def slave_error(self) -> Array:
-        """``q_ref(t − T1) − q_s`` (measured slave position, spec §9 #11)."""
+        """``q_ref(t − T1) − q_s`` (measured slave position)."""
         return self.qref_delayed - self.qs
 
     def master_error(self) -> Array:
@@ -239,7 +244,8 @@ class TeleopResult:
         return self.qref - self.qm
 
     def metrics(self, t0: float = 0.0) -> dict[str, float]:
-        """Max abs error, averaged IAE/ISE and max |τ| from ``t0`` (spec §9 #11)."""
+        """Max abs error, averaged IAE/ISE and max |τ| from ``t0`` ("averaged" read as
+        ``(1/t_f)∫|e| dt``, ``(1/t_f)∫e² dt``: the thesis does not define them)."""
         m = self.window(t0)
         tf = self.t[m][-1] - self.t[m][0] if m.sum() > 1 else 1.0
         out = {}
@@ -346,7 +352,7 @@ def simulate_teleop(
     qref_d: Array | None = None,
     qref_dd: Array | None = None,
 ) -> TeleopResult:
-    """Run the per-sample loop of spec §5.5 over the sampled reference ``qref``.
+    """Run the per-sample loop over the sampled reference ``qref``.
 
     Parameters
     ----------
@@ -356,7 +362,7 @@ def simulate_teleop(
     d : ndarray, optional
         Output disturbance added to the measured slave position.
     offset : float
-        Initial position p0 of both devices (deviation coordinates, spec §5.5).
+        Initial position p0 of both devices (the linear controllers run in deviation coordinates).
     qref_d, qref_dd : ndarray, optional
         Reference derivatives for the feedforward (numerical derivative if omitted).
 

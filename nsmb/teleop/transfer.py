@@ -1,13 +1,14 @@
-"""Closed-loop transfer functions of IMPACT, thesis (4.21)–(4.24), (4.44), spec §5.2–5.3.
+"""Closed-loop transfer functions of IMPACT, thesis (4.21)–(4.24), (4.44).
 
 Two independent routes:
 
 * closed forms written from the thesis (:func:`N_closed`, :func:`qs_over_d_closed`,
   :func:`controller_map_closed`, :func:`qm_over_qref_closed`);
-* :func:`structure_response`, which solves the linear signal equations of the reconstructed
-  block diagram (spec §5.2) at each complex frequency with exact delays ``e^{-sT}``.
+* :func:`structure_response`, which solves the linear signal equations of the block diagram
+  reconstructed from the thesis's equations (Fig. 4.7 is not in the text) at each complex frequency
+  with exact delays ``e^{-sT}``.
 
-Check 3 of the spec compares them.
+The tests compare them.
 """
 
 from __future__ import annotations
@@ -52,7 +53,7 @@ def N_closed(s: Cplx, eps: float) -> Cplx:
 
 
 def qm_over_qref_closed(s: Cplx, eps: float) -> Cplx:
-    """``Q_m/Q_ref = W/Γ`` (spec §5.3 [D])."""
+    """``Q_m/Q_ref = W/Γ`` (derived from the same signal flow; not printed in the thesis)."""
     return W(s, eps) / Gamma(s, eps)
 
 
@@ -81,7 +82,7 @@ def controller_map_closed(
 
 @dataclass(frozen=True)
 class LoopSpec:
-    """Everything the frequency-domain solver needs (spec §5.2).
+    """Everything the frequency-domain solver needs.
 
     Attributes
     ----------

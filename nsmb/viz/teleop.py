@@ -14,17 +14,17 @@ draws a **schematic of the modelled axes, not CAD geometry**:
   pointer at ``q_s`` (0 rad points up, positive counter-clockwise).
 
 Free motion only: the thesis's runs of both problems have no environment
-(spec §1; the scattering baseline has ``K_env = D_env = 0``), so no wall is
+(the scattering baseline has ``K_env = D_env = 0``), so no wall is
 drawn — the contact study is ``teleop-contact``, an engine model replayed as such.
 
 The delayed signals are drawn as translucent markers from the run's own signals
 (``teleop_runs.npz``), so the delay is visible: on the master axis the operator
 reference ``q_ref`` (green) and the slave position as received at the master,
 ``y(t) = q_s(t − T_2)`` (orange); on the slave axis the command as received at the
-slave, ``r(t) = v(t − T_1)`` (blue; ``v = q_m − d̂`` is IMPACT's corrected command,
-spec §5). Two static arrows stand for the channel (master → slave ``T_1``, slave →
+slave, ``r(t) = v(t − T_1)`` (blue; ``v = q_m − d̂`` is IMPACT's corrected command). Two static
+arrows stand for the channel (master → slave ``T_1``, slave →
 master ``T_2``). The slave is drawn at the *measured* position ``q_s`` = plant +
-virtual output disturbance ``d`` (spec §2), which is what the trajectory records.
+virtual output disturbance ``d`` (Fig. 4.7), which is what the trajectory records.
 
 :func:`teleop_scene` appends the columns ``(q_ref, y, r)`` to the replay's ``q``
 (after ``(q_m, q_s)``); the run's ``metadata["replay_run"]`` names the principal
@@ -50,7 +50,7 @@ DEVICES = {"teleop-delay": "rotary", "teleop-robots": "linear"}
 
 def delayed(x: np.ndarray, delay: float, Ts: float) -> np.ndarray:
     """``x(t − delay)`` on the sample grid; held at ``x[0]`` before the first packet arrives
-    (the receivers start from the devices' common rest position, spec §5.5)."""
+    (the receivers start from the devices' common rest position)."""
     d = int(round(delay / Ts))
     if d < 0:
         raise ValueError(f"delay must be >= 0, got {delay!r}")

@@ -1,4 +1,4 @@
-"""The delay channel of spec §10: constant / time-varying delays, dropouts, newest-sample hold."""
+"""The delay channel: constant / time-varying delays, dropouts, newest-sample hold."""
 
 import numpy as np
 import pytest

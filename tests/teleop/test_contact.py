@@ -65,7 +65,7 @@ def test_rigid_wall_signorini_and_static_force(rigid):
 
 
 def test_force_windup_with_impact(rigid):
-    """Spec §10: IMPACT reads the contact as a disturbance; d̂ keeps growing and so does the
+    """IMPACT reads the contact as a disturbance; d̂ keeps growing and so does the
     pushing force (wind-up), while plain PERR holds a constant force."""
     imp, plain = rigid["impact"], rigid["plain"]
     log = imp.signals

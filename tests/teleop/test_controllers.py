@@ -1,5 +1,6 @@
-"""Check 12: the master/slave controllers of spec §10 behind the controller contract, with the
-channels between them, reproduce the linear results (checks 4–7) with the same tolerances, and
+"""The master/slave controllers behind the controller contract, with the
+channels between them, reproduce the linear results (delay compensation, absorption) with the same
+tolerances, and
 agree with the compiled loop."""
 
 import numpy as np
@@ -98,7 +99,7 @@ def test_controllers_equal_compiled_loop(T1, T2):
 
 
 def test_estimator_freeze_holds_dhat():
-    """Freeze option (spec §10): while the received force exceeds the threshold, d̂ is held."""
+    """Freeze option: while the received force exceeds the threshold, d̂ is held."""
     cfg = _sec44("impact", (8.5, 1.0), 3, 2.0)
     m = ImpactMaster(cfg, lambda t: (1.0, 0.0, 0.0), freeze_force=1.0)
     vals = []

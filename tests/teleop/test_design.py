@@ -38,7 +38,8 @@ def test_diophantine_reproduces_4_51():
 
 
 def test_diophantine_uses_nominal_L():
-    """Spec §9 #4: with 2Td = 2 instead of 2L = 2.5 the printed (4.51) is not obtained."""
+    """The design uses the nominal L: with 2Td = 2 instead of 2L = 2.5 the printed (4.51) is not
+    obtained."""
     A0 = a0_polynomial("diophantine", n=5, T0=3.0, L=1.0, phi=PHI, N=4)
     assert np.allclose(A0, [361.98, 46.72, 15.98, 0.36], rtol=2e-3)
 
@@ -111,7 +112,7 @@ def test_filter_poles_inside_unit_circle(Ts):
 
 
 def test_expanded_polynomial_is_unstable_by_roundoff():
-    """Spec §5.5: the direct-form realisation has a computed pole at |z| ≈ 1.00077 (n=5, T0=3)."""
+    """The direct-form realisation has a computed pole at |z| ≈ 1.00077 (n=5, T0=3)."""
     A0 = a0_polynomial("diophantine", n=5, T0=3.0, L=1.25, phi=PHI)
     z, p, k = estimator_zpk(0.25, A0, 5, 3.0)
     _, ad = bilinear(*zpk2tf(z, p, k), fs=1000.0)

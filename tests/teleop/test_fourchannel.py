@@ -1,4 +1,5 @@
-"""Spec §3 template: transparency of the four-channel scheme, PERR as a special case, P–F."""
+"""The common bilateral template: transparency of the four-channel scheme, PERR as a special case,
+P–F."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Check 1 (local loop identity) and the discretisations of spec §4–§5.5."""
+"""Check 1 (local loop identity) and the discretisations."""
 
 import numpy as np
 import pytest
@@ -66,7 +66,7 @@ def test_zoh_plant_is_exact_at_samples():
 
 
 def test_sampled_data_loop_equals_simulated_slave_loop():
-    """The 'exact' nominal model T̃_z is the discrete slave loop itself (spec §5.5)."""
+    """The 'exact' nominal model T̃_z is the discrete slave loop itself."""
     P, eps, Ts = Plant1DOF(4.935, 3.443), 0.045, 1e-3
     A, B, C, D = sampled_data_loop_ss(P, eps, Ts)
     K = SosFilter(sos_from_tf_discrete(*tustin(*local_controller(P.J, P.B, 0.0, eps), Ts)))

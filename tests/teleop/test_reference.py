@@ -1,4 +1,4 @@
-"""Check 10: the repetitive App. G trajectory (spec §7.5)."""
+"""Check 10: the repetitive App. G trajectory."""
 
 import numpy as np
 import pytest

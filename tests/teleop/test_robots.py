@@ -95,7 +95,8 @@ def test_impact_removes_the_friction_offset():
 
 
 def test_scattering_baseline_is_stable():
-    """Spec §7.3 [D]: the wave-variable proposal with the App. G reference is stable
+    """The wave-variable baseline (standard form, not the thesis's) with the App. G reference is
+    stable
     (max slave error ≈ 0.014 m after the first cycle)."""
     Ts = 1e-3
     t, q, qd, _ = _appg(Ts, 4)
@@ -125,7 +126,7 @@ def test_bad_scattering_input():
 
 
 def test_feedforward_improves_master_tracking():
-    """Spec §4 [P] option (off by default): u_ff = J̃_m q̈_ref + B̃_m q̇_ref reduces the master's
+    """Master feedforward option (off by default): u_ff = J̃_m q̈_ref + B̃_m q̇_ref reduces the master's
     tracking error on the App. G reference (exact models, no delay)."""
     M, S = MASTER_IDENTIFIED, SLAVE_IDENTIFIED
     cfg = TeleopConfig(M, S, M, S, eps=0.045, Ts=2e-3, T1=0.25, T2=0.25, L=0.25, A0=(1.0,),

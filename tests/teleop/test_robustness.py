@@ -1,4 +1,4 @@
-"""Check 8: β(ω) of (4.45), asymptotes (4.46)/(4.47), margins min β/|l_a| of spec §8."""
+"""Check 8: β(ω) of (4.45), asymptotes (4.46)/(4.47), margins min β/|l_a|."""
 
 import numpy as np
 import pytest
@@ -57,7 +57,8 @@ MARGINS = [
 
 @pytest.mark.parametrize("case, ratio, w_min", MARGINS)
 def test_margin_regression(case, ratio, w_min):
-    """Spec §8 check 8 regression values (3 significant digits)."""
+    """Regression values of this implementation (3 significant digits; the thesis gives
+    only plots)."""
     m = robustness_margin(GRID, **case)
     assert m.ratio == pytest.approx(ratio, abs=0.006)
     if w_min is not None:
@@ -66,7 +67,7 @@ def test_margin_regression(case, ratio, w_min):
 
 
 def test_beta_equals_one_over_Qe():
-    """β (4.45) = 1/|Q_e| with Q_e the IMC gain from ℰ to V (spec §6)."""
+    """β (4.45) = 1/|Q_e| with Q_e the IMC gain from ℰ to V."""
     w = np.logspace(-3, 3, 200)
     A0 = [8.5, 1.0]
     assert np.allclose(beta(w, 0.25, 1.25, 3, 2.0, A0), 1 / np.abs(q_e(w, 0.25, 1.25, 3, 2.0, A0)),
@@ -101,7 +102,7 @@ def test_la_vanishes_for_exact_model():
 
 def test_nyquist_stable_although_sufficient_condition_fails():
     """(n, T0) = (3, 1), ε = 0.1: (4.41) fails near 2.3 rad/s, yet Λ = −Q_e l_a does not encircle
-    −1, so the loop is stable (spec §8 check 8 [D])."""
+    −1, so the loop is stable."""
     case = _sec44(0.1, 3, 1.0, [5.5, 1.0])
     m = robustness_margin(GRID, **case)
     assert not m.holds and m.omega == pytest.approx(2.3, rel=0.05)

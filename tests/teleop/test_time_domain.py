@@ -1,4 +1,4 @@
-"""Checks 4–7 of spec §8: delay compensation and disturbance absorption, per-sample loop."""
+"""Delay compensation and disturbance absorption, per-sample loop."""
 
 import numpy as np
 import pytest
@@ -141,7 +141,7 @@ def test_ramp_absorption():
 
 
 def test_step_disturbance_absorbed_for_any_A0():
-    """Spec §5.4: a step output disturbance is absorbed even by the Smith predictor alone."""
+    """A step output disturbance is absorbed even by the Smith predictor alone."""
     t = _grid(80.0)
     d = np.where(t > 20, 1.0, 0.0)
     r = simulate_teleop(_sec44("smith", (1.0,), 3, 2.0), np.ones_like(t), d)
@@ -149,7 +149,7 @@ def test_step_disturbance_absorbed_for_any_A0():
 
 
 def test_estimator_saturation_limits_dhat():
-    """Spec §10 option: |d̂| ≤ d̂_max; a saturated estimator can no longer absorb the ramp."""
+    """Saturation option |d̂| ≤ d̂_max; a saturated estimator can no longer absorb the ramp."""
     t = _grid(150.0)
     d = np.where(t > 30, t - 30, 0.0)
     free = simulate_teleop(_sec44("impact", (8.5, 1.0), 3, 2.0), np.ones_like(t), d)

@@ -1,4 +1,5 @@
-"""Checks 2 and 3: the closed-loop polynomial (4.23) and the structure identity of spec §5.2."""
+"""Checks 2 and 3: the closed-loop polynomial (4.23) and the structure identity of the
+reconstructed signal flow."""
 
 import numpy as np
 import pytest
@@ -86,7 +87,7 @@ def test_limits_4_26():
 
 
 def test_smith_variant_driven_by_v_is_not_4_22():
-    """Spec §5.2: the structure is specific — the plain PERR loop (no predictor) is not N."""
+    """The reconstructed structure is specific — the plain PERR loop (no predictor) is not N."""
     P = TABLE41_NOMINAL
     spec = LoopSpec(P, P, P, P, 0.25, 1.0, 1.0, 1.0, (1.0,), 3, 2.0, mode="plain")
     s = 1j * W

@@ -57,7 +57,7 @@ def test_html_of_a_short_run_holds_the_model_and_every_frame(name, runs, tmp_pat
         expect = np.stack([scene.poses(data.q[i])[j][:3, 3] for i in fr.index])
         np.testing.assert_allclose([k["value"] for k in keys], expect, atol=1e-12)
     # the replay draws the engine's contacts: its gaps at the step midpoints q_M = q + h/2 u
-    # (the midpoint scheme, spec §5.2) equal the recorded g_N(q_M)
+    # (Moreau's midpoint scheme) equal the recorded g_N(q_M)
     h = np.diff(data.t)
     for k in range(0, data.n_steps, max(1, data.n_steps // 25)):
         q_m = data.q[k] + 0.5 * h[k] * data.u[k]

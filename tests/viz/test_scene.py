@@ -1,4 +1,5 @@
-"""Visual scene geometry against the spec's closed forms (nonsmooth-contact §8.4, §8.6)."""
+"""Visual scene geometry against the closed forms of the circular fingertips
+and the S1 start."""
 
 import numpy as np
 import pytest
@@ -9,7 +10,7 @@ from nsmb.viz.serialize import scene_from_dict, scene_to_dict
 
 
 def test_chain_pose_reproduces_the_s1_fingertips(synth):
-    """Spec §8.6: q(0) of S1 puts the fingertips at (∓0.103923, −0.51)."""
+    """q(0) of S1 puts the fingertips at (∓0.103923, −0.51)."""
     scene = synth.grasp_scene()
     poses = scene.poses(synth.Q0)
     names = [b.name for b in scene.bodies]
