@@ -1,9 +1,12 @@
-"""Closed-chain dynamics of n arms rigidly grasping one object (spec §7).
+"""Closed-chain dynamics of n arms rigidly grasping one object (the thesis's "procedure presented
+in [23]"
+made explicit: an acceleration-level constraint solve).
 
 Joint-space form: the 6n grasp wrenches ``h`` (applied to the object) are solved at the
 acceleration level from the differentiated closure (3.11),
 ``(J M⁻¹ Jᵀ + J_o M_o⁻¹ J_oᵀ) h = J M⁻¹(τ − b) + J̇q̇ − J̇_o ν_o − J_o M_o⁻¹ w_o + 2α ė + α² e``,
-with Baumgarte stabilization of the pose closure error ``e`` (spec §4.2). Wrist sensors follow
+with Baumgarte stabilization of the pose closure error ``e`` (end-effector pose minus
+object-implied pose). Wrist sensors follow
 ``τ_f ḣ_s = h − h_s``. Semi-implicit Euler; the controller is called once per step
 (zero-order hold).
 
@@ -157,7 +160,7 @@ def closure_errors(
     p_loc: Sequence[Array],
     R_oi: Sequence[Array],
 ) -> Array:
-    """Stacked e = [e_p,i; e_R,i]: end-effector pose minus object-implied pose (spec §4.2).
+    """Stacked e = [e_p,i; e_R,i]: end-effector pose minus object-implied pose.
 
     ``e_p,i = χ_i + R_i p_i^i − χ_o``; ``e_R,i = ½ Σ_c c_(i,o) × c_i`` with R_(i,o) = R_o R^o_i,
     so that ė ≈ J q̇ − J_o ν_o.
@@ -182,7 +185,7 @@ def _commanded_hext(system: FixedGraspSystem, ctrl: CascadeController) -> Array:
 
 
 def initial_sensor_wrench(system: FixedGraspSystem, ps: Sequence[Array]) -> Array:
-    """h_s(0) = (J_oᵀ)^# [−m_o g; 0] — the static weight share (spec §7)."""
+    """h_s(0) = (J_oᵀ)^# [−m_o g; 0] — the static weight share."""
     return grasp_pinv_T(ps) @ np.concatenate([-system.obj.mass * system.gravity, np.zeros(3)])
 
 
@@ -196,7 +199,7 @@ def simulate_joint_space(
     blowup: float = 1e4,
     use_kernel: bool = True,
 ) -> FixedGraspResult:
-    """Integrate the joint-space closed chain of spec §7 with the cascade controller.
+    """Integrate the joint-space closed chain with the cascade controller.
 
     Stops early with ``status = "diverged at t=…"`` if a grasp wrench exceeds ``blowup`` or turns
     non-finite; ``status = "singular"`` if the Delassus-type matrix A loses positive definiteness.
@@ -338,7 +341,8 @@ def simulate_task_space(
     t_final: float = 0.1,
     record_every: int = 10,
 ) -> FixedGraspResult:
-    """Reduced task-space form of spec §7 (check B12): object + sensors, arms slaved to the object.
+    """Reduced task-space form (a cross-check of the joint-space form): object + sensors, arms
+    slaved to the object.
 
     With exact inverse dynamics each arm obeys ``ν̇_i = u_i + Λ_i⁻¹(h_s,i − h_i)``; eliminating
     ``h_i`` with ``ν_i = J_oi ν_o`` gives the object equation
@@ -424,7 +428,7 @@ def simulate_task_space(
 
 
 def constrained_numpy(system, evals, taus, u, sl, chi_o, R_o, nu_o, p_loc, R_oi, h_ext):
-    """Plain-numpy twin of :func:`nsmb.cooperative.kernels.constrained_step` (spec §7)."""
+    """Plain-numpy twin of :func:`nsmb.cooperative.kernels.constrained_step`."""
     alpha = system.baumgarte
     ps = [R_o @ Roi @ pl for Roi, pl in zip(R_oi, p_loc, strict=True)]
     M_o = system.obj.mass_matrix(R_o)
@@ -456,7 +460,7 @@ def constrained_numpy(system, evals, taus, u, sl, chi_o, R_o, nu_o, p_loc, R_oi,
 
 
 def constrained_kernel(system, evals, taus, u, sl, chi_o, R_o, nu_o, p_loc, R_oi, h_ext):
-    """Numba path of the spec §7 solve (same outputs as :func:`constrained_numpy`)."""
+    """Numba path of the acceleration-level solve (same outputs as :func:`constrained_numpy`)."""
     n = len(evals)
     h_out, qdd, nud, e = np.zeros(6 * n), np.zeros((n, 6)), np.zeros(6), np.zeros(6 * n)
     piv = constrained_step(

@@ -3,7 +3,7 @@
 A small, independent implementation of what the fixed grasp needs from an arm (thesis (3.1)–(3.5)),
 used to cross-check the robot models of ``nsmb.robots`` and as their stand-in where those are not
 available. ``M`` is assembled from composite link Jacobians, ``b = C q̇ + g`` and ``J̇ q̇`` by a
-recursive Newton–Euler pass in world coordinates (spec §9.2).
+recursive Newton–Euler pass in world coordinates.
 """
 
 from __future__ import annotations
@@ -200,7 +200,8 @@ def _rnea(o, z, c, Iw, masses, u, a_base, tau, acc_out, torques_only):
 
 
 def cooperative_arm(base: Array, gravity: Array | None = None) -> DHArm:
-    """The anthropomorphic 6R arm with spherical wrist of spec §9.2 [P] (Puma-like dimensions)."""
+    """The anthropomorphic 6R arm with spherical wrist (this project's choice; the thesis
+    gives no arm data) (Puma-like dimensions)."""
     dh = np.array(
         [
             [0.0, np.pi / 2, 0.0, 0.0],

@@ -11,9 +11,11 @@ end of every step.
 
 The cascade controller (:class:`nsmb.control.cooperative.CascadeController`) is evaluated once
 per step at ``(t_M, q_M, u_A)`` (zero-order hold). Its wrist sensors see the previous step's
-mean weld wrench ``h = Λ_B / h`` — the wrench end-effector ``i`` applies to the object (spec §2:
+mean weld wrench ``h = Λ_B / h`` — the wrench end-effector ``i`` applies to the object (the
+convention of (3.3), (3.9):
 ``Λ_B`` acts on the weld's object-side frame, at the grasp point) — through
-``τ_f ḣ_s = h − h_s`` (spec §7), discretised exactly as the acceleration-level loop of
+``τ_f ḣ_s = h − h_s`` (a first-order F/T sensor, which breaks the algebraic loop of the
+``J_iᵀ h_i`` feed-forward of (3.42)), discretised exactly as the acceleration-level loop of
 :mod:`nsmb.cooperative.closed_chain` does.
 """
 
@@ -85,7 +87,8 @@ def spatial_model(system: FixedGraspSystem, contact: str = "kelvin-voigt",
 
     Weld ``i``: frame ``a`` = arm ``i``'s tool (grasp) frame, frame ``b`` = the object frame
     offset by ``R_o(0)ᵀ(χ_i(0) − χ_o(0))`` and rotated by ``R^o_i = R_o(0)ᵀ R_i(0)``, so that
-    the weld's position error is the closure error ``e_p,i``, ``e_R,i`` of spec §4.2.
+    the weld's position error is the closure error ``e_p,i``, ``e_R,i`` (end-effector pose minus
+    object-implied pose).
 
     The environment plane (3.119) is, by ``contact``:
 

@@ -37,11 +37,12 @@ def constrained_step(
     Ms, bs, Js, Jdqds, taus, qds, chis, Rs, chi_o, R_o, nu_o, p_local, R_oi, I_body, m_o, g,
     h_ext, alpha, h_out, qdd_out, nud_out, e_out,
 ):  # fmt: skip
-    """Acceleration-level closed-chain solve of spec §7 (joint-space form, Baumgarte-stabilized).
+    """Acceleration-level closed-chain solve (joint-space form, Baumgarte-stabilized).
 
     ``(J M⁻¹ Jᵀ + J_o M_o⁻¹ J_oᵀ) h = J M⁻¹(τ − b) + J̇q̇ − J̇_o ν_o − J_o M_o⁻¹ w_o + 2α ė + α² e``
     by Cholesky; then ``q̈ = M⁻¹(τ − b − Jᵀ h)``, ``ν̇_o = M_o⁻¹(J_oᵀ h + w_o)``; ``e_out`` gets the
-    closure error e (spec §4.2). Returns the smallest Cholesky pivot of A (≤ 0: singular).
+    closure error e (end-effector pose minus object-implied pose). Returns the smallest Cholesky
+    pivot of A (≤ 0: singular).
     """
     n = Ms.shape[0]
     m = 6 * n

@@ -1,9 +1,10 @@
 """Grasped rigid object (thesis (3.8)–(3.9)) and the Kelvin–Voigt environment (3.119)–(3.121).
 
-Object: Newton–Euler equations in twist coordinates ``ν_o = [χ̇_o; ω_o]`` (spec §5.1),
+Object: Newton–Euler equations in twist coordinates ``ν_o = [χ̇_o; ω_o]`` (equivalent to
+(3.8)–(3.9)),
 ``diag(m_o I, I_o^w) ν̇_o + [0; ω_o × I_o^w ω_o] = J_oᵀ h + [m_o g; 0] − h_ext``.
 Environment: frictionless plane ``z = z_env`` touched by the sphere bottom; ``h_ext`` is the
-wrench the object applies to the environment (negative z-force while pressing), spec §5.2.
+wrench the object applies to the environment (negative z-force while pressing), (3.119).
 """
 
 from __future__ import annotations
@@ -44,14 +45,14 @@ class SphereObject:
         return M
 
     def free_wrench(self, R: Array, w: Array, h_ext: Array, g: Array = GRAVITY) -> Array:
-        """w_o = [m_o g; −ω × I_o^w ω] − h_ext (spec §7), so that M_o ν̇_o = J_oᵀ h + w_o."""
+        """w_o = [m_o g; −ω × I_o^w ω] − h_ext, so that M_o ν̇_o = J_oᵀ h + w_o."""
         Iw = R @ self.inertia_body @ R.T
         return np.concatenate([self.mass * g, -cross(w, Iw @ w)]) - h_ext
 
 
 @dataclass(frozen=True)
 class KelvinVoigtPlane:
-    """Compliant plane ``z = z_env`` below a sphere (spec §5.2; thesis (3.119)–(3.121)).
+    """Compliant plane ``z = z_env`` below a sphere (thesis (3.119)–(3.121)).
 
     ``h_ext = Σ S_env (x_o − x_env) + Σ B_env ẋ_o`` with Σ = diag(0, 0, σ, 0, 0, 0), σ = 1 iff the
     sphere bottom is at or below the plane. ``clamp=True`` forbids a pulling damper (h_ext,z ≤ 0).
@@ -90,5 +91,6 @@ class KelvinVoigtPlane:
         return self.wrench(z_oc, zdot_oc)
 
     def command_height(self, f_z: float) -> float:
-        """Commanded centre height encoding a contact force f_z (< 0 presses), spec §8.4."""
+        """Commanded centre height encoding a contact force f_z (< 0 presses) through (3.120),
+        since (3.124) is homogeneous."""
         return self.x_env_z + f_z / self.stiffness

@@ -1,11 +1,12 @@
-"""1-D sign test of the internal-force impedance (spec check B8).
+"""1-D sign test of the internal-force impedance (the literal (3.61) diverges,
+the corrected sign converges).
 
 Two point-mass "robots" rigidly hold a rigid object between them (x_1 = x_o − d, x_2 = x_o + d)
 and squeeze it. Each robot runs the 1-D cascade of §3.3: inverse dynamics τ_i = h_s,i + m_i u_i
 with u_i = ẍ_ir + K_v(ẋ_ir − ẋ_i) + K_p(x_ir − x_i) (3.42), (3.49), and the internal-force impedance
 D_i Δẍ̃_i + B_i Δẋ̃_i + S_i Δx̃_i = Δh_Ii, Δx̃_i = x_id − x_ir (3.61), with D_i = m_i (3.133),
 S_i = S_0 m_i, B_i = 2 B_0 √S_0 m_i (3.134)–(3.135). The closed chain is solved exactly
-(rigid grasp: one common acceleration); wrist sensors follow τ_f ḣ_s = h − h_s (spec §7).
+(rigid grasp: one common acceleration); wrist sensors follow τ_f ḣ_s = h − h_s.
 
 ``sign="normative"`` uses Δh_Ii = h_Ii − h_Iid (h applied to the object); ``sign="thesis"`` the
 literal (3.61), Δh_Ii = h_Iid − h_Ii, which is positive feedback.

@@ -1,4 +1,5 @@
-"""Spec §9.2 [P] set-up for §3.4.1: arm placement, tilted antipodal grasp, object pose."""
+"""This project's set-up for §3.4.1 (the thesis does not give it): arm placement, tilted antipodal
+grasp, object pose."""
 
 from __future__ import annotations
 
@@ -9,10 +10,10 @@ from nsmb.cooperative.dh_arm import DHArm, cooperative_arm
 BASES = (np.array([0.0, -0.40, 0.60]), np.array([0.0, 0.40, 0.60]))
 CHI_O0 = np.array([0.35, 0.0, 0.55])
 R_O0 = np.eye(3)
-# tilted grasp (hands 20° off the grasp line; restores rank Γ = 3, spec §8.3), elbow up
+# tilted grasp (hands 20° off the grasp line; restores rank Γ = 3 of Lemma 3.5), elbow up
 Q1_TILTED = np.array([0.532039, 0.720918, -0.019059, -1.395765, 0.965561, -2.398490])
 Q2_TILTED = np.array([-0.532039, 0.720918, -0.019059, 1.395765, 0.965561, 2.398490])
-# untilted variant (approach along ±y): rank Γ = 2 structurally (spec §8.3 finding)
+# untilted variant (approach along ±y): rank Γ = 2 structurally (Lemma 3.5's assumption fails)
 Q1_UNTILTED = np.array([0.519146, 0.63694, -0.020239, -1.13458, 1.279765, -2.589831])
 Q2_UNTILTED = Q1_UNTILTED * np.array([-1, 1, 1, -1, 1, -1])
 

@@ -1,4 +1,5 @@
-"""Commanded task of thesis §3.4.1 (spec §9.2 [P]): object motion, squeeze profile, force command.
+"""Commanded task of thesis §3.4.1 (this project's choice; the thesis gives no
+profiles): object motion, squeeze profile, force command.
 
 0 ≤ t ≤ T_free: z_oc cubic Hermite from z0 (rest) to z1 with end velocity v1 (< 0, contact at a
 nonzero speed), ϑ_oc quintic 0 → ϑ1 (zero end rates, rotation about y_w); afterwards the

@@ -1,6 +1,6 @@
 """Fixed-grasp kinematics and the internal/external wrench decomposition (thesis §3.2.1).
 
-Wrench convention (spec §2, normative): ``h_i = [f_i; μ_i]`` is the wrench that end-effector i
+Wrench convention ((3.3), (3.9)): ``h_i = [f_i; μ_i]`` is the wrench that end-effector i
 applies **to the object**, in world coordinates, moment about the origin of the grasp frame
 ``T_i``; the virtual stick ``p_i`` points from ``T_i`` to the object point ``O``.
 """
@@ -23,7 +23,7 @@ def J_oi(p: Array) -> Array:
 
 
 def J_oi_dot(p: Array, w_o: Array) -> Array:
-    """J̇_oi = [[0, Λ(ṗ_i)], [0, 0]] with ṗ_i = ω_o × p_i (rigid grasp, spec §4.1 [I])."""
+    """J̇_oi = [[0, Λ(ṗ_i)], [0, 0]] with ṗ_i = ω_o × p_i (rigid grasp, the derivative of (3.7))."""
     Jd = np.zeros((6, 6))
     Jd[:3, 3:] = skew(cross(w_o, p))
     return Jd
@@ -76,7 +76,8 @@ def decompose(h: Array, ps: list[Array] | Array) -> tuple[Array, Array]:
 
 
 def squeeze_wrench(f_Id: float, ps: list[Array] | Array) -> Array:
-    """Desired internal wrench for an antipodal squeeze, h_Iid = [f_Id p̂_i; 0] (spec §6 [P]).
+    """Desired internal wrench for an antipodal squeeze, h_Iid = [f_Id p̂_i; 0] (this project's
+    choice; the thesis gives only "5 N").
 
     ``p̂_i`` points from grasp i to the object centre, so ``f_Id > 0`` is compression. For two
     antipodal grasps (p̂_2 = −p̂_1) the result lies in ker J_oᵀ.

@@ -1,6 +1,6 @@
 """Rotation helpers of thesis ch. 3: skew matrix, angle/axis errors and their Jacobians.
 
-Conventions (spec cooperative-manipulation §2): ``skew(x) @ y = x × y``; orientation errors use
+Conventions: ``skew(x) @ y = x × y``; orientation errors use
 the angle/axis approximation ``ξ = ½ Σ_c c_act × c_tgt`` over the columns ``c ∈ {n, s, a}``
 (thesis (3.44), (3.62)); minimal object coordinates are ZYX Euler angles
 ``φ = [φ, ϑ, ψ]``, ``R = R_z(φ) R_y(ϑ) R_x(ψ)``, ``ω = T(φ) φ̇`` (thesis (3.113)–(3.117)).
@@ -48,7 +48,8 @@ def L_matrix(R_tgt: Array, R_act: Array) -> Array:
 
 
 def L_dot(R_tgt: Array, w_tgt: Array, R_act: Array, w_act: Array) -> Array:
-    """Time derivative of :func:`L_matrix` for spatial angular velocities (spec §8.1, [I])."""
+    """Time derivative of :func:`L_matrix` for spatial angular velocities (the thesis refers
+    to its ref. [90])."""
     out = np.zeros((3, 3))
     for k in range(3):
         ct, ca = R_tgt[:, k], R_act[:, k]
@@ -82,7 +83,8 @@ def polar_step(R: Array) -> Array:
 
 
 def euler_zyx(phi: Array) -> Array:
-    """R = R_z(φ) R_y(ϑ) R_x(ψ) for ``phi = [φ, ϑ, ψ]`` (spec §2, normative [P])."""
+    """R = R_z(φ) R_y(ϑ) R_x(ψ) for ``phi = [φ, ϑ, ψ]`` (ZYX: the thesis says only
+    "for example Euler angles")."""
     a, b, c = phi
     ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
     Rz = np.array([[ca, -sa, 0.0], [sa, ca, 0.0], [0.0, 0.0, 1.0]])
@@ -103,7 +105,7 @@ def euler_zyx_from_R(R: Array) -> Array:
 
 
 def T_zyx(phi: Array) -> Array:
-    """T(φ) with ω = T(φ) φ̇ for ZYX angles (spec §2; thesis (3.113))."""
+    """T(φ) with ω = T(φ) φ̇ for ZYX angles (thesis (3.113))."""
     a, b = phi[0], phi[1]
     ca, sa, cb, sb = np.cos(a), np.sin(a), np.cos(b), np.sin(b)
     return np.array([[0.0, -sa, ca * cb], [0.0, ca, sa * cb], [1.0, 0.0, -sb]])

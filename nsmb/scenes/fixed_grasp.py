@@ -9,8 +9,9 @@
 Kelvin–Voigt surface as the engine's compliant contact, one ``contact.ContactProblem`` per step
 solved by ``prox_spatial`` (``--solver`` picks among the spatial methods), drift removed on
 velocity level and measured every step. ``closure="accel"``: the acceleration-level constrained
-dynamics of spec §7 (Cholesky + Baumgarte, ``form`` joint-space or reduced task-space), kept as
-the independent cross-check of check B12. The engine is the default because it is what the issue
+dynamics (Cholesky + Baumgarte, the thesis's "procedure presented in [23]" made explicit;
+``form`` joint-space or reduced task-space), kept as the independent cross-check. The engine is the
+default because it is what the issue
 asks for (the closure as bilateral constraints of the same step problem as contacts), its
 closure drift is ~400× smaller (1.4e-10 m vs 5.7e-8 m over the 1 s run at h = 1e-4, no
 Baumgarte gain) and it reproduces the settling figures of the accel solve (docs/fixed-grasp.md).
@@ -114,8 +115,8 @@ def _params(overrides: dict[str, Any]) -> dict[str, Any]:
 
     p["mu_env"] = check_env_contact(p["contact"], p["mu_env"])
     if p["closure"] == "accel" and p["contact"] != "kelvin-voigt":
-        raise ValueError(f"contact={p['contact']!r} needs closure='engine' (the accel solve of "
-                         "spec §7 has the explicit Kelvin–Voigt force only)")
+        raise ValueError(f"contact={p['contact']!r} needs closure='engine' (the accel solve "
+                         "has the explicit Kelvin–Voigt force only)")
     if not (np.isfinite(p["tol"]) and p["tol"] >= 0.0):
         raise ValueError(f"tol must be >= 0 (0: auto), got {p['tol']!r}")
     if p["projection_welds"] not in ("close", "hold"):
@@ -148,7 +149,8 @@ def _as_bool(name: str, v: Any) -> bool:
 
 
 def build(**overrides: Any) -> tuple[FixedGraspSystem, CascadeController, FixedGraspTask, dict]:
-    """System, controller and task of §3.4.1 with the spec §9.2 proposals; ``overrides`` by name."""
+    """System, controller and task of §3.4.1 with this project's choices for
+    what the thesis does not give (arms, placement, grasp, trajectory); ``overrides`` by name."""
     p = _params(overrides)
     if p["arms"] == "robots":
         from nsmb.cooperative.arm_adapters import robots_arm_pair

@@ -102,7 +102,7 @@ def acceptance(p: GraspParams, traj: object, s: StepData | None = None) -> dict[
     friction law, residual).
 
     Returns a dict of floats; each ``*_viol`` entry must be ``<= 0`` for the check to pass
-    (it is the largest excess over the spec's bound), the other entries are diagnostics.
+    (it is the largest excess over its bound), the other entries are diagnostics.
     """
     s = step_data(p, traj) if s is None else s
     mu = p.mu

@@ -1,7 +1,7 @@
 """Closed-form dynamics and contact kinematics of the non-fixed grasp (RR arms, circular
 fingertips, the disk).
 
-Plain numpy, written from the spec's formulas, independent of the engine and the robot
+Plain numpy, written from the closed-form formulas, independent of the engine and the robot
 library: it is the reference the tests hold the engine's model against (A11), and it
 serves post-processing (energies, contact-frame quantities) of saved trajectories.
 

@@ -1,4 +1,4 @@
-"""The §9.2 arm: spec check data, finite-difference checks of J, J̇q̇ and b = C q̇ + g."""
+"""The fixed-grasp 6R arm: reference data, finite-difference checks of J, J̇q̇ and b = C q̇ + g."""
 
 import numpy as np
 import pytest

@@ -90,7 +90,7 @@ def test_sweep_finds_where_the_rigid_grasp_assumption_breaks(results):
 
 
 def test_engine_weld_forces_match_acceleration_level_solve():
-    """Cross-check of the engine's weld impulses against the spec §7 solve (planar)."""
+    """Cross-check of the engine's weld impulses against the acceleration-level solve (planar)."""
     for step, t_end, rtol in ((0.0, 0.15, 1e-4), (0.05, 0.21, 2e-3)):
         p = s1_params(step=step)
         r = run_pair(p, t_end)

@@ -1,7 +1,7 @@
 """Fixed grasp through the spatial engine (welds in the step problem) — check B12 and drift.
 
 B12 here: the engine closure (Moreau midpoint step, welds as bilateral rows solved by prox)
-against the independent acceleration-level solve of spec §7 (Cholesky + Baumgarte): object
+against the independent acceleration-level solve (Cholesky + Baumgarte): object
 trajectories agree to 1e-6 m over 0.1 s at h = 1e-4, and the difference is first order in h.
 """
 
@@ -94,7 +94,7 @@ def test_lemma35_W_formula():
     R1d = Rotation.from_rotvec([0.01, 0.02, -0.015]).as_matrix() @ R1r
     p12 = np.array([-0.068404, 0.0, 0.187939])
     w = lemma35_W(S1, S2, R1d, R1r, p12)
-    # third row of (3.110) = (R_1d p) × (R_1r p) (spec §8.3)
+    # third row of (3.110) = (R_1d p) × (R_1r p) (App. E)
     np.testing.assert_allclose(w.W[2], np.cross(R1d @ p12, R1r @ p12), atol=1e-14)
     assert w.dR_norm > 0 and abs(w.det_normalized) <= 1.0
     assert lemma35_W(S1, S2, R1r, R1r, p12).det == 0.0  # ΔR̃_1 = 0: W vanishes (t = 0)

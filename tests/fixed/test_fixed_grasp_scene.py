@@ -1,8 +1,9 @@
 """§3.4.1 outcomes (B5, B9, B11, B12) of the fixed-grasp scene, plus the 6-D sign test.
 
 One full 1 s run (h = 1e-4, the thesis gains, the default engine closure: welds solved in the
-Moreau step problem) is shared by the module; tolerances are the spec's B9 values unless
-stated. ``closure=accel`` (spec §7 Cholesky + Baumgarte) is checked against it in
+Moreau step problem) is shared by the module; tolerances are this project's (the thesis gives no
+error
+magnitudes) unless stated. ``closure=accel`` (Cholesky + Baumgarte) is checked against it in
 test_engine_closure.py (B12) and here by a shorter run.
 """
 

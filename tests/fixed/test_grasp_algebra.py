@@ -1,4 +1,4 @@
-"""B1 grasp algebra, B2 Lemma E.1, B3 derivative formulas (spec cooperative-manipulation §10)."""
+"""B1 grasp algebra, B2 Lemma E.1, B3 derivative formulas."""
 
 import numpy as np
 import pytest

@@ -66,7 +66,7 @@ def test_B7_lemma35_rank_diagnostics(arm_pair):
     assert c.lemma35.rank_Gamma == 3 and c.lemma35.rank_Psi == 3
     assert 0.01 < c.lemma35.sv_Gamma[-1] < 0.1  # spec: σ_min(Γ) ≈ 0.03 with tilted hands
     cu = _controller(arm_pair, grasp="untilted")
-    assert cu.lemma35.rank_Gamma == 2  # structural rank loss of the untilted grasp (spec §8.3)
+    assert cu.lemma35.rank_Gamma == 2  # structural rank loss of the untilted grasp (Lemma 3.5)
     # Remark 3.6: S_ic = 0 ⇒ rank Γ = 2; S1 = S2 ⇒ Γ = ½ Λ(R p) S_1t (rank 2),
     # Ψ = 2(S_α − S_cᵀ S_t⁻¹ S_c)
     rng = np.random.default_rng(3)

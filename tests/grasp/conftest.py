@@ -1,7 +1,8 @@
 """Shared full runs of the non-fixed grasp on the engine (computed once per session).
 
-Both scenarios run to 1.4 s: the spec's duration is 1.0 s (regression numbers of §8.7 are
-read at t = 1 s), and the slow final settling mode (‖u‖ decays ≈ e^{-25 t}) only meets the
+Both scenarios run to 1.4 s: the scenarios' duration is 1.0 s (the prototype's regression
+numbers are read at t = 1 s), and the slow final settling mode (‖u‖ decays ≈ e^{-25 t}) only meets
+the
 A8/A9 rest bound ‖u‖ < 1e-6 after ≈ 1.15 s (S1) and ≈ 1.35 s (S2).
 """
 

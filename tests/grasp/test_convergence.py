@@ -1,4 +1,4 @@
-"""A12: convergence of S1 in the time step (spec §10), and rigid vs Kelvin–Voigt contact."""
+"""A12: convergence of S1 in the time step, and rigid vs Kelvin–Voigt contact."""
 
 import numpy as np
 import pytest

@@ -54,7 +54,7 @@ def test_every_method_solves_and_exact_methods_agree(path):
 
 @pytest.mark.parametrize("path", FIXTURES, ids=lambda f: f.stem)
 def test_fixture_equals_the_closed_form_rebuild(path):
-    """The engine's stored (G, c) equal spec §8's model rebuilt from the stored state."""
+    """The engine's stored (G, c) equal the planar model rebuilt from the stored state."""
     prob, extra = _load(path)
     p = s1_params() if "_s1_" in path.name else s2_params()
     h = p.h
@@ -71,7 +71,7 @@ def test_fixture_equals_the_closed_form_rebuild(path):
 def test_clarabel_convex_relaxation_differs_from_coulomb_in_sliding():
     """Anitescu's CCP (one conic program) returns ξ_N = μ|ξ_T| > 0 while sliding — an
     artificial separation velocity — and impulses that differ from Coulomb's by up to
-    ~2× Λ_N here; on sticking steps it reproduces the Coulomb solution (spec §7.2)."""
+    ~2× Λ_N here; on sticking steps it reproduces the Coulomb solution."""
     worst_dL, worst_sep = 0.0, 0.0
     for path in FIXTURES:
         prob, extra = _load(path)

@@ -1,4 +1,4 @@
-"""Scenario geometry of spec §8.6: q(0) and q_ref by inverse kinematics, parameters."""
+"""Scenario geometry of S1/S2: q(0) and q_ref by inverse kinematics, parameters."""
 
 import math
 
@@ -16,7 +16,7 @@ from nsmb.scenes.nonfixed_grasp_params import (
     s2_params,
 )
 
-# The numbers printed in spec §8.6.
+# The reference numbers of the S1/S2 set-up.
 S1_Q0 = [-1.777901, 0.972123, 0, -0.45, 0, -1.363692, -0.972123]
 S2_Q0 = [-1.787070, 0.954055, 0, -0.45, 0, -1.354522, -0.954055]
 QREF = [-1.772960, 0.980572, -1.368632, -0.980572]

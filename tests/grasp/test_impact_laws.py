@@ -1,4 +1,4 @@
-"""A5/A6(a): a disk dropped on a fixed fingertip, frictionless, gravity off (spec §10).
+"""A5/A6(a): a disk dropped on a fixed fingertip, frictionless, gravity off.
 
 One impact step of the engine's Moreau scheme must give Newton's law γ⁺ = −e_N γ⁻ and the
 kinetic-energy loss −(1 − e²)(γ⁻)²/(2 G_NN) exactly (G_NN = 1/m_o for a central impact).

@@ -1,4 +1,4 @@
-"""A11: contact kinematics W_N, W_T, ġ_N = γ_N, M SPD, and the spec's printed numbers."""
+"""A11: contact kinematics W_N, W_T, ġ_N = γ_N, M SPD, and reference numbers at S1 q(0)."""
 
 import numpy as np
 
@@ -13,7 +13,7 @@ from nsmb.scenes.nonfixed_grasp_kinematics import (
 )
 from nsmb.scenes.nonfixed_grasp_params import initial_state, s1_params
 
-# spec §8.6 unit-test data at S1 q(0)
+# unit-test data at S1 q(0)
 WN_T = [[-0.51471, -0.2913, 0.86603, 0.5, 0, 0, 0], [0, 0, -0.86603, 0.5, 0, 0.51471, 0.2913]]
 WT_T = [[0.10849, -0.09172, -0.5, 0.86603, -0.1, 0, 0],
         [0, 0, -0.5, -0.86603, -0.1, 0.10849, -0.09172]]
@@ -96,7 +96,7 @@ def test_batch_kinematics_equals_pointwise():
 
 
 def test_closed_form_arm_model_equals_robots_planar_rr():
-    """Spec §8.3 closed forms vs nsmb.robots (Kane's form): M, C u̇ + g, g, J_f."""
+    """RR closed forms vs nsmb.robots (Kane's form): M, C u̇ + g, g, J_f."""
     from nsmb.scenes.nonfixed_grasp_control import grasp_arms
     from nsmb.scenes.nonfixed_grasp_kinematics import (
         arm_coriolis,

@@ -35,7 +35,8 @@ def test_a1_to_a4_complementarity_friction_residual_on_every_step(s1_run):
 
 
 def test_engine_contact_velocities_equal_the_closed_form_kinematics(s1_run):
-    """γ = W(q_M)ᵀu_E from the engine equals spec §8.4's formulas, every step."""
+    """γ = W(q_M)ᵀu_E from the engine equals the circular-fingertip
+    closed forms, every step."""
     s, tr = s1_run.s, s1_run.traj
     np.testing.assert_allclose(tr.gamma_n, s.gamma_E_N, atol=1e-12)
     np.testing.assert_allclose(tr.gamma_t, s.gamma_E_T, atol=1e-12)
@@ -77,7 +78,8 @@ def test_a8_stick_slip_stick_on_each_contact_and_rest_without_tracking(s1_run):
 
 
 def test_a8_rest_is_approached_by_1s(s1_run):
-    """At the spec's 1 s the settling mode is still at ‖u‖ ≈ 2e-5 (so A8's 1e-6 needs the
+    """At 1 s (the scenario's duration) the settling mode is still at ‖u‖ ≈ 2e-5 (so A8's 1e-6
+    needs the
     longer run above), but it is decaying: ≥ 5× smaller than 0.2 s earlier."""
     tr = s1_run.traj
     peak = {a: np.max(np.abs(tr.u[(tr.t >= a) & (tr.t < a + 0.1)])) for a in (0.7, 0.9)}
@@ -85,7 +87,7 @@ def test_a8_rest_is_approached_by_1s(s1_run):
 
 
 def test_reference_prototype_behaviour_of_spec_8_7(s1_run):
-    """Regression against the spec's reference prototype (1 % forces, 1 ms transitions)."""
+    """Regression against an independent reference prototype (1 % forces, 1 ms transitions)."""
     s, p, tr = s1_run.s, s1_run.p, s1_run.traj
     h = p.h
     i1 = s1_run.index(1.0)
@@ -111,7 +113,7 @@ def test_reference_prototype_behaviour_of_spec_8_7(s1_run):
     assert sticks[1][0] == pytest.approx(0.227, abs=1e-3)     # contact 2 re-sticks first
     assert sticks[0][-1] == pytest.approx(0.299, abs=1e-3)    # contact 1 slides longest
     assert not [e for e in after if e["t"] > 0.3]              # then both stick for good
-    assert max(tr.iterations) <= 30                        # spec §8.7: ≤ 26 sweeps (cold)
+    assert max(tr.iterations) <= 30                        # the prototype: ≤ 26 sweeps (cold)
 
 
 def test_engine_event_log_shows_the_transitions(s1_run):
@@ -130,8 +132,8 @@ def test_engine_event_log_shows_the_transitions(s1_run):
 
 
 def test_engine_activation_margin_removes_the_micro_releases():
-    """With the engine's own activation margin g_N(q_M) <= 1e-9 m (instead of the spec's 0):
-    A1–A4 hold with the active set so defined, the trajectory matches the spec-normative run
+    """With the engine's own activation margin g_N(q_M) <= 1e-9 m (instead of 0):
+    A1–A4 hold with the active set so defined, the trajectory matches the margin-free run
     to < 2e-5 — and the margin does *not* remove the micro-releases: during sliding the gap
     creeps past 1e-9 m just as it creeps past 0 without it (4 one-step releases each)."""
     from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp
