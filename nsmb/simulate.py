@@ -42,6 +42,9 @@ from nsmb.stepping import (
     SOLVER_EXTERNAL,
     SOLVER_LEMKE,
     SOLVER_PROX,
+    Records,
+    StepControl,
+    StepOptions,
     make_work,
     run_steps,
 )
@@ -116,17 +119,14 @@ class _Record:
         self.kb = done
         return 0, k1 - done, done
 
-    def arrays(self) -> tuple:
-        """``Q, U, LN, LT, LB, GAP, GN, GT, GNPRE, KV, RES, ITS, METH, STAT, NACT, PRES,
-        PITS`` as the loop writes them."""
+    def arrays(self) -> Records:
+        """The arrays the loop writes (the full ones, or the window)."""
         if self.every == 1:
-            return (self.Q, self.U, self.LN, self.LT, self.LB, self.GAP, self.GN, self.GT,
-                    self.GNPRE, self.KV, self.RES, self.ITS, self.METH, self.STAT, self.NACT,
-                    self.PRES, self.PITS)
+            return Records(self.Q, self.U, self.LN, self.LT, self.LB, self.GAP, self.GN,
+                           self.GT, self.GNPRE, self.KV, self.RES, self.ITS, self.METH,
+                           self.STAT, self.NACT, self.PRES, self.PITS)
         w = self.w
-        return (self.wQ, self.wU, w["LN"], w["LT"], w["LB"], w["GAP"], w["GN"], w["GT"],
-                w["GNPRE"], w["KV"], w["RES"], w["ITS"], w["METH"], w["STAT"], w["NACT"],
-                w["PRES"], w["PITS"])
+        return Records(self.wQ, self.wU, **{f: w[f] for f in Records._fields[2:]})
 
     def state_u(self, k: int) -> np.ndarray:
         """The velocity row of step ``k``'s start as the loop sees it."""
@@ -409,11 +409,12 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     else:
         ctrl, _cb = CTRL_NONE, None
 
-    proj_args = (projection, projection_tol, projection_max_iter)
     solver_i = COMPILED_SOLVERS.get(solver, SOLVER_EXTERNAL)
+    opts = StepOptions(h, scheme_i, theta, stdep, solver_i, tol, max_iter, mp, bilateral_beta,
+                       gap_tol, projection, projection_tol, projection_max_iter)
+    sctrl = StepControl(ctrl, law_kind, law_fp, law_ip, tau)
     with Ticker(COMPILE_MESSAGE, enabled=progress) as tk:
-        _warm_up(fm, scheme_i, theta, stdep, solver_i, tol, max_iter, mp, bilateral_beta,
-                 gap_tol, proj_args, state0, h, ctrl, law_kind, law_fp, law_ip)
+        _warm_up(fm, opts, sctrl, state0)
     compile_s = tk.seconds
     ext = _external_solver(solver, tol) if solver_i == SOLVER_EXTERNAL else None
     batches = interrupt.Batches(n, max_size=rec.window)
@@ -433,9 +434,7 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
                 k1 = batches.next(done)
                 r0, r1, kb = rec.rows(done, k1)
                 t_s = time.perf_counter()
-                last = kb + run_steps(fm, w, r0, r1, t0, h, scheme_i, theta, stdep, solver_i,
-                                      tol, max_iter, mp, bilateral_beta, gap_tol, *proj_args,
-                                      ctrl, law_kind, law_fp, law_ip, tau, *rec.arrays(), kb)
+                last = kb + run_steps(fm, w, opts, rec.arrays(), r0, r1, t0, sctrl, kb)
                 wall += time.perf_counter() - t_s
                 batches.measured(k1 - done)
                 rec.take(done, last, fm)
@@ -500,25 +499,31 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
                       projection_residual=p_res, projection_iterations=p_its)
 
 
-def _warm_up(fm, scheme_i, theta, stdep, solver_i, tol, max_iter, mp, beta, gap_tol, proj_args,
-             state0, h, ctrl, law_kind, law_fp, law_ip) -> None:
+def _scratch_records(fm, w, state) -> Records:
+    """Records of one step from ``state`` (the start state in row 0)."""
+    nu, nc = fm.n_u, fm.ct_kind.shape[0]
+    nb, nkv = w.gB.shape[0], fm.kv_kind.shape[0]
+    Q = np.zeros((2, nu))
+    U = np.zeros((2, nu))
+    Q[0], U[0] = state.q, state.u
+    z = np.zeros
+
+    def iz():
+        return np.zeros(1, dtype=np.int64)
+
+    return Records(Q, U, z((1, nc)), z((1, nc)), z((1, nb)), z((1, nc)), z((1, nc)),
+                   z((1, nc)), z((1, nc)), z((1, nkv)), z(1), iz(), iz(), iz(), iz(), z(1),
+                   iz())
+
+
+def _warm_up(fm, opts: StepOptions, ctrl: StepControl, state0: State) -> None:
     """Compile / load the cached kernels on scratch arrays so that is not timed.
 
     Runs zero steps (``k0 = k1``), so no controller or Python solver is called.
     """
     w = make_work(fm)
-    nu, nc = fm.n_u, fm.ct_kind.shape[0]
-    nb = w.gB.shape[0]
-    nkv = fm.kv_kind.shape[0]
-    Q = np.zeros((2, nu))
-    U = np.zeros((2, nu))
-    Q[0], U[0] = state0.q, state0.u
-    z = np.zeros
-    run_steps(fm, w, 0, 0, state0.t, h, scheme_i, theta, stdep, solver_i, tol, max_iter, mp,
-              beta, gap_tol, *proj_args, ctrl, law_kind, law_fp, law_ip, z(nu), Q, U, z((1, nc)),
-              z((1, nc)), z((1, nb)), z((1, nc)), z((1, nc)), z((1, nc)), z((1, nc)),
-              z((1, nkv)), z(1), *(np.zeros(1, dtype=np.int64) for _ in range(4)), z(1),
-              np.zeros(1, dtype=np.int64))
+    scratch = StepControl(ctrl.mode, ctrl.law, ctrl.fp, ctrl.ip, np.zeros(fm.n_u))
+    run_steps(fm, w, opts, _scratch_records(fm, w, state0), 0, 0, state0.t, scratch)
 
 
 def _external_solver(method: str, tol: float):
@@ -553,8 +558,7 @@ def step_problem(model: Model, state: State, h: float, *, tau: np.ndarray | None
     _finite_pos("h", h)
     fm = model.flatten()
     w = make_work(fm)
-    nu, nc = fm.n_u, fm.ct_kind.shape[0]
-    nb, nkv = w.gB.shape[0], fm.kv_kind.shape[0]
+    nu, nkv = fm.n_u, fm.kv_kind.shape[0]
     tau = np.zeros(nu) if tau is None else np.asarray(tau, dtype=float).copy()
     stdep = bool(fm.ch_off.shape[0] > 0 or nkv > 0)
     got: list = []
@@ -564,22 +568,15 @@ def step_problem(model: Model, state: State, h: float, *, tau: np.ndarray | None
                                                  n_bilateral=int(n_bil)))
         lam[:] = 0.0
 
-    Q = np.zeros((2, nu))
-    U = np.zeros((2, nu))
-    Q[0], U[0] = state.q, state.u
-    z = np.zeros
-    NACT = np.zeros(1, dtype=np.int64)
+    rec = _scratch_records(fm, w, state)
+    opts = StepOptions(float(h), SCHEMES[scheme], theta, stdep, SOLVER_CAPTURE, 1e-9, 1, 1,
+                       bilateral_beta, gap_tol, False, 1e-10, 1)
+    ctrl = StepControl(CTRL_NONE, 0, np.zeros(1), np.zeros(1, dtype=np.int64), tau)
+    NACT = rec.NACT
     prev = _SOLVER_SLOT[0]
     _SOLVER_SLOT[0] = capture
     try:
-        last = run_steps(fm, w, 0, 1, state.t, float(h), SCHEMES[scheme], theta, stdep,
-                         SOLVER_CAPTURE, 1e-9, 1, 1, bilateral_beta, gap_tol, False, 1e-10, 1,
-                         CTRL_NONE, 0,
-                         np.zeros(1), np.zeros(1, dtype=np.int64), tau, Q, U,
-                         z((1, nc)), z((1, nc)), z((1, nb)), z((1, nc)), z((1, nc)),
-                         z((1, nc)), z((1, nc)), z((1, nkv)), z(1),
-                         np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64),
-                         np.zeros(1, dtype=np.int64), NACT, z(1), np.zeros(1, dtype=np.int64))
+        last = run_steps(fm, w, opts, rec, 0, 1, state.t, ctrl)
     finally:
         _SOLVER_SLOT[0] = prev
     if last < 1:

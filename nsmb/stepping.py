@@ -50,10 +50,11 @@ hook. ``tests/engine/reference_step.py`` is the plain-numpy twin the tests compa
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple, get_type_hints
 
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
 from contact.kernels import (
     lemke_planar,
@@ -75,6 +76,9 @@ from nsmb.forces import (
 from nsmb.geometry import all_contacts, bilateral_kinematics, compute_frames
 from nsmb.hooks import call_controller, call_solver
 from nsmb.projection import mixed_lcp_pgs, projection_residual
+
+if TYPE_CHECKING:
+    from nsmb.model import FlatModel
 
 SCHEME_MIDPOINT = 0
 SCHEME_THETA = 1
@@ -186,6 +190,115 @@ def make_work(fm) -> Work:
         Gp=z((nb + nc) ** 2), cp=z(nb + nc), Pp=z(nb + nc), wp=z(nb + nc), Pacc=z(nb + nc),
         gp=z(nb + nc), imp=np.zeros(nc, dtype=np.int64),
     )
+
+
+class StepOptions(NamedTuple):
+    """The scalar settings of a run's steps (one value per run, read by every step).
+
+    Each field has one Python type (``float``, ``int`` or ``bool``): :func:`run_steps`
+    converts the values to it, so one specialisation of the loop has one numba signature.
+    """
+
+    #: step length ``h = t_E - t_A`` (s)
+    h: float
+    #: time-stepping scheme: ``SCHEME_MIDPOINT`` (0, Moreau's midpoint step, thesis (3.39)) or
+    #: ``SCHEME_THETA`` (1, the θ-method)
+    scheme: int
+    #: θ of the θ-method, in (0, 1]; the midpoint scheme ignores it
+    theta: float
+    #: the smooth forces depend on the state (chains or Kelvin–Voigt elements): with the
+    #: θ-method the step uses the iteration matrix ``M_hat = M - θhC - θ²h²K``
+    stdep: bool
+    #: per-step solver: ``SOLVER_PROX`` (0), ``SOLVER_LEMKE`` (1) (compiled, each the other's
+    #: fallback), ``SOLVER_EXTERNAL`` (2, the Python solver in ``nsmb.hooks.SOLVER_SLOT``) or
+    #: ``SOLVER_CAPTURE`` (3, the problem is handed to that slot, impulses 0)
+    solver: int
+    #: solver tolerance on the natural-map residual of the per-step problem (m/s)
+    tol: float
+    #: prox iterations at most
+    max_iter: int
+    #: Lemke pivots at most
+    max_pivots: int
+    #: position correction β of the bilateral rows, ``ξ_B = W_B^T u_E + β g_B``-prediction
+    #: (dimensionless)
+    beta: float
+    #: gap below which a contact is active at ``q_M`` (m)
+    gap_tol: float
+    #: position projection of the active rigid contacts after each step
+    proj: bool
+    #: projection tolerance (m); with ``proj`` a contact loaded in the previous step also
+    #: stays active while ``g_N(q_M) <= proj_tol``
+    proj_tol: float
+    #: Newton corrections of the projection at most
+    proj_iter: int
+
+
+class StepControl(NamedTuple):
+    """The actuation ``tau`` of the steps and where it comes from (zero-order hold)."""
+
+    #: ``CTRL_NONE`` (0: ``tau`` fixed), ``CTRL_PYTHON`` (1: the Python controller in
+    #: ``nsmb.hooks.CONTROLLER_SLOT`` is called once per step as ``(k, t_M)`` after ``w.qM``
+    #: holds ``q_M``; it reads ``U[k]`` and writes ``tau``) or ``CTRL_COMPILED`` (2: the
+    #: compiled law ``law`` evaluated at ``(t_M, q_M, u_A)`` into ``tau``,
+    #: :func:`nsmb.actuation.eval_law`)
+    mode: int
+    #: the compiled law's kind (:mod:`nsmb.actuation`; read with ``CTRL_COMPILED`` only)
+    law: int
+    #: the compiled law's float data (``ControlLaw.fp``; length 1 when unused)
+    fp: NDArray[np.float64]
+    #: the compiled law's integer data (``ControlLaw.ip``; length 1 when unused)
+    ip: NDArray[np.int64]
+    #: generalised actuation forces added to the smooth forces ``h`` of (3.39) (N, N m; n_u),
+    #: held over each step
+    tau: NDArray[np.float64]
+
+
+class Records(NamedTuple):
+    """The arrays :func:`run_steps` writes: the states and one row per step.
+
+    ``Q[k], U[k]`` is the state at ``t0 + (kb + k) h``; row ``k`` of the per-step arrays
+    describes the step from ``Q[k], U[k]`` to ``Q[k + 1], U[k + 1]``. Per-contact columns
+    follow ``FlatModel.ct_kind``; impulses are those of the step, ``Λ = ∫ dΛ`` over
+    ``[t_A, t_E]`` (N s, or N m s for a moment). ``PRES``, ``PITS`` may have length 1 when
+    ``StepOptions.proj`` is False (not written).
+    """
+
+    #: generalised positions ``q`` (m, rad; steps + 1, n_u)
+    Q: NDArray[np.float64]
+    #: generalised velocities ``u`` (m/s, rad/s; steps + 1, n_u)
+    U: NDArray[np.float64]
+    #: normal impulses ``Λ_N`` (0 on inactive contacts; steps, n_contacts)
+    LN: NDArray[np.float64]
+    #: tangential impulses ``Λ_T`` (steps, n_contacts)
+    LT: NDArray[np.float64]
+    #: bilateral impulses ``Λ_B``, two per pin, one per angle weld (steps, n_bilateral)
+    LB: NDArray[np.float64]
+    #: gaps ``g_N(q_M)`` at the step's midpoint (m; steps, n_contacts)
+    GAP: NDArray[np.float64]
+    #: normal relative velocities after the step ``γ_N,E = W_N(q_M)^T u_E`` (m/s)
+    GN: NDArray[np.float64]
+    #: tangential relative velocities after the step ``γ_T,E = W_T(q_M)^T u_E`` (m/s)
+    GT: NDArray[np.float64]
+    #: normal relative velocities before the step ``γ_N,A = W_N(q_M)^T u_A`` (m/s), the
+    #: ``γ_A`` of Newton's impact law (D.26)
+    GNPRE: NDArray[np.float64]
+    #: Kelvin–Voigt element forces where the step evaluates its smooth forces: ``(q_M, u_A)``,
+    #: or ``(q_A, u_A)`` with the θ-method's iteration matrix (N; steps, n_kelvin_voigt)
+    KV: NDArray[np.float64]
+    #: natural-map residual of the per-step problem (m/s; steps)
+    RES: NDArray[np.float64]
+    #: solver iterations (prox) or pivots (Lemke) (steps)
+    ITS: NDArray[np.int64]
+    #: method that gave the kept solution, ``METHOD_*`` (steps)
+    METH: NDArray[np.int64]
+    #: step status, ``STATUS_*`` (steps)
+    STAT: NDArray[np.int64]
+    #: active contacts (steps)
+    NACT: NDArray[np.int64]
+    #: position projection residual (m; steps, or 1)
+    PRES: NDArray[np.float64]
+    #: Newton corrections the projection applied (steps, or 1)
+    PITS: NDArray[np.int64]
 
 
 # --------------------------------------------------------------------------- pieces of a step
@@ -381,10 +494,17 @@ def _make_loop(LU: bool, PROJ: bool, PY: bool):  # noqa: N803 (compile-time cons
     SYM = not LU  # noqa: N806 (G is symmetric unless M_hat is)
 
     @njit(cache=True)
-    def loop(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter, max_pivots,
-             beta, gap_tol, proj, proj_tol, proj_iter, ctrl, law, law_fp, law_ip, tau, Q, U,
-             LN, LT, LB, GAP, GN, GT, GNPRE, KV, RES, ITS, METH, STAT, NACT, PRES, PITS, kb):
+    def loop(fm, w, opts, rec, k0, k1, t0, ctrl, kb):
         """One specialisation of :func:`run_steps` (same arguments)."""
+        # the options, the actuation and the records by name, once
+        h, scheme, theta, solver = opts.h, opts.scheme, opts.theta, opts.solver
+        tol, max_iter, max_pivots = opts.tol, opts.max_iter, opts.max_pivots
+        beta, gap_tol = opts.beta, opts.gap_tol
+        proj_tol, proj_iter = opts.proj_tol, opts.proj_iter
+        mode, law, law_fp, law_ip, tau = ctrl.mode, ctrl.law, ctrl.fp, ctrl.ip, ctrl.tau
+        Q, U, LN, LT, LB, GAP = rec.Q, rec.U, rec.LN, rec.LT, rec.LB, rec.GAP
+        GN, GT, GNPRE, KV, RES, ITS = rec.GN, rec.GT, rec.GNPRE, rec.KV, rec.RES, rec.ITS
+        METH, STAT, NACT, PRES, PITS = rec.METH, rec.STAT, rec.NACT, rec.PRES, rec.PITS
         # unpack once: kernels get explicit arrays (cheap calls), see nsmb.geometry
         fr_kind, fr_owner, fr_link = fm.fr_kind, fm.fr_owner, fm.fr_link
         rb_off, rb_mass, rb_inertia = fm.rb_off, fm.rb_mass, fm.rb_inertia
@@ -425,9 +545,9 @@ def _make_loop(LU: bool, PROJ: bool, PY: bool):  # noqa: N803 (compile-time cons
             # 1. midpoint
             for j in range(nu):
                 qM[j] = q_A[j] + half * u_A[j]
-            if PY and ctrl == CTRL_PYTHON:
+            if PY and mode == CTRL_PYTHON:
                 call_controller(kb + k, t_A + half)
-            elif ctrl == CTRL_COMPILED:
+            elif mode == CTRL_COMPILED:
                 eval_law(law, t_A + half, qM, u_A, law_fp, law_ip, tau)
             # 2. M, h at the midpoint
             if reuse:
@@ -659,32 +779,49 @@ def compiled_loop(key: tuple[bool, bool, bool]):
     return loop
 
 
-def run_steps(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol, max_iter,
-              max_pivots, beta, gap_tol, proj, proj_tol, proj_iter, ctrl, law, law_fp, law_ip,
-              tau, Q, U, LN, LT, LB, GAP, GN, GT, GNPRE, KV, RES, ITS, METH, STAT, NACT, PRES,
-              PITS, kb=0):
+_OPTION_TYPES = tuple(get_type_hints(StepOptions).values())
+
+
+def run_steps(fm: FlatModel, w: Work, opts: StepOptions, rec: Records, k0: int, k1: int,
+              t0: float, ctrl: StepControl, kb: int = 0) -> int:
     """Integrate steps ``k0 .. k1-1`` in place; returns the index of the last state written.
 
-    ``Q[k], U[k]`` is the state at ``t0 + (kb + k) h``; row ``k`` of the per-step arrays
-    describes step ``kb + k -> kb + k + 1`` (``kb`` > 0: the arrays hold a window of a longer
-    run, e.g. one batch of a run that stores every N-th state; the hooks get ``kb + k``).
-    ``ctrl``: ``CTRL_NONE`` (``tau`` fixed), ``CTRL_PYTHON`` (the
-    Python controller installed in ``nsmb.hooks.CONTROLLER_SLOT`` is called once per step as
-    ``(k, t_M)`` after ``w.qM`` holds ``q_M``; it reads ``U[k]`` and writes ``tau``) or
-    ``CTRL_COMPILED`` (compiled law ``law`` with data ``law_fp``, ``law_ip`` evaluated at
-    ``(t_M, q_M, u_A)`` into ``tau``, :func:`nsmb.actuation.eval_law`); ZOH over the step.
-    ``solver``: 0 prox, 1 lemke (compiled, each the other's fallback), 2 the Python solver
-    in ``nsmb.hooks.SOLVER_SLOT``, 3 capture (the problem is handed to that slot, impulses
-    0).
-    ``proj``: position projection of the active rigid contacts after each step
-    (:func:`_project`, tolerance ``proj_tol`` in m, at most ``proj_iter`` Newton
-    corrections; ``PRES[k]`` its residual, ``PITS[k]`` the corrections applied); with
-    ``proj`` a contact loaded in the previous step stays active while ``g_N(q_M) <= proj_tol``.
-    ``PRES``, ``PITS`` may have length 1 when ``proj`` is False (not written).
-    Stops early (returning ``k``) on a non-finite state or a non-SPD mass matrix.
+    Parameters
+    ----------
+    fm
+        The flat model (:meth:`nsmb.model.Model.flatten`).
+    w
+        Its work arrays (:func:`make_work`).
+    opts
+        The run's step settings; each value is converted to its field's type.
+    rec
+        The states and per-step records, written in place: ``rec.Q[k0], rec.U[k0]`` is the
+        start state, steps ``k0 .. k1-1`` write rows ``k0 + 1 .. k1`` of ``Q``, ``U`` and
+        rows ``k0 .. k1-1`` of the per-step arrays.
+    k0, k1
+        The rows of the steps to take.
+    t0
+        Time of row ``-kb`` (s): ``Q[k], U[k]`` is the state at ``t0 + (kb + k) h``.
+    ctrl
+        The actuation ``tau`` (its array is written by a controller).
+    kb
+        Offset of the rows in the run (``kb`` > 0: the arrays hold a window of a longer run,
+        e.g. one batch of a run that stores every N-th state); the hooks get step ``kb + k``.
+
+    Returns
+    -------
+    int
+        ``k1``, or the row the run stopped at: ``k`` on a non-SPD mass matrix, ``k + 1`` on
+        a non-finite state (``rec.STAT`` tells which).
+
+    Notes
+    -----
+    The specialisation of the loop (:func:`loop_key`) follows from ``opts.scheme``,
+    ``opts.stdep``, ``opts.proj``, ``opts.solver`` and ``ctrl.mode``. With ``opts.proj`` the
+    active rigid contacts are projected after each step (:func:`_project`, ``rec.PRES[k]``
+    its residual, ``rec.PITS[k]`` the corrections applied).
     """
-    key = loop_key(scheme, stdep, proj, ctrl, solver)
-    return compiled_loop(key)(fm, w, k0, k1, t0, h, scheme, theta, stdep, solver, tol,
-                              max_iter, max_pivots, beta, gap_tol, proj, proj_tol, proj_iter,
-                              ctrl, law, law_fp, law_ip, tau, Q, U, LN, LT, LB, GAP, GN, GT,
-                              GNPRE, KV, RES, ITS, METH, STAT, NACT, PRES, PITS, int(kb))
+    opts = StepOptions(*(t(v) for t, v in zip(_OPTION_TYPES, opts, strict=True)))
+    ctrl = StepControl(int(ctrl.mode), int(ctrl.law), ctrl.fp, ctrl.ip, ctrl.tau)
+    key = loop_key(opts.scheme, opts.stdep, opts.proj, ctrl.mode, opts.solver)
+    return compiled_loop(key)(fm, w, opts, rec, int(k0), int(k1), float(t0), ctrl, int(kb))

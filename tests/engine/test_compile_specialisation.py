@@ -81,6 +81,31 @@ def test_planar_key_follows_the_run_settings():
         (False, True, False))
 
 
+
+def test_planar_options_of_other_python_types_reuse_the_signature():
+    """``run_steps`` converts the options to their field types: an ``int`` step length or
+    θ, a numpy scalar or a ``np.bool_`` flag call the loop's one compiled signature."""
+    from nsmb.scenes import get_scene
+    from nsmb.simulate import _scratch_records
+
+    setup = get_scene("bouncing-ball").build(get_scene("bouncing-ball").params())
+    fm = setup.model.flatten()
+    ctrl = stepping.StepControl(stepping.CTRL_NONE, 0, np.zeros(1), np.zeros(1, np.int64),
+                                np.zeros(fm.n_u))
+    as_floats = stepping.StepOptions(1e-3, 0, 0.5, False, 0, 1e-9, 200, 50, 0.5, 1e-9, False,
+                                     1e-10, 10)
+    as_others = stepping.StepOptions(np.float64(1e-3), np.int64(0), 1, np.bool_(False), 0,
+                                     1e-9, np.int32(200), 50, 1, 1e-9, np.bool_(False), 1e-10,
+                                     10)
+    ends = []
+    for opts in (as_floats, as_others):
+        w = stepping.make_work(fm)
+        rec = _scratch_records(fm, w, setup.state0)
+        ends.append(stepping.run_steps(fm, w, opts, rec, 0, 1, 0, ctrl))
+    key = stepping.loop_key(0, False, False, stepping.CTRL_NONE, 0)
+    assert ends == [1, 1]
+    assert len(stepping.compiled_loop(key).signatures) == 1
+
 def test_spatial_key_follows_the_run_settings():
     key = spatial_step.loop_key
     none, cascade = spatial_step.LAW_NONE, spatial_step.LAW_CASCADE
