@@ -241,7 +241,6 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
             raise ValueError(f"law must be a CompiledLaw of a known kind, got {law!r:.80}")
         if controller is not None or tau is not None:
             raise ValueError("law and controller/tau are exclusive; give one")
-    law_args = (law.kind, law.data) if law is not None else (_step.LAW_NONE, None)
     nu = model.n_u
     tau_arr = np.zeros(nu)
     if tau is not None:
@@ -261,14 +260,12 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
     z = np.zeros
     Q, U = z((n + 1, model.n_q)), z((n + 1, nu))
     Q[0], U[0] = q0, u0
-    rec = dict(LB=z((n, nb)), LN=z((n, nc)), LT=z((n, nc, 2)), GAP=z((n, nc)), GN=z((n, nc)),
-               GT=z((n, nc, 2)), KV=z((n, nkv)), DRIFT=z((n, 2)), RES=z(n),
-               ITS=np.zeros(n, np.int64), METH=np.zeros(n, np.int64),
-               STAT=np.zeros(n, np.int64), NACT=np.zeros(n, np.int64))
-    PRES = np.zeros(n if projection else 1)
-    PITS = np.zeros(n if projection else 1, np.int64)
-    pargs = (projection, projection_tol, int(projection_max_iter),
-             PROJECTION_WELDS.index(projection_welds), pw, PRES, PITS)
+    n_p = n if projection else 1
+    records = _step.Records(
+        Q, U, LB=z((n, nb)), LN=z((n, nc)), LT=z((n, nc, 2)), GAP=z((n, nc)), GN=z((n, nc)),
+        GT=z((n, nc, 2)), KV=z((n, nkv)), DRIFT=z((n, 2)), RES=z(n), ITS=np.zeros(n, np.int64),
+        METH=np.zeros(n, np.int64), STAT=np.zeros(n, np.int64), NACT=np.zeros(n, np.int64),
+        PRES=z(n_p), PITS=np.zeros(n_p, np.int64))
     t0 = float(state0.t)
     stop = np.zeros(1, dtype=np.int64)
     stop_msg: list[str] = []
@@ -309,10 +306,15 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
     hooks.CONTROLLER_SLOT[0], hooks.SOLVER_SLOT[0] = cb, ext
     solver_i = {"prox": _step.SOLVER_PROX, "cholesky": _step.SOLVER_CHOLESKY}.get(
         solver, _step.SOLVER_EXTERNAL)
+    opts = _step.StepOptions(h, solver_i, tol, max_iter, beta, gap_tol, projection,
+                             projection_tol, projection_max_iter,
+                             PROJECTION_WELDS.index(projection_welds))
+    ctrl = _step.StepControl(cb is not None, tau_arr, stop,
+                             _step.LAW_NONE if law is None else law.kind,
+                             None if law is None else law.data)
     try:
         # zero-step call first: loads/compiles the kernel outside the timed loop
-        _step.run_steps(fl, w, 0, 0, t0, h, solver_i, tol, int(max_iter), beta, gap_tol,
-                        cb is not None, tau_arr, stop, Q, U, *rec.values(), *pargs, *law_args)
+        _step.run_steps(fl, w, pw, opts, records, 0, 0, t0, ctrl)
         batches = interrupt.Batches(n)
         done = last = 0
         wall = 0.0
@@ -324,9 +326,7 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
                     break
                 k1 = batches.next(done)
                 t_s = time.perf_counter()
-                last = _step.run_steps(fl, w, done, k1, t0, h, solver_i, tol, int(max_iter),
-                                       beta, gap_tol, cb is not None, tau_arr, stop, Q, U,
-                                       *rec.values(), *pargs, *law_args)
+                last = _step.run_steps(fl, w, pw, opts, records, done, k1, t0, ctrl)
                 wall += time.perf_counter() - t_s
                 batches.measured(k1 - done)
                 if last < k1:
@@ -338,7 +338,7 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
     if interrupted is not None:
         status = interrupted
     elif last < n:
-        code = int(rec["STAT"][last])
+        code = int(records.STAT[last])
         if code == _step.STATUS_STOPPED and law is not None:
             stop_msg.append(f"stopped at t={t0 + last * h:.6g}: the compiled law returned "
                             f"{float(law.data.out[0]):.3g}")
@@ -346,22 +346,22 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
                   f"mass matrix not positive definite at step {last}" if code == 3 else
                   f"non-finite state at step {last - 1}")
     m = last if last < n else n
-    cut = {k: v[:m] for k, v in rec.items()}
+    cut = {k: v[:m] for k, v in records._asdict().items()}
     return SpatialResult(
         t=t0 + h * np.arange(m + 1), q=Q[: m + 1], u=U[: m + 1], lambda_b=cut["LB"],
         lambda_n=cut["LN"], lambda_t=cut["LT"], gap=cut["GAP"], gamma_n=cut["GN"],
         gamma_t=cut["GT"], kv_force=cut["KV"], drift=cut["DRIFT"], residual=cut["RES"],
         iterations=cut["ITS"], method=cut["METH"], step_status=cut["STAT"],
         n_active=cut["NACT"], status=status, loop_wall_s=wall,
-        projection_residual=PRES[:m] if projection else None,
-        projection_iterations=PITS[:m] if projection else None,
+        projection_residual=cut["PRES"] if projection else None,
+        projection_iterations=cut["PITS"] if projection else None,
         meta={"model": model.name, "h": h, "t_final": t_final, "solver": solver, "tol": tol,
               "max_iter": int(max_iter), "beta": beta, "gap_tol": gap_tol,
               "projection": projection,
               **({"projection_tol": projection_tol, "projection_welds": projection_welds,
                   "projection_max_iter": int(projection_max_iter),
-                  "projection_max_residual": float(PRES[:m].max(initial=0.0)),
-                  "projection_steps": int(np.count_nonzero(PITS[:m])),
+                  "projection_max_residual": float(cut["PRES"].max(initial=0.0)),
+                  "projection_steps": int(np.count_nonzero(cut["PITS"])),
                   "projection_unconverged_steps": int(np.count_nonzero(
                       cut["STAT"] == _step.STATUS_PROJECTION))} if projection else {}),
               "controller": (type(controller).__name__ if controller is not None else

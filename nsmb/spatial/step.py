@@ -46,7 +46,7 @@ robot kernels. (numba's ``cache=True`` does not track callees in other files: an
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, get_type_hints
 
 import numpy as np
 from numba import njit
@@ -101,6 +101,106 @@ class CompiledLaw(NamedTuple):
 
     kind: int
     data: Any
+
+
+class StepOptions(NamedTuple):
+    """The scalar settings of a run's steps (one value per run, read by every step).
+
+    The planar engine's :class:`nsmb.stepping.StepOptions` for the spatial step. Each field
+    has one Python type: :func:`run_steps` converts the values to it, so one specialisation of
+    the loop has one numba signature.
+    """
+
+    #: step length ``h = t_E - t_A`` (s)
+    h: float
+    #: ``SOLVER_PROX`` (0: compiled prox, Cholesky fallback on pure-equality problems),
+    #: ``SOLVER_CHOLESKY`` (1: Cholesky first on pure-equality steps, prox when unilateral rows
+    #: are active or ``G`` is singular) or ``SOLVER_EXTERNAL`` (2: the Python solver in
+    #: ``nsmb.hooks.SOLVER_SLOT``)
+    solver: int
+    #: solver tolerance on the natural-map residual of the per-step problem (m/s)
+    tol: float
+    #: prox iterations at most
+    max_iter: int
+    #: drift stabilisation β of the weld rows, ``c_B = W_B^T u_free + (2β/h) g_B(q_M)``
+    #: (dimensionless)
+    beta: float
+    #: gap below which a contact is active at ``q_M`` (m)
+    gap_tol: float
+    #: position projection of the welds and the active rigid contacts after each step
+    #: (:func:`nsmb.spatial.projection.project`)
+    proj: bool
+    #: projection tolerance (m); with ``proj`` a contact loaded in the previous step also
+    #: stays active while ``g_N(q_M) <= proj_tol``
+    proj_tol: float
+    #: Newton passes of the projection at most
+    proj_iter: int
+    #: welds in the projection: closed (0) or held to first order (1)
+    proj_welds: int
+
+
+class StepControl(NamedTuple):
+    """The actuation ``tau`` of the steps and where it comes from (zero-order hold)."""
+
+    #: a Python controller is installed in ``nsmb.hooks.CONTROLLER_SLOT``: it is called as
+    #: ``(k, t_M)`` after ``w.qM`` holds ``q_M``, reads ``U[k]`` and writes ``tau``; if it
+    #: sets ``stop[0] = 1`` the run ends before step ``k`` (``STAT[k] = STATUS_STOPPED``)
+    has_ctrl: bool
+    #: generalised actuation forces added to ``h_M`` (N, N m; n_u), held over each step
+    tau: np.ndarray
+    #: the Python controller's stop flag (int64, length 1)
+    stop: np.ndarray
+    #: the compiled law evaluated in the loop: :data:`LAW_NONE` or :data:`LAW_CASCADE`
+    law_kind: int
+    #: the compiled law's data (its NamedTuple of arrays, e.g. a
+    #: :class:`nsmb.control.cascade_law.CascadeLaw`; any array with :data:`LAW_NONE`)
+    law: Any
+
+
+class Records(NamedTuple):
+    """The arrays :func:`run_steps` writes: the states and one row per step.
+
+    ``Q[k], U[k]`` is the state at ``t0 + k h``; row ``k`` of the per-step arrays describes
+    the step ``k -> k + 1``. Per-contact columns follow the model's point contacts; impulses
+    are those of the step, ``Λ = ∫ dΛ`` over ``[t_A, t_E]`` (N s, or N m s for a moment).
+    ``PRES``, ``PITS`` may have length 1 when ``StepOptions.proj`` is False (not written).
+    """
+
+    #: generalised positions ``q`` (joints, positions, unit quaternions; steps + 1, n_q)
+    Q: np.ndarray
+    #: generalised velocities ``u`` (joint rates, body twists; steps + 1, n_u)
+    U: np.ndarray
+    #: weld impulses ``Λ_B``, 6 per weld (steps, n_bilateral)
+    LB: np.ndarray
+    #: normal impulses ``Λ_N`` (0 on inactive contacts; steps, n_contacts)
+    LN: np.ndarray
+    #: tangential impulses ``(Λ_T1, Λ_T2)`` (steps, n_contacts, 2)
+    LT: np.ndarray
+    #: gaps ``g_N(q_M)`` at the step's midpoint (m; steps, n_contacts)
+    GAP: np.ndarray
+    #: normal relative velocities after the step ``γ_N,E = W_N(q_M)^T u_E`` (m/s)
+    GN: np.ndarray
+    #: tangential relative velocities after the step (m/s; steps, n_contacts, 2)
+    GT: np.ndarray
+    #: Kelvin–Voigt element forces at ``(q_M, u_A)`` (N; steps, n_kelvin_voigt)
+    KV: np.ndarray
+    #: closure error at ``q_E``: max over the welds of ``|o_b − o_a|`` (m) and of the rotation
+    #: error (rad) (steps, 2)
+    DRIFT: np.ndarray
+    #: natural-map residual of the per-step problem (m/s; steps)
+    RES: np.ndarray
+    #: prox iterations (steps)
+    ITS: np.ndarray
+    #: method that gave the kept solution, ``METHOD_*`` (steps)
+    METH: np.ndarray
+    #: step status, ``STATUS_*`` (steps)
+    STAT: np.ndarray
+    #: active contacts (steps)
+    NACT: np.ndarray
+    #: position projection residual (m; steps, or 1)
+    PRES: np.ndarray
+    #: Newton passes the projection applied (steps, or 1)
+    PITS: np.ndarray
 
 
 class Work(NamedTuple):
@@ -188,10 +288,16 @@ def _make_loop(PROJ: bool, PY: bool, LAW: int):  # noqa: N803 (compile-time cons
     CASCADE = LAW == LAW_CASCADE  # noqa: N806 (compile-time constant)
 
     @njit(cache=True)
-    def loop(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ctrl, tau, stop,
-             Q, U, LB, LN, LT, GAP, GN, GT, KV, DRIFT, RES, ITS, METH, STAT, NACT, proj,
-             proj_tol, proj_iter, proj_welds, pw, PRES, PITS, law):
+    def loop(fl, w, pw, opts, rec, k0, k1, t0, ctrl):
         """One specialisation of :func:`run_steps` (same arguments)."""
+        # the options, the actuation and the records by name, once
+        h, solver, tol, max_iter, beta = opts.h, opts.solver, opts.tol, opts.max_iter, opts.beta
+        gap_tol, proj_tol, proj_iter = opts.gap_tol, opts.proj_tol, opts.proj_iter
+        proj_welds = opts.proj_welds
+        has_ctrl, tau, stop, law = ctrl.has_ctrl, ctrl.tau, ctrl.stop, ctrl.law
+        Q, U, LB, LN, LT, GAP = rec.Q, rec.U, rec.LB, rec.LN, rec.LT, rec.GAP
+        GN, GT, KV, DRIFT, RES, ITS = rec.GN, rec.GT, rec.KV, rec.DRIFT, rec.RES, rec.ITS
+        METH, STAT, NACT, PRES, PITS = rec.METH, rec.STAT, rec.NACT, rec.PRES, rec.PITS
         qM, M, L, hv, ufree = w.qM, w.M, w.L, w.hv, w.ufree
         FP, FR, FJ = w.FP, w.FR, w.FJ
         gB, gE, WB, gaps, WN, WT1, WT2, act = w.gB, w.gE, w.WB, w.gaps, w.WN, w.WT1, w.WT2, w.act
@@ -449,46 +555,59 @@ def compiled_loop(key: tuple[bool, bool, int]):
     return loop
 
 
-def run_steps(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol, has_ctrl, tau,
-              stop, Q, U, LB, LN, LT, GAP, GN, GT, KV, DRIFT, RES, ITS, METH, STAT, NACT,
-              proj, proj_tol, proj_iter, proj_welds, pw, PRES, PITS, law_kind=LAW_NONE,
-              law=None):
+_OPTION_TYPES = tuple(get_type_hints(StepOptions).values())
+
+
+def run_steps(fl: Any, w: Work, pw: Any, opts: StepOptions, rec: Records, k0: int, k1: int,
+              t0: float, ctrl: StepControl) -> int:
     """Integrate steps ``k0 .. k1-1`` in place; returns the index of the last state written.
 
-    ``Q[k], U[k]`` is the state at ``t0 + k h``; row ``k`` of the per-step arrays describes
-    step ``k → k+1``: ``LB`` bilateral impulses (6 per weld, N s / N m s), ``LN``/``LT``
-    contact impulses (``LT`` (·, n_c, 2)), ``GAP`` the gaps at ``q_M``, ``GN``/``GT`` the
-    contact velocities after the step, ``KV`` the Kelvin–Voigt forces (N), ``DRIFT`` the
-    closure error at ``q_E`` (max over welds of ``|o_b − o_a|`` (m) and of the rotation error
-    (rad)), ``RES``/``ITS``/``METH``/``STAT`` the solver record, ``NACT`` the active contacts.
-    With ``has_ctrl`` the Python controller in ``nsmb.hooks.CONTROLLER_SLOT`` is called as
-    ``(k, t_M)`` after ``w.qM`` holds ``q_M``; it reads ``U[k]`` and writes ``tau``; if it
-    sets ``stop[0] = 1`` the run ends before step ``k`` (returns ``k``, ``STAT[k] = 5``).
-    ``solver``: 0 compiled prox (Cholesky fallback for pure-equality problems), 1 Cholesky
-    first on pure-equality steps (prox when unilateral rows are active or G is singular),
-    2 the Python solver in ``nsmb.hooks.SOLVER_SLOT``. Stops early on a non-finite state or a
-    non-SPD mass matrix.
+    Parameters
+    ----------
+    fl
+        The flat model (:meth:`nsmb.spatial.SpatialModel.flatten`).
+    w
+        Its work arrays (:func:`make_work`).
+    pw
+        The projection's work arrays (:func:`nsmb.spatial.projection.make_proj_work`;
+        placeholders when ``opts.proj`` is False).
+    opts
+        The run's step settings; each value is converted to its field's type.
+    rec
+        The states and per-step records, written in place: ``rec.Q[k0], rec.U[k0]`` is the
+        start state, steps ``k0 .. k1-1`` write rows ``k0 + 1 .. k1`` of ``Q``, ``U`` and rows
+        ``k0 .. k1-1`` of the per-step arrays.
+    k0, k1
+        The rows of the steps to take.
+    t0
+        Time of row 0 (s): ``Q[k], U[k]`` is the state at ``t0 + k h``.
+    ctrl
+        The actuation: a Python controller, a compiled law or a fixed ``tau``. A compiled law
+        is evaluated at ``(t_M, q_M, u_A)`` after the chains' ``M_c``, ``b_c`` (zero-order
+        hold, the Python controller's arguments) and writes ``tau``; when it returns a value
+        above ``law.par[2]`` the run ends before the step.
 
-    ``proj``: position projection of the welds and the active rigid contacts after each step
-    (:func:`nsmb.spatial.projection.project`, tolerance ``proj_tol``, at most ``proj_iter``
-    Newton passes, welds closed (``proj_welds = 0``) or held to first order (1), work arrays
-    ``pw``; ``PRES``/``PITS`` its residual and passes per step,
-    ``STAT[k] = 4`` when it misses ``proj_tol``). With ``proj`` a contact loaded in the previous
-    step stays active while ``g_N(q_M) <= proj_tol``, and restitution acts on resolvable
-    impacts only. With ``proj`` False nothing of this runs (``pw``, ``PRES``, ``PITS`` may be
-    length-1 placeholders) and every operation is that of the plain step.
+    Returns
+    -------
+    int
+        ``k1``, or the row the run stopped at: ``k`` when the controller or the law stopped
+        it or the mass matrix is not SPD, ``k + 1`` on a non-finite state (``rec.STAT`` tells
+        which).
 
-    ``law_kind``/``law``: a compiled control law evaluated in the loop at ``(t_M, q_M, u_A)``
-    after the chains' ``M_c``, ``b_c`` (zero-order hold, the Python controller's arguments),
-    writing ``tau``: :data:`LAW_CASCADE` with a
-    :class:`nsmb.control.cascade_law.CascadeLaw`; when it returns a value above
-    ``law.par[2]`` the run ends before step ``k`` (``STAT[k] = 5``, returns ``k``).
+    Notes
+    -----
+    The specialisation of the loop (:func:`loop_key`) follows from ``opts.solver``,
+    ``opts.proj``, ``ctrl.has_ctrl`` and ``ctrl.law_kind``. With ``opts.proj`` the welds and
+    the active rigid contacts are projected after each step (``STAT[k] = 4`` when it misses
+    ``proj_tol``), a contact loaded in the previous step stays active while
+    ``g_N(q_M) <= proj_tol``, and restitution acts on resolvable impacts only; with it False
+    nothing of this runs and every operation is that of the plain step.
     """
-    key = loop_key(solver, has_ctrl, proj, law_kind)
-    return compiled_loop(key)(fl, w, k0, k1, t0, h, solver, tol, max_iter, beta, gap_tol,
-                              has_ctrl, tau, stop, Q, U, LB, LN, LT, GAP, GN, GT, KV, DRIFT,
-                              RES, ITS, METH, STAT, NACT, proj, proj_tol, proj_iter,
-                              proj_welds, pw, PRES, PITS, _NO_LAW if law is None else law)
+    opts = StepOptions(*(t(v) for t, v in zip(_OPTION_TYPES, opts, strict=True)))
+    law = _NO_LAW if ctrl.law is None else ctrl.law
+    ctrl = StepControl(bool(ctrl.has_ctrl), ctrl.tau, ctrl.stop, int(ctrl.law_kind), law)
+    key = loop_key(opts.solver, ctrl.has_ctrl, opts.proj, ctrl.law_kind)
+    return compiled_loop(key)(fl, w, pw, opts, rec, int(k0), int(k1), float(t0), ctrl)
 
 
 #: the ``law`` argument of the loops without a compiled law (never read)

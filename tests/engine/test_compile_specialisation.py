@@ -167,3 +167,16 @@ def test_spatial_run_is_bit_identical_run_against_run():
     b = spatial_simulate(model, s0, h=1e-3, t_final=0.6)
     assert a.status == "ok" and a.lambda_n.max() > 0.0  # it lands
     _assert_same_bits(a, b, ("q", "u", "lambda_n", "lambda_t", "gap", "residual"))
+
+
+def test_spatial_options_of_other_python_types_reuse_the_signature():
+    """The spatial ``run_steps`` converts its options too: numpy scalars (an ``np.int32``
+    iteration cap, an ``np.float64`` tolerance) call the one compiled signature and give the
+    same bits."""
+    model, s0 = _sphere_drop()
+    a = spatial_simulate(model, s0, h=1e-3, t_final=0.05)
+    b = spatial_simulate(model, s0, h=np.float64(1e-3), t_final=0.05,
+                         max_iter=np.int32(10_000), tol=np.float64(1e-9))
+    key = spatial_step.loop_key(spatial_step.SOLVER_PROX, False, False)
+    assert len(spatial_step.compiled_loop(key).signatures) == 1
+    _assert_same_bits(a, b, ("q", "u", "lambda_n", "lambda_t", "gap", "residual"))
