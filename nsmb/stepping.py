@@ -1,13 +1,13 @@
-"""One Moreau time step — the hot loop of nsmb (spec nonsmooth-contact §5.2).
+"""One Moreau time step — the hot loop of nsmb (thesis (3.39)–(3.41), App. D).
 
-Midpoint scheme (normative, §5.2), for a step ``[t_A, t_E]`` of length ``h``:
+Midpoint scheme, for a step ``[t_A, t_E]`` of length ``h``:
 
 1. ``t_M = t_A + h/2``, ``q_M = q_A + h/2 u_A``;
 2. ``M_M = M(q_M)``, ``h_M = h(q_M, u_A, t_M) + tau`` (``tau`` = controller output, held);
 3. active set by gap prediction ``A = {i : g_N,i(q_M) <= gap_tol}``; ``gap_tol`` = 1e-9 m by
    default ([P]: bodies placed exactly in contact, whose gaps evaluate to ±1e-17, start closed,
    and the velocity residue of the 1e-9 solver tolerance does not reopen a resting contact;
-   spec §11 #3 has no margin);
+   the plain rule ``g_N(q_M) <= 0`` has no margin);
 4. discretised (3.39): ``M_M (u_E - u_A) - h_M h = W_M Lambda``;
 5. Newton impact law (D.26) on active contacts, ``xi = gamma_E + E gamma_A``, with the
    Signorini–Coulomb impulse law (D.17)–(D.18); bilateral rows ``xi_B = 0``;
@@ -38,7 +38,7 @@ position correction of the penetration).
 
 Bilateral constraints (pins, welds) are imposed on velocity level with a position correction
 ``xi_B = W_B^T u_E + β g_B(q_E)``-prediction (β = 1 default, [P]: the thesis eliminates
-bilateral constraints by coordinates, spec §4; the correction removes the O(h²) drift).
+bilateral constraints by coordinates, App. D.3; the correction removes the O(h²) drift).
 
 Everything here is numba-compiled and allocation-free per step; :func:`run_steps` runs many
 steps in one call. A Python controller is called once per step from inside the compiled loop
@@ -659,7 +659,7 @@ def _make_loop(LU: bool, PROJ: bool, PY: bool):  # noqa: N803 (compile-time cons
                         elif PROJ:
                             # with the projection, Newton's law acts on resolvable impacts only:
                             # approaching faster than one step's free-flight change |vf - va|
-                            # (spec §11 #4 variant e = 0 for gamma_A >= 0, plus that threshold);
+                            # (the variant e = 0 for gamma_A >= 0, plus that threshold);
                             # slower ones close inelastically and are held by the projection
                             e_i = ct_eN[i] if va < -abs(vf - va) else 0.0
                             imp[i] = 1 if e_i > 0.0 else 0

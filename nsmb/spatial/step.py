@@ -1,6 +1,6 @@
 """One spatial Moreau step — midpoint scheme, the same conventions as :mod:`nsmb.stepping`.
 
-For a step ``[t_A, t_E]`` of length ``h`` (spec nonsmooth-contact §5.2, thesis (3.39)–(3.41)):
+For a step ``[t_A, t_E]`` of length ``h`` (thesis (3.39)–(3.41)):
 
 1. ``q_M = q_A ⊕ (h/2) u_A`` (joints and positions linearly, quaternions by ``⊗ Exp``);
 2. ``M = M(q_M)``, ``h_M = τ − b(q_M, u_A) − τ_f(u_A) + h_body + h_KV(q_M, u_A)`` with the
