@@ -51,13 +51,14 @@ def test_rows_are_logged_and_a_rerun_skips_the_finished_ones(tmp_path):
 
 def test_interrupted_sweep_keeps_finished_rows_and_resumes(tmp_path):
     """SIGINT during the second of three in-process runs: exit 130, row 0 kept; the rerun
-    runs rows 1 and 2 only."""
+    runs rows 1 and 2 only. Each row is 1.2e6 steps (about a second on an idle machine),
+    so the signal, sent within 0.05 s of row 0's log line, lands inside row 1."""
     import signal
     import time
 
     from tests.reliability.helpers import popen
 
-    args = ("sweep", "bouncing-ball", *GRID, "--out", str(tmp_path), "--t-final", "600",
+    args = ("sweep", "bouncing-ball", *GRID, "--out", str(tmp_path), "--t-final", "120",
             "--no-progress", "--workers", "1")
     p = popen(*args)
     log = tmp_path / "sweep_rows.jsonl"
