@@ -14,7 +14,8 @@ while the solver record (``residual``, ``iterations``, ``method``, ``status``,
 ``n_active``) keeps all n steps.
 Runs with ``simulate(..., projection=True)`` add ``projection_residual`` (n, m) and
 ``projection_iterations`` (n) (``None`` otherwise, and then not in the file); status 4 marks
-a step whose position projection missed its tolerance. A scene that solves no per-step
+a step whose position projection missed its tolerance, status 5 a ``disk-pile`` step whose
+contact buffer overflowed. A scene that solves no per-step
 contact problem leaves what it does not measure (:data:`UNMEASURED`: ``residual``,
 ``iterations``, ``method``, ``status``) as ``None``: absent from the file, ``null`` in
 :meth:`Trajectory.stats`.

@@ -37,8 +37,8 @@ from contact.kernels import lemke_planar
 
 # partner codes of wall contacts (a disk-disk contact has the partner's index >= 0)
 FLOOR, LEFT, RIGHT = -1, -2, -3
-# step status codes (as in the engine's Trajectory.status)
-CONVERGED, MAX_ITER, NONFINITE, OVERFLOW = 0, 1, 2, 4
+# step status codes, those of the engine's Trajectory.status (5: the contact buffer overflowed)
+CONVERGED, MAX_ITER, NONFINITE, OVERFLOW = 0, 1, 2, 5
 SLOTS = 12  # warm-start slots per disk (pairs it owns: <= 6 neighbours + walls)
 
 

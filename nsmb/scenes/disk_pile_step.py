@@ -33,7 +33,7 @@ def run_steps(q, u, n_steps, h, m, inertia, r, mu, e, g, half_w, tol, max_iter, 
     """Advance ``(q, u)`` in place by ``n_steps`` Moreau midpoint steps (thesis (D.10)–(D.14)).
 
     Per step ``k`` writes ``out_res[k]`` (natural-map residual), ``out_its[k]`` (sweeps),
-    ``out_status[k]`` (0 converged, 1 max sweeps, 2 non-finite, 4 contact overflow),
+    ``out_status[k]`` (0 converged, 1 max sweeps, 2 non-finite, 5 contact overflow),
     ``out_nc[k]`` (contacts in the index set) and ``out_pen[k]`` (largest penetration
     ``max(0, -g_N(q_M))``, m); ``out_lemke[k] = 1`` where the sweeps did not converge and
     the step was handed to the dense Lemke fallback (only for ``nc <= lemke_max``). The
