@@ -110,6 +110,22 @@ def main(argv: list[str] | None = None) -> int:
             return 141  # 128 + SIGPIPE, as a shell reports a command killed by the pipe
 
 
+def console_main() -> int:
+    """The ``nsmb`` console script and ``python -m nsmb``: :func:`main` on ``sys.argv``.
+
+    SIGINT and SIGTERM are ignored from the start of the process, then handled by :func:`main`
+    (its handlers restore the ignored state when the command ends), so a signal that arrives
+    after the command finished, while the interpreter shuts down, cannot turn a finished run
+    into a death by signal (exit -2). In-process callers use :func:`main`, which leaves their
+    own handlers as it found them.
+    """
+    import signal
+
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, signal.SIG_IGN)
+    return main()
+
+
 def _main(argv: list[str] | None) -> int:
     args = _parser().parse_args(argv)
     if args.command in ("replay", "sweep"):
