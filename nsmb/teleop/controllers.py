@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 
 from nsmb.control.base import SampleClock, Sensors
 from nsmb.teleop.channel import Channel, as_delay_model
-from nsmb.teleop.filters import sos_step, ss_step
+from nsmb.teleop.filters import estimate_step, sos_step, ss_step
 from nsmb.teleop.models import Plant1DOF
 from nsmb.teleop.simulate import (
     TeleopConfig,
@@ -99,14 +99,7 @@ def _master_kernel(Km, zKm, TA, TB, TC, TD, xT1, xT2, tmp, F, zF, w_buf, m_buf, 
     qsp = w + y - w_del if use_smith else y
     mis = y - m_buf[i]
     if use_est:
-        if frozen:
-            dh = est[0]
-        else:
-            dh = sos_step(F, zF, mis)
-            if dh > dhat_max:
-                dh = dhat_max
-            elif dh < -dhat_max:
-                dh = -dhat_max
+        dh = est[0] if frozen else estimate_step(F, zF, mis, dhat_max)
     else:
         dh = 0.0
     est[0] = dh

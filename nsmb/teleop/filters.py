@@ -46,6 +46,18 @@ def sos_step(sos: np.ndarray, zi: np.ndarray, x: float) -> float:
 
 
 @njit(cache=True)
+def estimate_step(F: np.ndarray, zF: np.ndarray, mismatch: float, dhat_max: float) -> float:
+    """One sample of IMPACT's disturbance estimate ``d̂ = F_z{ℰ}`` (thesis (4.28)–(4.30)) from
+    the mismatch ``ℰ = y − m[k − d_L]``, clipped to ``±dhat_max``; state ``zF`` in place."""
+    dh = sos_step(F, zF, mismatch)
+    if dh > dhat_max:
+        return dhat_max
+    if dh < -dhat_max:
+        return -dhat_max
+    return dh
+
+
+@njit(cache=True)
 def ss_step(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: float, x: np.ndarray,
             tmp: np.ndarray, u: float) -> float:
     """One sample of a SISO discrete state-space filter ``x⁺ = A x + B u``, ``y = C x + D u``.

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from nsmb.teleop.channel import DelayModel, as_delay_model, delay_samples, receive_schedule
 from nsmb.teleop.design import check_causality, check_estimator_order, estimator_filter
-from nsmb.teleop.filters import sos_from_tf_discrete, sos_step, ss_step
+from nsmb.teleop.filters import estimate_step, sos_from_tf_discrete, sos_step, ss_step
 from nsmb.teleop.models import (
     FrictionCompensation,
     Plant1DOF,
@@ -300,14 +300,7 @@ def _loop(qref, qref_d, qref_dd, dist, recv_s, recv_m, d_L, Km, Ks, TA, TB, TC, 
         qsp = w + y - w_del if use_smith else y
         m_del = m_hist[k - d_L] if k >= d_L else 0.0
         mis[k] = y - m_del
-        if use_est:
-            dh = sos_step(F, zF, mis[k])
-            if dh > dhat_max:
-                dh = dhat_max
-            elif dh < -dhat_max:
-                dh = -dhat_max
-        else:
-            dh = 0.0
+        dh = estimate_step(F, zF, mis[k], dhat_max) if use_est else 0.0
         dhat[k] = dh
         v[k] = qm[k] - dh
         m_hist[k] = ss_step(TA, TB, TC, TD, xT2, tmp, v[k])
