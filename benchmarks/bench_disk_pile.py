@@ -2,7 +2,7 @@
 
 nsmb's ``disk-pile`` (sparse grid broad phase + warm-started NSGS, optionally
 Anderson-accelerated with ``--aa-mem``, and an exact natural-map-residual stop,
-:mod:`nsmb.scenes.disk_pile_step`) beside the pymunk peer
+:mod:`nsmb.studies.disk_pile.step`) beside the pymunk peer
 (``benchmarks/peers/pymunk_disk_pile.py``, same box and start grid) when pymunk is installed,
 and the Siconos peer (``benchmarks/peers/siconos_disk_pile.py``, Debian's
 ``/usr/bin/python3``) for the sizes given to ``--siconos``. Compile time is measured apart
@@ -36,7 +36,7 @@ sys.path.insert(0, str(ROOT))
 
 from benchmarks.peers import PEERS, have, siconos_python, skipped  # noqa: E402
 from benchmarks.peers.pymunk_disk_pile import energy, penetration, print_trace  # noqa: E402
-from nsmb.scenes.disk_pile import DEFAULTS, DiskPile  # noqa: E402
+from nsmb.studies.disk_pile.scene import DEFAULTS, DiskPile  # noqa: E402
 
 
 def _sample(pile: DiskPile, nc: int) -> tuple[float, float, float, float, int]:

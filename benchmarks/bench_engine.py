@@ -31,7 +31,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks.peers import PEERS, have, siconos_python, skipped  # noqa: E402
-from nsmb.scenes import run_scene  # noqa: E402
+from nsmb.studies import run_scene  # noqa: E402
 
 H, T, E, H0, R = 1e-4, 10.0, 0.8, 1.0, 0.1
 
@@ -54,8 +54,8 @@ class NoOp:
 
 
 def bench_nsmb(repeat: int, controller: bool = False) -> dict:
-    from nsmb.scenes import get_scene
     from nsmb.simulate import simulate
+    from nsmb.studies import get_scene
 
     t0 = time.perf_counter()
     best = None

@@ -35,9 +35,9 @@ if __package__ in (None, ""):
 
 import numpy as np  # noqa: E402
 
-from nsmb.cooperative.engine_closure import spatial_model  # noqa: E402
-from nsmb.scenes.fixed_grasp import build, simulate  # noqa: E402
 from nsmb.spatial import simulate as spatial_simulate  # noqa: E402
+from nsmb.studies.fixed_grasp.engine_closure import spatial_model  # noqa: E402
+from nsmb.studies.fixed_grasp.scene import build, simulate  # noqa: E402
 
 
 def _engine_alone(h: float, t_final: float, noop: bool = False, **model_kw) -> float:

@@ -31,8 +31,6 @@ from numba import njit  # noqa: E402
 from contact.kernels import natural_map_residual_spatial, prox_spatial  # noqa: E402
 from nsmb import dense  # noqa: E402
 from nsmb.control.cascade_law import cascade_law  # noqa: E402
-from nsmb.cooperative.engine_closure import CompiledCascade, spatial_model  # noqa: E402
-from nsmb.scenes.fixed_grasp import build  # noqa: E402
 from nsmb.spatial import simulate  # noqa: E402
 from nsmb.spatial.kinematics import (  # noqa: E402
     advance,
@@ -44,6 +42,8 @@ from nsmb.spatial.kinematics import (  # noqa: E402
 )
 from nsmb.spatial.projection import weld_error  # noqa: E402
 from nsmb.spatial.step import make_work  # noqa: E402
+from nsmb.studies.fixed_grasp.engine_closure import CompiledCascade, spatial_model  # noqa: E402
+from nsmb.studies.fixed_grasp.scene import build  # noqa: E402
 
 PARTS = ("q_M = q_A ⊕ (h/2) u_A", "chain FK, frames + Jacobians", "chains M_c, b_c (CRBA, RNEA)",
          "cascade law (compiled, in the loop)", "h, block Cholesky of M, u_free",

@@ -37,9 +37,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a check
 
 from contact.kernels import prox_planar  # noqa: E402
 from nsmb.control.pd import pd_gravity_kernel  # noqa: E402
-from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp  # noqa: E402
-from nsmb.scenes.nonfixed_grasp_control import grasp_controller  # noqa: E402
-from nsmb.scenes.nonfixed_grasp_fixtures import step_problem  # noqa: E402
+from nsmb.studies.nonfixed_grasp.control import grasp_controller  # noqa: E402
+from nsmb.studies.nonfixed_grasp.fixtures import step_problem  # noqa: E402
+from nsmb.studies.nonfixed_grasp.scene import scenario_params, simulate_grasp  # noqa: E402
 
 
 class TableController:

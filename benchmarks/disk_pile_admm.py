@@ -3,8 +3,8 @@
 For each saved step (``DiskPile.step_data()`` dumps; default: the two regression fixtures in
 ``tests/sweep/fixtures``) prints
 
-* plain NSGS (``disk_pile_kernels.pgs``, the scene's solver) from the step's warm start:
-  sweeps to the natural-map residual ``tol`` and wall time;
+* plain NSGS (``nsmb.studies.disk_pile.kernels.pgs``, the scene's solver) from the step's warm
+  start: sweeps to the natural-map residual ``tol`` and wall time;
 * the ADMM of :mod:`benchmarks.solvers.admm` from the same warm start: iterations,
   factorisations (one SuperLU of ``a M + W W^T`` per ``rho``), the scene's residual at the
   end, wall time split into factorisations and compiled iterations;
@@ -36,8 +36,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks.solvers import admm as D  # noqa: E402
-from nsmb.scenes import disk_pile_kernels as K  # noqa: E402
-from nsmb.scenes.disk_pile import DEFAULTS, DiskPile  # noqa: E402
+from nsmb.studies.disk_pile import kernels as K  # noqa: E402
+from nsmb.studies.disk_pile.scene import DEFAULTS, DiskPile  # noqa: E402
 
 FIXTURES = ROOT / "tests" / "sweep" / "fixtures"
 

@@ -2,7 +2,7 @@
 
 For each saved step (default: the two regression fixtures in ``tests/sweep/fixtures``) prints
 
-1. the exact natural-map residual of plain NSGS (``disk_pile_kernels.pgs``) after
+1. the exact natural-map residual of plain NSGS (``nsmb.studies.disk_pile.kernels.pgs``) after
    1, 10, 100, 1000, 10 000, ... sweeps — a fast drop to a plateau just above ``tol``, a long
    flat stretch, then a fall to round-off;
 2. the contacts whose impulses change most between the plateau (``--plateau`` sweeps) and the
@@ -30,7 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from contact.kernels import lemke_planar  # noqa: E402
-from nsmb.scenes import disk_pile_kernels as K  # noqa: E402
+from nsmb.studies.disk_pile import kernels as K  # noqa: E402
 
 FIXTURES = ROOT / "tests" / "sweep" / "fixtures"
 

@@ -5,7 +5,8 @@ For each saved step (``DiskPile.step_data()`` dumps; default: the two regression
 ``tests/sweep/fixtures``; ``benchmarks/disk_pile_admm.py --make-dumps DIR`` writes N = 1000
 steps) prints, from the step's warm start to the scene's natural-map residual ``tol``:
 
-* plain NSGS (``disk_pile_kernels.pgs``, the scene's solver): sweeps, residual, wall ms;
+* plain NSGS (``nsmb.studies.disk_pile.kernels.pgs``, the scene's solver): sweeps, residual,
+  wall ms;
 * TNNMG: outer (Tresca) problems, iterations (= sweeps), truncated corrections, sparse
   solves (SuperLU factorisations of the body-space KKT matrix), residual, wall ms (of which
   in the sparse solves);
@@ -33,8 +34,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks.solvers import tnnmg as T  # noqa: E402
-from nsmb.scenes import disk_pile_kernels as K  # noqa: E402
-from nsmb.scenes.disk_pile import DEFAULTS  # noqa: E402
+from nsmb.studies.disk_pile import kernels as K  # noqa: E402
+from nsmb.studies.disk_pile.scene import DEFAULTS  # noqa: E402
 
 FIXTURES = ROOT / "tests" / "sweep" / "fixtures"
 

@@ -131,7 +131,7 @@ def _main(argv: list[str] | None) -> int:
     if args.command in ("replay", "sweep"):
         return args.func(args)
     if args.command == "problems":
-        from nsmb.scenes import problem_listing
+        from nsmb.studies import problem_listing
 
         for sc in problem_listing():
             print(f"{sc['name']:24s} {sc['description']}")
@@ -168,7 +168,7 @@ def run_command(args: argparse.Namespace) -> int:
                     enabled=args.progress or _terminal(args), delay=0.3)
     try:
         with ticker:
-            from nsmb.scenes import get_scene, parse_overrides, run_scene
+            from nsmb.studies import get_scene, parse_overrides, run_scene
 
             every = _record_every(args.record_every)
             scene = get_scene(args.problem)

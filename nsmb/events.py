@@ -3,7 +3,7 @@ slip and impact.
 
 Everything nsmb reports about contact state reads it from here: the event log
 (``events.json``, :func:`detect_events`), the grasp report and the sweep summaries of the
-non-fixed grasp (:mod:`nsmb.scenes.nonfixed_grasp_checks`), the replay's contact markers
+non-fixed grasp (:mod:`nsmb.studies.nonfixed_grasp.checks`), the replay's contact markers
 (:mod:`nsmb.viz.frames`) and compare-grasps' "contact opened". Modes are computed after the
 run from the per-step arrays (vectorised, outside the hot loop), per step ``k`` (the step
 ``t_k → t_{k+1}``) and contact ``c``:

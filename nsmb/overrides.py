@@ -1,6 +1,6 @@
 """``--set key=value`` overrides, typed by the defaults they override.
 
-One parser for ``nsmb run NAME --set ...`` (:func:`nsmb.scenes.base.parse_overrides`) and the
+One parser for ``nsmb run NAME --set ...`` (:func:`nsmb.studies.base.parse_overrides`) and the
 study entry points ``problems/<name>.py --set ...`` (:func:`nsmb.teleop.problem.parse_sets`).
 The default's type fixes how the text is read:
 

@@ -153,7 +153,7 @@ def quat_from_rot_into(R, prev, out):
     """Shepperd's method into ``out`` (4,), sign chosen so that ``out·prev >= 0`` (numba).
 
     The kernel behind :func:`quat_from_rot`, shared with the compiled closed loop of
-    :mod:`nsmb.scenes.ft_impedance_compiled`; ``R`` is not checked here.
+    :mod:`nsmb.studies.ft_impedance.compiled`; ``R`` is not checked here.
     """
     tr = R[0, 0] + R[1, 1] + R[2, 2]
     k = 0

@@ -1,5 +1,5 @@
 """The body of ``problems/ft_impedance_setpoint.py`` and ``ft_impedance_tracking.py``: one run
-of :func:`nsmb.scenes.ft_impedance.run_scene` with the ``--set`` assignments."""
+of :func:`nsmb.studies.ft_impedance.study.run_scene` with the ``--set`` assignments."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ except ModuleNotFoundError:
 
 def main(scene: str, doc: str, argv: list[str] | None = None) -> int:
     """Run ``scene`` into ``--out``, print ``metrics.md``; exit status 2 on a bad setting."""
-    from nsmb.scenes.ft_impedance import run_scene
+    from nsmb.studies.ft_impedance.study import run_scene
 
     a = _cli.parser(doc, f"results/{scene}").parse_args(argv)
     try:

@@ -30,8 +30,8 @@ except ModuleNotFoundError:
 
 import numpy as np  # noqa: E402
 
-from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp  # noqa: E402
-from nsmb.scenes.nonfixed_grasp_kinematics import contact_kinematics_batch  # noqa: E402
+from nsmb.studies.nonfixed_grasp.kinematics import contact_kinematics_batch  # noqa: E402
+from nsmb.studies.nonfixed_grasp.scene import scenario_params, simulate_grasp  # noqa: E402
 
 MODELS = (("kelvin-voigt-coulomb", 0.3), ("kelvin-voigt", 0.0))
 COLUMNS = ("model", "mu", "k", "h", "max_dev", "final_dev", "max_penetration", "unsolved",

@@ -28,7 +28,7 @@ except ModuleNotFoundError:
 
 def main(argv: list[str] | None = None) -> int:
     """Sweep the amplitudes, write the outputs, print the table and the breakdown."""
-    from nsmb.scenes.compare_grasps import DEFAULTS, sweep, table_markdown, write_outputs
+    from nsmb.studies.compare_grasps.scene import DEFAULTS, sweep, table_markdown, write_outputs
 
     a = _cli.parser(__doc__, "results/compare-grasps").parse_args(argv)
     out = Path(a.out)

@@ -23,8 +23,8 @@ except ModuleNotFoundError:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the scene through :func:`nsmb.scenes.fixed_grasp.run` and print its summary."""
-    from nsmb.scenes.fixed_grasp import run
+    """Run the scene through :func:`nsmb.studies.fixed_grasp.scene.run` and print its summary."""
+    from nsmb.studies.fixed_grasp.scene import run
 
     a = _cli.parser(__doc__, "results/fixed-grasp").parse_args(argv)
     summary = run(a.out, **_cli.assignments(a.set))

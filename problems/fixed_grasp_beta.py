@@ -41,7 +41,7 @@ GRASP_KEYS = ("motion_max_dchi", "motion_max_dphi", "contact_max_df_I", "contact
 
 def grasp_rows(betas, hs, t_final: float) -> list[dict]:
     """The fixed-grasp scene for every (β, h)."""
-    from nsmb.scenes.fixed_grasp import simulate, summarize
+    from nsmb.studies.fixed_grasp.scene import simulate, summarize
 
     rows = []
     for beta in betas:

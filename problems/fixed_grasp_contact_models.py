@@ -33,7 +33,7 @@ except ModuleNotFoundError:
 
 import numpy as np  # noqa: E402
 
-from nsmb.scenes.fixed_grasp import simulate, summarize  # noqa: E402
+from nsmb.studies.fixed_grasp.scene import simulate, summarize  # noqa: E402
 
 #: (label, scene overrides)
 MODELS = (

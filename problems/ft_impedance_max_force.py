@@ -30,9 +30,9 @@ except ModuleNotFoundError:
 import numpy as np  # noqa: E402
 
 from nsmb.robots import JointFriction  # noqa: E402
-from nsmb.scenes.ft_impedance import FTImpedanceConfig, build  # noqa: E402
-from nsmb.scenes.ft_impedance_compiled import simulate_arm_compiled  # noqa: E402
-from nsmb.scenes.ft_impedance_report import metrics  # noqa: E402
+from nsmb.studies.ft_impedance.compiled import simulate_arm_compiled  # noqa: E402
+from nsmb.studies.ft_impedance.report import metrics  # noqa: E402
+from nsmb.studies.ft_impedance.study import FTImpedanceConfig, build  # noqa: E402
 
 #: name -> (settings for both controllers, settings for the linear one only, smoothing, seeds cap)
 VARIANTS = {

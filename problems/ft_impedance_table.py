@@ -32,14 +32,14 @@ except ModuleNotFoundError:
 
 import numpy as np  # noqa: E402
 
-from nsmb.scenes.ft_impedance import FTImpedanceConfig, run  # noqa: E402
-from nsmb.scenes.ft_impedance_report import (
+from nsmb.studies.ft_impedance.report import (
     ROWS,
     THESIS_TABLE_2_1,
     _fmt,
     metrics,
     save_figures,
 )
+from nsmb.studies.ft_impedance.study import FTImpedanceConfig, run  # noqa: E402
 
 CTLS = ("linear", "finite-time")
 # the linear baseline with K_f e_f, the (2.47) reading (study 2 only)
@@ -158,8 +158,8 @@ def max_force_table(ens: list[dict], out: Path) -> str:
 
 def robustness_table(out: Path) -> str:
     """Spec §5 on seed 0 of both studies: ``‖Ξ̃‖`` against the bound (2.90)."""
-    from nsmb.scenes.ft_impedance import build
-    from nsmb.scenes.ft_impedance_robust import robustness
+    from nsmb.studies.ft_impedance.robust import robustness
+    from nsmb.studies.ft_impedance.study import build
 
     lines = ["| run | samples in scope (contact, unsaturated) | max ‖Ξ̃‖ in scope [m/s²] | "
              "min ϱ [m/s²] | max ‖Ξ̃‖/ϱ in scope | violations in scope / saturated | α_M | "

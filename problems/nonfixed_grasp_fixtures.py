@@ -6,7 +6,7 @@ Usage::
     python problems/nonfixed_grasp_fixtures.py [--out contact/fixtures] [--set per_category=4]
 
 Runs both scenarios for 1 s on the engine, picks sticking, sliding, impact and opening
-steps (:func:`nsmb.scenes.nonfixed_grasp_fixtures.select_steps`) and saves the engine's
+steps (:func:`nsmb.studies.nonfixed_grasp.fixtures.select_steps`) and saves the engine's
 per-step contact problem of each, with the trajectory's impulses and the step's start
 state alongside. Deterministic: the same code gives the same files. ``tests/contact`` checks
 every solver of ``contact`` on them.
@@ -21,9 +21,9 @@ try:  # imported as problems.NAME (tests) or run as a script (problems/ on sys.p
 except ModuleNotFoundError:
     import _cli
 
-from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp  # noqa: E402
-from nsmb.scenes.nonfixed_grasp_checks import step_data  # noqa: E402
-from nsmb.scenes.nonfixed_grasp_fixtures import select_steps, write_fixtures  # noqa: E402
+from nsmb.studies.nonfixed_grasp.checks import step_data  # noqa: E402
+from nsmb.studies.nonfixed_grasp.fixtures import select_steps, write_fixtures  # noqa: E402
+from nsmb.studies.nonfixed_grasp.scene import scenario_params, simulate_grasp  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

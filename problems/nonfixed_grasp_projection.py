@@ -29,7 +29,7 @@ except ModuleNotFoundError:
 
 import numpy as np  # noqa: E402
 
-from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp  # noqa: E402
+from nsmb.studies.nonfixed_grasp.scene import scenario_params, simulate_grasp  # noqa: E402
 
 
 def run(f: int, projection: bool, t_final: float) -> dict:

@@ -31,7 +31,7 @@ VARIANTS = {
 
 def main(argv: list[str] | None = None) -> int:
     """Every variant on both surfaces; prints the written paths."""
-    from nsmb.scenes import teleop_contact as tc
+    from nsmb.studies.teleop import contact as tc
     from nsmb.teleop.plots import contact_figure
     from nsmb.teleop.problem import parse_sets, write_outputs
 

@@ -17,6 +17,6 @@ except ModuleNotFoundError:
     import _teleop
 
 if __name__ == "__main__":
-    from nsmb.scenes import teleop_delay
+    from nsmb.studies.teleop import delay as teleop_delay
 
     raise SystemExit(_teleop.main(teleop_delay, __doc__))

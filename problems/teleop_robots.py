@@ -17,6 +17,6 @@ except ModuleNotFoundError:
     import _teleop
 
 if __name__ == "__main__":
-    from nsmb.scenes import teleop_robots
+    from nsmb.studies.teleop import robots as teleop_robots
 
     raise SystemExit(_teleop.main(teleop_robots, __doc__))

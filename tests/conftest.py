@@ -26,7 +26,7 @@ def _warm_planar() -> None:
     import numpy as np
 
     from contact import ContactProblem, solve
-    from nsmb.scenes import run_scene
+    from nsmb.studies import run_scene
 
     run_scene("bouncing-ball", t_final=0.002)
     run_scene("nonfixed-grasp", t_final=4e-4)
@@ -42,7 +42,7 @@ def _warm_spatial() -> None:
     import numpy as np
 
     from contact import ContactProblem, solve
-    from nsmb.scenes import run_scene
+    from nsmb.studies import run_scene
 
     run_scene("fixed-grasp", t_final=2e-3)
     G = np.eye(3) + 0.1

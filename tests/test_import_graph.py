@@ -1,7 +1,7 @@
 """Dependencies inside ``nsmb`` run one way (issue #18 item 5).
 
 The import graph is read from the source (``ast``, every ``import`` statement, including the
-ones inside functions), with one node per subpackage (``nsmb.control``, ``nsmb.cooperative``,
+ones inside functions), with one node per subpackage (``nsmb.control``, ``nsmb.studies``,
 ...) and one per top-level module (``nsmb.model``, ``nsmb.simulate``, ...). The engine, the
 robot dynamics, the grasp algebra and the controllers sit below the studies: they are on no
 import cycle, and they import no study.
@@ -17,10 +17,10 @@ import nsmb
 ROOT = Path(nsmb.__file__).resolve().parent
 
 #: Layers that must be on no import cycle.
-LAYERS = ("nsmb.control", "nsmb.cooperative", "nsmb.teleop", "nsmb.robots", "nsmb.spatial",
+LAYERS = ("nsmb.control", "nsmb.teleop", "nsmb.robots", "nsmb.spatial",
           "nsmb.grasp")
 #: The studies: the thesis problems and the libraries of one study each.
-STUDIES = ("nsmb.scenes", "nsmb.cooperative", "nsmb.teleop")
+STUDIES = ("nsmb.studies", "nsmb.teleop")
 #: Top-level modules that are not the engine: the command line.
 FRONT_END = ("nsmb.cli", "nsmb.__main__")
 
@@ -123,11 +123,11 @@ def test_the_reader_sees_local_and_relative_imports():
         "from . import base\n"
         "from ..robots.planar import planar_rr\n"
         "def f():\n"
-        "    from nsmb.scenes import teleop_contact\n"
-        "    import nsmb.cooperative.setup\n"
+        "    from nsmb.studies.teleop import contact\n"
+        "    import nsmb.viz.scene\n"
     )
     got = {_node(n) for n in _imports(src, "nsmb.control")} - {None}
-    assert got == {"nsmb.control", "nsmb.robots", "nsmb.scenes", "nsmb.cooperative"}
+    assert got == {"nsmb.control", "nsmb.robots", "nsmb.studies", "nsmb.viz"}
     assert {"nsmb.control", "nsmb.robots", "nsmb.spatial", "nsmb.simulate"} <= set(import_graph())
 
 

@@ -59,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--fps", default="15")
     a = ap.parse_args(argv)
     sys.path.insert(0, str(ROOT))
-    from nsmb.scenes import all_scenes
+    from nsmb.studies import all_scenes
 
     names = sorted(all_scenes())
     if a.only:

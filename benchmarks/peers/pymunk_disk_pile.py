@@ -4,7 +4,7 @@ nsmb's ``disk-pile``.
 N disks (radius 0.05 m, 1 kg) fall under gravity 9.81 m/s² into a box (floor y = 0, two walls,
 width max(1, sqrt(N) · 0.12) m), friction 0.3, elasticity 0.5, fixed step h for T seconds, from
 a jittered grid with zero velocities (seed 1, the same draws as
-:func:`nsmb.scenes.disk_pile.initial_positions`). Chipmunk solves contacts with iterated
+:func:`nsmb.studies.disk_pile.scene.initial_positions`). Chipmunk solves contacts with iterated
 sequential impulses and soft position correction (not exact Coulomb/Newton): a speed reference,
 not an accuracy one. Chipmunk's pair friction and elasticity are the products of the two shapes'
 values, so each shape is given ``sqrt(0.3)`` and ``sqrt(0.5)``: every pair then has the scene's

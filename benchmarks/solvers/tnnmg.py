@@ -21,7 +21,7 @@ minimization problems") with an exact linear correction in place of the multigri
 
 J decreases monotonically inside a Tresca solve; the stop is the scene's own natural-map
 residual (``rho = 1``) of the Coulomb law on velocities rebuilt from scratch
-(:func:`~nsmb.scenes.disk_pile_kernels.residual`), ``<= tol``. The result lies in the Tresca box
+(:func:`~nsmb.studies.disk_pile.kernels.residual`), ``<= tol``. The result lies in the Tresca box
 of the last mixed bound ``s``, so ``|lam_T|`` may exceed ``mu lam_N`` by at most that
 residual (it is one of its terms), unlike NSGS's iterates, which are in the cone.
 
@@ -42,7 +42,7 @@ import scipy.sparse.linalg as spl
 from numba import njit
 
 from benchmarks.solvers import admm as D
-from nsmb.scenes import disk_pile_kernels as K
+from nsmb.studies.disk_pile import kernels as K
 
 CONVERGED, MAX_ITER, NONFINITE = 0, 1, 2
 
@@ -50,7 +50,8 @@ CONVERGED, MAX_ITER, NONFINITE = 0, 1, 2
 @njit(cache=True)
 def tresca_sweep(nc, ca, cb, nx, ny, gpre, ln, lt, s, ux, uy, uw, inv_m, r_inv_i, r, e):
     """One bottom-up Gauss–Seidel sweep on the Tresca problem (bound ``s[c]`` per contact):
-    :func:`disk_pile_kernels.sweep` with ``omega = 1`` and ``s`` in place of ``mu lam_N``."""
+    :func:`nsmb.studies.disk_pile.kernels.sweep` with ``omega = 1`` and ``s`` in place of
+    ``mu lam_N``."""
     gnn_pair = 2.0 * inv_m
     gtt_pair = 2.0 * inv_m + 2.0 * r * r_inv_i
     for c in range(nc):

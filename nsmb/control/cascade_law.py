@@ -2,13 +2,13 @@
 
 The engine (:func:`nsmb.spatial.step.run_steps`) imports this kernel, as the planar engine
 imports its laws' kernels from :mod:`nsmb.control` (:mod:`nsmb.actuation`); the fixed-grasp
-study packs its data (:class:`nsmb.cooperative.engine_closure.CompiledCascade`).
+study packs its data (:class:`nsmb.studies.fixed_grasp.engine_closure.CompiledCascade`).
 
 :func:`cascade_law` does inside :func:`nsmb.spatial.step.run_steps` what
-:class:`nsmb.cooperative.engine_closure.EngineCascade` does with Python glue around
+:class:`nsmb.studies.fixed_grasp.engine_closure.EngineCascade` does with Python glue around
 :class:`nsmb.control.cooperative.CascadeController`: the wrist-sensor filter on the previous
 step's weld wrench (time constant 1 ms), the commanded task of the Sec. 3.4.1 scene
-(:class:`~nsmb.cooperative.task.
+(:class:`~nsmb.studies.fixed_grasp.task.
 FixedGraspTask`), the object impedance filter (3.124), the ZYX maps (3.113)–(3.117) and the
 per-arm cascade :func:`nsmb.control.cascade_kernels.cascade_step` ((3.42), (3.49), (3.61)). The
 arms' grasp-frame poses, Jacobians ``J_i``, ``M_i(q)`` and ``b_i(q, q̇)`` at ``(q_M, u_A)`` are
@@ -47,7 +47,8 @@ def smoothstep5(s):
 
 @njit(cache=True)
 def commanded(task, t, x, xd, xdd):
-    """Twin of :meth:`nsmb.cooperative.task.FixedGraspTask.commanded` into ``x, xd, xdd``."""
+    """Twin of :meth:`nsmb.studies.fixed_grasp.task.FixedGraspTask.commanded` into ``x, xd,
+    xdd``."""
     for i in range(6):
         x[i] = 0.0
         xd[i] = 0.0

@@ -8,5 +8,5 @@
   :class:`ArmEval`, (3.1)–(3.5)).
 
 This layer imports only numpy: the controllers (:mod:`nsmb.control`) and the studies
-(:mod:`nsmb.cooperative`) both build on it, so neither imports the other's internals.
+(:mod:`nsmb.studies.fixed_grasp`) both build on it, so neither imports the other's internals.
 """

@@ -1,7 +1,7 @@
 """What the fixed-grasp controller and simulator need from a 6-DOF arm (thesis (3.1)–(3.5)).
 
-Any arm model plugs in through :class:`ArmModel`; :mod:`nsmb.cooperative.arm_adapters` wraps the
-robot models of ``nsmb.robots``.
+Any arm model plugs in through :class:`ArmModel`; :mod:`nsmb.studies.fixed_grasp.arm_adapters`
+wraps the robot models of ``nsmb.robots``.
 """
 
 from __future__ import annotations

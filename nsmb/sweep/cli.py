@@ -53,7 +53,7 @@ def main(args: argparse.Namespace) -> int:
     """Run the sweep described by parsed ``args``; returns the exit status."""
     from nsmb import interrupt
     from nsmb.outdir import RunDir
-    from nsmb.scenes import get_scene, parse_overrides
+    from nsmb.studies import get_scene, parse_overrides
     from nsmb.sweep.grid import parse_grid
     from nsmb.sweep.runner import run_sweep
     from nsmb.sweep.table import RowLog

@@ -187,7 +187,7 @@ def run_sweep(problem: str, grid: Mapping[str, Sequence[Any]], *, backend: str =
         (a task whose worker process died included).
     """
     from nsmb.progress import ProgressBar
-    from nsmb.scenes import get_scene
+    from nsmb.studies import get_scene
 
     _check(backend, workers)
     if scheduler is not None and backend != "dask":

@@ -71,8 +71,8 @@ def grasp_summary(traj: Any, params: dict[str, Any], scenario: str = "S1") -> Su
       both fingers press with at once: the internal-force part of two opposing contacts).
     * ``disk_drop_m``, ``disk_rotation_rad``: disk pose change start → end.
     """
-    from nsmb.scenes.nonfixed_grasp import params_from_cli
-    from nsmb.scenes.nonfixed_grasp_checks import OPEN, SLIP, contact_maintained, step_data
+    from nsmb.studies.nonfixed_grasp.checks import OPEN, SLIP, contact_maintained, step_data
+    from nsmb.studies.nonfixed_grasp.scene import params_from_cli
 
     p = params_from_cli(scenario, dict(params), h=traj.h, t_final=float(traj.t[-1]))
     s = step_data(p, traj)
@@ -105,7 +105,7 @@ def scene_summary_fn(problem: str) -> Callable[[Any, dict[str, Any]], Summary] |
     """The scene-specific summary for ``problem``: its module's ``summarize`` or ours."""
     if problem in SCENE_SUMMARIES:
         return SCENE_SUMMARIES[problem]
-    from nsmb.scenes import SCENE_MODULES
+    from nsmb.studies import SCENE_MODULES
 
     for mod_name in SCENE_MODULES:
         mod = importlib.import_module(mod_name)

@@ -71,7 +71,7 @@ def run_task(task: SweepTask) -> dict[str, Any]:
     seed = task.seed()
     row: dict[str, Any] = {"index": task.index, "seed": seed, **task.params}
     try:
-        from nsmb.scenes import get_scene, run_scene
+        from nsmb.studies import get_scene, run_scene
         from nsmb.sweep.summaries import summarize
 
         scene = get_scene(task.problem)

@@ -6,7 +6,7 @@ import pytest
 from nsmb.model import ChainBody, Disk, Model, RigidBody
 from nsmb.plots import plot_coordinates
 from nsmb.robots.planar import planar_rr
-from nsmb.scenes import run_scene
+from nsmb.studies import run_scene
 
 
 def test_coordinate_names_and_units_follow_the_bodies():

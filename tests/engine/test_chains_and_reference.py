@@ -21,8 +21,8 @@ from nsmb.model import (
 )
 from nsmb.robots.friction import JointFriction
 from nsmb.robots.planar import planar_rr
-from nsmb.scenes import get_scene
 from nsmb.simulate import simulate, step_problem
+from nsmb.studies import get_scene
 from tests.engine.reference_step import reference_run
 
 

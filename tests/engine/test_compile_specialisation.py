@@ -17,11 +17,11 @@ from numba.core.analysis import dead_branch_prune
 from numba.core.compiler import run_frontend
 
 from nsmb import stepping
-from nsmb.scenes import run_scene
 from nsmb.simulate import simulate
 from nsmb.spatial import Frame, FreeBody, PointContact, SpatialModel
 from nsmb.spatial import simulate as spatial_simulate
 from nsmb.spatial import step as spatial_step
+from nsmb.studies import run_scene
 
 
 def _referenced(dispatcher) -> set[str]:
@@ -85,8 +85,8 @@ def test_planar_key_follows_the_run_settings():
 def test_planar_options_of_other_python_types_reuse_the_signature():
     """``run_steps`` converts the options to their field types: an ``int`` step length or
     θ, a numpy scalar or a ``np.bool_`` flag call the loop's one compiled signature."""
-    from nsmb.scenes import get_scene
     from nsmb.simulate import _scratch_records
+    from nsmb.studies import get_scene
 
     setup = get_scene("bouncing-ball").build(get_scene("bouncing-ball").params())
     fm = setup.model.flatten()
@@ -137,7 +137,7 @@ def test_planar_run_is_bit_identical_run_against_run():
 def test_planar_hook_specialisation_reproduces_the_plain_loop():
     """A Python controller that applies no torque runs the PY specialisation (the objmode
     hook every step); its trajectory has the plain specialisation's bits."""
-    from nsmb.scenes import get_scene
+    from nsmb.studies import get_scene
 
     setup = get_scene("bouncing-ball").build(get_scene("bouncing-ball").params())
     plain = simulate(setup.model, setup.state0, h=1e-3, t_final=1.0)

@@ -3,7 +3,9 @@
 import pytest
 
 from nsmb.overrides import parse_assignments, parse_value
-from nsmb.scenes import get_scene, parse_overrides, teleop_contact, teleop_robots
+from nsmb.studies import get_scene, parse_overrides
+from nsmb.studies.teleop import contact as teleop_contact
+from nsmb.studies.teleop import robots as teleop_robots
 from nsmb.teleop.problem import parse_sets
 
 DEFAULTS = {"flag": True, "n": 3, "x": 0.5, "pair": (1.0, 2.0), "name": "compliant", "opt": None}

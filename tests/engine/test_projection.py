@@ -28,8 +28,8 @@ from nsmb.model import (
 )
 from nsmb.projection import mixed_lcp_pgs
 from nsmb.robots.planar import planar_rr
-from nsmb.scenes import get_scene
 from nsmb.simulate import simulate
+from nsmb.studies import get_scene
 from tests.engine.reference_step import _mixed_lcp_enumerate, reference_run
 
 G = 9.81

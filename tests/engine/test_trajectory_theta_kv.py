@@ -9,8 +9,8 @@ from matplotlib.figure import Figure
 
 from nsmb.model import CompliantContact, Disk, HalfPlane, Model, RigidBody, State
 from nsmb.plots import plot_contacts, plot_coordinates, plot_energy, plot_solver
-from nsmb.scenes import get_scene, run_scene
 from nsmb.simulate import simulate
+from nsmb.studies import get_scene, run_scene
 from nsmb.trajectory import ARRAYS, Trajectory
 
 

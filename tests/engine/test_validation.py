@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from nsmb.scenes import run_scene
+from nsmb.studies import run_scene
 
 
 def downslope(tr, theta_deg):

@@ -2,7 +2,7 @@
 
 import pytest
 
-from nsmb.cooperative.setup import dh_arm_pair
+from nsmb.studies.fixed_grasp.setup import dh_arm_pair
 
 
 @pytest.fixture(scope="session")

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from nsmb.cooperative.arm_adapters import robots_arm_pair
+from nsmb.studies.fixed_grasp.arm_adapters import robots_arm_pair
 
 rng = np.random.default_rng(11)
 

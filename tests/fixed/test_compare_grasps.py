@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from nsmb.control.base import Sensors
-from nsmb.scenes.compare_grasps import (
+from nsmb.studies.compare_grasps.scene import (
     DC_TOL,
     SLIP_TOL,
     breakdown,
@@ -19,8 +19,8 @@ from nsmb.scenes.compare_grasps import (
     sweep,
     weld_forces_acceleration_level,
 )
-from nsmb.scenes.nonfixed_grasp_control import grasp_controller
-from nsmb.scenes.nonfixed_grasp_params import s1_params
+from nsmb.studies.nonfixed_grasp.control import grasp_controller
+from nsmb.studies.nonfixed_grasp.params import s1_params
 
 T_FINAL = 0.35
 
@@ -132,7 +132,7 @@ def test_cli_compare_grasps(tmp_path):
 def test_run_ending_before_the_step_is_a_clear_error():
     """A comparison that ends before the commanded step has nothing to compare: it is refused
     by name instead of failing inside the metrics (it used to raise a numpy reduction error)."""
-    from nsmb.scenes.compare_grasps import sweep
+    from nsmb.studies.compare_grasps.scene import sweep
 
     with pytest.raises(ValueError, match="t_final must exceed t_step"):
         sweep((0.0,), t_final=0.05)
@@ -141,7 +141,7 @@ def test_run_ending_before_the_step_is_a_clear_error():
 def test_an_early_step_still_gives_a_table():
     """A step before the 0.1 s squeeze-settling window used to crash the table (None
     formatted as a number); the pre-step squeeze is now taken over the pre-step window."""
-    from nsmb.scenes.compare_grasps import table_markdown
+    from nsmb.studies.compare_grasps.scene import table_markdown
 
     res = sweep((0.0,), t_final=0.08, t_step=0.05)
     m = res[0].metrics

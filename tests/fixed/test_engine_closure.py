@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from nsmb.control.cascade_tuning import lemma35_W
-from nsmb.cooperative.closed_chain import simulate_joint_space
-from nsmb.cooperative.engine_closure import simulate_engine, spatial_model
-from nsmb.scenes.fixed_grasp import build, simulate
+from nsmb.studies.fixed_grasp.closed_chain import simulate_joint_space
+from nsmb.studies.fixed_grasp.engine_closure import simulate_engine, spatial_model
+from nsmb.studies.fixed_grasp.scene import build, simulate
 
 
 def _pair(h, t_final=0.1):

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from nsmb.overrides import parse_assignments
-from nsmb.scenes.fixed_grasp import DEFAULTS, build, simulate, summarize
+from nsmb.studies.fixed_grasp.scene import DEFAULTS, build, simulate, summarize
 
 H, T = 4e-4, 0.7
 
@@ -57,7 +57,7 @@ def test_frictional_row_respects_coulomb_and_the_object_balance(runs):
 
 
 def test_trajectory_file_carries_the_rows_tangential_impulse(runs):
-    from nsmb.scenes.fixed_grasp_replay import as_trajectory
+    from nsmb.studies.fixed_grasp.replay import as_trajectory
 
     res, _, p = runs["row"]
     tr = as_trajectory(res, p["z_env"], 0.1, {"problem": "fixed-grasp", "parameters": p})
@@ -99,7 +99,7 @@ def test_per_step_impulses_satisfy_the_contact_law(runs, name):
 
 
 def test_trajectory_intervals_are_the_sums_of_the_steps(runs, tmp_path):
-    from nsmb.scenes.fixed_grasp import save_trajectory
+    from nsmb.studies.fixed_grasp.scene import save_trajectory
     from nsmb.trajectory import Trajectory
 
     for name in ("kv", "row"):
@@ -188,8 +188,8 @@ def test_trajectory_weld_impulses_close_the_objects_momentum(runs, tmp_path):
     # momentum, m Δv = Σ_k (f_1 + f_2 + Λ_c)_k + m g Δt (each step's balance is exact, the
     # velocity update applies the solved impulses; measured 9e-17 N s; one recorded step's
     # wrench × the interval misses by 3e-5 N s of ≤ 9e-5)
-    from nsmb.cooperative.engine_closure import spatial_model
-    from nsmb.scenes.fixed_grasp import build, save_trajectory
+    from nsmb.studies.fixed_grasp.engine_closure import spatial_model
+    from nsmb.studies.fixed_grasp.scene import build, save_trajectory
     from nsmb.trajectory import Trajectory
 
     for name in ("kv", "row"):
@@ -213,7 +213,7 @@ def test_trajectory_weld_impulses_are_the_per_step_record():
     # the same run recorded at every step: each interval is one step, whose recorded wrench
     # h = Λ_B/h (force and moment per arm) gives lambda_b = h·h_rec; recorded every 2 steps,
     # the interval's lambda_b is the sum of the two steps' (moments included)
-    from nsmb.scenes.fixed_grasp_replay import as_trajectory
+    from nsmb.studies.fixed_grasp.replay import as_trajectory
 
     r1, p1 = simulate(h=H, t_final=T, record_every=1)
     r2, p2 = simulate(h=H, t_final=T, record_every=2)

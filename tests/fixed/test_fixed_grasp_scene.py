@@ -12,8 +12,8 @@ import json
 import numpy as np
 import pytest
 
-from nsmb.cooperative.closed_chain import simulate_joint_space, simulate_task_space
-from nsmb.scenes.fixed_grasp import build, errors, run, simulate, summarize
+from nsmb.studies.fixed_grasp.closed_chain import simulate_joint_space, simulate_task_space
+from nsmb.studies.fixed_grasp.scene import build, errors, run, simulate, summarize
 
 
 @pytest.fixture(scope="module")

@@ -3,10 +3,10 @@
 import numpy as np
 
 from nsmb.control.cooperative import CascadeController
-from nsmb.cooperative.closed_chain import FixedGraspSystem, simulate_joint_space
-from nsmb.cooperative.object import KelvinVoigtPlane, SphereObject
-from nsmb.cooperative.setup import CHI_O0, R_O0, initial_joints
-from nsmb.cooperative.task import FixedGraspTask
+from nsmb.studies.fixed_grasp.closed_chain import FixedGraspSystem, simulate_joint_space
+from nsmb.studies.fixed_grasp.object import KelvinVoigtPlane, SphereObject
+from nsmb.studies.fixed_grasp.setup import CHI_O0, R_O0, initial_joints
+from nsmb.studies.fixed_grasp.task import FixedGraspTask
 
 
 def _run(arm_pair, use_kernel, t_final=0.01):

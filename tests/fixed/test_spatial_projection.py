@@ -105,8 +105,8 @@ def test_welded_pendulum_comes_to_rest_on_a_rigid_floor():
 
 
 def test_fixed_grasp_closed_chain_through_the_scene_option():
-    from nsmb.scenes.fixed_grasp import DEFAULTS
-    from nsmb.scenes.fixed_grasp import simulate as fixed_grasp
+    from nsmb.studies.fixed_grasp.scene import DEFAULTS
+    from nsmb.studies.fixed_grasp.scene import simulate as fixed_grasp
 
     on = parse_assignments(["projection=on"], DEFAULTS)
     assert on["projection"] is True

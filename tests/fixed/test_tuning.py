@@ -5,8 +5,8 @@ import pytest
 
 from nsmb.control.cascade_tuning import ee_inertia, impedance_gains, lemma35
 from nsmb.control.cooperative import CascadeController, CascadeGains
-from nsmb.cooperative.setup import CHI_O0, R_O0, initial_joints
-from nsmb.cooperative.task import FixedGraspTask
+from nsmb.studies.fixed_grasp.setup import CHI_O0, R_O0, initial_joints
+from nsmb.studies.fixed_grasp.task import FixedGraspTask
 
 
 def test_impedance_gains_hand_checked():

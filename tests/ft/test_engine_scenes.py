@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nsmb.scenes import get_scene, run_scene
+from nsmb.studies import get_scene, run_scene
 from nsmb.trajectory import Trajectory
 
 ROOT = Path(__file__).resolve().parents[2]

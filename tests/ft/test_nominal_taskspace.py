@@ -2,7 +2,7 @@
 convergence, force tracking, the Lyapunov monitor, the linear reduction), study 1 / App. B.1.
 
 The loop integrated here is (2.46) ``v̇ = u`` with the compiled FT-HIC law and the compliant
-wall fed back as a measured force (see :mod:`nsmb.scenes.ft_impedance_taskspace`); the
+wall fed back as a measured force (see :mod:`nsmb.studies.ft_impedance.taskspace`); the
 full-Puma run is checked against it in ``test_puma_closed_loop.py``.
 """
 
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from nsmb.control.ft_impedance import ImpedanceGains
-from nsmb.scenes.ft_impedance_taskspace import simulate_taskspace
+from nsmb.studies.ft_impedance.taskspace import simulate_taskspace
 
 FT = ImpedanceGains.finite_time()
 LIN = ImpedanceGains.linear()

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from nsmb.control.ft_impedance import ImpedanceGains
-from nsmb.scenes.ft_impedance import FTImpedanceConfig, build, run
-from nsmb.scenes.ft_impedance_compiled import simulate_arm_compiled
-from nsmb.scenes.ft_impedance_plant import simulate_arm
-from nsmb.scenes.ft_impedance_taskspace import simulate_taskspace
+from nsmb.studies.ft_impedance.compiled import simulate_arm_compiled
+from nsmb.studies.ft_impedance.plant import simulate_arm
+from nsmb.studies.ft_impedance.study import FTImpedanceConfig, build, run
+from nsmb.studies.ft_impedance.taskspace import simulate_taskspace
 
 
 @pytest.mark.parametrize("kw", [

@@ -14,9 +14,9 @@ import pytest
 from scipy.optimize import brentq
 
 from nsmb.robots import JointFriction
-from nsmb.scenes.ft_impedance import FTImpedanceConfig, build
-from nsmb.scenes.ft_impedance_compiled import simulate_arm_compiled
-from nsmb.scenes.ft_impedance_robust import robustness, xi_from_models
+from nsmb.studies.ft_impedance.compiled import simulate_arm_compiled
+from nsmb.studies.ft_impedance.robust import robustness, xi_from_models
+from nsmb.studies.ft_impedance.study import FTImpedanceConfig, build
 
 
 def _run(study="tracking", t_final=5.0, **kw):

@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from nsmb.scenes.ft_impedance import FTImpedanceConfig, build, run_scene
-from nsmb.scenes.ft_impedance_plant import CompliantWall, perturbed_chain
-from nsmb.scenes.ft_impedance_report import ROWS
+from nsmb.studies.ft_impedance.plant import CompliantWall, perturbed_chain
+from nsmb.studies.ft_impedance.report import ROWS
+from nsmb.studies.ft_impedance.study import FTImpedanceConfig, build, run_scene
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -100,8 +100,8 @@ def test_problem_script_cli(tmp_path):
 
 @pytest.mark.parametrize("compiled", [False, True])
 def test_both_loops_reject_bad_run_arguments(compiled):
-    from nsmb.scenes.ft_impedance_compiled import simulate_arm_compiled
-    from nsmb.scenes.ft_impedance_plant import simulate_arm
+    from nsmb.studies.ft_impedance.compiled import simulate_arm_compiled
+    from nsmb.studies.ft_impedance.plant import simulate_arm
 
     sim = simulate_arm_compiled if compiled else simulate_arm
     chain, wall, ctl, q0 = build(FTImpedanceConfig(t_final=0.01))[:4]

@@ -1,7 +1,7 @@
 """The Puma + wall loop on the generic spatial Moreau step (nsmb.spatial) against the room's loop.
 
 The midpoint step with an explicit Kelvin–Voigt force is, in the midpoint variables
-``q_M,k``, the symplectic Euler step of :mod:`nsmb.scenes.ft_impedance_plant`: from rest
+``q_M,k``, the symplectic Euler step of :mod:`nsmb.studies.ft_impedance.plant`: from rest
 (``q_M,0 = q_0``) the two runs are the same sequence, sampled half a step apart. With a
 constant reference (study 1) they agree to round-off; with study 2's time-varying references
 sampled at ``t_k + h/2`` instead of ``t_k`` the Table 2.1 metrics agree to ~1e-4.
@@ -10,8 +10,8 @@ sampled at ``t_k + h/2`` instead of ``t_k`` the Table 2.1 metrics agree to ~1e-4
 import numpy as np
 import pytest
 
-from nsmb.scenes.ft_impedance import FTImpedanceConfig, run
-from nsmb.scenes.ft_impedance_report import metrics
+from nsmb.studies.ft_impedance.report import metrics
+from nsmb.studies.ft_impedance.study import FTImpedanceConfig, run
 
 
 def test_setpoint_contact_transition_is_the_same_discrete_system():

@@ -7,8 +7,8 @@ setting). Three seeds here (the full 10-seed ensemble is ``problems/ft_impedance
 
 import pytest
 
-from nsmb.scenes.ft_impedance import FTImpedanceConfig, run
-from nsmb.scenes.ft_impedance_report import metrics
+from nsmb.studies.ft_impedance.report import metrics
+from nsmb.studies.ft_impedance.study import FTImpedanceConfig, run
 
 SEEDS = (0, 1, 2)
 

@@ -8,8 +8,8 @@ A8/A9 rest bound ‖u‖ < 1e-6 after ≈ 1.15 s (S1) and ≈ 1.35 s (S2).
 
 import pytest
 
-from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp
-from nsmb.scenes.nonfixed_grasp_checks import step_data
+from nsmb.studies.nonfixed_grasp.checks import step_data
+from nsmb.studies.nonfixed_grasp.scene import scenario_params, simulate_grasp
 
 T_RUN = 1.4
 

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from nsmb.scenes.nonfixed_grasp_checks import SLIP, acceptance, step_data
+from nsmb.studies.nonfixed_grasp.checks import SLIP, acceptance, step_data
 
 
 def _copy(run):

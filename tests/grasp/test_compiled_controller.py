@@ -7,9 +7,9 @@ import pytest
 
 from nsmb.actuation import LAW_PD_GRAVITY_STEP, LAWS, ControlLaw, law_of
 from nsmb.control.pd import PDGravityController
-from nsmb.scenes.nonfixed_grasp import build, scenario_params, simulate_grasp
-from nsmb.scenes.nonfixed_grasp_control import JOINTS, grasp_arms, grasp_reference
 from nsmb.simulate import simulate
+from nsmb.studies.nonfixed_grasp.control import JOINTS, grasp_arms, grasp_reference
+from nsmb.studies.nonfixed_grasp.scene import build, scenario_params, simulate_grasp
 
 RECORDS = ("q", "u", "lambda_n", "lambda_t", "gamma_n", "gamma_t", "residual", "iterations",
            "status", "n_active")

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp
+from nsmb.studies.nonfixed_grasp.scene import scenario_params, simulate_grasp
 
 
 @pytest.fixture(scope="module")

@@ -2,9 +2,9 @@
 
 import numpy as np
 
-from nsmb.scenes.nonfixed_grasp_control import grasp_reference
-from nsmb.scenes.nonfixed_grasp_figures import bounce_window, save_grasp_figures
-from nsmb.scenes.nonfixed_grasp_params import s2_params
+from nsmb.studies.nonfixed_grasp.control import grasp_reference
+from nsmb.studies.nonfixed_grasp.figures import bounce_window, save_grasp_figures
+from nsmb.studies.nonfixed_grasp.params import s2_params
 
 
 def _synthetic(n=400, h=1e-3):

@@ -12,8 +12,8 @@ import pytest
 
 from contact import METHODS, ContactProblem, solve
 from contact.kernels import lemke_planar, prox_planar
-from nsmb.scenes.nonfixed_grasp_fixtures import select_steps, step_problem
-from nsmb.scenes.nonfixed_grasp_params import s1_params, s2_params
+from nsmb.studies.nonfixed_grasp.fixtures import select_steps, step_problem
+from nsmb.studies.nonfixed_grasp.params import s1_params, s2_params
 
 FIXTURES = sorted((Path(__file__).resolve().parents[2] / "contact" / "fixtures")
                   .glob("grasp_*.npz"))
@@ -99,7 +99,7 @@ def test_clarabel_convex_relaxation_differs_from_coulomb_in_sliding():
 
 def test_prox_and_lemke_agree_on_1000_logged_steps(s1_run, s2_run):
     """≥ 1000 step problems rebuilt from the S1/S2 runs (every 50th step), both kernels."""
-    from nsmb.scenes.nonfixed_grasp_control import grasp_controller
+    from nsmb.studies.nonfixed_grasp.control import grasp_controller
 
     count = 0
     for run in (s1_run, s2_run):

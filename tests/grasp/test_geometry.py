@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from nsmb.scenes.nonfixed_grasp_kinematics import arm_points, contact_frames
-from nsmb.scenes.nonfixed_grasp_params import (
+from nsmb.studies.nonfixed_grasp.kinematics import arm_points, contact_frames
+from nsmb.studies.nonfixed_grasp.params import (
     PROVENANCE,
     GraspParams,
     initial_state,

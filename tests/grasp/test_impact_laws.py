@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from nsmb.model import Contact, Disk, FixedCircle, Model, RigidBody, State
-from nsmb.scenes.nonfixed_grasp_params import s1_params
 from nsmb.simulate import simulate
+from nsmb.studies.nonfixed_grasp.params import s1_params
 
 
 @pytest.mark.parametrize("e", [0.0, 0.5, 0.99, 1.0])

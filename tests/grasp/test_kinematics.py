@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from nsmb.scenes.nonfixed_grasp_kinematics import (
+from nsmb.studies.nonfixed_grasp.kinematics import (
     arm_mass,
     contact_frames,
     contact_jacobians,
@@ -11,7 +11,7 @@ from nsmb.scenes.nonfixed_grasp_kinematics import (
     material_contact_points,
     material_point_positions,
 )
-from nsmb.scenes.nonfixed_grasp_params import initial_state, s1_params
+from nsmb.studies.nonfixed_grasp.params import initial_state, s1_params
 
 # unit-test data at S1 q(0)
 WN_T = [[-0.51471, -0.2913, 0.86603, 0.5, 0, 0, 0], [0, 0, -0.86603, 0.5, 0, 0.51471, 0.2913]]
@@ -81,7 +81,7 @@ def test_mass_matrix_symmetric_positive_definite():
 
 
 def test_batch_kinematics_equals_pointwise():
-    from nsmb.scenes.nonfixed_grasp_kinematics import contact_kinematics_batch
+    from nsmb.studies.nonfixed_grasp.kinematics import contact_kinematics_batch
 
     states = list(_random_states(10, seed=19))
     p = states[0][0]
@@ -97,8 +97,8 @@ def test_batch_kinematics_equals_pointwise():
 
 def test_closed_form_arm_model_equals_robots_planar_rr():
     """RR closed forms vs nsmb.robots (Kane's form): M, C u̇ + g, g, J_f."""
-    from nsmb.scenes.nonfixed_grasp_control import grasp_arms
-    from nsmb.scenes.nonfixed_grasp_kinematics import (
+    from nsmb.studies.nonfixed_grasp.control import grasp_arms
+    from nsmb.studies.nonfixed_grasp.kinematics import (
         arm_coriolis,
         arm_gravity,
         arm_points,

@@ -5,9 +5,9 @@ import pytest
 
 from nsmb.control.base import Controller, Sensors
 from nsmb.control.pd import PDGravityController, StepReference
-from nsmb.scenes.nonfixed_grasp_control import JOINTS, grasp_controller, grasp_reference
-from nsmb.scenes.nonfixed_grasp_kinematics import arm_gravity, smooth_forces
-from nsmb.scenes.nonfixed_grasp_params import initial_state, reference_joints, s1_params
+from nsmb.studies.nonfixed_grasp.control import JOINTS, grasp_controller, grasp_reference
+from nsmb.studies.nonfixed_grasp.kinematics import arm_gravity, smooth_forces
+from nsmb.studies.nonfixed_grasp.params import initial_state, reference_joints, s1_params
 
 
 def test_formula_3_136_on_the_grasp():
@@ -66,7 +66,7 @@ def test_bad_inputs():
 
 def test_compiled_and_python_paths_agree():
     """The numba kernel (StepReference + planar chains) equals the generic Python path."""
-    from nsmb.scenes.nonfixed_grasp_control import grasp_arms
+    from nsmb.studies.nonfixed_grasp.control import grasp_arms
 
     p = s1_params()
     fast = grasp_controller(p)

@@ -10,10 +10,10 @@ after ≈ 0.21 s. The long sweep (f = 1 … 16 to 1 s) is problems/nonfixed_gras
 import numpy as np
 import pytest
 
-from nsmb.scenes import get_scene
-from nsmb.scenes.base import parse_overrides, run_scene
-from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp
-from nsmb.scenes.nonfixed_grasp_checks import acceptance, step_data
+from nsmb.studies import get_scene
+from nsmb.studies.base import parse_overrides, run_scene
+from nsmb.studies.nonfixed_grasp.checks import acceptance, step_data
+from nsmb.studies.nonfixed_grasp.scene import scenario_params, simulate_grasp
 
 T = 0.3
 

@@ -8,7 +8,7 @@ arm reaching its reference (thesis Figs. 3.8–3.11).
 import numpy as np
 import pytest
 
-from nsmb.scenes.nonfixed_grasp_checks import (
+from nsmb.studies.nonfixed_grasp.checks import (
     GAP_TOL,
     OPEN,
     STICK,
@@ -19,7 +19,7 @@ from nsmb.scenes.nonfixed_grasp_checks import (
     stick_slip_stick,
     transitions,
 )
-from nsmb.scenes.nonfixed_grasp_control import grasp_reference
+from nsmb.studies.nonfixed_grasp.control import grasp_reference
 
 
 def test_a1_to_a4_complementarity_friction_residual_on_every_step(s1_run):
@@ -136,8 +136,8 @@ def test_engine_activation_margin_removes_the_micro_releases():
     A1–A4 hold with the active set so defined, the trajectory matches the margin-free run
     to < 2e-5 — and the margin does *not* remove the micro-releases: during sliding the gap
     creeps past 1e-9 m just as it creeps past 0 without it (4 one-step releases each)."""
-    from nsmb.scenes.nonfixed_grasp import scenario_params, simulate_grasp
-    from nsmb.scenes.nonfixed_grasp_checks import step_data
+    from nsmb.studies.nonfixed_grasp.checks import step_data
+    from nsmb.studies.nonfixed_grasp.scene import scenario_params, simulate_grasp
 
     p = scenario_params("S1", gap_tol=1e-9, t_final=1.0)
     tr = simulate_grasp(p)

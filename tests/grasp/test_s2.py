@@ -8,7 +8,7 @@ behaves as S1 (step on θ12 at 0.4 s).
 import numpy as np
 import pytest
 
-from nsmb.scenes.nonfixed_grasp_checks import (
+from nsmb.studies.nonfixed_grasp.checks import (
     OPEN,
     acceptance,
     at_rest,

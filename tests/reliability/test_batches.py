@@ -29,7 +29,7 @@ def _with_batches(monkeypatch, size, fn):
 
 @pytest.mark.parametrize("projection", [False, True])
 def test_planar_run_is_bit_identical_for_any_batch_size(monkeypatch, projection):
-    from nsmb.scenes import run_scene
+    from nsmb.studies import run_scene
 
     def run():
         tr = run_scene("block-incline", {"theta_deg": 30.0}, h=1e-3, t_final=0.3,

@@ -85,7 +85,7 @@ def test_stop_latency_of_the_compiled_loop():
     The loop runs in batches of about 0.1 s; the bound leaves room for the last batch and for
     building the trajectory of the steps done on a loaded machine.
     """
-    from nsmb.scenes import run_scene
+    from nsmb.studies import run_scene
 
     run_scene("bouncing-ball", h=1e-3, t_final=0.01)  # kernels loaded outside the timing
     fired = []

@@ -4,7 +4,7 @@
 import signal
 
 from nsmb import interrupt
-from nsmb.scenes import run_scene
+from nsmb.studies import run_scene
 
 
 def test_a_request_inside_the_cli_block_does_not_stop_later_runs():

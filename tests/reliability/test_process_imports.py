@@ -16,8 +16,8 @@ HEAVY = ("numpy", "numba", "scipy", "matplotlib", "osqp", "clarabel", "contact.k
          "nsmb.model", "nsmb.stepping")
 #: needed by no planar engine run (other problems' dependencies)
 FOREIGN = ("scipy.signal", "scipy.integrate", "matplotlib.pyplot", "osqp", "clarabel",
-           "nsmb.teleop", "nsmb.cooperative", "nsmb.spatial", "nsmb.scenes.teleop_delay",
-           "nsmb.scenes.ft_impedance", "nsmb.scenes.fixed_grasp", "nsmb.scenes.disk_pile")
+           "nsmb.teleop", "nsmb.spatial", "nsmb.studies.teleop", "nsmb.studies.ft_impedance",
+           "nsmb.studies.fixed_grasp", "nsmb.studies.disk_pile")
 
 _PROBE = """
 import json, sys
@@ -50,14 +50,14 @@ def test_help_and_problems_import_no_numerics(args):
     assert nsmb("problems").returncode == 0  # fills the listing cache of these sources
     mods = _modules(*args)
     assert _loaded(mods, HEAVY) == []
-    scenes = sorted(m for m in mods if m.startswith("nsmb.scenes."))
+    scenes = sorted(m for m in mods if m.startswith("nsmb.studies."))
     assert scenes == [], scenes
 
 
 def test_a_run_imports_only_its_problem(tmp_path):
     mods = _modules("run", "bouncing-ball", "--out", str(tmp_path / "b"), "--t-final", "0.01",
                     "--quiet")
-    assert "nsmb.scenes.bouncing_ball" in mods and "nsmb.stepping" in mods
+    assert "nsmb.studies.validation.bouncing_ball" in mods and "nsmb.stepping" in mods
     assert _loaded(mods, FOREIGN) == []
     assert _loaded(mods, ("matplotlib",)) == []  # no figures asked for
 
@@ -71,7 +71,7 @@ def test_figures_are_drawn_without_pyplot(tmp_path):
 
 
 def test_cached_listing_equals_the_scenes():
-    from nsmb.scenes import SCENES, all_scenes, describe, problem_listing
+    from nsmb.studies import SCENES, all_scenes, describe, problem_listing
 
     scenes = all_scenes()  # every registered module defines the scene of its name
     assert sorted(scenes) == sorted(SCENES)

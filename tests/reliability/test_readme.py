@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from nsmb.cli import _given_options, _parser
-from nsmb.scenes import get_scene, parse_overrides
+from nsmb.studies import get_scene, parse_overrides
 from nsmb.sweep.grid import parse_grid
 
 README = Path(__file__).resolve().parents[2] / "README.md"

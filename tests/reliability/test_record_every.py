@@ -8,7 +8,7 @@ import os
 import numpy as np
 import pytest
 
-from nsmb.scenes import get_scene, run_scene
+from nsmb.studies import get_scene, run_scene
 from tests.reliability.helpers import assert_one_line_error, nsmb, strict_load
 
 CONTACT = ("lambda_n", "lambda_t", "gap", "gamma_n", "gamma_t", "gamma_n_pre", "lambda_b",

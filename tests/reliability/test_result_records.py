@@ -7,7 +7,7 @@ import json
 
 import numpy as np
 
-from nsmb.scenes.teleop_trajectory import study_trajectory
+from nsmb.studies.teleop.trajectory import study_trajectory
 from nsmb.teleop.cases import TABLE41_NOMINAL
 from nsmb.teleop.simulate import TeleopConfig, simulate_teleop
 from nsmb.trajectory import UNMEASURED, Trajectory
@@ -71,8 +71,8 @@ def test_teleop_loop_stops_on_non_finite():
 def test_ft_record_absent_solver_and_friction_count_in_stats():
     """ft-impedance: no contact-solver record (None, not zeros); its friction solver's
     unconverged steps are in stats.json."""
-    from nsmb.scenes.ft_impedance import FTImpedanceConfig, run
-    from nsmb.scenes.ft_impedance_engine import to_trajectory
+    from nsmb.studies.ft_impedance.scene import to_trajectory
+    from nsmb.studies.ft_impedance.study import FTImpedanceConfig, run
 
     cfg = FTImpedanceConfig(study="setpoint", t_final=0.01, loop="python",
                             uncertainty=0.5, controller="linear")
@@ -92,8 +92,8 @@ def test_ft_record_absent_solver_and_friction_count_in_stats():
 
 def test_task_space_closed_chain_stops_on_non_finite():
     """The reduced task-space loop stops at a NaN task command with a flagged status."""
-    from nsmb.cooperative.closed_chain import simulate_task_space
-    from nsmb.scenes.fixed_grasp import build
+    from nsmb.studies.fixed_grasp.closed_chain import simulate_task_space
+    from nsmb.studies.fixed_grasp.scene import build
 
     system, ctrl, _, _ = build()
 
@@ -126,7 +126,7 @@ def test_ft_task_space_loop_stops_on_non_finite():
     import pytest
 
     from nsmb.control.ft_impedance import ImpedanceGains
-    from nsmb.scenes.ft_impedance_taskspace import simulate_taskspace
+    from nsmb.studies.ft_impedance.taskspace import simulate_taskspace
 
     g = ImpedanceGains.linear()
     with pytest.raises(FloatingPointError, match="diverged at step 1 "):

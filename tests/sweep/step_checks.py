@@ -6,7 +6,7 @@ import numpy as np
 
 import contact
 from contact.kernels import natural_map_residual_planar
-from nsmb.scenes.disk_pile import problem_from_step_data
+from nsmb.studies.disk_pile.scene import problem_from_step_data
 
 
 def body_velocities(d, lam):

@@ -7,11 +7,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import nsmb.scenes.disk_pile_aa as A
-import nsmb.scenes.disk_pile_kernels as K
+import nsmb.studies.disk_pile.aa as A
+import nsmb.studies.disk_pile.kernels as K
 from contact.kernels import natural_map_residual_planar
-from nsmb.scenes import run_scene
-from nsmb.scenes.disk_pile import DEFAULTS, DiskPile, initial_positions
+from nsmb.studies import run_scene
+from nsmb.studies.disk_pile.scene import DEFAULTS, DiskPile, initial_positions
 from tests.sweep.step_checks import assert_solves_step_like_lemke
 
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from benchmarks.solvers import admm as D
-from nsmb.scenes.disk_pile import DEFAULTS, problem_from_step_data
+from nsmb.studies.disk_pile.scene import DEFAULTS, problem_from_step_data
 from tests.sweep.step_checks import assert_solves_step_like_lemke
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures"

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from contact.kernels import natural_map_residual_planar
-from nsmb.scenes import run_scene
-from nsmb.scenes.disk_pile import DEFAULTS, DiskPile
+from nsmb.studies import run_scene
+from nsmb.studies.disk_pile.scene import DEFAULTS, DiskPile
 from nsmb.summary import run_summary
 
 TOL = DEFAULTS["tol"]

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from nsmb.robots.planar import planar_rr
-from nsmb.scenes import teleop_contact as tc
+from nsmb.studies.teleop import contact as tc
 from nsmb.teleop.simulate import simulate_teleop
 
 H = 5e-4

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from nsmb.scenes import teleop_delay, teleop_robots
+from nsmb.studies.teleop import delay as teleop_delay
+from nsmb.studies.teleop import robots as teleop_robots
 from nsmb.teleop.problem import parse_sets
 
 ROOT = Path(__file__).resolve().parents[2]

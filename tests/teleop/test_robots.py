@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from nsmb.scenes.teleop_robots import EXPERIMENTS
+from nsmb.studies.teleop.robots import EXPERIMENTS
 from nsmb.teleop.cases import (
     ALPHA,
     MASTER_IDENTIFIED,

@@ -70,7 +70,7 @@ def _master_pixels(img: np.ndarray) -> np.ndarray:
                     "`chromium` (CI's .ci/run does) to run the real-browser replay test")
 def test_headless_chromium_plays_the_teleop_schematic(tmp_path):
     """The schematic of a study without bodies renders and its master carriage moves."""
-    from nsmb.scenes import run_scene
+    from nsmb.studies import run_scene
 
     d = run_scene("teleop-robots", {"part": "compare", "cycles": 1}).write_dir(tmp_path / "tr")
     html = tmp_path / "tr.html"

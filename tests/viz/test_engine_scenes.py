@@ -12,7 +12,7 @@ from nsmb.viz.resolve import resolve_scene
 
 def _planar_scenes():
     try:
-        from nsmb.scenes import all_scenes
+        from nsmb.studies import all_scenes
     except ImportError:  # engine not present
         return []
     return sorted(name for name, sc in all_scenes().items() if sc.build is not None)
@@ -24,7 +24,7 @@ PLANAR = _planar_scenes()
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     """Each planar scene run for 0.15 s and saved the way `nsmb run --out` saves it."""
-    from nsmb.scenes import run_scene
+    from nsmb.studies import run_scene
 
     out = {}
     for name in PLANAR:
@@ -76,7 +76,7 @@ def test_gif_of_a_short_run(name, runs, tmp_path):
 @pytest.mark.skipif("newtons-cradle" not in PLANAR, reason="engine scene missing")
 def test_write_dir_saves_the_visual_description_of_the_model(tmp_path):
     """Trajectory.write_dir saves visual.json from traj.model; its gaps are the run's."""
-    from nsmb.scenes import run_scene
+    from nsmb.studies import run_scene
     from nsmb.viz.serialize import load_scene
 
     traj = run_scene("newtons-cradle", t_final=0.05)
@@ -96,7 +96,7 @@ def test_replay_reads_the_saved_geometry_and_imports_no_problem(tmp_path):
     import subprocess
     import sys
 
-    from nsmb.scenes import run_scene
+    from nsmb.studies import run_scene
 
     d = run_scene("bouncing-ball", {"r": 0.3}, t_final=0.05).write_dir(tmp_path / "ball")
     code = (
@@ -106,7 +106,7 @@ def test_replay_reads_the_saved_geometry_and_imports_no_problem(tmp_path):
         f"scene = resolve_scene(load_replay({str(d)!r}))\n"
         "print(max(v.shape.radius for b in scene.bodies for v in b.visuals\n"
         "          if hasattr(v.shape, 'radius')))\n"
-        "print(sorted(m for m in sys.modules if m.startswith('nsmb.scenes')))\n")
+        "print(sorted(m for m in sys.modules if m.startswith('nsmb.studies')))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.split("\n")
     assert float(out[0]) == 0.3
@@ -129,16 +129,17 @@ def test_a_run_without_visual_json_is_refused_with_the_reason(tmp_path):
 
 def _registered(module: str) -> bool:
     try:
-        from nsmb.scenes import SCENE_MODULES
+        from nsmb.studies import SCENE_MODULES
     except ImportError:
         return False
     return module in SCENE_MODULES
 
 
-@pytest.mark.skipif(not _registered("nsmb.scenes.disk_pile"), reason="disk-pile not registered")
+@pytest.mark.skipif(not _registered("nsmb.studies.disk_pile.scene"),
+                    reason="disk-pile not registered")
 def test_disk_pile_without_an_engine_model_is_replayed(tmp_path, decode):
     pytest.importorskip("meshcat")
-    from nsmb.scenes import run_scene
+    from nsmb.studies import run_scene
 
     d = run_scene("disk-pile", t_final=0.1).write_dir(tmp_path / "pile")
     res = replay(d, html=tmp_path / "p.html", fps=20)
@@ -151,12 +152,12 @@ def test_disk_pile_without_an_engine_model_is_replayed(tmp_path, decode):
     np.testing.assert_allclose(pos[:, :2], data.q[sample(data, 20).index, 0:2], atol=1e-12)
 
 
-@pytest.mark.skipif(not _registered("nsmb.scenes.ft_impedance_setpoint"),
+@pytest.mark.skipif(not _registered("nsmb.studies.ft_impedance.setpoint"),
                     reason="ft-impedance scenes not registered")
 def test_ft_impedance_arm_and_wall_match_the_recorded_gap(tmp_path, decode):
     """The Puma 560 replay's tool-to-wall gap equals the run's recorded gap n·p_e + a4."""
     pytest.importorskip("meshcat")
-    from nsmb.scenes import run_scene
+    from nsmb.studies import run_scene
 
     d = run_scene("ft-impedance-setpoint", t_final=0.1).write_dir(tmp_path / "ft")
     data = load_replay(d)

@@ -19,7 +19,7 @@ def compare_dir(tmp_path_factory):
     `nsmb run compare-grasps --out` saves it (write_dir, then the run hook)."""
     import argparse
 
-    from nsmb.scenes import run_scene
+    from nsmb.studies import run_scene
     from nsmb.viz.cli import after_run
 
     tr = run_scene("compare-grasps", {"steps": (0.0, 0.2), "t_step": 0.11}, h=1e-4,

@@ -14,7 +14,7 @@ from nsmb.viz.teleop import delayed
 @pytest.fixture(scope="module")
 def delay_run(tmp_path_factory):
     """teleop-delay, Fig. 4.8 case shortened: unit step at 0, parabolic disturbance from 5 s."""
-    from nsmb.scenes import run_scene
+    from nsmb.studies import run_scene
 
     tr = run_scene("teleop-delay", {"case": "fig4.8", "horizon": 12.0, "onset": 5.0})
     return tr.write_dir(tmp_path_factory.mktemp("teleop_delay"))
@@ -23,7 +23,7 @@ def delay_run(tmp_path_factory):
 @pytest.fixture(scope="module")
 def robots_run(tmp_path_factory):
     """teleop-robots, IMPACT vs wave comparison (Table 4.2 setting) over one App. G cycle."""
-    from nsmb.scenes import run_scene
+    from nsmb.studies import run_scene
 
     tr = run_scene("teleop-robots", {"part": "compare", "cycles": 1})
     return tr.write_dir(tmp_path_factory.mktemp("teleop_robots"))
@@ -101,7 +101,7 @@ def test_teleop_html_and_gif_from_the_run_directory(delay_run, tmp_path, decode)
 
 
 def test_long_studies_get_a_playback_speed(tmp_path):
-    from nsmb.scenes import run_scene
+    from nsmb.studies import run_scene
 
     tr = run_scene("teleop-delay", {"case": "fig4.8", "horizon": 30.0})
     d = tr.write_dir(tmp_path / "long")
@@ -112,7 +112,7 @@ def test_long_studies_get_a_playback_speed(tmp_path):
 
 
 def test_a_frequency_domain_only_run_says_there_is_nothing_to_replay(tmp_path):
-    from nsmb.scenes import run_scene
+    from nsmb.studies import run_scene
 
     tr = run_scene("teleop-delay", {"case": "robustness"})
     d = tr.write_dir(tmp_path / "rob")
