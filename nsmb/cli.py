@@ -10,7 +10,10 @@ Exit status: 0 the run finished with every step solved; 2 nothing was run or wri
 input, unusable ``--out``, a refused run size, a failure while writing: one ``nsmb: error:``
 line); 3 the run is saved but steps were flagged (``status != 0``) or it stopped early
 (non-finite state, non-SPD mass matrix); 130 / 143 interrupted by SIGINT / SIGTERM (the steps
-done are saved, ``stopped_early`` says so).
+done are saved, ``stopped_early`` says so; a run stopped before its first step, e.g. while
+its kernels compile, saves nothing and leaves ``DIR`` as it was, which the one line says).
+A signal that arrives while numba compiles is acted on when that compile returns
+(:mod:`nsmb.interrupt`).
 
 Output: a progress line on stderr while the kernels compile and the run simulates (by default
 when stderr is a terminal; ``--progress`` forces it, ``--quiet`` silences it), then a summary
@@ -166,6 +169,7 @@ def run_command(args: argparse.Namespace) -> int:
     # first run, simulating; the engine's progress bar replaces it when its loop starts
     ticker = Ticker(f"{args.problem}: running (a first run compiles first, about a minute)",
                     enabled=args.progress or _terminal(args), delay=0.3)
+    run_dir = None
     try:
         with ticker:
             from nsmb.studies import get_scene, parse_overrides, run_scene
@@ -184,6 +188,16 @@ def run_command(args: argparse.Namespace) -> int:
     except (ValueError, MemoryError) as exc:
         print(f"nsmb: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_ERROR
+    except interrupt.Interrupted as exc:
+        # before the stepping loop (importing, compiling, setting up): no step to save
+        kept = ""
+        if run_dir is not None:
+            run_dir.discard()
+            if run_dir.old is not None:
+                kept = " (it keeps its earlier run)"
+        print(f"nsmb: interrupted by {exc.name} before the first step; nothing to save, "
+              f"nothing written to {args.out}{kept}", file=sys.stderr)
+        return exc.exit_status
     if interrupt.requested() is not None and not traj.metadata.get("stopped_early"):
         traj.metadata["stopped_early"] = interrupt.reason()
     try:

@@ -4,8 +4,20 @@
 ``SIGTERM``. While a stepping loop is inside :func:`armed`, a signal only records a stop
 request, which the loop reads with :func:`requested` between two compiled batches (sized by
 :class:`Batches` to about 0.1 s of wall time) and then returns the steps done so far. Outside
-such a loop (imports, compilation, writing files) a signal raises :class:`Interrupted` at
-once. A second signal during an armed loop also raises, for a loop that does not return.
+such a loop (imports, writing files) a signal raises :class:`Interrupted` at once. A second
+signal during an armed loop also raises, for a loop that does not return.
+
+While numba compiles, a signal that arrives during a call into LLVM (optimising or
+emitting machine code) or while numba reads or writes its on-disk cache is only recorded.
+Raised inside LLVM, the exception would land in one of the ctypes callbacks LLVM makes into
+Python, where Python prints "Exception ignored on calling ctypes callback function" and
+drops it, and numba then fails with a traceback of its own ("no compiled object yet").
+The request is raised as :class:`Interrupted` at the first Python function call or return
+outside both (found by a profile function that is set only while a request waits), or,
+inside an armed loop, left for the loop to read. A cache entry is therefore written whole
+(index and data file) or not at all, and no temporary file of numba's is left in the cache
+directory.
+
 Library callers that never call :func:`install` keep Python's default behaviour.
 """
 
@@ -13,13 +25,15 @@ from __future__ import annotations
 
 import contextlib
 import signal
+import sys
 import threading
 import time
 from collections.abc import Iterator
+from pathlib import Path
 from types import FrameType
 
 _NAMES = {signal.SIGINT: "SIGINT", signal.SIGTERM: "SIGTERM"}
-_state: dict = {"signal": None, "armed": 0, "installed": False}
+_state: dict = {"signal": None, "armed": 0, "installed": False, "deferred": False}
 
 
 class Interrupted(BaseException):  # noqa: N818 (a signal, not an error)
@@ -32,10 +46,72 @@ class Interrupted(BaseException):  # noqa: N818 (a signal, not an error)
         self.exit_status = 128 + int(signum)
 
 
+def in_llvm() -> bool:
+    """True while the calling thread is inside a call into LLVM (it holds llvmlite's lock:
+    optimising, emitting or loading machine code, and the ctypes callbacks LLVM makes into
+    Python meanwhile); False when llvmlite is not imported.
+
+    Should llvmlite's lock not be found where this looks for it, the answer is whether the
+    thread holds numba's compiler lock, which every compile and cache load holds."""
+    ffi = sys.modules.get("llvmlite.binding.ffi")
+    if ffi is None:
+        return False
+    lock = getattr(getattr(ffi.lib, "_lock", None), "_lock", None)
+    owned = getattr(lock, "_is_owned", None)
+    if owned is None:
+        cl = sys.modules.get("numba.core.compiler_lock")
+        return cl is not None and bool(cl.global_compiler_lock.is_locked())
+    return bool(owned())
+
+
+_CACHE_MODULE = str(Path("numba", "core", "caching.py"))
+
+
+def _unsafe(frame: FrameType | None) -> bool:
+    """Whether an exception raised at ``frame`` would break numba or be lost: inside LLVM,
+    inside numba's cache I/O, or inside a finaliser (``__del__``, whose exceptions Python
+    prints and drops)."""
+    if in_llvm():
+        return True
+    while frame is not None:
+        code = frame.f_code
+        if code.co_name == "__del__" or code.co_filename.endswith(_CACHE_MODULE):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _safe_point(frame: FrameType, event: str, arg: object) -> None:
+    """The main thread's profile function while a request is deferred: at the first Python
+    call or return outside :func:`_unsafe` code it restores the previous profile function
+    and raises the request as :class:`Interrupted` (inside an armed loop only a second
+    signal raises; the loop reads the first with :func:`requested`)."""
+    if event not in ("call", "return") or _unsafe(frame):
+        return
+    _resume_profile()
+    deferred, _state["deferred"] = _state["deferred"], False
+    s = _state["signal"]
+    if s is not None and deferred and (not _state["armed"] or deferred == "again"):
+        raise Interrupted(s)
+
+
+def _resume_profile() -> None:
+    """Put back the profile function :func:`_handler` replaced by :func:`_safe_point`."""
+    if "profile" in _state:
+        sys.setprofile(_state.pop("profile"))
+
+
 def _handler(signum: int, frame: FrameType | None) -> None:
     first = _state["signal"] is None
     if first:
         _state["signal"] = signum
+    if _unsafe(frame):  # record only: the next safe point acts on it
+        if _state["deferred"] != "again":
+            _state["deferred"] = "first" if first else "again"
+        if "profile" not in _state:
+            _state["profile"] = sys.getprofile()
+            sys.setprofile(_safe_point)
+        return
     if _state["armed"] and first:
         return
     raise Interrupted(signum)
@@ -46,6 +122,8 @@ def install() -> None:
     _state["signal"] = None
     if threading.current_thread() is not threading.main_thread():
         return
+    _state["deferred"] = False
+    _resume_profile()
     for s in _NAMES:
         signal.signal(s, _handler)
     _state["installed"] = True
@@ -73,6 +151,8 @@ def installed() -> Iterator[None]:
         # a request belongs to the command that received it: a later run in the same
         # process (a notebook, a test session) starts clean
         _state["signal"] = None
+        _state["deferred"] = False
+        _resume_profile()
 
 
 def requested() -> int | None:

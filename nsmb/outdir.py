@@ -148,9 +148,12 @@ def _files_under(root: Path) -> dict[str, int]:
 class RunDir:
     """An output directory validated for one run (module docstring)."""
 
-    def __init__(self, path: Path, old: dict[str, Any] | None) -> None:
+    def __init__(self, path: Path, old: dict[str, Any] | None,
+                 created: tuple[Path, ...] = ()) -> None:
         self.path = path
         self.old = old
+        #: the directories :meth:`open` created, outermost first (removed by :meth:`discard`)
+        self.created = created
 
     @classmethod
     def open(cls, path: str | Path, *, option: str = "--out") -> RunDir:
@@ -165,6 +168,7 @@ class RunDir:
         p = Path(path)
         if p.exists() and not p.is_dir():
             raise OutputError(f"{option} {path}: is a file, not a directory")
+        missing = [d for d in (p, *p.parents) if not d.exists()][::-1]
         try:
             p.mkdir(parents=True, exist_ok=True)
             fd, probe = tempfile.mkstemp(prefix=_TMP_PREFIX, dir=p)
@@ -187,7 +191,15 @@ class RunDir:
                     f"{option} {path}: directory is not empty and has no {MANIFEST} (not "
                     f"written by nsmb): {shown}; give a new or empty directory or one an "
                     f"earlier nsmb run wrote")
-        return cls(p, old)
+        return cls(p, old, tuple(missing))
+
+    def discard(self) -> None:
+        """Undo :meth:`open` for a command that ends before writing anything (interrupted
+        before its first step): remove the directories it created, if still empty."""
+        for d in reversed(self.created):
+            with contextlib.suppress(OSError):
+                d.rmdir()
+        self.created = ()
 
     @contextlib.contextmanager
     def staging(self) -> Iterator[Path]:
