@@ -9,10 +9,12 @@ started at 1 s and 2 s. Writes ``OUT/max_force_variants.md`` and ``.json``.
 Usage::
 
     python problems/ft_impedance_max_force.py --out results/max-force [--set seeds=10 \
-        variants=base,single]
+        variants=base,double force_term=double]
 
+``force_term`` is the linear baseline's force term in every variant: ``single`` (default,
+``K_f e_f`` of (2.47)) or ``double`` (``2 K_f e_f``, (2.56) at α = 1).
 Variants: ``base`` (the thesis-like default: semi-implicit Euler, h = 0.5 ms, ZOH controller,
-set-valued friction); ``single`` (linear baseline ``K_f e_f``, the (2.47) reading); ``h1e-4``;
+set-valued friction); ``double`` (linear baseline ``2 K_f e_f``); ``h1e-4``;
 ``no-saturation``; ``no-friction``; ``smooth`` (``tanh(1000 θ̇)`` friction, semi-implicit);
 ``smooth-rk4`` (the same friction, RK4 at h = 0.1 ms, continuous-time controller; 3 seeds).
 """
@@ -37,7 +39,7 @@ from nsmb.studies.ft_impedance.study import FTImpedanceConfig, build  # noqa: E4
 #: name -> (settings for both controllers, settings for the linear one only, smoothing, seeds cap)
 VARIANTS = {
     "base": ({}, {}, 0.0, None),
-    "single": ({}, {"force_term": "single"}, 0.0, None),
+    "double": ({}, {"force_term": "double"}, 0.0, None),
     "h1e-4": ({"h": 1e-4}, {}, 0.0, None),
     "no-saturation": ({"saturation": "off"}, {}, 0.0, None),
     "no-friction": ({"friction": "off"}, {}, 0.0, None),
@@ -66,8 +68,9 @@ def _one(ctl: str, seed: int, common: dict, lin_only: dict, smoothing: float) ->
     return out
 
 
-def study(name: str, seeds: int) -> dict:
+def study(name: str, seeds: int, force_term: str = "single") -> dict:
     common, lin_only, smoothing, cap = VARIANTS[name]
+    lin_only = {"force_term": force_term} | lin_only
     n = seeds if cap is None else min(seeds, cap)
     rows = []
     for seed in range(n):
@@ -102,15 +105,19 @@ def table(results: dict) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Every variant over the seeds; writes and prints the table."""
     a = _cli.parser(__doc__, "results/max-force").parse_args(argv)
-    sets = _cli.assignments(a.set, {"seeds": 10, "variants": ",".join(VARIANTS)})
+    sets = _cli.assignments(a.set, {"seeds": 10, "variants": ",".join(VARIANTS),
+                                    "force_term": "single"})
     seeds = int(sets.get("seeds", 10))
     names = [v.strip() for v in sets.get("variants", ",".join(VARIANTS)).split(",") if v.strip()]
     bad = [v for v in names if v not in VARIANTS]
     if bad or seeds < 1:
         raise SystemExit(f"unknown variants {bad} or seeds < 1 (known: {sorted(VARIANTS)})")
+    force_term = sets.get("force_term", "single")
+    if force_term not in ("single", "double"):
+        raise SystemExit(f"force_term must be 'single' or 'double', got {force_term!r}")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    results = {name: study(name, seeds) for name in names}
+    results = {name: study(name, seeds, force_term) for name in names}
     (out / "max_force_variants.json").write_text(json.dumps(results, indent=1))
     md = table(results)
     (out / "max_force_variants.md").write_text(md)

@@ -6,8 +6,9 @@ draws and writes, into ``OUT``:
 * ``table_2_1.md`` / ``.csv`` — our Table 2.1 (seed 0 and the ensemble median) next to the
   thesis's, with the linear/FT ratios (median, min–max over seeds);
 * ``max_force.md`` — the max force error row under the two readings of the linear
-  baseline's force term ((2.56) and (2.47) at α = 1), with where the peaks occur and the peak normal
-  disturbance ``Ξ_n`` that sets them (the force error is ``G⁻¹(Ξ_n)`` of the force law);
+  baseline's force term ((2.47), the default, and (2.56) at α = 1), with where the peaks
+  occur and the peak normal disturbance ``Ξ_n`` that sets them (the force error is
+  ``G⁻¹(Ξ_n)`` of the force law);
 * ``robustness.md`` — thesis §2.6 on seed 0: ``max ‖Ξ̃‖`` against the bound (2.90);
 * ``study1_uncertain.md`` — study 1 (contact transition) summary over the same seeds;
 * ``nominal.md`` — App. B.1 (exact model): settling times in the accurate mode;
@@ -42,17 +43,17 @@ from nsmb.studies.ft_impedance.report import (
 from nsmb.studies.ft_impedance.study import FTImpedanceConfig, run  # noqa: E402
 
 CTLS = ("linear", "finite-time")
-# the linear baseline with K_f e_f, the (2.47) reading (study 2 only)
-SINGLE = "linear-single"
+# the linear baseline with 2 K_f e_f, (2.56) read at α = 1 (study 2 only)
+DOUBLE = "linear-double"
 
 
 def _ensemble(study: str, seeds: range) -> list[dict]:
     out = []
-    ctls = CTLS + ((SINGLE,) if study == "tracking" else ())
+    ctls = CTLS + ((DOUBLE,) if study == "tracking" else ())
     for seed in seeds:
         row = {}
         for ctl in ctls:
-            kw = dict(controller="linear", force_term="single") if ctl == SINGLE else \
+            kw = dict(controller="linear", force_term="double") if ctl == DOUBLE else \
                 dict(controller=ctl)
             r = run(FTImpedanceConfig(study=study, uncertainty=0.5, seed=seed, **kw))
             m = metrics(r)
@@ -105,16 +106,16 @@ def _phase(t: float) -> str:
 
 
 def max_force_table(ens: list[dict], out: Path) -> str:
-    """The max force error row under both readings of the linear force term ((2.56) and
-    (2.47) at α = 1)."""
+    """The max force error row under both readings of the linear force term ((2.47) and
+    (2.56) at α = 1)."""
     from scipy.optimize import brentq
 
     ft = np.array([e["finite-time"]["max_force"] for e in ens])
     lines = ["| linear baseline force term | lin max force error: median [min, max] | "
              "FT: median [min, max] | ratio lin/FT: median [min, max] | FT smaller in | "
              "thesis |", "|---|---|---|---|---|---|"]
-    for ctl, label in (("linear", "2 K_f e_f ((2.56) at α = 1, default)"),
-                       (SINGLE, "K_f e_f ((2.47) at α = 1)")):
+    for ctl, label in (("linear", "K_f e_f ((2.47) at α = 1, default)"),
+                       (DOUBLE, "2 K_f e_f ((2.56) at α = 1)")):
         lin = np.array([e[ctl]["max_force"] for e in ens])
         r = lin / ft
         lines.append(
@@ -124,11 +125,11 @@ def max_force_table(ens: list[dict], out: Path) -> str:
             f"{int(np.count_nonzero(r > 1))}/{len(r)} seeds | 2.991 / 1.761 = 1.70 |")
     lines += ["", "Seed by seed: time of the maximum and the peak normal disturbance "
               "max abs(Ξ_n) [m/s²]; `pred` is the force law's inverse G⁻¹(max abs(Ξ_n)) "
-              "(FT: e + e^0.4, linear: 2e or e).", "",
-              "| seed | lin (2K_f e_f): max, t, Ξ_n | FT: max, t, Ξ_n, pred | "
-              "lin (K_f e_f): max, t, Ξ_n |", "|---|---|---|---|"]
+              "(FT: e + e^0.4, linear: e or 2e).", "",
+              "| seed | lin (K_f e_f): max, t, Ξ_n | FT: max, t, Ξ_n, pred | "
+              "lin (2K_f e_f): max, t, Ξ_n |", "|---|---|---|---|"]
     for seed, e in enumerate(ens):
-        lin, f, sg = e["linear"], e["finite-time"], e[SINGLE]
+        lin, f, sg = e["linear"], e["finite-time"], e[DOUBLE]
         pred = brentq(lambda x, c=f["max_xi_n"]: x + x**0.4 - c, 0.0, 100.0)
         lines.append(
             f"| {seed} | {lin['max_force']:.3f} N at {_phase(lin['t_max_force'])}, "
@@ -137,11 +138,11 @@ def max_force_table(ens: list[dict], out: Path) -> str:
             f"{_phase(sg['t_max_force'])}, {sg['max_xi_n']:.2f} |")
     lines += ["", "The three force rows of Table 2.1 under each reading (ratio lin/FT, median "
               "[min, max] over seeds):", "",
-              "| row | 2 K_f e_f (default) | K_f e_f | thesis |", "|---|---|---|---|"]
+              "| row | K_f e_f (default) | 2 K_f e_f | thesis |", "|---|---|---|---|"]
     for key, label in (("max_force", "Max force error"), ("iae_force", "IAE force error"),
                        ("ise_force", "ISE force error")):
         cells = []
-        for ctl in ("linear", SINGLE):
+        for ctl in ("linear", DOUBLE):
             r = np.array([e[ctl][key] / e["finite-time"][key] for e in ens])
             cells.append(f"{np.median(r):.3g} [{r.min():.3g}, {r.max():.3g}]")
         th = THESIS_TABLE_2_1[key]

@@ -11,8 +11,10 @@ Task-space law (thesis §2.4):
   the inverse transpose, from ``f_eᵀ ṗ_e = f_rᵀ ṙ_e``):
   ``τ = M̂ 𝕁⁻¹(u − 𝕁̇θ̇) + Ĉθ̇ + τ̂_f + ĝ + Jᵀ F_e``, then saturated.
 
-The linear baseline (Sec. 2.7) is the same law with ``α1 = α2 = 1`` (force term ``2 K_f e_f``;
-``force_term="single"`` gives the ``K_f e_f`` reading of (2.47)).
+The linear baseline (Sec. 2.7) is the same law with ``α1 = α2 = 1`` and the force term
+``K_f e_f`` of (2.47): the thesis builds it "by setting the exponential powers in the feedback
+terms of (2.47) and (2.53) to α1 = 1". ``force_term="double"`` gives ``2 K_f e_f`` instead,
+(2.56) read at ``α1 = 1``.
 
 :func:`task_law` is the compiled kernel every simulation uses; :func:`task_law_reference`
 is a plain-numpy twin built on :mod:`nsmb.quaternion` that the tests compare against.
@@ -71,10 +73,11 @@ class ImpedanceGains:
         ``0 < α1 < 1`` (finite time) or ``α1 = 1`` (the linear baseline).
     alpha2 : float, optional
         Must equal ``2 α1 / (1 + α1)`` (Prop. 2.14); computed when omitted.
-    force_term : {"double", "single"}
-        ``"double"``: ``K_f (e_f + Sig(e_f)^α1)`` (2.56); ``"single"``: ``K_f e_f``, allowed only
-        for the linear law (the (2.47) reading of the baseline: the thesis sets ``α1 = 1`` "in the
-        feedback terms of (2.47) and (2.53)").
+    force_term : {"single", "double"}, optional
+        ``"single"``: ``K_f e_f`` (2.47), allowed only for the linear law, and its default (the
+        thesis sets ``α1 = 1`` "in the feedback terms of (2.47) and (2.53)");
+        ``"double"``: ``K_f (e_f + Sig(e_f)^α1)`` (2.56), the finite-time law's and its default,
+        ``2 K_f e_f`` at ``α1 = 1``. Omitted (``None``): the default for ``alpha1``.
     """
 
     m_t: float = 1.0
@@ -89,7 +92,7 @@ class ImpedanceGains:
     K_phi: float | tuple = 50.0
     alpha1: float = 0.4
     alpha2: float | None = None
-    force_term: str = "double"
+    force_term: str | None = None
     packed: Array = field(init=False, repr=False, compare=False)
 
     @classmethod
@@ -100,7 +103,8 @@ class ImpedanceGains:
 
     @classmethod
     def linear(cls, **kw) -> ImpedanceGains:
-        """Sec. 2.7 gains with ``α1 = α2 = 1`` (the linear baseline, §3.5)."""
+        """Sec. 2.7 gains with ``α1 = α2 = 1`` (the linear baseline, §3.5; force term
+        ``K_f e_f`` (2.47) unless ``force_term="double"``)."""
         kw.setdefault("alpha1", 1.0)
         return cls(**kw)
 
@@ -134,11 +138,15 @@ class ImpedanceGains:
         if not abs(a2 - a2_req) <= 1e-12:
             raise ValueError(
                 f"alpha2 must equal 2*alpha1/(1+alpha1) = {a2_req} (Prop. 2.14), got {a2}")
-        if self.force_term not in ("double", "single"):
-            raise ValueError(f"force_term must be 'double' or 'single', got {self.force_term!r}")
-        if self.force_term == "single" and a1 != 1.0:
+        force_term = self.force_term
+        if force_term is None:
+            force_term = "single" if a1 == 1.0 else "double"
+        if force_term not in ("double", "single"):
+            raise ValueError(f"force_term must be 'double' or 'single', got {force_term!r}")
+        if force_term == "single" and a1 != 1.0:
             raise ValueError(f"force_term='single' is the linear baseline only, got alpha1={a1}")
         object.__setattr__(self, "alpha2", a2)
+        object.__setattr__(self, "force_term", force_term)
         g = np.zeros(_N_GAINS)
         g[_G_M:_G_M + 3] = (m_n, m_t, m_t)
         g[_G_B:_G_B + 3] = (b_n, b_t, b_t)

@@ -48,7 +48,7 @@ def _random_args(rng):
 
 @pytest.mark.parametrize("gains", [ImpedanceGains.finite_time(), ImpedanceGains.linear(),
                                    ImpedanceGains(alpha1=0.8, k_f=(0.9, 0.35, 0.35), k_n=1100.0),
-                                   ImpedanceGains.linear(force_term="single")])
+                                   ImpedanceGains.linear(force_term="double")])
 def test_kernel_matches_numpy_twin(gains):
     rng = np.random.default_rng(3)
     out = np.zeros(6)
@@ -108,17 +108,20 @@ def test_sign_invariance_and_guard():
     assert np.linalg.norm(E_mat(0.0, a["q_de"][1:]).T @ o1[3:]) > 0
 
 
-def test_alpha_one_is_linear_law():
-    """N8: alpha = 1 gives u_r = r_dd + (B e_dot + K e - 2 K_f e_f)/M and the linear (2.55)."""
+@pytest.mark.parametrize("force_term, n_f", [(None, 1.0), ("single", 1.0), ("double", 2.0)])
+def test_alpha_one_is_linear_law(force_term, n_f):
+    """N8: alpha = 1 gives u_r = r_dd + (B e_dot + K e - n_f K_f e_f)/M and the linear (2.55);
+    n_f = 1 is (2.47), the default, n_f = 2 is (2.56) read at alpha = 1."""
     rng = np.random.default_rng(9)
-    g = ImpedanceGains.linear()
+    g = ImpedanceGains.linear(force_term=force_term)
+    assert g.force_term == ("single" if n_f == 1.0 else "double")
     out = np.zeros(6)
     for _ in range(50):
         a = _random_args(rng)
         task_law(g.packed, *a.values(), 0.05, out)
         K = np.array([0.0, 100.0, 100.0])
         np.testing.assert_allclose(
-            out[:3], a["rdd_d"] + 20 * a["de_r"] + K * a["e_r"] - 2 * a["e_f"], rtol=1e-12)
+            out[:3], a["rdd_d"] + 20 * a["de_r"] + K * a["e_r"] - n_f * a["e_f"], rtol=1e-12)
         if abs(a["q_de"][0]) < 0.05:
             continue
         _, eps_dot = error_rates(a["q_de"], a["w_d"], a["w_e"])

@@ -13,7 +13,10 @@ from nsmb.control.ft_impedance import ImpedanceGains
 from nsmb.studies.ft_impedance.taskspace import simulate_taskspace
 
 FT = ImpedanceGains.finite_time()
-LIN = ImpedanceGains.linear()
+# the reference settling and contact table of this decoupled loop was derived for the normal
+# row m r_dd = b sig(-r_dot)^a2 - k_f (e_f + sig(e_f)^a1), i.e. 2 K_f e_f at a1 = 1 (the (2.56)
+# reading, not the (2.47) default of the linear baseline)
+LIN = ImpedanceGains.linear(force_term="double")
 
 
 @pytest.fixture(scope="module")

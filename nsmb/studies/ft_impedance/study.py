@@ -74,9 +74,10 @@ class FTImpedanceConfig:
         Wall stiffness (N/m) and offset (m): unknown to the controller.
     alpha1 : float
         FT exponent (ignored by the linear controller).
-    force_term : {"double", "single"}
-        Linear baseline force term ``2 K_f e_f`` or ``K_f e_f`` ((2.56) or (2.47): the thesis
-        prints both).
+    force_term : {"single", "double"}
+        Linear baseline force term: ``K_f e_f`` ((2.47), the default: the thesis sets
+        "the exponential powers in the feedback terms of (2.47) and (2.53) to α1 = 1") or
+        ``2 K_f e_f`` ((2.56) at α1 = 1). The finite-time law always uses (2.56).
     every : int
         Record every ``every``-th step.
     loop : {"compiled", "python", "spatial"}
@@ -99,14 +100,14 @@ class FTImpedanceConfig:
     k_e: float = 1e5
     a4: float = 0.6
     alpha1: float = 0.4
-    force_term: str = "double"
+    force_term: str = "single"
     every: int = 1
     loop: str = "compiled"
 
     def __post_init__(self) -> None:
         choices = {"study": ("setpoint", "tracking"), "controller": ("finite-time", "linear"),
                    "friction": ("auto", "on", "off"), "saturation": ("auto", "on", "off"),
-                   "scheme": ("semi-implicit", "rk4"), "force_term": ("double", "single"),
+                   "scheme": ("semi-implicit", "rk4"), "force_term": ("single", "double"),
                    "loop": ("compiled", "python", "spatial")}
         for key, allowed in choices.items():
             if getattr(self, key) not in allowed:
