@@ -44,7 +44,7 @@ def main(problem: str = "bouncing-ball") -> None:
     calls = _LLVMCalls()
     event.register("numba:llvm_lock", calls)
     t0 = time.perf_counter()
-    from nsmb.scenes import get_scene, run_scene
+    from nsmb.studies import get_scene, run_scene
 
     scene = get_scene(problem)
     run_scene(scene, {}, h=scene.h, t_final=10 * scene.h)
