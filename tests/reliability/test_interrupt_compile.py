@@ -4,7 +4,8 @@
 The signal is sent by the child itself (:mod:`tests.reliability.llvm_signal`) once its main
 thread has spent 0.1 s inside an LLVM call that emits machine code, where a signal acted on
 at once breaks numba. Each case costs the child's start-up plus the first such call, 4-15 s
-on two shared cores; the compile itself is cut short.
+on two shared cores; the compile itself is cut short. A signal while numba writes a cache
+entry is checked on a one-line kernel (a second or two).
 """
 
 from __future__ import annotations
@@ -111,3 +112,57 @@ def test_inside_an_armed_loop_the_first_deferred_signal_is_left_to_the_loop():
         assert interrupt.requested() == signal.SIGTERM and sys.getprofile() is prof
         with pytest.raises(interrupt.Interrupted), ffi.lib._lock:  # a second one raises
             interrupt._handler(signal.SIGTERM, sys._getframe())
+
+
+_KERNEL = """from numba import njit
+
+
+@njit(cache=True)
+def f(x):
+    return 2.0 * x + 1.0
+"""
+
+# the handler runs while numba's cache writer is on the stack, as a signal arriving during
+# the write of the data file would; the request is raised once the write is done
+_WRITE = """import signal, sys
+from numba.core import caching
+from nsmb import interrupt
+import kernel
+
+real = caching.IndexDataCacheFile._save_data
+
+
+def save_data(self, name, data):
+    interrupt._handler(signal.SIGINT, sys._getframe())
+    real(self, name, data)
+
+
+caching.IndexDataCacheFile._save_data = save_data
+with interrupt.installed():
+    try:
+        kernel.f(2.0)
+    except interrupt.Interrupted as exc:
+        print("interrupted", exc.exit_status)
+"""
+
+_LOAD = """import kernel
+
+print(kernel.f(2.0), sum(kernel.f.stats.cache_hits.values()))
+"""
+
+
+def test_a_signal_while_numba_writes_its_cache_leaves_a_whole_entry(tmp_path):
+    (tmp_path / "kernel.py").write_text(_KERNEL)
+    cache = tmp_path / "numba-cache"
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache),
+           "PYTHONPATH": os.pathsep.join([str(tmp_path), str(ROOT)])}
+
+    def child(code: str) -> str:
+        r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env,
+                           capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
+        return r.stdout.strip()
+
+    assert child(_WRITE) == "interrupted 130"
+    _assert_cache_whole(cache)
+    assert child(_LOAD) == "5.0 1"  # the next process loads the entry: one cache hit
