@@ -12,6 +12,8 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+import pytest
+
 import nsmb
 
 ROOT = Path(nsmb.__file__).resolve().parent
@@ -21,6 +23,11 @@ LAYERS = ("nsmb.control", "nsmb.teleop", "nsmb.robots", "nsmb.spatial",
           "nsmb.grasp")
 #: The studies: the thesis problems and the libraries of one study each.
 STUDIES = ("nsmb.studies", "nsmb.teleop")
+#: Packages below the studies: the controllers, the robot dynamics, the grasp algebra, the
+#: spatial engine, and the replay (which draws what a run saved, ``visual.json`` and the saved
+#: signals, and so needs no study to rebuild a model). They and the engine's top-level modules
+#: import no study.
+BELOW_STUDIES = ("nsmb.control", "nsmb.robots", "nsmb.grasp", "nsmb.spatial", "nsmb.viz")
 #: Top-level modules that are not the engine: the command line.
 FRONT_END = ("nsmb.cli", "nsmb.__main__")
 
@@ -138,16 +145,26 @@ def test_no_cycle_through_the_engine_the_dynamics_or_the_controllers():
     assert not bad, f"import cycles: {bad}"
 
 
-def test_engine_dynamics_and_controllers_know_no_study():
-    graph = import_graph()
-    lower = {"nsmb.control", "nsmb.robots", "nsmb.grasp", "nsmb.spatial"}
-    lower |= _engine_modules(graph)
+def study_imports(graph: dict[str, set[str]]) -> dict[str, list[str]]:
+    """The nodes below the studies (the engine's top-level modules and :data:`BELOW_STUDIES`)
+    that import a study, with the studies they import."""
+    lower = set(BELOW_STUDIES) | _engine_modules(graph)
     bad = {v: sorted(graph.get(v, set()) & set(STUDIES)) for v in sorted(lower)}
-    assert not {v: s for v, s in bad.items() if s}, bad
+    return {v: s for v, s in bad.items() if s}
 
 
-def test_the_replay_knows_no_study():
-    """``nsmb.viz`` draws what a run saved (``visual.json``, the saved signals): it imports no
-    scene, study or problem registry to rebuild a model."""
+def test_engine_dynamics_controllers_and_replay_know_no_study():
     graph = import_graph()
-    assert not graph.get("nsmb.viz", set()) & set(STUDIES), sorted(graph["nsmb.viz"])
+    assert "nsmb.studies" in graph and "nsmb.viz" in graph
+    assert study_imports(graph) == {}
+
+
+@pytest.mark.parametrize("node", ["nsmb.stepping", "nsmb.control", "nsmb.robots", "nsmb.grasp",
+                                  "nsmb.spatial", "nsmb.viz"])
+def test_a_study_imported_below_the_studies_is_reported(node):
+    """The rule fails on a violation: one added edge from ``node`` to a study package."""
+    src = "def f():\n    from nsmb.studies.fixed_grasp.scene import build\n"
+    graph = {k: set(v) for k, v in import_graph().items()}
+    graph.setdefault(node, set()).update(
+        d for n in _imports(src, node) if (d := _node(n)) is not None and d != node)
+    assert study_imports(graph) == {node: ["nsmb.studies"]}

@@ -6,8 +6,8 @@ import pytest
 from nsmb.control.base import Sensors
 from nsmb.control.cooperative import CascadeController, motion_control
 from nsmb.grasp.so3 import L_matrix, exp_so3, rot_error
-from nsmb.studies.fixed_grasp.pointmass import simulate_squeeze_1d
 from nsmb.studies.fixed_grasp.setup import CHI_O0, R_O0, initial_joints
+from tests.fixed.pointmass import simulate_squeeze_1d
 
 
 def test_B8_normative_sign_converges():

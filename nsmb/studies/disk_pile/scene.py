@@ -39,7 +39,7 @@ from nsmb.studies.base import Scene
 from nsmb.studies.disk_pile import aa as A
 from nsmb.studies.disk_pile import kernels as K
 from nsmb.studies.disk_pile import step as S
-from nsmb.studies.visuals import disk_pile_visual
+from nsmb.studies.disk_pile.visual import disk_pile_visual
 
 # tol: natural-map residual (rho = 1) every step must reach; max_iter: sweeps per step;
 # omega: relaxation of the sweeps; aa_mem: Anderson memory (0 = plain NSGS, the default: the

@@ -25,7 +25,7 @@ from nsmb.events import detect_events
 from nsmb.studies.base import Scene
 from nsmb.studies.ft_impedance.plant import ArmRun
 from nsmb.studies.ft_impedance.study import FTImpedanceConfig, run
-from nsmb.studies.visuals import ft_impedance_visual
+from nsmb.studies.ft_impedance.visual import ft_impedance_visual
 from nsmb.trajectory import Trajectory
 
 __all__ = ["FTTrajectory", "scene", "to_trajectory"]
