@@ -9,7 +9,13 @@ of any such process: ``import numpy``, and one call of a cached ``@njit`` functi
 import and target set-up, which every nsmb run pays). The load average is printed before and
 after: on a shared machine every figure grows with it.
 
-    python benchmarks/bench_process.py [--repeat 5] [--no-peers]
+``--against PATH`` times another checkout (e.g. ``git worktree add /tmp/base main``) beside
+this one: the two alternate run by run (this, other, this, ...), so a change of load hits both
+alike, and the table adds the other's best and median and the ratio of the bests. ``--only``
+keeps the commands whose label contains one of the given words.
+
+    python benchmarks/bench_process.py [--repeat 5] [--no-peers] [--against PATH]
+        [--only WORD ...]
 """
 
 from __future__ import annotations
@@ -77,51 +83,98 @@ def measure(cmd: list[str], repeat: int, out: Path | None, env: dict[str, str]
     return min(times), statistics.median(times)
 
 
+def measure_pair(cmd: list[str], repeat: int, out: Path | None, envs: list[dict[str, str]]
+                 ) -> list[tuple[float, float]]:
+    """``(best, median)`` per environment (checkout) of ``repeat`` timed runs each, the
+    checkouts alternating run by run, after one untimed warm-up run of each."""
+    for env in envs:
+        _time(cmd, out, env)
+    times: list[list[float]] = [[] for _ in envs]
+    for _ in range(repeat):
+        for k, env in enumerate(envs):
+            times[k].append(_time(cmd, out, env))
+    return [(min(t), statistics.median(t)) for t in times]
+
+
+def _checkout(path: str) -> Path:
+    root = Path(path).resolve()
+    if not (root / "nsmb" / "__init__.py").is_file():
+        raise argparse.ArgumentTypeError(f"{path}: not an nsmb checkout (no nsmb/__init__.py)")
+    return root
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=5, help="timed runs per command (best of)")
     ap.add_argument("--no-peers", action="store_true", help="skip the peers' scripts")
+    ap.add_argument("--against", type=_checkout, default=None, metavar="PATH",
+                    help="another nsmb checkout to time beside this one, run by run")
+    ap.add_argument("--only", nargs="+", default=None, metavar="WORD",
+                    help="only the commands whose label contains one of these words")
     args = ap.parse_args(argv)
     if args.repeat < 1:
         ap.error(f"--repeat must be >= 1, got {args.repeat}")
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    commands = [c for c in COMMANDS
+                if args.only is None or any(w in c[0] for w in args.only)]
+    if not commands:
+        ap.error(f"--only {' '.join(args.only)}: no command label contains these words")
+    roots = [ROOT] + ([args.against] if args.against else [])
+    envs = [{**os.environ, "PYTHONPATH": str(r)} for r in roots]
     rows = []
-    print(f"# load average before: {_load()}; best / median of {args.repeat} warm runs")
+    print(f"# load average before: {_load()}; best / median of {args.repeat} warm runs"
+          + (f"; other checkout: {args.against}" if args.against else ""))
     with tempfile.TemporaryDirectory(prefix="nsmb-bench-process-") as tmp:
-        for label, nsmb_args, target in COMMANDS:
+        for label, nsmb_args, target in commands:
             out = Path(tmp) / "run" if nsmb_args[0] == "run" else None
             cmd = [sys.executable, "-m", "nsmb", *nsmb_args, *(["--out", str(out)] if out else [])]
-            best, med = measure(cmd, args.repeat, out, env)
-            rows.append((label, best, med, target))
-        floor = Path(tmp) / "floor"
-        floor.mkdir()
-        (floor / "floor_kernel.py").write_text(_FLOOR)
-        for label, code in (("python -c 'import numpy' (reference)", "import numpy"),
-                            ("one cached @njit call: numba's own start-up (reference)",
-                             "import floor_kernel; floor_kernel.f(1.0)")):
-            cmd = [sys.executable, "-c", code]
-            rows.append((label, *measure(cmd, args.repeat, None,
-                                         {**env, "PYTHONPATH": str(floor)}), None))
-        if not args.no_peers:
-            sico = siconos_python()
-            if sico is None:
-                print(skipped("Siconos", "apt install python3-siconos"))
-            else:
-                cmd = [sico, str(PEERS / "siconos_bouncing_ball.py"), "1e-4"]
-                rows.append(("Siconos bouncing-ball script (h = 1e-4, 10 s)",
-                             *measure(cmd, args.repeat, None, env), None))
-            if not have("mujoco"):
-                print(skipped("MuJoCo", "pip install mujoco"))
-            else:
-                cmd = [sys.executable, str(PEERS / "mujoco_bouncing_ball.py")]
-                rows.append(("MuJoCo bouncing-ball script (calibration + run)",
-                             *measure(cmd, args.repeat, None, env), None))
-    print("| command | best (s) | median (s) | target (s) |")
-    print("|---|---|---|---|")
-    for label, best, med, target in rows:
-        print(f"| `{label}` | {best:.2f} | {med:.2f} | {'' if target is None else target} |")
+            res = measure_pair(cmd, args.repeat, out, envs)
+            rows.append((label, res, target))
+            print(f"# {label}: load {_load()}", flush=True)
+        if args.only is None:
+            rows += _references(Path(tmp), args, envs[0])
+    head = "| command | best (s) | median (s) |"
+    if args.against:
+        head += " other best (s) | other median (s) | best ratio |"
+    print(head + " target (s) |")
+    print("|---" * (head.count("|") - 1 + 1) + "|")
+    for label, res, target in rows:
+        cells = f"| `{label}` | {res[0][0]:.2f} | {res[0][1]:.2f} |"
+        if args.against:
+            other = res[1] if len(res) > 1 else None
+            cells += (f" {other[0]:.2f} | {other[1]:.2f} | {res[0][0] / other[0]:.2f} |"
+                      if other else " | | |")
+        print(cells + f" {'' if target is None else target} |")
     print(f"# load average after: {_load()}")
     return 0
+
+
+def _references(tmp: Path, args: argparse.Namespace, env: dict[str, str]) -> list[tuple]:
+    """The floor references and the peers' scripts (this checkout's environment only)."""
+    rows: list[tuple] = []
+    floor = tmp / "floor"
+    floor.mkdir()
+    (floor / "floor_kernel.py").write_text(_FLOOR)
+    for label, code in (("python -c 'import numpy' (reference)", "import numpy"),
+                        ("one cached @njit call: numba's own start-up (reference)",
+                         "import floor_kernel; floor_kernel.f(1.0)")):
+        cmd = [sys.executable, "-c", code]
+        rows.append((label, [measure(cmd, args.repeat, None,
+                                     {**env, "PYTHONPATH": str(floor)})], None))
+    if not args.no_peers:
+        sico = siconos_python()
+        if sico is None:
+            print(skipped("Siconos", "apt install python3-siconos"))
+        else:
+            cmd = [sico, str(PEERS / "siconos_bouncing_ball.py"), "1e-4"]
+            rows.append(("Siconos bouncing-ball script (h = 1e-4, 10 s)",
+                         [measure(cmd, args.repeat, None, env)], None))
+        if not have("mujoco"):
+            print(skipped("MuJoCo", "pip install mujoco"))
+        else:
+            cmd = [sys.executable, str(PEERS / "mujoco_bouncing_ball.py")]
+            rows.append(("MuJoCo bouncing-ball script (calibration + run)",
+                         [measure(cmd, args.repeat, None, env)], None))
+    return rows
 
 
 if __name__ == "__main__":

@@ -160,7 +160,18 @@ def _record_every(value: str | None) -> int | None:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    """``nsmb run``: validate, simulate, write the run directory; returns the exit status."""
+    """``nsmb run``: validate, simulate, write the run directory; returns the exit status.
+
+    A problem whose run directory holds figures starts its figure workers first
+    (:mod:`nsmb.figpool`): they import matplotlib while this process simulates.
+    """
+    from nsmb import figpool
+
+    with figpool.started(args.problem in figpool.FIGURE_PROBLEMS):
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
     from nsmb import interrupt
     from nsmb.outdir import RunDir
     from nsmb.progress import Ticker

@@ -4,13 +4,17 @@
 files of its manifest) into a few lines for a person: the verdict on the solver (every step
 solved, or how many flagged and why the run stopped), the contact states of each contact in
 the words of :mod:`nsmb.events` (closed throughout, micro-releases, openings, sliding steps,
-impacts), each file with one line on what it holds, and the documentation page of the
-problem. ``nsmb run --json`` prints the machine-readable line instead.
+impacts), the verdict of the scene's own checks (:func:`scene_checks`: for the non-fixed grasp,
+whether the contact laws hold at every step and the grasp held), each file with one line on
+what it holds, and the documentation page of the problem. ``nsmb run --json`` prints the
+machine-readable line instead.
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -21,7 +25,7 @@ FILE_NOTES: dict[str, str] = {
     "events.json": "contact events: close, open, micro-release, stick/slip, impact",
     "stats.json": "solver statistics and timing (strict JSON)",
     "manifest.json": "the files of this run",
-    "grasp_report.json": "per-step Signorini-Coulomb checks A1-A4 and the contact states",
+    "grasp_report.json": "per-step checks of the Signorini and Coulomb laws, contact states",
     "visual.json": "the scene's geometry for `nsmb replay`",
     "contact_steps.npz": "the surface contact's per-step impulses, gap and residual",
     "summary.json": "the study's figures",
@@ -35,6 +39,18 @@ FILE_NOTES: dict[str, str] = {
     "compare_table.csv": "fixed vs non-fixed grasp, one row per step amplitude",
     "compare_summary.json": "the first amplitude at which each symptom appears",
     "teleop_runs.npz": "master/slave signals of every run",
+    "joints.png": "reference and actual joint angles θ11, θ12, θ31, θ32 (Fig. 3.8 / F.1)",
+    "object.png": "object position x, y and orientation φ (Fig. 3.9 / F.2)",
+    "contact_velocities.png": "normal and tangential contact velocities (Fig. 3.10 / F.3)",
+    "contact_velocities_zoom.png": "the contact velocities around the bounces (Fig. F.5)",
+    "contact_impulses.png": "contact impulses with the friction bounds ±μΛ_N (Fig. 3.11 / F.4)",
+    "coordinates.png": "every coordinate and velocity against time, with units (--plots)",
+    "contacts.png": "gap, velocities and impulses of every contact (--plots)",
+    "solver.png": "iterations and residual of every step, flagged steps marked (--plots)",
+    "energy.png": "kinetic, potential and total energy (--plots)",
+    "fig_3_6_motion.png": "object orientation and position, commanded and errors (Fig. 3.6)",
+    "fig_3_7_forces.png": "internal and external forces, commanded and errors (Fig. 3.7)",
+    "fig_compare_grasps.png": "fixed vs non-fixed grasp over the step amplitude",
     ".html": "offline replay: open it in a browser",
     ".gif": "replay animation",
     ".mp4": "replay animation",
@@ -142,6 +158,33 @@ def contact_verdicts(traj: Any) -> list[str]:
     return lines
 
 
+def scene_checks(out: str | Path, files: Iterable[str]) -> list[str]:
+    """The verdict of the scene's own checks, read from its report in ``out``.
+
+    For a run with ``grasp_report.json`` (the non-fixed grasp): whether every ``*_viol``
+    bound of ``acceptance`` holds (the contact laws at every step, docs/outputs.md) and
+    whether every contact was maintained (closed in every step, micro-releases merged).
+    Returns no line for a run without a report or with an unreadable one.
+    """
+    if "grasp_report.json" not in set(files):
+        return []
+    try:
+        rep = json.loads((Path(out) / "grasp_report.json").read_text())
+        acc, per = rep["acceptance"], rep["per_contact"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return []
+    bad = sorted(k for k, v in acc.items()
+                 if k.endswith("_viol") and isinstance(v, int | float) and v > 0)
+    res = acc.get("residual_max")
+    law = ("contact laws hold at every step"
+           + (f" (recomputed residual <= {res:.2g})" if isinstance(res, float) else "")
+           if not bad else f"contact laws VIOLATED: {', '.join(bad)} > 0")
+    lost = [label for label, c in per.items() if not c.get("maintained")]
+    grasp = ("grasp held: every contact maintained" if not lost
+             else f"grasp lost: {', '.join(lost)} opened")
+    return [f"checks: {law}", f"{grasp} (grasp_report.json)"]
+
+
 def _count_events(events: Iterable[dict], kind: str, nc: int) -> np.ndarray:
     out = np.zeros(nc, dtype=np.int64)
     for e in events:
@@ -174,6 +217,8 @@ def run_summary(problem: str, out: str, traj: Any, stats: dict[str, Any],
     if verdicts:
         lines.append("  contacts:")
         lines += [f"    {v}" for v in verdicts]
+    files = list(files)
+    lines += [f"  {v}" for v in scene_checks(out, files)]
     names = sorted(files)
     if names:
         lines.append("  files:")

@@ -3,7 +3,7 @@
 import json
 
 from nsmb.cli import main
-from nsmb.summary import docs_page, file_note
+from nsmb.summary import docs_page, file_note, scene_checks
 
 
 def test_grasp_run_summary_names_the_verdict_contacts_files_and_page(tmp_path, capsys):
@@ -21,6 +21,24 @@ def test_grasp_run_summary_names_the_verdict_contacts_files_and_page(tmp_path, c
     assert "read: docs/nonfixed-grasp.md" in text
     rep = json.loads((out / "grasp_report.json").read_text())
     assert all(c["openings"] == 0 and c["maintained"] for c in rep["per_contact"].values())
+    # the scene's verdict is the report's: no bound exceeded, every contact maintained
+    assert not [k for k, v in rep["acceptance"].items() if k.endswith("_viol") and v > 0]
+    assert "  checks: contact laws hold at every step" in text
+    assert "  grasp held: every contact maintained (grasp_report.json)" in text
+
+
+def test_scene_checks_name_a_violated_bound_and_a_lost_contact(tmp_path):
+    rep = {"acceptance": {"friction_cone_viol": 3e-9, "residual_viol": -1e-9,
+                          "residual_max": 9e-9},
+           "per_contact": {"disk/arm1": {"maintained": True},
+                           "disk/arm3": {"maintained": False}}}
+    (tmp_path / "grasp_report.json").write_text(json.dumps(rep))
+    assert scene_checks(tmp_path, ["grasp_report.json"]) == [
+        "checks: contact laws VIOLATED: friction_cone_viol > 0",
+        "grasp lost: disk/arm3 opened (grasp_report.json)"]
+    assert scene_checks(tmp_path, ["trajectory.npz"]) == []  # no report, no verdict
+    (tmp_path / "grasp_report.json").write_text("{")
+    assert scene_checks(tmp_path, ["grasp_report.json"]) == []  # unreadable: no verdict
 
 
 def test_bouncing_ball_summary_counts_openings_and_impacts(tmp_path, capsys):
@@ -44,7 +62,8 @@ def test_json_and_quiet(tmp_path, capsys):
 
 
 def test_file_notes_and_pages():
-    assert "replay" in file_note("replay.html") and file_note("fig_3_6_motion.png") == "figure"
+    assert "replay" in file_note("replay.html") and "Fig. 3.6" in file_note("fig_3_6_motion.png")
+    assert file_note("my_plot.png") == "figure"
     assert file_note("unknown.bin") == ""
     assert docs_page("ft-impedance-setpoint") == "docs/ft-impedance.md"
     assert docs_page("my-own-scene") == "docs/index.md"

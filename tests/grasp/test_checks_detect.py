@@ -24,7 +24,7 @@ def test_friction_pointing_with_the_slip_is_caught(s1_run):
     d = _copy(s1_run)
     k, c = np.argwhere(s1_run.s.mode == SLIP)[500]
     d["lambda_t"][k, c] *= -1.0
-    assert "A3_slide_direction_viol" in _viol(s1_run, d)
+    assert "sliding_direction_viol" in _viol(s1_run, d)
 
 
 def test_negative_normal_impulse_and_cone_exit_are_caught(s1_run):
@@ -32,17 +32,17 @@ def test_negative_normal_impulse_and_cone_exit_are_caught(s1_run):
     d["lambda_n"][1000, 0] = -1e-9
     d["lambda_t"][2000, 1] = 1.01 * s1_run.p.mu * d["lambda_n"][2000, 1]
     v = _viol(s1_run, d)
-    assert {"A1_LN_viol", "A1_LT_viol"} <= v
+    assert {"normal_impulse_sign_viol", "friction_cone_viol"} <= v
 
 
 def test_impulse_on_an_open_contact_is_caught(s2_run):
     d = _copy(s2_run)
     d["lambda_n"][10, 0] = 1e-12          # 10 mm gap at step 10
-    assert "A2_inactive_viol" in _viol(s2_run, d)
+    assert "inactive_impulse_viol" in _viol(s2_run, d)
 
 
 def test_penetrating_post_step_velocity_is_caught(s1_run):
     d = _copy(s1_run)
     k = 3000
     d["u"][k + 1, 3] -= 1e-5              # disk pushed into both fingers after the step
-    assert "A2_xiN_viol" in _viol(s1_run, d)
+    assert "active_normal_velocity_viol" in _viol(s1_run, d)

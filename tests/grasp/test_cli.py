@@ -30,7 +30,7 @@ def test_run_nonfixed_grasp_writes_trajectory_events_stats_and_figures(tmp_path)
     assert meta["problem"] == "nonfixed-grasp"
     assert meta["grasp_parameters"]["mu"] == 0.3 and meta["grasp_parameters"]["h"] == 4e-5
     rep = json.loads((out / "grasp_report.json").read_text())
-    assert rep["acceptance"]["A4_residual_max"] <= 1e-8
+    assert rep["acceptance"]["residual_max"] <= 1e-8
 
 
 def test_run_impact_scene_with_settings_and_zoom(tmp_path):

@@ -61,7 +61,7 @@ def test_a1_to_a4_hold_on_every_step_with_the_projection(projected):
     a = acceptance(p, tr, step_data(p, tr))
     violations = {k: v for k, v in a.items() if k.endswith("_viol") and v > 0.0}
     assert violations == {}, violations
-    assert a["A2_inactive_max"] == 0.0
+    assert a["inactive_impulse_max"] == 0.0
     assert a["n_sliding_contact_steps"] > 1000
 
 

@@ -27,7 +27,7 @@ def test_a1_to_a4_complementarity_friction_residual_on_every_step(s1_run):
     assert a["n_steps"] == s1_run.traj.lambda_n.shape[0] == 35_000
     violations = {k: v for k, v in a.items() if k.endswith("_viol") and v > 0.0}
     assert violations == {}, violations
-    assert a["A2_inactive_max"] == 0.0
+    assert a["inactive_impulse_max"] == 0.0
     assert a["engine_residual_max"] <= 1e-8
     assert np.all(s1_run.traj.status == 0)            # no flagged step (A4 target 0)
     # both friction regimes are exercised, so A3 bounds are not vacuous

@@ -21,7 +21,7 @@ def test_a1_to_a4_on_every_step(s2_run):
     a = acceptance(s2_run.p, s2_run.traj, s2_run.s)
     violations = {k: v for k, v in a.items() if k.endswith("_viol") and v > 0.0}
     assert violations == {}, violations
-    assert a["A2_inactive_max"] == 0.0
+    assert a["inactive_impulse_max"] == 0.0
     assert a["engine_residual_max"] <= 1e-8
     assert np.all(s2_run.traj.status == 0)
     np.testing.assert_allclose(s2_run.traj.gamma_n, s2_run.s.gamma_E_N, atol=1e-12)

@@ -98,38 +98,43 @@ def natural_map_residual(p: GraspParams, s: StepData) -> _Arr:
 
 
 def acceptance(p: GraspParams, traj: object, s: StepData | None = None) -> dict[str, float]:
-    """Worst-case values of the per-step quantities bounded by A1–A4 (sign, complementarity,
-    friction law, residual).
+    """Worst-case values of the per-step quantities bounded by the impulse-level contact laws
+    (§3.3): Signorini (``normal_impulse_sign``, ``active_normal_velocity``,
+    ``active_complementarity``, ``inactive_impulse``), Coulomb (``friction_cone``,
+    ``sliding_on_cone``, ``sliding_direction``, ``sticking_slip_speed``) and the natural-map
+    ``residual`` (checks A1–A4, in this order).
 
     Returns a dict of floats; each ``*_viol`` entry must be ``<= 0`` for the check to pass
-    (it is the largest excess over its bound), the other entries are diagnostics.
+    (it is the largest excess over its bound), the other entries are diagnostics. The keys
+    are documented in docs/outputs.md (``grasp_report.json``).
     """
     s = step_data(p, traj) if s is None else s
     mu = p.mu
     a = s.active
     out: dict[str, float] = {}
     # A1 sign / feasibility
-    out["A1_LN_viol"] = float(np.max(-1e-12 - s.LN))
-    out["A1_LT_viol"] = float(np.max(np.abs(s.LT) - mu * s.LN - 1e-12))
+    out["normal_impulse_sign_viol"] = float(np.max(-1e-12 - s.LN))
+    out["friction_cone_viol"] = float(np.max(np.abs(s.LT) - mu * s.LN - 1e-12))
     # A2 complementarity on active contacts, zero impulse on inactive ones
     xiN_act = np.where(a, s.xi_N, np.inf)
-    out["A2_xiN_viol"] = float(np.max(-1e-7 - xiN_act)) if a.any() else -np.inf
+    out["active_normal_velocity_viol"] = float(np.max(-1e-7 - xiN_act)) if a.any() else -np.inf
     prod = np.where(a, np.abs(s.LN * s.xi_N) - 1e-9 * np.maximum(1.0, s.LN), -np.inf)
-    out["A2_product_viol"] = float(np.max(prod))
+    out["active_complementarity_viol"] = float(np.max(prod))
     inactive_imp = np.where(~a, np.maximum(np.abs(s.LN), np.abs(s.LT)), 0.0)  # g_N > gap_tol
-    out["A2_inactive_max"] = float(np.max(inactive_imp))
-    out["A2_inactive_viol"] = out["A2_inactive_max"]  # must be exactly 0
+    out["inactive_impulse_max"] = float(np.max(inactive_imp))
+    out["inactive_impulse_viol"] = out["inactive_impulse_max"]  # must be exactly 0
     # A3 friction law
     sliding = a & (np.abs(s.xi_T) > SLIP_TOL)
     sat = np.abs(np.abs(s.LT) - mu * s.LN) - 1e-9
-    out["A3_slide_saturation_viol"] = float(np.max(np.where(sliding, sat, -np.inf)))
-    out["A3_slide_direction_viol"] = float(np.max(np.where(sliding, s.LT * s.xi_T, -np.inf)))
+    out["sliding_on_cone_viol"] = float(np.max(np.where(sliding, sat, -np.inf)))
+    out["sliding_direction_viol"] = float(np.max(np.where(sliding, s.LT * s.xi_T, -np.inf)))
     inside = a & (np.abs(s.LT) < mu * s.LN - 1e-9)
-    out["A3_stick_viol"] = float(np.max(np.where(inside, np.abs(s.xi_T) - SLIP_TOL, -np.inf)))
+    out["sticking_slip_speed_viol"] = float(
+        np.max(np.where(inside, np.abs(s.xi_T) - SLIP_TOL, -np.inf)))
     # A4 residual (recomputed here, and the engine's own)
     rho = natural_map_residual(p, s)
-    out["A4_residual_max"] = float(rho.max())
-    out["A4_residual_viol"] = float(rho.max() - 1e-8)
+    out["residual_max"] = float(rho.max())
+    out["residual_viol"] = float(rho.max() - 1e-8)
     try:
         out["engine_residual_max"] = float(np.max(_get(traj, "residual")))
     except (KeyError, AttributeError):

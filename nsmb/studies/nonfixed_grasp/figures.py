@@ -18,10 +18,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from nsmb.figpool import FigureJob, save_figures
 from nsmb.plots import DPI, line, new_figure
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
+
+#: the joint reference of the figures: ``reference(t)`` → (len t, 4) rad
+Reference = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 
 _JOINT_LABELS = (r"$\theta_{11}$", r"$\theta_{12}$", r"$\theta_{31}$", r"$\theta_{32}$")
 _JOINTS = (0, 1, 5, 6)
@@ -40,12 +44,11 @@ def _midpoints(t: NDArray[np.float64]) -> NDArray[np.float64]:
     return 0.5 * (t[:-1] + t[1:])
 
 
-def joints_figure(
-    traj: object, reference: Callable[[NDArray[np.float64]], NDArray[np.float64]]
-) -> Figure:
-    """Reference and actual joint angles (Figs. 3.8, F.1); ``reference(t)`` → (len t, 4)."""
+def joints_figure(traj: object, reference: Reference | NDArray[np.float64]) -> Figure:
+    """Reference and actual joint angles (Figs. 3.8, F.1); ``reference(t)`` → (len t, 4), or
+    that array itself."""
     t, q = _get(traj, "t"), _get(traj, "q")
-    qref = reference(t)
+    qref = np.asarray(reference(t) if callable(reference) else reference)
     fig, axes = new_figure((9, 5.5), 2, 2, sharex=True)
     for a, (ax, j, lab) in enumerate(zip(axes.flat, _JOINTS, _JOINT_LABELS, strict=True)):
         line(ax, t, q[:, j], label="actual")
@@ -132,32 +135,39 @@ def bounce_window(traj: object, margin: float = 0.01) -> tuple[float, float] | N
     return (max(t[0], first - margin), min(t[-1], last + margin))
 
 
-def save_grasp_figures(
-    traj: object,
-    reference: Callable[[NDArray[np.float64]], NDArray[np.float64]],
-    mu: float,
-    out_dir: str | Path,
-    zoom: bool = False,
-) -> list[Path]:
-    """Write the scene's figures as PNG into ``out_dir``; returns the paths.
+#: the arrays the figures read (what a worker process receives)
+FIGURE_ARRAYS = ("t", "q", "gamma_n", "gamma_t", "lambda_n", "lambda_t")
 
-    ``zoom=True`` adds the zoomed bounce view of Fig. F.5 (S2).
-    """
+
+def grasp_figure_jobs(traj: object, reference: Reference, mu: float, out_dir: str | Path,
+                      zoom: bool = False) -> list[FigureJob]:
+    """The scene's figures as :class:`nsmb.figpool.FigureJob` (``joints.png``, ``object.png``,
+    ``contact_velocities.png``, ``contact_impulses.png`` and, with ``zoom=True`` and a bounce
+    in the run, ``contact_velocities_zoom.png`` of Fig. F.5), drawing from the arrays
+    :data:`FIGURE_ARRAYS` of ``traj`` and the joint reference ``reference(t)`` tabulated here
+    (so a worker process needs numpy and matplotlib only)."""
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    figs: list[tuple[str, Figure]] = [
-        ("joints.png", joints_figure(traj, reference)),
-        ("object.png", object_figure(traj)),
-        ("contact_velocities.png", velocities_figure(traj)),
-        ("contact_impulses.png", impulses_figure(traj, mu)),
+    view = {name: _get(traj, name) for name in FIGURE_ARRAYS}
+    qref = np.asarray(reference(view["t"]), dtype=float)
+    jobs = [
+        FigureJob(out / "joints.png", joints_figure, (view, qref), dpi=DPI, weight=4),
+        FigureJob(out / "object.png", object_figure, (view,), dpi=DPI, weight=3),
+        FigureJob(out / "contact_velocities.png", velocities_figure, (view,), dpi=DPI,
+                  weight=4),
+        FigureJob(out / "contact_impulses.png", impulses_figure, (view, mu), dpi=DPI,
+                  weight=4),
     ]
     if zoom:
-        window = bounce_window(traj)
+        window = bounce_window(view)
         if window is not None:
-            figs.append(("contact_velocities_zoom.png", velocities_figure(traj, window)))
-    paths = []
-    for name, fig in figs:
-        path = out / name
-        fig.savefig(path, dpi=DPI)
-        paths.append(path)
-    return paths
+            jobs.append(FigureJob(out / "contact_velocities_zoom.png", velocities_figure,
+                                  (view, window), dpi=DPI, weight=4))
+    return jobs
+
+
+def save_grasp_figures(traj: object, reference: Reference, mu: float, out_dir: str | Path,
+                       zoom: bool = False) -> list[Path]:
+    """Write the scene's figures (:func:`grasp_figure_jobs`) as PNG into ``out_dir``; returns
+    the paths. Inside :func:`nsmb.figpool.started` they are drawn by its worker processes."""
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    return save_figures(grasp_figure_jobs(traj, reference, mu, out_dir, zoom))

@@ -93,21 +93,35 @@ def write_results(p: GraspParams, traj: Any, out: str | Path) -> list[Path]:
     with impacts) and the acceptance/event summary of
     :func:`nsmb.studies.nonfixed_grasp.checks.report`.
     """
-    from nsmb.studies.nonfixed_grasp.checks import report
-    from nsmb.studies.nonfixed_grasp.control import grasp_reference
-    from nsmb.studies.nonfixed_grasp.figures import save_grasp_figures
+    wait = _submit_figures(p, traj, out)
+    paths = _write_report(p, traj, out)
+    return wait() + paths
 
-    out = Path(out)
+
+def _submit_figures(p: GraspParams, traj: Any, out: str | Path):
+    """Start drawing the figures into ``out`` (:func:`nsmb.figpool.submit`); returns the
+    ``wait()`` that gives their paths."""
+    from nsmb.figpool import submit
+    from nsmb.studies.nonfixed_grasp.control import grasp_reference
+    from nsmb.studies.nonfixed_grasp.figures import grasp_figure_jobs
+
+    Path(out).mkdir(parents=True, exist_ok=True)
     smooth_kv = p.contact == "kelvin-voigt"  # a force, not contact rows: no Λ in traj
     view = _compliant_view(p, traj) if smooth_kv else traj
-    paths = save_grasp_figures(view, grasp_reference(p).sample, 0.0 if smooth_kv else p.mu,
-                               out, zoom=p.e_N > 0 or p.gap0 > 0)
-    if p.contact == "rigid":
-        rep = report(p, traj)
-        path = out / "grasp_report.json"
-        path.write_text(json.dumps(rep, indent=1, default=float))
-        paths.append(path)
-    return paths
+    return submit(grasp_figure_jobs(view, grasp_reference(p).sample,
+                                    0.0 if smooth_kv else p.mu, out,
+                                    zoom=p.e_N > 0 or p.gap0 > 0))
+
+
+def _write_report(p: GraspParams, traj: Any, out: str | Path) -> list[Path]:
+    """``grasp_report.json`` of a rigid-contact run (none for a compliant one)."""
+    if p.contact != "rigid":
+        return []
+    from nsmb.studies.nonfixed_grasp.checks import report
+
+    path = Path(out) / "grasp_report.json"
+    path.write_text(json.dumps(report(p, traj), indent=1, default=float))
+    return [path]
 
 
 def _compliant_view(p: GraspParams, traj: Any) -> dict[str, Any]:
@@ -161,9 +175,14 @@ class GraspTrajectory(Trajectory):
         return cls(**kw, grasp_params=p)
 
     def write_dir(self, out: str | Path) -> Path:
+        if self.grasp_params is None:
+            return super().write_dir(out)
+        # the figures first: with figure workers (nsmb.figpool) they are drawn while this
+        # process writes the arrays and the report
+        wait = _submit_figures(self.grasp_params, self, out)
         out = super().write_dir(out)
-        if self.grasp_params is not None:
-            write_results(self.grasp_params, self, out)
+        _write_report(self.grasp_params, self, out)
+        wait()
         return out
 
 
