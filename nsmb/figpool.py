@@ -12,10 +12,12 @@ process draws its share, so the figures cost the parent only the wait for the sl
 The figures are the same bytes as when drawn in process (same functions, same data, same
 matplotlib; ``tests/test_figpool.py`` compares them). A job that fails in a worker, or a
 worker that dies, is drawn again in the parent, where the error surfaces as it would without
-workers. The pool is used on Linux with at least two usable cores; elsewhere, with one core
-(where the workers could only take turns with the simulation), or with the environment
-variable ``NSMB_FIGURE_WORKERS=0``, every figure is drawn in process. ``NSMB_FIGURE_WORKERS=N``
-sets the number of drawing processes (default: 2, or the usable cores if fewer).
+workers. The pool is used on Linux with at least two usable cores of which one is idle when
+the run starts (:func:`idle_cores`); elsewhere, with one core or a busy machine (where the
+workers could only take turns with the simulation and add their own start-up), or with the
+environment variable ``NSMB_FIGURE_WORKERS=0``, every figure is drawn in process.
+``NSMB_FIGURE_WORKERS=N`` sets the number of drawing processes (default: 2, or the usable
+cores if fewer) and uses them whatever the load.
 
 The workers live in their own process group: Ctrl-C on the terminal reaches only the parent,
 which on any exit from :func:`started` kills the group (by the zygote's id) and reaps the
@@ -84,6 +86,24 @@ def configured_workers(env: dict[str, str] | None = None) -> int:
     if not sys.platform.startswith("linux") or not hasattr(os, "fork"):
         return 0
     return min(wanted, len(os.sched_getaffinity(0)))
+
+
+def idle_cores(loadavg: str | None = None) -> int:
+    """Usable cores minus the threads runnable right now (this one included), from the
+    fourth field ``running/total`` of ``/proc/loadavg`` (or the given text); the usable
+    cores when that cannot be read.
+
+    A worker drawing beside the simulation gains only on an idle core: on a busy machine
+    the processes take turns and the workers' own start-up (a second matplotlib import)
+    is added time, measured at +0.4 to +1.9 s on a 2-core machine at load 5-7.
+    """
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
+    try:
+        text = Path("/proc/loadavg").read_text() if loadavg is None else loadavg
+        running = int(text.split()[3].split("/")[0])
+    except (OSError, IndexError, ValueError):
+        return cores
+    return cores - running
 
 
 def split(jobs: Sequence[FigureJob], n: int) -> list[list[int]]:
@@ -271,15 +291,19 @@ _active: list[FigurePool] = []
 
 
 @contextlib.contextmanager
-def started(enabled: bool = True, workers: int | None = None) -> Iterator[FigurePool | None]:
-    """Within the block, :func:`save_figures` draws through a :class:`FigurePool` (when
-    ``enabled``, :func:`configured_workers` allows one and the process runs one thread); the
-    workers end with the block."""
+def started(enabled: bool = True, workers: int | None = None, idle: bool | None = None
+            ) -> Iterator[FigurePool | None]:
+    """Within the block, :func:`save_figures` draws through a :class:`FigurePool` when
+    ``enabled``, :func:`configured_workers` allows one, the process runs one thread and a core
+    is idle (:func:`idle_cores`; skipped when ``NSMB_FIGURE_WORKERS`` is set, and ``idle``
+    given overrides it); the workers end with the block."""
     n = configured_workers() if workers is None else workers
     # fork only a single-threaded process: a lock held by another thread at the fork (the
     # import lock, a stream's) would stay held forever in the workers
     single = threading.active_count() == 1
-    pool = FigurePool(n) if enabled and n >= 2 and single else None
+    if idle is None:  # NSMB_FIGURE_WORKERS set: the workers whatever the load
+        idle = "NSMB_FIGURE_WORKERS" in os.environ or idle_cores() >= 1
+    pool = FigurePool(n) if enabled and n >= 2 and single and idle else None
     if pool is not None:
         _active.append(pool)
     try:

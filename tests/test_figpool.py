@@ -54,6 +54,20 @@ def test_split_balances_weights_and_keeps_every_job_once():
     assert split(jobs[:1], 3) == [[0]]  # empty shares dropped
 
 
+def test_idle_cores_reads_the_running_threads():
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
+    assert figpool.idle_cores("0.50 0.40 0.30 1/345 6789") == cores - 1
+    assert figpool.idle_cores("7.41 7.55 6.04 9/512 6789") == cores - 9
+    assert figpool.idle_cores("garbled") == cores  # unreadable: assume idle
+
+
+def test_a_busy_machine_draws_in_process(tmp_path):
+    with figpool.started(True, workers=2, idle=False) as pool:
+        assert pool is None
+        paths = figpool.save_figures(_jobs(tmp_path, 1))
+    assert paths[0].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
 def test_configured_workers_reads_the_environment():
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
     assert configured_workers({"NSMB_FIGURE_WORKERS": "0"}) == 0
@@ -115,7 +129,7 @@ def test_closing_ends_every_worker_at_once(tmp_path):
 
 @linux_2cores
 def test_an_unused_pool_ends_cleanly():
-    with figpool.started(True, workers=2) as pool:
+    with figpool.started(True, workers=2, idle=True) as pool:
         assert pool is not None and pool.pid is not None
         zygote = pool.pid
     assert pool.pid is None
