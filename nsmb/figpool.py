@@ -95,7 +95,7 @@ def idle_cores(loadavg: str | None = None) -> int:
 
     A worker drawing beside the simulation gains only on an idle core: on a busy machine
     the processes take turns and the workers' own start-up (a second matplotlib import)
-    is added time, measured at +0.4 to +1.9 s on a 2-core machine at load 5-7.
+    is added time, measured at +0.36 to +1.9 s on a 2-core machine at load 4-7.
     """
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
     try:
