@@ -313,8 +313,10 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
                              _step.LAW_NONE if law is None else law.kind,
                              None if law is None else law.data)
     try:
-        # zero-step call first: loads/compiles the kernel outside the timed loop
+        # zero-step call first: loads/compiles the kernel outside the timed loop (compile_s)
+        c0 = time.perf_counter()
         _step.run_steps(fl, w, pw, opts, records, 0, 0, t0, ctrl)
+        compile_s = time.perf_counter() - c0
         batches = interrupt.Batches(n)
         done = last = 0
         wall = 0.0
@@ -356,6 +358,7 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
         projection_residual=cut["PRES"] if projection else None,
         projection_iterations=cut["PITS"] if projection else None,
         meta={"model": model.name, "h": h, "t_final": t_final, "solver": solver, "tol": tol,
+              "compile_s": compile_s,
               "max_iter": int(max_iter), "beta": beta, "gap_tol": gap_tol,
               "projection": projection,
               **({"projection_tol": projection_tol, "projection_welds": projection_welds,

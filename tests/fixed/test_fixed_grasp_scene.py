@@ -106,6 +106,7 @@ def test_B7_lemma35_det_W_along_the_run(full_run):
 def test_accel_closure_still_runs():
     res, p = simulate(closure="accel", t_final=0.05, record_every=10)
     assert p["closure"] == "accel" and res.status == "ok"
+    assert res.meta.get("compile_s") is None  # a Python loop: nothing compiled is timed
     assert res.e_p.max() < 1e-6 and len(res.step_residual) == 0
 
 
@@ -150,7 +151,10 @@ def test_run_writes_files(tmp_path):
         tip = T[:3, 3] + L * T[:3, 2]
         obj = data.q[-1, 12:15]
         assert abs(np.linalg.norm(tip - obj) - 0.1) < 1e-6  # grasp points on the sphere
-    assert json.loads((tmp_path / "stats.json").read_text())["steps"] == 200
+    st = json.loads((tmp_path / "stats.json").read_text())
+    assert st["steps"] == 200
+    # the engine loop's compilation or cache load is timed before the loop, apart from it
+    assert isinstance(st["compile_s"], float) and st["compile_s"] > 0.0
     assert s["status"] == "ok"
 
 

@@ -490,6 +490,7 @@ def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
         "controller_path": "compiled" if task is not None else "python", "solver": solver,
         "tol": tol,
         "bilateral_beta": r.meta["beta"], "tau_f": system.tau_f, "wall_total_s": wall_total,
+        "compile_s": r.meta.get("compile_s"),
         "engine": {
             "max_drift_p": float(r.drift[:, 0].max()) if n else 0.0,
             "max_drift_R": float(r.drift[:, 1].max()) if n else 0.0,

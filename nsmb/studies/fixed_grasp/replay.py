@@ -152,6 +152,7 @@ def as_trajectory(res: FixedGraspResult, z_env: float, radius: float, metadata: 
     meta = {
         "h": float(res.meta.get("h", 0.0)), "loop_wall_s": float(res.loop_wall_s),
         "us_per_step": float(1e6 * res.loop_wall_s / max(res.steps, 1)),
+        "compile_s": res.meta.get("compile_s"),  # the engine closure's; None for accel
         "sim_steps": int(res.steps), "record_every": int(metadata.get("record_every", 1)),
         "status": res.status, "stopped_early": None if ok else res.status, **metadata,
     }  # fmt: skip
