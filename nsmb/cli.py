@@ -1,4 +1,9 @@
-"""The ``nsmb`` command line: ``nsmb problems`` and ``nsmb run PROBLEM --out DIR ...``.
+"""The ``nsmb`` command line: ``nsmb problems [DIR]`` and ``nsmb run PROBLEM --out DIR ...``.
+
+``PROBLEM`` is a registered name (``nsmb problems``) or the path of a scene file, a Python
+file defining ``SCENE = Scene(...)`` (recognised by a path separator or the ``.py`` ending,
+:func:`nsmb.studies.resolve_scene`); both run through the same code. ``nsmb problems DIR``
+lists the scene files of a directory.
 
 ``nsmb run`` writes ``DIR/trajectory.npz`` (the arrays of :mod:`nsmb.trajectory`),
 ``DIR/events.json`` (the event log), ``DIR/stats.json`` (``steps``, ``loop_wall_s``,
@@ -43,13 +48,17 @@ def _parser() -> argparse.ArgumentParser:
         epilog="exit status of `nsmb run`: 0 ok, 2 error (nothing written), 3 saved with "
                "flagged steps or stopped early, 130/143 interrupted (steps done saved)")
     sub = p.add_subparsers(dest="command", required=True)
-    sub.add_parser("problems", help="list the runnable problems and their parameters")
+    pr = sub.add_parser("problems", help="list the runnable problems and their parameters")
+    pr.add_argument("path", nargs="?", default=None, metavar="DIR",
+                    help="list the scene files (*.py defining SCENE) in DIR instead of the "
+                         "built-in problems")
     r = sub.add_parser("run", help="run a problem and write trajectory.npz, events.json, "
                                    "stats.json, manifest.json",
                        epilog="exit status: 0 ok, 2 error (nothing written), 3 saved with "
                               "flagged steps or stopped early, 130/143 interrupted by "
                               "SIGINT/SIGTERM (the steps done are saved)")
-    r.add_argument("problem", help="problem name (see `nsmb problems`)")
+    r.add_argument("problem", help="problem name (see `nsmb problems`) or the path of a scene "
+                                   "file (a .py file defining SCENE = Scene(...))")
     r.add_argument("--out", required=True,
                    help="output directory: new, empty, or written by an earlier nsmb run "
                         "(whose files are replaced)")
@@ -69,7 +78,7 @@ def _parser() -> argparse.ArgumentParser:
                         "for long runs; the solver record (flagged steps, residuals) still "
                         "covers every step, the event log is not detected; problems on the "
                         "generic engine path only (bouncing-ball, block-incline, "
-                        "disk-incline, newtons-cradle)")
+                        "disk-incline, newtons-cradle, scene files with a build function)")
     r.add_argument("--progress", action="store_true",
                    help="show the progress line even when stderr is not a terminal")
     r.add_argument("--quiet", action="store_true",
@@ -134,13 +143,31 @@ def _main(argv: list[str] | None) -> int:
     if args.command in ("replay", "sweep"):
         return args.func(args)
     if args.command == "problems":
-        from nsmb.studies import problem_listing
-
-        for sc in problem_listing():
-            print(f"{sc['name']:24s} {sc['description']}")
-            print(f"{'':24s}   h={sc['h']:g} t_final={sc['t_final']:g}; --set {sc['set']}")
-        return EXIT_OK
+        return problems_command(args)
     return run_command(args)
+
+
+def problems_command(args: argparse.Namespace) -> int:
+    """``nsmb problems [DIR]``: the built-in problems, or the scene files of ``DIR`` (a file
+    without a scene is skipped with a note on stderr); returns the exit status."""
+    from nsmb.studies import problem_listing, scene_file_listing
+
+    if args.path is None:
+        listing, notes = problem_listing(), []
+    else:
+        try:
+            listing, notes = scene_file_listing(args.path)
+        except ValueError as exc:
+            print(f"nsmb: error: {_one_line(exc)}", file=sys.stderr)
+            return EXIT_ERROR
+    for sc in listing:
+        print(f"{sc['name']:24s} {sc['description']}")
+        print(f"{'':24s}   h={sc['h']:g} t_final={sc['t_final']:g}; --set {sc['set']}")
+    for note in notes:
+        print(f"nsmb problems: {note}", file=sys.stderr)
+    if args.path is not None and not listing:
+        print(f"nsmb problems: no scene file in {args.path}", file=sys.stderr)
+    return EXIT_OK
 
 
 def _given_options(args: argparse.Namespace) -> list[str]:
@@ -183,10 +210,10 @@ def _run(args: argparse.Namespace) -> int:
     run_dir = None
     try:
         with ticker:
-            from nsmb.studies import get_scene, parse_overrides, run_scene
+            from nsmb.studies import parse_overrides, resolve_scene, run_scene
 
             every = _record_every(args.record_every)
-            scene = get_scene(args.problem)
+            scene = resolve_scene(args.problem)
             overrides = parse_overrides(scene, args.set)
             scene.check_options(_given_options(args))
             run_dir = RunDir.open(args.out)
@@ -212,7 +239,7 @@ def _run(args: argparse.Namespace) -> int:
     if interrupt.requested() is not None and not traj.metadata.get("stopped_early"):
         traj.metadata["stopped_early"] = interrupt.reason()
     try:
-        summary, rc, stats = _write_run(args, run_dir, scene.name, traj)
+        summary, rc, stats = _write_run(args, run_dir, scene.name, traj, scene.source)
     except interrupt.Interrupted as exc:
         print(f"nsmb: interrupted by {exc.name} while writing {args.out}; the directory keeps "
               f"its earlier contents", file=sys.stderr)
@@ -254,10 +281,11 @@ def _show_progress(args: argparse.Namespace, scene) -> bool:
     return "progress" in scene.uses() and _terminal(args)
 
 
-def _write_run(args: argparse.Namespace, run_dir, problem: str, traj
+def _write_run(args: argparse.Namespace, run_dir, problem: str, traj, source=None
                ) -> tuple[dict, int, dict]:
     """Stage every file of the run, commit it; returns the summary line, the exit status and
-    the run's statistics (``stats.json``)."""
+    the run's statistics (``stats.json``). ``source`` (a scene file's path and sha256) goes
+    into the manifest as ``scene_file``."""
     from nsmb import interrupt
     from nsmb.outdir import strict_json
     from nsmb.viz import cli as viz_cli
@@ -284,9 +312,11 @@ def _write_run(args: argparse.Namespace, run_dir, problem: str, traj
         viz_rc = viz_cli.after_run(args, stage, traj=traj)
         if rc == EXIT_OK:
             rc = viz_rc
-        run_dir.commit(stage, {"command": "run", "problem": problem,
-                               "complete": not stopped, "stopped_early": stopped,
-                               "flagged_steps": flagged, "exit_status": rc})
+        info = {"command": "run", "problem": problem, "complete": not stopped,
+                "stopped_early": stopped, "flagged_steps": flagged, "exit_status": rc}
+        if source is not None:
+            info["scene_file"] = dict(source)
+        run_dir.commit(stage, info)
     keys = ("steps", "loop_wall_s", "us_per_step", "unconverged_steps", "n_events")
     summary = strict_json({k: st.get(k) for k in keys})
     summary.update(stopped_early=stopped, exit_status=rc)

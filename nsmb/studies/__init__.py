@@ -7,14 +7,27 @@ dependencies (scipy.signal, matplotlib, the spatial engine). :func:`problem_list
 text of ``nsmb problems``) imports every module once and keeps the result in a cache file
 keyed by the hash of nsmb's and contact's sources (:func:`contact.jit_cache.source_hash`),
 so later calls import no scene until a source file changes.
+
+A researcher's own scene lives in a Python file anywhere on disk: the file defines
+``SCENE = Scene(...)`` exactly as a registered module does, and every command that takes a
+problem name takes the file's path instead (:func:`resolve_scene`: a name containing a path
+separator or ending in ``.py`` is a path). :func:`load_scene_file` imports the file under a
+module name of its own (``sys.path`` is not touched) and records its path and the sha256 of
+its contents on the scene (``Scene.source``), which :func:`run_scene` writes into the run's
+metadata (``scene_file``). :func:`scene_file_listing` lists the scene files of a directory.
 """
 
 from __future__ import annotations
 
+import hashlib
 import importlib
+import importlib.util
 import json
 import os
+import re
+import sys
 from pathlib import Path
+from types import ModuleType
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -71,6 +84,123 @@ def get_scene(name: str) -> Scene:
     return _load(name, SCENES[name])
 
 
+def is_scene_path(spec: str) -> bool:
+    """Whether a problem argument names a scene file: it contains a path separator or ends in
+    ``.py`` (no registered name does either)."""
+    seps = [os.sep, "/"] + ([os.altsep] if os.altsep else [])
+    return spec.endswith(".py") or any(sep in spec for sep in seps)
+
+
+#: scene files imported in this process, by (resolved path, sha256 of the contents)
+_FILE_MODULES: dict[tuple[str, str], tuple[ModuleType, Scene]] = {}
+
+
+def _file_module(path: str | os.PathLike[str]) -> tuple[ModuleType, Scene]:
+    """Import scene file ``path`` once per content; returns the module and its scene."""
+    from dataclasses import replace
+
+    from nsmb.studies.base import Scene
+
+    given = str(path)
+    p = Path(path)
+    if p.suffix != ".py":
+        raise ValueError(f"scene file {given!r} is not a .py file")
+    if not p.is_file():
+        what = "is a directory" if p.is_dir() else "does not exist"
+        raise ValueError(f"scene file {given!r} {what}")
+    try:
+        digest = hashlib.sha256(p.read_bytes()).hexdigest()
+    except OSError as exc:
+        raise ValueError(f"scene file {given!r} cannot be read: {exc.strerror or exc}") from None
+    key = (str(p.resolve()), digest)
+    if key in _FILE_MODULES:
+        module, scene = _FILE_MODULES[key]
+        return module, replace(scene, source={"path": given, "sha256": digest})
+    stem = re.sub(r"\W", "_", p.stem)
+    where = hashlib.sha256(key[0].encode()).hexdigest()[:12]
+    name = f"nsmb_scene_file_{stem}_{where}_{digest[:12]}"
+    spec = importlib.util.spec_from_file_location(name, p)
+    if spec is None or spec.loader is None:  # pragma: no cover - a .py file always has one
+        raise ValueError(f"scene file {given!r} cannot be imported")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # dataclasses and pickle look a class's module up here
+    try:
+        spec.loader.exec_module(module)
+    except (Exception, SystemExit) as exc:  # the file's own error, reported on one line
+        del sys.modules[name]
+        detail = " ".join(str(exc).split())
+        raise ValueError(f"scene file {given!r} failed to import: {type(exc).__name__}"
+                         f"{': ' + detail if detail else ''}") from None
+    scene = getattr(module, "SCENE", None)
+    if scene is None:
+        del sys.modules[name]
+        raise ValueError(f"scene file {given!r} defines no SCENE (a module-level "
+                         f"SCENE = Scene(...) of nsmb.studies.base)")
+    if not isinstance(scene, Scene):
+        del sys.modules[name]
+        raise ValueError(f"scene file {given!r}: SCENE is a {type(scene).__name__}, not an "
+                         f"nsmb.studies.base.Scene")
+    if not callable(scene.build) and not callable(scene.run):
+        del sys.modules[name]
+        raise ValueError(f"scene file {given!r}: SCENE has neither a build nor a run function")
+    scene = replace(scene, name=scene.name or p.stem)
+    _FILE_MODULES[key] = (module, scene)
+    return module, replace(scene, source={"path": given, "sha256": digest})
+
+
+def load_scene_file(path: str | os.PathLike[str]) -> Scene:
+    """The scene a Python file defines as ``SCENE``.
+
+    The file is imported with :func:`importlib.util.spec_from_file_location` under a module
+    name made from its resolved path and the sha256 of its contents, so two files of the same
+    name never collide, ``sys.path`` is left as it was, and the same contents are imported
+    once per process. A scene whose ``name`` is empty takes the file's stem. The returned
+    scene's ``source`` holds ``{"path": path as given, "sha256": hex digest}``.
+
+    Raises
+    ------
+    ValueError
+        One line naming the file: it is not a ``.py`` file, does not exist, raised while
+        importing (the exception's type and message), defines no ``SCENE``, its ``SCENE`` is
+        not a :class:`~nsmb.studies.base.Scene` or has neither ``build`` nor ``run``.
+    """
+    return _file_module(path)[1]
+
+
+def scene_file_module(path: str | os.PathLike[str]) -> ModuleType:
+    """The imported module of scene file ``path`` (see :func:`load_scene_file`), e.g. for its
+    optional ``summarize`` function."""
+    return _file_module(path)[0]
+
+
+def resolve_scene(spec: str) -> Scene:
+    """The scene a problem argument names: a scene file for a path (:func:`is_scene_path`,
+    :func:`load_scene_file`), else the registered scene of that name (:func:`get_scene`)."""
+    return load_scene_file(spec) if is_scene_path(spec) else get_scene(spec)
+
+
+def scene_file_listing(directory: str | os.PathLike[str]
+                       ) -> tuple[list[dict[str, Any]], list[str]]:
+    """:func:`describe` of every scene file in ``directory`` (its ``*.py`` files, sorted by
+    file name) and one note per file skipped because it defines no scene or fails to import.
+
+    Raises
+    ------
+    ValueError
+        ``directory`` is not a directory.
+    """
+    d = Path(directory)
+    if not d.is_dir():
+        raise ValueError(f"problems directory {str(directory)!r} is not a directory")
+    listing, notes = [], []
+    for f in sorted(d.glob("*.py")):
+        try:
+            listing.append(describe(load_scene_file(f)))
+        except ValueError as exc:
+            notes.append(f"skipped {exc}")
+    return listing, notes
+
+
 def describe(scene: Scene) -> dict[str, Any]:
     """What ``nsmb problems`` shows of a scene: name, description, ``h``, ``t_final`` and the
     ``--set`` defaults as text."""
@@ -122,4 +252,5 @@ def problem_listing(*, use_cache: bool = True) -> list[dict[str, Any]]:
 
 
 __all__ = ["SCENES", "SCENE_MODULES", "Scene", "SceneSetup", "all_scenes", "describe",
-           "get_scene", "parse_overrides", "problem_listing", "run_scene"]
+           "get_scene", "is_scene_path", "load_scene_file", "parse_overrides", "problem_listing",
+           "resolve_scene", "run_scene", "scene_file_listing", "scene_file_module"]

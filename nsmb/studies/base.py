@@ -68,6 +68,11 @@ class Scene:
         The ``nsmb run`` options the scene takes (names from :data:`CLI_OPTIONS`); giving
         another one is an error (:meth:`check_options`). Default: all of them for a
         ``build`` scene, all but ``scheme`` and ``record_every`` for a ``run`` scene.
+    source : mapping, optional
+        Where a scene file's scene came from: ``{"path": ..., "sha256": ...}``, set by
+        :func:`nsmb.studies.load_scene_file` (a scene file leaves it unset) and written by
+        :func:`run_scene` into the run's metadata as ``scene_file``, so a result names the
+        file and the exact contents that produced it.
     """
 
     name: str
@@ -80,6 +85,7 @@ class Scene:
     analytic: Callable[[dict[str, Any], Any], dict[str, Any]] | None = None
     options: tuple[str, ...] | None = None
     visual: Callable[[Any], Any] | None = None
+    source: Mapping[str, str] | None = None
 
     def uses(self) -> tuple[str, ...]:
         """The ``nsmb run`` options this scene takes (see ``options``)."""
@@ -125,7 +131,11 @@ def parse_overrides(scene: Scene, items: list[str] | None) -> dict[str, Any]:
 def run_scene(scene: Scene | str, overrides: Mapping[str, Any] | None = None, *,
               h: float | None = None, t_final: float | None = None, solver: str = "prox",
               progress: bool = False, **simulate_kwargs: Any):
-    """Build and simulate a scene; the trajectory's metadata records problem and parameters.
+    """Build and simulate a scene; the trajectory's metadata records problem and parameters
+    (and, for a scene file, ``scene_file``: its path and sha256).
+
+    ``scene`` is a :class:`Scene`, a registered name or a scene file's path
+    (:func:`nsmb.studies.resolve_scene`).
 
     A step ``h`` longer than a positive ``t_final`` is refused (``ValueError``).
     ``simulate_kwargs`` (e.g. ``scheme``, ``record_every``) go to
@@ -134,10 +144,10 @@ def run_scene(scene: Scene | str, overrides: Mapping[str, Any] | None = None, *,
     """
     from nsmb.simulate import simulate
 
-    if isinstance(scene, str):
-        from nsmb.studies import get_scene
+    if isinstance(scene, str):  # a registered name or a scene file's path
+        from nsmb.studies import resolve_scene
 
-        scene = get_scene(scene)
+        scene = resolve_scene(scene)
     params = scene.params(overrides)
     h = scene.h if h is None else h
     t_final = scene.t_final if t_final is None else t_final
@@ -158,6 +168,8 @@ def run_scene(scene: Scene | str, overrides: Mapping[str, Any] | None = None, *,
     if scene.visual is not None:
         traj.visual = scene.visual
     traj.metadata["problem"] = scene.name
+    if scene.source is not None:
+        traj.metadata["scene_file"] = dict(scene.source)
     traj.metadata["parameters"] = {k: (list(v) if isinstance(v, tuple) else v)
                                    for k, v in params.items()}
     return traj

@@ -28,7 +28,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     s = subparsers.add_parser(
         "sweep", help="run a problem over a Cartesian parameter grid (joblib/dask) and write "
                       "sweep.csv + sweep_map.png")
-    s.add_argument("problem", help="problem name (see `nsmb problems`)")
+    s.add_argument("problem", help="problem name (see `nsmb problems`) or the path of a scene "
+                                   "file (a .py file defining SCENE = Scene(...))")
     s.add_argument("--grid", action="append", required=True, metavar="KEY=SPEC",
                    help="grid axis: key=start:stop:num (linspace) or key=v1,v2,... (repeatable;"
                         " the Cartesian product of all axes is run)")
@@ -53,14 +54,14 @@ def main(args: argparse.Namespace) -> int:
     """Run the sweep described by parsed ``args``; returns the exit status."""
     from nsmb import interrupt
     from nsmb.outdir import RunDir
-    from nsmb.studies import get_scene, parse_overrides
+    from nsmb.studies import parse_overrides, resolve_scene
     from nsmb.sweep.grid import parse_grid
     from nsmb.sweep.runner import run_sweep
     from nsmb.sweep.table import RowLog
 
     t0 = time.perf_counter()
     try:
-        scene = get_scene(args.problem)
+        scene = resolve_scene(args.problem)
 
         def parse_value(key: str, text: str) -> Any:
             return parse_overrides(scene, [f"{key}={text}"])[key]

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -159,7 +160,9 @@ def run_sweep(problem: str, grid: Mapping[str, Sequence[Any]], *, backend: str =
     Parameters
     ----------
     problem : str
-        Scene name (``nsmb problems``); checked here, before any worker starts.
+        Scene name (``nsmb problems``) or a scene file's path
+        (:func:`nsmb.studies.resolve_scene`); checked here, before any worker starts. The
+        tasks carry a file's absolute path, so workers find it whatever their directory.
     grid : mapping
         ``{parameter: [values...]}``; every key must be a parameter of the scene.
     backend : {"loky", "dask"}
@@ -187,18 +190,19 @@ def run_sweep(problem: str, grid: Mapping[str, Sequence[Any]], *, backend: str =
         (a task whose worker process died included).
     """
     from nsmb.progress import ProgressBar
-    from nsmb.studies import get_scene
+    from nsmb.studies import is_scene_path, resolve_scene
 
     _check(backend, workers)
     if scheduler is not None and backend != "dask":
         raise ValueError(f"scheduler={scheduler!r} needs backend='dask', got {backend!r}")
-    scene = get_scene(problem)
+    scene = resolve_scene(problem)
     for key in grid:
         if key not in scene.defaults:
             raise ValueError(f"unknown parameter {key!r} for problem {problem!r}; "
                              f"valid keys: {', '.join(sorted(scene.defaults))}")
     grid = {k: list(v) for k, v in grid.items()}
-    tasks = make_tasks(problem, grid, root_seed=root_seed, h=h, t_final=t_final, solver=solver)
+    task_problem = str(Path(problem).resolve()) if is_scene_path(problem) else problem
+    tasks = make_tasks(task_problem, grid, root_seed=root_seed, h=h, t_final=t_final, solver=solver)
     kept = {i: dict(r) for i, r in (done_rows or {}).items() if 0 <= i < len(tasks)}
     todo = [t for t in tasks if t.index not in kept]
     with ProgressBar(len(tasks), label="runs", enabled=progress) as bar:

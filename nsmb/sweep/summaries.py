@@ -102,10 +102,15 @@ SCENE_SUMMARIES: dict[str, Callable[[Any, dict[str, Any]], Summary]] = {
 
 
 def scene_summary_fn(problem: str) -> Callable[[Any, dict[str, Any]], Summary] | None:
-    """The scene-specific summary for ``problem``: its module's ``summarize`` or ours."""
+    """The scene-specific summary for ``problem``: its module's ``summarize`` or ours (a
+    scene file's own ``summarize``, if it defines one)."""
+    from nsmb.studies import SCENE_MODULES, is_scene_path, scene_file_module
+
+    if is_scene_path(problem):
+        fn = getattr(scene_file_module(problem), "summarize", None)
+        return fn if callable(fn) else None
     if problem in SCENE_SUMMARIES:
         return SCENE_SUMMARIES[problem]
-    from nsmb.studies import SCENE_MODULES
 
     for mod_name in SCENE_MODULES:
         mod = importlib.import_module(mod_name)

@@ -25,7 +25,7 @@ class SweepTask:
     index : int
         Position in the grid (row number of the table).
     problem : str
-        Scene name in the registry (``nsmb problems``).
+        Scene name in the registry (``nsmb problems``) or a scene file's path.
     params : dict
         Grid parameters of this point (overrides of the scene defaults).
     seed_entropy, seed_spawn_key : int, tuple
@@ -71,10 +71,10 @@ def run_task(task: SweepTask) -> dict[str, Any]:
     seed = task.seed()
     row: dict[str, Any] = {"index": task.index, "seed": seed, **task.params}
     try:
-        from nsmb.studies import get_scene, run_scene
+        from nsmb.studies import resolve_scene, run_scene
         from nsmb.sweep.summaries import summarize
 
-        scene = get_scene(task.problem)
+        scene = resolve_scene(task.problem)
         overrides = dict(task.params)
         if "seed" in scene.defaults and "seed" not in overrides:
             overrides["seed"] = seed

@@ -1,0 +1,112 @@
+"""Each example in ``examples/`` runs with ``nsmb run examples/NAME.py`` and gets its physics
+right against the closed-form answer its docstring states.
+
+``incline_stop.py``: a box released on a rough incline (θ = 30°, μ = 0.3, so tan θ > μ) slides
+with ``a = g (sin θ - μ cos θ)`` and hits a plastic end stop after ``L = 0.5`` m at
+``t* = sqrt(2 L / a)`` = 0.651 s with ``v* = sqrt(2 a L)`` = 1.54 m/s.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLES = ROOT / "examples"
+
+
+def _example(name: str):
+    spec = importlib.util.spec_from_file_location(f"_example_{name}", EXAMPLES / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "nsmb", "run", *args], cwd=ROOT,
+                          capture_output=True, text=True, timeout=600)
+
+
+@pytest.fixture(scope="module")
+def incline_stop(tmp_path_factory):
+    """The default run of the example (1000 steps of 1 ms) through the CLI."""
+    from nsmb.trajectory import Trajectory
+
+    out = tmp_path_factory.mktemp("incline_stop")
+    r = _run("examples/incline_stop.py", "--out", str(out), "--t-final", "1.0", "--json")
+    assert r.returncode == 0, r.stderr
+    return out, Trajectory.load(out / "trajectory.npz"), json.loads(r.stdout)
+
+
+def _slope(traj, p):
+    """Distance down the slope of the box centre and its offset normal to the slope."""
+    ex = _example("incline_stop")
+    n, down = ex._frame(math.radians(p["theta_deg"]))
+    d = np.asarray(traj.q[:, :2]) - np.asarray(traj.q[0, :2])
+    return d @ down, d @ n
+
+
+def test_incline_stop_slides_as_coulomb_says_then_rests_at_the_stop(incline_stop):
+    _, traj, summary = incline_stop
+    ex = _example("incline_stop")
+    p = dict(ex.DEFAULTS)
+    a, t_star, v_star = ex.slide(p)
+    assert summary["unconverged_steps"] == 0 and summary["stopped_early"] is None
+    h = float(traj.t[1] - traj.t[0])
+    t = np.asarray(traj.t)
+    s, off = _slope(traj, p)
+    # before the stop: the midpoint step integrates a constant acceleration exactly, so the
+    # distance matches a t²/2 to rounding (1e-14 m measured; 1e-9 m is the solver tolerance
+    # times the 1 ms step scale), and the box neither lifts off nor tilts
+    before = t < t_star - h
+    assert np.max(np.abs(s[before] - 0.5 * a * t[before] ** 2)) < 1e-9
+    assert np.max(np.abs(off)) < 1e-9
+    assert np.max(np.abs(np.asarray(traj.q[:, 2]) - math.radians(p["theta_deg"]))) < 1e-9
+    # the stop first pushes in the step containing t*
+    info = ex.summarize(traj, p)
+    assert abs(info["t_stop_s"] - t_star) <= h
+    # after the plastic impact: at rest against the stop; the velocity-level impact law lets
+    # the corners pass the stop face by at most one step's travel h v* (65 µm measured of 1.5 mm)
+    after = t > t_star + h
+    assert np.all(s[after] >= p["L"]) and np.all(s[after] <= p["L"] + h * v_star)
+    assert np.ptp(s[after]) < 1e-9
+    assert np.max(np.abs(np.asarray(traj.u)[after])) < 1e-6 * v_star
+
+
+def test_incline_stop_sticks_when_tan_theta_is_below_mu(tmp_path):
+    from nsmb.trajectory import Trajectory
+
+    r = _run("examples/incline_stop.py", "--out", str(tmp_path / "r"), "--t-final", "0.3",
+             "--set", "mu=0.7", "--quiet")  # tan 30° = 0.577 < 0.7
+    assert r.returncode == 0, r.stderr
+    traj = Trajectory.load(tmp_path / "r" / "trajectory.npz")
+    assert traj.metadata["parameters"]["mu"] == 0.7
+    s, off = _slope(traj, traj.metadata["parameters"])
+    assert np.max(np.abs(s)) < 1e-9 and np.max(np.abs(off)) < 1e-9
+    # static friction holds it: the velocities are the solver's tolerance (1e-9 N s on the
+    # impulses) through the box's mobility, at most lever / inertia = 0.1 / 4.2e-3 = 24 per
+    # kg m, so 2.4e-8 (2.7e-9 measured); at μ = 0.3 the box moves at 2.4e-3 m/s after one step
+    assert np.max(np.abs(np.asarray(traj.u))) < 2.4e-8
+
+
+def test_example_run_records_the_file_and_writes_the_replay_geometry(incline_stop):
+    import hashlib
+
+    out, traj, _ = incline_stop
+    digest = hashlib.sha256((EXAMPLES / "incline_stop.py").read_bytes()).hexdigest()
+    source = {"path": "examples/incline_stop.py", "sha256": digest}
+    assert traj.metadata["scene_file"] == source
+    assert traj.metadata["problem"] == "incline-stop"
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["scene_file"] == source and manifest["problem"] == "incline-stop"
+    visual = json.loads((out / "visual.json").read_text())
+    assert visual["planar"] is True
+    assert [b["name"] for b in visual["bodies"]] == ["box", "incline", "stop"]
+    assert len(visual["contacts"]) == len(traj.contact_labels) == 8
