@@ -62,8 +62,8 @@ class Scene:
         (``Trajectory.analytic``, :func:`nsmb.plots.plot_coordinates`).
     visual : callable, optional
         ``visual(traj) -> VisualScene``: the replay geometry of a ``run`` scene without an
-        engine model (:mod:`nsmb.studies.visuals`); engine scenes derive it from the model.
-        Written as ``visual.json`` with the run.
+        engine model (e.g. :mod:`nsmb.studies.disk_pile.visual`); engine scenes derive it
+        from the model. Written as ``visual.json`` with the run.
     options : tuple of str, optional
         The ``nsmb run`` options the scene takes (names from :data:`CLI_OPTIONS`); giving
         another one is an error (:meth:`check_options`). Default: all of them for a
