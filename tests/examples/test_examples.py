@@ -4,6 +4,10 @@ right against the closed-form answer its docstring states.
 ``incline_stop.py``: a box released on a rough incline (θ = 30°, μ = 0.3, so tan θ > μ) slides
 with ``a = g (sin θ - μ cos θ)`` and hits a plastic end stop after ``L = 0.5`` m at
 ``t* = sqrt(2 L / a)`` = 0.651 s with ``v* = sqrt(2 a L)`` = 1.54 m/s.
+
+``spring_friction.py``: a box on a rough floor (μ = 0.1) on a spring (k = 100 N/m, a Python
+controller) released at x0 = 0.1 m turns at ``x_n = (-1)^n (x0 - 2 n δ)``, ``δ = μ m g / k``,
+every ``π sqrt(m / k)`` = 0.314 s and stays at the first ``|x_n| <= δ`` (x_5 = -1.9 mm).
 """
 
 from __future__ import annotations
@@ -110,3 +114,37 @@ def test_example_run_records_the_file_and_writes_the_replay_geometry(incline_sto
     assert visual["planar"] is True
     assert [b["name"] for b in visual["bodies"]] == ["box", "incline", "stop"]
     assert len(visual["contacts"]) == len(traj.contact_labels) == 8
+
+
+def test_spring_friction_turns_where_coulomb_damping_says_then_sticks(tmp_path):
+    from nsmb.trajectory import Trajectory
+
+    r = _run("examples/spring_friction.py", "--out", str(tmp_path / "r"), "--t-final", "2.0",
+             "--quiet")
+    assert r.returncode == 0, r.stderr
+    traj = Trajectory.load(tmp_path / "r" / "trajectory.npz")
+    assert traj.metadata["controller_path"] == "python"  # the spring goes through the contract
+    ex = _example("spring_friction")
+    p = dict(ex.DEFAULTS)
+    ts, xs = ex.turning_points(p)
+    assert len(ts) == 6 and abs(xs[-1]) <= p["mu"] * p["m"] * p["g"] / p["k"]
+    t, x, u = np.asarray(traj.t), np.asarray(traj.q[:, 0]), np.asarray(traj.u)
+    h = float(t[1] - t[0])
+    # at the step nearest each turning time the box is at x_n: a cosine is flat there, so
+    # sampling up to h/2 off the turn moves it by at most |x_n| (k/m) (h/2)^2 / 2 (1.3e-6 m for
+    # x0); 5e-6 m also covers the step's turn detection (1e-6 m measured)
+    for tn, xn in zip(ts, xs, strict=True):
+        i = int(round(tn / h))
+        assert abs(x[i] - xn) < 5e-6, (tn, x[i], xn)
+    # between turns it moves toward the other side without stopping
+    for n in range(len(ts) - 1):
+        inside = (t > ts[n] + 2 * h) & (t < ts[n + 1] - 2 * h)
+        assert np.all(np.sign(u[inside, 0]) == -np.sign(xs[n]))
+    # after the last turn static friction holds it against the spring: the velocities are the
+    # solver tolerance (1e-9 N s) through lever / inertia = 0.05 / 1.04e-3 = 48 per kg m
+    # (2.4e-9 measured), the box neither lifts nor tilts
+    rest = t > ts[-1] + 2 * h
+    assert np.max(np.abs(u[rest])) < 4.8e-8
+    assert abs(x[-1] - xs[-1]) < 5e-6
+    assert np.max(np.abs(traj.q[:, 1] - 0.5 * p["height"])) < 1e-9
+    assert np.max(np.abs(traj.q[:, 2])) < 1e-9
