@@ -138,8 +138,8 @@ def _file_module(path: str | os.PathLike[str]) -> tuple[ModuleType, Scene]:
                          f"SCENE = Scene(...) of nsmb.studies.base)")
     if not isinstance(scene, Scene):
         del sys.modules[name]
-        raise ValueError(f"scene file {given!r}: SCENE is a {type(scene).__name__}, not an "
-                         f"nsmb.studies.base.Scene")
+        raise ValueError(f"scene file {given!r}: SCENE must be an nsmb.studies.base.Scene, "
+                         f"got {type(scene).__name__}")
     if not callable(scene.build) and not callable(scene.run):
         del sys.modules[name]
         raise ValueError(f"scene file {given!r}: SCENE has neither a build nor a run function")

@@ -50,7 +50,7 @@ def _env() -> dict[str, str]:
 @pytest.mark.parametrize("body, words", [
     (None, ["does not exist"]),
     ("X = 1\n", ["defines no SCENE"]),
-    ("SCENE = 3\n", ["SCENE is a int", "not an nsmb.studies.base.Scene"]),
+    ("SCENE = 3\n", ["SCENE must be an nsmb.studies.base.Scene, got int"]),
     ("raise RuntimeError('boom in the file')\n", ["failed to import", "RuntimeError",
                                                   "boom in the file"]),
     ("def broken(:\n", ["failed to import", "SyntaxError"]),
