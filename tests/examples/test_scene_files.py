@@ -172,3 +172,5 @@ def test_load_scene_file_imports_once_without_touching_sys_path(tmp_path):
     assert c.source["sha256"] != a.source["sha256"] and c.build is not a.build
     traj = run_scene(str(path), t_final=0.01)
     assert traj.metadata["scene_file"] == c.source and traj.metadata["problem"] == "rest_disk"
+    again = run_scene(str(path), t_final=0.01)  # same file, same inputs: the same bits
+    assert np.array_equal(traj.q, again.q) and np.array_equal(traj.lambda_n, again.lambda_n)
