@@ -264,7 +264,9 @@ def _run(args: argparse.Namespace) -> int:
         from nsmb.summary import run_summary
 
         manifest = read_manifest(run_dir.path) or {}
-        print(run_summary(scene.name, str(args.out), traj, stats,
+        # a scene file is named by its path, so the summary points to docs/own-system.md
+        name = scene.source["path"] if scene.source is not None else scene.name
+        print(run_summary(name, str(args.out), traj, stats,
                           [*manifest.get("files", {}), "manifest.json"], stopped))
     return rc
 

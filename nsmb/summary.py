@@ -89,7 +89,11 @@ def file_note(name: str) -> str:
 
 
 def docs_page(problem: str) -> str:
-    """The page that documents ``problem`` (``docs/index.md`` if none is known)."""
+    """The page that documents ``problem``: a scene file (a path) is documented by
+    ``docs/own-system.md``, a built-in problem by its study's page (``docs/index.md`` if none
+    is known)."""
+    if problem.endswith(".py") or "/" in problem or "\\" in problem:
+        return "docs/own-system.md"
     for prefix, page in DOCS_PAGES.items():
         if problem.startswith(prefix):
             return page

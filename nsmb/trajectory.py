@@ -73,7 +73,8 @@ class Trajectory:
     contact_labels: list[str] = field(default_factory=list)
     model: Any = field(default=None, repr=False, compare=False)
     #: in memory only: ``visual(traj) -> VisualScene``, the replay geometry of a run without
-    #: an engine ``model`` (:mod:`nsmb.studies.visuals`); written by :meth:`write_dir`
+    #: an engine ``model`` (a study's ``visual`` module, e.g.
+    #: :mod:`nsmb.studies.disk_pile.visual`); written by :meth:`write_dir`
     visual: Any = field(default=None, repr=False, compare=False)
     #: in memory only: closed-form coordinates of a validation scene, by coordinate name
     analytic: dict[str, Any] | None = field(default=None, repr=False, compare=False)

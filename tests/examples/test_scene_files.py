@@ -91,6 +91,15 @@ def test_set_on_a_scene_file_is_checked_against_its_defaults(tmp_path):
                                 "theta_deg=95"), "theta_deg must lie in [0, 90), got 95.0")
 
 
+def test_a_scene_file_run_summary_names_the_file_and_its_docs_page(tmp_path):
+    """The end-of-run summary of a file scene names the file (not only its stem) and sends
+    the reader to the page on scene files."""
+    r = _nsmb("run", str(EXAMPLE), "--out", str(tmp_path / "o"), "--t-final", "0.05")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.splitlines()[0].startswith(f"nsmb: {EXAMPLE} -> ")
+    assert "read: docs/own-system.md" in r.stdout
+
+
 def test_problems_dir_lists_scene_files_and_notes_the_others(tmp_path):
     shutil.copy(EXAMPLE, tmp_path / "incline_stop.py")
     (tmp_path / "rest_disk.py").write_text(UNNAMED)
