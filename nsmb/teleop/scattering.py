@@ -19,7 +19,6 @@ not hold) are integrated exactly over the sample (ZOH of the wave inputs).
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,7 +29,7 @@ from nsmb.teleop.channel import DelayModel, as_delay_model, receive_schedule
 from nsmb.teleop.design import check_delay
 from nsmb.teleop.filters import sos_from_tf_discrete, sos_step
 from nsmb.teleop.models import tustin
-from nsmb.teleop.simulate import TeleopResult, loop_status
+from nsmb.teleop.simulate import TeleopResult, loop_status, timed_loop
 
 
 @dataclass(frozen=True)
@@ -179,10 +178,7 @@ def simulate_scattering(
         return _loop(qr[:k], qref_d[:k], recv_s[:k], recv_m[:k], Adm, Bdm, Ads, Bds, fs, fs_u,
                      rb, cfg.b, Ws, cfg.K_h, cfg.D_h, *(a[:k] for a in arrs.values()))
 
-    loop(0)  # loads (or compiles) the kernel outside the timed loop
-    t0 = time.perf_counter()
-    stop = loop(n)
-    wall = time.perf_counter() - t0
+    stop, compile_s, wall = timed_loop(loop, n)
     status = loop_status(stop, n, cfg.Ts, arrs.values())
     dT1 = int(round(m1.nominal / cfg.Ts))
     qdel = np.concatenate([np.full(min(dT1, n), qref[0]), qref[: n - dT1]]) if dT1 else qref.copy()
@@ -191,5 +187,5 @@ def simulate_scattering(
         t=np.arange(n) * cfg.Ts, qref=qref.copy(), qref_delayed=qdel, qm=arrs["qm"] + offset,
         qs=arrs["qs"] + offset, qs_plant=arrs["qs"] + offset, vm=arrs["vm"], vs=arrs["vs"],
         v=arrs["um"], dhat=z, mismatch=z.copy(), tau_m=arrs["fm"], tau_s=arrs["fs"], d=z.copy(),
-        config=cfg, wall_s=wall, status=status,
+        config=cfg, wall_s=wall, status=status, compile_s=compile_s,
     )

@@ -17,6 +17,7 @@ is split into ``substeps`` exact-ZOH substeps with the friction force held per s
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -206,6 +207,10 @@ class TeleopResult:
     status : str
         ``"ok"``, or ``"non-finite at t=…"``: the loop stopped at the first sample whose
         positions or actuation were not finite; the samples after it are NaN (not simulated).
+    compile_s : float or None
+        Measured wall time of the zero-sample call that loads the loop's compiled kernel
+        from numba's cache, or compiles it, before the timed loop (s); ``None`` for a loop
+        written in Python, which compiles nothing of its own.
     """
 
     t: Array
@@ -225,6 +230,7 @@ class TeleopResult:
     config: TeleopConfig
     wall_s: float
     status: str
+    compile_s: float | None = None
 
     @property
     def ok(self) -> bool:
@@ -332,6 +338,21 @@ def loop_status(stop: int, n: int, Ts: float, arrays) -> str:
     return f"non-finite at t={stop * Ts:.6g} (sample {stop} of {n})"
 
 
+def timed_loop(loop: Callable[[int], int], n: int) -> tuple[int, float, float]:
+    """Run a compiled sample loop ``loop(k)`` (the first ``k`` samples; returns where it
+    stopped) over ``n`` samples, its kernel loaded first.
+
+    ``loop(0)`` simulates nothing: it loads the kernel from numba's cache (or compiles it),
+    so the timed ``loop(n)`` holds the samples alone. Returns ``(stop, compile_s, wall_s)``.
+    """
+    c0 = time.perf_counter()
+    loop(0)
+    t0 = time.perf_counter()
+    stop = loop(n)
+    wall = time.perf_counter() - t0
+    return stop, t0 - c0, wall
+
+
 def _derivative(x: Array, Ts: float) -> Array:
     return np.gradient(x, Ts) if len(x) > 2 else np.zeros_like(x)
 
@@ -392,10 +413,7 @@ def simulate_teleop(
                      bool(cfg.feedforward), cfg.master_nominal.J, cfg.master_nominal.B,
                      float(cfg.dhat_max), *(a[:k] for a in out.values()))
 
-    loop(0)  # loads (or compiles) the kernel outside the timed loop
-    t0 = time.perf_counter()
-    stop = loop(n)
-    wall = time.perf_counter() - t0
+    stop, compile_s, wall = timed_loop(loop, n)
     status = loop_status(stop, n, Ts, out.values())
     t = np.arange(n) * Ts
     dT1 = int(round(m1.nominal / Ts))
@@ -405,4 +423,5 @@ def simulate_teleop(
         qs=out["qs"] + offset, qs_plant=out["qsp"] + offset, vm=out["vm"], vs=out["vs"],
         v=out["v"] + offset, dhat=out["dhat"], mismatch=out["mis"], tau_m=out["tau_m"],
         tau_s=out["tau_s"], d=d.copy(), config=cfg, wall_s=wall, status=status,
+        compile_s=compile_s,
     )

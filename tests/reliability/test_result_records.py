@@ -41,7 +41,9 @@ def test_teleop_record_absent_solver_and_measured_timing(tmp_path):
               "steps_with_contact_problem", "lemke_steps"):
         assert st[k] is None, k
     assert st["loop_wall_s"] == r.wall_s and st["us_per_step"] == 1e6 * r.wall_s / 2001
-    assert st["compile_s"] is None  # nothing compiled was timed
+    # the kernel load before the loop, timed apart from it
+    assert r.compile_s is not None and r.compile_s >= 0.0
+    assert st["compile_s"] == r.compile_s
     assert tr.metadata["stopped_early"] is None
     # the file leaves them out, stats.json says null, and a reload gives None back
     out = tr.write_dir(tmp_path)
@@ -52,6 +54,43 @@ def test_teleop_record_absent_solver_and_measured_timing(tmp_path):
     back = Trajectory.load(out / "trajectory.npz")
     assert all(getattr(back, k) is None for k in UNMEASURED)
     np.testing.assert_array_equal(back.q, tr.q)
+
+
+def test_teleop_study_times_kernel_loads_of_every_loop_and_none_without_loops():
+    """A study sums the kernel loads of its sample loops into ``compile_s``, as it sums the
+    loops into ``loop_wall_s``; a frequency-domain study runs no loop: both are null."""
+    a = simulate_teleop(_teleop_cfg(), np.ones(501))
+    b = simulate_teleop(_teleop_cfg().with_(mode="smith"), np.ones(501))
+    st = study_trajectory(_Study({"case": {"impact": a, "smith": b}}), a).stats()
+    assert st["compile_s"] == a.compile_s + b.compile_s
+    assert st["loop_wall_s"] == a.wall_s + b.wall_s
+    st = study_trajectory(_Study({}), None).stats()
+    assert st["compile_s"] is None and st["loop_wall_s"] is None
+
+
+def test_teleop_cold_compile_is_in_compile_s_not_in_the_loop(tmp_path):
+    """With an empty numba cache the sample loop's kernel compiles before the timed loop: in a
+    fresh process, ``compile_s`` (a cold compile of the loop and its filter kernels, seconds)
+    exceeds the 2001-sample loop (about 0.5 ms) many times over. The factor 20 leaves room
+    for a loaded machine, which slows both."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = ("import json, numpy as np\n"
+            "from tests.reliability.test_result_records import _teleop_cfg\n"
+            "from nsmb.teleop.simulate import simulate_teleop\n"
+            "r = simulate_teleop(_teleop_cfg(), np.ones(2001))\n"
+            "print(json.dumps([r.compile_s, r.wall_s]))\n")
+    root = Path(__file__).resolve().parents[2]
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba"),
+           "PYTHONPATH": os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")])}
+    out = subprocess.run([sys.executable, "-c", code], cwd=root, env=env, capture_output=True,
+                         text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    compile_s, wall_s = json.loads(out.stdout.strip().splitlines()[-1])
+    assert compile_s > 20.0 * wall_s, (compile_s, wall_s)
 
 
 def test_teleop_loop_stops_on_non_finite():
@@ -133,3 +172,24 @@ def test_ft_task_space_loop_stops_on_non_finite():
         simulate_taskspace(g, omega0=(1e200, 0.0, 0.0), t_final=0.01, h=1e-5, every=10)
     with pytest.raises(ValueError, match="omega0 must be finite"):
         simulate_taskspace(g, omega0=(np.nan, 0.0, 0.0), t_final=0.01)
+
+
+def test_teleop_contact_kernel_load_leaves_the_run_unchanged():
+    """teleop-contact times its controller's kernel load apart from the engine's loop
+    (``controller_compile_s``, part of ``compile_s``); the controller is reset after that
+    call, so the run is the one a fresh controller gives, bit for bit."""
+    from nsmb.simulate import simulate
+    from nsmb.studies.teleop import contact
+
+    h, t_final = 5e-4, 0.6  # past t_start = 0.5 s, where the stroke begins
+    tr = contact.run({}, h=h, t_final=t_final)
+    c = tr.metadata["controller_compile_s"]
+    assert c is not None and c >= 0.0
+    assert tr.metadata["compile_s"] >= c
+    p = dict(contact.DEFAULTS)
+    setup = contact.build(p)
+    ref = simulate(setup.model, setup.state0, h=h, t_final=t_final,
+                   controller=setup.controller)
+    np.testing.assert_array_equal(tr.q, ref.q)
+    np.testing.assert_array_equal(tr.u, ref.u)
+    assert tr.q.shape[0] == round(t_final / h) + 1

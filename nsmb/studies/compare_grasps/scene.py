@@ -297,7 +297,11 @@ def _shown(results: list[PairResult], params: dict) -> int:
 
 def _cli_run(params: dict, *, h: float, t_final: float, solver: str, progress: bool):
     """``nsmb run compare-grasps``: the sweep; returns the contact-grasp trajectory of the shown
-    amplitude, whose ``write_dir`` also writes the table, the figure and every pair's runs."""
+    amplitude, whose ``write_dir`` also writes the table, the figure and every pair's runs.
+
+    Its ``compile_s`` sums the kernel loads of every run of the sweep (the first run loads or
+    compiles the engine's kernels, the later ones find them loaded); ``loop_wall_s`` is the
+    shown run's loop, as ``steps``. Each ``pair_*`` run keeps its own figures."""
     steps = tuple(float(s) for s in params["steps"])
     over = {"mu": float(params["mu"]), "delta_ref": float(params["delta_ref"]),
             "t_step": float(params["t_step"]), "h": float(h)}  # fmt: skip
@@ -312,6 +316,9 @@ def _cli_run(params: dict, *, h: float, t_final: float, solver: str, progress: b
 
     run = _Run(**{f: getattr(shown, f) for f in shown.__dataclass_fields__})
     run.metadata["compare_breakdown"] = breakdown(results)
+    # a copy: the shown pair's own run (pair_<k>_contact) keeps its own compile_s
+    run.metadata = {**run.metadata, "compile_s": sum(
+        t.metadata["compile_s"] for r in results for t in (r.fixed, r.contact))}
     return run
 
 

@@ -169,10 +169,34 @@ def summarize(ctrl: TeleopArmController, p: dict) -> dict:
     }
 
 
+def load_controller_kernels(setup, h: float, *, progress: bool = False) -> float:
+    """Load (or compile) the compiled kernels of the scene's controller before the engine's
+    timed loop; returns the seconds it took.
+
+    The controller runs in Python at every engine step and calls numba kernels (the tip
+    servo, the planar kinematics, the IMPACT master, the slave law, the master device). One
+    call on the initial state, at the first step's midpoint, loads every one of them; the
+    controller is then reset, so the run starts from the same state as without the call.
+    Without it the first engine step would load them inside the timed loop.
+    """
+    from nsmb.control.base import Sensors
+    from nsmb.progress import COMPILE_MESSAGE, Ticker
+
+    nc = len(setup.model.contacts)
+    sensors = Sensors(Lambda_N=np.zeros(nc), Lambda_T=np.zeros(nc), g_N=np.zeros(nc), h=h)
+    with Ticker(COMPILE_MESSAGE, enabled=progress) as tk:
+        setup.controller(0.5 * h, setup.state0.q.copy(), setup.state0.u.copy(), sensors)
+    setup.controller.reset()
+    return tk.seconds
+
+
 def run(params: dict, *, h: float = 5e-4, t_final: float = 15.0, solver: str = "prox",
         progress: bool = False):
     """Simulate the scene; the trajectory also writes the contact figure, ``summary.json`` and
-    the controller's per-sample log (``teleop_runs.npz``)."""
+    the controller's per-sample log (``teleop_runs.npz``).
+
+    ``compile_s`` sums the load of the controller's kernels
+    (:func:`load_controller_kernels`, also ``controller_compile_s``) and the engine's."""
     from nsmb.simulate import simulate
     from nsmb.studies.teleop.trajectory import make_trajectory
     from nsmb.teleop.plots import contact_figure
@@ -183,6 +207,7 @@ def run(params: dict, *, h: float = 5e-4, t_final: float = 15.0, solver: str = "
     if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
         raise ValueError(f"the step h={h} must divide the controller sample Ts={p['Ts']}")
     setup = build(p)
+    ctrl_s = load_controller_kernels(setup, h, progress=progress)
     traj = simulate(setup.model, setup.state0, h=h, t_final=t_final,
                     controller=setup.controller, solver=solver, progress=progress)
     log = setup.controller.arrays()
@@ -190,7 +215,9 @@ def run(params: dict, *, h: float = 5e-4, t_final: float = 15.0, solver: str = "
     fig = contact_figure({p["mode"]: log}, p["gap0"],
                          f"{NAME}: {p['surface']} wall, {p['mode']}, Td={p['Td']} s")
     return make_trajectory(None, None, None, base=traj, figures={"contact": fig},
-                           summary=summary, signals={f"log/{k}": v for k, v in log.items()})
+                           summary=summary, signals={f"log/{k}": v for k, v in log.items()},
+                           metadata={"controller_compile_s": ctrl_s,
+                                     "compile_s": ctrl_s + traj.metadata["compile_s"]})
 
 
 def _scene():

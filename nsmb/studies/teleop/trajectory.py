@@ -89,22 +89,30 @@ def result_signals(runs: dict) -> dict[str, np.ndarray]:
 
 
 def loop_record(runs: dict) -> dict[str, Any]:
-    """Measured sample-loop time of every time-domain run of a study (``loop_wall_s``,
-    ``us_per_step`` per sample, ``loop_samples``) and ``stopped_early``: the runs whose loop
-    stopped on a non-finite sample (``None`` if none). Without time-domain runs (a
-    frequency-domain study) nothing is timed and only ``stopped_early`` is given."""
+    """Measured times of every time-domain run of a study and ``stopped_early``.
+
+    ``loop_wall_s`` sums the sample loops (``us_per_step`` per sample, ``loop_samples``),
+    ``compile_s`` the kernel loads before them (the first run loads or compiles the kernel,
+    the later ones find it loaded). ``stopped_early`` names the runs whose loop stopped on a
+    non-finite sample (``None`` if none). Without time-domain runs (a frequency-domain
+    study) nothing is timed or compiled and only ``stopped_early`` is given."""
     wall, samples, stopped = 0.0, 0, {}
+    compile_s: float | None = None
     for case, modes in runs.items():
         for mode, r in modes.items():
             if not hasattr(r, "wall_s"):  # recorded signals, not a simulated loop
                 continue
             wall += r.wall_s
             samples += len(r.t)
+            if r.compile_s is not None:
+                compile_s = (compile_s or 0.0) + r.compile_s
             if r.status != "ok":
                 stopped[f"{case}/{mode}"] = r.status
     out: dict[str, Any] = {"stopped_early": stopped or None}
     if samples:
         out.update(loop_wall_s=wall, us_per_step=1e6 * wall / samples, loop_samples=samples)
+    if compile_s is not None:
+        out["compile_s"] = compile_s
     return out
 
 
