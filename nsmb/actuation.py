@@ -26,7 +26,7 @@ __all__ = ["LAWS", "LAW_PD_GRAVITY_STEP", "ControlLaw", "eval_law", "law_of"]
 def eval_law(kind, t, q, u, fp, ip, out):
     """Evaluate law ``kind`` at ``(t, q, u)`` into ``out`` (the engine's ``tau``, n_u).
 
-    Called by :func:`nsmb.stepping.run_steps` once per step with ``t = t_M``, ``q = q_M``,
+    Called by :func:`nsmb.engine.run_steps` once per step with ``t = t_M``, ``q = q_M``,
     ``u = u_A``, exactly what the Python controller would be given.
     """
     if kind == LAW_PD_GRAVITY_STEP:

@@ -2,7 +2,7 @@
 
 Input is validated before any step (``ValueError`` naming the parameter; a stored trajectory above
 :func:`nsmb.runlimits.memory_bound` is refused with the estimate). The steps run in compiled batches
-(:func:`nsmb.stepping.run_steps`) of about 0.1 s each, between which the progress bar advances and a
+(:func:`nsmb.engine.run_steps`) of about 0.1 s each, between which the progress bar advances and a
 stop request (Ctrl-C / SIGTERM under ``nsmb``, :mod:`nsmb.interrupt`) ends the run with
 ``metadata["stopped_early"]`` set. With a Python controller the compiled loop calls it once per step
 at the midpoint ``(t_M, q_M, u_A)`` (zero-order hold over the step) through ``numba.objmode``,
@@ -25,14 +25,7 @@ import numpy as np
 from nsmb import __version__, interrupt
 from nsmb.actuation import ControlLaw, law_of
 from nsmb.control.base import Sensors
-from nsmb.events import RELEASE_MARGIN, detect_events
-from nsmb.forces import flat_mass_matrix
-from nsmb.hooks import CONTROLLER_SLOT as _CONTROLLER_SLOT
-from nsmb.hooks import SOLVER_SLOT as _SOLVER_SLOT
-from nsmb.model import Model, State
-from nsmb.progress import COMPILE_MESSAGE, ProgressBar, Ticker
-from nsmb.runlimits import check_memory
-from nsmb.stepping import (
+from nsmb.engine import (
     CTRL_COMPILED,
     CTRL_NONE,
     CTRL_PYTHON,
@@ -45,9 +38,16 @@ from nsmb.stepping import (
     Records,
     StepControl,
     StepOptions,
-    make_work,
     run_steps,
 )
+from nsmb.events import RELEASE_MARGIN, detect_events
+from nsmb.forces import flat_mass_matrix
+from nsmb.hooks import CONTROLLER_SLOT as _CONTROLLER_SLOT
+from nsmb.hooks import SOLVER_SLOT as _SOLVER_SLOT
+from nsmb.model import Model, State
+from nsmb.progress import COMPILE_MESSAGE, ProgressBar, Ticker
+from nsmb.runlimits import check_memory
+from nsmb.stepping import make_work
 from nsmb.trajectory import Trajectory
 
 COMPILED_SOLVERS = {"prox": SOLVER_PROX, "lemke": SOLVER_LEMKE}
@@ -125,8 +125,7 @@ class _Record:
             return Records(self.Q, self.U, self.LN, self.LT, self.LB, self.GAP, self.GN,
                            self.GT, self.GNPRE, self.KV, self.RES, self.ITS, self.METH,
                            self.STAT, self.NACT, self.PRES, self.PITS)
-        w = self.w
-        return Records(self.wQ, self.wU, **{f: w[f] for f in Records._fields[2:]})
+        return Records(self.wQ, self.wU, **self.w)
 
     def state_u(self, k: int) -> np.ndarray:
         """The velocity row of step ``k``'s start as the loop sees it."""
@@ -377,7 +376,7 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
 
     # the sensors are views of the work arrays, which at call time hold the previous step's
     # impulses, midpoint gaps and Kelvin-Voigt forces (updated in place: copy to keep them)
-    sensors = Sensors(Lambda_N=w.warmN, Lambda_T=w.warmT, g_N=w.gaps, h=h,
+    sensors = Sensors(Lambda_N=w.warmN, Lambda_T=w.warmT[:, 0], g_N=w.gaps, h=h,
                       extra={"Lambda_B": w.warmB, "kv_force": w.kv_f})
     if not isinstance(compiled_controller, bool | np.bool_):
         raise ValueError(f"compiled_controller must be a bool, got {compiled_controller!r}")
@@ -410,9 +409,11 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
         ctrl, _cb = CTRL_NONE, None
 
     solver_i = COMPILED_SOLVERS.get(solver, SOLVER_EXTERNAL)
-    opts = StepOptions(h, scheme_i, theta, stdep, solver_i, tol, max_iter, mp, bilateral_beta,
-                       gap_tol, projection, projection_tol, projection_max_iter)
-    sctrl = StepControl(ctrl, law_kind, law_fp, law_ip, tau)
+    opts = StepOptions(h=h, solver=solver_i, tol=tol, max_iter=max_iter, beta=bilateral_beta,
+                       gap_tol=gap_tol, proj=projection, proj_tol=projection_tol,
+                       proj_iter=projection_max_iter, scheme=scheme_i, theta=theta,
+                       stdep=stdep, max_pivots=mp)
+    sctrl = StepControl(mode=ctrl, tau=tau, law=law_kind, fp=law_fp, ip=law_ip)
     with Ticker(COMPILE_MESSAGE, enabled=progress) as tk:
         _warm_up(fm, opts, sctrl, state0)
     compile_s = tk.seconds
@@ -522,7 +523,7 @@ def _warm_up(fm, opts: StepOptions, ctrl: StepControl, state0: State) -> None:
     Runs zero steps (``k0 = k1``), so no controller or Python solver is called.
     """
     w = make_work(fm)
-    scratch = StepControl(ctrl.mode, ctrl.law, ctrl.fp, ctrl.ip, np.zeros(fm.n_u))
+    scratch = ctrl._replace(tau=np.zeros(fm.n_u))
     run_steps(fm, w, opts, _scratch_records(fm, w, state0), 0, 0, state0.t, scratch)
 
 
@@ -569,9 +570,10 @@ def step_problem(model: Model, state: State, h: float, *, tau: np.ndarray | None
         lam[:] = 0.0
 
     rec = _scratch_records(fm, w, state)
-    opts = StepOptions(float(h), SCHEMES[scheme], theta, stdep, SOLVER_CAPTURE, 1e-9, 1, 1,
-                       bilateral_beta, gap_tol, False, 1e-10, 1)
-    ctrl = StepControl(CTRL_NONE, 0, np.zeros(1), np.zeros(1, dtype=np.int64), tau)
+    opts = StepOptions(h=float(h), solver=SOLVER_CAPTURE, tol=1e-9, max_iter=1,
+                       beta=bilateral_beta, gap_tol=gap_tol, proj_iter=1,
+                       scheme=SCHEMES[scheme], theta=theta, stdep=stdep, max_pivots=1)
+    ctrl = StepControl(mode=CTRL_NONE, tau=tau)
     NACT = rec.NACT
     prev = _SOLVER_SLOT[0]
     _SOLVER_SLOT[0] = capture

@@ -1,10 +1,10 @@
 """The cascade controller as a compiled law of the spatial engine's loop (no Python per step).
 
-The engine (:func:`nsmb.spatial.step.run_steps`) imports this kernel, as the planar engine
+The engine (:func:`nsmb.engine.run_steps`) imports this kernel, as the planar engine
 imports its laws' kernels from :mod:`nsmb.control` (:mod:`nsmb.actuation`); the fixed-grasp
 study packs its data (:class:`nsmb.studies.fixed_grasp.engine_closure.CompiledCascade`).
 
-:func:`cascade_law` does inside :func:`nsmb.spatial.step.run_steps` what
+:func:`cascade_law` does inside :func:`nsmb.engine.run_steps` what
 :class:`nsmb.studies.fixed_grasp.engine_closure.EngineCascade` does with Python glue around
 :class:`nsmb.control.cooperative.CascadeController`: the wrist-sensor filter on the previous
 step's weld wrench (time constant 1 ms), the commanded task of the Sec. 3.4.1 scene

@@ -37,7 +37,7 @@ The welds' contact-row coupling is only through ``G_P``; the contact rows' Jacob
 ``q_M'`` while the increment is applied at ``q_E`` (for a spinning body the two differ by
 ``Ad(Exp(h/2 Ω))``), so the iteration contracts at a rate ``O(h |Ω|)``, not quadratically.
 
-With the projection on, the step (:func:`nsmb.spatial.step.run_steps`) also keeps a contact
+With the projection on, the step (:func:`nsmb.engine.run_steps`) also keeps a contact
 loaded in the previous step active while ``g_N(q_M) ≤ tol`` (hysteresis by the projection's
 tolerance) and applies Newton's restitution to *resolvable* impacts only,
 ``γ_N^A < −|W_N(u_free − u_A)|`` (the planar rule and its reason: the ``e_N > 0`` Zeno tail).

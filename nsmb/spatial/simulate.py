@@ -2,7 +2,7 @@
 
 Inputs are validated before any step (``ValueError`` naming the parameter; a stored trajectory above
 :func:`nsmb.runlimits.memory_bound` is refused). The steps run in compiled batches of about 0.1 s
-(:func:`nsmb.spatial.step.run_steps`), between which a stop request (:mod:`nsmb.interrupt`) ends the
+(:func:`nsmb.engine.run_steps`), between which a stop request (:mod:`nsmb.interrupt`) ends the
 run with ``status = "interrupted by ..."``; a Python controller (the interface of
 :mod:`nsmb.control.base`) is called once per step at the midpoint ``(t_M, q_M, u_A)`` through
 ``numba.objmode`` (zero-order hold). Solvers: ``"prox"`` (compiled
@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from contact import ContactProblem
 from contact import solve as contact_solve
-from nsmb import hooks, interrupt
+from nsmb import engine, hooks, interrupt
 from nsmb.control.base import Sensors
 from nsmb.runlimits import check_memory
 from nsmb.spatial import step as _step
@@ -99,7 +99,7 @@ class SpatialResult:
     @property
     def projection_unconverged_steps(self) -> int:
         """Steps flagged ``4`` (projection missed its tolerance); 0 when it is off."""
-        return int(np.count_nonzero(self.step_status == _step.STATUS_PROJECTION))
+        return int(np.count_nonzero(self.step_status == engine.STATUS_PROJECTION))
 
     @property
     def us_per_step(self) -> float:
@@ -237,7 +237,7 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
     if controller is not None and not callable(controller):
         raise ValueError(f"controller must be callable, got {type(controller).__name__}")
     if law is not None:
-        if not isinstance(law, _step.CompiledLaw) or law.kind not in (_step.LAW_CASCADE,):
+        if not isinstance(law, _step.CompiledLaw) or law.kind not in (engine.LAW_CASCADE,):
             raise ValueError(f"law must be a CompiledLaw of a known kind, got {law!r:.80}")
         if controller is not None or tau is not None:
             raise ValueError("law and controller/tau are exclusive; give one")
@@ -261,11 +261,11 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
     Q, U = z((n + 1, model.n_q)), z((n + 1, nu))
     Q[0], U[0] = q0, u0
     n_p = n if projection else 1
-    records = _step.Records(
-        Q, U, LB=z((n, nb)), LN=z((n, nc)), LT=z((n, nc, 2)), GAP=z((n, nc)), GN=z((n, nc)),
-        GT=z((n, nc, 2)), KV=z((n, nkv)), DRIFT=z((n, 2)), RES=z(n), ITS=np.zeros(n, np.int64),
-        METH=np.zeros(n, np.int64), STAT=np.zeros(n, np.int64), NACT=np.zeros(n, np.int64),
-        PRES=z(n_p), PITS=np.zeros(n_p, np.int64))
+    records = engine.Records(
+        Q, U, GNPRE=None, LB=z((n, nb)), LN=z((n, nc)), LT=z((n, nc, 2)), GAP=z((n, nc)),
+        GN=z((n, nc)), GT=z((n, nc, 2)), KV=z((n, nkv)), DRIFT=z((n, 2)), RES=z(n),
+        ITS=np.zeros(n, np.int64), METH=np.zeros(n, np.int64), STAT=np.zeros(n, np.int64),
+        NACT=np.zeros(n, np.int64), PRES=z(n_p), PITS=np.zeros(n_p, np.int64))
     t0 = float(state0.t)
     stop = np.zeros(1, dtype=np.int64)
     stop_msg: list[str] = []
@@ -304,18 +304,21 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
 
     prev = (hooks.CONTROLLER_SLOT[0], hooks.SOLVER_SLOT[0])
     hooks.CONTROLLER_SLOT[0], hooks.SOLVER_SLOT[0] = cb, ext
-    solver_i = {"prox": _step.SOLVER_PROX, "cholesky": _step.SOLVER_CHOLESKY}.get(
-        solver, _step.SOLVER_EXTERNAL)
-    opts = _step.StepOptions(h, solver_i, tol, max_iter, beta, gap_tol, projection,
-                             projection_tol, projection_max_iter,
-                             PROJECTION_WELDS.index(projection_welds))
-    ctrl = _step.StepControl(cb is not None, tau_arr, stop,
-                             _step.LAW_NONE if law is None else law.kind,
-                             None if law is None else law.data)
+    solver_i = {"prox": engine.SOLVER_PROX, "cholesky": engine.SOLVER_CHOLESKY}.get(
+        solver, engine.SOLVER_EXTERNAL)
+    opts = engine.StepOptions(h=h, solver=solver_i, tol=tol, max_iter=max_iter, beta=beta,
+                              gap_tol=gap_tol, proj=projection, proj_tol=projection_tol,
+                              proj_iter=projection_max_iter,
+                              proj_welds=PROJECTION_WELDS.index(projection_welds))
+    mode = (engine.CTRL_PYTHON if cb is not None else
+            engine.CTRL_COMPILED if law is not None else engine.CTRL_NONE)
+    ctrl = engine.StepControl(mode=mode, tau=tau_arr, stop=stop,
+                              law=engine.LAW_NONE if law is None else law.kind,
+                              data=None if law is None else law.data)
     try:
         # zero-step call first: loads/compiles the kernel outside the timed loop (compile_s)
         c0 = time.perf_counter()
-        _step.run_steps(fl, w, pw, opts, records, 0, 0, t0, ctrl)
+        engine.run_steps(fl, w, opts, records, 0, 0, t0, ctrl, pw=pw)
         compile_s = time.perf_counter() - c0
         batches = interrupt.Batches(n)
         done = last = 0
@@ -328,7 +331,7 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
                     break
                 k1 = batches.next(done)
                 t_s = time.perf_counter()
-                last = _step.run_steps(fl, w, pw, opts, records, done, k1, t0, ctrl)
+                last = engine.run_steps(fl, w, opts, records, done, k1, t0, ctrl, pw=pw)
                 wall += time.perf_counter() - t_s
                 batches.measured(k1 - done)
                 if last < k1:
@@ -341,14 +344,14 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
         status = interrupted
     elif last < n:
         code = int(records.STAT[last])
-        if code == _step.STATUS_STOPPED and law is not None:
+        if code == engine.STATUS_STOPPED and law is not None:
             stop_msg.append(f"stopped at t={t0 + last * h:.6g}: the compiled law returned "
                             f"{float(law.data.out[0]):.3g}")
-        status = (stop_msg[0] if code == _step.STATUS_STOPPED and stop_msg else
+        status = (stop_msg[0] if code == engine.STATUS_STOPPED and stop_msg else
                   f"mass matrix not positive definite at step {last}" if code == 3 else
                   f"non-finite state at step {last - 1}")
     m = last if last < n else n
-    cut = {k: v[:m] for k, v in records._asdict().items()}
+    cut = {k: v[:m] for k, v in records._asdict().items() if v is not None}
     return SpatialResult(
         t=t0 + h * np.arange(m + 1), q=Q[: m + 1], u=U[: m + 1], lambda_b=cut["LB"],
         lambda_n=cut["LN"], lambda_t=cut["LT"], gap=cut["GAP"], gamma_n=cut["GN"],
@@ -366,7 +369,7 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
                   "projection_max_residual": float(cut["PRES"].max(initial=0.0)),
                   "projection_steps": int(np.count_nonzero(cut["PITS"])),
                   "projection_unconverged_steps": int(np.count_nonzero(
-                      cut["STAT"] == _step.STATUS_PROJECTION))} if projection else {}),
+                      cut["STAT"] == engine.STATUS_PROJECTION))} if projection else {}),
               "controller": (type(controller).__name__ if controller is not None else
                              f"compiled law {law.kind}" if law is not None else None)},
     )

@@ -1,13 +1,13 @@
-"""The compiled loops are specialised at compile time; a run compiles only what it uses.
+"""The compiled loop is specialised at compile time; a run compiles only what it uses.
 
-The planar and the spatial ``run_steps`` each pick one specialisation of their loop from the
-run's settings (:func:`nsmb.stepping.loop_key`, :func:`nsmb.spatial.step.loop_key`). numba
-prunes the branches a specialisation does not take before typing, so their kernels (the
-θ-method's finite differences, the position projection, the ``numba.objmode`` hooks) are
-neither compiled nor linked. Checked on numba's own untyped IR after its dead-branch pruning
-(no compilation needed), and by running: the same run twice gives the same bits, and a run
-through the hook specialisation (a Python controller that applies no torque) gives the bits
-of the plain one.
+:func:`nsmb.engine.run_steps` picks one specialisation ``(SPATIAL, LU, PROJ, PY, LAW)`` of the
+one loop from the run's family and settings (:func:`nsmb.engine.loop_key`). numba prunes the
+branches a specialisation does not take before typing, so their kernels (the other family's,
+the θ-method's finite differences, the position projection, the ``numba.objmode`` hooks, the
+compiled cascade law) are neither compiled nor linked. Checked on numba's own untyped IR after
+its dead-branch pruning (no compilation needed), and by running: the same run twice gives the
+same bits, and a run through the hook specialisation (a Python controller that applies no
+torque) gives the bits of the plain one.
 """
 
 import numpy as np
@@ -16,25 +16,31 @@ from numba.core import ir, types
 from numba.core.analysis import dead_branch_prune
 from numba.core.compiler import run_frontend
 
-from nsmb import stepping
+from nsmb import engine, stepping
 from nsmb.simulate import simulate
 from nsmb.spatial import Frame, FreeBody, PointContact, SpatialModel
 from nsmb.spatial import simulate as spatial_simulate
-from nsmb.spatial import step as spatial_step
 from nsmb.studies import run_scene
 
 
 def _referenced(dispatcher) -> set[str]:
     """Names of the globals and closure constants the loop still refers to after numba's
-    dead-branch pruning (every argument typed as a plain, non-literal value)."""
+    dead-branch pruning (every argument typed as a plain, non-literal value), and
+    ``family.kernel`` for the attributes it reads of the family modules."""
     fn = dispatcher.py_func
     fir = run_frontend(fn)
     dead_branch_prune(fir, [types.float64] * fn.__code__.co_argcount)
+    globs: dict[str, str] = {}
     names = set()
-    for block in fir.blocks.values():
-        for stmt in block.find_insts(ir.Assign):
-            if isinstance(stmt.value, ir.Global | ir.FreeVar):
-                names.add(getattr(stmt.value.value, "__name__", ""))
+    assigns = [st for b in fir.blocks.values() for st in b.find_insts(ir.Assign)]
+    for st in assigns:
+        if isinstance(st.value, ir.Global | ir.FreeVar):
+            globs[st.target.name] = st.value.name
+            names.add(st.value.name)
+    for st in assigns:
+        v = st.value
+        if isinstance(v, ir.Expr) and v.op == "getattr" and v.value.name in globs:
+            names.add(f"{globs[v.value.name]}.{v.attr}")
     return names
 
 
@@ -42,44 +48,50 @@ def _referenced(dispatcher) -> set[str]:
 @pytest.mark.parametrize("proj", [False, True])
 @pytest.mark.parametrize("py", [False, True])
 def test_planar_loop_refers_only_to_the_kernels_of_its_features(lu, proj, py):
-    names = _referenced(stepping.compiled_loop((lu, proj, py)))
-    assert ("_theta_free_velocity" in names) == lu
-    assert ("_project" in names) == proj
+    names = _referenced(engine.compiled_loop((False, lu, proj, py, engine.LAW_NONE)))
+    assert "spatial" not in names and not any(n.startswith("spatial.") for n in names)
+    assert ("planar.theta_free_velocity" in names) == lu
+    assert ("planar.lu_solve" in names) == lu
+    assert ("planar.project" in names) == proj
     assert ("call_controller" in names) == py
     assert ("call_solver" in names) == py
     # the compiled solvers and the compiled control laws are in every specialisation
-    assert {"_solve_problem", "eval_law"} <= names
+    assert {"planar.solve_problem", "planar.eval_law", "right_hand_side"} <= names
 
 
-@pytest.mark.parametrize("law", [spatial_step.LAW_NONE, spatial_step.LAW_CASCADE])
+@pytest.mark.parametrize("law", [engine.LAW_NONE, engine.LAW_CASCADE])
 @pytest.mark.parametrize("proj", [False, True])
 @pytest.mark.parametrize("py", [False, True])
 def test_spatial_loop_refers_only_to_the_kernels_of_its_features(proj, py, law):
-    names = _referenced(spatial_step.compiled_loop((proj, py, law)))
-    assert ("project" in names) == proj
+    names = _referenced(engine.compiled_loop((True, False, proj, py, law)))
+    assert "planar" not in names and not any(n.startswith("planar.") for n in names)
+    assert ("spatial.project" in names) == proj
     assert ("call_controller" in names) == py
     assert ("call_solver" in names) == py
-    assert ("cascade_law" in names) == (law == spatial_step.LAW_CASCADE)
-    assert {"prox_spatial", "smooth_dynamics"} <= names
+    assert ("spatial.cascade_law" in names) == (law == engine.LAW_CASCADE)
+    assert {"spatial.solve_problem", "spatial.smooth_dynamics", "right_hand_side"} <= names
+
+
+def _key(spatial=False, scheme=engine.SCHEME_MIDPOINT, stdep=False, proj=False,
+         mode=engine.CTRL_NONE, solver=engine.SOLVER_PROX, law=0):
+    opts = engine.StepOptions(h=1e-3, solver=solver, tol=1e-9, max_iter=10, beta=0.5,
+                              gap_tol=1e-9, proj=proj, scheme=scheme, stdep=stdep)
+    return engine.loop_key(spatial, opts, engine.StepControl(mode=mode, tau=None, law=law))
 
 
 def test_planar_key_follows_the_run_settings():
-    key = stepping.loop_key
-    mid, th = stepping.SCHEME_MIDPOINT, stepping.SCHEME_THETA
-    prox, lemke = stepping.SOLVER_PROX, stepping.SOLVER_LEMKE
-    ext, cap = stepping.SOLVER_EXTERNAL, stepping.SOLVER_CAPTURE
-    none, py, comp = stepping.CTRL_NONE, stepping.CTRL_PYTHON, stepping.CTRL_COMPILED
-    assert key(mid, True, False, none, prox) == (False, False, False)
-    assert key(mid, True, False, comp, lemke) == (False, False, False)
-    assert key(th, False, False, none, prox) == (False, False, False)  # M_hat = M: no LU
-    assert key(th, True, False, none, prox) == (True, False, False)
-    assert key(mid, False, True, none, prox) == (False, True, False)
-    assert key(mid, False, False, py, prox) == (False, False, True)
-    assert key(mid, False, False, none, ext) == (False, False, True)
-    assert key(mid, False, False, none, cap) == (False, False, True)
-    assert stepping.compiled_loop((False, True, False)) is stepping.compiled_loop(
-        (False, True, False))
-
+    th = engine.SCHEME_THETA
+    assert _key(stdep=True) == (False, False, False, False, 0)
+    assert _key(stdep=True, mode=engine.CTRL_COMPILED, solver=engine.SOLVER_LEMKE,
+                law=3) == (False, False, False, False, 0)  # planar laws: evaluated by kind
+    assert _key(scheme=th) == (False, False, False, False, 0)  # M_hat = M: no LU
+    assert _key(scheme=th, stdep=True) == (False, True, False, False, 0)
+    assert _key(proj=True) == (False, False, True, False, 0)
+    assert _key(mode=engine.CTRL_PYTHON) == (False, False, False, True, 0)
+    assert _key(solver=engine.SOLVER_EXTERNAL) == (False, False, False, True, 0)
+    assert _key(solver=engine.SOLVER_CAPTURE) == (False, False, False, True, 0)
+    assert engine.compiled_loop((False, False, True, False, 0)) is engine.compiled_loop(
+        (False, False, True, False, 0))
 
 
 def test_planar_options_of_other_python_types_reuse_the_signature():
@@ -90,30 +102,31 @@ def test_planar_options_of_other_python_types_reuse_the_signature():
 
     setup = get_scene("bouncing-ball").build(get_scene("bouncing-ball").params())
     fm = setup.model.flatten()
-    ctrl = stepping.StepControl(stepping.CTRL_NONE, 0, np.zeros(1), np.zeros(1, np.int64),
-                                np.zeros(fm.n_u))
-    as_floats = stepping.StepOptions(1e-3, 0, 0.5, False, 0, 1e-9, 200, 50, 0.5, 1e-9, False,
-                                     1e-10, 10)
-    as_others = stepping.StepOptions(np.float64(1e-3), np.int64(0), 1, np.bool_(False), 0,
-                                     1e-9, np.int32(200), 50, 1, 1e-9, np.bool_(False), 1e-10,
-                                     10)
+    ctrl = engine.StepControl(mode=engine.CTRL_NONE, tau=np.zeros(fm.n_u))
+    as_floats = engine.StepOptions(1e-3, 0, 1e-9, 200, 0.5, 1e-9, False, 1e-10, 10, 0, 0.5,
+                                   False, 50, 0)
+    as_others = engine.StepOptions(np.float64(1e-3), np.int64(0), 1e-9, np.int32(200), 1,
+                                   1e-9, np.bool_(False), 1e-10, 10, 0, 1, np.bool_(False), 50,
+                                   np.int64(0))
     ends = []
     for opts in (as_floats, as_others):
         w = stepping.make_work(fm)
         rec = _scratch_records(fm, w, setup.state0)
-        ends.append(stepping.run_steps(fm, w, opts, rec, 0, 1, 0, ctrl))
-    key = stepping.loop_key(0, False, False, stepping.CTRL_NONE, 0)
+        ends.append(engine.run_steps(fm, w, opts, rec, 0, 1, 0, ctrl))
     assert ends == [1, 1]
-    assert len(stepping.compiled_loop(key).signatures) == 1
+    assert len(engine.compiled_loop(_key()).signatures) == 1
+
 
 def test_spatial_key_follows_the_run_settings():
-    key = spatial_step.loop_key
-    none, cascade = spatial_step.LAW_NONE, spatial_step.LAW_CASCADE
-    assert key(spatial_step.SOLVER_PROX, False, False) == (False, False, none)
-    assert key(spatial_step.SOLVER_CHOLESKY, False, True) == (True, False, none)
-    assert key(spatial_step.SOLVER_PROX, True, False) == (False, True, none)
-    assert key(spatial_step.SOLVER_EXTERNAL, False, False) == (False, True, none)
-    assert key(spatial_step.SOLVER_PROX, False, False, cascade) == (False, False, cascade)
+    cascade = engine.LAW_CASCADE
+    assert _key(True) == (True, False, False, False, 0)
+    assert _key(True, solver=engine.SOLVER_CHOLESKY, proj=True) == (True, False, True, False, 0)
+    assert _key(True, mode=engine.CTRL_PYTHON) == (True, False, False, True, 0)
+    assert _key(True, solver=engine.SOLVER_EXTERNAL) == (True, False, False, True, 0)
+    assert _key(True, mode=engine.CTRL_COMPILED, law=cascade) == (True, False, False, False,
+                                                                  cascade)
+    # the θ-method's LU specialisation is the planar family's
+    assert _key(True, scheme=engine.SCHEME_THETA, stdep=True) == (True, False, False, False, 0)
 
 
 _PLANAR_FIELDS = ("t", "q", "u", "lambda_n", "lambda_t", "gap", "gamma_n", "gamma_t",
@@ -177,6 +190,5 @@ def test_spatial_options_of_other_python_types_reuse_the_signature():
     a = spatial_simulate(model, s0, h=1e-3, t_final=0.05)
     b = spatial_simulate(model, s0, h=np.float64(1e-3), t_final=0.05,
                          max_iter=np.int32(10_000), tol=np.float64(1e-9))
-    key = spatial_step.loop_key(spatial_step.SOLVER_PROX, False, False)
-    assert len(spatial_step.compiled_loop(key).signatures) == 1
+    assert len(engine.compiled_loop(_key(True)).signatures) == 1
     _assert_same_bits(a, b, ("q", "u", "lambda_n", "lambda_t", "gap", "residual"))

@@ -14,9 +14,9 @@ import math
 import numpy as np
 import pytest
 
+from nsmb.engine import STATUS_PROJECTION
 from nsmb.overrides import parse_assignments
 from nsmb.spatial import Frame, FreeBody, PointContact, SpatialModel, simulate
-from nsmb.spatial.step import STATUS_PROJECTION
 from tests.fixed.test_spatial_step import _period, _welded_pendulum
 
 G = 9.81

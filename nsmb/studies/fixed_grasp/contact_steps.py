@@ -3,7 +3,7 @@
 The scene records its signals every ``record_every`` steps; a researcher checking the contact
 law wants every step. The spatial engine already writes the environment row's impulses, gap,
 velocities and the solver record of every step into preallocated arrays inside its compiled
-loop (:func:`nsmb.spatial.step.run_steps`); this module only converts them, after the run, into
+loop (:func:`nsmb.engine.run_steps`); this module only converts them, after the run, into
 the scene's world-frame layout — nothing is added to the hot loop.
 
 Fields (``n`` steps; step ``k`` spans ``[t[k], t[k+1]]``; impulses on the object, N s):

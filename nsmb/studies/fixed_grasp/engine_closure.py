@@ -30,6 +30,7 @@ from nsmb.control.base import Sensors
 from nsmb.control.cascade_law import CascadeLaw
 from nsmb.control.cascade_tuning import lemma35_W
 from nsmb.control.cooperative import CascadeController
+from nsmb.engine import LAW_CASCADE
 from nsmb.grasp.kinematics import decompose
 from nsmb.grasp.so3 import euler_zyx
 from nsmb.spatial import (
@@ -43,7 +44,7 @@ from nsmb.spatial import (
     simulate,
 )
 from nsmb.spatial.kinematics import quat_to_rot
-from nsmb.spatial.step import LAW_CASCADE, CompiledLaw
+from nsmb.spatial.step import CompiledLaw
 from nsmb.studies.fixed_grasp.closed_chain import (
     FixedGraspResult,
     FixedGraspSystem,
