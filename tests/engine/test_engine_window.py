@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from nsmb import engine, hooks
-from nsmb.model import Disk, HalfPlane, Model, RigidBody, State
+from nsmb.model import State
+from nsmb.scenes import get_scene
 from nsmb.simulate import _scratch_records
 from nsmb.spatial import Frame, FreeBody, PointContact, SpatialModel
 from nsmb.spatial import step as spatial_step
@@ -38,11 +39,12 @@ def _records(rows: int, nq: int, nu: int, nc: int, nb: int, nkv: int, spatial: b
 
 
 def _planar():
-    ball = RigidBody("ball", 1.0, 0.004, Disk(0.1))
-    model = Model(bodies=(ball,), obstacles=(HalfPlane("ground"),))
-    fm = model.flatten()
-    s0 = State(T0, [0.0, 0.15, 0.0], [0.2, 0.0, 0.0])
-    return fm, make_work, s0.q, s0.u, None, (fm.n_u, fm.n_u, fm.ct_kind.shape[0], 0, 0)
+    sc = get_scene("bouncing-ball")
+    setup = sc.build(sc.params({"h0": 0.05, "mu": 0.3}))
+    fm = setup.model.flatten()
+    u0 = np.array(setup.state0.u, dtype=float)
+    u0[0] = 0.2
+    return fm, make_work, setup.state0.q, u0, None, (fm.n_u, fm.n_u, fm.ct_kind.shape[0], 0, 0)
 
 
 def _spatial():
