@@ -1,12 +1,12 @@
-"""The two ways a compiled time-stepping loop enters the interpreter, shared by the planar
-engine (:mod:`nsmb.stepping`) and the spatial one (:mod:`nsmb.spatial.step`).
+"""The two ways the compiled time-stepping loop (:func:`nsmb.engine.run_steps`) enters the
+interpreter, for every family of systems.
 
 A Python controller and a Python per-step solver (``contact.solve`` or a capture) are
 installed in :data:`CONTROLLER_SLOT` / :data:`SOLVER_SLOT` by the ``simulate`` function that
 runs the loop (saving and restoring what was there, so nested runs are fine); the loop calls
 :func:`call_controller` / :func:`call_solver`, which cross into ``numba.objmode`` with scalars
 and the loop's own arrays only. Each is its own function: it keeps the objmode block out of
-the big loop bodies, where numba's lowering mishandles it.
+the big loop body, where numba's lowering mishandles it.
 """
 
 from __future__ import annotations

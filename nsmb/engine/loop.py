@@ -72,7 +72,6 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
     SYM = not LU  # noqa: N806 G is symmetric unless M_hat is
     CASCADE = SPATIAL and LAW == LAW_CASCADE  # noqa: N806
 
-    @njit(cache=True)
     def loop(fm, w, pw, opts, rec, k0, k1, t0, ctrl, kb):
         """One specialisation of :func:`run_steps` (same arguments)."""
         # the options, the actuation and the records by name, once
@@ -316,7 +315,10 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                 return k + 1
         return k1
 
-    return loop
+    # one numba cache index per family: loading an index unpickles the argument types of every
+    # specialisation in it, which would import the other family's modules
+    loop.__qualname__ = f"{'spatial' if SPATIAL else 'planar'}_loop"
+    return njit(cache=True)(loop)
 
 
 _LOOPS: dict[tuple[bool, bool, bool, bool, int], object] = {}
@@ -386,13 +388,9 @@ def run_steps(fm: Any, w: Any, opts: StepOptions, rec: Any, k0: int, k1: int, t0
 
     Notes
     -----
-    The specialisation of the loop (:func:`loop_key`) follows from the family,
-    ``opts.scheme``, ``opts.stdep``, ``opts.proj``, ``opts.solver``, ``ctrl.mode`` and
-    ``ctrl.law``.
+    The specialisation (:func:`loop_key`) follows from the family and the settings.
     """
-    opts = normalized_options(opts)
-    ctrl = normalized_control(ctrl)
-    is_spatial = bool(type(w).SPATIAL)
-    key = loop_key(is_spatial, opts, ctrl)
+    opts, ctrl = normalized_options(opts), normalized_control(ctrl)
+    key = loop_key(bool(type(w).SPATIAL), opts, ctrl)
     return compiled_loop(key)(fm, w, _NO_WORK if pw is None else pw, opts, rec, int(k0),
                               int(k1), float(t0), ctrl, int(kb))

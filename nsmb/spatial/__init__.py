@@ -4,8 +4,9 @@
   bodies with quaternions, welds, Kelvin–Voigt and frictional sphere–plane contacts) and the
   mutable :class:`SpatialState`;
 * :mod:`nsmb.spatial.kinematics` — compiled frames, Jacobians, ``M``, ``h`` (numba);
-* :mod:`nsmb.spatial.step` — the midpoint Moreau step: welds and active contacts assembled into
-  one ``contact.ContactProblem`` (dim 3, bilateral rows first), solved by
+* :mod:`nsmb.spatial.step` — the kernels of the midpoint Moreau step the engine's loop
+  (:func:`nsmb.engine.run_steps`) runs for this family: welds and active contacts in one
+  ``contact.ContactProblem`` (dim 3, bilateral rows first), solved by
   :func:`contact.kernels.prox_spatial`;
 * :mod:`nsmb.spatial.simulate` — :func:`simulate` (validation, controller hook, solver choice).
 """

@@ -16,7 +16,7 @@ For a step ``[t_A, t_E]`` of length ``h`` (thesis (3.39)–(3.41)):
    :class:`contact.ContactProblem` with ``dim = 3``, unknowns ``[bilateral (6 per weld),
    normals, (t_1, t_2) per contact]``), Newton's law (D.26) and the compliant Kelvin–Voigt
    row (3.119) with ``s = d + h k/2`` as in the planar family;
-5. **drift stabilisation on the bilateral rows** (velocity level, the planar engine's choice):
+5. **drift stabilisation on the bilateral rows** (velocity level, the planar family's choice):
    ``c_B = W_Bᵀ u_free + (2β/h) g_B(q_M)``, i.e. ``ξ_B = 0`` sets ``(h/2) W_Bᵀ u_E =
    −β g_B(q_M)``. To first order the weld error then propagates from midpoint to midpoint as
    ``g_B(q_M') = (1 − 2β) g_B(q_M) + (h²/2) κ + h ε`` (``κ`` the rows' curvature term
