@@ -13,12 +13,12 @@ import pytest
 
 from nsmb import engine, hooks
 from nsmb.model import State
-from nsmb.scenes import get_scene
 from nsmb.simulate import _scratch_records
 from nsmb.spatial import Frame, FreeBody, PointContact, SpatialModel
 from nsmb.spatial import step as spatial_step
 from nsmb.spatial.projection import make_proj_work
 from nsmb.stepping import make_work
+from nsmb.studies import get_scene
 
 H, N, N1, T0 = 1e-3, 120, 47, 0.25
 
