@@ -1,11 +1,13 @@
 """Suite-wide set-up: under pytest-xdist, each family of numba kernels is compiled once.
 
 On an empty numba cache (a fresh clone, CI) the workers start their first test files at the
-same moment and each compiles the same kernels: the contact solvers and the planar engine loop
-were compiled by both workers, about half of the suite's compile time. Here each worker, before
-its first test, compiles one family of kernels (:data:`FAMILIES`, assigned round-robin by
-worker number) by running a few steps through the public API, then waits until the other
-families are compiled too and loads them from numba's cache. With a warm cache each family
+same moment, and a kernel that test files on both workers reach while it is still compiling
+is compiled by both: the contact solvers, the planar engine loop, the fixed grasp's spatial
+loop, the disk-pile step and the plain spatial loop are each used by files that run on both
+workers. Here the workers, before their first test, compile :data:`FAMILIES` between them by
+running a few steps through the public API: each takes the next family no worker has taken
+yet (costliest first, so the shares come out about even), and when none is left waits until
+the others' are compiled too and loads them from numba's cache. With a warm cache each family
 costs a cache load (a few seconds). A family that fails to warm is left to the tests, which
 then report the failure themselves.
 """
@@ -36,7 +38,14 @@ def _warm_planar() -> None:
         solve(p, method=method)
 
 
-def _warm_spatial() -> None:
+def _warm_disk_pile() -> None:
+    """The disk-pile scene's own step loop and solvers."""
+    from nsmb.studies import run_scene
+
+    run_scene("disk-pile", {"n": 10}, t_final=0.01)
+
+
+def _warm_spatial_grasp() -> None:
     """The spatial engine loop with welds and the compiled cascade controller, the serial arm
     kernels (the fixed grasp's compile set) and the spatial contact solver."""
     import numpy as np
@@ -49,8 +58,20 @@ def _warm_spatial() -> None:
     solve(ContactProblem(G=G, c=np.array([-1.0, 0.2, 0.1]), mu=np.array([0.5]), dim=3))
 
 
-#: (name, warm function); worker ``k`` warms family ``k mod len(FAMILIES)``.
-FAMILIES = (("planar", _warm_planar), ("spatial", _warm_spatial))
+def _warm_spatial_plain() -> None:
+    """The plain spatial loop (no controller, no projection): a sphere above a floor."""
+    from nsmb.spatial import Frame, FreeBody, PointContact, SpatialModel, simulate
+
+    ball = FreeBody.solid_sphere(1.0, 0.1)
+    model = SpatialModel(bodies=(ball,), contacts=(
+        PointContact(Frame.body(0), 0.1, (0, 0, 0), (0, 0, 1), mu=0.3, e_N=0.5),))
+    simulate(model, model.state(body_x=[(0, 0, 0.105)]), h=1e-3, t_final=0.01)
+
+
+#: (name, warm function), costliest first (cold compile on an idle machine: about 60, 50, 35
+#: and 20 s); the workers take them in this order, each the next one not yet taken.
+FAMILIES = (("spatial-grasp", _warm_spatial_grasp), ("planar", _warm_planar),
+            ("disk-pile", _warm_disk_pile), ("spatial-plain", _warm_spatial_plain))
 
 
 def _pid_alive(path: Path) -> bool:
@@ -58,6 +79,20 @@ def _pid_alive(path: Path) -> bool:
         os.kill(int(path.read_text()), 0)
     except (OSError, ValueError):
         return False
+    return True
+
+
+def _claim(d: Path, name: str) -> bool:
+    """Take family ``name`` for this process; ``False`` if another worker took it first
+    (the pid file appears with its content in one step, so a reader never sees it empty)."""
+    tmp = d / f"{name}.{os.getpid()}"
+    tmp.write_text(str(os.getpid()))
+    try:
+        os.link(tmp, d / f"{name}.pid")
+    except FileExistsError:
+        return False
+    finally:
+        tmp.unlink()
     return True
 
 
@@ -77,22 +112,21 @@ def pytest_sessionstart(session) -> None:
     info = getattr(session.config, "workerinput", None)
     if info is None or int(info.get("workercount", 1)) < 2:
         return
-    k = int(str(info.get("workerid", "gw0")).removeprefix("gw") or 0)
     d = Path(tempfile.gettempdir()) / f"nsmb-warm-{info.get('testrunuid', 'run')}"
     d.mkdir(exist_ok=True)
-    mine = [f for i, f in enumerate(FAMILIES) if i % int(info["workercount"]) == k]
-    for name, warm in mine:
-        (d / f"{name}.pid").write_text(str(os.getpid()))
+    for name, warm in FAMILIES:
+        if not _claim(d, name):
+            continue
         t0 = time.perf_counter()
         try:
             warm()
         except Exception as exc:  # the tests of that family report it
             warnings.warn(f"warming the {name} kernels failed: {exc!r}", stacklevel=1)
         finally:
-            (d / f"{name}.done").write_text(f"{time.perf_counter() - t0:.1f}")
+            (d / f"{name}.done").write_text(f"{time.perf_counter() - t0:.1f} {os.getpid()}")
     for name, _ in FAMILIES:
         _wait_for(d, name)
     took = {n: (d / f"{n}.done").read_text() if (d / f"{n}.done").exists() else "?"
             for n, _ in FAMILIES}
-    print(f"[{info.get('workerid')}] kernels warm: "
-          + ", ".join(f"{n} {s} s" for n, s in took.items()), file=sys.stderr)
+    print(f"[{info.get('workerid')} {os.getpid()}] kernels warm (s, by pid): "
+          + ", ".join(f"{n} {s}" for n, s in took.items()), file=sys.stderr)
