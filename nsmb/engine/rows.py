@@ -7,6 +7,12 @@ Coulomb disk; ``nt = 2``: spatial Coulomb cone). These kernels assemble its rows
 right-hand side with the contact laws, apply its impulses, keep the warm starts and write
 the per-step records; the family kernels (:mod:`nsmb.stepping`, :mod:`nsmb.spatial.step`)
 supply the kinematics, the dynamics, the Delassus matrix and the compiled solvers.
+
+They are inlined into the loop at numba's IR level (``inline="always"``), so the family's
+closure constants (``nt`` above all) fold into them: as separately compiled calls the
+bouncing ball's step took 1.02 µs against 0.85 µs inlined, the non-fixed grasp's 3.36 against
+3.14 µs (best of 9, ``python benchmarks/bench_scenes.py --against OTHER_CHECKOUT --only
+bouncing-ball nonfixed-grasp --repeat 9``, load 2.7–2.9), with the same bits.
 """
 
 from __future__ import annotations
@@ -15,7 +21,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def active_set(gaps, warmN, ct_k, gap_tol, proj, proj_tol, act):
     """Indices of the active contacts into ``act``, their number returned.
 
@@ -32,7 +38,7 @@ def active_set(gaps, warmN, ct_k, gap_tol, proj, proj_tol, act):
     return na
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def assemble(WB, WN, WT1, WT2, nt, act, na, nb, ct_mu, Wa, mu_a):
     """The rows ``W^T`` of the step problem into ``Wa``: ``[W_B; W_N; W_T]`` of the ``na``
     active contacts ``act``, tangents ``nt`` per contact (``WT2`` read when ``nt == 2``);
@@ -52,7 +58,7 @@ def assemble(WB, WN, WT1, WT2, nt, act, na, nb, ct_mu, Wa, mu_a):
         mu_a[a] = ct_mu[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def right_hand_side(Wa, ufree, u_A, G, m, nb, na, nt, act, gB, gaps, ct_k, ct_d, ct_eN, ct_eT,
                     beta, h, theta, theta_scheme, proj, imp, warmB, warmN, warmT, c, lam):
     """``c`` of ``ξ = G Λ + c`` with the contact laws, and the warm start ``lam``.
@@ -114,7 +120,7 @@ def right_hand_side(Wa, ufree, u_A, G, m, nb, na, nt, act, gB, gaps, ct_k, ct_d,
             lam[r] = warmT[i, (r - nb - na) % nt]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def apply_impulses(lam, Y, m, blk, mask, u_E):
     """``u_E += M⁻¹ W Λ`` with the rows ``Y = M⁻¹ W`` (column blocks ``blk`` of the block
     diagonal ``M``; a row touches block ``b`` when bit ``b`` of ``mask[r]`` is set)."""
@@ -127,7 +133,7 @@ def apply_impulses(lam, Y, m, blk, mask, u_E):
                         u_E[j] += lr * Y[r, j]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def store_warm(lam, act, na, nb, nt, warmB, warmN, warmT):
     """The step's impulses per constraint and contact (0 on inactive contacts): the next
     step's warm start and what the controller's sensors read."""
@@ -144,7 +150,7 @@ def store_warm(lam, act, na, nb, nt, warmB, warmN, warmT):
             warmT[i, s] = lam[nb + na + nt * a + s]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def record_normals(k, warmB, warmN, gaps, WN, u_E, kv_f, LB, LN, GAP, GN, KV):
     """Row ``k`` of the records every family writes: ``Λ_B``, ``Λ_N``, ``g_N(q_M)``,
     ``γ_N,E = W_N^T u_E`` and the Kelvin–Voigt forces."""
@@ -161,7 +167,7 @@ def record_normals(k, warmB, warmN, gaps, WN, u_E, kv_f, LB, LN, GAP, GN, KV):
         KV[k, i] = kv_f[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def all_finite(q, u):
     """True when every entry of ``q`` and ``u`` is finite."""
     for j in range(q.shape[0]):
