@@ -7,10 +7,11 @@ Usage::
 Rows (warm: every path runs once for 10 steps first, so numba's compile / cache load is
 excluded; the best of ``--repeat`` runs is reported, the machine is shared):
 
-* ``engine, compiled controller`` — the default ``nsmb run fixed-grasp``: spatial Moreau step
-  (welds + Kelvin–Voigt in one dim-3 step problem, prox_spatial) with the cascade controller as
-  a compiled law inside the engine's loop (:func:`nsmb.control.cascade_law.cascade_law`);
-* ``engine, compiled, --solver cholesky`` — the weld-only step problems solved directly;
+* ``engine, compiled controller (cholesky)`` — the default ``nsmb run fixed-grasp``: spatial
+  Moreau step (12 weld rows, the Kelvin–Voigt surface as a force) with the cascade controller
+  as a compiled law inside the engine's loop (:func:`nsmb.control.cascade_law.cascade_law`),
+  every step problem solved directly (``--solver cholesky``);
+* ``engine, compiled, --solver prox`` — the same step problems solved by prox_spatial;
 * ``engine, Python controller`` — the same step with the ``CascadeController`` object;
 * ``engine alone (τ = 0)`` — the step without any controller (arms fall; cost floor);
 * ``engine + no-op Python controller`` — the same, with a Python controller that returns the
@@ -68,8 +69,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeat", type=int, default=3)
     a = ap.parse_args(argv)
     rows = {
-        "engine, compiled controller": lambda T: _scene(a.h, T),
-        "engine, compiled, --solver cholesky": lambda T: _scene(a.h, T, solver="cholesky"),
+        "engine, compiled controller (cholesky)": lambda T: _scene(a.h, T),
+        "engine, compiled, --solver prox": lambda T: _scene(a.h, T, solver="prox"),
         "engine, Python controller": lambda T: _scene(a.h, T, compiled=False),
         "engine alone (tau = 0)": lambda T: _engine_alone(a.h, min(T, 0.02)),
         "engine + no-op Python controller": lambda T: _engine_alone(a.h, min(T, 0.02), True),

@@ -221,7 +221,7 @@ def _run(args: argparse.Namespace) -> int:
             if every is not None:
                 kw["record_every"] = every
             traj = run_scene(scene, overrides, h=args.h, t_final=args.t_final,
-                             solver=args.solver or "prox", progress=_show_progress(args, scene),
+                             solver=args.solver, progress=_show_progress(args, scene),
                              **kw)
     except (ValueError, MemoryError) as exc:
         print(f"nsmb: error: {_one_line(exc)}", file=sys.stderr)

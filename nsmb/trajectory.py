@@ -4,7 +4,8 @@ Array layout (the ``trajectory.npz`` contract, field by field in docs/outputs.md
 ``q``, ``u`` (n+1 × n_q); per step and contact (n × n_contacts): ``lambda_n``, ``lambda_t``
 (impulses ``Lambda_N``, ``Lambda_T`` of the step, N·s), ``gap`` (``g_N(q_M)``, m), ``gamma_n``,
 ``gamma_t`` (``W^T u_E``, m/s), ``gamma_n_pre`` (``W_N^T u_A``); per step (n): ``residual``
-(natural-map residual), ``iterations``, ``method`` (0 none, 1 prox, 2 lemke, 3 external),
+(natural-map residual), ``iterations``, ``method`` (0 none, 1 prox, 2 lemke, 3 external,
+4 direct: the Cholesky solve of the predicted active set),
 ``status`` (0 solved, 1 unconverged and flagged, 2 non-finite, 3 non-SPD mass matrix),
 ``n_active``; ``lambda_b`` (n × n_bilateral) and ``kv_force`` (n × n_compliant).
 A run that stores every N-th state (``metadata["record_every"]`` = N > 1, ``nsmb run
@@ -110,6 +111,7 @@ class Trajectory:
         out: dict[str, Any] = {
             "steps_with_contact_problem": None if meth is None else int(np.count_nonzero(meth)),
             "lemke_steps": None if meth is None else int(np.count_nonzero(meth == 2)),
+            "direct_steps": None if meth is None else int(np.count_nonzero(meth == 4)),
             "max_iterations": None if its is None else (int(its.max()) if its.size else 0),
             "mean_iterations": None,
             "max_residual": None if res is None else (float(res.max()) if res.size else 0.0),

@@ -6,11 +6,12 @@ Inputs are validated before any step (``ValueError`` naming the parameter; a sto
 run with ``status = "interrupted by ..."``; a Python controller (the interface of
 :mod:`nsmb.control.base`) is called once per step at the midpoint ``(t_M, q_M, u_A)`` through
 ``numba.objmode`` (zero-order hold). Solvers: ``"prox"`` (compiled
-:func:`contact.kernels.prox_spatial`, default), ``"cholesky"`` (pure-equality steps by a direct
-solve, the rest by prox) and the :func:`contact.solve` methods that accept spatial problems,
-``"clarabel"`` (Anitescu's relaxation) and ``"clarabel-desaxce"``, called per step from Python on
-the same assembled problem. ``"lemke"``, ``"osqp"`` and ``"osqp-desaxce"`` are planar-only in
-:mod:`contact` and are refused.
+:func:`contact.kernels.prox_spatial`, default), ``"cholesky"`` (every step first by a direct
+solve on its predicted active set, prox where that answer is not the solution) and the
+:func:`contact.solve` methods that accept spatial problems, ``"clarabel"`` (Anitescu's
+relaxation) and ``"clarabel-desaxce"``, called per step from Python on the same assembled
+problem. ``"lemke"``, ``"osqp"`` and ``"osqp-desaxce"`` are planar-only in :mod:`contact` and
+are refused.
 """
 
 from __future__ import annotations
@@ -165,9 +166,11 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
     tau : array_like (n_u,), optional
         Constant generalized actuation when there is no controller.
     solver : {"prox", "cholesky", "clarabel", "clarabel-desaxce"}
-        ``"cholesky"``: steps with no active unilateral row (welds only) are solved exactly by
-        Cholesky of ``G``, the others by prox (not a :func:`contact.solve` method: an engine
-        choice for closed chains).
+        ``"cholesky"``: every step is first solved exactly by Cholesky on its predicted active
+        set (welds; active contacts closed and sticking, or with ``Λ_T = 0`` when all are
+        frictionless), kept when the impulses lie in the cones and the natural-map residual
+        is within the tolerance, otherwise solved by prox (not a :func:`contact.solve`
+        method: an engine choice for closed chains; :func:`nsmb.spatial.step.direct_solve`).
     tol : float
         Natural-map residual tolerance of every step problem (thesis: 1e-9).
     max_iter : int

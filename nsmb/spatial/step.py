@@ -29,9 +29,11 @@ For a step ``[t_A, t_E]`` of length ``h`` (thesis (3.39)–(3.41)):
 6. solved by :func:`contact.kernels.prox_spatial` (warm-started with the previous step's
    impulses); if prox does not converge on a pure-equality problem (welds only) the
    bilateral system ``G Λ = −c`` is solved by Cholesky instead (exact; ``METH = 2``).
-   ``solver = "cholesky"`` solves pure-equality steps by Cholesky first (exact to round-off,
-   no tolerance bias; prox on steps with active unilateral rows); any other
-   :func:`contact.solve` method runs through the Python hook;
+   ``solver = "cholesky"`` solves every step by Cholesky first, on its predicted active set
+   (welds; active contacts closed and sticking, or frictionless), and keeps that answer when
+   it lies in the cones (exact to round-off, no tolerance bias), prox otherwise
+   (:func:`direct_solve`); any other :func:`contact.solve` method runs through the Python
+   hook;
 7. ``u_E = u_free + M⁻¹ W Λ``, ``q_E = q_M ⊕ (h/2) u_E``;
 8. opt-in (``proj``): the position projection of :mod:`nsmb.spatial.projection` moves
    ``q_E`` so that the welds hold at position level and the active rigid contacts have
@@ -164,7 +166,7 @@ def make_work(fl) -> Work:
         FR=z((nf, 3, 3)), FJ=z((nf, 6, nu)), M=z((nu, nu)), L=z((nu, nu)), hv=z(nu),
         ufree=z(nu), kv_f=z(fl.kv_fr.shape[0]), gB=z(nb), gE=z(nb), WB=z((nb, nu)), gaps=z(nc),
         WN=z((nc, nu)), WT1=z((nc, nu)), WT2=z((nc, nu)), act=np.zeros(nc, dtype=np.int64),
-        Wa=z((m, nu)), Y=z((m, nu)), Gbuf=z(m * m), Lbuf=z(nb * nb), c=z(m), lam=z(m), xi=z(m),
+        Wa=z((m, nu)), Y=z((m, nu)), Gbuf=z(m * m), Lbuf=z(m * m + m), c=z(m), lam=z(m), xi=z(m),
         mu_a=z(nc), warmB=z(nb), warmN=z(nc), warmT=z((nc, 2)),
     )
 
@@ -189,21 +191,68 @@ def free_velocity(M, L, hv, u_A, h, blk, ufree):
 
 
 @njit(cache=True)
+def _in_cones(lam, mu, nb, na):
+    """True when every active contact's impulse of ``lam`` lies in its Coulomb cone:
+    ``Λ_N >= 0`` and ``|Λ_T| <= μ Λ_N`` (D.13)."""
+    for a in range(na):
+        ln = lam[nb + a]
+        t = nb + na + 2 * a
+        if not (ln >= 0.0 and np.hypot(lam[t], lam[t + 1]) <= mu[a] * ln):
+            return False
+    return True
+
+
+@njit(cache=True)
+def direct_solve(G, c, mu, nb, na, lam, Lbuf):
+    """The step problem solved directly on its predicted active set; False if the set's
+    equality system is not positive definite or its solution leaves a cone.
+
+    The prediction: every active contact stays closed (``ξ_N = 0``) and sticks (``ξ_T = 0``),
+    or, when every active contact is frictionless (``μ = 0``), has ``Λ_T = 0``; with the
+    welds (``ξ_B = 0``) that is the linear system ``G_S Λ_S = −c_S`` on the rows ``S``, solved
+    by Cholesky (the leading block of ``G``: bilateral and normal rows first). It is the
+    problem's solution exactly when ``Λ`` lies in every cone (:func:`_in_cones`): the
+    equalities then hold on every row and each contact's law is met with ``ξ = 0``.
+    """
+    m = c.shape[0]
+    frictionless = True
+    for a in range(na):
+        if mu[a] != 0.0:
+            frictionless = False
+    ms = nb + na if frictionless else m
+    if not solve_equalities(G, c, Lbuf, lam, ms):
+        return False
+    for r in range(ms, m):
+        lam[r] = 0.0
+    return _in_cones(lam, mu, nb, na)
+
+
+@njit(cache=True)
 def solve_problem(G, c, mu, nb, na, lam, xi, solver, tol, max_iter, Lbuf, warmB):
     """The compiled solve of the step problem ``ξ = G Λ + c`` (``dim = 3``), warm-started in
     ``lam``: prox, and the direct solve of ``G Λ = −c`` on pure-equality steps (welds, no
-    active contact, ``na == 0``) as its fallback, or first with ``SOLVER_CHOLESKY``.
+    active contact, ``na == 0``) as its fallback.
+
+    With ``SOLVER_CHOLESKY`` the direct solve comes first, on every step: on pure-equality
+    steps the weld system, on steps with active contacts the predicted active set of
+    :func:`direct_solve` (every contact closed and sticking); the answer is kept when it
+    lies in the cones and its natural-map residual is at most ``max(tol, 1e-8)``, otherwise
+    prox runs from the warm start. ``Lbuf`` holds the factor (``m × m``) and a copy of the
+    warm start (``m``).
 
     Returns ``(method, iterations, residual, status)``.
     """
     m = c.shape[0]
-    if solver == SOLVER_CHOLESKY and na == 0:
-        if solve_equalities(G, c, Lbuf, lam, m):
+    if solver == SOLVER_CHOLESKY:
+        lam0 = Lbuf[m * m: m * m + m]
+        for r in range(m):
+            lam0[r] = lam[r]
+        if direct_solve(G, c, mu, nb, na, lam, Lbuf):
             res = natural_map_residual_spatial(G, c, mu, nb, lam, xi)
             if res <= max(tol, 1e-8):
                 return METHOD_DIRECT, 0, res, STATUS_OK
-            for r in range(m):
-                lam[r] = warmB[r]
+        for r in range(m):
+            lam[r] = lam0[r]
     it, code = prox_spatial(G, c, mu, nb, lam, xi, tol, max_iter)
     meth = METHOD_PROX
     st = STATUS_OK

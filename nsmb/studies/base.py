@@ -68,6 +68,10 @@ class Scene:
         The ``nsmb run`` options the scene takes (names from :data:`CLI_OPTIONS`); giving
         another one is an error (:meth:`check_options`). Default: all of them for a
         ``build`` scene, all but ``scheme`` and ``record_every`` for a ``run`` scene.
+    solver : str
+        The per-step solver a run uses when none is given (``--solver``, ``run_scene``'s
+        ``solver``): ``"prox"``, or e.g. ``"cholesky"`` for a closed chain whose steps are
+        mostly equality systems (the fixed grasp).
     source : mapping, optional
         Where a scene file's scene came from: ``{"path": ..., "sha256": ...}``, set by
         :func:`nsmb.studies.load_scene_file` (a scene file leaves it unset) and written by
@@ -85,6 +89,7 @@ class Scene:
     analytic: Callable[[dict[str, Any], Any], dict[str, Any]] | None = None
     options: tuple[str, ...] | None = None
     visual: Callable[[Any], Any] | None = None
+    solver: str = "prox"
     source: Mapping[str, str] | None = None
 
     def uses(self) -> tuple[str, ...]:
@@ -129,7 +134,7 @@ def parse_overrides(scene: Scene, items: list[str] | None) -> dict[str, Any]:
 
 
 def run_scene(scene: Scene | str, overrides: Mapping[str, Any] | None = None, *,
-              h: float | None = None, t_final: float | None = None, solver: str = "prox",
+              h: float | None = None, t_final: float | None = None, solver: str | None = None,
               progress: bool = False, **simulate_kwargs: Any):
     """Build and simulate a scene; the trajectory's metadata records problem and parameters
     (and, for a scene file, ``scene_file``: its path and sha256).
@@ -137,6 +142,7 @@ def run_scene(scene: Scene | str, overrides: Mapping[str, Any] | None = None, *,
     ``scene`` is a :class:`Scene`, a registered name or a scene file's path
     (:func:`nsmb.studies.resolve_scene`).
 
+    ``h``, ``t_final`` and ``solver`` default to the scene's (:attr:`Scene.solver`).
     A step ``h`` longer than a positive ``t_final`` is refused (``ValueError``).
     ``simulate_kwargs`` (e.g. ``scheme``, ``record_every``) go to
     :func:`nsmb.simulate.simulate` and so need a ``build`` scene: a ``run`` scene refuses
@@ -151,6 +157,7 @@ def run_scene(scene: Scene | str, overrides: Mapping[str, Any] | None = None, *,
     params = scene.params(overrides)
     h = scene.h if h is None else h
     t_final = scene.t_final if t_final is None else t_final
+    solver = scene.solver if solver is None else solver
     check_step(float(h), float(t_final))
     if scene.run is not None:
         if simulate_kwargs:

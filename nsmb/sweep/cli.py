@@ -43,7 +43,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="root of the numpy SeedSequence the run seeds are spawned from")
     s.add_argument("--h", type=float, default=None, help="time step of every run (s)")
     s.add_argument("--t-final", type=float, default=None, help="duration of every run (s)")
-    s.add_argument("--solver", default="prox", help="per-step contact solver")
+    s.add_argument("--solver", default=None,
+                   help="per-step contact solver (default: the problem's, see nsmb problems)")
     s.add_argument("--metric", default=None, help="table column drawn on the map")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
     s.set_defaults(func=main)
@@ -67,6 +68,8 @@ def main(args: argparse.Namespace) -> int:
             return parse_overrides(scene, [f"{key}={text}"])[key]
 
         grid = parse_grid(args.grid, parse_value)
+        if args.solver is None:
+            args.solver = scene.solver
         if args.scheduler is not None and args.backend != "dask":
             raise ValueError(f"--scheduler {args.scheduler!r} needs --backend dask")
         run_dir = RunDir.open(args.out)

@@ -78,6 +78,15 @@ def test_per_step_impulses_satisfy_the_contact_law(runs, name):
     s = res.contact_steps
     ln, lt, xi, gt, r = s["lambda_n"], s["lambda_t"], s["xi_n"], s["gamma_t"], s["residual"]
     a = s["active"] > 0
+    # xi_n is recomputed from the step's rounded terms (gamma_N, and Lambda_N/(h s) + k g/s for
+    # the compliant row, s = d + h k/2): besides the solver's residual it carries the round-off
+    # of that sum, a few ulps of its terms, which an exact (direct) solve's residual of 1e-17
+    # does not cover
+    terms = np.abs(s["gamma_n"])
+    if name == "row":
+        s_c = p["b_env"] + 0.5 * H * p["s_env"]
+        terms = terms + ln / (H * s_c) + p["s_env"] * np.abs(s["gap"]) / s_c
+    r = r + 8 * np.finfo(float).eps * terms
     assert len(ln) == res.steps == round(T / H) and np.allclose(np.diff(s["t"]), H)
     assert a.sum() > 400 and np.count_nonzero(ln > 0) > 400  # in contact from ≈ 0.5 s
     assert np.all(ln >= 0.0) and np.all(r <= 1.6e-8 * (1 + 1e-9))

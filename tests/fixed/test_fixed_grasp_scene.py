@@ -136,7 +136,10 @@ def test_run_writes_files(tmp_path):
     d = np.load(tmp_path / "trajectory.npz")
     assert d["q"].shape[1] == 12 + 7 + 6 * 7
     assert d["lambda_b"].shape == (d["t"].shape[0] - 1, 12)  # the welds' impulses
-    assert np.all(d["residual"] <= 1e-9) and np.all(d["iterations"] > 0)
+    # the default solver: every weld-only step solved directly (method 4, no sweeps), its
+    # residual measured at round-off
+    assert np.all(d["method"] == 4) and np.all(d["iterations"] == 0)
+    assert np.all(d["residual"] <= 1e-12)
     np.testing.assert_allclose(np.linalg.norm(d["q"][:, 15:19], axis=1), 1.0, atol=1e-12)
     # meshcat-ready: the replay reader accepts the run and the hand segments end at the grasps
     from nsmb.viz.replay_data import load_replay

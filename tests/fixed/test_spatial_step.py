@@ -157,13 +157,41 @@ def test_cholesky_steps_agree_with_prox_and_are_exact():
     b = simulate(m, s0, h=1e-3, t_final=0.5, solver="cholesky")
     assert np.all(b.method == 2) and b.residual.max() < 1e-14 and np.all(b.iterations == 0)
     np.testing.assert_allclose(b.q, a.q, atol=1e-9)
-    # with active unilateral rows the cholesky choice falls back to prox
-    th = np.deg2rad(20.0)
+
+
+def _sphere_on_incline(theta_deg, mu):
+    th = np.deg2rad(theta_deg)
     n = np.array([-np.sin(th), 0, np.cos(th)])
-    mc = SpatialModel(bodies=(FreeBody.solid_sphere(1.0, 0.1),),
-                      contacts=(PointContact(Frame.body(0), 0.1, (0, 0, 0), n, mu=0.3),))
-    rc = simulate(mc, mc.state(body_x=[0.1 * n]), h=1e-3, t_final=0.05, solver="cholesky")
-    assert np.all(rc.method == 1) and rc.unconverged_steps == 0
+    m = SpatialModel(bodies=(FreeBody.solid_sphere(1.0, 0.1),),
+                     contacts=(PointContact(Frame.body(0), 0.1, (0, 0, 0), n, mu=mu),))
+    return m, m.state(body_x=[0.1 * n]), th, n
+
+
+def test_cholesky_solves_a_sticking_contact_directly():
+    """A sphere rolling down a 20° incline (μ = 0.3: tan θ ≤ 3.5 μ, no slip): every step's
+    predicted active set (contact closed, sticking) is the solution, solved exactly
+    (method 2, no sweeps) with the rolling acceleration 5/7 g sin θ, and prox agrees."""
+    m, s0, th, n = _sphere_on_incline(20.0, 0.3)
+    a = simulate(m, s0, h=1e-3, t_final=0.2)
+    b = simulate(m, s0, h=1e-3, t_final=0.2, solver="cholesky")
+    assert np.all(b.method == 2) and np.all(b.iterations == 0) and b.unconverged_steps == 0
+    assert b.residual.max() < 1e-14
+    np.testing.assert_allclose(b.q, a.q, atol=1e-9)
+    down = np.array([-np.cos(th), 0, -np.sin(th)])
+    s = (b.q[:, :3] - 0.1 * n) @ down
+    np.testing.assert_allclose(2 * s[-1] / b.t[-1] ** 2, 5.0 / 7.0 * G * np.sin(th), rtol=1e-9)
+
+
+def test_cholesky_falls_back_to_prox_bit_for_bit_when_the_contact_slides():
+    """On a 40° incline with μ = 0.1 the sphere slides: the sticking prediction leaves the
+    cone, so every step is solved by prox from the same warm start as a prox run, with the
+    same bits."""
+    m, s0, _, _ = _sphere_on_incline(40.0, 0.1)
+    a = simulate(m, s0, h=1e-3, t_final=0.1)
+    b = simulate(m, s0, h=1e-3, t_final=0.1, solver="cholesky")
+    assert np.all(b.method == 1) and b.unconverged_steps == 0
+    np.testing.assert_array_equal(b.q, a.q)
+    np.testing.assert_array_equal(b.u, a.u)
 
 
 def test_clarabel_agrees_with_prox_on_the_weld_problem():

@@ -74,9 +74,11 @@ class FixedGraspResult:
     Wrenches are stacked per arm (6 each), applied to the object, world frame. ``e_p``/``e_R`` are
     the max-norm closure errors over the arms. ``status`` is ``"ok"`` or names the failure.
     ``step_residual``, ``step_iterations``, ``step_unconverged`` (one per recorded interval:
-    the worst step inside it), ``interval_lambda_b`` (one per recorded interval: the sum of its
-    steps' weld impulses on the object, N s, in the layout of ``h``) and ``contact_steps``
-    (every step's environment contact) are filled by the engine closure
+    the worst step inside it), ``step_method`` (the method of the interval's step with the
+    largest residual, in the codes of :class:`nsmb.trajectory.Trajectory`),
+    ``interval_lambda_b`` (one per recorded interval: the sum of its steps' weld impulses
+    on the object, N s, in the layout of ``h``) and ``contact_steps`` (every step's
+    environment contact) are filled by the engine closure
     (:func:`nsmb.studies.fixed_grasp.engine_closure.simulate_engine`) and empty (``None``)
     otherwise.
     """
@@ -105,6 +107,7 @@ class FixedGraspResult:
     meta: dict = field(default_factory=dict)
     step_residual: Array = field(default_factory=lambda: np.zeros(0))
     step_iterations: Array = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    step_method: Array = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     step_unconverged: Array = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     #: engine closure: the weld impulses of each recorded interval, Σ over its steps
     interval_lambda_b: Array = field(default_factory=lambda: np.zeros((0, 0)))

@@ -58,6 +58,9 @@ Array = NDArray[np.float64]
 
 #: Environment contact models of the engine closure (``contact=`` of the scene).
 ENV_CONTACTS = ("kelvin-voigt", "kelvin-voigt-coulomb", "rigid")
+#: the spatial engine's method codes (0 none, 1 prox, 2 direct, 3 external) as the
+#: Trajectory's (:mod:`nsmb.trajectory`: 2 is Lemke there, 4 the direct solve)
+TRAJECTORY_METHOD = {0: 0, 1: 1, 2: 4, 3: 3}
 #: μ of the frictional models when none is given (the non-fixed grasp's comparison value).
 DEFAULT_MU_ENV = 0.3
 
@@ -485,6 +488,9 @@ def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
     iv = list(zip(idx[:-1], idx[1:], strict=True))
     res_iv = np.array([r.residual[a:b].max() if b > a else 0.0 for a, b in iv])
     it_iv = np.array([r.iterations[a:b].max() if b > a else 0 for a, b in iv], dtype=np.int64)
+    # the method of the interval's worst step (largest residual), in the Trajectory's codes
+    worst = [a + int(np.argmax(r.residual[a:b])) for a, b in iv if b > a]
+    meth_iv = np.array([TRAJECTORY_METHOD[int(r.method[k])] for k in worst], dtype=np.int64)
     status = adapter.stop_status or r.status
     out = rec.result(status=status, steps=n, loop_wall_s=r.loop_wall_s, meta={
         "h": h, "t_final": t_final, "form": "engine",
@@ -513,6 +519,7 @@ def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
     })
     out.step_residual = res_iv
     out.step_iterations = it_iv
+    out.step_method = meth_iv
     out.step_unconverged = np.array([np.count_nonzero(r.step_status[a:b]) for a, b in iv],
                                     dtype=np.int64)
     # the interval's weld impulses: the sum of its steps' (the engine's per-step record)

@@ -158,7 +158,7 @@ def as_trajectory(res: FixedGraspResult, z_env: float, radius: float, metadata: 
     }  # fmt: skip
     if engine:
         solver = {"residual": res.step_residual, "iterations": res.step_iterations,
-                  "method": np.full(n, 1, dtype=np.int64),
+                  "method": res.step_method,
                   "status": np.minimum(res.step_unconverged, 1) if ok
                   else np.ones(n, dtype=np.int64)}
     else:  # the accel closure solves no per-step problem: nothing measured

@@ -178,12 +178,14 @@ def build(**overrides: Any) -> tuple[FixedGraspSystem, CascadeController, FixedG
     return system, ctrl, task, p
 
 
-def simulate(solver: str = "prox", **overrides: Any) -> tuple[FixedGraspResult, dict]:
+def simulate(solver: str = "cholesky", **overrides: Any) -> tuple[FixedGraspResult, dict]:
     """Run the scene; returns the recorded result and the parameters used.
 
-    ``solver`` is the per-step method of the engine closure (``"prox"``, ``"clarabel"``,
-    ``"clarabel-desaxce"``; planar-only methods raise ``ValueError``). The accel closure is a
-    Cholesky solve and accepts only the default.
+    ``solver`` is the per-step method of the engine closure: ``"cholesky"`` (default: every
+    step solved exactly on its predicted active set, prox where that is not the solution,
+    :func:`nsmb.spatial.step.direct_solve`), ``"prox"``, ``"clarabel"``,
+    ``"clarabel-desaxce"``; planar-only methods raise ``ValueError``. The accel closure is a
+    Cholesky solve of its own and accepts only ``"cholesky"``.
     """
     system, ctrl, task, p = build(**overrides)
     kw = {"h": p["h"], "t_final": p["t_final"], "record_every": p["record_every"]}
@@ -198,7 +200,7 @@ def simulate(solver: str = "prox", **overrides: Any) -> tuple[FixedGraspResult, 
                               projection=p["projection"],
                               projection_welds=p["projection_welds"], **kw)
     else:
-        if solver != "prox":
+        if solver != "cholesky":
             raise ValueError(f"solver={solver!r}: closure='accel' is the Cholesky solve of spec "
                              "§7 and takes no contact solver; use closure='engine'")
         sim = simulate_joint_space if p["form"] == "joint-space" else simulate_task_space
@@ -406,7 +408,7 @@ def _scene():
         description="thesis §3.4.1: two 6-DOF arms squeeze, move and press a sphere "
         "(cascade impedance control, figs 3.6-3.7)",
         defaults=defaults, h=DEFAULTS["h"], t_final=DEFAULTS["t_final"], run=_cli_run,
-        options=("h", "t_final", "solver"),
+        options=("h", "t_final", "solver"), solver="cholesky",
     )  # fmt: skip
 
 
