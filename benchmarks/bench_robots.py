@@ -45,9 +45,9 @@ def per_call_us(fn, repeat: int) -> float:
 
 
 @njit(cache=True)
-def _inner_loop(dh, modified, base, links, armature, gravity, q, qd, M, b, count):
+def _inner_loop(joints, base, links, armature, gravity, q, qd, M, b, count):
     for _ in range(count):
-        serial_mass_bias(dh, modified, base, links, armature, gravity, q, qd, M, b)
+        serial_mass_bias(joints, base, links, armature, gravity, q, qd, M, b)
 
 
 def inner_us(fn, repeat: int) -> float:
@@ -68,7 +68,7 @@ def bench_serial(ch, repeat: int) -> dict[str, float]:
     zero = np.zeros(ch.n)
     M = np.empty((ch.n, ch.n))
     b = np.empty(ch.n)
-    args = (ch.dh, ch.modified, ch.base, ch.links, ch.armature)
+    args = (ch.joints, ch.base, ch.links, ch.armature)
     t0 = time.perf_counter()
     serial_mass_bias(*args, ch.gravity, q, qd, M, b)
     serial_crba(*args, q, M)
@@ -149,7 +149,7 @@ def main() -> None:
         print(skipped("Pinocchio", "pip install pin"))
     rows = []
     for title, ch in (("Puma 560 (6R, standard DH, armature)", puma560()),
-                      ("fixed-grasp arm (6R, modified DH)", coop_arm(1))):
+                      ("fixed-grasp arm (6R, standard DH)", coop_arm(1))):
         res = bench_serial(ch, args.repeat)
         if pin:
             res.update(bench_pinocchio(ch, args.repeat))

@@ -114,8 +114,9 @@ class CascadeLaw(NamedTuple):
     Fixed: ``par = [h, β_f = h/τ_f, blowup, sign]``; ``ip = [record_every]`` (int64);
     ``fr``, ``uo``, ``boff``, ``moff`` (int64, ``(n,)``): each arm's grasp frame in the
     engine's frame list, its first velocity index, its offset in the engine's per-chain
-    ``b``/``τ_f`` buffers and in its ``M_c`` buffer; the arms' DH tables for ``J̇ q̇``
-    (``dh``, ``links``, ``mod`` (int64), ``base``, ``r_t`` the tool point in the last link);
+    ``b``/``τ_f`` buffers and in its ``M_c`` buffer; the arms' packed chains for ``J̇ q̇``
+    (``joints`` (n, nj, JOINT_WIDTH) of :mod:`nsmb.robots.kernels`, ``links``, ``base``,
+    ``r_t`` the tool point in the last link);
     ``task`` (the §9.2 task packed as in :func:`commanded`) and the controller's gains
     (:class:`~nsmb.control.cooperative.CascadeController`: ``p_local``, ``R_oi``, ``Dinv``,
     ``Bm``, ``Sm``, ``Kp``, ``Kv``, ``D_o_inv``, ``B_o_diff``, ``S_o_diff``).
@@ -133,9 +134,8 @@ class CascadeLaw(NamedTuple):
     uo: np.ndarray
     boff: np.ndarray
     moff: np.ndarray
-    dh: np.ndarray
+    joints: np.ndarray
     links: np.ndarray
-    mod: np.ndarray
     base: np.ndarray
     r_t: np.ndarray
     task: np.ndarray
@@ -192,8 +192,8 @@ def cascade_law(k, t, qM, uA, LB, FP, FR, FJ, Mbuf, bbuf, tau, d):
     else is done. Controller states are advanced in place.
     """
     h, beta, blowup, sign = d.par[0], d.par[1], d.par[2], d.par[3]
-    n = d.dh.shape[0]
-    nj = d.dh.shape[1]
+    n = d.joints.shape[0]
+    nj = d.joints.shape[1]
     hs = d.h_s
     big = 0.0
     if k > 0:  # wrist sensors: τ_f ḣ_s = h − h_s on the previous step's mean weld wrench
@@ -226,8 +226,8 @@ def cascade_law(k, t, qM, uA, LB, FP, FR, FJ, Mbuf, bbuf, tau, d):
             d.bs[i, a] = bbuf[d.boff[i] + a]
             for b in range(nj):
                 d.Ms[i, a, b] = Mi[a, b]
-        serial_point_jdot_qdot(d.dh[i], d.mod[i] != 0, d.base[i], d.links[i], qi, d.qds[i],
-                               nj - 1, d.r_t[i], d.Jdqds[i])
+        serial_point_jdot_qdot(d.joints[i], d.base[i], d.links[i], qi, d.qds[i], nj - 1,
+                               d.r_t[i], d.Jdqds[i])
     # outer loop: object impedance filter (3.124), difference gains held constant
     x_oc, xd_oc, xdd_oc, xdd_od, dv, dx = d.v6[0], d.v6[1], d.v6[2], d.v6[3], d.v6[4], d.v6[5]
     commanded(d.task, t, x_oc, xd_oc, xdd_oc)

@@ -2,9 +2,10 @@
 
 * :mod:`nsmb.robots.planar` — n-link planar chains (numba kernels, :class:`PlanarChain`,
   :func:`planar_rr`), the arms of the non-fixed grasp.
-* :mod:`nsmb.robots.serial` / :mod:`nsmb.robots.dynamics` — DH serial chains
-  (:class:`SerialChain`) and the textbook algorithms as free functions (:func:`fk`,
-  :func:`jacobian`, :func:`jdot_qdot`, :func:`rnea`, :func:`crba`, :func:`forward_dynamics`,
+* :mod:`nsmb.robots.serial` / :mod:`nsmb.robots.dynamics` — serial chains of revolute and
+  prismatic joints given by DH parameters or joint placements (:class:`SerialChain`) and
+  the textbook algorithms as free functions (:func:`fk`, :func:`jacobian`,
+  :func:`jdot_qdot`, :func:`rnea`, :func:`crba`, :func:`forward_dynamics`,
   :func:`operational_space_inertia`, ...); compiled kernels in :mod:`nsmb.robots.kernels`.
 * :mod:`nsmb.robots.models` — :func:`puma560` and the fixed-grasp pair :func:`coop_arm_pair`.
 """

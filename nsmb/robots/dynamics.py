@@ -63,7 +63,7 @@ def fk(model: SerialChain, q: ArrayLike) -> NDArray[np.float64]:
     out = np.empty((model.n + 1, 4, 4))
     # writable copies: the compiled engines pass writable arrays, and a read-only one is a
     # numba type of its own (serial_fk would compile twice)
-    serial_fk(np.array(model.dh), model.modified, np.array(model.base), q, out)
+    serial_fk(np.array(model.joints), np.array(model.base), q, out)
     return out
 
 
@@ -89,7 +89,7 @@ def jacobian(model: SerialChain, q: ArrayLike, link: int | None = None,
     q = state_vector("q", q, model.n)
     k, r = _point(model, link, point)
     out = np.empty((6, model.n))
-    serial_point_jacobian(model.dh, model.modified, model.base, q, k, r, out)
+    serial_point_jacobian(model.joints, model.base, q, k, r, out)
     return out
 
 
@@ -100,7 +100,7 @@ def jdot_qdot(model: SerialChain, q: ArrayLike, qd: ArrayLike, link: int | None 
     qd = state_vector("qd", qd, model.n)
     k, r = _point(model, link, point)
     out = np.empty(6)
-    serial_point_jdot_qdot(model.dh, model.modified, model.base, model.links, q, qd, k, r, out)
+    serial_point_jdot_qdot(model.joints, model.base, model.links, q, qd, k, r, out)
     return out
 
 
@@ -112,7 +112,7 @@ def rnea(model: SerialChain, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, *,
     qd = state_vector("qd", qd, n)
     qdd = state_vector("qdd", qdd, n)
     out = np.empty(n)
-    serial_rnea(model.dh, model.modified, model.base, model.links, model.armature,
+    serial_rnea(model.joints, model.base, model.links, model.armature,
                 model.gravity if gravity else _NO_G, q, qd, qdd, out)
     if friction and model.friction is not None:
         out += model.friction.torque(qd)
@@ -123,7 +123,7 @@ def crba(model: SerialChain, q: ArrayLike) -> NDArray[np.float64]:
     """Mass matrix ``M(q)`` by the composite-rigid-body algorithm (armature on the diagonal)."""
     q = state_vector("q", q, model.n)
     out = np.empty((model.n, model.n))
-    serial_crba(model.dh, model.modified, model.base, model.links, model.armature, q, out)
+    serial_crba(model.joints, model.base, model.links, model.armature, q, out)
     return out
 
 
@@ -133,7 +133,7 @@ def bias(model: SerialChain, q: ArrayLike, qd: ArrayLike) -> NDArray[np.float64]
     q = state_vector("q", q, n)
     qd = state_vector("qd", qd, n)
     out = np.empty(n)
-    serial_rnea(model.dh, model.modified, model.base, model.links, model.armature,
+    serial_rnea(model.joints, model.base, model.links, model.armature,
                 model.gravity, q, qd, np.zeros(n), out)
     return out
 
@@ -169,7 +169,7 @@ def mass_bias(model: SerialChain, q: ArrayLike, qd: ArrayLike,
         out_M = np.empty((n, n))
     if out_b is None:
         out_b = np.empty(n)
-    serial_mass_bias(model.dh, model.modified, model.base, model.links, model.armature,
+    serial_mass_bias(model.joints, model.base, model.links, model.armature,
                      model.gravity, q, qd, out_M, out_b)
     return out_M, out_b
 
@@ -229,5 +229,5 @@ def potential_energy(model: SerialChain, q: ArrayLike) -> float:
     """Gravitational potential ``-sum_k m_k g . c_k`` (zero at the world origin)."""
     q = state_vector("q", q, model.n)
     c = np.empty((model.n, 3))
-    serial_com_positions(model.dh, model.modified, model.base, model.links, q, c)
+    serial_com_positions(model.joints, model.base, model.links, q, c)
     return float(-np.sum(model.masses * (c @ model.gravity)))

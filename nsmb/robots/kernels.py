@@ -1,13 +1,27 @@
-"""Numba kernels for spatial serial chains of revolute joints (thesis (2.14), (2.15), (2.32)).
+"""Numba kernels for spatial serial chains of revolute and prismatic joints (thesis (2.14),
+(2.15), (2.32)).
 
 Everything is computed in the world frame (the frame the chain's ``base`` transform maps
 into). Model data are packed into a few arrays (built by :class:`nsmb.robots.SerialChain`):
 
-* ``dh`` (n, 4): ``[a, alpha, d, offset]`` per link. Standard DH: link ``i``'s frame is
-  ``T_i = T_{i-1} Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)`` and joint ``i`` turns about
-  ``z_{i-1}``. Modified (Craig) DH: row ``i`` holds ``(a_{i-1}, alpha_{i-1}, d_i, offset_i)``,
-  ``T_i = T_{i-1} Rx(alpha_{i-1}) Tx(a_{i-1}) Rz(theta_i) Tz(d_i)`` and joint ``i`` turns
-  about ``z_i``. ``theta_i = q_i + offset_i``.
+* ``joints`` (n, :data:`JOINT_WIDTH`): one row per joint ``i`` describing, in
+  canonical form, how link ``i``'s frame ``U_i`` follows from its parent's ``U_{i-1}``
+  (``U_{-1}`` = the base frame)::
+
+      U_i = U_{i-1} · X_i · M(q_i + offset_i) · F_i
+
+  ``X_i`` (columns ``0:12``, a 3 x 4 row-major rigid transform) places the joint frame in
+  the parent link's frame; ``M`` is a rotation about (revolute) or a translation along
+  (prismatic) that joint frame's ``z`` axis; ``F_i`` (columns ``12:24``) places link
+  ``i``'s frame in the joint's moving frame. A joint about/along an arbitrary unit axis
+  ``a`` is brought to this form by ``X_i ← X_i R_a``, ``F_i ← R_aᵀ F_i`` with ``R_a ẑ = a``
+  (:func:`nsmb.robots.serial.pack_joints`). Column ``24`` is the type (:data:`REVOLUTE`
+  or :data:`PRISMATIC`), ``25`` the offset, ``26``/``27`` flag ``X_i``/``F_i`` = identity
+  (the products are skipped; standard DH has ``X_i = 1``, modified DH ``F_i = 1``, so both
+  cost what a DH kernel costs). Columns ``28:35`` give the joint axis for the Jacobians:
+  ``28`` the frame it is expressed in (``0`` = the parent link's ``U_{i-1}``, ``1`` = the
+  link's own ``U_i``; a prismatic joint's point must be fixed in ``U_i``), ``29:32`` the
+  unit axis and ``32:35`` a point on it, both in that frame.
 * ``links`` (n, 13): ``[m, c_x, c_y, c_z, I_xx, I_xy, I_xz, I_yx, ..., I_zz]`` — mass, centre
   of mass in the link frame, centroidal inertia tensor in the link frame (row-major).
 * ``armature`` (n,): rotor inertia reflected to the joint (``J_m G^2``), added to ``M``'s
@@ -24,48 +38,86 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+#: Width of a packed joint row (see the module docstring).
+JOINT_WIDTH = 35
+#: Joint type codes of column 24.
+REVOLUTE = 0.0
+PRISMATIC = 1.0
+
 
 @njit(cache=True)
-def serial_fk(dh, modified, base, q, out_T):
+def _joint_transform(row, th, A):
+    """``A = X · M(th) · F`` (3 x 4 of a 4 x 4 rigid transform) for one packed joint row."""
+    c = np.cos(th)
+    s = np.sin(th)
+    revolute = row[24] == REVOLUTE
+    x_id = row[26] != 0.0
+    f_id = row[27] != 0.0
+    if x_id:
+        # A = M F, by rows of F (rows 0, 1 mix for a rotation; row 2 moves for a slide)
+        for col in range(4):
+            f0 = row[12 + col]
+            f1 = row[16 + col]
+            f2 = row[20 + col]
+            if revolute:
+                A[0, col] = c * f0 - s * f1
+                A[1, col] = s * f0 + c * f1
+                A[2, col] = f2
+            else:
+                A[0, col] = f0
+                A[1, col] = f1
+                A[2, col] = f2
+        if not revolute:
+            A[2, 3] += th
+    elif f_id:
+        # A = X M, by columns of X
+        for r in range(3):
+            x0 = row[4 * r]
+            x1 = row[4 * r + 1]
+            x2 = row[4 * r + 2]
+            x3 = row[4 * r + 3]
+            if revolute:
+                A[r, 0] = c * x0 + s * x1
+                A[r, 1] = -s * x0 + c * x1
+                A[r, 2] = x2
+                A[r, 3] = x3
+            else:
+                A[r, 0] = x0
+                A[r, 1] = x1
+                A[r, 2] = x2
+                A[r, 3] = x3 + x2 * th
+    else:
+        B = np.empty((3, 4))
+        for col in range(4):
+            f0 = row[12 + col]
+            f1 = row[16 + col]
+            f2 = row[20 + col]
+            if revolute:
+                B[0, col] = c * f0 - s * f1
+                B[1, col] = s * f0 + c * f1
+                B[2, col] = f2
+            else:
+                B[0, col] = f0
+                B[1, col] = f1
+                B[2, col] = f2
+        if not revolute:
+            B[2, 3] += th
+        for r in range(3):
+            for col in range(4):
+                A[r, col] = (row[4 * r] * B[0, col] + row[4 * r + 1] * B[1, col]
+                             + row[4 * r + 2] * B[2, col])
+            A[r, 3] += row[4 * r + 3]
+
+
+@njit(cache=True)
+def serial_fk(joints, base, q, out_T):
     """All link frames ``out_T`` (n + 1, 4, 4) in the world; ``out_T[0] = base``."""
-    n = dh.shape[0]
+    n = joints.shape[0]
     out_T[0, :, :] = base
     A = np.zeros((4, 4))
     A[3, 3] = 1.0
     for i in range(n):
-        a = dh[i, 0]
-        ca = np.cos(dh[i, 1])
-        sa = np.sin(dh[i, 1])
-        d = dh[i, 2]
-        th = q[i] + dh[i, 3]
-        ct = np.cos(th)
-        st = np.sin(th)
-        if modified:
-            A[0, 0] = ct
-            A[0, 1] = -st
-            A[0, 2] = 0.0
-            A[0, 3] = a
-            A[1, 0] = st * ca
-            A[1, 1] = ct * ca
-            A[1, 2] = -sa
-            A[1, 3] = -d * sa
-            A[2, 0] = st * sa
-            A[2, 1] = ct * sa
-            A[2, 2] = ca
-            A[2, 3] = d * ca
-        else:
-            A[0, 0] = ct
-            A[0, 1] = -st * ca
-            A[0, 2] = st * sa
-            A[0, 3] = a * ct
-            A[1, 0] = st
-            A[1, 1] = ct * ca
-            A[1, 2] = -ct * sa
-            A[1, 3] = a * st
-            A[2, 0] = 0.0
-            A[2, 1] = sa
-            A[2, 2] = ca
-            A[2, 3] = d
+        _joint_transform(joints[i], q[i] + joints[i, 25], A)
         P = out_T[i]
         for r in range(3):
             for c in range(4):
@@ -80,15 +132,36 @@ def serial_fk(dh, modified, base, q, out_T):
 
 
 @njit(cache=True)
-def _geometry(dh, modified, base, links, q, T, z, o, c, Iw):
+def joint_axis(joints, T, i):
+    """World axis ``(z0, z1, z2)`` and a point ``(o0, o1, o2)`` on joint ``i``'s axis.
+
+    ``T`` are the chain's frames (:func:`serial_fk`); the point is fixed in link ``i`` (for a
+    revolute joint also in its parent). Returns the six floats (no allocation).
+    """
+    f = i + 1 if joints[i, 28] != 0.0 else i
+    R = T[f]
+    a0 = joints[i, 29]
+    a1 = joints[i, 30]
+    a2 = joints[i, 31]
+    p0 = joints[i, 32]
+    p1 = joints[i, 33]
+    p2 = joints[i, 34]
+    z0 = R[0, 0] * a0 + R[0, 1] * a1 + R[0, 2] * a2
+    z1 = R[1, 0] * a0 + R[1, 1] * a1 + R[1, 2] * a2
+    z2 = R[2, 0] * a0 + R[2, 1] * a1 + R[2, 2] * a2
+    o0 = R[0, 3] + R[0, 0] * p0 + R[0, 1] * p1 + R[0, 2] * p2
+    o1 = R[1, 3] + R[1, 0] * p0 + R[1, 1] * p1 + R[1, 2] * p2
+    o2 = R[2, 3] + R[2, 0] * p0 + R[2, 1] * p1 + R[2, 2] * p2
+    return z0, z1, z2, o0, o1, o2
+
+
+@njit(cache=True)
+def _geometry(joints, base, links, q, T, z, o, c, Iw):
     """Frames, joint axes ``z`` and axis points ``o``, world CoMs ``c`` and inertias ``Iw``."""
-    n = dh.shape[0]
-    serial_fk(dh, modified, base, q, T)
+    n = joints.shape[0]
+    serial_fk(joints, base, q, T)
     for i in range(n):
-        f = i + 1 if modified else i
-        for r in range(3):
-            z[i, r] = T[f, r, 2]
-            o[i, r] = T[f, r, 3]
+        z[i, 0], z[i, 1], z[i, 2], o[i, 0], o[i, 1], o[i, 2] = joint_axis(joints, T, i)
         R = T[i + 1]
         for r in range(3):
             c[i, r] = (R[r, 3] + R[r, 0] * links[i, 1] + R[r, 1] * links[i, 2]
@@ -103,16 +176,16 @@ def _geometry(dh, modified, base, links, q, T, z, o, c, Iw):
 
 
 @njit(cache=True)
-def _kinematics(dh, modified, base, links, q):
+def _kinematics(joints, base, links, q):
     """:func:`_geometry` into new arrays: ``(T, z, o, c, Iw)`` (the pass every dynamics
     kernel starts with)."""
-    n = dh.shape[0]
+    n = joints.shape[0]
     T = np.empty((n + 1, 4, 4))
     z = np.empty((n, 3))
     o = np.empty((n, 3))
     c = np.empty((n, 3))
     Iw = np.empty((n, 3, 3))
-    _geometry(dh, modified, base, links, q, T, z, o, c, Iw)
+    _geometry(joints, base, links, q, T, z, o, c, Iw)
     return T, z, o, c, Iw
 
 
@@ -122,8 +195,8 @@ def _cross(a0, a1, a2, b0, b1, b2):
 
 
 @njit(cache=True)
-def _forward_pass(n_links, z, o, qd, qdd, w, wd, ao):
-    """Angular velocity/acceleration of each link and acceleration of its joint point o_i."""
+def _forward_pass(n_links, joints, z, o, qd, qdd, w, wd, ao):
+    """Angular velocity/acceleration of each link and acceleration of its axis point o_i."""
     w0 = 0.0
     w1 = 0.0
     w2 = 0.0
@@ -135,7 +208,7 @@ def _forward_pass(n_links, z, o, qd, qdd, w, wd, ao):
     a2 = 0.0
     for i in range(n_links):
         if i > 0:
-            # o_i is fixed in link i-1: a_oi = a_o(i-1) + wd x r + w x (w x r)
+            # the point of link i-1 at o_i: a = a_o(i-1) + wd x r + w x (w x r)
             r0 = o[i, 0] - o[i - 1, 0]
             r1 = o[i, 1] - o[i - 1, 1]
             r2 = o[i, 2] - o[i - 1, 2]
@@ -148,13 +221,20 @@ def _forward_pass(n_links, z, o, qd, qdd, w, wd, ao):
         zq0 = z[i, 0] * qd[i]
         zq1 = z[i, 1] * qd[i]
         zq2 = z[i, 2] * qd[i]
-        x0, x1, x2 = _cross(w0, w1, w2, zq0, zq1, zq2)
-        wd0 += z[i, 0] * qdd[i] + x0
-        wd1 += z[i, 1] * qdd[i] + x1
-        wd2 += z[i, 2] * qdd[i] + x2
-        w0 += zq0
-        w1 += zq1
-        w2 += zq2
+        if joints[i, 24] == REVOLUTE:
+            x0, x1, x2 = _cross(w0, w1, w2, zq0, zq1, zq2)
+            wd0 += z[i, 0] * qdd[i] + x0
+            wd1 += z[i, 1] * qdd[i] + x1
+            wd2 += z[i, 2] * qdd[i] + x2
+            w0 += zq0
+            w1 += zq1
+            w2 += zq2
+        else:
+            # o_i slides along z in link i-1: relative + Coriolis acceleration
+            x0, x1, x2 = _cross(w0, w1, w2, zq0, zq1, zq2)
+            a0 += z[i, 0] * qdd[i] + 2.0 * x0
+            a1 += z[i, 1] * qdd[i] + 2.0 * x1
+            a2 += z[i, 2] * qdd[i] + 2.0 * x2
         w[i, 0] = w0
         w[i, 1] = w1
         w[i, 2] = w2
@@ -167,13 +247,13 @@ def _forward_pass(n_links, z, o, qd, qdd, w, wd, ao):
 
 
 @njit(cache=True)
-def _rnea_geom(z, o, c, Iw, links, armature, gravity, qd, qdd, out_tau):
+def _rnea_geom(joints, z, o, c, Iw, links, armature, gravity, qd, qdd, out_tau):
     """Recursive Newton–Euler on precomputed geometry (world frame, moments about o_i)."""
     n = z.shape[0]
     w = np.empty((n, 3))
     wd = np.empty((n, 3))
     ao = np.empty((n, 3))
-    _forward_pass(n, z, o, qd, qdd, w, wd, ao)
+    _forward_pass(n, joints, z, o, qd, qdd, w, wd, ao)
     F0 = 0.0
     F1 = 0.0
     F2 = 0.0
@@ -217,24 +297,35 @@ def _rnea_geom(z, o, c, Iw, links, armature, gravity, qd, qdd, out_tau):
         N0 += t0 + e0 + g0
         N1 += t1 + e1 + g1
         N2 += t2 + e2 + g2
-        out_tau[i] = z[i, 0] * N0 + z[i, 1] * N1 + z[i, 2] * N2 + armature[i] * qdd[i]
+        if joints[i, 24] == REVOLUTE:
+            out_tau[i] = z[i, 0] * N0 + z[i, 1] * N1 + z[i, 2] * N2 + armature[i] * qdd[i]
+        else:
+            out_tau[i] = z[i, 0] * F0 + z[i, 1] * F1 + z[i, 2] * F2 + armature[i] * qdd[i]
 
 
 @njit(cache=True)
-def _crba_geom(z, o, c, Iw, links, armature, out_M):
+def _crba_geom(joints, z, o, c, Iw, links, armature, out_M):
     """Composite-rigid-body mass matrix, spatial inertias about the world origin."""
     n = z.shape[0]
     IC = np.zeros((6, 6))
     S = np.empty((n, 6))
     for i in range(n):
-        S[i, 0] = z[i, 0]
-        S[i, 1] = z[i, 1]
-        S[i, 2] = z[i, 2]
-        # linear part at the origin: o x z
-        x0, x1, x2 = _cross(o[i, 0], o[i, 1], o[i, 2], z[i, 0], z[i, 1], z[i, 2])
-        S[i, 3] = x0
-        S[i, 4] = x1
-        S[i, 5] = x2
+        if joints[i, 24] == REVOLUTE:
+            S[i, 0] = z[i, 0]
+            S[i, 1] = z[i, 1]
+            S[i, 2] = z[i, 2]
+            # linear part at the origin: o x z
+            x0, x1, x2 = _cross(o[i, 0], o[i, 1], o[i, 2], z[i, 0], z[i, 1], z[i, 2])
+            S[i, 3] = x0
+            S[i, 4] = x1
+            S[i, 5] = x2
+        else:
+            S[i, 0] = 0.0
+            S[i, 1] = 0.0
+            S[i, 2] = 0.0
+            S[i, 3] = z[i, 0]
+            S[i, 4] = z[i, 1]
+            S[i, 5] = z[i, 2]
     F = np.empty(6)
     for j in range(n - 1, -1, -1):
         m = links[j, 0]
@@ -278,27 +369,27 @@ def _crba_geom(z, o, c, Iw, links, armature, out_M):
 
 
 @njit(cache=True)
-def serial_rnea(dh, modified, base, links, armature, gravity, q, qd, qdd, out_tau):
+def serial_rnea(joints, base, links, armature, gravity, q, qd, qdd, out_tau):
     """Inverse dynamics ``tau = M qdd + C qd + g`` (RNEA; friction excluded)."""
-    T, z, o, c, Iw = _kinematics(dh, modified, base, links, q)
-    _rnea_geom(z, o, c, Iw, links, armature, gravity, qd, qdd, out_tau)
+    T, z, o, c, Iw = _kinematics(joints, base, links, q)
+    _rnea_geom(joints, z, o, c, Iw, links, armature, gravity, qd, qdd, out_tau)
 
 
 @njit(cache=True)
-def serial_crba(dh, modified, base, links, armature, q, out_M):
+def serial_crba(joints, base, links, armature, q, out_M):
     """Mass matrix ``M(q)`` by the composite-rigid-body algorithm (armature included)."""
-    T, z, o, c, Iw = _kinematics(dh, modified, base, links, q)
-    _crba_geom(z, o, c, Iw, links, armature, out_M)
+    T, z, o, c, Iw = _kinematics(joints, base, links, q)
+    _crba_geom(joints, z, o, c, Iw, links, armature, out_M)
 
 
 @njit(cache=True)
-def serial_mass_bias(dh, modified, base, links, armature, gravity, q, qd, out_M, out_b):
+def serial_mass_bias(joints, base, links, armature, gravity, q, qd, out_M, out_b):
     """``M(q)`` and ``b = C(q, qd) qd + g(q)`` sharing one kinematics pass (engine hot path)."""
-    n = dh.shape[0]
-    T, z, o, c, Iw = _kinematics(dh, modified, base, links, q)
+    n = joints.shape[0]
+    T, z, o, c, Iw = _kinematics(joints, base, links, q)
     zero = np.zeros(n)
-    _crba_geom(z, o, c, Iw, links, armature, out_M)
-    _rnea_geom(z, o, c, Iw, links, armature, gravity, qd, zero, out_b)
+    _crba_geom(joints, z, o, c, Iw, links, armature, out_M)
+    _rnea_geom(joints, z, o, c, Iw, links, armature, gravity, qd, zero, out_b)
 
 
 @njit(cache=True)
@@ -309,49 +400,54 @@ def _point_world(T, link, r_local, p):
 
 
 @njit(cache=True)
-def serial_point_jacobian(dh, modified, base, q, link, r_local, out_J):
+def serial_point_jacobian(joints, base, q, link, r_local, out_J):
     """Geometric Jacobian (6 x n), rows ``[v_p; omega]`` in the world frame ((2.14)).
 
     ``p`` is the point ``r_local`` (frame of link ``link``) fixed to that link; columns of
-    joints beyond ``link`` are zero.
+    joints beyond ``link`` are zero. A revolute column is ``[z x (p - o); z]``, a prismatic
+    one ``[z; 0]``.
     """
-    n = dh.shape[0]
+    n = joints.shape[0]
     T = np.empty((n + 1, 4, 4))
-    serial_fk(dh, modified, base, q, T)
+    serial_fk(joints, base, q, T)
     p = np.empty(3)
     _point_world(T, link, r_local, p)
     for j in range(n):
         if j <= link:
-            f = j + 1 if modified else j
-            z0 = T[f, 0, 2]
-            z1 = T[f, 1, 2]
-            z2 = T[f, 2, 2]
-            x0, x1, x2 = _cross(z0, z1, z2, p[0] - T[f, 0, 3], p[1] - T[f, 1, 3],
-                                p[2] - T[f, 2, 3])
-            out_J[0, j] = x0
-            out_J[1, j] = x1
-            out_J[2, j] = x2
-            out_J[3, j] = z0
-            out_J[4, j] = z1
-            out_J[5, j] = z2
+            z0, z1, z2, o0, o1, o2 = joint_axis(joints, T, j)
+            if joints[j, 24] == REVOLUTE:
+                x0, x1, x2 = _cross(z0, z1, z2, p[0] - o0, p[1] - o1, p[2] - o2)
+                out_J[0, j] = x0
+                out_J[1, j] = x1
+                out_J[2, j] = x2
+                out_J[3, j] = z0
+                out_J[4, j] = z1
+                out_J[5, j] = z2
+            else:
+                out_J[0, j] = z0
+                out_J[1, j] = z1
+                out_J[2, j] = z2
+                out_J[3, j] = 0.0
+                out_J[4, j] = 0.0
+                out_J[5, j] = 0.0
         else:
             for r in range(6):
                 out_J[r, j] = 0.0
 
 
 @njit(cache=True)
-def serial_point_jdot_qdot(dh, modified, base, links, q, qd, link, r_local, out_a):
+def serial_point_jdot_qdot(joints, base, links, q, qd, link, r_local, out_a):
     """``J'(q, qd) qd`` (6,) of a point fixed to ``link``, i.e. its acceleration at ``qdd = 0``.
 
     Rows ``[a_p; omega_dot]`` in the world frame, the drift term of (2.15) / (3.2).
     """
-    n = dh.shape[0]
-    T, z, o, c, Iw = _kinematics(dh, modified, base, links, q)
+    n = joints.shape[0]
+    T, z, o, c, Iw = _kinematics(joints, base, links, q)
     w = np.empty((n, 3))
     wd = np.empty((n, 3))
     ao = np.empty((n, 3))
     zero = np.zeros(n)
-    _forward_pass(link + 1, z, o, qd, zero, w, wd, ao)
+    _forward_pass(link + 1, joints, z, o, qd, zero, w, wd, ao)
     p = np.empty(3)
     _point_world(T, link, r_local, p)
     r0 = p[0] - o[link, 0]
@@ -369,11 +465,11 @@ def serial_point_jdot_qdot(dh, modified, base, links, q, qd, link, r_local, out_
 
 
 @njit(cache=True)
-def serial_com_positions(dh, modified, base, links, q, out_c):
+def serial_com_positions(joints, base, links, q, out_c):
     """World positions (n, 3) of the link centres of mass (for the potential energy)."""
-    n = dh.shape[0]
+    n = joints.shape[0]
     T = np.empty((n + 1, 4, 4))
     z = np.empty((n, 3))
     o = np.empty((n, 3))
     Iw = np.empty((n, 3, 3))
-    _geometry(dh, modified, base, links, q, T, z, o, out_c, Iw)
+    _geometry(joints, base, links, q, T, z, o, out_c, Iw)

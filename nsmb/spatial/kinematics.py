@@ -20,7 +20,13 @@ import numpy as np
 from numba import njit
 
 from nsmb.robots.friction import joint_friction_kernel
-from nsmb.robots.kernels import serial_fk, serial_mass_bias
+from nsmb.robots.kernels import (
+    JOINT_WIDTH,
+    PRISMATIC,
+    joint_axis,
+    serial_fk,
+    serial_mass_bias,
+)
 from nsmb.spatial.model import FRAME_CHAIN, FRAME_WORLD
 
 
@@ -107,9 +113,9 @@ def chain_fk(fl, q, Tbuf, qbuf):
         qc = qbuf[o:o + n]
         for j in range(n):
             qc[j] = q[qo + j]
-        dh = fl.ch_dh[4 * o:4 * (o + n)].reshape(n, 4)
+        jt = fl.ch_joints[JOINT_WIDTH * o:JOINT_WIDTH * (o + n)].reshape(n, JOINT_WIDTH)
         T = Tbuf[16 * (o + c):16 * (o + c + n + 1)].reshape(n + 1, 4, 4)
-        serial_fk(dh, fl.ch_mod[c] != 0, fl.ch_base[c], qc, T)
+        serial_fk(jt, fl.ch_base[c], qc, T)
 
 
 @njit(cache=True)
@@ -144,15 +150,17 @@ def frames_at(fl, q, Tbuf, FP, FR, FJ, with_jac):
                     FR[f, r, s] = A[r, 0] * lr[0, s] + A[r, 1] * lr[1, s] + A[r, 2] * lr[2, s]
             if with_jac:
                 uo = fl.ch_uo[c]
-                mod = fl.ch_mod[c] != 0
+                jt = fl.ch_joints[JOINT_WIDTH * o:JOINT_WIDTH * (o + n)].reshape(n, JOINT_WIDTH)
                 for j in range(link + 1):
-                    fj = j + 1 if mod else j
-                    z0 = T[fj, 0, 2]
-                    z1 = T[fj, 1, 2]
-                    z2 = T[fj, 2, 2]
-                    d0 = FP[f, 0] - T[fj, 0, 3]
-                    d1 = FP[f, 1] - T[fj, 1, 3]
-                    d2 = FP[f, 2] - T[fj, 2, 3]
+                    z0, z1, z2, o0, o1, o2 = joint_axis(jt, T, j)
+                    if jt[j, 24] == PRISMATIC:
+                        FJ[f, 0, uo + j] = z0
+                        FJ[f, 1, uo + j] = z1
+                        FJ[f, 2, uo + j] = z2
+                        continue
+                    d0 = FP[f, 0] - o0
+                    d1 = FP[f, 1] - o1
+                    d2 = FP[f, 2] - o2
                     FJ[f, 0, uo + j] = z1 * d2 - z2 * d1
                     FJ[f, 1, uo + j] = z2 * d0 - z0 * d2
                     FJ[f, 2, uo + j] = z0 * d1 - z1 * d0
@@ -200,12 +208,11 @@ def chain_dynamics(fl, q, u, qbuf, ubuf, Mbuf, bbuf, fbuf):
         for j in range(n):
             qc[j] = q[qo + j]
             uc[j] = u[uo + j]
-        dh = fl.ch_dh[4 * o:4 * (o + n)].reshape(n, 4)
+        jt = fl.ch_joints[JOINT_WIDTH * o:JOINT_WIDTH * (o + n)].reshape(n, JOINT_WIDTH)
         links = fl.ch_links[13 * o:13 * (o + n)].reshape(n, 13)
         arm = fl.ch_arm[o:o + n]
         Mc = Mbuf[moff:moff + n * n].reshape(n, n)
-        serial_mass_bias(dh, fl.ch_mod[c] != 0, fl.ch_base[c], links, arm, g, qc, uc, Mc,
-                         bbuf[o:o + n])
+        serial_mass_bias(jt, fl.ch_base[c], links, arm, g, qc, uc, Mc, bbuf[o:o + n])
         moff += n * n
         if fl.ch_fsm[c, 0] > 0.0:
             fr = fl.ch_fric[o:o + n]

@@ -2,7 +2,8 @@
 
 A :class:`SpatialModel` holds
 
-* serial chains (:class:`nsmb.robots.SerialChain`, fixed base, revolute joints, thesis (3.1)–(3.5));
+* serial chains (:class:`nsmb.robots.SerialChain`, fixed base, revolute and prismatic joints,
+  thesis (3.1)–(3.5));
 * free rigid bodies (:class:`FreeBody`: position + unit quaternion, spatial Newton–Euler);
 * bilateral welds between two frames (:class:`Weld`, 6 rows each — the closed chain of a fixed
   grasp, thesis (3.10)–(3.11));
@@ -28,6 +29,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from nsmb.robots.kernels import JOINT_WIDTH
 from nsmb.robots.serial import SerialChain
 
 Array = NDArray[np.float64]
@@ -332,8 +334,7 @@ class FlatSpatial(NamedTuple):
     ch_qo: NDArray[np.int64]
     ch_uo: NDArray[np.int64]
     ch_off: NDArray[np.int64]  # first link of chain c in the packed link arrays
-    ch_mod: NDArray[np.int64]
-    ch_dh: Array  # (Σn * 4,) packed rows [a, alpha, d, offset]
+    ch_joints: Array  # (Σn * JOINT_WIDTH,) packed joint rows (nsmb.robots.kernels)
     ch_links: Array  # (Σn * 13,)
     ch_arm: Array  # (Σn,)
     ch_base: Array  # (n_ch, 4, 4)
@@ -502,7 +503,7 @@ class SpatialModel:
         nch = len(self.chains)
         ch_n = [c.n for c in self.chains]
         off = np.concatenate([[0], np.cumsum(ch_n)]).astype(int)
-        dh = [c.dh for c in self.chains]
+        joints = [c.joints for c in self.chains]
         links = [c.links for c in self.chains]
         fric, fsm = [], []
         for c in self.chains:
@@ -548,8 +549,8 @@ class SpatialModel:
             n_q=int(self.n_q), n_u=int(self.n_u), gravity=_floats(self.gravity, 3),
             ch_n=_ints(ch_n), ch_qo=_ints([s[0].start for s in lay["chains"]]),
             ch_uo=_ints([s[1].start for s in lay["chains"]]), ch_off=_ints(off[:-1]),
-            ch_mod=_ints([1 if c.modified else 0 for c in self.chains]),
-            ch_dh=_floats(np.concatenate(dh) if nch else np.zeros((0, 4)), -1),
+            ch_joints=_floats(np.concatenate(joints) if nch else np.zeros((0, JOINT_WIDTH)),
+                              -1),
             ch_links=_floats(np.concatenate(links) if nch else np.zeros((0, 13)), -1),
             ch_arm=_floats(np.concatenate([c.armature for c in self.chains]) if nch else [], -1),
             ch_base=_floats([c.base for c in self.chains], (nch, 4, 4)),

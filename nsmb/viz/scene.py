@@ -216,10 +216,12 @@ class SerialChainPose:
 
     def pose(self, q: F64) -> F64:
         from nsmb.robots.kernels import serial_fk
+        from nsmb.robots.serial import dh_joints
 
-        T = np.empty((self.dh.shape[0] + 1, 4, 4))
-        serial_fk(self.dh, self.modified, self.base,
-                  np.asarray(q, dtype=np.float64)[list(self.q_index)], T)
+        dh = self.dh
+        joints = np.array(dh_joints(dh[:, 0], dh[:, 1], dh[:, 2], dh[:, 3], self.modified))
+        T = np.empty((dh.shape[0] + 1, 4, 4))
+        serial_fk(joints, self.base, np.asarray(q, dtype=np.float64)[list(self.q_index)], T)
         if self.kind == "frame":
             return T[self.frame] @ self.tool if self.tool is not None else T[self.frame]
         p0, p1 = T[self.frame, :3, 3], T[self.frame + 1, :3, 3]

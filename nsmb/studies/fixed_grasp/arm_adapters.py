@@ -33,25 +33,25 @@ class SerialChainArm:
         self._T = np.empty((chain.n + 1, 4, 4))
         # writable copies of the chain's frozen arrays: a read-only array is another numba type,
         # so the kernels would compile a second time for these calls
-        self._dh, self._base, self._links = (np.array(a, dtype=float)
-                                             for a in (chain.dh, chain.base, chain.links))
+        self._joints, self._base, self._links = (np.array(a, dtype=float)
+                                                 for a in (chain.joints, chain.base,
+                                                           chain.links))
         self._armature = np.array(chain.armature, dtype=float)
         self._gravity = np.array(chain.gravity, dtype=float)
 
     def evaluate(self, q: Array, u: Array) -> ArmEval:
-        c = self.chain
         n = self.n_joints
         q = np.array(q, dtype=np.float64)  # writable copies (one numba type for the kernels)
         u = np.array(u, dtype=np.float64)
         if q.shape != (n,) or u.shape != (n,):
             raise ValueError(f"q and u must have shape ({n},), got {q.shape}, {u.shape}")
         J, a, M, b = np.empty((6, n)), np.empty(6), np.empty((n, n)), np.empty(n)
-        dh, base, links = self._dh, self._base, self._links
-        serial_fk(dh, c.modified, base, q, self._T)
+        jt, base, links = self._joints, self._base, self._links
+        serial_fk(jt, base, q, self._T)
         Te = self._T[-1] @ self._tool
-        serial_point_jacobian(dh, c.modified, base, q, self._link, self._r, J)
-        serial_point_jdot_qdot(dh, c.modified, base, links, q, u, self._link, self._r, a)
-        serial_mass_bias(dh, c.modified, base, links, self._armature, self._gravity, q, u, M, b)
+        serial_point_jacobian(jt, base, q, self._link, self._r, J)
+        serial_point_jdot_qdot(jt, base, links, q, u, self._link, self._r, a)
+        serial_mass_bias(jt, base, links, self._armature, self._gravity, q, u, M, b)
         return ArmEval(chi=Te[:3, 3].copy(), R=Te[:3, :3].copy(), J=J, Jdqd=a, M=M, b=b)
 
 

@@ -62,17 +62,17 @@ def reference_table(reference, times: Array) -> Array:
 
 
 @njit(cache=True)
-def _stage(dh, modified, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c, fr_o, fr_s,
+def _stage(joints, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c, fr_o, fr_s,
            fr_rest, fr_on, smooth_fr, wn, a4, ke, wb, g, Jr, fa4, eta_min, tau_max, q_prev,
            ref, q, u, T, Mp, bp, Mm, bm, J, Jdu, F, tau, tau_cmd, u6, q_e, q_de, r_e, f_r, qdd,
            rhs):
     """One evaluation of plant + controller at (q, u); returns (guard, saturated)."""
     n = q.shape[0]
-    serial_mass_bias(dh, modified, base, links_p, arm, grav, q, u, Mp, bp)
-    serial_mass_bias(dh, modified, base, links_m, arm, grav, q, u, Mm, bm)
-    serial_fk(dh, modified, base, q, T)
-    serial_point_jacobian(dh, modified, base, q, n - 1, tool_r, J)
-    serial_point_jdot_qdot(dh, modified, base, links_m, q, u, n - 1, tool_r, Jdu)
+    serial_mass_bias(joints, base, links_p, arm, grav, q, u, Mp, bp)
+    serial_mass_bias(joints, base, links_m, arm, grav, q, u, Mm, bm)
+    serial_fk(joints, base, q, T)
+    serial_point_jacobian(joints, base, q, n - 1, tool_r, J)
+    serial_point_jdot_qdot(joints, base, links_m, q, u, n - 1, tool_r, Jdu)
     Tn = T[n]
     p = np.empty(3)
     for i in range(3):
@@ -166,7 +166,7 @@ def _xi_into(J, Jdu, Jr, acc, u6, q_de, xi, xit):
 
 
 @njit(cache=True)
-def _loop(dh, modified, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c, fr_o, fr_s,
+def _loop(joints, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c, fr_o, fr_s,
           fr_rest, fr_on, wn, a4, ke, wb, g, Jr, fa4, eta_min, tau_max, q_e0, refs, scheme, h,
           n_steps, every, q0, u0, fric_tol, fric_iter,
           R_q, R_u, R_tau, R_taucmd, R_F, R_re, R_fn, R_qe, R_qde, R_ut, R_xi, R_xit, R_sat):
@@ -203,7 +203,7 @@ def _loop(dh, modified, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c, f
     j = 0
     stride = 2 if scheme == 1 else 1
     for k in range(n_steps + 1):
-        gd, sat = _stage(dh, modified, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c,
+        gd, sat = _stage(joints, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c,
                          fr_o, fr_s, fr_rest, fr_on, smooth_fr, wn, a4, ke, wb, g, Jr, fa4,
                          eta_min, tau_max, q_prev, refs[stride * k], q, u, T, Mp, bp, Mm, bm, J,
                          Jdu, F, tau, tau_cmd, u6, q_e, q_de, r_e, f_r, k1, rhs)
@@ -249,21 +249,21 @@ def _loop(dh, modified, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c, f
         if scheme == 1:
             q2 = q + 0.5 * h * u
             u2 = u + 0.5 * h * k1
-            gd, _ = _stage(dh, modified, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c,
+            gd, _ = _stage(joints, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c,
                            fr_o, fr_s, fr_rest, fr_on, smooth_fr, wn, a4, ke, wb, g, Jr, fa4,
                            eta_min, tau_max, q_prev, refs[2 * k + 1], q2, u2, T, Mp, bp, Mm,
                            bm, J, Jdu, F, tau, tau_cmd, u6, q_e, q_de, r_e, f_r, k2, rhs)
             guards += gd
             q3 = q + 0.5 * h * u2
             u3 = u + 0.5 * h * k2
-            gd, _ = _stage(dh, modified, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c,
+            gd, _ = _stage(joints, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c,
                            fr_o, fr_s, fr_rest, fr_on, smooth_fr, wn, a4, ke, wb, g, Jr, fa4,
                            eta_min, tau_max, q_prev, refs[2 * k + 1], q3, u3, T, Mp, bp, Mm,
                            bm, J, Jdu, F, tau, tau_cmd, u6, q_e, q_de, r_e, f_r, k3, rhs)
             guards += gd
             q4 = q + h * u3
             u4 = u + h * k3
-            gd, _ = _stage(dh, modified, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c,
+            gd, _ = _stage(joints, base, links_p, links_m, arm, grav, tool_r, fr_v, fr_c,
                            fr_o, fr_s, fr_rest, fr_on, smooth_fr, wn, a4, ke, wb, g, Jr, fa4,
                            eta_min, tau_max, q_prev, refs[2 * k + 2], q4, u4, T, Mp, bp, Mm,
                            bm, J, Jdu, F, tau, tau_cmd, u6, q_e, q_de, r_e, f_r, k4, rhs)
@@ -303,7 +303,7 @@ def simulate_arm_compiled(
     if getattr(controller.model, "compensate_friction", False):
         raise ValueError("the compiled loop supports uncompensated friction only")
     same = np.array_equal
-    if not (same(model_chain.dh, chain.dh) and same(model_chain.base, chain.base)
+    if not (same(model_chain.joints, chain.joints) and same(model_chain.base, chain.base)
             and np.array_equal(model_chain.tool, chain.tool)
             and np.array_equal(model_chain.armature, chain.armature)):
         raise ValueError("controller model and plant must share kinematics and armature")
@@ -331,7 +331,7 @@ def simulate_arm_compiled(
     # fixed-grasp adapter pass them: the robot kernels inside _loop then reuse those
     # specializations instead of compiling a writable-array twin of each (~9 s cold)
     args = (
-        chain.dh, chain.modified, chain.base, chain.links, model_chain.links,
+        chain.joints, chain.base, chain.links, model_chain.links,
         chain.armature, chain.gravity, w(chain.tool[:3, 3]),
         w(fr.viscous if fr_on else z), w(fr.coulomb if fr_on else z),
         w(fr.offset if fr_on else z), float(fr.smoothing) if fr_on else 0.0,
