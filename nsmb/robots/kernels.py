@@ -21,7 +21,8 @@ into). Model data are packed into a few arrays (built by :class:`nsmb.robots.Ser
   cost what a DH kernel costs). Columns ``28:35`` give the joint axis for the Jacobians:
   ``28`` the frame it is expressed in (``0`` = the parent link's ``U_{i-1}``, ``1`` = the
   link's own ``U_i``; a prismatic joint's point must be fixed in ``U_i``), ``29:32`` the
-  unit axis and ``32:35`` a point on it, both in that frame.
+  unit axis and ``32:35`` a point on it, both in that frame; ``35`` flags the common case
+  "that frame's ``z`` axis through its origin" (read directly, no products).
 * ``links`` (n, 13): ``[m, c_x, c_y, c_z, I_xx, I_xy, I_xz, I_yx, ..., I_zz]`` — mass, centre
   of mass in the link frame, centroidal inertia tensor in the link frame (row-major).
 * ``armature`` (n,): rotor inertia reflected to the joint (``J_m G^2``), added to ``M``'s
@@ -39,74 +40,68 @@ import numpy as np
 from numba import njit
 
 #: Width of a packed joint row (see the module docstring).
-JOINT_WIDTH = 35
+JOINT_WIDTH = 36
 #: Joint type codes of column 24.
 REVOLUTE = 0.0
 PRISMATIC = 1.0
 
 
 @njit(cache=True)
-def _joint_transform(row, th, A):
-    """``A = X · M(th) · F`` (3 x 4 of a 4 x 4 rigid transform) for one packed joint row."""
+def _joint_transform(joints, i, th, A):
+    """``A = X · M(th) · F`` (3 x 4 of a 4 x 4 rigid transform) for packed joint row ``i``."""
     c = np.cos(th)
     s = np.sin(th)
-    revolute = row[24] == REVOLUTE
-    x_id = row[26] != 0.0
-    f_id = row[27] != 0.0
-    if x_id:
-        # A = M F, by rows of F (rows 0, 1 mix for a rotation; row 2 moves for a slide)
-        for col in range(4):
-            f0 = row[12 + col]
-            f1 = row[16 + col]
-            f2 = row[20 + col]
-            if revolute:
+    revolute = joints[i, 24] == REVOLUTE
+    if joints[i, 26] != 0.0:
+        # X = 1: A = M F, by rows of F (rows 0, 1 mix for a rotation; row 2 moves for a slide)
+        if revolute:
+            for col in range(4):
+                f0 = joints[i, 12 + col]
+                f1 = joints[i, 16 + col]
                 A[0, col] = c * f0 - s * f1
                 A[1, col] = s * f0 + c * f1
-                A[2, col] = f2
-            else:
-                A[0, col] = f0
-                A[1, col] = f1
-                A[2, col] = f2
-        if not revolute:
+                A[2, col] = joints[i, 20 + col]
+        else:
+            for col in range(4):
+                A[0, col] = joints[i, 12 + col]
+                A[1, col] = joints[i, 16 + col]
+                A[2, col] = joints[i, 20 + col]
             A[2, 3] += th
-    elif f_id:
-        # A = X M, by columns of X
-        for r in range(3):
-            x0 = row[4 * r]
-            x1 = row[4 * r + 1]
-            x2 = row[4 * r + 2]
-            x3 = row[4 * r + 3]
-            if revolute:
+    elif joints[i, 27] != 0.0:
+        # F = 1: A = X M, by columns of X
+        if revolute:
+            for r in range(3):
+                x0 = joints[i, 4 * r]
+                x1 = joints[i, 4 * r + 1]
                 A[r, 0] = c * x0 + s * x1
                 A[r, 1] = -s * x0 + c * x1
-                A[r, 2] = x2
-                A[r, 3] = x3
-            else:
-                A[r, 0] = x0
-                A[r, 1] = x1
-                A[r, 2] = x2
-                A[r, 3] = x3 + x2 * th
+                A[r, 2] = joints[i, 4 * r + 2]
+                A[r, 3] = joints[i, 4 * r + 3]
+        else:
+            for r in range(3):
+                A[r, 0] = joints[i, 4 * r]
+                A[r, 1] = joints[i, 4 * r + 1]
+                A[r, 2] = joints[i, 4 * r + 2]
+                A[r, 3] = joints[i, 4 * r + 3] + joints[i, 4 * r + 2] * th
     else:
         B = np.empty((3, 4))
         for col in range(4):
-            f0 = row[12 + col]
-            f1 = row[16 + col]
-            f2 = row[20 + col]
+            f0 = joints[i, 12 + col]
+            f1 = joints[i, 16 + col]
             if revolute:
                 B[0, col] = c * f0 - s * f1
                 B[1, col] = s * f0 + c * f1
-                B[2, col] = f2
             else:
                 B[0, col] = f0
                 B[1, col] = f1
-                B[2, col] = f2
+            B[2, col] = joints[i, 20 + col]
         if not revolute:
             B[2, 3] += th
         for r in range(3):
             for col in range(4):
-                A[r, col] = (row[4 * r] * B[0, col] + row[4 * r + 1] * B[1, col]
-                             + row[4 * r + 2] * B[2, col])
-            A[r, 3] += row[4 * r + 3]
+                A[r, col] = (joints[i, 4 * r] * B[0, col] + joints[i, 4 * r + 1] * B[1, col]
+                             + joints[i, 4 * r + 2] * B[2, col])
+            A[r, 3] += joints[i, 4 * r + 3]
 
 
 @njit(cache=True)
@@ -117,7 +112,7 @@ def serial_fk(joints, base, q, out_T):
     A = np.zeros((4, 4))
     A[3, 3] = 1.0
     for i in range(n):
-        _joint_transform(joints[i], q[i] + joints[i, 25], A)
+        _joint_transform(joints, i, q[i] + joints[i, 25], A)
         P = out_T[i]
         for r in range(3):
             for c in range(4):
@@ -140,6 +135,8 @@ def joint_axis(joints, T, i):
     """
     f = i + 1 if joints[i, 28] != 0.0 else i
     R = T[f]
+    if joints[i, 35] != 0.0:
+        return R[0, 2], R[1, 2], R[2, 2], R[0, 3], R[1, 3], R[2, 3]
     a0 = joints[i, 29]
     a1 = joints[i, 30]
     a2 = joints[i, 31]
@@ -161,7 +158,13 @@ def _geometry(joints, base, links, q, T, z, o, c, Iw):
     n = joints.shape[0]
     serial_fk(joints, base, q, T)
     for i in range(n):
-        z[i, 0], z[i, 1], z[i, 2], o[i, 0], o[i, 1], o[i, 2] = joint_axis(joints, T, i)
+        if joints[i, 35] != 0.0:  # the z axis of frame f through its origin
+            f = i + 1 if joints[i, 28] != 0.0 else i
+            for r in range(3):
+                z[i, r] = T[f, r, 2]
+                o[i, r] = T[f, r, 3]
+        else:
+            z[i, 0], z[i, 1], z[i, 2], o[i, 0], o[i, 1], o[i, 2] = joint_axis(joints, T, i)
         R = T[i + 1]
         for r in range(3):
             c[i, r] = (R[r, 3] + R[r, 0] * links[i, 1] + R[r, 1] * links[i, 2]

@@ -60,6 +60,8 @@ def _row(X: NDArray[np.float64], F: NDArray[np.float64], jtype: float, offset: f
     row[28] = 1.0 if ref_child else 0.0
     row[29:32] = axis
     row[32:35] = point
+    row[35] = 1.0 if (np.array_equal(axis, [0.0, 0.0, 1.0])
+                      and np.array_equal(point, np.zeros(3))) else 0.0
     return row
 
 
