@@ -8,6 +8,8 @@
   :func:`jdot_qdot`, :func:`rnea`, :func:`crba`, :func:`forward_dynamics`,
   :func:`operational_space_inertia`, ...); compiled kernels in :mod:`nsmb.robots.kernels`.
 * :mod:`nsmb.robots.models` — :func:`puma560` and the fixed-grasp pair :func:`coop_arm_pair`.
+* :mod:`nsmb.robots.urdf` — :func:`load_urdf`: the serial chain between two links of a URDF
+  file (joint placements, merged inertias, limits, collision primitives).
 """
 
 from nsmb.robots.dynamics import (
@@ -31,8 +33,10 @@ from nsmb.robots.friction import JointFriction
 from nsmb.robots.models import coop_arm, coop_arm_pair, perturb, puma560
 from nsmb.robots.planar import PlanarChain, planar_rr
 from nsmb.robots.serial import SerialChain
+from nsmb.robots.urdf import CollisionShape, load_urdf
 
 __all__ = [
+    "CollisionShape",
     "JointFriction",
     "PlanarChain",
     "SerialChain",
@@ -49,6 +53,7 @@ __all__ = [
     "jacobian",
     "jdot_qdot",
     "kinetic_energy",
+    "load_urdf",
     "mass_bias",
     "operational_space_inertia",
     "perturb",
