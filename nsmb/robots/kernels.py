@@ -18,7 +18,7 @@ into). Model data are packed into a few arrays (built by :class:`nsmb.robots.Ser
   (:func:`nsmb.robots.serial.pack_joints`). Column ``24`` is the type (:data:`REVOLUTE`
   or :data:`PRISMATIC`), ``25`` the offset, ``26``/``27`` flag ``X_i``/``F_i`` = identity
   (the products are skipped; standard DH has ``X_i = 1``, modified DH ``F_i = 1``, so both
-  cost what a DH kernel costs). Columns ``28:35`` give the joint axis for the Jacobians:
+  need one 4 x 4 product per joint). Columns ``28:35`` give the joint axis for the Jacobians:
   ``28`` the frame it is expressed in (``0`` = the parent link's ``U_{i-1}``, ``1`` = the
   link's own ``U_i``; a prismatic joint's point must be fixed in ``U_i``), ``29:32`` the
   unit axis and ``32:35`` a point on it, both in that frame; ``35`` flags the common case
