@@ -3,6 +3,7 @@ subtrees (against hand-built placements and analytic pendulum values), prismatic
 continuous joints, kept data (limits, damping, friction, collision primitives), and the
 ValueErrors for files without a serial path or with unsupported joints."""
 
+import pickle
 import textwrap
 
 import numpy as np
@@ -158,6 +159,10 @@ def test_data_kept_and_collision_primitives_placed(tmp_path):
     assert mesh.size == (2.0, 2.0, 2.0)
     # the hand's frame (the default tip: the only leaf) is the tool
     np.testing.assert_allclose(ch.tool, _T([0.5, 0, 0], (0, 0, 1.2)), atol=1e-15)
+    # a loaded chain pickles (sweep workers receive models this way) with its data
+    back = pickle.loads(pickle.dumps(ch))
+    assert back.collision[1][3].filename == mesh.filename and back.joint_names == ("j1",)
+    np.testing.assert_array_equal(D.crba(back, [0.3]), D.crba(ch, [0.3]))
 
 
 def _two_branches(extra_joint="", jtype="revolute"):
