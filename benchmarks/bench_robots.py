@@ -1,4 +1,5 @@
-"""µs per evaluation of M and h = C qd + g for the Puma 560, the fixed-grasp arm and a planar RR.
+"""µs per evaluation of M and h = C qd + g for the Puma 560, the fixed-grasp arm, a planar RR
+and (with ``example-robot-data`` installed) the UR5 and Franka Panda read from their URDF files.
 
 Run: ``python benchmarks/bench_robots.py [--repeat N]``. Reports warm figures (numba
 compile/cache-load time is reported separately) for
@@ -7,7 +8,8 @@ compile/cache-load time is reported separately) for
   loop pays), and
 * the validated Python API (``crba``, ``bias``, ``mass_bias``) including argument checks;
 * Pinocchio (``pip install pin``) on the same chain
-  (:func:`benchmarks.peers.pinocchio_chain.build_pinocchio`): ``crba`` and
+  (:func:`benchmarks.peers.pinocchio_chain.build_pinocchio` for the DH arms, Pinocchio's own
+  URDF parser for the URDF robots, the Panda's fingers locked): ``crba`` and
   ``nonLinearEffects`` from Python, skipped with a message when Pinocchio is absent.
 
 Target: Puma M + h <= 50 µs.
@@ -90,13 +92,33 @@ def bench_serial(ch, repeat: int) -> dict[str, float]:
     }
 
 
-def bench_pinocchio(ch, repeat: int) -> dict[str, float]:
-    """µs per Pinocchio ``crba`` / ``nonLinearEffects`` call on the chain's own model."""
+def urdf_robots() -> list[tuple[str, Path, str]]:
+    """``(title, file, tip link)`` of the example-robot-data arms, ``[]`` when not installed."""
+    from importlib import metadata
+
+    try:
+        dist = metadata.distribution("example-robot-data")
+    except metadata.PackageNotFoundError:
+        return []
+    root = Path(dist.locate_file("cmeel.prefix/share/example-robot-data/robots"))
+    return [("UR5 (6R, URDF)", root / "ur_description/urdf/ur5_robot.urdf", "tool0"),
+            ("Franka Panda (7R, URDF, fingers merged)",
+             root / "panda_description/urdf/panda.urdf", "panda_hand_tcp")]
+
+
+def bench_pinocchio(ch, repeat: int, urdf: Path | None = None) -> dict[str, float]:
+    """µs per Pinocchio ``crba`` / ``nonLinearEffects`` call on the chain's own model (built
+    from the DH data, or by Pinocchio's parser from ``urdf`` with the other joints locked)."""
     import pinocchio as pin
 
     from benchmarks.peers.pinocchio_chain import build_pinocchio
 
-    model, _, _ = build_pinocchio(ch)
+    if urdf is None:
+        model, _, _ = build_pinocchio(ch)
+    else:
+        full = pin.buildModelFromUrdf(str(urdf))
+        lock = [full.getJointId(nm) for nm in full.names[1:] if nm not in ch.joint_names]
+        model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
     data = model.createData()
     rng = np.random.default_rng(0)
     q = rng.uniform(-np.pi, np.pi, ch.n)
@@ -153,6 +175,14 @@ def main() -> None:
         res = bench_serial(ch, args.repeat)
         if pin:
             res.update(bench_pinocchio(ch, args.repeat))
+        rows.append((title, res))
+    from nsmb.robots import load_urdf
+
+    for title, path, tip in urdf_robots():
+        ch = load_urdf(path, tip_link=tip)
+        res = bench_serial(ch, args.repeat)
+        if pin:
+            res.update(bench_pinocchio(ch, args.repeat, urdf=path))
         rows.append((title, res))
     rows.append(("planar RR", bench_planar(args.repeat)))
     for title, res in rows:
