@@ -5,9 +5,10 @@ link frame -> joint frame), a unit axis ``a_i`` in the joint frame and a type (r
 prismatic); link ``i``'s frame is ``X_i · motion(q_i)`` in its parent's frame, and a tool
 transform follows the last link. :meth:`SerialChain.from_placements` builds such a chain (the
 URDF loader :func:`nsmb.robots.urdf.load_urdf` does), and the Denavit–Hartenberg constructor
-``SerialChain(a=..., alpha=..., d=...)`` produces the same description
-(:func:`dh_joints`). Both end in one packed joint table, the ``joints`` array read by the
-kernels of :mod:`nsmb.robots.kernels`.
+``SerialChain(a=..., alpha=..., d=...)`` produces the same description (:func:`dh_joints`),
+with a fixed link-frame offset after each standard-DH joint's motion so that link frames stay
+the DH frames (:meth:`SerialChain.as_placements` gives the form without it). Both end in one
+packed joint table, the ``joints`` array read by the kernels of :mod:`nsmb.robots.kernels`.
 """
 
 from __future__ import annotations
