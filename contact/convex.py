@@ -28,6 +28,10 @@ on the dual (impulse) variables
 ``clarabel_desaxce`` (method ``"clarabel-desaxce"``)
     The De Saxcé fixed point on the CCP with Clarabel, planar and spatial.
 
+Box rows (joint friction ``|Λ_F| <= b``, constant bounds) are bounds in every route: the
+friction law of a box is associated, so they enter each QP / conic program exactly (OSQP:
+``l = -b, u = b``; Clarabel: two nonnegative rows ``b ∓ Λ_F >= 0``, a zero row if ``b = 0``).
+
 Backend gotchas handled here: OSQP and Clarabel
 need sparse CSC ``P``/``A``; OSQP 1.x is called with ``raise_error=False`` and its
 ``status_val`` is checked before ``x`` is used (``x`` is garbage on failure); Clarabel
@@ -284,6 +288,7 @@ def _osqp_tresca(
     l = np.full(m, -np.inf)
     u = np.full(m, np.inf)
     l[sn] = 0.0
+    l[problem.box_slice], u[problem.box_slice] = -problem.box_bound, problem.box_bound
     qp = _WarmOSQP(
         _P(problem),
         sp.identity(m, format="csc"),
@@ -329,6 +334,7 @@ def _osqp_desaxce(
     l = np.concatenate([np.full(m, -np.inf), np.zeros(2 * nc)])
     l[problem.normal_slice] = 0.0
     u = np.full(m + 2 * nc, np.inf)
+    l[problem.box_slice], u[problem.box_slice] = -problem.box_bound, problem.box_bound
     qp = _WarmOSQP(
         _P(problem), _cone_rows(problem), l, u, None, warm_start is not None, verbose
     )
@@ -356,13 +362,24 @@ def _clarabel_cones(problem: ContactProblem):
             nonneg_rows += [{n_i: mu, t_i[0]: -1.0}, {n_i: mu, t_i[0]: 1.0}]
         else:
             soc_blocks.append([{n_i: mu}, {t_i[0]: 1.0}, {t_i[1]: 1.0}])
+    # box rows |Λ_F| <= b: b ∓ Λ_F >= 0 (their constants d), Λ_F = 0 when b = 0
+    d_nonneg = [0.0] * len(nonneg_rows)
+    m0 = m - problem.n_box
+    for j, bj in enumerate(problem.box_bound.tolist()):
+        if bj == 0.0:
+            zero_rows.append({m0 + j: 1.0})
+        else:
+            nonneg_rows += [{m0 + j: -1.0}, {m0 + j: 1.0}]
+            d_nonneg += [bj, bj]
     all_rows = zero_rows + nonneg_rows + [r for blk in soc_blocks for r in blk]
+    b = np.zeros(len(all_rows))
+    b[len(zero_rows) : len(zero_rows) + len(nonneg_rows)] = d_nonneg
     rows, cols, vals = [], [], []
     for r, d in enumerate(all_rows):
         for col, v in d.items():
             rows.append(r)
             cols.append(col)
-            vals.append(-v)  # A = -C for C x >= 0 (s = C x)
+            vals.append(-v)  # A = -C, b = d for C x + d >= 0 (s = C x + d)
     A = sp.csc_matrix((vals, (rows, cols)), shape=(len(all_rows), m))
     cones = []
     if zero_rows:
@@ -370,7 +387,7 @@ def _clarabel_cones(problem: ContactProblem):
     if nonneg_rows:
         cones.append(clarabel.NonnegativeConeT(len(nonneg_rows)))
     cones += [clarabel.SecondOrderConeT(3) for _ in soc_blocks]
-    return A, np.zeros(len(all_rows)), cones
+    return A, b, cones
 
 
 def _clarabel_solve(P, q, A, b, cones, verbose: bool = False):
@@ -454,9 +471,11 @@ def _impulse_scale(problem: ContactProblem) -> float:
 
 def _scaled(route, problem, tol, max_outer, warm_start, verbose=False) -> ConvexResult:
     sigma = _impulse_scale(problem)
+    box = problem.box_bound
     ps = ContactProblem._trusted(
-        problem.G, problem.c / sigma, problem.mu, problem.n_bilateral, problem.dim
-    )
+        problem.G, problem.c / sigma, problem.mu, problem.n_bilateral, problem.dim,
+        box_bound=box / sigma if box.size else box,
+    )  # fmt: skip
     w = None if warm_start is None else np.asarray(warm_start, dtype=float) / sigma
     r = route(ps, tol / sigma, max_outer, w, verbose)
     return ConvexResult(

@@ -7,7 +7,14 @@ in the Moreau midpoint step). The law is
 
 * bilateral rows: ``xi_B = 0``, ``lam_B`` free;
 * Signorini (D.15)–(D.17): ``0 <= lam_N  ⊥  xi_N >= 0``;
-* Coulomb (D.18): ``-lam_T ∈ mu lam_N Sign(xi_T)`` (friction opposes ξ_T).
+* Coulomb (D.18): ``-lam_T ∈ mu lam_N Sign(xi_T)`` (friction opposes ξ_T);
+* box rows (the ``*_box`` kernels; joint Coulomb friction, thesis §2.8): the last
+  ``n_box = box.shape[0]`` unknowns, ``-lam_F ∈ b Sign(xi_F)`` with constant bounds
+  ``b = box >= 0``.
+
+Every ``*_box`` kernel takes the bounds ``box`` after ``n_bil``; the kernel of the same name
+without the suffix is it with no box rows (``box`` empty), which executes the same
+floating-point operations as it always did.
 
 The kernels are numba ``@njit(cache=True)`` functions that write into the arrays
 they are given (``lam`` is the warm start in and the solution out, ``xi`` receives
@@ -28,20 +35,25 @@ import numpy as np
 from numba import njit
 
 from contact.newton import (
-    natural_map_jacobian_planar,
-    natural_map_jacobian_spatial,
-    project_planar,
-    project_spatial,
+    natural_map_jacobian_planar_box,
+    natural_map_jacobian_spatial_box,
+    project_planar_box,
+    project_spatial_box,
 )
 
 __all__ = [
     "lemke_planar",
+    "lemke_planar_box",
     "lu_factor",
     "lu_solve",
     "natural_map_residual_planar",
+    "natural_map_residual_planar_box",
     "natural_map_residual_spatial",
+    "natural_map_residual_spatial_box",
     "prox_planar",
+    "prox_planar_box",
     "prox_spatial",
+    "prox_spatial_box",
 ]
 
 PROX_CONVERGED = 0
@@ -124,10 +136,58 @@ def _row_dot(G, c, lam, i, m):
 
 
 # ---------------------------------------------------------------------------
+# box rows (joint friction, thesis §2.8): the last box.shape[0] unknowns, |lam_F| <= b
+# ---------------------------------------------------------------------------
+#: the box bounds of a problem without box rows (the plain Signorini–Coulomb kernels)
+_NO_BOX = np.zeros(0)
+
+
+@njit(cache=True, inline="always")
+def _box_residual(box, lam, xi, m, res):
+    """``max(res, |lam_F - clip(lam_F - xi_F, -b, b)|)`` over the box rows."""
+    m0 = m - box.shape[0]
+    for j in range(box.shape[0]):
+        i = m0 + j
+        b = box[j]
+        v = lam[i] - xi[i]
+        if v > b:
+            v = b
+        elif v < -b:
+            v = -b
+        r = abs(lam[i] - v)
+        if not (r <= res):
+            res = r
+    return res
+
+
+@njit(cache=True, inline="always")
+def _box_sweep(G, c, box, lam, alpha, dfloor, delta):
+    """One Gauss–Seidel pass over the box rows, ``lam_F <- clip(lam_F - r ξ_F, -b, b)``,
+    ``r = alpha / G_FF``; returns ``max(delta, largest change)``."""
+    m = G.shape[0]
+    m0 = m - box.shape[0]
+    for j in range(box.shape[0]):
+        i = m0 + j
+        s = _row_dot(G, c, lam, i, m)
+        gii = G[i, i] if G[i, i] > dfloor else dfloor
+        b = box[j]
+        v = lam[i] - (alpha / gii) * s
+        if v > b:
+            v = b
+        elif v < -b:
+            v = -b
+        d = abs(v - lam[i])
+        if not (d <= delta):
+            delta = d
+        lam[i] = v
+    return delta
+
+
+# ---------------------------------------------------------------------------
 # residuals
 # ---------------------------------------------------------------------------
 @njit(cache=True)
-def natural_map_residual_planar(G, c, mu, n_bil, lam, xi):
+def natural_map_residual_planar_box(G, c, mu, n_bil, box, lam, xi):
     """Natural-map residual of the full planar law; writes ``xi = G @ lam + c``.
 
     Parameters
@@ -140,8 +200,10 @@ def natural_map_residual_planar(G, c, mu, n_bil, lam, xi):
         Friction coefficients.
     n_bil : int
         Number of bilateral (equality) rows, placed first.
+    box : (n_box,) float64 array
+        Bounds ``b >= 0`` of the box rows, placed last (empty: none).
     lam : (m,) float64 array
-        Impulse ``[lam_B, lam_N, lam_T]``.
+        Impulse ``[lam_B, lam_N, lam_T, lam_F]``.
     xi : (m,) float64 array
         Output, overwritten with ``G @ lam + c``.
 
@@ -149,12 +211,13 @@ def natural_map_residual_planar(G, c, mu, n_bil, lam, xi):
     -------
     float
         ``max`` over the rows of ``|xi_B|``, ``|lam_N - max(0, lam_N - xi_N)|`` and
-        ``|lam_T - clip(lam_T - xi_T, -mu lam_N^+, mu lam_N^+)|`` (unit r-factors), i.e. zero
-        exactly at solutions of (D.15)–(D.18) with bilateral rows; ``inf`` if any entry
-        is not finite.
+        ``|lam_T - clip(lam_T - xi_T, -mu lam_N^+, mu lam_N^+)|`` and
+        ``|lam_F - clip(lam_F - xi_F, -b, b)|`` (unit r-factors), i.e. zero exactly at
+        solutions of (D.15)–(D.18) with bilateral and box rows; ``inf`` if any entry is not
+        finite.
     """
     m = G.shape[0]
-    nc = (m - n_bil) // 2
+    nc = (m - n_bil - box.shape[0]) // 2
     for i in range(m):
         xi[i] = _row_dot(G, c, lam, i, m)
     for i in range(m):
@@ -185,13 +248,14 @@ def natural_map_residual_planar(G, c, mu, n_bil, lam, xi):
         r = abs(lt - v)
         if not (r <= res):
             res = r
+    res = _box_residual(box, lam, xi, m, res)
     if not np.isfinite(res):
         return np.inf
     return res
 
 
 @njit(cache=True)
-def natural_map_residual_spatial(G, c, mu, n_bil, lam, xi):
+def natural_map_residual_spatial_box(G, c, mu, n_bil, box, lam, xi):
     """Spatial (dim = 3) twin of :func:`natural_map_residual_planar`.
 
     Layout ``[bilateral..., normals (n_c)..., tangents (2 n_c)...]`` with the two
@@ -200,7 +264,7 @@ def natural_map_residual_spatial(G, c, mu, n_bil, lam, xi):
     ``lam_T - proj_D(lam_T - xi_T)``, ``D = {|lam_T| <= mu lam_N}`` (D.13), (D.18).
     """
     m = G.shape[0]
-    nc = (m - n_bil) // 3
+    nc = (m - n_bil - box.shape[0]) // 3
     for i in range(m):
         xi[i] = _row_dot(G, c, lam, i, m)
     for i in range(m):
@@ -234,6 +298,7 @@ def natural_map_residual_spatial(G, c, mu, n_bil, lam, xi):
         r = np.sqrt(d1 * d1 + d2 * d2)
         if not (r <= res):
             res = r
+    res = _box_residual(box, lam, xi, m, res)
     if not np.isfinite(res):
         return np.inf
     return res
@@ -321,7 +386,7 @@ def _relax_control(
 
 
 @njit(cache=True)
-def _polish_planar(G, c, mu, n_bil, lam, tol):
+def _polish_planar_box(G, c, mu, n_bil, box, lam, tol):
     """Planar twin of the first try of :func:`_polish_spatial`: up to
     :data:`_POLISH_STEPS` full projected Newton steps on the planar natural map
     (:func:`contact.newton.natural_map_jacobian_planar`, least squares, minimum norm) from
@@ -336,14 +401,14 @@ def _polish_planar(G, c, mu, n_bil, lam, tol):
     for i in range(m):
         x[i] = lam[i]
     for _ in range(_POLISH_STEPS):
-        natural_map_jacobian_planar(G, c, mu, n_bil, x, xi, F, J)
+        natural_map_jacobian_planar_box(G, c, mu, n_bil, box, x, xi, F, J)
         for i in range(m):
             F[i] = -F[i]
         d = np.linalg.lstsq(J, F, 1e-14)[0]
         for i in range(m):
             x[i] += d[i]
-        project_planar(x, n_bil, mu)
-        r = natural_map_residual_planar(G, c, mu, n_bil, x, xi)
+        project_planar_box(x, n_bil, mu, box)
+        r = natural_map_residual_planar_box(G, c, mu, n_bil, box, x, xi)
         if r <= tol:
             for i in range(m):
                 lam[i] = x[i]
@@ -354,14 +419,14 @@ def _polish_planar(G, c, mu, n_bil, lam, tol):
 
 
 @njit(cache=True)
-def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
+def prox_planar_box(G, c, mu, n_bil, box, lam, xi, tol, max_iter):
     """Projected (prox) Gauss–Seidel with r-factors, in place.
 
     One sweep visits the bilateral rows as free (unprojected) Gauss–Seidel rows
     ``lam_B <- lam_B - r xi_B``, then every contact ``k``:
     ``lam_N <- max(0, lam_N - r_N xi_N)`` and
     ``lam_T <- clip(lam_T - r_T xi_T, -mu lam_N, mu lam_N)`` (the proximal-point forms of Signorini
-    and Coulomb),
+    and Coulomb), then every box row ``lam_F <- clip(lam_F - r_F xi_F, -b, b)``,
     with ``r_X = alpha / G_XX`` and ``alpha = 1``.  If the sweep-to-sweep change
     ``||lam - lam_old||_inf`` grows for 10 consecutive sweeps and beyond every change
     seen since the (re)start (transient rises are not divergence), ``alpha`` is halved and
@@ -388,8 +453,8 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
 
     Parameters
     ----------
-    G, c, mu, n_bil
-        Problem data (see :func:`natural_map_residual_planar`).
+    G, c, mu, n_bil, box
+        Problem data (see :func:`natural_map_residual_planar_box`).
     lam : (m,) float64 array
         Warm start in, solution out.
     xi : (m,) float64 array
@@ -408,7 +473,7 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
         0 converged, 1 ``max_iter`` reached, 2 non-finite / diverged.
     """
     m = G.shape[0]
-    nc = (m - n_bil) // 2
+    nc = (m - n_bil - box.shape[0]) // 2
     if m == 0:
         return 0, PROX_CONVERGED
     dfloor = _diag_floor(G, m)
@@ -457,11 +522,12 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
             if not (d <= delta):
                 delta = d
             lam[t] = v
+        delta = _box_sweep(G, c, box, lam, alpha, dfloor, delta)
         if not np.isfinite(delta):
-            natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
+            natural_map_residual_planar_box(G, c, mu, n_bil, box, lam, xi)
             return it, PROX_DIVERGED
         if delta < tol:
-            res = natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
+            res = natural_map_residual_planar_box(G, c, mu, n_bil, box, lam, xi)
             if res <= tol:
                 return it, PROX_CONVERGED
             if res == np.inf:
@@ -469,31 +535,31 @@ def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
             snap_ok = False
         if wcount + 1 == _STALL_WINDOW and it >= polish_at:
             if _polish_due(max(wmax, delta), pwmax, tol, polish_cost):
-                if _polish_planar(G, c, mu, n_bil, lam, tol):
-                    natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
+                if _polish_planar_box(G, c, mu, n_bil, box, lam, tol):
+                    natural_map_residual_planar_box(G, c, mu, n_bil, box, lam, xi)
                     return it, PROX_CONVERGED
                 polish_at = 2 * it + polish_cost
         alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, snap_ok, action = _relax_control(
             delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, lam, xi, snap_ok, tol
         )
         if action == 2:
-            natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
+            natural_map_residual_planar_box(G, c, mu, n_bil, box, lam, xi)
             return it, PROX_DIVERGED
         if action == 1:
             for i in range(m):
                 lam[i] = 0.0
                 xi[i] = 0.0
             snap_ok = True
-    natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
+    natural_map_residual_planar_box(G, c, mu, n_bil, box, lam, xi)
     return it, PROX_MAX_ITER
 
 
 @njit(cache=True)
-def _sweep_spatial(G, c, mu, n_bil, lam, alpha, dfloor):
+def _sweep_spatial_box(G, c, mu, n_bil, box, lam, alpha, dfloor):
     """One prox Gauss–Seidel sweep of :func:`prox_spatial` with relaxation ``alpha``, in
     place; returns the largest change of an unknown (``nan``/``inf`` if non-finite)."""
     m = G.shape[0]
-    nc = (m - n_bil) // 3
+    nc = (m - n_bil - box.shape[0]) // 3
     delta = 0.0
     for i in range(n_bil):
         s = _row_dot(G, c, lam, i, m)
@@ -534,7 +600,7 @@ def _sweep_spatial(G, c, mu, n_bil, lam, alpha, dfloor):
             delta = d
         lam[t] = v1
         lam[t + 1] = v2
-    return delta
+    return _box_sweep(G, c, box, lam, alpha, dfloor, delta)
 
 
 @njit(cache=True)
@@ -554,7 +620,7 @@ def _polish_due(w, pw, tol, cost):
 
 
 @njit(cache=True)
-def _polish_spatial(G, c, mu, n_bil, lam, tol):
+def _polish_spatial_box(G, c, mu, n_bil, box, lam, tol):
     """Try to finish a stalled ``prox_spatial`` run by projected semismooth Newton.
 
     Up to :data:`_POLISH_STEPS` full steps ``x <- proj(x + d)``, ``J d = -F(x)`` solved in
@@ -578,22 +644,22 @@ def _polish_spatial(G, c, mu, n_bil, lam, tol):
         for i in range(m):
             x[i] = lam[i]
         for _ in range(_POLISH_STEPS):
-            natural_map_jacobian_spatial(G, c, mu, n_bil, x, xi, F, J)
+            natural_map_jacobian_spatial_box(G, c, mu, n_bil, box, x, xi, F, J)
             for i in range(m):
                 F[i] = -F[i]
             d = np.linalg.lstsq(J, F, 1e-14)[0]
             for i in range(m):
                 x[i] += d[i]
-            project_spatial(x, n_bil, mu)
-            r = natural_map_residual_spatial(G, c, mu, n_bil, x, xi)
+            project_spatial_box(x, n_bil, mu, box)
+            r = natural_map_residual_spatial_box(G, c, mu, n_bil, box, x, xi)
             if r <= tol:
                 for i in range(m):
                     lam[i] = x[i]
                 return True
             if variant == 1:
                 for _s in range(_POLISH_GS):
-                    _sweep_spatial(G, c, mu, n_bil, x, 1.0, dfloor)
-                r = natural_map_residual_spatial(G, c, mu, n_bil, x, xi)
+                    _sweep_spatial_box(G, c, mu, n_bil, box, x, 1.0, dfloor)
+                r = natural_map_residual_spatial_box(G, c, mu, n_bil, box, x, xi)
                 if r <= tol:
                     for i in range(m):
                         lam[i] = x[i]
@@ -604,7 +670,7 @@ def _polish_spatial(G, c, mu, n_bil, lam, tol):
 
 
 @njit(cache=True)
-def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
+def prox_spatial_box(G, c, mu, n_bil, box, lam, xi, tol, max_iter):
     """Spatial (dim = 3) twin of :func:`prox_planar`.
 
     Per contact the normal row is projected on ``R_+`` and the two tangent rows are
@@ -640,12 +706,12 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
     it = 0
     while it < max_iter:
         it += 1
-        delta = _sweep_spatial(G, c, mu, n_bil, lam, alpha, dfloor)
+        delta = _sweep_spatial_box(G, c, mu, n_bil, box, lam, alpha, dfloor)
         if not np.isfinite(delta):
-            natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)
+            natural_map_residual_spatial_box(G, c, mu, n_bil, box, lam, xi)
             return it, PROX_DIVERGED
         if delta < tol:
-            res = natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)
+            res = natural_map_residual_spatial_box(G, c, mu, n_bil, box, lam, xi)
             if res <= tol:
                 return it, PROX_CONVERGED
             if res == np.inf:
@@ -656,22 +722,22 @@ def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
         else:
             stalled = False
         if stalled:
-            if _polish_spatial(G, c, mu, n_bil, lam, tol):
-                natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)
+            if _polish_spatial_box(G, c, mu, n_bil, box, lam, tol):
+                natural_map_residual_spatial_box(G, c, mu, n_bil, box, lam, xi)
                 return it, PROX_CONVERGED
             polish_at = 2 * it + polish_cost
         alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, snap_ok, action = _relax_control(
             delta, alpha, grow, grow_from, peak, prev, wmax, pwmax, wcount, lam, xi, snap_ok, tol
         )
         if action == 2:
-            natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)
+            natural_map_residual_spatial_box(G, c, mu, n_bil, box, lam, xi)
             return it, PROX_DIVERGED
         if action == 1:
             for i in range(m):
                 lam[i] = 0.0
                 xi[i] = 0.0
             snap_ok = True
-    natural_map_residual_spatial(G, c, mu, n_bil, lam, xi)
+    natural_map_residual_spatial_box(G, c, mu, n_bil, box, lam, xi)
     return it, PROX_MAX_ITER
 
 
@@ -1032,7 +1098,7 @@ def _schur_bilateral(G, c, n_bil):
 
 
 @njit(cache=True)
-def lemke_planar(G, c, mu, n_bil, lam, xi, max_pivots):
+def lemke_planar_box(G, c, mu, n_bil, box, lam, xi, max_pivots):
     """Lemke's method on the two-sided-tangent LCP, in place.
 
     Bilateral unknowns are eliminated first by a Schur complement,
@@ -1044,7 +1110,9 @@ def lemke_planar(G, c, mu, n_bil, lam, xi, max_pivots):
     ``b = [cn; ct; -ct; 0]``
 
     (contacts with ``mu = 0`` keep only their normal row and get ``lam_T = 0``: the
-    frictionless bookkeeping, which also drops their degenerate rows), and solved
+    frictionless bookkeeping, which also drops their degenerate rows; box rows get the same
+    split with ``sigma``'s row ``b - beta+ - beta- >= 0``, and a box row with ``b = 0`` gets
+    ``lam_F = 0``), and solved
     by complementary pivoting with covering vector ``e`` and a lexicographic
     minimum-ratio test (degenerate pivots cannot cycle); tableau entries below
     ``LEMKE_PIVOT_TOL`` (relative to their column) are not pivot candidates, so round-off
@@ -1057,8 +1125,8 @@ def lemke_planar(G, c, mu, n_bil, lam, xi, max_pivots):
 
     Parameters
     ----------
-    G, c, mu, n_bil
-        Problem data (see :func:`natural_map_residual_planar`).
+    G, c, mu, n_bil, box
+        Problem data (see :func:`natural_map_residual_planar_box`).
     lam : (m,) float64 array
         Output impulse (its input value is ignored: pivoting starts from ``z = 0``).
     xi : (m,) float64 array
@@ -1075,7 +1143,7 @@ def lemke_planar(G, c, mu, n_bil, lam, xi, max_pivots):
     """
     m = G.shape[0]
     nb = n_bil
-    nc = (m - nb) // 2
+    nc = (m - nb - box.shape[0]) // 2
     if nb > 0:
         Gr, cr, P = _schur_bilateral(G, c, nb)
     else:
@@ -1083,12 +1151,24 @@ def lemke_planar(G, c, mu, n_bil, lam, xi, max_pivots):
         cr = c
         P = np.zeros((0, 0))
     # frictionless contacts (mu = 0) keep only their normal row: Lambda_T = 0
-    # (frictionless bookkeeping); the others get beta+, beta-, sigma
-    fidx = np.empty(nc, dtype=np.int64)
+    # (frictionless bookkeeping); the others get beta+, beta-, sigma. The box rows are split
+    # the same way with the constant bound b in place of mu lam_N (sigma row: b - beta+ -
+    # beta- >= 0); a box row with b = 0 has Lambda_F = 0 and is dropped like mu = 0
+    nx = box.shape[0]
+    fidx = np.empty(nc + nx, dtype=np.int64)  # row of the unknown in (Gr, cr)
+    fk = np.empty(nc + nx, dtype=np.int64)  # its contact, -1 for a box row
+    fb = np.zeros(nc + nx)  # the box row's bound
     nf = 0
     for k in range(nc):
         if mu[k] > 0.0:
-            fidx[nf] = k
+            fidx[nf] = nc + k
+            fk[nf] = k
+            nf += 1
+    for j in range(nx):
+        if box[j] > 0.0:
+            fidx[nf] = 2 * nc + j
+            fk[nf] = -1
+            fb[nf] = box[j]
             nf += 1
     n = nc + 3 * nf
     A = np.zeros((n, n))
@@ -1101,26 +1181,30 @@ def lemke_planar(G, c, mu, n_bil, lam, xi, max_pivots):
         for j in range(nc):
             A[i, j] = Gr[i, j]
         for a in range(nf):
-            gnt = Gr[i, nc + fidx[a]]
+            gnt = Gr[i, fidx[a]]
             A[i, p1 + a] = gnt
             A[i, p2 + a] = -gnt
     for a in range(nf):
-        k = fidx[a]
-        b[p1 + a] = cr[nc + k]
-        b[p2 + a] = -cr[nc + k]
+        t = fidx[a]
+        b[p1 + a] = cr[t]
+        b[p2 + a] = -cr[t]
         for j in range(nc):
-            gtn = Gr[nc + k, j]
+            gtn = Gr[t, j]
             A[p1 + a, j] = gtn
             A[p2 + a, j] = -gtn
         for e in range(nf):
-            gtt = Gr[nc + k, nc + fidx[e]]
+            gtt = Gr[t, fidx[e]]
             A[p1 + a, p1 + e] = gtt
             A[p1 + a, p2 + e] = -gtt
             A[p2 + a, p1 + e] = -gtt
             A[p2 + a, p2 + e] = gtt
         A[p1 + a, p3 + a] = 1.0
         A[p2 + a, p3 + a] = 1.0
-        A[p3 + a, k] = mu[k]
+        k = fk[a]
+        if k >= 0:
+            A[p3 + a, k] = mu[k]
+        else:
+            b[p3 + a] = fb[a]
         A[p3 + a, p1 + a] = -1.0
         A[p3 + a, p2 + a] = -1.0
     for i in range(n):
@@ -1134,8 +1218,10 @@ def lemke_planar(G, c, mu, n_bil, lam, xi, max_pivots):
     for i in range(nc):
         lam[nb + i] = z[i]
         lam[nb + nc + i] = 0.0
+    for j in range(nx):
+        lam[nb + 2 * nc + j] = 0.0
     for a in range(nf):
-        lam[nb + nc + fidx[a]] = z[p1 + a] - z[p2 + a]
+        lam[nb + fidx[a]] = z[p1 + a] - z[p2 + a]
     for i in range(nb):
         s = c[i]
         for j in range(nb, m):
@@ -1146,7 +1232,7 @@ def lemke_planar(G, c, mu, n_bil, lam, xi, max_pivots):
         for j in range(nb):
             s -= P[i, j] * xi[j]
         lam[i] = s
-    res = natural_map_residual_planar(G, c, mu, n_bil, lam, xi)
+    res = natural_map_residual_planar_box(G, c, mu, n_bil, box, lam, xi)
     if status == LEMKE_SOLVED:
         cmax = 1.0
         for i in range(m):
@@ -1156,3 +1242,36 @@ def lemke_planar(G, c, mu, n_bil, lam, xi, max_pivots):
             # e.g. inconsistent bilateral rows, or round-off beyond what the LCP check sees
             status = LEMKE_NUMERICAL
     return pivots, status
+
+
+# ---------------------------------------------------------------------------
+# the kernels of problems without box rows (the plain Signorini–Coulomb layout)
+# ---------------------------------------------------------------------------
+@njit(cache=True)
+def natural_map_residual_planar(G, c, mu, n_bil, lam, xi):
+    """:func:`natural_map_residual_planar_box` without box rows."""
+    return natural_map_residual_planar_box(G, c, mu, n_bil, _NO_BOX, lam, xi)
+
+
+@njit(cache=True)
+def natural_map_residual_spatial(G, c, mu, n_bil, lam, xi):
+    """:func:`natural_map_residual_spatial_box` without box rows."""
+    return natural_map_residual_spatial_box(G, c, mu, n_bil, _NO_BOX, lam, xi)
+
+
+@njit(cache=True)
+def prox_planar(G, c, mu, n_bil, lam, xi, tol, max_iter):
+    """:func:`prox_planar_box` without box rows."""
+    return prox_planar_box(G, c, mu, n_bil, _NO_BOX, lam, xi, tol, max_iter)
+
+
+@njit(cache=True)
+def prox_spatial(G, c, mu, n_bil, lam, xi, tol, max_iter):
+    """:func:`prox_spatial_box` without box rows."""
+    return prox_spatial_box(G, c, mu, n_bil, _NO_BOX, lam, xi, tol, max_iter)
+
+
+@njit(cache=True)
+def lemke_planar(G, c, mu, n_bil, lam, xi, max_pivots):
+    """:func:`lemke_planar_box` without box rows."""
+    return lemke_planar_box(G, c, mu, n_bil, _NO_BOX, lam, xi, max_pivots)

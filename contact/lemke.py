@@ -12,7 +12,11 @@ zᵀw = 0`` in ``z = [Λ_N; β⁺; β⁻; σ]`` with
 when one is reachable, and otherwise ends on a ray, which is reported (never hidden).
 Bilateral rows (the mixed problem) are eliminated first by a Schur complement with
 the pseudo-inverse of ``G_BB``; frictionless contacts (``μ = 0``) keep only their normal
-row (``Λ_T = 0``, their ``β``, ``σ`` rows dropped). The pivoting runs in
+row (``Λ_T = 0``, their ``β``, ``σ`` rows dropped). A box row (joint friction,
+``|Λ_F| <= b``) is the standard LCP split of a box: ``Λ_F = β⁺ - β⁻`` with the rows
+``ξ_F + σ >= 0 ⊥ β⁺``, ``-ξ_F + σ >= 0 ⊥ β⁻``, ``b - β⁺ - β⁻ >= 0 ⊥ σ`` (the tangent rows
+with ``μ Λ_N`` replaced by the constant ``b``; ``b = 0`` gives ``Λ_F = 0``). The pivoting
+runs in
 :func:`contact.kernels.lemke_planar`.
 """
 
@@ -21,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from contact.kernels import _lemke_core, lemke_planar
+from contact.kernels import _lemke_core, lemke_planar_box
 from contact.problem import ContactProblem
 
 __all__ = ["STATUS", "default_max_pivots", "lcp_matrices", "lemke", "solve_lcp"]
@@ -30,16 +34,19 @@ STATUS = {0: "solved", 1: "ray", 2: "max_pivots", 3: "numerical"}
 
 
 def default_max_pivots(problem: ContactProblem) -> int:
-    """Pivot budget: ``max(100, 200 n_c)`` (50 per row of the full LCP of size ``4 n_c``)."""
-    return max(100, 50 * 4 * problem.n_contacts)
+    """Pivot budget: ``max(100, 200 n_c + 150 n_box)`` (50 per row of the full LCP of size
+    ``4 n_c + 3 n_box``)."""
+    return max(100, 50 * (4 * problem.n_contacts + 3 * problem.n_box))
 
 
 def lcp_matrices(problem: ContactProblem) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The full LCP ``(A, b)`` above (all ``4 n_c`` rows) for a planar problem
     without bilateral rows; :func:`lemke` solves the same LCP, minus the rows of
     frictionless contacts."""
-    if problem.dim != 2 or problem.n_bilateral:
-        raise ValueError("problem must be planar without bilateral rows for lcp_matrices")
+    if problem.dim != 2 or problem.n_bilateral or problem.n_box:
+        raise ValueError(
+            "problem must be planar without bilateral or box rows for lcp_matrices"
+        )
     n = problem.n_contacts
     G, c = problem.G, problem.c
     Gnn, Gnt = G[:n, :n], G[:n, n:]
@@ -77,7 +84,7 @@ def solve_lcp(
 def lemke(
     problem: ContactProblem, max_pivots: int | None = None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], int, int]:
-    """Solve a planar problem (with or without bilateral rows) by Lemke's method.
+    """Solve a planar problem (with or without bilateral and box rows) by Lemke's method.
 
     Returns
     -------
@@ -100,5 +107,7 @@ def lemke(
     lam = np.zeros(problem.size)
     xi = np.empty(problem.size)
     budget = default_max_pivots(problem) if max_pivots is None else int(max_pivots)
-    piv, st = lemke_planar(problem.G, problem.c, problem.mu, problem.n_bilateral, lam, xi, budget)
+    piv, st = lemke_planar_box(
+        problem.G, problem.c, problem.mu, problem.n_bilateral, problem.box_bound, lam, xi, budget
+    )
     return lam, xi, int(piv), int(st)

@@ -6,7 +6,9 @@ with bilateral rows is ``F(Λ) = 0`` with, for ``ξ = G Λ + c``,
 
 * bilateral rows: ``F_B = ξ_B``;
 * normals: ``F_N = Λ_N − max(0, Λ_N − ξ_N)``;
-* tangent pairs: ``F_T = Λ_T − proj_D(Λ_T − ξ_T)``, ``D = {|Λ_T| ≤ μ Λ_N⁺}``.
+* tangent pairs: ``F_T = Λ_T − proj_D(Λ_T − ξ_T)``, ``D = {|Λ_T| ≤ μ Λ_N⁺}``;
+* box rows (the ``_box`` variants, joint friction ``|Λ_F| ≤ b``, placed last):
+  ``F_F = Λ_F − clip(Λ_F − ξ_F, ±b)``, Jacobian row ``G_F`` inside, ``e_F`` outside.
 
 ``max|F|`` (Euclidean per tangent pair) is exactly
 :func:`contact.kernels.natural_map_residual_spatial`. :func:`natural_map_jacobian_spatial`
@@ -30,9 +32,13 @@ from numba import njit
 
 __all__ = [
     "natural_map_jacobian_planar",
+    "natural_map_jacobian_planar_box",
     "natural_map_jacobian_spatial",
+    "natural_map_jacobian_spatial_box",
     "project_planar",
+    "project_planar_box",
     "project_spatial",
+    "project_spatial_box",
 ]
 
 
@@ -66,7 +72,38 @@ def _bilateral_and_normal_rows(G, c, n_bil, nc, lam, xi, F, J):
 
 
 @njit(cache=True)
-def natural_map_jacobian_spatial(G, c, mu, n_bil, lam, xi, F, J):
+def _box_rows(G, box, lam, xi, F, J):
+    """The box rows (the last ``box.shape[0]``, ``|Λ_F| <= b``): ``F_F = Λ_F − clip(Λ_F − ξ_F,
+    ±b)``, Jacobian row ``G_F`` inside the interval (stick), ``e_F`` outside (slip)."""
+    m = G.shape[0]
+    m0 = m - box.shape[0]
+    for j in range(box.shape[0]):
+        i = m0 + j
+        b = box[j]
+        w = lam[i] - xi[i]
+        if abs(w) <= b:
+            F[i] = xi[i]
+            for col in range(m):
+                J[i, col] = G[i, col]
+        else:
+            F[i] = lam[i] - (b if w > 0.0 else -b)
+            J[i, i] = 1.0
+
+
+@njit(cache=True)
+def _project_box(lam, box):
+    """Clip the box rows (the last ``box.shape[0]`` entries of ``lam``) to ``[-b, b]``."""
+    m0 = lam.shape[0] - box.shape[0]
+    for j in range(box.shape[0]):
+        i = m0 + j
+        if lam[i] > box[j]:
+            lam[i] = box[j]
+        elif lam[i] < -box[j]:
+            lam[i] = -box[j]
+
+
+@njit(cache=True)
+def natural_map_jacobian_spatial_box(G, c, mu, n_bil, box, lam, xi, F, J):
     """Write ``xi = G lam + c``, the natural map ``F(lam)`` and a generalized Jacobian ``J``.
 
     Parameters
@@ -79,6 +116,8 @@ def natural_map_jacobian_spatial(G, c, mu, n_bil, lam, xi, F, J):
         Friction coefficients.
     n_bil : int
         Number of bilateral rows (first).
+    box : (n_box,) float64 array
+        Bounds of the box rows (last); empty for none.
     lam : (m,) float64 array
         Impulse at which ``F`` and ``J`` are evaluated.
     xi, F : (m,) float64 arrays
@@ -87,7 +126,7 @@ def natural_map_jacobian_spatial(G, c, mu, n_bil, lam, xi, F, J):
         Output: the Jacobian element described in the module docstring.
     """
     m = G.shape[0]
-    nc = (m - n_bil) // 3
+    nc = (m - n_bil - box.shape[0]) // 3
     _bilateral_and_normal_rows(G, c, n_bil, nc, lam, xi, F, J)
     for k in range(nc):
         i = n_bil + k
@@ -125,12 +164,13 @@ def natural_map_jacobian_spatial(G, c, mu, n_bil, lam, xi, F, J):
             if lam[i] > 0.0:
                 J[t, i] -= mu[k] * h1
                 J[t + 1, i] -= mu[k] * h2
+    _box_rows(G, box, lam, xi, F, J)
 
 
 @njit(cache=True)
-def project_spatial(lam, n_bil, mu):
+def project_spatial_box(lam, n_bil, mu, box):
     """Project ``lam`` in place on the admissible set: ``Λ_N ≥ 0``, ``|Λ_T| ≤ μ Λ_N``
-    (radially); bilateral rows are free."""
+    (radially), ``|Λ_F| ≤ b`` on the box rows; bilateral rows are free."""
     nc = mu.shape[0]
     for k in range(nc):
         i = n_bil + k
@@ -143,10 +183,11 @@ def project_spatial(lam, n_bil, mu):
             s = r / nv if nv > 0.0 else 0.0
             lam[t] *= s
             lam[t + 1] *= s
+    _project_box(lam, box)
 
 
 @njit(cache=True)
-def natural_map_jacobian_planar(G, c, mu, n_bil, lam, xi, F, J):
+def natural_map_jacobian_planar_box(G, c, mu, n_bil, box, lam, xi, F, J):
     """Planar (dim = 2) twin of :func:`natural_map_jacobian_spatial`.
 
     Layout ``[bilateral, normals (n_c), tangents (n_c)]``; the tangent term is
@@ -158,7 +199,7 @@ def natural_map_jacobian_planar(G, c, mu, n_bil, lam, xi, F, J):
     a point whose pieces are those of a solution lands on it.
     """
     m = G.shape[0]
-    nc = (m - n_bil) // 2
+    nc = (m - n_bil - box.shape[0]) // 2
     _bilateral_and_normal_rows(G, c, n_bil, nc, lam, xi, F, J)
     for k in range(nc):
         i = n_bil + k
@@ -175,11 +216,13 @@ def natural_map_jacobian_planar(G, c, mu, n_bil, lam, xi, F, J):
             J[t, t] = 1.0
             if lam[i] > 0.0:
                 J[t, i] -= mu[k] * sg
+    _box_rows(G, box, lam, xi, F, J)
 
 
 @njit(cache=True)
-def project_planar(lam, n_bil, mu):
-    """Project ``lam`` in place on ``Λ_N ≥ 0``, ``|Λ_T| ≤ μ Λ_N`` (planar layout)."""
+def project_planar_box(lam, n_bil, mu, box):
+    """Project ``lam`` in place on ``Λ_N ≥ 0``, ``|Λ_T| ≤ μ Λ_N``, ``|Λ_F| ≤ b`` (planar
+    layout)."""
     nc = mu.shape[0]
     for k in range(nc):
         i = n_bil + k
@@ -191,3 +234,31 @@ def project_planar(lam, n_bil, mu):
             lam[t] = r
         elif lam[t] < -r:
             lam[t] = -r
+    _project_box(lam, box)
+
+
+_NO_BOX = np.zeros(0)
+
+
+@njit(cache=True)
+def natural_map_jacobian_spatial(G, c, mu, n_bil, lam, xi, F, J):
+    """:func:`natural_map_jacobian_spatial_box` without box rows."""
+    natural_map_jacobian_spatial_box(G, c, mu, n_bil, _NO_BOX, lam, xi, F, J)
+
+
+@njit(cache=True)
+def natural_map_jacobian_planar(G, c, mu, n_bil, lam, xi, F, J):
+    """:func:`natural_map_jacobian_planar_box` without box rows."""
+    natural_map_jacobian_planar_box(G, c, mu, n_bil, _NO_BOX, lam, xi, F, J)
+
+
+@njit(cache=True)
+def project_spatial(lam, n_bil, mu):
+    """:func:`project_spatial_box` without box rows."""
+    project_spatial_box(lam, n_bil, mu, _NO_BOX)
+
+
+@njit(cache=True)
+def project_planar(lam, n_bil, mu):
+    """:func:`project_planar_box` without box rows."""
+    project_planar_box(lam, n_bil, mu, _NO_BOX)

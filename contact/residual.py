@@ -7,7 +7,8 @@ r-factors, of the proximal-point forms of the laws):
 * normals (Signorini (D.15)–(D.17)): ``|Λ_N - max(0, Λ_N - ξ_N)| = |min(Λ_N, ξ_N)|``;
 * tangents (Coulomb (D.18)): ``|Λ_T - proj_{D(Λ_N)}(Λ_T - ξ_T)|`` with
   ``D(Λ_N) = {|Λ_T| <= μ max(Λ_N, 0)}`` (an interval in the planar case, a disk in the
-  spatial case, where the Euclidean norm of the 2-vector is taken).
+  spatial case, where the Euclidean norm of the 2-vector is taken);
+* box rows (joint friction, constant bounds ``b``): ``|Λ_F - clip(Λ_F - ξ_F, -b, b)|``.
 
 ``ρ = max`` of these is zero exactly at solutions of the law. The solver backends' own
 status flags are never trusted: :func:`contact.solve` reports ``success=False`` when
@@ -18,7 +19,7 @@ are :func:`contact.kernels.natural_map_residual_planar` and ``..._spatial``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -42,16 +43,19 @@ class ResidualParts:
         ``|Λ_T - proj_D(Λ_T - ξ_T)|`` per contact.
     velocity : (m,) ndarray
         ``ξ = G Λ + c``.
+    box : (n_box,) ndarray
+        ``|Λ_F - clip(Λ_F - ξ_F, -b, b)|`` per box row.
     """
 
     bilateral: NDArray[np.float64]
     normal: NDArray[np.float64]
     tangent: NDArray[np.float64]
     velocity: NDArray[np.float64]
+    box: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
 
     @property
     def total(self) -> float:
-        parts = [p for p in (self.bilateral, self.normal, self.tangent) if p.size]
+        parts = [p for p in (self.bilateral, self.normal, self.tangent, self.box) if p.size]
         if not parts:
             return 0.0
         r = float(max(np.max(p) for p in parts))
@@ -75,7 +79,9 @@ def residual_parts(problem: ContactProblem, impulse: ArrayLike) -> ResidualParts
         scale = np.where(norm > bound, bound / np.where(norm > 0, norm, 1.0), 1.0)
     proj = v * scale[:, None]
     r_t = np.linalg.norm(lam_t - proj, axis=1)
-    return ResidualParts(bilateral=r_b, normal=r_n, tangent=r_t, velocity=xi)
+    sx, b = problem.box_slice, problem.box_bound
+    r_x = np.abs(lam[sx] - np.clip(lam[sx] - xi[sx], -b, b))
+    return ResidualParts(bilateral=r_b, normal=r_n, tangent=r_t, velocity=xi, box=r_x)
 
 
 def natural_map_residual(problem: ContactProblem, impulse: ArrayLike) -> float:

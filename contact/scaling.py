@@ -15,7 +15,8 @@ The relative residual (:func:`relative_residual`) is the natural map of the norm
 problem divided by its size, ``ρ_rel = ρ̂(Λ̂) / (‖ĉ‖∞ + ‖Λ̂‖∞)``; in the original units
 
 ``ρ_rel = ρ_g(Λ) / (‖c‖∞ + g ‖Λ‖∞)``,
-``ρ_g = max(|ξ_B|, |min(g Λ_N, ξ_N)|, g |Λ_T − proj_{D(Λ_N)}(Λ_T − ξ_T / g)|)``,
+``ρ_g = max(|ξ_B|, |min(g Λ_N, ξ_N)|, g |Λ_T − proj_{D(Λ_N)}(Λ_T − ξ_T / g)|,
+g |Λ_F − clip(Λ_F − ξ_F / g, ±b)|)`` (box bounds ``b`` are impulses: ``b̂ = b / σ``),
 
 i.e. the natural map with r-factor ``1/g`` measured in velocity units, relative to the
 velocity scale of the problem and of the answer. It is invariant under ``(G, c) → s (G, c)``
@@ -94,7 +95,9 @@ def _max_abs(x: NDArray) -> float:
 
 
 def normalize(problem: ContactProblem, scale: ProblemScale) -> ContactProblem:
-    """``(G / g, c / v)`` with the same friction coefficients and layout (exact)."""
+    """``(G / g, c / v)`` with the same friction coefficients and layout, and the box
+    bounds (impulses) divided by ``σ`` (exact)."""
+    box = problem.box_bound
     return ContactProblem._trusted(
         problem.G / scale.delassus,
         problem.c / scale.velocity,
@@ -103,6 +106,7 @@ def normalize(problem: ContactProblem, scale: ProblemScale) -> ContactProblem:
         problem.dim,
         problem.label,
         copy=False,
+        box_bound=box / scale.impulse if box.size else box,
     )
 
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from contact.kernels import natural_map_residual_planar, natural_map_residual_spatial
+from contact.kernels import natural_map_residual_planar_box, natural_map_residual_spatial_box
 from contact.lemke import STATUS as LEMKE_STATUS
 from contact.lemke import default_max_pivots, lemke
 from contact.problem import ContactProblem
@@ -45,7 +45,7 @@ class ContactSolution:
     Attributes
     ----------
     impulse : (m,) ndarray
-        ``Λ = [Λ_B, Λ_N, Λ_T]`` (N·s).
+        ``Λ = [Λ_B, Λ_N, Λ_T, Λ_F]`` (N·s; ``Λ_F`` the box rows, if any).
     velocity : (m,) ndarray
         ``ξ = G Λ + c``.
     success : bool
@@ -87,8 +87,12 @@ class ContactSolution:
 
 
 def _residual(problem: ContactProblem, lam: NDArray, xi: NDArray) -> float:
-    kernel = natural_map_residual_planar if problem.dim == 2 else natural_map_residual_spatial
-    return float(kernel(problem.G, problem.c, problem.mu, problem.n_bilateral, lam, xi))
+    kernel = (
+        natural_map_residual_planar_box if problem.dim == 2 else natural_map_residual_spatial_box
+    )
+    return float(
+        kernel(problem.G, problem.c, problem.mu, problem.n_bilateral, problem.box_bound, lam, xi)
+    )
 
 
 def _ccp_sliding(problem: ContactProblem, lam: NDArray, xi: NDArray, tol: float) -> bool:
@@ -172,7 +176,9 @@ def solve(
     Parameters
     ----------
     problem : ContactProblem
-        The problem ``ξ = G Λ + c`` with Signorini–Coulomb and bilateral rows.
+        The problem ``ξ = G Λ + c`` with Signorini–Coulomb, bilateral and box (joint
+        friction) rows; every method handles the box rows (prox: projection on the
+        interval; lemke: the LCP split of a box; osqp, clarabel: bounds).
     method : str
         ``"prox"`` (default; prox Gauss–Seidel; planar and spatial),
         ``"lemke"`` (complementary pivoting on the two-sided-tangent LCP; planar),
