@@ -26,6 +26,10 @@ def _solver_callback(k, G, c, mu, nb, lam, xi, info):
     SOLVER_SLOT[0](k, G, c, mu, nb, lam, xi, info)
 
 
+def _solver_callback_box(k, G, c, mu, nb, box, lam, xi, info):
+    SOLVER_SLOT[0](k, G, c, mu, nb, lam, xi, info, box)
+
+
 @njit(cache=True)
 def call_controller(k, tm):
     """Run the installed controller for step ``k`` at ``t_M = tm``; it reads ``q_M``, ``u_A``
@@ -40,3 +44,12 @@ def call_solver(k, G, c, mu, nb, lam, xi, info):
     ``lam``, ``xi`` and ``info = (iterations, status, ·)``."""
     with numba.objmode():
         _solver_callback(k, G, c, mu, nb, lam, xi, info)
+
+
+@njit(cache=True)
+def call_solver_box(k, G, c, mu, nb, box, lam, xi, info):
+    """:func:`call_solver` for a step problem with box rows (set-valued joint friction,
+    bounds ``box``, the last unknowns): the installed solver is called with ``box`` as a
+    ninth argument."""
+    with numba.objmode():
+        _solver_callback_box(k, G, c, mu, nb, box, lam, xi, info)

@@ -135,6 +135,19 @@ class RigidBody:
         return 3
 
 
+def _joint_bounds(name: str, value: Any, n: int) -> tuple[float, ...]:
+    """``value`` as ``n`` finite torques ``>= 0``; ``ValueError`` naming ``name`` otherwise."""
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be {n} numbers (N m), got {value!r}") from None
+    if a.shape != (n,):
+        raise ValueError(f"{name} must have {n} entries (one per joint), got {value!r}")
+    if not np.all(np.isfinite(a)) or np.any(a < 0.0):
+        raise ValueError(f"{name} must be finite and >= 0, got {a.tolist()}")
+    return tuple(float(x) for x in a)
+
+
 @dataclass(frozen=True)
 class ChainBody:
     """A planar serial revolute chain (e.g. an RR arm) as a body of the model.
@@ -156,12 +169,21 @@ class ChainBody:
         surface open).
     tip_offset : (float, float) or None
         Fingertip centre in the last link frame; ``None`` = ``(l_n, 0)``.
+    joint_coulomb : sequence of float or None
+        Set-valued Coulomb friction torque bound ``τ_c >= 0`` of each joint (N m; thesis
+        §2.8): joint ``i`` carries ``-τ_f,i ∈ τ_c,i Sign(u_i)``, it sticks (``u_i = 0``) while
+        the torque it must hold is below ``τ_c,i`` and slides against ``τ_c,i`` otherwise.
+        Each joint with ``τ_c > 0`` is a box row of the step problem (``W_F = e_i``, bound
+        ``h τ_c``, :mod:`nsmb.engine`), not a smooth force. ``None`` (default): no such rows;
+        the chain's smooth :class:`nsmb.robots.friction.JointFriction` (viscous ``b u`` and
+        the smooth Coulomb map) stays a force either way.
     """
 
     name: str
     chain: Any
     tip_radius: float = 0.0
     tip_offset: tuple[float, float] | None = None
+    joint_coulomb: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "tip_radius", _check_nonneg(f"{self.name}.tip_radius",
@@ -179,6 +201,10 @@ class ChainBody:
         if self.tip_offset is not None:
             object.__setattr__(self, "tip_offset", _vec2(f"{self.name}.tip_offset",
                                                          self.tip_offset))
+        if self.joint_coulomb is not None:
+            object.__setattr__(self, "joint_coulomb",
+                               _joint_bounds(f"{self.name}.joint_coulomb", self.joint_coulomb,
+                                             L.size))
 
     @property
     def n_dof(self) -> int:
@@ -415,6 +441,10 @@ class FlatModel(NamedTuple):
     ang_b: NDArray[np.int64]
     ang_val: NDArray[np.float64]
     gravity: NDArray[np.float64]
+    #: set-valued joint Coulomb friction (:attr:`ChainBody.joint_coulomb`): the generalised
+    #: velocity index of each box row and its torque bound ``τ_c > 0`` (N m)
+    jf_dof: NDArray[np.int64]
+    jf_tau: NDArray[np.float64]
 
 
 def _i(a: list) -> NDArray[np.int64]:
@@ -535,6 +565,16 @@ class Model:
     def n_bilateral(self) -> int:
         return sum(3 if isinstance(c, Weld) else 2 for c in self.constraints)
 
+    @property
+    def n_joint_friction(self) -> int:
+        """Box rows of set-valued joint Coulomb friction (joints with ``τ_c > 0``)."""
+        return int(self._flat.jf_dof.shape[0])
+
+    @property
+    def joint_friction_dofs(self) -> list[int]:
+        """The generalised velocity index of each joint friction row (its column order)."""
+        return [int(i) for i in self._flat.jf_dof]
+
     def flatten(self) -> FlatModel:
         """The flat-array form used by the compiled kernels."""
         return self._flat
@@ -596,8 +636,13 @@ class Model:
         ch_smooth = np.zeros(len(ch_rows))
         ch_rest = np.ones(len(ch_rows), dtype=np.int64)
         ch_base = np.zeros((len(ch_rows), 2))
+        jf_dof, jf_tau = [], []
         for i, b in enumerate(ch_rows):
             n = b.n_dof
+            for j, tc in enumerate(b.joint_coulomb or ()):
+                if tc > 0.0:
+                    jf_dof.append(ch_off[i] + j)
+                    jf_tau.append(tc)
             ch_len[i, :n] = np.asarray(b.chain.lengths, dtype=float)
             ch_com[i, :n] = np.asarray(b.chain.com, dtype=float)
             ch_mass[i, :n] = np.asarray(b.chain.masses, dtype=float)
@@ -712,6 +757,7 @@ class Model:
             pin_a=_i(pin_a), pin_b=_i(pin_b),
             ang_a=_i(ang_a), ang_b=_i(ang_b), ang_val=_f(ang_val),
             gravity=np.asarray(self.gravity, dtype=np.float64),
+            jf_dof=_i(jf_dof), jf_tau=_f(jf_tau),
         )
 
     # ----------------------------------------------------------------- convenience

@@ -84,7 +84,7 @@ class _Record:
     _SOLVER = ("RES", "ITS", "METH", "STAT", "NACT")
 
     def __init__(self, n: int, every: int, nu: int, nc: int, nb: int, nkv: int,
-                 projection: bool) -> None:
+                 projection: bool, nf: int = 0) -> None:
         self.n, self.every, self.projection, self.kb = n, every, projection, 0
         z = np.zeros
         self.RES = z(n)
@@ -95,14 +95,15 @@ class _Record:
         self.Q, self.U = np.empty((m + 1, nu)), np.empty((m + 1, nu))
         for name in self._CONTACT:
             setattr(self, name, z((m, nc)))
-        self.LB, self.KV = z((m, nb)), z((m, nkv))
+        self.LB, self.KV, self.LF = z((m, nb)), z((m, nkv)), z((m, nf))
+        self.nf = nf
         self.window: int | None = None
         if every == 1:
             return
         self.window = wn = max(1, min(n, max(every, WINDOW_STEPS)))
         self.wQ, self.wU = np.empty((wn + 1, nu)), np.empty((wn + 1, nu))
         self.w = {name: z((wn, nc)) for name in self._CONTACT}
-        self.w.update(LB=z((wn, nb)), KV=z((wn, nkv)), RES=z(wn),
+        self.w.update(LB=z((wn, nb)), KV=z((wn, nkv)), LF=z((wn, nf)), RES=z(wn),
                       PRES=z(wn if projection else 1),
                       PITS=np.zeros(wn if projection else 1, np.int64),
                       **{k: np.zeros(wn, np.int64) for k in ("ITS", "METH", "STAT", "NACT")})
@@ -124,7 +125,7 @@ class _Record:
         if self.every == 1:
             return Records(self.Q, self.U, self.LN, self.LT, self.LB, self.GAP, self.GN,
                            self.GT, self.GNPRE, self.KV, self.RES, self.ITS, self.METH,
-                           self.STAT, self.NACT, self.PRES, self.PITS)
+                           self.STAT, self.NACT, self.PRES, self.PITS, LF=self.LF)
         return Records(self.wQ, self.wU, **self.w)
 
     def state_u(self, k: int) -> np.ndarray:
@@ -143,7 +144,7 @@ class _Record:
         if self.projection:
             self.PRES[done:last], self.PITS[done:last] = w["PRES"][:b], w["PITS"][:b]
         ks = np.arange(-(-done // N) * N, last, N)  # stored steps
-        for name in (*self._CONTACT, "LB", "KV"):
+        for name in (*self._CONTACT, "LB", "KV", "LF"):
             getattr(self, name)[ks // N] = w[name][ks - done]
         ss = np.arange(-(-(done + 1) // N) * N, last + 1, N)  # stored states
         self.Q[ss // N], self.U[ss // N] = self.wQ[ss - done], self.wU[ss - done]
@@ -173,6 +174,7 @@ class _Record:
         out.update({k: getattr(self, v)[:n_done] for k, v in solver.items()})
         out["projection_residual"] = self.PRES[:n_done] if self.projection else None
         out["projection_iterations"] = self.PITS[:n_done] if self.projection else None
+        out["lambda_f"] = self.LF[:m] if self.nf else None
         return out
 
     def gap_minima(self) -> dict[str, Any]:
@@ -357,13 +359,14 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     fm = model.flatten()
     nu, nc = fm.n_u, model.n_contacts
     nb, nkv = model.n_bilateral, fm.kv_kind.shape[0]
-    # stored: Q, U per stored state, 6 contact arrays, LB, KV per stored step; every step:
-    # RES and 4 integer arrays (and the projection's 2)
+    nf = fm.jf_dof.shape[0]
+    # stored: Q, U per stored state, 6 contact arrays, LB, KV, LF per stored step; every
+    # step: RES and 4 integer arrays (and the projection's 2)
     n_rec = -(-n // every)
-    check_memory(n_rec + 1, 8 * (2 * nu + 6 * nc + nb + nkv),
+    check_memory(n_rec + 1, 8 * (2 * nu + 6 * nc + nb + nkv + nf),
                  per_step=(n, 8 * (5 + (2 if projection else 0))))
     w = make_work(fm)
-    rec = _Record(n, every, nu, nc, nb, nkv, projection)
+    rec = _Record(n, every, nu, nc, nb, nkv, projection, nf)
     Q, U = rec.Q, rec.U
     Q[0], U[0] = state0.q, state0.u
     STAT = rec.STAT
@@ -477,6 +480,8 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
         "python": platform.python_version(), "n_contacts": nc, "n_bilateral": nb,
         "stopped_early": stop, "record_every": every,
     }
+    if nf:
+        meta.update(n_joint_friction=nf, joint_friction_dofs=model.joint_friction_dofs)
     if every > 1:
         meta.update(rec.gap_minima(), events_detected=False)
     p_res = p_its = None
@@ -514,7 +519,7 @@ def _scratch_records(fm, w, state) -> Records:
 
     return Records(Q, U, z((1, nc)), z((1, nc)), z((1, nb)), z((1, nc)), z((1, nc)),
                    z((1, nc)), z((1, nc)), z((1, nkv)), z(1), iz(), iz(), iz(), iz(), z(1),
-                   iz())
+                   iz(), LF=z((1, fm.jf_dof.shape[0])))
 
 
 def _warm_up(fm, opts: StepOptions, ctrl: StepControl, state0: State) -> None:
@@ -531,9 +536,10 @@ def _external_solver(method: str, tol: float):
     """The Python hook for :func:`contact.solve` methods (info: iterations, status)."""
     import contact
 
-    def hook(k, G, c, mu, nb, lam, xi, info):
-        prob = contact.ContactProblem.planar(np.array(G), np.array(c), np.array(mu),
-                                             n_bilateral=int(nb))
+    def hook(k, G, c, mu, nb, lam, xi, info, box=None):
+        prob = contact.ContactProblem.planar(
+            np.array(G), np.array(c), np.array(mu), n_bilateral=int(nb),
+            box_bound=np.zeros(0) if box is None else np.array(box))
         sol = contact.solve(prob, method=method, tol=tol, warm_start=np.array(lam),
                             tol_kind="absolute")  # the engine's tol is on its own scale
         lam[:] = sol.impulse
@@ -549,7 +555,8 @@ def step_problem(model: Model, state: State, h: float, *, tau: np.ndarray | None
     """The per-step contact problem of the step starting at ``state`` (for fixtures).
 
     Returns ``(problem, active)``: a :class:`contact.ContactProblem` (unknowns
-    ``[bilateral, normals, tangents]`` of the active contacts) and the indices of the
+    ``[bilateral, normals, tangents, joint friction]`` of the active contacts and the
+    joints with set-valued friction, as box rows) and the indices of the
     active contacts, or ``(None, [])`` when nothing is active and there are no bilateral
     constraints. Built by the same compiled code as :func:`simulate` (actuation ``tau``).
     """
@@ -564,9 +571,10 @@ def step_problem(model: Model, state: State, h: float, *, tau: np.ndarray | None
     stdep = bool(fm.ch_off.shape[0] > 0 or nkv > 0)
     got: list = []
 
-    def capture(k, G, c, mu, n_bil, lam, xi, info):
-        got.append(contact.ContactProblem.planar(np.array(G), np.array(c), np.array(mu),
-                                                 n_bilateral=int(n_bil)))
+    def capture(k, G, c, mu, n_bil, lam, xi, info, box=None):
+        got.append(contact.ContactProblem.planar(
+            np.array(G), np.array(c), np.array(mu), n_bilateral=int(n_bil),
+            box_bound=np.zeros(0) if box is None else np.array(box)))
         lam[:] = 0.0
 
     rec = _scratch_records(fm, w, state)

@@ -31,6 +31,13 @@ Bilateral constraints (pins, welds) are imposed on velocity level with a positio
 ``xi_B = W_B^T u_E + β g_B(q_E)``-prediction (β = 1 default, [P]: the thesis eliminates
 bilateral constraints by coordinates, App. D.3; the correction removes the O(h²) drift).
 
+Set-valued joint friction (thesis §2.8, :attr:`nsmb.model.ChainBody.joint_coulomb`): each
+chain joint ``i`` with a Coulomb friction torque bound ``τ_c > 0`` adds a row ``W_F = e_i``
+after the contact rows, ``c_F = u_free,i`` and the box bound ``h τ_c`` (``Work.box``), i.e.
+``-Λ_F ∈ h τ_c Sign(u_E,i)`` (stick: ``u_E,i = 0``, ``|Λ_F| < h τ_c``; slip: ``Λ_F = ∓h τ_c``);
+:func:`solve_problem` solves it with the contact rows (prox projects it on the interval,
+Lemke splits it as a box), and its impulses are recorded per step (``Records.LF``).
+
 Everything here is numba-compiled and allocation-free per step; the kernels take explicit
 arrays (a non-inlined call that takes the whole flat model as a tuple costs about 1 µs).
 ``tests/engine/reference_step.py`` is the plain-numpy twin the tests compare against.
@@ -44,11 +51,11 @@ import numpy as np
 from numba import njit
 
 from contact.kernels import (
-    lemke_planar,
+    lemke_planar_box,
     lu_factor,
     lu_solve,
-    natural_map_residual_planar,
-    prox_planar,
+    natural_map_residual_planar_box,
+    prox_planar_box,
 )
 from nsmb.actuation import eval_law
 from nsmb.dense import delassus
@@ -152,6 +159,9 @@ class Work(NamedTuple):
     imp: np.ndarray
     blk: np.ndarray
     mask: np.ndarray
+    # set-valued joint friction: the box bounds h τ_c of the step and the impulses
+    box: np.ndarray
+    warmF: np.ndarray
 
 
 def make_work(fm: FlatModel) -> Work:
@@ -162,7 +172,8 @@ def make_work(fm: FlatModel) -> Work:
     nb = 2 * fm.pin_a.shape[0] + fm.ang_a.shape[0]
     nkv = fm.kv_kind.shape[0]
     nmax = fm.ch_len.shape[1]
-    m = nb + 2 * nc
+    nfr = fm.jf_dof.shape[0]
+    m = nb + 2 * nc + nfr
     z = np.zeros
     return Work(
         pose=z((nf, 3)), J=z((nf, 3, nu)), M=z((nu, nu)), L=z((nu, nu)), hv=z(nu),
@@ -178,6 +189,7 @@ def make_work(fm: FlatModel) -> Work:
         Gp=z((nb + nc) ** 2), cp=z(nb + nc), Pp=z(nb + nc), wp=z(nb + nc), Pacc=z(nb + nc),
         gp=z(nb + nc), imp=np.zeros(nc, dtype=np.int64),
         blk=np.array([[0, nu]], dtype=np.int64), mask=np.ones(max(m, 1), dtype=np.int64),
+        box=z(nfr), warmF=z(nfr),
     )
 
 
@@ -248,8 +260,9 @@ def theta_free_velocity(fm, w, q_A, u_A, tau, h, theta):
 
 
 @njit(cache=True)
-def solve_problem(G, c, mu, nb, lam, lam2, xi, solver, tol, max_iter, max_pivots):
-    """Primary solver (prox or lemke), the other as fallback.
+def solve_problem(G, c, mu, nb, box, lam, lam2, xi, solver, tol, max_iter, max_pivots):
+    """Primary solver (prox or lemke), the other as fallback, on the problem with box rows
+    ``box`` (the joint friction bounds ``h τ_c``, last; empty without joint friction).
 
     Returns ``(method, iterations, residual, status)``; if neither converges the solution
     with the smaller natural-map residual is kept and ``status = 1``.
@@ -267,12 +280,12 @@ def solve_problem(G, c, mu, nb, lam, lam2, xi, solver, tol, max_iter, max_pivots
             if first == 1:
                 for r in range(m):
                     lam[r] = 0.0
-            it, st = prox_planar(G, c, mu, nb, lam, xi, tol, max_iter)
+            it, st = prox_planar_box(G, c, mu, nb, box, lam, xi, tol, max_iter)
             meth = METHOD_PROX
         else:
-            it, st = lemke_planar(G, c, mu, nb, lam, xi, max_pivots)
+            it, st = lemke_planar_box(G, c, mu, nb, box, lam, xi, max_pivots)
             meth = METHOD_LEMKE
-        res = natural_map_residual_planar(G, c, mu, nb, lam, xi)
+        res = natural_map_residual_planar_box(G, c, mu, nb, box, lam, xi)
         if st == 0 and res <= max(tol, 1e-8) and np.isfinite(res):
             return meth, it, res, STATUS_OK
         if first == 0:

@@ -16,10 +16,12 @@ while the solver record (``residual``, ``iterations``, ``method``, ``status``,
 Runs with ``simulate(..., projection=True)`` add ``projection_residual`` (n, m) and
 ``projection_iterations`` (n) (``None`` otherwise, and then not in the file); status 4 marks
 a step whose position projection missed its tolerance, status 5 a ``disk-pile`` step whose
-contact buffer overflowed. A scene that solves no per-step
-contact problem leaves what it does not measure (:data:`UNMEASURED`: ``residual``,
-``iterations``, ``method``, ``status``) as ``None``: absent from the file, ``null`` in
-:meth:`Trajectory.stats`.
+contact buffer overflowed. A model with set-valued joint friction
+(:attr:`nsmb.model.ChainBody.joint_coulomb`) adds ``lambda_f`` (n × n_joint_friction, the
+joint friction impulses of each step, N m s; not in the file otherwise). A scene that
+solves no per-step contact problem leaves what it does not measure (:data:`UNMEASURED`:
+``residual``, ``iterations``, ``method``, ``status``) as ``None``: absent from the file,
+``null`` in :meth:`Trajectory.stats`.
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ METHOD_NAMES = ("none", "prox", "lemke", "external")
 ARRAYS = ("t", "q", "u", "lambda_n", "lambda_t", "gap", "gamma_n", "gamma_t", "gamma_n_pre",
           "lambda_b", "kv_force", "residual", "iterations", "method", "status", "n_active")
 #: written only when present (position projection on)
-OPTIONAL_ARRAYS = ("projection_residual", "projection_iterations")
+OPTIONAL_ARRAYS = ("projection_residual", "projection_iterations", "lambda_f")
 #: per-step solver record a scene may leave ``None`` (not measured): not written then
 UNMEASURED = ("residual", "iterations", "method", "status")
 
@@ -81,6 +83,9 @@ class Trajectory:
     analytic: dict[str, Any] | None = field(default=None, repr=False, compare=False)
     projection_residual: NDArray[np.float64] | None = None
     projection_iterations: NDArray[np.int64] | None = None
+    #: impulses of the set-valued joint friction rows (N m s; n × n_joint_friction, columns
+    #: in the order of ``Model.joint_friction_dofs``); None without such rows
+    lambda_f: NDArray[np.float64] | None = None
 
     # ------------------------------------------------------------------ summaries
     @property

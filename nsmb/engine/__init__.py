@@ -8,11 +8,14 @@ scheme:
    law in the loop);
 2. ``M = M(q_M)``, ``h_M = h(q_M, u_A, t_M) + τ``, ``u_free = u_A + h M⁻¹ h_M`` (Cholesky of
    the block-diagonal or chain mass matrix);
-3. rows at ``q_M``: the bilateral rows (pins, welds) and, for the contacts with
-   ``g_N(q_M) <= gap_tol`` (gap prediction), a normal row and ``nt`` tangent rows;
+3. rows at ``q_M``: the bilateral rows (pins, welds), for the contacts with
+   ``g_N(q_M) <= gap_tol`` (gap prediction) a normal row and ``nt`` tangent rows, and
+   (planar family) one row ``W_F = e_i`` per joint with set-valued Coulomb friction
+   (thesis §2.8, :attr:`nsmb.model.ChainBody.joint_coulomb`);
 4. ``M (u_E − u_A) − h h_M = W Λ`` eliminated for the impulses: the per-step problem
    ``ξ = G Λ + c``, ``G = Wᵀ M⁻¹ W`` (a :class:`contact.ContactProblem`, unknowns
-   ``[bilateral, normals, tangents]``), with Newton's impact law (D.26)
+   ``[bilateral, normals, tangents, joint friction]``; the joint friction rows are its box
+   rows, ``-Λ_F ∈ h τ_c Sign(ξ_F)`` with ``c_F = u_free,i``), with Newton's impact law (D.26)
    ``c_N = W_Nᵀ u_free + e_N W_Nᵀ u_A``, the Kelvin–Voigt compliant row (3.119) at the step's
    end (``G_NN += 1/(h s)``, ``s = d + θ h k``) and the bilateral drift correction
    ``c_B = W_Bᵀ u_free + (2β/h) g_B(q_M)`` (:func:`nsmb.engine.rows.right_hand_side`);

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from contact.kernels import natural_map_residual_planar, natural_map_residual_spatial
+from contact.kernels import natural_map_residual_planar_box, natural_map_residual_spatial
 from nsmb.engine.options import (
     CTRL_COMPILED,
     CTRL_PYTHON,
@@ -41,7 +41,7 @@ from nsmb.engine.rows import (
     right_hand_side,
     store_warm,
 )
-from nsmb.hooks import call_controller, call_solver
+from nsmb.hooks import call_controller, call_solver, call_solver_box
 
 #: the family kernel modules, imported by the first loop of their family (a planar run
 #: imports no spatial code)
@@ -91,6 +91,8 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
         if SPATIAL:
             WT1, WT2, imp = w.WT1, w.WT2, pw.imp
             FP, FR, FJ = w.FP, w.FR, w.FJ
+            nf = 0  # no joint friction rows in the spatial family (yet)
+            box = gB[:0]
         else:
             # unpack once: the planar kernels get explicit arrays (cheap calls)
             WT1, WT2, imp = w.WT, w.WT, w.imp
@@ -110,6 +112,11 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
             qN = w.qN
             n_ch = ch_off.shape[0]
             n_kv = fm.kv_kind.shape[0]
+            # set-valued joint friction: box rows W_F = e_i, bounds h τ_c (the last rows)
+            jf_dof, jf_tau, box, warmF, LF = fm.jf_dof, fm.jf_tau, w.box, w.warmF, rec.LF
+            nf = jf_dof.shape[0]
+            for f in range(nf):
+                box[f] = h * jf_tau[f]
         nu = U.shape[1]
         nb = gB.shape[0]
         nc = gaps.shape[0]
@@ -214,15 +221,21 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                     planar.bilateral_kinematics(pt_frame, pt_local, pt_radius, pin_a, pin_b,
                                                 ang_a, ang_b, ang_val, pose, J, gB, WB, sc)
             na = active_set(gaps, warmN, ct_k, gap_tol, proj, proj_tol, act)
-            m = nb + (1 + NT) * na
+            mc = nb + (1 + NT) * na  # the contact rows; the joint friction rows follow
+            m = mc + nf
             meth = METHOD_NONE
             it = 0
             res = 0.0
             st = STATUS_OK
             if m > 0:
                 # 4.-5. the per-step problem xi = G Lambda + c, rows [bilateral, normals,
-                # tangents]
+                # tangents, joint friction]
                 assemble(WB, WN, WT1, WT2, NT, act, na, nb, ct_mu, Wa, mu_a)
+                if PLANAR:
+                    for f in range(nf):
+                        for j in range(nu):
+                            Wa[mc + f, j] = 0.0
+                        Wa[mc + f, jf_dof[f]] = 1.0
                 if SPATIAL:
                     spatial.solve_rows(L, Wa, Y, m, blk, mask)
                     G = spatial.delassus_blocks(Wa, Y, Gbuf, m, blk, mask)
@@ -235,31 +248,39 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                         else:
                             planar.mass_solve(rb_off, ch_off, ch_n, M, L, Y[r])
                     G = planar.delassus(Wa, Y, Gbuf, m, nu, SYM)
-                right_hand_side(Wa, ufree, u_A, G, m, nb, na, NT, act, gB, gaps, ct_k, ct_d,
+                right_hand_side(Wa, ufree, u_A, G, mc, nb, na, NT, act, gB, gaps, ct_k, ct_d,
                                 ct_eN, ct_eT, beta, h, theta, theta_scheme, proj, imp, warmB,
                                 warmN, warmT, cvec, lam)
+                if PLANAR:
+                    # joint friction: ξ_F = u_E[i] = u_free[i] + (M⁻¹ W Λ)[i], c_F = u_free[i]
+                    for f in range(nf):
+                        cvec[mc + f] = ufree[jf_dof[f]]
+                        lam[mc + f] = warmF[f]
                 c = cvec[:m]
                 mu = mu_a[:na]
                 lm = lam[:m]
                 xm = xi[:m]
                 if PY and solver >= SOLVER_EXTERNAL:
-                    call_solver(kk, G, c, mu, nb, lm, xm, info)
+                    if nf > 0:
+                        call_solver_box(kk, G, c, mu, nb, box, lm, xm, info)
+                    else:
+                        call_solver(kk, G, c, mu, nb, lm, xm, info)
                     meth = METHOD_EXTERNAL
                     it = int(info[0])
                     st = int(info[1])
                     if SPATIAL:
                         res = natural_map_residual_spatial(G, c, mu, nb, lm, xm)
                     else:
-                        res = natural_map_residual_planar(G, c, mu, nb, lm, xm)
+                        res = natural_map_residual_planar_box(G, c, mu, nb, box, lm, xm)
                     if st == 0 and not res <= max(tol, 1e-8):
                         st = STATUS_UNCONVERGED
                 elif SPATIAL:
                     meth, it, res, st = spatial.solve_problem(G, c, mu, nb, na, lm, xm, solver,
                                                               tol, max_iter, w.Lbuf, warmB)
                 else:
-                    meth, it, res, st = planar.solve_problem(G, c, mu, nb, lm, w.lam2[:m], xm,
-                                                             solver, tol, max_iter,
-                                                             max_pivots)
+                    meth, it, res, st = planar.solve_problem(G, c, mu, nb, box, lm,
+                                                             w.lam2[:m], xm, solver, tol,
+                                                             max_iter, max_pivots)
                 # u_E = u_free + M^{-1} W Lambda
                 apply_impulses(lam, Y, m, blk, mask, u_E)
             # 6. end of step
@@ -273,6 +294,10 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                     q_E[j] = qM[j] + half * u_E[j]
             # warm starts and records
             store_warm(lam, act, na, nb, NT, warmB, warmN, warmT)
+            if PLANAR:
+                for f in range(nf):
+                    warmF[f] = lam[mc + f]
+                    LF[k, f] = warmF[f]
             METH[k] = meth
             ITS[k] = it
             RES[k] = res
@@ -345,6 +370,8 @@ def compiled_loop(key: tuple[bool, bool, bool, bool, int]):
 
 #: the ``pw`` argument of a family without projection work arrays (never read)
 _NO_WORK = np.zeros(1)
+#: ``rec.LF`` of a planar run without joint friction rows (never written)
+_NO_LF = np.zeros((1, 0))
 
 
 def run_steps(fm: Any, w: Any, opts: StepOptions, rec: Any, k0: int, k1: int, t0: float,
@@ -392,5 +419,11 @@ def run_steps(fm: Any, w: Any, opts: StepOptions, rec: Any, k0: int, k1: int, t0
     """
     opts, ctrl = normalized_options(opts), normalized_control(ctrl)
     key = loop_key(bool(type(w).SPATIAL), opts, ctrl)
+    if not key[0] and rec.LF is None:
+        if fm.jf_dof.shape[0]:
+            raise ValueError(f"rec.LF must be an array of shape ({rec.STAT.shape[0]}, "
+                             f"{fm.jf_dof.shape[0]}) for a model with joint friction rows; "
+                             "got None")
+        rec = rec._replace(LF=_NO_LF)
     return compiled_loop(key)(fm, w, _NO_WORK if pw is None else pw, opts, rec, int(k0),
                               int(k1), float(t0), ctrl, int(kb))

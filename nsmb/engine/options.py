@@ -179,6 +179,11 @@ class Records(NamedTuple):
     #: spatial: closure error at ``q_E``, max over the welds of ``|o_b − o_a|`` (m) and of the
     #: rotation error (rad) (steps, 2)
     DRIFT: Any = None
+    #: planar: the impulses ``Λ_F`` of the set-valued joint friction rows (N m s; steps,
+    #: n_joint_friction), columns in the order of ``FlatModel.jf_dof``; ``ξ_F`` is the joint
+    #: velocity ``U[k + 1, jf_dof]`` at the step's end. None: no such rows (the loop then
+    #: writes a placeholder)
+    LF: Any = None
 
 
 OPTION_TYPES = tuple(get_type_hints(StepOptions).values())
