@@ -229,8 +229,12 @@ def reference_projection(model: Model, q_E: np.ndarray, u_E: np.ndarray, h: floa
 def reference_step(model: Model, q_A: np.ndarray, u_A: np.ndarray, h: float,
                    tau: np.ndarray | None = None, *, tol: float = 1e-12, gap_tol: float = 1e-9,
                    beta: float = 0.5, projection: bool = False, projection_tol: float = 1e-10,
-                   loaded: np.ndarray | None = None):
+                   loaded: np.ndarray | None = None, friction_out: list | None = None):
     """One Moreau midpoint step. Returns ``(q_E, u_E, Lambda_N, Lambda_T, gaps)``.
+
+    Set-valued joint friction (``ChainBody.joint_coulomb``): one box row ``e_i`` per joint
+    with ``τ_c > 0``, after the contact rows, bound ``h τ_c``; its impulses are appended to
+    ``friction_out`` (a list) when given.
 
     ``projection``: the position projection of :mod:`nsmb.projection` after the step
     (:func:`reference_projection`; equality rows for the loaded contacts that are not a
@@ -258,17 +262,28 @@ def reference_step(model: Model, q_A: np.ndarray, u_A: np.ndarray, h: float,
            or (keep[i] and g <= projection_tol and not items[i][0].compliant)]
     gB, WB = _bilateral_rows(model, q_M)
     nb = gB.size
+    jf_rows, jf_box = [], []
+    off = 0
+    for b in model.bodies:
+        for j, tc in enumerate(getattr(b, "joint_coulomb", None) or ()):
+            if tc > 0.0:
+                jf_rows.append(np.eye(q_A.size)[off + j])
+                jf_box.append(h * tc)
+        off += b.n_dof
+    nf = len(jf_rows)
+    LF = np.zeros(nf)
     LN = np.zeros(len(items))
     LT = np.zeros(len(items))
     imp = np.zeros(len(act), bool)
-    if not act and nb == 0:
+    if not act and nb == 0 and nf == 0:
         u_E = u_free
     else:
         W = np.vstack([WB] + [np.array([rows[i][1] for i in act]).reshape(-1, q_A.size),
-                              np.array([rows[i][2] for i in act]).reshape(-1, q_A.size)]).T
+                              np.array([rows[i][2] for i in act]).reshape(-1, q_A.size),
+                              np.array(jf_rows).reshape(-1, q_A.size)]).T
         eN = np.array([items[i][0].e_N for i in act])
         eT = np.array([items[i][0].e_T for i in act])
-        E = np.concatenate([np.zeros(nb), eN, eT])
+        E = np.concatenate([np.zeros(nb), eN, eT, np.zeros(nf)])
         G = W.T @ np.linalg.solve(M, W)
         if projection:   # Newton's law on resolvable impacts only (see nsmb.stepping)
             vf, va = W.T @ u_free, W.T @ u_A
@@ -283,7 +298,8 @@ def reference_step(model: Model, q_A: np.ndarray, u_A: np.ndarray, h: float,
                 G[nb + a, nb + a] += 1.0 / (h * s_c)
                 c[nb + a] += ct.k * gaps[i] / s_c
         mu = np.array([items[i][0].mu for i in act])
-        prob = contact.ContactProblem.planar(0.5 * (G + G.T), c, mu, n_bilateral=nb)
+        prob = contact.ContactProblem.planar(0.5 * (G + G.T), c, mu, n_bilateral=nb,
+                                             box_bound=np.array(jf_box))
         sol = contact.solve(prob, method="lemke", tol=tol, tol_kind="absolute")
         if not (sol.success and sol.residual <= 1e-9):
             sol = contact.solve(prob, method="prox", tol=tol, max_iter=100_000,
@@ -294,7 +310,10 @@ def reference_step(model: Model, q_A: np.ndarray, u_A: np.ndarray, h: float,
         u_E = u_free + np.linalg.solve(M, W @ lam)
         na = len(act)
         LN[act] = lam[nb:nb + na]
-        LT[act] = lam[nb + na:]
+        LT[act] = lam[nb + na:nb + 2 * na]
+        LF = lam[nb + 2 * na:]
+    if friction_out is not None:
+        friction_out.append(LF)
     q_E = q_M + 0.5 * h * u_E
     if projection:
         rigid = [i for i in act if not items[i][0].compliant]
@@ -309,8 +328,9 @@ def reference_step(model: Model, q_A: np.ndarray, u_A: np.ndarray, h: float,
 
 def reference_run(model: Model, state0: State, h: float, n_steps: int, controller=None, *,
                   gap_tol: float = 1e-9, projection: bool = False,
-                  projection_tol: float = 1e-10):
-    """``n_steps`` reference steps; returns ``(Q, U, LN, LT)`` arrays."""
+                  projection_tol: float = 1e-10, friction_out: list | None = None):
+    """``n_steps`` reference steps; returns ``(Q, U, LN, LT)`` arrays (and appends each
+    step's joint friction impulses to ``friction_out``, when given)."""
     q, u = state0.q.copy(), state0.u.copy()
     Q, U, LNs, LTs = [q], [u], [], []
     if controller is not None:
@@ -324,7 +344,8 @@ def reference_run(model: Model, state0: State, h: float, n_steps: int, controlle
             tau = controller(state0.t + (k + 0.5) * h, q + 0.5 * h * u, u.copy(), sens)
         q, u, ln, lt, g = reference_step(model, q, u, h, tau, gap_tol=gap_tol,
                                          projection=projection, projection_tol=projection_tol,
-                                         loaded=LNs[-1] > 0 if LNs else None)
+                                         loaded=LNs[-1] > 0 if LNs else None,
+                                         friction_out=friction_out)
         sens.Lambda_N, sens.Lambda_T, sens.g_N = ln, lt, g
         Q.append(q)
         U.append(u)
