@@ -1,7 +1,8 @@
 """contact — the per-step contact problem of nsmb as plain data, and its solvers.
 
-``ContactProblem`` holds ``ξ = G Λ + c`` with Signorini–Coulomb contacts and bilateral
-rows (thesis (3.39)–(3.41), (D.15)–(D.18)); ``solve``
+``ContactProblem`` holds ``ξ = G Λ + c`` with Signorini–Coulomb contacts, bilateral rows
+and box rows (joint Coulomb friction with constant bounds, §2.8) (thesis (3.39)–(3.41),
+(D.15)–(D.18)); ``solve``
 runs prox Gauss–Seidel, Lemke, OSQP or Clarabel and judges every answer by the same
 natural-map residual. Never imports ``nsmb`` (like Siconos's numerics library). The
 compiled kernels for the engine's hot loop are in :mod:`contact.kernels`.
