@@ -46,7 +46,8 @@ def grasp_rows(betas, hs, t_final: float) -> list[dict]:
     rows = []
     for beta in betas:
         for h in hs:
-            res, p = simulate(h=h, t_final=t_final, bilateral_beta=beta,
+            # prox: the table shows how β and the prox tolerance interact
+            res, p = simulate(h=h, t_final=t_final, bilateral_beta=beta, solver="prox",
                               record_every=max(1, round(1e-3 / h)))
             s = summarize(res, f_contact=p["f_contact"], b_env=p["b_env"])
             e = s["engine"]

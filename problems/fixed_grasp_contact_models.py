@@ -46,8 +46,9 @@ MODELS = (
 
 
 def _run(h: float, s_env: float, t_final: float, over: dict):
+    # prox on every model (the table compares its sweeps and residuals across the models)
     res, p = simulate(h=h, s_env=s_env, t_final=t_final, record_every=max(1, round(1e-3 / h)),
-                      **over)
+                      **{"solver": "prox", **over})
     return res, summarize(res, f_contact=p["f_contact"], b_env=p["b_env"])
 
 
