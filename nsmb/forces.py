@@ -200,13 +200,13 @@ def chain_forces(ch_off, ch_n, ch_len, ch_com, ch_mass, ch_base, ch_visc, ch_cou
 
 
 @njit(cache=True)
-def kv_forces(kv_kind, kv_a, kv_b, kv_k, kv_d, pt_frame, pt_local, pt_radius, hp_point,
-              hp_normal, pose, J, u, out_h, kv_f, wN, wT, sc):
+def kv_forces(kv_kind, kv_a, kv_b, kv_pg, kv_k, kv_d, pt_frame, pt_local, pt_radius, hp_point,
+              hp_normal, pg, pose, J, u, out_h, kv_f, wN, wT, sc):
     """Add the Kelvin–Voigt forces ``w_N max(0, k δ + d δ̇)`` (δ = -g_N > 0) to ``out_h``;
     their magnitudes go to ``kv_f``. ``pose``, ``J`` are the frames at the force's ``q``."""
     for i in range(kv_kind.shape[0]):
-        g = pair_kinematics(pt_frame, pt_local, pt_radius, hp_point, hp_normal, kv_kind[i],
-                            kv_a[i], kv_b[i], pose, J, wN, wT, sc)
+        g = pair_kinematics(pt_frame, pt_local, pt_radius, hp_point, hp_normal, pg, kv_kind[i],
+                            kv_a[i], kv_b[i], kv_pg[i], pose, J, wN, wT, sc)
         f = 0.0
         if g < 0.0:
             gdot = 0.0
@@ -248,7 +248,7 @@ def flat_smooth_forces(fm, q: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np
                  fm.ch_coul, fm.ch_fofs, fm.ch_smooth, fm.ch_rest, fm.gravity, q, u, out,
                  chain_scratch(fm))
     pose, J = frames(fm, q)
-    kv_forces(fm.kv_kind, fm.kv_a, fm.kv_b, fm.kv_k, fm.kv_d, fm.pt_frame, fm.pt_local,
-              fm.pt_radius, fm.hp_point, fm.hp_normal, pose, J, u, out, kv,
+    kv_forces(fm.kv_kind, fm.kv_a, fm.kv_b, fm.kv_pg, fm.kv_k, fm.kv_d, fm.pt_frame,
+              fm.pt_local, fm.pt_radius, fm.hp_point, fm.hp_normal, fm.pg, pose, J, u, out, kv,
               np.zeros(fm.n_u), np.zeros(fm.n_u), scratch(fm.n_u))
     return out, kv

@@ -115,13 +115,152 @@ def point_kinematics(pt_frame, pt_local, pt_radius, p, pose, J, sc, row):
     return pt_radius[p]
 
 
+#: a polygon vertex (or circle centre) is in contact with an edge only while its projection
+#: onto the edge lies within ``EDGE_MARGIN`` times the edge length of the edge's ends
+EDGE_MARGIN = 1.0e-3
+#: slack (sine of the angle, ≈ 0.3 rad) with which the pushing direction ``-n`` of an edge
+#: must lie inside a vertex's normal cone (between its two edges' outward normals)
+CONE_SLACK = 0.3
+#: gap reported for a vertex that faces no edge of the other polygon (an inactive contact)
+INACTIVE_GAP = 1.0e3
+
+
 @njit(cache=True)
-def pair_kinematics(pt_frame, pt_local, pt_radius, hp_point, hp_normal, kind, a, b, pose, J,
-                    wN, wT, sc):
+def polygon_kinematics(pt_frame, pt_local, pt_radius, pg, a, b, vpg, role, pose, J, wN, wT,
+                       sc):
+    """Gap of point ``a`` (a polygon vertex or a circle centre) against the edges of polygon
+    ``b``; writes ``w_N``, ``w_T``. Returns ``g_N``.
+
+    The edge is the one of least penetration (largest signed distance
+    ``d_j = n_j·(p_a - v_j)``, ``n_j`` its outward normal) among the edges whose pushing
+    direction ``-n_j`` lies in the normal cone of the vertex ``a`` of polygon ``vpg`` (within
+    :data:`CONE_SLACK`; ``vpg = -1``: a circle, every edge); its ``d_j`` must be within the
+    margin ``m`` of the largest over all edges (at a corner meeting a corner, the cone test
+    decides between two near-equal edges). ``g_N = d_j - r_a`` (thesis
+    (3.27) with the edge as the surface of ``b``), ``n = n_j``, ``t = R90 n`` (the edge
+    direction), and the rows are the relative velocity of ``a``'s contact point and the
+    material point of ``b`` under it (the projection ``p_b = p_a - d_j n``), so the normal
+    turns with ``b``:
+
+        w_N = (J_a - J_{b,p_b})^T n,    w_T = (J_a - J_{b,p_b})^T t - r_a J_{omega,a}.
+
+    The contact is inactive (``g_N =`` :data:`INACTIVE_GAP`, zero rows) when no edge passes
+    these tests or the projection ``s = t·(p_a - v_j)`` leaves ``[-m, L + m]``
+    (``role`` 0) or ``[m, L - m]`` (``role`` 1: a vertex of the second body of a
+    polygon–polygon pair, so that two coincident corners make one contact), ``m =``
+    :data:`EDGE_MARGIN` ``L``.
+    """
+    ra = point_kinematics(pt_frame, pt_local, pt_radius, a, pose, J, sc, 0)
+    n_u = wN.shape[0]
+    px = sc[0, 0]
+    py = sc[0, 1]
+    fb = pg[b, 0]
+    s0 = pg[b, 1]
+    nv = pg[b, 2]
+    cb = math.cos(pose[fb, 2])
+    sb = math.sin(pose[fb, 2])
+    xb = pose[fb, 0]
+    yb = pose[fb, 1]
+    # normal cone of the vertex: outward normals of its previous and next edges (world)
+    c1x = 0.0
+    c1y = 0.0
+    c2x = 0.0
+    c2y = 0.0
+    if vpg >= 0:
+        va0 = pg[vpg, 1]
+        nva = pg[vpg, 2]
+        k = a - va0
+        ip = va0 + (k - 1 + nva) % nva
+        inx = va0 + (k + 1) % nva
+        fa = pt_frame[a]
+        ca = math.cos(pose[fa, 2])
+        sa = math.sin(pose[fa, 2])
+        ex = pt_local[a, 0] - pt_local[ip, 0]
+        ey = pt_local[a, 1] - pt_local[ip, 1]
+        el = math.sqrt(ex * ex + ey * ey)
+        lx = ey / el
+        ly = -ex / el
+        c1x = ca * lx - sa * ly
+        c1y = sa * lx + ca * ly
+        ex = pt_local[inx, 0] - pt_local[a, 0]
+        ey = pt_local[inx, 1] - pt_local[a, 1]
+        el = math.sqrt(ex * ex + ey * ey)
+        lx = ey / el
+        ly = -ex / el
+        c2x = ca * lx - sa * ly
+        c2y = sa * lx + ca * ly
+    best = -math.inf
+    dmax = -math.inf
+    nx = 0.0
+    ny = 0.0
+    vx = 0.0
+    vy = 0.0
+    elen = 0.0
+    for j in range(nv):
+        i0 = s0 + j
+        i1 = s0 + (j + 1) % nv
+        ex = pt_local[i1, 0] - pt_local[i0, 0]
+        ey = pt_local[i1, 1] - pt_local[i0, 1]
+        el = math.sqrt(ex * ex + ey * ey)
+        lx = ey / el
+        ly = -ex / el
+        mx = cb * lx - sb * ly
+        my = sb * lx + cb * ly
+        wx = xb + cb * pt_local[i0, 0] - sb * pt_local[i0, 1]
+        wy = yb + sb * pt_local[i0, 0] + cb * pt_local[i0, 1]
+        d = mx * (px - wx) + my * (py - wy)
+        if d > dmax:
+            dmax = d
+        if vpg >= 0:
+            # -n inside the cone from c1 to c2 (counter-clockwise), with slack
+            if (-(c1x * my - c1y * mx) < -CONE_SLACK or -(mx * c2y - my * c2x) < -CONE_SLACK
+                    or -(mx * (c1x + c2x) + my * (c1y + c2y)) <= 0.0):
+                continue
+        if d > best:
+            best = d
+            nx = mx
+            ny = my
+            vx = wx
+            vy = wy
+            elen = el
+    m = EDGE_MARGIN * elen
+    # the chosen edge must be (within the margin) the least penetrated of all edges
+    inside = best > -math.inf and best >= dmax - m
+    if inside:
+        s = -ny * (px - vx) + nx * (py - vy)
+        if role == 0:
+            inside = -m <= s <= elen + m
+        else:
+            inside = m <= s <= elen - m
+    if not inside:
+        for k in range(n_u):
+            wN[k] = 0.0
+            wT[k] = 0.0
+        return INACTIVE_GAP
+    # material point of b under a: p_b = p_a - d n, lever r = p_b - c_b
+    rx = px - best * nx - xb
+    ry = py - best * ny - yb
+    for k in range(n_u):
+        jphi = J[fb, 2, k]
+        jx = sc[2, k] - (J[fb, 0, k] - ry * jphi)
+        jy = sc[3, k] - (J[fb, 1, k] + rx * jphi)
+        wN[k] = jx * nx + jy * ny
+        wT[k] = -jx * ny + jy * nx - ra * sc[6, k]
+    return best - ra
+
+
+@njit(cache=True)
+def pair_kinematics(pt_frame, pt_local, pt_radius, hp_point, hp_normal, pg, kind, a, b, aux,
+                    pose, J, wN, wT, sc):
     """Gap of one contact pair; writes ``w_N``, ``w_T`` (n_u,). Returns ``g_N``.
 
-    ``kind`` 0: point ``a`` vs half-plane ``b``; 1: point ``a`` vs point ``b``.
+    ``kind`` 0: point ``a`` vs half-plane ``b``; 1: point ``a`` vs point ``b``; 2: point
+    ``a`` vs the edges of polygon ``b`` (:func:`polygon_kinematics`, ``aux`` = the row
+    ``(polygon of vertex a or -1, role)`` of ``ct_pg``).
     """
+    if kind == 2:
+        return polygon_kinematics(pt_frame, pt_local, pt_radius, pg, a, b, aux[0], aux[1],
+                                  pose, J, wN, wT, sc)
     ra = point_kinematics(pt_frame, pt_local, pt_radius, a, pose, J, sc, 0)
     n_u = wN.shape[0]
     if kind == 0:
@@ -151,12 +290,13 @@ def pair_kinematics(pt_frame, pt_local, pt_radius, hp_point, hp_normal, kind, a,
 
 
 @njit(cache=True)
-def all_contacts(ct_kind, ct_a, ct_b, pt_frame, pt_local, pt_radius, hp_point, hp_normal,
-                 pose, J, gaps, WN, WT, sc):
+def all_contacts(ct_kind, ct_a, ct_b, ct_pg, pt_frame, pt_local, pt_radius, hp_point,
+                 hp_normal, pg, pose, J, gaps, WN, WT, sc):
     """Gaps and force directions of every unilateral contact (rows of ``WN``, ``WT``)."""
     for i in range(ct_kind.shape[0]):
-        gaps[i] = pair_kinematics(pt_frame, pt_local, pt_radius, hp_point, hp_normal,
-                                  ct_kind[i], ct_a[i], ct_b[i], pose, J, WN[i], WT[i], sc)
+        gaps[i] = pair_kinematics(pt_frame, pt_local, pt_radius, hp_point, hp_normal, pg,
+                                  ct_kind[i], ct_a[i], ct_b[i], ct_pg[i], pose, J, WN[i],
+                                  WT[i], sc)
 
 
 @njit(cache=True)
@@ -193,8 +333,8 @@ def bilateral_kinematics(pt_frame, pt_local, pt_radius, pin_a, pin_b, ang_a, ang
 
 @njit(cache=True)
 def min_gaps_over_states(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_base, ch_len, ct_kind,
-                         ct_a, ct_b, pt_frame, pt_local, pt_radius, hp_point, hp_normal, Q,
-                         out_min, out_arg):
+                         ct_a, ct_b, ct_pg, pt_frame, pt_local, pt_radius, hp_point, hp_normal,
+                         pg, Q, out_min, out_arg):
     """Per contact, the minimum of ``g_N(q_k)`` over the rows ``q_k`` of ``Q`` and its row.
 
     This is the penetration of the stored states, as opposed to the midpoint gaps
@@ -217,8 +357,8 @@ def min_gaps_over_states(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_base, ch
     for k in range(Q.shape[0]):
         compute_frames(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_base, ch_len, Q[k], pose,
                        J)
-        all_contacts(ct_kind, ct_a, ct_b, pt_frame, pt_local, pt_radius, hp_point, hp_normal,
-                     pose, J, g, WN, WT, sc)
+        all_contacts(ct_kind, ct_a, ct_b, ct_pg, pt_frame, pt_local, pt_radius, hp_point,
+                     hp_normal, pg, pose, J, g, WN, WT, sc)
         for i in range(nc):
             if g[i] < out_min[i]:
                 out_min[i] = g[i]
@@ -232,8 +372,8 @@ def state_gap_minima(fm, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     out_min = np.full(nc, np.inf)
     out_arg = np.full(nc, -1, dtype=np.int64)
     min_gaps_over_states(fm.fr_kind, fm.fr_owner, fm.fr_link, fm.rb_off, fm.ch_off, fm.ch_base,
-                         fm.ch_len, fm.ct_kind, fm.ct_a, fm.ct_b, fm.pt_frame, fm.pt_local,
-                         fm.pt_radius, fm.hp_point, fm.hp_normal,
+                         fm.ch_len, fm.ct_kind, fm.ct_a, fm.ct_b, fm.ct_pg, fm.pt_frame,
+                         fm.pt_local, fm.pt_radius, fm.hp_point, fm.hp_normal, fm.pg,
                          np.ascontiguousarray(Q, dtype=float), out_min, out_arg)
     return out_min, out_arg
 
@@ -260,8 +400,8 @@ def contact_kinematics(fm, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nd
     g = np.zeros(nc)
     WN = np.zeros((nc, fm.n_u))
     WT = np.zeros((nc, fm.n_u))
-    all_contacts(fm.ct_kind, fm.ct_a, fm.ct_b, fm.pt_frame, fm.pt_local, fm.pt_radius,
-                 fm.hp_point, fm.hp_normal, pose, J, g, WN, WT, scratch(fm.n_u))
+    all_contacts(fm.ct_kind, fm.ct_a, fm.ct_b, fm.ct_pg, fm.pt_frame, fm.pt_local, fm.pt_radius,
+                 fm.hp_point, fm.hp_normal, fm.pg, pose, J, g, WN, WT, scratch(fm.n_u))
     return g, WN, WT
 
 

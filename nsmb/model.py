@@ -71,7 +71,9 @@ class Box:
     """A rectangle with half extents ``half_width`` (local x) and ``half_height`` (local y).
 
     Contacts of a box with an obstacle are vertex–surface contacts at its four corners
-    (radius 0), exact for a box on flat or convex obstacles.
+    (radius 0), exact for a box on flat or convex obstacles. Against another body's box
+    the corners of each meet the edges of the other (vertex–edge contacts, see
+    :class:`Contact`); a disk against a box meets its edges.
     """
 
     half_width: float
@@ -84,6 +86,10 @@ class Box:
     def points(self) -> list[tuple[tuple[float, float], float]]:
         a, b = self.half_width, self.half_height
         return [((-a, -b), 0.0), ((a, -b), 0.0), ((a, b), 0.0), ((-a, b), 0.0)]
+
+    def is_polygon(self) -> bool:
+        """True: the corners of :meth:`points` are a convex polygon, counter-clockwise."""
+        return True
 
 
 @dataclass(frozen=True)
@@ -274,6 +280,17 @@ class Contact:
     away from ``b``. A box
     or segment expands into one contact point per corner / end circle.
 
+    When ``b`` is a body with a :class:`Box`, each contact point of ``a`` (a corner, a disk
+    centre, an end circle, a fingertip) meets the edges of ``b``'s box: the gap is its signed
+    distance along the outward normal of the edge of least penetration (minus its radius),
+    and the rows carry both bodies' motion (:func:`nsmb.geometry.polygon_kinematics`). If
+    ``a`` is a box too, ``b``'s corners also meet ``a``'s edges (those rows' normals point
+    from ``a`` into ``b``): a face resting on a face gives two contacts, the corners of the
+    shorter touching side. A corner is in contact with an edge only while it projects onto
+    the edge within :data:`nsmb.geometry.EDGE_MARGIN` (0.1 %) of the edge length; otherwise
+    that row is inactive (gap :data:`nsmb.geometry.INACTIVE_GAP`). Labels: ``a/b#k`` for
+    point ``k`` of ``a``, ``a/b#bk`` for corner ``k`` of ``b``.
+
     Parameters
     ----------
     mu : float
@@ -395,7 +412,11 @@ class FlatModel(NamedTuple):
 
     Frames: kind 0 = rigid body (owner = body row), kind 1 = chain link (owner = chain
     row, link index). Points: a frame index (-1 = world) with a local offset and radius.
-    Contacts: kind 0 = point vs half-plane, kind 1 = point vs point (circle–circle).
+    Contacts: kind 0 = point vs half-plane, kind 1 = point vs point (circle–circle),
+    kind 2 = point vs the edges of a body's polygon (``ct_b`` a row of ``pg``; ``ct_pg`` the
+    row ``(polygon of the vertex ct_a or -1 for a circle, role)``, role 1 for the second
+    body's corners). Polygons ``pg`` rows ``(frame, first point, number of vertices)``: their
+    vertices are consecutive points, counter-clockwise.
     """
 
     n_u: int
@@ -445,6 +466,11 @@ class FlatModel(NamedTuple):
     #: velocity index of each box row and its torque bound ``τ_c > 0`` (N m)
     jf_dof: NDArray[np.int64]
     jf_tau: NDArray[np.float64]
+    #: convex polygons of the bodies (n_pg, 3), and the polygon row of each contact and
+    #: compliant contact (n, 2); see the class docstring
+    pg: NDArray[np.int64]
+    ct_pg: NDArray[np.int64]
+    kv_pg: NDArray[np.int64]
 
 
 def _i(a: list) -> NDArray[np.int64]:
@@ -587,6 +613,8 @@ class Model:
         fr_kind, fr_owner, fr_link = [], [], []
         body_frame: dict[str, int] = {}
         body_points: dict[str, list[int]] = {}
+        body_poly: dict[str, int] = {}
+        pg_rows: list[tuple[int, int, int]] = []
         pt_frame, pt_local, pt_radius = [], [], []
 
         def add_point(frame: int, local: tuple[float, float], radius: float) -> int:
@@ -608,6 +636,9 @@ class Model:
                 body_frame[b.name] = f
                 body_points[b.name] = ([add_point(f, loc, r) for loc, r in b.shape.points()]
                                        if b.shape is not None else [])
+                if b.shape is not None and getattr(b.shape, "is_polygon", lambda: False)():
+                    body_poly[b.name] = len(pg_rows)
+                    pg_rows.append((f, body_points[b.name][0], len(body_points[b.name])))
             elif isinstance(b, ChainBody):
                 ch_rows.append(b)
                 ch_off.append(off)
@@ -669,7 +700,7 @@ class Model:
             else:
                 raise ValueError(f"unsupported obstacle type {type(o).__name__}")
 
-        def pairs(a: str, b: str, what: str) -> list[tuple[int, int, int, str]]:
+        def pairs(a: str, b: str, what: str) -> list[tuple[int, int, int, str, int, int]]:
             if a not in body_points:
                 raise ValueError(f"{what} {a}/{b}: a={a!r} is not a body name")
             pa = body_points[a]
@@ -682,24 +713,36 @@ class Model:
             elif b in body_points:
                 if b == a:
                     raise ValueError(f"{what} {a}/{b}: a body cannot contact itself")
+                if b in body_poly:
+                    # points of a vs the edges of b; corners of b vs the edges of a
+                    va = body_poly.get(a, -1)
+                    out2 = []
+                    for k, p in enumerate(pa):
+                        label = f"{a}/{b}" if len(pa) == 1 else f"{a}/{b}#{k}"
+                        out2.append((2, p, body_poly[b], label, va, 0))
+                    if a in body_poly:
+                        for k, p in enumerate(body_points[b]):
+                            out2.append((2, p, body_poly[a], f"{a}/{b}#b{k}", body_poly[b], 1))
+                    return out2
                 kind = 1
                 pbs = body_points[b]
                 if len(pbs) != 1 or pt_radius[pbs[0]] <= 0.0:
-                    raise ValueError(f"{what} {a}/{b}: b={b!r} must be a disk/fingertip "
-                                     "(circle–circle) or an obstacle")
+                    raise ValueError(f"{what} {a}/{b}: b={b!r} must be a box, a "
+                                     "disk/fingertip (circle–circle) or an obstacle")
             else:
                 raise ValueError(f"{what} {a}/{b}: b={b!r} is not a body or obstacle name")
             out = []
             for k, p in enumerate(pa):
                 for q in pbs:
                     label = f"{a}/{b}" if len(pa) == 1 else f"{a}/{b}#{k}"
-                    out.append((kind, p, q, label))
+                    out.append((kind, p, q, label, -1, 0))
             return out
 
         ct_kind, ct_a, ct_b, ct_mu, ct_eN, ct_eT, labels = [], [], [], [], [], [], []
-        ct_k, ct_d = [], []
+        ct_k, ct_d, ct_pg = [], [], []
         for c in self.contacts:
-            for kind, p, q, label in pairs(c.a, c.b, "contact"):
+            for kind, p, q, label, vpg, role in pairs(c.a, c.b, "contact"):
+                ct_pg.append((vpg, role))
                 ct_kind.append(kind)
                 ct_a.append(p)
                 ct_b.append(q)
@@ -711,9 +754,10 @@ class Model:
                 labels.append(label)
         object.__setattr__(self, "_labels", tuple(labels))
 
-        kv_kind, kv_a, kv_b, kv_k, kv_d, kv_labels = [], [], [], [], [], []
+        kv_kind, kv_a, kv_b, kv_k, kv_d, kv_labels, kv_pg = [], [], [], [], [], [], []
         for c in self.compliant:
-            for kind, p, q, label in pairs(c.a, c.b, "compliant contact"):
+            for kind, p, q, label, vpg, role in pairs(c.a, c.b, "compliant contact"):
+                kv_pg.append((vpg, role))
                 kv_kind.append(kind)
                 kv_a.append(p)
                 kv_b.append(q)
@@ -758,6 +802,9 @@ class Model:
             ang_a=_i(ang_a), ang_b=_i(ang_b), ang_val=_f(ang_val),
             gravity=np.asarray(self.gravity, dtype=np.float64),
             jf_dof=_i(jf_dof), jf_tau=_f(jf_tau),
+            pg=np.asarray(pg_rows, dtype=np.int64).reshape(-1, 3),
+            ct_pg=np.asarray(ct_pg, dtype=np.int64).reshape(-1, 2),
+            kv_pg=np.asarray(kv_pg, dtype=np.int64).reshape(-1, 2),
         )
 
     # ----------------------------------------------------------------- convenience

@@ -206,8 +206,9 @@ def _forces_at(fm, q, u, pose, J, out_h, kv_f, wN, wT, sc, cs):
                      fm.ch_visc, fm.ch_coul, fm.ch_fofs, fm.ch_smooth, fm.ch_rest, fm.gravity,
                      q, u, out_h, cs)
     if fm.kv_kind.shape[0] > 0:
-        kv_forces(fm.kv_kind, fm.kv_a, fm.kv_b, fm.kv_k, fm.kv_d, fm.pt_frame, fm.pt_local,
-                  fm.pt_radius, fm.hp_point, fm.hp_normal, pose, J, u, out_h, kv_f, wN, wT, sc)
+        kv_forces(fm.kv_kind, fm.kv_a, fm.kv_b, fm.kv_pg, fm.kv_k, fm.kv_d, fm.pt_frame,
+                  fm.pt_local, fm.pt_radius, fm.hp_point, fm.hp_normal, fm.pg, pose, J, u, out_h,
+                  kv_f, wN, wT, sc)
 
 
 @njit(cache=True)
@@ -304,7 +305,8 @@ def solve_problem(G, c, mu, nb, box, lam, lam2, xi, solver, tol, max_iter, max_p
 
 @njit(cache=True)
 def project(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_n, ch_base, ch_len, ct_kind, ct_a,
-             ct_b, ct_k, pt_frame, pt_local, pt_radius, hp_point, hp_normal, pin_a, pin_b,
+             ct_b, ct_pg, ct_k, pt_frame, pt_local, pt_radius, hp_point, hp_normal, pg, pin_a,
+             pin_b,
              ang_a, ang_b, ang_val, M, L, pose2, J2, gN2, WN2, WT2, gB2, WB2, sc, act, prow, Wp,
              Yp, Gp, cp, Pp, wp, Pacc, gp, qN, q_E, u_E, half, na, nb, lam, imp, tol,
              max_newton):
@@ -346,8 +348,8 @@ def project(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_n, ch_base, ch_len, c
             qN[j] = q_E[j] + half * u_E[j]
         compute_frames(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_base, ch_len, qN,
                        pose2, J2)
-        all_contacts(ct_kind, ct_a, ct_b, pt_frame, pt_local, pt_radius, hp_point, hp_normal,
-                     pose2, J2, gN2, WN2, WT2, sc)
+        all_contacts(ct_kind, ct_a, ct_b, ct_pg, pt_frame, pt_local, pt_radius, hp_point,
+                     hp_normal, pg, pose2, J2, gN2, WN2, WT2, sc)
         for a in range(n_p):
             gp[a] = gN2[prow[a]]
         res = projection_residual(gp[:n_p], n_ld, Pacc[nb:m])

@@ -104,6 +104,7 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
             pt_frame, pt_local, pt_radius = fm.pt_frame, fm.pt_local, fm.pt_radius
             hp_point, hp_normal = fm.hp_point, fm.hp_normal
             ct_kind, ct_a, ct_b = fm.ct_kind, fm.ct_a, fm.ct_b
+            ct_pg, pg = fm.ct_pg, fm.pg
             pin_a, pin_b, ang_a, ang_b = fm.pin_a, fm.pin_b, fm.ang_a, fm.ang_b
             ang_val, gravity = fm.ang_val, fm.gravity
             pose, J, sc, cs, wN, wT = w.pose, w.J, w.sc, w.cs, w.wN, w.wT
@@ -192,9 +193,9 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                                             fm.ch_visc, fm.ch_coul, fm.ch_fofs, fm.ch_smooth,
                                             fm.ch_rest, gravity, qM, u_A, hv, cs)
                     if n_kv > 0:
-                        planar.kv_forces(fm.kv_kind, fm.kv_a, fm.kv_b, fm.kv_k, fm.kv_d,
-                                         pt_frame, pt_local, pt_radius, hp_point, hp_normal,
-                                         pose, J, u_A, hv, kv_f, wN, wT, sc)
+                        planar.kv_forces(fm.kv_kind, fm.kv_a, fm.kv_b, fm.kv_pg, fm.kv_k,
+                                         fm.kv_d, pt_frame, pt_local, pt_radius, hp_point,
+                                         hp_normal, pg, pose, J, u_A, hv, kv_f, wN, wT, sc)
                     for j in range(nu):
                         ufree[j] = h * (hv[j] + tau[j])
                     planar.mass_solve(rb_off, ch_off, ch_n, M, L, ufree)
@@ -214,8 +215,9 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                     WN[:, :] = WN2
                     WT1[:, :] = WT2b
                 else:
-                    planar.all_contacts(ct_kind, ct_a, ct_b, pt_frame, pt_local, pt_radius,
-                                        hp_point, hp_normal, pose, J, gaps, WN, WT1, sc)
+                    planar.all_contacts(ct_kind, ct_a, ct_b, ct_pg, pt_frame, pt_local,
+                                        pt_radius, hp_point, hp_normal, pg, pose, J, gaps,
+                                        WN, WT1, sc)
                 reuse = False
                 if nb > 0:
                     planar.bilateral_kinematics(pt_frame, pt_local, pt_radius, pin_a, pin_b,
@@ -316,11 +318,11 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                 else:
                     n_p, p_it, p_res = planar.project(
                         fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_n, ch_base, ch_len,
-                        ct_kind, ct_a, ct_b, ct_k, pt_frame, pt_local, pt_radius, hp_point,
-                        hp_normal, pin_a, pin_b, ang_a, ang_b, ang_val, M, L, pose2, J2, gN2,
-                        WN2, WT2b, gB2, WB2, sc, act, w.prow, w.Wp, w.Yp, w.Gp, w.cp, w.Pp,
-                        w.wp, w.Pacc, w.gp, qN, q_E, u_E, half, na, nb, lam, imp, proj_tol,
-                        proj_iter)
+                        ct_kind, ct_a, ct_b, ct_pg, ct_k, pt_frame, pt_local, pt_radius,
+                        hp_point, hp_normal, pg, pin_a, pin_b, ang_a, ang_b, ang_val, M, L,
+                        pose2, J2, gN2, WN2, WT2b, gB2, WB2, sc, act, w.prow, w.Wp, w.Yp, w.Gp,
+                        w.cp, w.Pp, w.wp, w.Pacc, w.gp, qN, q_E, u_E, half, na, nb, lam, imp,
+                        proj_tol, proj_iter)
                     reuse = n_p > 0
                 PRES[k] = p_res
                 PITS[k] = p_it
