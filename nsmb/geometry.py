@@ -29,6 +29,8 @@ import math
 import numpy as np
 from numba import njit
 
+from nsmb.model import CONE_SLACK, EDGE_MARGIN, INACTIVE_GAP
+
 
 @njit(cache=True)
 def compute_frames(fr_kind, fr_owner, fr_link, rb_off, ch_off, ch_base, ch_len, q, pose, J):
@@ -113,16 +115,6 @@ def point_kinematics(pt_frame, pt_local, pt_radius, p, pose, J, sc, row):
         sc[jr + 1, k] = J[f, 1, k] + rx * jphi
         sc[6 + row, k] = jphi
     return pt_radius[p]
-
-
-#: a polygon vertex (or circle centre) is in contact with an edge only while its projection
-#: onto the edge lies within ``EDGE_MARGIN`` times the edge length of the edge's ends
-EDGE_MARGIN = 1.0e-3
-#: slack (sine of the angle, ≈ 0.3 rad) with which the pushing direction ``-n`` of an edge
-#: must lie inside a vertex's normal cone (between its two edges' outward normals)
-CONE_SLACK = 0.3
-#: gap reported for a vertex that faces no edge of the other polygon (an inactive contact)
-INACTIVE_GAP = 1.0e3
 
 
 @njit(cache=True)

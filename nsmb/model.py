@@ -22,6 +22,16 @@ from numpy.typing import NDArray
 
 WORLD = "world"
 
+#: a polygon vertex (or circle centre) is in contact with an edge of another body's polygon
+#: only while its projection onto the edge lies within ``EDGE_MARGIN`` times the edge length
+#: of the edge's ends (:func:`nsmb.geometry.polygon_kinematics`)
+EDGE_MARGIN = 1.0e-3
+#: slack (sine of the angle, ≈ 0.3 rad) with which the pushing direction ``-n`` of an edge
+#: must lie inside a vertex's normal cone (between its two edges' outward normals)
+CONE_SLACK = 0.3
+#: gap reported for a vertex that faces no edge of the other polygon (an inactive contact)
+INACTIVE_GAP = 1.0e3
+
 
 def _check_pos(name: str, value: float) -> float:
     v = float(value)
@@ -286,10 +296,13 @@ class Contact:
     and the rows carry both bodies' motion (:func:`nsmb.geometry.polygon_kinematics`). If
     ``a`` is a box too, ``b``'s corners also meet ``a``'s edges (those rows' normals point
     from ``a`` into ``b``): a face resting on a face gives two contacts, the corners of the
-    shorter touching side. A corner is in contact with an edge only while it projects onto
-    the edge within :data:`nsmb.geometry.EDGE_MARGIN` (0.1 %) of the edge length; otherwise
-    that row is inactive (gap :data:`nsmb.geometry.INACTIVE_GAP`). Labels: ``a/b#k`` for
-    point ``k`` of ``a``, ``a/b#bk`` for corner ``k`` of ``b``.
+    shorter touching side. If ``a`` touches with circles (a disk, a fingertip, a capsule's
+    ends), ``b``'s corners also meet each circle (circle–point rows, normal from the
+    circle's centre into the corner), so a disk striking a corner is caught. A point is in
+    contact with an edge only while it projects onto the edge within :data:`EDGE_MARGIN`
+    (0.1 %) of the edge length; otherwise that row is inactive (gap :data:`INACTIVE_GAP`).
+    Labels: ``a/b#k`` for point ``k`` of ``a``, ``a/b#bk`` for corner ``k`` of ``b``
+    (``a/b#bk.j`` against circle ``j`` of a capsule).
 
     Parameters
     ----------
@@ -723,6 +736,13 @@ class Model:
                     if a in body_poly:
                         for k, p in enumerate(body_points[b]):
                             out2.append((2, p, body_poly[a], f"{a}/{b}#b{k}", body_poly[b], 1))
+                    else:
+                        # the corners of b against the circles of a (circle–corner)
+                        circles = [p for p in pa if pt_radius[p] > 0.0]
+                        for j, c in enumerate(circles):
+                            for k, p in enumerate(body_points[b]):
+                                tag = f"#b{k}" if len(circles) == 1 else f"#b{k}.{j}"
+                                out2.append((1, p, c, f"{a}/{b}{tag}", -1, 0))
                     return out2
                 kind = 1
                 pbs = body_points[b]

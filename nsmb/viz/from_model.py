@@ -31,6 +31,25 @@ def _feature_points(body) -> list[tuple[tuple[float, float], float]]:
     return [] if body.shape is None else list(body.shape.points())
 
 
+def _is_polygon(body) -> bool:
+    """True for a rigid body whose shape is a convex polygon (a box)."""
+    shape = getattr(body, "shape", None)
+    return shape is not None and getattr(shape, "is_polygon", lambda: False)()
+
+
+def _polygon_contact(a_name: str, a, k: int, pa: tuple, r: float, b_name: str, b,
+                     role: int) -> sc.PointPolygonContact:
+    """Point ``k`` of ``a`` against the edges of ``b``'s polygon, as the engine expands it."""
+    from nsmb.model import CONE_SLACK, EDGE_MARGIN, INACTIVE_GAP
+
+    verts = tuple((float(v[0]), float(v[1]), 0.0) for v, _ in b.shape.points())
+    a_verts = (tuple((float(v[0]), float(v[1]), 0.0) for v, _ in a.shape.points())
+               if _is_polygon(a) else ())
+    return sc.PointPolygonContact(_frame_name(a), _frame_name(b), pa, float(r), verts, a_verts,
+                                  k if a_verts else -1, role, EDGE_MARGIN, CONE_SLACK,
+                                  INACTIVE_GAP)
+
+
 def _frame_name(body) -> str:
     """Visual body carrying the contact features of ``body`` (a chain's last link)."""
     if hasattr(body, "chain"):
@@ -147,6 +166,8 @@ def visual_scene(model: Any, q_samples: np.ndarray | None = None, name: str | No
                     contacts.append(sc.CircleCircleContact(
                         _frame_name(a), None, pa, float(r), (o.center[0], o.center[1], 0.0),
                         float(o.radius)))
+            elif _is_polygon(by_name[c.b]):
+                contacts.append(_polygon_contact(c.a, a, k, pa, r, c.b, by_name[c.b], 0))
             else:
                 bb = by_name[c.b]
                 (lb, rb), = _feature_points(bb)
@@ -154,6 +175,22 @@ def visual_scene(model: Any, q_samples: np.ndarray | None = None, name: str | No
                     _frame_name(a), _frame_name(bb), pa, float(r),
                     (float(lb[0]), float(lb[1]), 0.0), float(rb)))
             labels.append(f"{c.a}/{c.b}" if len(feats) == 1 else f"{c.a}/{c.b}#{k}")
+        if c.b in by_name and _is_polygon(by_name[c.b]) and _is_polygon(a):
+            for k, (loc, r) in enumerate(_feature_points(by_name[c.b])):
+                contacts.append(_polygon_contact(c.b, by_name[c.b], k,
+                                                 (float(loc[0]), float(loc[1]), 0.0), r, c.a,
+                                                 a, 1))
+                labels.append(f"{c.a}/{c.b}#b{k}")
+        elif c.b in by_name and _is_polygon(by_name[c.b]):
+            bb = by_name[c.b]
+            circles = [(loc, r) for loc, r in feats if r > 0.0]
+            for j, (loc, r) in enumerate(circles):
+                for k, (vb, _) in enumerate(_feature_points(bb)):
+                    contacts.append(sc.CircleCircleContact(
+                        _frame_name(bb), _frame_name(a), (float(vb[0]), float(vb[1]), 0.0),
+                        0.0, (float(loc[0]), float(loc[1]), 0.0), float(r)))
+                    labels.append(f"{c.a}/{c.b}#b{k}" if len(circles) == 1
+                                  else f"{c.a}/{c.b}#b{k}.{j}")
     names = list(getattr(model, "contact_labels", labels)) or labels
     if len(names) != len(contacts):
         names = labels

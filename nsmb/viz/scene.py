@@ -317,7 +317,73 @@ class CircleCircleContact:
     radius_b: float
 
 
-ContactGeometry = PointPlaneContact | CircleCircleContact
+@dataclass(frozen=True, eq=False)
+class PointPolygonContact:
+    """A point (or circle of ``radius``) on body ``a`` against the edges of body ``b``'s
+    convex polygon: the engine's vertex–edge contact (:func:`nsmb.geometry.polygon_kinematics`).
+
+    ``point`` is in ``a``'s frame, ``vertices`` (counter-clockwise) in ``b``'s frame.
+    ``a_vertices`` is ``a``'s own polygon when ``point`` is its vertex ``vertex`` (its normal
+    cone picks the edge), empty for a circle; ``role`` 1 marks ``b``'s corners against
+    ``a``'s edges. ``edge_margin``, ``cone_slack`` and ``inactive_gap`` are the engine's
+    :data:`nsmb.model.EDGE_MARGIN`, :data:`~nsmb.model.CONE_SLACK`,
+    :data:`~nsmb.model.INACTIVE_GAP`.
+    """
+
+    a: str
+    b: str | None
+    point: tuple[float, float, float]
+    radius: float
+    vertices: tuple
+    a_vertices: tuple = ()
+    vertex: int = -1
+    role: int = 0
+    edge_margin: float = 1e-3
+    cone_slack: float = 0.3
+    inactive_gap: float = 1e3
+
+    def frame(self, Ta: F64, Tb: F64) -> tuple[float, F64, F64]:
+        """``(g_N, contact point on b, normal)`` for the world poses ``Ta``, ``Tb`` (4×4);
+        an inactive row gives ``inactive_gap``, the point of ``a`` and ``+y``."""
+        pa = Ta[:2, :2] @ np.asarray(self.point[:2], float) + Ta[:2, 3]
+        V = np.asarray(self.vertices, float)[:, :2] @ Tb[:2, :2].T + Tb[:2, 3]
+        cone = None
+        if len(self.a_vertices):
+            A = np.asarray(self.a_vertices, float)[:, :2]
+            k, na = self.vertex, len(A)
+            def out_normal(e):
+                e = Ta[:2, :2] @ e
+                return np.array([e[1], -e[0]]) / np.linalg.norm(e)
+            cone = (out_normal(A[k] - A[(k - 1) % na]), out_normal(A[(k + 1) % na] - A[k]))
+        best, dmax, pick = -np.inf, -np.inf, None
+        for j in range(len(V)):
+            e = V[(j + 1) % len(V)] - V[j]
+            el = float(np.linalg.norm(e))
+            n = np.array([e[1], -e[0]]) / el
+            d = float(n @ (pa - V[j]))
+            dmax = max(dmax, d)
+            if cone is not None:
+                c1, c2 = cone
+                m = -n
+                if (c1[0] * m[1] - c1[1] * m[0] < -self.cone_slack
+                        or m[0] * c2[1] - m[1] * c2[0] < -self.cone_slack
+                        or m @ (c1 + c2) <= 0.0):
+                    continue
+            if d > best:
+                best, pick = d, (n, V[j], el)
+        ok = pick is not None
+        if ok:
+            n, v, el = pick
+            m = self.edge_margin * el
+            s = float(np.array([-n[1], n[0]]) @ (pa - v))
+            ok = best >= dmax - m and (-m <= s <= el + m if self.role == 0 else m <= s <= el - m)
+        if not ok:
+            return self.inactive_gap, np.array([pa[0], pa[1], 0.0]), np.array([0.0, 1.0, 0.0])
+        p = pa - best * n
+        return best - self.radius, np.array([p[0], p[1], 0.0]), np.array([n[0], n[1], 0.0])
+
+
+ContactGeometry = PointPlaneContact | CircleCircleContact | PointPolygonContact
 
 
 @dataclass(frozen=True, eq=False)
@@ -398,7 +464,9 @@ class VisualScene:
         for k, c in enumerate(self.contacts):
             Ta = poses[index[c.a]]
             Tb = np.eye(4) if c.b is None else poses[index[c.b]]
-            if isinstance(c, PointPlaneContact):
+            if isinstance(c, PointPolygonContact):
+                out[k] = c.frame(Ta, Tb)[0]
+            elif isinstance(c, PointPlaneContact):
                 pa = Ta[:3, :3] @ np.asarray(c.point, float) + Ta[:3, 3]
                 pb = Tb[:3, :3] @ np.asarray(c.plane_point, float) + Tb[:3, 3]
                 n = Tb[:3, :3] @ np.asarray(c.plane_normal, float)
@@ -425,7 +493,9 @@ class VisualScene:
         for k, c in enumerate(self.contacts):
             Ta = poses[index[c.a]]
             Tb = eye if c.b is None else poses[index[c.b]]
-            if isinstance(c, PointPlaneContact):
+            if isinstance(c, PointPolygonContact):
+                _, P[k], n = c.frame(Ta, Tb)
+            elif isinstance(c, PointPlaneContact):
                 pa = Ta[:3, :3] @ np.asarray(c.point, float) + Ta[:3, 3]
                 n = Tb[:3, :3] @ np.asarray(c.plane_normal, float)
                 n = n / np.linalg.norm(n)

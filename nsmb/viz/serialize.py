@@ -20,7 +20,8 @@ _SHAPES = {c.__name__: c for c in (sh.Sphere, sh.Disk, sh.Box, sh.Link, sh.Groun
                                    sh.Arrow)}
 _SOURCES = {c.__name__: c for c in (sc.FixedPose, sc.PlanarPose, sc.PlanarChainPose,
                                     sc.SpatialPose, sc.JointPose, sc.SerialChainPose)}
-_CONTACTS = {c.__name__: c for c in (sc.PointPlaneContact, sc.CircleCircleContact)}
+_CONTACTS = {c.__name__: c for c in (sc.PointPlaneContact, sc.CircleCircleContact,
+                                     sc.PointPolygonContact)}
 
 
 def _plain(obj) -> dict:
