@@ -8,6 +8,9 @@ with ``a = g (sin θ - μ cos θ)`` and hits a plastic end stop after ``L = 0.5`
 ``spring_friction.py``: a box on a rough floor (μ = 0.1) on a spring (k = 100 N/m, a Python
 controller) released at x0 = 0.1 m turns at ``x_n = (-1)^n (x0 - 2 n δ)``, ``δ = μ m g / k``,
 every ``π sqrt(m / k)`` = 0.314 s and stays at the first ``|x_n| <= δ`` (x_5 = -1.9 mm).
+
+``box_tower.py``: five boxes stacked on the ground rest carrying the weights above each
+interface until a thrown disk hits the top box, then fall (vertex–edge contacts).
 """
 
 from __future__ import annotations
@@ -148,3 +151,47 @@ def test_spring_friction_turns_where_coulomb_damping_says_then_sticks(tmp_path):
     assert abs(x[-1] - xs[-1]) < 5e-6
     assert np.max(np.abs(traj.q[:, 1] - 0.5 * p["height"])) < 1e-9
     assert np.max(np.abs(traj.q[:, 2])) < 1e-9
+
+
+def test_box_tower_rests_carrying_the_weights_then_falls_after_the_hit(tmp_path):
+    """``box_tower.py``: five 1 kg boxes stacked on the ground carry, until the disk hits at
+    ``t_hit`` = 0.5 s, the weight above each interface, ``(5 - i) m g h`` per step, and do not
+    move; after the hit the tower falls: the top box ends on the ground and the energy
+    drops (the throw's impacts and the falls are plastic, e_N = 0)."""
+    from nsmb.energy import total_energy
+    from nsmb.trajectory import Trajectory
+
+    out = tmp_path / "r"
+    r = _run("examples/box_tower.py", "--out", str(out), "--quiet")
+    assert r.returncode == 0, r.stderr
+    traj = Trajectory.load(out / "trajectory.npz")
+    ex = _example("box_tower")
+    p = dict(ex.DEFAULTS)
+    n, h = p["n_boxes"], float(traj.t[1] - traj.t[0])
+    t, q, u = np.asarray(traj.t), np.asarray(traj.q), np.asarray(traj.u)
+    LN = np.asarray(traj.lambda_n)
+    before = t[1:] < p["t_hit"] - 2 * h
+    for i in range(n):
+        load = LN[:, ex.interface_columns(traj.contact_labels, i)].sum(axis=1)[before]
+        # the solver's tolerance is 1e-9 N s on impulses of 1e-2 N s; warm-started rest
+        # steps reproduce the weights to round-off (1e-15 relative measured)
+        w = (n - i) * p["m"] * p["g"] * h
+        np.testing.assert_allclose(load, w, rtol=1e-9)
+    rest = t < p["t_hit"] - 2 * h
+    assert np.max(np.abs(q[rest, :3 * n] - q[0, :3 * n])) < 1e-10
+    assert np.max(np.abs(u[rest, :3 * n])) < 1e-9
+    summary = ex.summarize(traj, p)
+    assert summary["rest_load_error"] < 1e-9
+    # the top box ends lying on the ground: its centre at half a side above it, within the
+    # scheme's penetration (h/2 |γ_N^-| <= 5 mm at the 10 m/s of the fall)
+    top = 3 * (n - 1) + 1
+    assert abs(q[-1, top] - 0.5 * min(p["width"], p["height"])) < 5e-3
+    assert summary["top_drop_m"] > 0.7
+    E = total_energy(ex.build(p).model, q, u)
+    k_hit = int(np.searchsorted(t, p["t_hit"] - 2 * h))
+    # flight: the midpoint step conserves the energy of free bodies to round-off
+    assert np.max(np.abs(E[:k_hit] - E[0])) < 1e-9 * E[0]
+    # the hit and the falls dissipate most of it: 82.2 J before, 14.9 J at rest (measured)
+    assert E[-1] < 0.25 * E[k_hit]
+    visual = json.loads((out / "visual.json").read_text())
+    assert len(visual["contacts"]) == len(traj.contact_labels)
