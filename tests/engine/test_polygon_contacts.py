@@ -259,3 +259,26 @@ def test_prox_and_lemke_agree(drops) -> None:
     qp = np.asarray(drops["prox"][1].q)
     ql = np.asarray(drops["lemke"][1].q)
     assert np.max(np.abs(qp - ql)) < 1e-7
+
+
+def test_replay_geometry_gives_the_engine_gaps(drops) -> None:
+    """The replay's numpy vertex–edge rule (:class:`nsmb.viz.scene.PointPolygonContact`)
+    and the compiled kernel are two implementations of the same gaps: equal to round-off
+    at every 10th state of the corner drop, active and inactive rows alike, and for a
+    disk against a box (edge rows and corner rows)."""
+    from nsmb.viz.from_model import visual_scene
+
+    model, tr = drops["prox"]
+    scene = visual_scene(model)
+    fm = model.flatten()
+    for q in np.asarray(tr.q)[::10]:
+        np.testing.assert_allclose(scene.gaps(q), contact_kinematics(fm, q)[0], rtol=0,
+                                   atol=1e-12)
+    lo = box_body("lo", 2.0, 0.3, 0.1)
+    disk = RigidBody("disk", 1.0, 0.005, Disk(0.1))
+    dm = Model((lo, disk), contacts=(Contact("disk", "lo"),))
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        q = np.concatenate([[0.0, 0.0, rng.uniform(-1, 1)], rng.uniform(-0.4, 0.4, 2), [0.0]])
+        np.testing.assert_allclose(visual_scene(dm).gaps(q),
+                                   contact_kinematics(dm.flatten(), q)[0], rtol=0, atol=1e-12)
