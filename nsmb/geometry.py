@@ -12,6 +12,11 @@ relative to that of ``b`` (D.23):
 
     w_N = (J_a - J_b)^T n,    w_T = (J_a - J_b)^T t - r_a J_{omega,a} - r_b J_{omega,b}.
 
+For a point ``a`` against the edges of a body's convex polygon ``b`` (contact kind 2,
+:func:`polygon_kinematics`), ``n`` is the outward normal of the chosen edge, the gap is the
+signed distance to the edge's line minus ``r_a``, and ``J_b`` is taken at the material
+point of ``b`` under ``a``, so the rows carry the turning of the edge with ``b``.
+
 Kernels take explicit arrays (not the :class:`~nsmb.model.FlatModel` tuple): numba passes a
 tuple argument as its flattened members, which costs ~1 µs per non-inlined call for a
 40-array tuple; explicit arrays keep a call at tens of nanoseconds. ``sc`` is an (8, n)

@@ -282,3 +282,29 @@ def test_replay_geometry_gives_the_engine_gaps(drops) -> None:
         q = np.concatenate([[0.0, 0.0, rng.uniform(-1, 1)], rng.uniform(-0.4, 0.4, 2), [0.0]])
         np.testing.assert_allclose(visual_scene(dm).gaps(q),
                                    contact_kinematics(dm.flatten(), q)[0], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["row", "force"])
+def test_compliant_box_on_box_settles_at_the_static_deflection(kind: str) -> None:
+    """A Kelvin–Voigt box-on-box contact (the compliant row ``Contact(k=..., d=...)`` or the
+    smooth force :class:`CompliantContact`) through the same vertex–edge gaps: the upper
+    box settles where its two corners carry its weight, ``δ = m g / (2 k)`` (4.9e-5 m), to
+    1e-3 of δ after the damped transient (ζ ≈ 1 per corner, 1 s)."""
+    from nsmb.model import CompliantContact
+
+    k, d = 1.0e5, 400.0
+    lo = box_body("lo", 2.0, 0.3, 0.1)
+    up = box_body("up", 1.0, 0.15, 0.1)
+    rigid = (Contact("lo", "ground"),)
+    if kind == "row":
+        model = Model((lo, up), (HalfPlane("ground"),),
+                      (*rigid, Contact("up", "lo", k=k, d=d)))
+    else:
+        model = Model((lo, up), (HalfPlane("ground"),), rigid,
+                      compliant=(CompliantContact("up", "lo", k=k, d=d),))
+    q0 = np.array([0.0, 0.1, 0.0, 0.05, 0.3, 0.0])
+    tr = simulate(model, State(0.0, q0, np.zeros(6)), h=H, t_final=1.0, solver="prox")
+    delta = 1.0 * G / (2 * k)
+    y = np.asarray(tr.q)[-1, 4]
+    assert abs((0.3 - y) - delta) < 1e-3 * delta
+    assert abs(np.asarray(tr.q)[-1, 5]) < 1e-9
