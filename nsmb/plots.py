@@ -125,14 +125,21 @@ def plot_coordinates(traj, indices=None, labels=None) -> Figure:
 
 
 def plot_contacts(traj, contacts=None) -> Figure:
-    """Per contact: gap, normal/tangential velocities and impulses (Figs. 3.10–3.11 style)."""
+    """Per contact: gap, normal/tangential velocities and impulses (Figs. 3.10–3.11 style).
+
+    A vertex–edge row while its corner faces no edge (gap :data:`nsmb.model.INACTIVE_GAP`)
+    is left out of the gap panel.
+    """
+    from nsmb.model import INACTIVE_GAP
+
     nc = traj.lambda_n.shape[1]
     cs = list(range(nc)) if contacts is None else list(contacts)
     fig, axes = _fig(3, "contacts")
     tm = 0.5 * (traj.t[:-1] + traj.t[1:])
     for c in cs:
         lab = traj.contact_labels[c] if traj.contact_labels else str(c)
-        line(axes[0], tm, traj.gap[:, c], label=lab)
+        gap = np.asarray(traj.gap[:, c], dtype=float)
+        line(axes[0], tm, np.where(gap >= INACTIVE_GAP, np.nan, gap), label=lab)
         line(axes[1], tm, traj.gamma_n[:, c], label=f"γN {lab}")
         line(axes[1], tm, traj.gamma_t[:, c], "--", label=f"γT {lab}")
         line(axes[2], tm, traj.lambda_n[:, c], label=f"ΛN {lab}")
