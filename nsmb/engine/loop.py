@@ -11,7 +11,11 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from contact.kernels import natural_map_residual_planar_box, natural_map_residual_spatial
+from contact.kernels import (
+    natural_map_residual_planar_box,
+    natural_map_residual_spatial,
+    natural_map_residual_spatial_box,
+)
 from nsmb.engine.options import (
     CTRL_COMPILED,
     CTRL_PYTHON,
@@ -91,8 +95,6 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
         if SPATIAL:
             WT1, WT2, imp = w.WT1, w.WT2, pw.imp
             FP, FR, FJ = w.FP, w.FR, w.FJ
-            nf = 0  # no joint friction rows in the spatial family (yet)
-            box = gB[:0]
         else:
             # unpack once: the planar kernels get explicit arrays (cheap calls)
             WT1, WT2, imp = w.WT, w.WT, w.imp
@@ -113,11 +115,11 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
             qN = w.qN
             n_ch = ch_off.shape[0]
             n_kv = fm.kv_kind.shape[0]
-            # set-valued joint friction: box rows W_F = e_i, bounds h τ_c (the last rows)
-            jf_dof, jf_tau, box, warmF, LF = fm.jf_dof, fm.jf_tau, w.box, w.warmF, rec.LF
-            nf = jf_dof.shape[0]
-            for f in range(nf):
-                box[f] = h * jf_tau[f]
+        # set-valued joint friction: box rows W_F = e_i, bounds h τ_c (the last rows)
+        jf_dof, jf_tau, box, warmF, LF = fm.jf_dof, fm.jf_tau, w.box, w.warmF, rec.LF
+        nf = jf_dof.shape[0]
+        for f in range(nf):
+            box[f] = h * jf_tau[f]
         nu = U.shape[1]
         nb = gB.shape[0]
         nc = gaps.shape[0]
@@ -233,11 +235,10 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                 # 4.-5. the per-step problem xi = G Lambda + c, rows [bilateral, normals,
                 # tangents, joint friction]
                 assemble(WB, WN, WT1, WT2, NT, act, na, nb, ct_mu, Wa, mu_a)
-                if PLANAR:
-                    for f in range(nf):
-                        for j in range(nu):
-                            Wa[mc + f, j] = 0.0
-                        Wa[mc + f, jf_dof[f]] = 1.0
+                for f in range(nf):
+                    for j in range(nu):
+                        Wa[mc + f, j] = 0.0
+                    Wa[mc + f, jf_dof[f]] = 1.0
                 if SPATIAL:
                     spatial.solve_rows(L, Wa, Y, m, blk, mask)
                     G = spatial.delassus_blocks(Wa, Y, Gbuf, m, blk, mask)
@@ -253,11 +254,10 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                 right_hand_side(Wa, ufree, u_A, G, mc, nb, na, NT, act, gB, gaps, ct_k, ct_d,
                                 ct_eN, ct_eT, beta, h, theta, theta_scheme, proj, imp, warmB,
                                 warmN, warmT, cvec, lam)
-                if PLANAR:
-                    # joint friction: ξ_F = u_E[i] = u_free[i] + (M⁻¹ W Λ)[i], c_F = u_free[i]
-                    for f in range(nf):
-                        cvec[mc + f] = ufree[jf_dof[f]]
-                        lam[mc + f] = warmF[f]
+                # joint friction: ξ_F = u_E[i] = u_free[i] + (M⁻¹ W Λ)[i], c_F = u_free[i]
+                for f in range(nf):
+                    cvec[mc + f] = ufree[jf_dof[f]]
+                    lam[mc + f] = warmF[f]
                 c = cvec[:m]
                 mu = mu_a[:na]
                 lm = lam[:m]
@@ -271,14 +271,18 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                     it = int(info[0])
                     st = int(info[1])
                     if SPATIAL:
-                        res = natural_map_residual_spatial(G, c, mu, nb, lm, xm)
+                        if nf > 0:
+                            res = natural_map_residual_spatial_box(G, c, mu, nb, box, lm, xm)
+                        else:
+                            res = natural_map_residual_spatial(G, c, mu, nb, lm, xm)
                     else:
                         res = natural_map_residual_planar_box(G, c, mu, nb, box, lm, xm)
                     if st == 0 and not res <= max(tol, 1e-8):
                         st = STATUS_UNCONVERGED
                 elif SPATIAL:
-                    meth, it, res, st = spatial.solve_problem(G, c, mu, nb, na, lm, xm, solver,
-                                                              tol, max_iter, w.Lbuf, warmB)
+                    meth, it, res, st = spatial.solve_problem(G, c, mu, nb, na, box, lm, xm,
+                                                              solver, tol, max_iter, w.Lbuf,
+                                                              warmB)
                 else:
                     meth, it, res, st = planar.solve_problem(G, c, mu, nb, box, lm,
                                                              w.lam2[:m], xm, solver, tol,
@@ -296,10 +300,9 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                     q_E[j] = qM[j] + half * u_E[j]
             # warm starts and records
             store_warm(lam, act, na, nb, NT, warmB, warmN, warmT)
-            if PLANAR:
-                for f in range(nf):
-                    warmF[f] = lam[mc + f]
-                    LF[k, f] = warmF[f]
+            for f in range(nf):
+                warmF[f] = lam[mc + f]
+                LF[k, f] = warmF[f]
             METH[k] = meth
             ITS[k] = it
             RES[k] = res
@@ -421,7 +424,7 @@ def run_steps(fm: Any, w: Any, opts: StepOptions, rec: Any, k0: int, k1: int, t0
     """
     opts, ctrl = normalized_options(opts), normalized_control(ctrl)
     key = loop_key(bool(type(w).SPATIAL), opts, ctrl)
-    if not key[0] and rec.LF is None:
+    if rec.LF is None:
         if fm.jf_dof.shape[0]:
             raise ValueError(f"rec.LF must be an array of shape ({rec.STAT.shape[0]}, "
                              f"{fm.jf_dof.shape[0]}) for a model with joint friction rows; "

@@ -11,7 +11,10 @@ A :class:`SpatialModel` holds
   (3.119)–(3.121): a spring–damper force on the smooth part, zero when separated);
 * unilateral frictional sphere–plane point contacts (:class:`PointContact`, Signorini–Coulomb on
   impulse level (D.15)–(D.18), dim 3), rigid or compliant (finite ``k``: an implicit
-  Kelvin–Voigt normal row with Coulomb friction, the planar ``Contact(k=, d=)`` design).
+  Kelvin–Voigt normal row with Coulomb friction, the planar ``Contact(k=, d=)`` design);
+* set-valued joint Coulomb friction of the chains' joints (:attr:`SpatialModel.joint_coulomb`,
+  thesis §2.8): box rows of the step problem, as the planar
+  :attr:`nsmb.model.ChainBody.joint_coulomb`.
 
 Coordinate layout (:meth:`SpatialModel.layout`): ``q = [chain joints..., (x, quat_wxyz) per
 body]``, ``u = [chain joint rates..., (v_world, Ω_body) per body]`` — the body's angular velocity
@@ -369,6 +372,10 @@ class FlatSpatial(NamedTuple):
     ct_eT: Array
     ct_k: Array  # inf: rigid
     ct_d: Array
+    #: set-valued joint Coulomb friction (:attr:`SpatialModel.joint_coulomb`): the velocity
+    #: columns ``i`` of the joints with ``τ_c > 0`` (the rows ``W_F = e_i``) and their bounds
+    jf_dof: NDArray[np.int64]
+    jf_tau: Array
 
 
 def _ints(x) -> NDArray[np.int64]:
@@ -383,11 +390,24 @@ def _floats(x, shape) -> Array:
 class SpatialModel:
     """Spatial multibody system: chains, free bodies, welds, compliant and rigid contacts.
 
+    Attributes
+    ----------
+    joint_coulomb : tuple of (tuple of float or None)
+        Set-valued Coulomb friction torque (force, for a prismatic joint) bound ``τ_c >= 0``
+        of each chain joint (N m or N; thesis §2.8): one entry per chain, ``None`` or one
+        bound per joint; empty (default): none. Joint ``i`` carries ``-τ_f,i ∈ τ_c,i
+        Sign(u_i)``: it sticks (``u_i = 0``) while the torque it must hold is below
+        ``τ_c,i`` and slides against ``τ_c,i`` otherwise. Each joint with ``τ_c > 0`` is a
+        box row of the step problem (``W_F = e_i``, bound ``h τ_c``, after the contact rows;
+        :mod:`nsmb.spatial.step`), not a smooth force; the chain's smooth
+        :class:`nsmb.robots.friction.JointFriction` stays an explicit force either way.
+
     Raises
     ------
     ValueError
         Naming the field: a wrong element type, a frame pointing at a chain/body/link that
-        does not exist, a chain whose gravity differs from the model's.
+        does not exist, a chain whose gravity differs from the model's, a ``joint_coulomb``
+        entry that is not ``None`` or one finite bound ``>= 0`` per joint of its chain.
     """
 
     chains: tuple[SerialChain, ...] = ()
@@ -397,6 +417,7 @@ class SpatialModel:
     contacts: tuple[PointContact, ...] = ()
     gravity: Array = field(default_factory=lambda: np.array([0.0, 0.0, -9.81]))
     name: str = "spatial"
+    joint_coulomb: tuple[tuple[float, ...] | None, ...] = ()
 
     def __post_init__(self) -> None:
         s = object.__setattr__
@@ -415,8 +436,44 @@ class SpatialModel:
                                  f"model gravity {self.gravity.tolist()}")
         for where, fr in self._frames():
             self._check_frame(where, fr)
+        s(self, "joint_coulomb", self._joint_bounds(self.joint_coulomb))
         if self.n_u == 0:
             raise ValueError("model has no degrees of freedom (no chains, no bodies)")
+
+    def _joint_bounds(self, value) -> tuple[tuple[float, ...] | None, ...]:
+        """``joint_coulomb`` validated: per chain ``None`` or ``n`` finite bounds ``>= 0``."""
+        try:
+            entries = tuple(value)
+        except TypeError:
+            raise ValueError(f"joint_coulomb must be a sequence with one entry per chain, got "
+                             f"{value!r}") from None
+        if entries and len(entries) != len(self.chains):
+            raise ValueError(f"joint_coulomb must have one entry per chain "
+                             f"({len(self.chains)}), got {len(entries)}: {value!r}")
+        out: list[tuple[float, ...] | None] = []
+        for i, e in enumerate(entries):
+            if e is None:
+                out.append(None)
+                continue
+            n = self.chains[i].n
+            try:
+                a = np.array(e, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(f"joint_coulomb[{i}] must be None or {n} numbers, "
+                                 f"got {e!r}") from None
+            if a.shape != (n,):
+                raise ValueError(f"joint_coulomb[{i}] must have {n} entries (one per joint "
+                                 f"of chains[{i}]), got {e!r}")
+            if not np.all(np.isfinite(a)) or np.any(a < 0.0):
+                raise ValueError(f"joint_coulomb[{i}] must be finite and >= 0, "
+                                 f"got {a.tolist()}")
+            out.append(tuple(float(x) for x in a))
+        return tuple(out)
+
+    @property
+    def n_joint_friction(self) -> int:
+        """The joint friction rows: joints with a set-valued Coulomb bound ``τ_c > 0``."""
+        return sum(1 for b in self.joint_coulomb for tc in (b or ()) if tc > 0.0)
 
     # ------------------------------------------------------------------ layout
     def _frames(self):
@@ -544,6 +601,12 @@ class SpatialModel:
             fr_rot.append(rot)
         nf = len(frames)
         kv, ct = self.kelvin_voigt, self.contacts
+        jf_dof, jf_tau = [], []
+        for i, bounds in enumerate(self.joint_coulomb):
+            for j, tc in enumerate(bounds or ()):
+                if tc > 0.0:
+                    jf_dof.append(lay["chains"][i][1].start + j)
+                    jf_tau.append(tc)
         tang = [c.tangents() for c in ct]
         return FlatSpatial(
             n_q=int(self.n_q), n_u=int(self.n_u), gravity=_floats(self.gravity, 3),
@@ -576,4 +639,5 @@ class SpatialModel:
             ct_mu=_floats([c.mu for c in ct], -1), ct_eN=_floats([c.e_N for c in ct], -1),
             ct_eT=_floats([c.e_T for c in ct], -1),
             ct_k=_floats([c.k for c in ct], -1), ct_d=_floats([c.d for c in ct], -1),
+            jf_dof=_ints(jf_dof), jf_tau=_floats(jf_tau, -1),
         )

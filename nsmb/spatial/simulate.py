@@ -65,6 +65,10 @@ class SpatialResult:
     of the result). With ``projection=True``: ``projection_residual`` (``(n,)``, the
     projection's final residual per step, m / rad, 0 where nothing was projected) and
     ``projection_iterations`` (Newton corrections per step); both ``None`` when it is off.
+    ``lambda_f`` (``(n, n_f)``): the impulses ``Λ_F`` (N m s) of the set-valued joint
+    friction rows (:attr:`nsmb.spatial.SpatialModel.joint_coulomb`), one column per joint
+    with ``τ_c > 0`` in velocity order; ``-Λ_F ∈ h τ_c Sign(u_E,i)`` (zero columns without
+    such joints).
     """
 
     t: Array
@@ -88,6 +92,7 @@ class SpatialResult:
     meta: dict = field(default_factory=dict)
     projection_residual: Array | None = None
     projection_iterations: NDArray[np.int64] | None = None
+    lambda_f: Array | None = None
 
     @property
     def steps(self) -> int:
@@ -255,8 +260,9 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
         tau_arr[:] = t_
     n = int(round(t_final / h))
     nb, nc, nkv = model.n_bilateral, len(model.contacts), len(model.kelvin_voigt)
-    check_memory(n + 1, 8 * (model.n_q + nu + nb + 9 * nc + nkv + 7 + (2 if projection else 0)),
-                 decimates=False)
+    nfr = model.n_joint_friction
+    check_memory(n + 1, 8 * (model.n_q + nu + nb + 9 * nc + nkv + nfr + 7
+                             + (2 if projection else 0)), decimates=False)
     fl = model.flatten()
     w = _step.make_work(fl)
     pw = make_proj_work(fl, projection)
@@ -268,7 +274,8 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
         Q, U, GNPRE=None, LB=z((n, nb)), LN=z((n, nc)), LT=z((n, nc, 2)), GAP=z((n, nc)),
         GN=z((n, nc)), GT=z((n, nc, 2)), KV=z((n, nkv)), DRIFT=z((n, 2)), RES=z(n),
         ITS=np.zeros(n, np.int64), METH=np.zeros(n, np.int64), STAT=np.zeros(n, np.int64),
-        NACT=np.zeros(n, np.int64), PRES=z(n_p), PITS=np.zeros(n_p, np.int64))
+        NACT=np.zeros(n, np.int64), PRES=z(n_p), PITS=np.zeros(n_p, np.int64),
+        LF=z((n, nfr)))
     t0 = float(state0.t)
     stop = np.zeros(1, dtype=np.int64)
     stop_msg: list[str] = []
@@ -277,7 +284,8 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
         if hasattr(controller, "reset"):
             controller.reset()
         sensors = Sensors(Lambda_N=w.warmN, Lambda_T=w.warmT, g_N=w.gaps, h=h,
-                          extra={"Lambda_B": w.warmB, "kv_force": w.kv_f})
+                          extra={"Lambda_B": w.warmB, "kv_force": w.kv_f,
+                                 "Lambda_F": w.warmF})
         qM = w.qM
 
         def cb(k: int, t: float) -> None:
@@ -295,9 +303,9 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
 
     ext = None
     if solver not in ("prox", "cholesky"):
-        def ext(k, G, c, mu, nb_, lam, xi, info):
+        def ext(k, G, c, mu, nb_, lam, xi, info, box=None):
             prob = ContactProblem(np.array(G), np.array(c), np.array(mu), n_bilateral=int(nb_),
-                                  dim=3)
+                                  dim=3, box_bound=np.zeros(0) if box is None else np.array(box))
             sol = contact_solve(prob, method=solver, tol=tol, warm_start=np.array(lam),
                                 tol_kind="absolute")  # the engine's criterion
             lam[:] = sol.impulse
@@ -362,7 +370,7 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
         iterations=cut["ITS"], method=cut["METH"], step_status=cut["STAT"],
         n_active=cut["NACT"], status=status, loop_wall_s=wall,
         projection_residual=cut["PRES"] if projection else None,
-        projection_iterations=cut["PITS"] if projection else None,
+        projection_iterations=cut["PITS"] if projection else None, lambda_f=cut["LF"],
         meta={"model": model.name, "h": h, "t_final": t_final, "solver": solver, "tol": tol,
               "compile_s": compile_s,
               "max_iter": int(max_iter), "beta": beta, "gap_tol": gap_tol,

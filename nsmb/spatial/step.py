@@ -10,12 +10,15 @@ For a step ``[t_A, t_E]`` of length ``h`` (thesis (3.39)–(3.41)):
 1. ``q_M = q_A ⊕ (h/2) u_A`` (joints and positions linearly, quaternions by ``⊗ Exp``);
 2. ``M = M(q_M)``, ``h_M = τ − b(q_M, u_A) − τ_f(u_A) + h_body + h_KV(q_M, u_A)`` with the
    controller's ``τ`` evaluated once at ``(t_M, q_M, u_A)`` and held (zero-order hold);
-3. rows at ``q_M``: 6 per weld (:func:`nsmb.spatial.kinematics.weld_rows`) and, for the point
-   contacts with ``g_N(q_M) <= gap_tol``, 3 per contact (normal, two tangents);
+3. rows at ``q_M``: 6 per weld (:func:`nsmb.spatial.kinematics.weld_rows`), for the point
+   contacts with ``g_N(q_M) <= gap_tol`` 3 per contact (normal, two tangents), and one row
+   ``W_F = e_i`` per chain joint with set-valued Coulomb friction (thesis §2.8,
+   :attr:`nsmb.spatial.SpatialModel.joint_coulomb`; ``i`` the joint's velocity column);
 4. the per-step problem ``ξ = G Λ + c`` of :mod:`nsmb.engine` (a
    :class:`contact.ContactProblem` with ``dim = 3``, unknowns ``[bilateral (6 per weld),
-   normals, (t_1, t_2) per contact]``), Newton's law (D.26) and the compliant Kelvin–Voigt
-   row (3.119) with ``s = d + h k/2`` as in the planar family;
+   normals, (t_1, t_2) per contact, joint friction]``), Newton's law (D.26) and the
+   compliant Kelvin–Voigt row (3.119) with ``s = d + h k/2`` as in the planar family; the
+   joint friction rows are its box rows, ``-Λ_F ∈ h τ_c Sign(ξ_F)``, ``c_F = u_free,i``;
 5. **drift stabilisation on the bilateral rows** (velocity level, the planar family's choice):
    ``c_B = W_Bᵀ u_free + (2β/h) g_B(q_M)``, i.e. ``ξ_B = 0`` sets ``(h/2) W_Bᵀ u_E =
    −β g_B(q_M)``. To first order the weld error then propagates from midpoint to midpoint as
@@ -27,13 +30,15 @@ For a step ``[t_A, t_E]`` of length ``h`` (thesis (3.39)–(3.41)):
    The closure error left at ``q_E`` is ``O(h² |u|²)`` and not accumulated for 0 < β < 1
    (measured every step: ``DRIFT``);
 6. solved by :func:`contact.kernels.prox_spatial` (warm-started with the previous step's
-   impulses); if prox does not converge on a pure-equality problem (welds only) the
+   impulses; :func:`contact.kernels.prox_spatial_box` when there are joint friction rows); if
+   prox does not converge on a pure-equality problem (welds only) the
    bilateral system ``G Λ = −c`` is solved by Cholesky instead (exact; ``METH = 2``).
    ``solver = "cholesky"`` solves every step by Cholesky first, on its predicted active set
    (welds; active contacts closed and sticking, or frictionless), and keeps that answer when
    it lies in the cones (exact to round-off, no tolerance bias), prox otherwise
-   (:func:`direct_solve`); any other :func:`contact.solve` method runs through the Python
-   hook;
+   (:func:`direct_solve`; on a step with joint friction rows prox alone: the direct solve's
+   predicted active set covers the cones, not the boxes); any other :func:`contact.solve`
+   method runs through the Python hook;
 7. ``u_E = u_free + M⁻¹ W Λ``, ``q_E = q_M ⊕ (h/2) u_E``;
 8. opt-in (``proj``): the position projection of :mod:`nsmb.spatial.projection` moves
    ``q_E`` so that the welds hold at position level and the active rigid contacts have
@@ -51,7 +56,12 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit
 
-from contact.kernels import natural_map_residual_spatial, prox_spatial
+from contact.kernels import (
+    natural_map_residual_spatial,
+    natural_map_residual_spatial_box,
+    prox_spatial,
+    prox_spatial_box,
+)
 from nsmb.control.cascade_law import cascade_law
 from nsmb.dense import (
     cholesky_range,
@@ -140,6 +150,10 @@ class Work(NamedTuple):
     warmB: np.ndarray
     warmN: np.ndarray
     warmT: np.ndarray
+    #: set-valued joint friction: the box bounds ``h τ_c`` of the step and the impulses
+    #: ``Λ_F`` of the last step (the warm start)
+    box: np.ndarray
+    warmF: np.ndarray
 
 
 def make_work(fl) -> Work:
@@ -151,7 +165,8 @@ def make_work(fl) -> Work:
     nf = fl.fr_kind.shape[0]
     nb = 6 * fl.wd_a.shape[0]
     nc = fl.ct_fr.shape[0]
-    m = nb + 3 * nc
+    nfr = fl.jf_dof.shape[0]
+    m = nb + 3 * nc + nfr
     z = np.zeros
     # M(q) is block diagonal: one block per chain and per free body, in velocity order
     blk = sorted([(int(fl.ch_uo[c]), int(fl.ch_uo[c] + fl.ch_n[c])) for c in range(nch)]
@@ -167,7 +182,7 @@ def make_work(fl) -> Work:
         ufree=z(nu), kv_f=z(fl.kv_fr.shape[0]), gB=z(nb), gE=z(nb), WB=z((nb, nu)), gaps=z(nc),
         WN=z((nc, nu)), WT1=z((nc, nu)), WT2=z((nc, nu)), act=np.zeros(nc, dtype=np.int64),
         Wa=z((m, nu)), Y=z((m, nu)), Gbuf=z(m * m), Lbuf=z(m * m + m), c=z(m), lam=z(m), xi=z(m),
-        mu_a=z(nc), warmB=z(nb), warmN=z(nc), warmT=z((nc, 2)),
+        mu_a=z(nc), warmB=z(nb), warmN=z(nc), warmT=z((nc, 2)), box=z(nfr), warmF=z(nfr),
     )
 
 
@@ -228,21 +243,30 @@ def direct_solve(G, c, mu, nb, na, lam, Lbuf):
 
 
 @njit(cache=True)
-def solve_problem(G, c, mu, nb, na, lam, xi, solver, tol, max_iter, Lbuf, warmB):
+def solve_problem(G, c, mu, nb, na, box, lam, xi, solver, tol, max_iter, Lbuf, warmB):
     """The compiled solve of the step problem ``ξ = G Λ + c`` (``dim = 3``), warm-started in
     ``lam``: prox, and the direct solve of ``G Λ = −c`` on pure-equality steps (welds, no
-    active contact, ``na == 0``) as its fallback.
+    active contact, ``na == 0``, no joint friction rows) as its fallback.
 
-    With ``SOLVER_CHOLESKY`` the direct solve comes first, on every step: on pure-equality
-    steps the weld system, on steps with active contacts the predicted active set of
-    :func:`direct_solve` (every contact closed and sticking); the answer is kept when it
-    lies in the cones and its natural-map residual is at most ``max(tol, 1e-8)``, otherwise
-    prox runs from the warm start. ``Lbuf`` holds the factor (``m × m``) and a copy of the
-    warm start (``m``).
+    With ``SOLVER_CHOLESKY`` the direct solve comes first, on every step without joint
+    friction rows: on pure-equality steps the weld system, on steps with active contacts the
+    predicted active set of :func:`direct_solve` (every contact closed and sticking); the
+    answer is kept when it lies in the cones and its natural-map residual is at most
+    ``max(tol, 1e-8)``, otherwise prox runs from the warm start. ``Lbuf`` holds the factor
+    (``m × m``) and a copy of the warm start (``m``).
+
+    With joint friction rows (``box``: the bounds ``h τ_c``, the last unknowns) the step is
+    solved by :func:`contact.kernels.prox_spatial_box` and its residual is the box-aware
+    natural map's (:func:`contact.kernels.natural_map_residual_spatial_box`).
 
     Returns ``(method, iterations, residual, status)``.
     """
     m = c.shape[0]
+    if box.shape[0] > 0:
+        it, code = prox_spatial_box(G, c, mu, nb, box, lam, xi, tol, max_iter)
+        res = natural_map_residual_spatial_box(G, c, mu, nb, box, lam, xi)
+        st = STATUS_OK if code == 0 and res <= tol else STATUS_UNCONVERGED
+        return METHOD_PROX, it, res, st
     if solver == SOLVER_CHOLESKY:
         lam0 = Lbuf[m * m: m * m + m]
         for r in range(m):
