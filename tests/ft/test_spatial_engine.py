@@ -42,6 +42,86 @@ def test_tracking_uncertain_metrics_agree():
         assert abs(mb["iae_force"] - ma["iae_force"]) <= 1.1 * df * 2.0
 
 
-def test_spatial_loop_refuses_set_valued_friction():
-    with pytest.raises(ValueError, match="friction"):
-        run(FTImpedanceConfig(study="tracking", uncertainty=0.5, t_final=0.01, loop="spatial"))
+def _pair(h: float, viscous: bool, tol: float = 1e-9, t_final: float = 1.0):
+    """Study 1 with 50 % uncertainty (the plant with set-valued joint friction, saturated
+    torques) on the room's compiled loop and on the engine path; ``viscous=False`` drops
+    the plant's viscous friction (the Coulomb terms and the offset stay)."""
+    from nsmb.robots import JointFriction
+    from nsmb.studies.ft_impedance.compiled import simulate_arm_compiled
+    from nsmb.studies.ft_impedance.spatial import simulate_arm_spatial
+    from nsmb.studies.ft_impedance.study import build
+
+    cfg = FTImpedanceConfig(study="setpoint", controller="finite-time", uncertainty=0.5,
+                            seed=0, h=h, t_final=t_final)
+    out = []
+    for name in ("compiled", "engine"):
+        plant, wall, ctrl, q0 = build(cfg)
+        f = plant.friction
+        assert f.smoothing == 0.0 and np.all(f.coulomb > 0)  # set-valued on every joint
+        if not viscous:
+            plant = plant.replace(friction=JointFriction(np.zeros(6), f.coulomb, f.offset))
+        if name == "compiled":
+            out.append(simulate_arm_compiled(plant, wall, ctrl, q0, t_final=t_final, h=h))
+        else:
+            out.append(simulate_arm_spatial(plant, wall, ctrl, q0, t_final=t_final, h=h,
+                                            tol=tol))
+    return out
+
+
+def test_set_valued_friction_without_viscous_term_is_the_same_discrete_system():
+    """Without the viscous term the room's step (explicit offset, set-valued Coulomb
+    friction solved on ``u⁺`` with ``M(q_k)``) and the engine's midpoint step (the friction
+    as box rows with ``M(q_M)``) are, in the midpoint variables, one discrete system: they
+    differ by the friction solvers' tolerances only (the engine's natural-map residual
+    ``tol = 1e-11``, the room's PGS stop at ``|ΔP| <= 1e-12``). Accumulated linearly over the
+    2000 steps, per-step impulse errors of 1e-11 N m s through ``M⁻¹`` (smallest diagonal
+    0.17 kg m²) give ``|Δu| <= 2000 · 1e-11 / 0.17 ≈ 1.2e-7`` rad/s and ``|Δq| <= 1 s ·
+    1.2e-7`` rad. Measured: 1.3e-9 rad, 2.6e-8 rad/s, 1.6e-10 N (3.9e-10 rad, 8e-9 rad/s
+    with ``tol = 1e-13``: the difference follows the tolerance)."""
+    a, b = _pair(5e-4, viscous=False, tol=1e-11)
+    n = len(b.t)
+    assert a.friction_unconverged == 0 and b.friction_unconverged == 0
+    np.testing.assert_allclose(b.q, a.q[:n], rtol=0, atol=1.2e-7)
+    np.testing.assert_allclose(b.u, a.u[:n], rtol=0, atol=1.2e-7)
+    # the wall force 1e5 N/m × |Δp| (|Δp| <= 1 m × |Δq|)
+    np.testing.assert_allclose(b.f_n, a.f_n[:n], rtol=0, atol=1e5 * 1.2e-7)
+    assert a.f_n.min() < -40  # the contact transition is in the window
+
+
+def test_set_valued_friction_on_the_engine_path_meets_the_relay_law():
+    """Every step's joint friction impulses on the engine path: ``|Λ_F| <= h τ_c``; a row
+    below the bound (sticking) has ``θ̇_E = 0`` to the step tolerance (1e-9, impulse units
+    over ``M`` ~ 0.2–4 kg m²: 1e-8 rad/s); a slipping joint has ``Λ_F = −h τ_c sign θ̇_E``."""
+    h = 5e-4
+    _, b = _pair(h, viscous=True, t_final=0.5)
+    lf = b.meta["lambda_f"]
+    bound = h * np.asarray(b.meta["joint_coulomb"][0])
+    ue = b.u[1:]  # u_E of step k is row k + 1's u_A
+    lf = lf[:-1]
+    assert b.friction_unconverged == 0 and b.meta["max_residual"] <= 1e-9
+    assert np.all(np.abs(lf) <= bound * (1 + 1e-12))
+    stick = np.abs(lf) < bound * (1 - 1e-6)
+    assert 0.1 < stick.mean() < 0.9, stick.mean()  # both regimes occur
+    assert np.all(np.abs(ue[stick]) <= 1e-8), np.abs(ue[stick]).max()
+    slip = np.abs(ue) > 1e-8
+    np.testing.assert_allclose(lf[slip], -np.broadcast_to(bound, lf.shape)[slip]
+                               * np.sign(ue[slip]), rtol=1e-6)
+
+
+def test_engine_path_agrees_with_the_compiled_loop_to_first_order_in_h():
+    """With the viscous term the two steps differ: the room's loop takes it implicitly
+    (``M + h diag(τ_visc)``), the engine explicitly at ``u_A``; per step that is
+    ``O(h² τ_visc M⁻¹ θ̈)``, over a run ``O(h)``. Halving ``h`` halves the largest
+    differences of the wall force and of the joint velocities over the contact transition
+    (measured at h = 0.5 / 0.25 ms: |Δf_n| 1.06 / 0.53 N, |Δu| 0.0117 / 0.0063 rad/s; the
+    force peaks at 58 N): the test asks for a ratio between 1.6 and 2.6 (first order: 2;
+    second order would give 4)."""
+    d = {}
+    for h in (5e-4, 2.5e-4):
+        a, b = _pair(h, viscous=True)
+        n = len(b.t)
+        assert a.friction_unconverged == 0 and b.friction_unconverged == 0
+        d[h] = (np.abs(b.f_n - a.f_n[:n]).max(), np.abs(b.u - a.u[:n]).max())
+    for i in range(2):
+        ratio = d[5e-4][i] / d[2.5e-4][i]
+        assert 1.6 < ratio < 2.6, (i, d)

@@ -12,9 +12,19 @@ the wall exactly, as in the room's own loop
 midpoint step with an explicit force is that loop's symplectic-Euler step, so from rest
 the two runs are one sequence sampled half a step apart (``tests/ft/test_spatial_engine.py``).
 
-The spatial step evaluates joint friction explicitly at ``u_A``; with exact Coulomb
-friction it would chatter at stick, so only frictionless or smooth (``tanh``) joint
-friction is accepted.
+Joint friction: a smooth (``tanh``) map stays an explicit force at ``u_A``. The thesis's
+set-valued Coulomb friction (:class:`~nsmb.robots.friction.JointFriction` with
+``smoothing = 0``) becomes the model's box rows (:attr:`nsmb.spatial.SpatialModel.
+joint_coulomb`, ``τ_c = τ_cou1``: ``-Λ_F ∈ h τ_c Sign(θ̇_E)`` per joint, solved with the
+wall force in each step's problem), and its viscous term ``τ_visc θ̇`` and asymmetric
+offset ``τ_cou2`` (thesis form, acting at rest too) stay explicit forces at ``(q_M, u_A)``.
+The viscous term is explicit because it is small on the step's scale: ``h τ_visc / M_ii
+<= 6e-4`` for the Puma at ``h = 0.5`` ms, far inside the explicit step's stability bound
+2, and the spatial step keeps one treatment of the chains' smooth friction. The room's
+loop takes it implicitly (``M + h diag(τ_visc)``); the two steps differ by
+``O(h² τ_visc M⁻¹ θ̈)`` per step, i.e. ``O(h)`` over a run, as do the reference samples
+(``t_k + h/2`` here, ``t_k`` there): the engine path agrees with the room's loop to first
+order in ``h`` (``tests/ft/test_spatial_engine.py``, ``docs/ft-impedance.md``).
 """
 
 from __future__ import annotations
@@ -32,17 +42,46 @@ from nsmb.studies.ft_impedance.plant import ArmRun, CompliantWall, check_run_arg
 
 Array = NDArray[np.float64]
 
-__all__ = ["spatial_model", "simulate_arm_spatial"]
+__all__ = ["set_valued", "simulate_arm_spatial", "spatial_model"]
+
+
+def set_valued(chain: SerialChain) -> bool:
+    """True when the chain's joint friction has exact (set-valued) Coulomb terms:
+    ``smoothing = 0`` and some ``τ_cou1 > 0``."""
+    fr = chain.friction
+    return fr is not None and fr.smoothing == 0.0 and bool(np.any(fr.coulomb > 0.0))
 
 
 def spatial_model(chain: SerialChain, wall: CompliantWall):
-    """The arm and the wall as a :class:`nsmb.spatial.SpatialModel`."""
+    """The arm and the wall as a :class:`nsmb.spatial.SpatialModel`.
+
+    Set-valued joint Coulomb friction (:func:`set_valued`) becomes the model's
+    ``joint_coulomb`` box rows with ``τ_c = τ_cou1``; the chain keeps the rest of its
+    :class:`~nsmb.robots.friction.JointFriction` (viscous and, in the thesis form, the
+    constant offset) as an explicit force. Smooth friction stays an explicit force.
+
+    Raises
+    ------
+    ValueError
+        Set-valued friction in Corke's form (``offset_at_rest=False``: its offset is
+        itself set-valued at rest).
+    """
+    from nsmb.robots.friction import JointFriction
     from nsmb.spatial import Frame, KelvinVoigtContact, SpatialModel
 
     kv = KelvinVoigtContact(Frame.chain(0), 0.0, -wall.a4 * wall.n_vec, wall.n_vec,
                             stiffness=wall.k_e, damping=wall.damping, clamp=True, name="wall")
+    joint_coulomb: tuple = ()
+    if set_valued(chain):
+        fr = chain.friction
+        if not fr.offset_at_rest:
+            raise ValueError("set-valued friction is supported in the thesis form only "
+                             "(offset_at_rest=True); use smoothing > 0 for Corke's variant")
+        joint_coulomb = (tuple(float(x) for x in fr.coulomb),)
+        chain = chain.replace(friction=JointFriction(fr.viscous, np.zeros(chain.n),
+                                                     fr.offset, 0.0, True))
     return SpatialModel(chains=(chain,), kelvin_voigt=(kv,), gravity=chain.gravity,
-                        name=f"{chain.name}+wall")
+                        name=f"{chain.name}+wall", joint_coulomb=joint_coulomb)
 
 
 class _Logged:
@@ -104,11 +143,15 @@ def simulate_arm_spatial(
     ``scheme`` must be ``"semi-implicit"`` (the default; it only names the ZOH setting here)
     and ``every`` must be 1.
 
+    Set-valued joint Coulomb friction is solved as box rows of each step's problem
+    (:func:`spatial_model`); ``friction_unconverged`` counts the steps whose problem did
+    not reach ``tol``, and ``meta["lambda_f"]`` holds the friction impulses (N m s, one
+    column per joint with ``τ_c > 0``).
+
     Raises
     ------
     ValueError
-        Set-valued joint friction, ``every != 1``, ``scheme="rk4"``, or what
-        :func:`check_run_args` rejects.
+        ``every != 1``, ``scheme="rk4"``, or what :func:`check_run_args` rejects.
     """
     from nsmb.spatial import simulate
 
@@ -116,10 +159,6 @@ def simulate_arm_spatial(
     if scheme != "semi-implicit" or int(every) != 1:
         raise ValueError(f"the spatial loop takes scheme='semi-implicit' and every=1, got "
                          f"scheme={scheme!r}, every={every}")
-    fr = chain.friction
-    if fr is not None and fr.smoothing == 0.0 and np.any(fr.coulomb > 0):
-        raise ValueError("the spatial step evaluates joint friction explicitly: use "
-                         "friction=off or smooth friction (smoothing > 0)")
     model = spatial_model(chain, wall)
     n = int(round(t_final / h))
     ctl = _Logged(chain, wall, controller, n)
@@ -149,4 +188,5 @@ def simulate_arm_spatial(
         friction_unconverged=int(res.unconverged_steps), wall_s=wall_s,
         meta={"integrator": "spatial-midpoint", "h": h, "t_final": t_final,
               "spatial_steps": res.steps, "max_residual": float(res.residual.max(initial=0)),
-              "kv_force": res.kv_force[:, 0].copy()})
+              "kv_force": res.kv_force[:, 0].copy(), "lambda_f": res.lambda_f.copy(),
+              "joint_coulomb": model.joint_coulomb})

@@ -84,8 +84,8 @@ class FTImpedanceConfig:
         The numba closed loop (default), the Python loop through the controller
         interface (identical to round-off; ``tests/ft`` compares them), or the generic
         spatial Moreau step of :mod:`nsmb.spatial` with the wall as a Kelvin–Voigt contact
-        (:mod:`nsmb.studies.ft_impedance.spatial`; frictionless or smooth joint friction
-        only, one row per step at its midpoint).
+        (:mod:`nsmb.studies.ft_impedance.spatial`; set-valued joint Coulomb friction as
+        box rows of the step problem, one row per step at its midpoint).
     """
 
     study: str = "setpoint"
