@@ -168,3 +168,45 @@ def test_joint_coulomb_is_validated(value, match):
         SpatialModel(chains=(_chain(),), gravity=[0.0, -G, 0.0], joint_coulomb=value)
 
 
+
+
+def test_cholesky_solver_takes_prox_on_box_rows():
+    """``solver="cholesky"``: steps with joint friction rows go to the box-aware prox (the
+    direct solve's predicted active set has no box rows), so the run is the prox run."""
+    a = _run(2.0, 1.0, 0.5)
+    b = _run(2.0, 1.0, 0.5, solver="cholesky")
+    np.testing.assert_array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.lambda_f, b.lambda_f)
+
+
+def test_rows_follow_the_contacts_and_the_chains():
+    """Two chains (friction on the second only) and a sphere resting on the ground with a
+    rigid Coulomb contact, in one model: the rows are ``[normal, t_1, t_2, joint friction]``
+    with the friction row on the second chain's velocity column. The problem is block
+    diagonal (no coupling between the sphere and the chains), so each part moves as alone:
+    the friction pendulum as the one-chain run (to the solver tolerance 1e-9 on impulses
+    of 2e-3 N m s, 1e-10 rad allowed), the frictionless pendulum as a model without
+    friction rows, and the sphere stays at rest on its normal impulse ``m g h`` (measured:
+    the same bits in all four comparisons, prox converging in at most 2 sweeps)."""
+    from nsmb.spatial import Frame, FreeBody, PointContact
+
+    tau_c, phi0, T = 2.0, 1.0, 1.0
+    ball = FreeBody.solid_sphere(0.5, 0.1)
+    contact = PointContact(Frame.body(0), 0.1, [0.0, -2.0, 0.0], [0.0, 1.0, 0.0], mu=0.5)
+    model = SpatialModel(chains=(_chain(), _chain()), bodies=(ball,), contacts=(contact,),
+                         gravity=[0.0, -G, 0.0], joint_coulomb=(None, (tau_c,)))
+    assert model.flatten().jf_dof.tolist() == [1] and model.n_joint_friction == 1
+    th0 = phi0 - math.pi / 2
+    s0 = model.state(chain_q=[[th0], [th0]], body_x=[[0.0, -1.9, 0.0]])
+    res = simulate(model, s0, h=H, t_final=T)
+    assert res.status == "ok" and np.all(res.step_status == 0)
+    assert np.all(res.n_active == 1)
+    alone = _run(tau_c, phi0, T)
+    np.testing.assert_allclose(res.q[:, 1], alone.q[:, 0], rtol=0, atol=1e-10)
+    np.testing.assert_allclose(res.lambda_f[:, 0], alone.lambda_f[:, 0], rtol=0, atol=1e-12)
+    free = SpatialModel(chains=(_chain(),), gravity=[0.0, -G, 0.0])
+    swing = simulate(free, free.state(chain_q=[[th0]]), h=H, t_final=T)
+    np.testing.assert_allclose(res.q[:, 0], swing.q[:, 0], rtol=0, atol=1e-10)
+    np.testing.assert_allclose(res.lambda_n[:, 0], 0.5 * G * H, rtol=1e-9)
+    np.testing.assert_allclose(res.q[:, 2:5], np.tile([0.0, -1.9, 0.0], (len(res.t), 1)),
+                               rtol=0, atol=1e-12)
