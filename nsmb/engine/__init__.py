@@ -10,8 +10,8 @@ scheme:
    the block-diagonal or chain mass matrix);
 3. rows at ``q_M``: the bilateral rows (pins, welds), for the contacts with
    ``g_N(q_M) <= gap_tol`` (gap prediction) a normal row and ``nt`` tangent rows, and
-   (planar family) one row ``W_F = e_i`` per joint with set-valued Coulomb friction
-   (thesis §2.8, :attr:`nsmb.model.ChainBody.joint_coulomb`);
+   one row ``W_F = e_i`` per joint with set-valued Coulomb friction (thesis §2.8,
+   :attr:`nsmb.model.ChainBody.joint_coulomb`, :attr:`nsmb.spatial.SpatialModel.joint_coulomb`);
 4. ``M (u_E − u_A) − h h_M = W Λ`` eliminated for the impulses: the per-step problem
    ``ξ = G Λ + c``, ``G = Wᵀ M⁻¹ W`` (a :class:`contact.ContactProblem`, unknowns
    ``[bilateral, normals, tangents, joint friction]``; the joint friction rows are its box

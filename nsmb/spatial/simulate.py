@@ -176,6 +176,8 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
         frictionless), kept when the impulses lie in the cones and the natural-map residual
         is within the tolerance, otherwise solved by prox (not a :func:`contact.solve`
         method: an engine choice for closed chains; :func:`nsmb.spatial.step.direct_solve`).
+        Steps with joint friction rows (:attr:`SpatialModel.joint_coulomb`) are solved by
+        the box-aware prox with either compiled choice.
     tol : float
         Natural-map residual tolerance of every step problem (thesis: 1e-9).
     max_iter : int
