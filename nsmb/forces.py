@@ -10,6 +10,8 @@ Compiled kernels over :class:`nsmb.model.FlatModel`:
   Lagrangian ``M du/dt + C(q,u)u + g(q) + tau_f(u)`` of an RR arm (thesis (3.33)) with the
   joint friction map of :mod:`nsmb.robots.friction` (Sec. 2.7),
   evaluated explicitly; use its smooth ``tanh`` option for Coulomb terms);
+* force elements (:class:`nsmb.model.Spring`, :class:`nsmb.model.JointSpring`): linear
+  spring–dampers between two body points (tension along their line) and on chain joints;
 * Kelvin–Voigt contacts: ``f = max(0, k δ + d δ̇)`` for penetration ``δ = -g_N > 0``, acting as
   ``+w_N f`` (a smooth force, like a spring).
 
@@ -42,7 +44,7 @@ import math
 import numpy as np
 from numba import njit
 
-from nsmb.geometry import pair_kinematics
+from nsmb.geometry import pair_kinematics, point_kinematics
 
 
 @njit(cache=True)
@@ -220,6 +222,43 @@ def kv_forces(kv_kind, kv_a, kv_b, kv_pg, kv_k, kv_d, pt_frame, pt_local, pt_rad
         kv_f[i] = f
 
 
+@njit(cache=True)
+def spring_forces(sp_a, sp_b, sp_k, sp_d, sp_l0, pt_frame, pt_local, pt_radius, pose, J, u,
+                  out_h, sc):
+    """Add the forces of the springs (:class:`nsmb.model.Spring`) to ``out_h``.
+
+    Tension ``f = k (ℓ - ℓ_0) + d ℓ̇`` along ``n = (p_b - p_a)/ℓ``; generalized force
+    ``f (W_a - W_b)ᵀ n`` (a smooth force of (3.33)); none at ``ℓ = 0``. ``pose``, ``J`` are
+    the frames at the force's ``q``; ``sc`` is the (8, n_u) point scratch.
+    """
+    nu = u.shape[0]
+    for s in range(sp_a.shape[0]):
+        point_kinematics(pt_frame, pt_local, pt_radius, sp_a[s], pose, J, sc, 0)
+        point_kinematics(pt_frame, pt_local, pt_radius, sp_b[s], pose, J, sc, 1)
+        dx = sc[1, 0] - sc[0, 0]
+        dy = sc[1, 1] - sc[0, 1]
+        ell = math.sqrt(dx * dx + dy * dy)
+        if ell == 0.0:
+            continue
+        nx = dx / ell
+        ny = dy / ell
+        ldot = 0.0
+        for k in range(nu):
+            ldot += (nx * (sc[4, k] - sc[2, k]) + ny * (sc[5, k] - sc[3, k])) * u[k]
+        f = sp_k[s] * (ell - sp_l0[s]) + sp_d[s] * ldot
+        for k in range(nu):
+            out_h[k] += f * (nx * (sc[2, k] - sc[4, k]) + ny * (sc[3, k] - sc[5, k]))
+
+
+@njit(cache=True)
+def joint_spring_forces(js_dof, js_k, js_d, js_q0, q, u, out_h):
+    """Add ``-k (q_j - q0) - d u_j`` of every joint spring
+    (:class:`nsmb.model.JointSpring`) to ``out_h``."""
+    for s in range(js_dof.shape[0]):
+        j = js_dof[s]
+        out_h[j] -= js_k[s] * (q[j] - js_q0[s]) + js_d[s] * u[j]
+
+
 # --------------------------------------------------------------------------- plain calls
 def chain_scratch(fm) -> np.ndarray:
     """The (n_max + 1, 8) chain scratch array for ``fm``."""
@@ -251,4 +290,7 @@ def flat_smooth_forces(fm, q: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np
     kv_forces(fm.kv_kind, fm.kv_a, fm.kv_b, fm.kv_pg, fm.kv_k, fm.kv_d, fm.pt_frame,
               fm.pt_local, fm.pt_radius, fm.hp_point, fm.hp_normal, fm.pg, pose, J, u, out, kv,
               np.zeros(fm.n_u), np.zeros(fm.n_u), scratch(fm.n_u))
+    spring_forces(fm.sp_a, fm.sp_b, fm.sp_k, fm.sp_d, fm.sp_l0, fm.pt_frame, fm.pt_local,
+                  fm.pt_radius, pose, J, u, out, scratch(fm.n_u))
+    joint_spring_forces(fm.js_dof, fm.js_k, fm.js_d, fm.js_q0, q, u, out)
     return out, kv

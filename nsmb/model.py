@@ -395,6 +395,97 @@ class Weld(Pin):
 Constraint = Pin | Weld
 
 
+# --------------------------------------------------------------------------- force elements
+@dataclass(frozen=True)
+class Spring:
+    """A linear spring–damper between point ``a_point`` of ``a`` and ``b_point`` of ``b``.
+
+    Points are in each body's frame as for :class:`Pin` (rigid body: centre of mass frame;
+    chain: last link frame with origin at the last joint; ``"world"``: world coordinates).
+    With ``ℓ = |p_b - p_a|`` and the unit vector ``n = (p_b - p_a)/ℓ`` the tension is
+    ``f = k (ℓ - rest_length) + d ℓ̇`` (``ℓ̇ = nᵀ (v_b - v_a)``); it pulls ``a`` by ``+f n``
+    and ``b`` by ``-f n``, i.e. the smooth force ``h += f (W_a - W_b)ᵀ n`` with the points'
+    Jacobians ``W`` (a force element of ``h(q, u)``, thesis (3.33)). At ``ℓ = 0`` the
+    direction is undefined and the spring exerts no force.
+
+    Parameters
+    ----------
+    a, b : str
+        Body names or ``"world"`` (not both, not the same body).
+    a_point, b_point : (float, float)
+        Attachment points (m).
+    k : float
+        Stiffness (N/m), ``>= 0``.
+    d : float
+        Damping along the line of the points (N s/m), ``>= 0``.
+    rest_length : float
+        Unstretched length (m), ``>= 0``.
+    """
+
+    a: str
+    b: str
+    a_point: tuple[float, float] = (0.0, 0.0)
+    b_point: tuple[float, float] = (0.0, 0.0)
+    k: float = 0.0
+    d: float = 0.0
+    rest_length: float = 0.0
+
+    def __post_init__(self) -> None:
+        tag = f"Spring {self.a}/{self.b}"
+        object.__setattr__(self, "a_point", _vec2(f"{tag} a_point", self.a_point))
+        object.__setattr__(self, "b_point", _vec2(f"{tag} b_point", self.b_point))
+        object.__setattr__(self, "k", _check_nonneg(f"{tag} k", self.k))
+        object.__setattr__(self, "d", _check_nonneg(f"{tag} d", self.d))
+        object.__setattr__(self, "rest_length", _check_nonneg(f"{tag} rest_length",
+                                                              self.rest_length))
+        if self.a == self.b:
+            raise ValueError(f"{tag}: a and b must differ, got a=b={self.a!r}")
+
+
+@dataclass(frozen=True)
+class JointSpring:
+    """A torsional spring–damper on joint ``joint`` (0-based) of chain ``body``.
+
+    It adds ``-k (q_j - q0) - d u_j`` to the joint's generalized force (a force element of
+    ``h(q, u)``, thesis (3.33)); ``q_j`` is the relative joint angle.
+
+    Parameters
+    ----------
+    body : str
+        Name of a :class:`ChainBody`.
+    joint : int
+        Joint index, ``0 <= joint < n_dof``.
+    k : float
+        Stiffness (N m/rad), ``>= 0``.
+    d : float
+        Damping (N m s/rad), ``>= 0``.
+    q0 : float
+        Rest angle (rad).
+    """
+
+    body: str
+    joint: int
+    k: float = 0.0
+    d: float = 0.0
+    q0: float = 0.0
+
+    def __post_init__(self) -> None:
+        tag = f"JointSpring {self.body}"
+        if isinstance(self.joint, bool) or not isinstance(self.joint, (int, np.integer)) \
+                or self.joint < 0:
+            raise ValueError(f"{tag} joint must be an integer >= 0, got {self.joint!r}")
+        object.__setattr__(self, "joint", int(self.joint))
+        object.__setattr__(self, "k", _check_nonneg(f"{tag} k", self.k))
+        object.__setattr__(self, "d", _check_nonneg(f"{tag} d", self.d))
+        q0 = float(self.q0)
+        if not math.isfinite(q0):
+            raise ValueError(f"{tag} q0 must be finite, got {self.q0!r}")
+        object.__setattr__(self, "q0", q0)
+
+
+ForceElement = Spring | JointSpring
+
+
 # --------------------------------------------------------------------------- state
 @dataclass(frozen=True)
 class State:
@@ -479,6 +570,17 @@ class FlatModel(NamedTuple):
     #: velocity index of each box row and its torque bound ``τ_c > 0`` (N m)
     jf_dof: NDArray[np.int64]
     jf_tau: NDArray[np.float64]
+    #: springs (:class:`Spring`): the two points (rows of ``pt_*``), ``k``, ``d``, rest length
+    sp_a: NDArray[np.int64]
+    sp_b: NDArray[np.int64]
+    sp_k: NDArray[np.float64]
+    sp_d: NDArray[np.float64]
+    sp_l0: NDArray[np.float64]
+    #: joint springs (:class:`JointSpring`): generalized coordinate index, ``k``, ``d``, ``q0``
+    js_dof: NDArray[np.int64]
+    js_k: NDArray[np.float64]
+    js_d: NDArray[np.float64]
+    js_q0: NDArray[np.float64]
     #: convex polygons of the bodies (n_pg, 3), and the polygon row of each contact and
     #: compliant contact (n, 2); see the class docstring
     pg: NDArray[np.int64]
@@ -509,6 +611,9 @@ class Model:
     contacts : tuple of Contact
     compliant : tuple of CompliantContact
     constraints : tuple of Pin | Weld
+    forces : tuple of Spring | JointSpring
+        Force elements, compiled into the smooth forces ``h(q, u)`` (and, by the
+        θ-method's differences, into its Jacobians).
     gravity : (float, float)
         Gravitational acceleration vector (m/s²), default ``(0, -9.81)``.
     name : str
@@ -520,12 +625,13 @@ class Model:
     contacts: tuple[Contact, ...] = ()
     compliant: tuple[CompliantContact, ...] = ()
     constraints: tuple[Constraint, ...] = ()
+    forces: tuple[ForceElement, ...] = ()
     gravity: tuple[float, float] = (0.0, -9.81)
     name: str = ""
     _flat: Any = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        for attr in ("bodies", "obstacles", "contacts", "compliant", "constraints"):
+        for attr in ("bodies", "obstacles", "contacts", "compliant", "constraints", "forces"):
             object.__setattr__(self, attr, tuple(getattr(self, attr)))
         object.__setattr__(self, "gravity", _vec2("gravity", self.gravity))
         if not self.bodies:
@@ -805,6 +911,35 @@ class Model:
                 ang_b.append(fb)
                 ang_val.append(float(c.angle))
 
+        sp_a, sp_b, sp_k, sp_d, sp_l0 = [], [], [], [], []
+        js_dof, js_k, js_d, js_q0 = [], [], [], []
+        for e in self.forces:
+            if isinstance(e, Spring):
+                if e.a == WORLD and e.b == WORLD:
+                    raise ValueError(f"Spring {e.a}/{e.b}: a and b cannot both be 'world'")
+                for nm, fld in ((e.a, "a"), (e.b, "b")):
+                    if nm != WORLD and nm not in body_frame:
+                        raise ValueError(f"Spring {e.a}/{e.b}: {fld}={nm!r} is not a body "
+                                         "name (or 'world')")
+                sp_a.append(add_point(frame_of(e.a), e.a_point, 0.0))
+                sp_b.append(add_point(frame_of(e.b), e.b_point, 0.0))
+                sp_k.append(e.k)
+                sp_d.append(e.d)
+                sp_l0.append(e.rest_length)
+            elif isinstance(e, JointSpring):
+                body = next((b for b in self.bodies if b.name == e.body), None)
+                if not isinstance(body, ChainBody):
+                    raise ValueError(f"JointSpring body={e.body!r} is not a chain body name")
+                if e.joint >= body.n_dof:
+                    raise ValueError(f"JointSpring {e.body} joint must be < {body.n_dof}, "
+                                     f"got {e.joint!r}")
+                js_dof.append(self.body_slice(e.body).start + e.joint)
+                js_k.append(e.k)
+                js_d.append(e.d)
+                js_q0.append(e.q0)
+            else:
+                raise ValueError(f"unsupported force element {type(e).__name__}: {e!r}")
+
         return FlatModel(
             n_u=int(off),
             rb_off=_i(rb_off), rb_mass=_f(rb_mass), rb_inertia=_f(rb_inertia),
@@ -822,6 +957,8 @@ class Model:
             ang_a=_i(ang_a), ang_b=_i(ang_b), ang_val=_f(ang_val),
             gravity=np.asarray(self.gravity, dtype=np.float64),
             jf_dof=_i(jf_dof), jf_tau=_f(jf_tau),
+            sp_a=_i(sp_a), sp_b=_i(sp_b), sp_k=_f(sp_k), sp_d=_f(sp_d), sp_l0=_f(sp_l0),
+            js_dof=_i(js_dof), js_k=_f(js_k), js_d=_f(js_d), js_q0=_f(js_q0),
             pg=np.asarray(pg_rows, dtype=np.int64).reshape(-1, 3),
             ct_pg=np.asarray(ct_pg, dtype=np.int64).reshape(-1, 2),
             kv_pg=np.asarray(kv_pg, dtype=np.int64).reshape(-1, 2),

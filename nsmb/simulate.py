@@ -373,7 +373,8 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     z = np.zeros
     tau = z(nu)
     scheme_i = SCHEMES[scheme]
-    stdep = bool(fm.ch_off.shape[0] > 0 or nkv > 0)
+    stdep = bool(fm.ch_off.shape[0] > 0 or nkv > 0 or fm.sp_a.shape[0] > 0
+                 or fm.js_dof.shape[0] > 0)
     mp = int(max_pivots) if max_pivots is not None else 50 * (nb + 4 * nc + 1)
     t0 = state0.t
 
@@ -568,7 +569,8 @@ def step_problem(model: Model, state: State, h: float, *, tau: np.ndarray | None
     w = make_work(fm)
     nu, nkv = fm.n_u, fm.kv_kind.shape[0]
     tau = np.zeros(nu) if tau is None else np.asarray(tau, dtype=float).copy()
-    stdep = bool(fm.ch_off.shape[0] > 0 or nkv > 0)
+    stdep = bool(fm.ch_off.shape[0] > 0 or nkv > 0 or fm.sp_a.shape[0] > 0
+                 or fm.js_dof.shape[0] > 0)
     got: list = []
 
     def capture(k, G, c, mu, n_bil, lam, xi, info, box=None):

@@ -69,11 +69,13 @@ from nsmb.engine.options import (
 )
 from nsmb.forces import (
     chain_forces,
+    joint_spring_forces,
     kv_forces,
     mass_factor,
     mass_matrix,
     mass_solve,
     rigid_gravity,
+    spring_forces,
 )
 from nsmb.geometry import all_contacts, bilateral_kinematics, compute_frames
 from nsmb.projection import mixed_lcp_pgs, projection_residual
@@ -87,7 +89,7 @@ __all__ = [
     "Work", "all_contacts", "bilateral_kinematics", "chain_forces", "compute_frames",
     "delassus", "eval_law", "kv_forces", "lu_solve", "make_work", "mass_factor", "mass_matrix",
     "mass_solve", "project", "record_tangents", "rigid_gravity", "solve_problem",
-    "theta_free_velocity",
+    "joint_spring_forces", "spring_forces", "theta_free_velocity",
 ]
 
 class Work(NamedTuple):
@@ -209,6 +211,11 @@ def _forces_at(fm, q, u, pose, J, out_h, kv_f, wN, wT, sc, cs):
         kv_forces(fm.kv_kind, fm.kv_a, fm.kv_b, fm.kv_pg, fm.kv_k, fm.kv_d, fm.pt_frame,
                   fm.pt_local, fm.pt_radius, fm.hp_point, fm.hp_normal, fm.pg, pose, J, u, out_h,
                   kv_f, wN, wT, sc)
+    if fm.sp_a.shape[0] > 0:
+        spring_forces(fm.sp_a, fm.sp_b, fm.sp_k, fm.sp_d, fm.sp_l0, fm.pt_frame, fm.pt_local,
+                      fm.pt_radius, pose, J, u, out_h, sc)
+    if fm.js_dof.shape[0] > 0:
+        joint_spring_forces(fm.js_dof, fm.js_k, fm.js_d, fm.js_q0, q, u, out_h)
 
 
 @njit(cache=True)

@@ -115,6 +115,8 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
             qN = w.qN
             n_ch = ch_off.shape[0]
             n_kv = fm.kv_kind.shape[0]
+            n_sp = fm.sp_a.shape[0]
+            n_js = fm.js_dof.shape[0]
         # set-valued joint friction: box rows W_F = e_i, bounds h τ_c (the last rows)
         jf_dof, jf_tau, box, warmF, LF = fm.jf_dof, fm.jf_tau, w.box, w.warmF, rec.LF
         nf = jf_dof.shape[0]
@@ -198,6 +200,13 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                         planar.kv_forces(fm.kv_kind, fm.kv_a, fm.kv_b, fm.kv_pg, fm.kv_k,
                                          fm.kv_d, pt_frame, pt_local, pt_radius, hp_point,
                                          hp_normal, pg, pose, J, u_A, hv, kv_f, wN, wT, sc)
+                    if n_sp > 0:
+                        planar.spring_forces(fm.sp_a, fm.sp_b, fm.sp_k, fm.sp_d, fm.sp_l0,
+                                             pt_frame, pt_local, pt_radius, pose, J, u_A, hv,
+                                             sc)
+                    if n_js > 0:
+                        planar.joint_spring_forces(fm.js_dof, fm.js_k, fm.js_d, fm.js_q0, qM,
+                                                   u_A, hv)
                     for j in range(nu):
                         ufree[j] = h * (hv[j] + tau[j])
                     planar.mass_solve(rb_off, ch_off, ch_n, M, L, ufree)
