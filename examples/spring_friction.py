@@ -7,9 +7,9 @@ Run it like a built-in problem::
 
 The system: a box (mass ``m``) resting on a floor (a fixed half-plane, Coulomb friction
 ``mu``) is pulled back to ``x = 0`` by a spring of stiffness ``k``; it is released at rest at
-``x = x0``. The spring is a controller (the engine's contract: ``reset()`` and
-``__call__(t, q, u, sensors) -> tau``, the generalized force on ``(x, y, phi)``), evaluated
-once per step.
+``x = x0``. The spring is a force element of the model (:class:`nsmb.model.Spring`, rest
+length 0, from the wall point ``(0, b)`` at the centre's height to the box's centre), so its
+force ``-k (x, y - b)`` is part of the compiled smooth forces: no Python runs per step.
 
 The answer it is checked against (the classic Coulomb-damped oscillator): while the box
 slides, friction ``μ m g`` opposes the motion, so each half-swing is half a period of the
@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from nsmb.model import Box, Contact, HalfPlane, Model, RigidBody, State
+from nsmb.model import WORLD, Box, Contact, HalfPlane, Model, RigidBody, Spring, State
 from nsmb.studies.base import Scene, SceneSetup
 
 #: every parameter with its default; ``--set key=value`` is parsed by the default's type
@@ -33,25 +33,8 @@ DEFAULTS = {"mu": 0.1, "k": 100.0, "m": 1.0, "x0": 0.1, "width": 0.1, "height": 
             "g": 9.81}
 
 
-class Spring:
-    """A linear spring of stiffness ``k`` pulling the box's centre to ``x = 0``.
-
-    Returns the generalized force ``(-k x, 0, 0)`` on the box's ``(x, y, phi)``; it keeps no
-    state, so ``reset`` has nothing to clear.
-    """
-
-    def __init__(self, k: float) -> None:
-        self.k = float(k)
-
-    def reset(self) -> None:
-        """Nothing to clear."""
-
-    def __call__(self, t: float, q: np.ndarray, u: np.ndarray, sensors) -> np.ndarray:
-        return np.array([-self.k * q[0], 0.0, 0.0])
-
-
 def build(p: dict) -> SceneSetup:
-    """The box on the floor, released at rest at ``x0``, with the spring as controller."""
+    """The box on the floor, released at rest at ``x0``, tied to the wall by the spring."""
     for key in ("k", "m"):
         if not p[key] > 0.0:
             raise ValueError(f"{key} must be > 0, got {p[key]!r}")
@@ -60,9 +43,9 @@ def build(p: dict) -> SceneSetup:
                     Box(a, b))
     model = Model(bodies=(box,), obstacles=(HalfPlane("floor"),),
                   contacts=(Contact("box", "floor", mu=p["mu"]),),
+                  forces=(Spring(WORLD, "box", a_point=(0.0, b), k=p["k"]),),
                   gravity=(0.0, -p["g"]), name="spring-friction")
-    return SceneSetup(model, State(0.0, [p["x0"], b, 0.0], [0.0, 0.0, 0.0]),
-                      controller=Spring(p["k"]))
+    return SceneSetup(model, State(0.0, [p["x0"], b, 0.0], [0.0, 0.0, 0.0]))
 
 
 def turning_points(p: dict) -> tuple[np.ndarray, np.ndarray]:

@@ -5,9 +5,9 @@ right against the closed-form answer its docstring states.
 with ``a = g (sin θ - μ cos θ)`` and hits a plastic end stop after ``L = 0.5`` m at
 ``t* = sqrt(2 L / a)`` = 0.651 s with ``v* = sqrt(2 a L)`` = 1.54 m/s.
 
-``spring_friction.py``: a box on a rough floor (μ = 0.1) on a spring (k = 100 N/m, a Python
-controller) released at x0 = 0.1 m turns at ``x_n = (-1)^n (x0 - 2 n δ)``, ``δ = μ m g / k``,
-every ``π sqrt(m / k)`` = 0.314 s and stays at the first ``|x_n| <= δ`` (x_5 = -1.9 mm).
+``spring_friction.py``: a box on a rough floor (μ = 0.1) on a spring (k = 100 N/m, a
+:class:`nsmb.model.Spring` force element) released at x0 = 0.1 m turns at
+``x_n = (-1)^n (x0 - 2 n δ)``, ``δ = μ m g / k``, every ``π sqrt(m / k)`` = 0.314 s and stays at the first ``|x_n| <= δ`` (x_5 = -1.9 mm).
 
 ``box_tower.py``: five boxes stacked on the ground rest carrying the weights above each
 interface until a thrown disk hits the top box, then fall (vertex–edge contacts).
@@ -126,7 +126,8 @@ def test_spring_friction_turns_where_coulomb_damping_says_then_sticks(tmp_path):
              "--quiet")
     assert r.returncode == 0, r.stderr
     traj = Trajectory.load(tmp_path / "r" / "trajectory.npz")
-    assert traj.metadata["controller_path"] == "python"  # the spring goes through the contract
+    # the spring is a force element of the model (compiled smooth force), not a controller
+    assert traj.metadata["controller_path"] is None
     ex = _example("spring_friction")
     p = dict(ex.DEFAULTS)
     ts, xs = ex.turning_points(p)
