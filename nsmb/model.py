@@ -244,14 +244,24 @@ Body = RigidBody | ChainBody
 # --------------------------------------------------------------------------- obstacles
 @dataclass(frozen=True)
 class HalfPlane:
-    """The fixed half-plane ``{x : n·(x - point) <= 0}``; ``normal`` is its outward normal."""
+    """The half-plane ``{x : n·(x - p(t)) <= 0}``; ``normal`` is its outward normal.
+
+    ``velocity`` ``v`` is the prescribed velocity of its material: the plane moves as
+    ``p(t) = point + v t`` (only the normal part ``n·v`` moves the boundary: a moving wall)
+    and its surface slides at the tangential part (a conveyor belt). A contact on it sees
+    the relative velocity ``γ = Wᵀu − (n·v, t·v)`` (``t = (−n_y, n_x)``), entering the step
+    problem as the known term of ``c`` (rigid rows: ``c = (W^T u_free − v) + e (W^T u_A − v)``).
+    Default ``(0, 0)``: fixed.
+    """
 
     name: str
     point: tuple[float, float] = (0.0, 0.0)
     normal: tuple[float, float] = (0.0, 1.0)
+    velocity: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "point", _vec2(f"{self.name}.point", self.point))
+        object.__setattr__(self, "velocity", _vec2(f"{self.name}.velocity", self.velocity))
         n = np.asarray(_vec2(f"{self.name}.normal", self.normal))
         nn = float(np.linalg.norm(n))
         if nn == 0.0:
@@ -570,6 +580,11 @@ class FlatModel(NamedTuple):
     #: velocity index of each box row and its torque bound ``τ_c > 0`` (N m)
     jf_dof: NDArray[np.int64]
     jf_tau: NDArray[np.float64]
+    #: prescribed velocity of each half-plane (n_hp, 2) and, per contact, its normal and
+    #: tangential components ``n·v``, ``t·v`` (0 for contacts not on a half-plane)
+    hp_vel: NDArray[np.float64]
+    ct_vN: NDArray[np.float64]
+    ct_vT: NDArray[np.float64]
     #: springs (:class:`Spring`): the two points (rows of ``pt_*``), ``k``, ``d``, rest length
     sp_a: NDArray[np.int64]
     sp_b: NDArray[np.int64]
@@ -807,12 +822,13 @@ class Model:
                                  f"gravity {self.gravity!r} (chains use the model's gravity)")
             ch_base[i] = _vec2(f"{b.name}.chain.base", b.chain.base)
 
-        hp_point, hp_normal = [], []
+        hp_point, hp_normal, hp_vel = [], [], []
         obstacle_ref: dict[str, tuple[str, int]] = {}
         for o in self.obstacles:
             if isinstance(o, HalfPlane):
                 hp_point.append(o.point)
                 hp_normal.append(o.normal)
+                hp_vel.append(o.velocity)
                 obstacle_ref[o.name] = ("plane", len(hp_point) - 1)
             elif isinstance(o, FixedCircle):
                 obstacle_ref[o.name] = ("point", add_point(-1, o.center, o.radius))
@@ -865,9 +881,15 @@ class Model:
             return out
 
         ct_kind, ct_a, ct_b, ct_mu, ct_eN, ct_eT, labels = [], [], [], [], [], [], []
-        ct_k, ct_d, ct_pg = [], [], []
+        ct_k, ct_d, ct_pg, ct_vN, ct_vT = [], [], [], [], []
         for c in self.contacts:
             for kind, p, q, label, vpg, role in pairs(c.a, c.b, "contact"):
+                vn = vt = 0.0
+                if kind == 0:
+                    (nx, ny), (vx, vy) = hp_normal[q], hp_vel[q]
+                    vn, vt = nx * vx + ny * vy, -ny * vx + nx * vy
+                ct_vN.append(vn)
+                ct_vT.append(vt)
                 ct_pg.append((vpg, role))
                 ct_kind.append(kind)
                 ct_a.append(p)
@@ -883,6 +905,10 @@ class Model:
         kv_kind, kv_a, kv_b, kv_k, kv_d, kv_labels, kv_pg = [], [], [], [], [], [], []
         for c in self.compliant:
             for kind, p, q, label, vpg, role in pairs(c.a, c.b, "compliant contact"):
+                if kind == 0 and hp_vel[q] != (0.0, 0.0):
+                    raise ValueError(f"compliant contact {c.a}/{c.b}: b={c.b!r} has a "
+                                     f"velocity {hp_vel[q]!r}; a CompliantContact needs a fixed "
+                                     "obstacle (use Contact(..., k=..., d=...))")
                 kv_pg.append((vpg, role))
                 kv_kind.append(kind)
                 kv_a.append(p)
@@ -950,6 +976,7 @@ class Model:
             fr_kind=_i(fr_kind), fr_owner=_i(fr_owner), fr_link=_i(fr_link),
             pt_frame=_i(pt_frame), pt_local=_f(pt_local, 2), pt_radius=_f(pt_radius),
             hp_point=_f(hp_point, 2), hp_normal=_f(hp_normal, 2),
+            hp_vel=_f(hp_vel, 2), ct_vN=_f(ct_vN), ct_vT=_f(ct_vT),
             ct_kind=_i(ct_kind), ct_a=_i(ct_a), ct_b=_i(ct_b),
             ct_mu=_f(ct_mu), ct_eN=_f(ct_eN), ct_eT=_f(ct_eT), ct_k=_f(ct_k), ct_d=_f(ct_d),
             kv_kind=_i(kv_kind), kv_a=_i(kv_a), kv_b=_i(kv_b), kv_k=_f(kv_k), kv_d=_f(kv_d),

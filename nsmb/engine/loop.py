@@ -116,6 +116,13 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
             n_ch = ch_off.shape[0]
             n_kv = fm.kv_kind.shape[0]
             n_sp = fm.sp_a.shape[0]
+            # prescribed half-plane motion: the boundary at t_M, p(t_M) = p0 + v t_M
+            moving = False
+            for i in range(fm.hp_vel.shape[0]):
+                if fm.hp_vel[i, 0] != 0.0 or fm.hp_vel[i, 1] != 0.0:
+                    moving = True
+            hp_now = hp_point.copy() if moving else hp_point
+            ct_vN, ct_vT = fm.ct_vN, fm.ct_vT
             n_js = fm.js_dof.shape[0]
         # set-valued joint friction: box rows W_F = e_i, bounds h τ_c (the last rows)
         jf_dof, jf_tau, box, warmF, LF = fm.jf_dof, fm.jf_tau, w.box, w.warmF, rec.LF
@@ -226,8 +233,12 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                     WN[:, :] = WN2
                     WT1[:, :] = WT2b
                 else:
+                    if moving:
+                        for i in range(hp_now.shape[0]):
+                            hp_now[i, 0] = hp_point[i, 0] + fm.hp_vel[i, 0] * (t_A + half)
+                            hp_now[i, 1] = hp_point[i, 1] + fm.hp_vel[i, 1] * (t_A + half)
                     planar.all_contacts(ct_kind, ct_a, ct_b, ct_pg, pt_frame, pt_local,
-                                        pt_radius, hp_point, hp_normal, pg, pose, J, gaps,
+                                        pt_radius, hp_now, hp_normal, pg, pose, J, gaps,
                                         WN, WT1, sc)
                 reuse = False
                 if nb > 0:
@@ -263,6 +274,17 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                 right_hand_side(Wa, ufree, u_A, G, mc, nb, na, NT, act, gB, gaps, ct_k, ct_d,
                                 ct_eN, ct_eT, beta, h, theta, theta_scheme, proj, imp, warmB,
                                 warmN, warmT, cvec, lam)
+                if PLANAR:
+                    if moving:
+                        # the relative velocity γ = W^T u − v of the contacts on moving planes
+                        for a in range(na):
+                            i = act[a]
+                            if ct_kind[i] == 0:
+                                if ct_k[i] < np.inf:
+                                    cvec[nb + a] -= ct_vN[i]
+                                else:
+                                    cvec[nb + a] -= (1.0 + ct_eN[i]) * ct_vN[i]
+                                cvec[nb + na + a] -= (1.0 + ct_eT[i]) * ct_vT[i]
                 # joint friction: ξ_F = u_E[i] = u_free[i] + (M⁻¹ W Λ)[i], c_F = u_free[i]
                 for f in range(nf):
                     cvec[mc + f] = ufree[jf_dof[f]]
