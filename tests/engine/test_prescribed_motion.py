@@ -4,7 +4,8 @@ A conveyor belt (tangential surface velocity) and a moving wall (normal velocity
 ``p(t) = p0 + v t``) enter the step problem as the known term of the contact velocity
 ``γ = Wᵀu − v``. Checked against the analytic answers: a box put on a belt accelerates at
 ``μ g`` until it moves with the belt at ``t = v / (μ g)`` and then sticks; a ball hit by a
-wall approaching at ``V`` leaves at ``(1 + e) V`` (relative velocity reversed times ``e``).
+wall approaching at ``V`` leaves with its relative velocity reversed and scaled by ``e``:
+at ``-V - e (u0 + V)`` from ``u0`` (``(1 + e) V`` from rest).
 """
 
 import math
@@ -44,8 +45,8 @@ def test_box_on_a_belt_accelerates_at_mu_g_then_sticks():
     assert np.abs(tr.q[:, 2]).max() < 1e-9
 
 
-@pytest.mark.parametrize("e", [1.0, 0.5, 0.0])
-def test_ball_hit_by_an_approaching_wall_leaves_at_one_plus_e_times_its_speed(e):
+@pytest.mark.parametrize("e, u0", [(1.0, 0.0), (0.5, 0.0), (0.0, 0.0), (0.8, 1.5)])
+def test_ball_hit_by_an_approaching_wall_bounces_with_the_relative_velocity(e, u0):
     V, r, x_wall = 2.0, 0.1, 0.5
     ball = RigidBody("ball", 1.0, 0.4 * r * r, Disk(r))
     # the wall x = x_wall - V t moving left, outward normal -x; no gravity
@@ -53,18 +54,19 @@ def test_ball_hit_by_an_approaching_wall_leaves_at_one_plus_e_times_its_speed(e)
     model = Model(bodies=(ball,), obstacles=(wall,), contacts=(Contact("ball", "wall", e_N=e),),
                   gravity=(0.0, 0.0))
     h = 1e-4
-    tr = simulate(model, State(0.0, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]), h=h, t_final=0.5)
-    t_hit = (x_wall - r) / V
+    tr = simulate(model, State(0.0, [0.0, 0.0, 0.0], [u0, 0.0, 0.0]), h=h, t_final=0.5)
+    t_hit = (x_wall - r) / (V + u0)
     before = tr.t < t_hit - 2 * h
-    assert np.all(tr.u[before] == 0.0)
+    assert np.all(tr.u[before, 0] == u0)
     after = tr.t > t_hit + 2 * h
     # Newton's law on the relative normal velocity γ = −u_x − V (normal −x, wall speed
-    # n·v = V): γ_A = −V, γ_E = e V, so the ball leaves at u_x = −(1 + e) V
-    assert tr.u[after, 0] == pytest.approx(-(1.0 + e) * V, rel=1e-9)
+    # n·v = V): γ_A = −(u0 + V), γ_E = e (u0 + V), so the ball leaves at
+    # u_x = −V − e (u0 + V)
+    assert tr.u[after, 0] == pytest.approx(-V - e * (u0 + V), rel=1e-9)
     # the gap to the moving wall never goes (beyond a step's approach) negative
     xw = x_wall - V * tr.t
     gap = xw - tr.q[:, 0] - r
-    assert gap.min() > -V * h
+    assert gap.min() > -(V + u0) * h
     if e == 0.0:
         # plastic: the ball rides on the wall
         assert np.abs(gap[after]).max() < V * h

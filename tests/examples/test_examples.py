@@ -7,7 +7,8 @@ with ``a = g (sin θ - μ cos θ)`` and hits a plastic end stop after ``L = 0.5`
 
 ``spring_friction.py``: a box on a rough floor (μ = 0.1) on a spring (k = 100 N/m, a
 :class:`nsmb.model.Spring` force element) released at x0 = 0.1 m turns at
-``x_n = (-1)^n (x0 - 2 n δ)``, ``δ = μ m g / k``, every ``π sqrt(m / k)`` = 0.314 s and stays at the first ``|x_n| <= δ`` (x_5 = -1.9 mm).
+``x_n = (-1)^n (x0 - 2 n δ)``, ``δ = μ m g / k``, every ``π sqrt(m / k)`` = 0.314 s and stays
+at the first ``|x_n| <= δ`` (x_5 = -1.9 mm).
 
 ``box_tower.py``: five boxes stacked on the ground rest carrying the weights above each
 interface until a thrown disk hits the top box, then fall (vertex–edge contacts).
