@@ -7,7 +7,8 @@ scheme:
    ``(t_M, q_M, u_A)`` and held (a Python controller through ``numba.objmode``, or a compiled
    law in the loop);
 2. ``M = M(q_M)``, ``h_M = h(q_M, u_A, t_M) + τ``, ``u_free = u_A + h M⁻¹ h_M`` (Cholesky of
-   the block-diagonal or chain mass matrix);
+   the block-diagonal or chain mass matrix); the planar ``h`` includes the force elements
+   (:class:`nsmb.model.Spring`, :class:`nsmb.model.JointSpring`);
 3. rows at ``q_M``: the bilateral rows (pins, welds), for the contacts with
    ``g_N(q_M) <= gap_tol`` (gap prediction) a normal row and ``nt`` tangent rows, and
    one row ``W_F = e_i`` per joint with set-valued Coulomb friction (thesis §2.8,
@@ -18,7 +19,9 @@ scheme:
    rows, ``-Λ_F ∈ h τ_c Sign(ξ_F)`` with ``c_F = u_free,i``), with Newton's impact law (D.26)
    ``c_N = W_Nᵀ u_free + e_N W_Nᵀ u_A``, the Kelvin–Voigt compliant row (3.119) at the step's
    end (``G_NN += 1/(h s)``, ``s = d + θ h k``) and the bilateral drift correction
-   ``c_B = W_Bᵀ u_free + (2β/h) g_B(q_M)`` (:func:`nsmb.engine.rows.right_hand_side`);
+   ``c_B = W_Bᵀ u_free + (2β/h) g_B(q_M)`` (:func:`nsmb.engine.rows.right_hand_side`); a
+   planar contact on a moving half-plane (``HalfPlane(velocity=v)``) uses the relative
+   velocity ``Wᵀu − (n·v, t·v)`` in ``c`` and the boundary at ``t_M``;
 5. solved by the family's compiled solver (prox, with Lemke or a direct equality solve as
    fallback), or any :func:`contact.solve` method through the Python hook; a step no solver
    converges on is kept and flagged (``status 1``);
