@@ -13,7 +13,6 @@ from numba import njit
 
 from contact.kernels import (
     natural_map_residual_planar_box,
-    natural_map_residual_spatial,
     natural_map_residual_spatial_box,
 )
 from nsmb.engine.options import (
@@ -302,10 +301,8 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                     it = int(info[0])
                     st = int(info[1])
                     if SPATIAL:
-                        if nf > 0:
-                            res = natural_map_residual_spatial_box(G, c, mu, nb, box, lm, xm)
-                        else:
-                            res = natural_map_residual_spatial(G, c, mu, nb, lm, xm)
+                        # box is empty without joint friction rows: the plain residual
+                        res = natural_map_residual_spatial_box(G, c, mu, nb, box, lm, xm)
                     else:
                         res = natural_map_residual_planar_box(G, c, mu, nb, box, lm, xm)
                     if st == 0 and not res <= max(tol, 1e-8):

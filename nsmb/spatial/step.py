@@ -57,9 +57,7 @@ import numpy as np
 from numba import njit
 
 from contact.kernels import (
-    natural_map_residual_spatial,
     natural_map_residual_spatial_box,
-    prox_spatial,
     prox_spatial_box,
 )
 from nsmb.control.cascade_law import cascade_law
@@ -257,7 +255,10 @@ def solve_problem(G, c, mu, nb, na, box, lam, xi, solver, tol, max_iter, Lbuf, w
 
     With joint friction rows (``box``: the bounds ``h τ_c``, the last unknowns) the step is
     solved by :func:`contact.kernels.prox_spatial_box` and its residual is the box-aware
-    natural map's (:func:`contact.kernels.natural_map_residual_spatial_box`).
+    natural map's (:func:`contact.kernels.natural_map_residual_spatial_box`). Without them
+    (``box`` empty) the same two kernels are called with the empty bounds: that is what
+    :func:`contact.kernels.prox_spatial` and :func:`contact.kernels.natural_map_residual_spatial`
+    do, without compiling those two wrappers.
 
     Returns ``(method, iterations, residual, status)``.
     """
@@ -272,21 +273,21 @@ def solve_problem(G, c, mu, nb, na, box, lam, xi, solver, tol, max_iter, Lbuf, w
         for r in range(m):
             lam0[r] = lam[r]
         if direct_solve(G, c, mu, nb, na, lam, Lbuf):
-            res = natural_map_residual_spatial(G, c, mu, nb, lam, xi)
+            res = natural_map_residual_spatial_box(G, c, mu, nb, box, lam, xi)
             if res <= max(tol, 1e-8):
                 return METHOD_DIRECT, 0, res, STATUS_OK
         for r in range(m):
             lam[r] = lam0[r]
-    it, code = prox_spatial(G, c, mu, nb, lam, xi, tol, max_iter)
+    it, code = prox_spatial_box(G, c, mu, nb, box, lam, xi, tol, max_iter)
     meth = METHOD_PROX
     st = STATUS_OK
-    res = natural_map_residual_spatial(G, c, mu, nb, lam, xi)
+    res = natural_map_residual_spatial_box(G, c, mu, nb, box, lam, xi)
     if not (code == 0 and res <= tol):
         st = STATUS_UNCONVERGED
         # pure equality problem: G Λ = −c exactly (G = W M⁻¹ Wᵀ SPD iff the weld rows are
         # independent)
         if na == 0 and solve_equalities(G, c, Lbuf, lam, m):
-            res = natural_map_residual_spatial(G, c, mu, nb, lam, xi)
+            res = natural_map_residual_spatial_box(G, c, mu, nb, box, lam, xi)
             meth = METHOD_DIRECT
             if res <= max(tol, 1e-8):
                 st = STATUS_OK
