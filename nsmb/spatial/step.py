@@ -256,9 +256,11 @@ def solve_problem(G, c, mu, nb, na, box, lam, xi, solver, tol, max_iter, Lbuf, w
     With joint friction rows (``box``: the bounds ``h τ_c``, the last unknowns) the step is
     solved by :func:`contact.kernels.prox_spatial_box` and its residual is the box-aware
     natural map's (:func:`contact.kernels.natural_map_residual_spatial_box`). Without them
-    (``box`` empty) the same two kernels are called with the empty bounds: that is what
+    (``box`` empty) the same two kernels are called with the empty bounds, which is what
     :func:`contact.kernels.prox_spatial` and :func:`contact.kernels.natural_map_residual_spatial`
-    do, without compiling those two wrappers.
+    compute; those wrappers pass a module-level empty array, which numba types as a read-only
+    array, so calling them here would compile the box kernels and their callees a second time
+    (7.5 s of a cold fixed-grasp run's compile CPU).
 
     Returns ``(method, iterations, residual, status)``.
     """
