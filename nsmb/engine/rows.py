@@ -29,7 +29,9 @@ def active_set(gaps, warmN, ct_k, gap_tol, proj, proj_tol, act):
     position projection (``proj``) a rigid contact loaded in the previous step
     (``warmN > 0``) also stays active while ``g_N(q_M) <= proj_tol``.
     """
-    na = 0
+    # an int64 from the start: a literal 0 would type the callers' uses of the count as
+    # Literal[int](0) first, compiling the kernels it is passed to twice
+    na = np.int64(0)
     for i in range(gaps.shape[0]):
         if gaps[i] <= gap_tol or (proj and warmN[i] > 0.0 and gaps[i] <= proj_tol
                                   and ct_k[i] == np.inf):
