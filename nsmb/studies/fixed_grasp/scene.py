@@ -7,7 +7,8 @@
 ``closure="engine"`` (default): the closed chain is integrated by the spatial Moreau engine
 (:mod:`nsmb.spatial`): two 6-row welds between the arms' grasp frames and the sphere, the
 Kelvin–Voigt surface as the engine's compliant contact, one ``contact.ContactProblem`` per step
-solved by ``prox_spatial`` (``--solver`` picks among the spatial methods), drift removed on
+solved exactly by Cholesky on its predicted active set (``--solver cholesky``, the default; prox
+where that is not the solution; ``--solver`` picks among the spatial methods), drift removed on
 velocity level and measured every step. ``closure="accel"``: the acceleration-level constrained
 dynamics (Cholesky + Baumgarte, the thesis's "procedure presented in [23]" made explicit;
 ``form`` joint-space or reduced task-space), kept as the independent cross-check. The engine is the
