@@ -12,8 +12,8 @@ where that is not the solution; ``--solver`` picks among the spatial methods), d
 velocity level and measured every step. ``closure="accel"``: the acceleration-level constrained
 dynamics (Cholesky + Baumgarte, the thesis's "procedure presented in [23]" made explicit;
 ``form`` joint-space or reduced task-space), kept as the independent cross-check. The engine is the
-default because it is what the issue
-asks for (the closure as bilateral constraints of the same step problem as contacts), its
+default because it treats the closure as bilateral constraints of the same step problem as
+contacts, its
 closure drift is ~400× smaller (1.4e-10 m vs 5.7e-8 m over the 1 s run at h = 1e-4, no
 Baumgarte gain) and it reproduces the settling figures of the accel solve (docs/fixed-grasp.md).
 
