@@ -122,6 +122,18 @@ def point_kinematics(pt_frame, pt_local, pt_radius, p, pose, J, sc, row):
     return pt_radius[p]
 
 
+
+@njit(cache=True, inline="always")
+def _edge_normal_world(pt_local, i, j, ca, sa):
+    """World-frame outward unit normal of the polygon edge from vertex ``i`` to ``j``
+    (local vertices, counter-clockwise), its body rotated by ``(cos, sin) = (ca, sa)``."""
+    ex = pt_local[j, 0] - pt_local[i, 0]
+    ey = pt_local[j, 1] - pt_local[i, 1]
+    el = math.sqrt(ex * ex + ey * ey)
+    lx = ey / el
+    ly = -ex / el
+    return ca * lx - sa * ly, sa * lx + ca * ly
+
 @njit(cache=True)
 def polygon_kinematics(pt_frame, pt_local, pt_radius, pg, a, b, vpg, role, pose, J, wN, wT,
                        sc):
@@ -172,20 +184,8 @@ def polygon_kinematics(pt_frame, pt_local, pt_radius, pg, a, b, vpg, role, pose,
         fa = pt_frame[a]
         ca = math.cos(pose[fa, 2])
         sa = math.sin(pose[fa, 2])
-        ex = pt_local[a, 0] - pt_local[ip, 0]
-        ey = pt_local[a, 1] - pt_local[ip, 1]
-        el = math.sqrt(ex * ex + ey * ey)
-        lx = ey / el
-        ly = -ex / el
-        c1x = ca * lx - sa * ly
-        c1y = sa * lx + ca * ly
-        ex = pt_local[inx, 0] - pt_local[a, 0]
-        ey = pt_local[inx, 1] - pt_local[a, 1]
-        el = math.sqrt(ex * ex + ey * ey)
-        lx = ey / el
-        ly = -ex / el
-        c2x = ca * lx - sa * ly
-        c2y = sa * lx + ca * ly
+        c1x, c1y = _edge_normal_world(pt_local, ip, a, ca, sa)
+        c2x, c2y = _edge_normal_world(pt_local, a, inx, ca, sa)
     best = -math.inf
     dmax = -math.inf
     nx = 0.0
