@@ -12,11 +12,13 @@ emitting machine code) or while numba reads or writes its on-disk cache is only 
 Raised inside LLVM, the exception would land in one of the ctypes callbacks LLVM makes into
 Python, where Python prints "Exception ignored on calling ctypes callback function" and
 drops it, and numba then fails with a traceback of its own ("no compiled object yet").
-The request is raised as :class:`Interrupted` at the first Python function call or return
-outside both (found by a profile function that is set only while a request waits), or,
-inside an armed loop, left for the loop to read. A cache entry is therefore written whole
-(index and data file) or not at all, and no temporary file of numba's is left in the cache
-directory.
+The same holds while a compiled extension module initialises (numpy's or matplotlib's,
+which import Python modules from C): raised there, the exception becomes an
+``ImportError`` of the extension's own, or a fatal error at exit. The request is raised
+as :class:`Interrupted` at the first Python function call or return outside all of these
+(found by a profile function that is set only while a request waits), or, inside an armed
+loop, left for the loop to read. A cache entry is therefore written whole (index and data
+file) or not at all, and no temporary file of numba's is left in the cache directory.
 
 Library callers that never call :func:`install` keep Python's default behaviour.
 """
@@ -24,6 +26,7 @@ Library callers that never call :func:`install` keep Python's default behaviour.
 from __future__ import annotations
 
 import contextlib
+import importlib.machinery
 import signal
 import sys
 import threading
@@ -67,15 +70,31 @@ def in_llvm() -> bool:
 _CACHE_MODULE = str(Path("numba", "core", "caching.py"))
 
 
+_EXTENSION_INIT = ("create_module", "exec_module")
+
+
+def _in_extension_init(frame: FrameType) -> bool:
+    """Whether ``frame`` is the import system running a compiled extension's initialisation
+    (``ExtensionFileLoader.create_module`` / ``exec_module``)."""
+    code = frame.f_code
+    if code.co_name not in _EXTENSION_INIT or not code.co_filename.startswith("<frozen"):
+        return False
+    return isinstance(frame.f_locals.get("self"), importlib.machinery.ExtensionFileLoader)
+
+
 def _unsafe(frame: FrameType | None) -> bool:
     """Whether an exception raised at ``frame`` would break numba or be lost: inside LLVM,
-    inside numba's cache I/O, or inside a finaliser (``__del__``, whose exceptions Python
-    prints and drops)."""
+    inside numba's cache I/O, inside a finaliser (``__del__``, whose exceptions Python
+    prints and drops), or inside a compiled extension's initialisation (which turns any
+    exception into an ``ImportError`` of its own, e.g. numpy's "PyCapsule_Import could not
+    import module", or matplotlib's "initialization failed" followed by a fatal error at
+    exit)."""
     if in_llvm():
         return True
     while frame is not None:
         code = frame.f_code
-        if code.co_name == "__del__" or code.co_filename.endswith(_CACHE_MODULE):
+        if (code.co_name == "__del__" or code.co_filename.endswith(_CACHE_MODULE)
+                or _in_extension_init(frame)):
             return True
         frame = frame.f_back
     return False

@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import os
 import signal
+import subprocess
+import sys
 import time
 
-from tests.reliability.helpers import popen
+from tests.reliability.helpers import ROOT, popen
 
 # `nsmb problems` without its cache imports every scene module (seconds even on a fast
 # machine), so each delay lands in an import: of nsmb itself for the short ones (which took
@@ -31,3 +33,19 @@ def test_sigint_during_the_imports_is_one_line_and_130():
         assert stderr.splitlines() == ["nsmb: interrupted by SIGINT"], (delay, stderr)
         assert stdout == "", (delay, stdout)
     assert interrupted >= 3, "the listing finished before most signals: nothing was tested"
+
+
+def test_sigint_while_an_extension_initialises_is_one_line_and_130(tmp_path):
+    """A signal raised inside a compiled extension's initialisation would become that
+    extension's ``ImportError`` (numpy: "PyCapsule_Import could not import module"); it is
+    deferred to the first Python call after it, so the command still ends with one line."""
+    marker = tmp_path / "marker"
+    env = {**os.environ, "NSMB_PROBLEMS_CACHE": "0"}
+    r = subprocess.run([sys.executable, "-m", "tests.reliability.extension_signal",
+                        str(marker), "problems"], cwd=ROOT, env=env, capture_output=True,
+                       text=True, timeout=120)
+    assert marker.is_file(), "no extension initialised after the handlers were installed"
+    assert "Traceback" not in r.stderr and "Fatal" not in r.stderr, (marker.read_text(), r.stderr)
+    assert r.returncode == 130, (marker.read_text(), r.returncode, r.stderr)
+    assert r.stderr.splitlines() == ["nsmb: interrupted by SIGINT"], r.stderr
+    assert r.stdout == ""
