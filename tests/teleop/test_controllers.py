@@ -66,23 +66,31 @@ def test_check7_through_the_contract():
     assert out["smith"].mean() == pytest.approx(4 * 0.045 * 2.295 / 3.443, rel=1e-3)
 
 
-@pytest.mark.slow
-def test_check5_through_the_contract():
-    t = _grid(300.0)
-    d = np.where(t > 50, 0.5 * (t - 50) ** 2, 0.0)
-    r = run_linear(_sec44("impact", (8.5, 1.0), 3, 2.0), np.ones_like(t), d)
-    assert np.max(np.abs(r.slave_error()[r.window(200, 300)])) < 1e-5
-    rs = run_linear(_sec44("smith", (8.5, 1.0), 3, 2.0), np.ones_like(t), d)
-    assert abs(rs.slave_error()[r.window(250, 250)][0]) == pytest.approx(180, rel=0.05)
+def _check5(t):
+    return (_sec44("impact", (8.5, 1.0), 3, 2.0),
+            np.where(t > 5, 0.5 * (t - 5) ** 2, 0.0))
 
 
-@pytest.mark.slow
-def test_check6_through_the_contract():
-    t = _grid(300.0)
-    d = np.where(t > 50, np.sin(0.1 * (t - 50)) + 0.5 * np.sin(0.25 * (t - 50)), 0.0)
+def _check6(t):
     A0 = a0_polynomial("diophantine", n=5, T0=3.0, L=1.25, phi=sinusoid_phi([0.1, 0.25]))
-    r = run_linear(_sec44("impact", A0, 5, 3.0), np.ones_like(t), d)
-    assert np.max(np.abs(r.slave_error()[r.window(200, 300)])) <= 1e-4
+    return (_sec44("impact", A0, 5, 3.0),
+            np.where(t > 5, np.sin(0.1 * (t - 5)) + 0.5 * np.sin(0.25 * (t - 5)), 0.0))
+
+
+@pytest.mark.parametrize("setting", [_check5, _check6], ids=["check5", "check6"])
+def test_check5_and_check6_settings_through_the_contract_are_the_compiled_loop(setting):
+    """Checks 5 and 6 (parabolic and two-sinusoid disturbances, the n = 3 and n = 5
+    estimators) run for 300 s on the compiled loop (``test_time_domain.py``); through the
+    contract the same settings give that loop's samples, so the checks hold for the
+    controllers behind the contract too. 20 s with the disturbance from 5 s: every
+    estimator state is excited."""
+    t = _grid(20.0)
+    cfg, d = setting(t)
+    a = run_linear(cfg, np.ones_like(t), d)
+    b = simulate_teleop(cfg, np.ones_like(t), d)
+    assert np.max(np.abs(b.dhat)) > 1e-2  # the disturbance reached the estimator
+    assert np.max(np.abs(a.qs - b.qs)) < 1e-12
+    assert np.max(np.abs(a.dhat - b.dhat)) < 1e-12
 
 
 @pytest.mark.parametrize("T1, T2", [(0.0, 0.0), (0.0, 0.3), (DelayModel(0.1, jitter=0.05, seed=1),
