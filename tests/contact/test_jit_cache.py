@@ -44,3 +44,39 @@ def test_numba_alone_runs_a_stale_caller_and_the_guard_recompiles_it(tmp_path):
     assert _run(tmp_path / "plain", "none") == 4          # numba's own cache: stale (2 * 2)
     assert _run(tmp_path / "guarded", "guard") == 202     # recompiled against the new g
     assert _run(tmp_path / "guarded", "guard") == 202     # and cached again
+
+
+def _make_with_constant(root, inc, note):
+    """``a.f`` calls ``b.g``, which adds ``c.INC`` (a constant numba freezes into ``g``);
+    ``plain.py`` holds no kernel and no constant a kernel reads."""
+    pkg = root / "pkg"
+    pkg.mkdir(parents=True, exist_ok=True)
+    (pkg / "__init__.py").touch()
+    (pkg / "c.py").write_text(f"INC = {inc}\n")
+    (pkg / "plain.py").write_text(f"def describe():\n    return {note!r}\n")
+    if not (pkg / "a.py").exists():
+        (pkg / "b.py").write_text("from numba import njit\nfrom pkg.c import INC\n\n"
+                                  "@njit(cache=True)\ndef g(x):\n    return x + INC\n")
+        (pkg / "a.py").write_text("from numba import njit\nfrom pkg.b import g\n\n"
+                                  "@njit(cache=True)\ndef f(x):\n    return 2 * g(x)\n")
+
+
+def _cache_files(root):
+    """Name and modification time of each cache file (a recompile rewrites them)."""
+    return sorted((p.name, p.stat().st_mtime_ns)
+                  for p in (root / "pkg").rglob("__pycache__/*.nb[ic]"))
+
+
+def test_only_edits_compiled_code_can_see_drop_the_cache(tmp_path):
+    from contact.jit_cache import kernel_sources
+
+    _make_with_constant(tmp_path, 1, "first")
+    assert _run(tmp_path, "guard") == 4
+    cached = _cache_files(tmp_path)
+    assert cached  # f and g were written to the cache
+    assert [p.name for p in kernel_sources([tmp_path / "pkg"])] == ["a.py", "b.py", "c.py"]
+    _make_with_constant(tmp_path, 1, "second")   # an edit of plain Python only
+    assert _run(tmp_path, "guard") == 4
+    assert _cache_files(tmp_path) == cached       # kept: nothing compiled can see the edit
+    _make_with_constant(tmp_path, 100, "second")  # the constant g freezes
+    assert _run(tmp_path, "guard") == 202         # dropped and recompiled
