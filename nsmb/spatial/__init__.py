@@ -3,6 +3,8 @@
 * :mod:`nsmb.spatial.model` — frozen, picklable :class:`SpatialModel` (serial chains, free
   bodies with quaternions, welds, Kelvin–Voigt and frictional sphere–plane contacts) and the
   mutable :class:`SpatialState`;
+* :mod:`nsmb.spatial.shapes` — boxes and capsules as the point contacts of their corners
+  and end spheres (:func:`plane_contacts`: multi-point patches on a plane);
 * :mod:`nsmb.spatial.kinematics` — compiled frames, Jacobians, ``M``, ``h`` (numba);
 * :mod:`nsmb.spatial.step` — the kernels of the midpoint Moreau step the engine's loop
   (:func:`nsmb.engine.run_steps`) runs for this family: welds and active contacts in one
@@ -20,6 +22,7 @@ from nsmb.spatial.model import (
     SpatialState,
     Weld,
 )
+from nsmb.spatial.shapes import Box, Capsule, plane_contacts
 from nsmb.spatial.simulate import (
     SPATIAL_SOLVERS,
     SpatialResult,
@@ -30,6 +33,8 @@ from nsmb.spatial.simulate import (
 
 __all__ = [
     "SPATIAL_SOLVERS",
+    "Box",
+    "Capsule",
     "Frame",
     "FreeBody",
     "KelvinVoigtContact",
@@ -40,5 +45,6 @@ __all__ = [
     "StopSimulation",
     "Weld",
     "check_solver",
+    "plane_contacts",
     "simulate",
 ]

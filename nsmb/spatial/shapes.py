@@ -1,0 +1,171 @@
+"""Shapes on frames, as the point contacts of the spatial step.
+
+A shape is a set of spheres on one frame (a body's, a chain link's or the tool's), and its
+contact with a world plane is one :class:`~nsmb.spatial.model.PointContact` per sphere: the
+same frictional unilateral rows (Signorini–Coulomb–Newton, thesis (D.11)–(D.14), or the
+Kelvin–Voigt compliant row (3.119)) the step already solves. A face resting on the plane is
+then a contact patch of several points, each with its own normal and friction impulses:
+
+* :class:`Box` — a cuboid, optionally with rounded edges (``radius``): its eight corners,
+  so a box resting on a face has four closed contacts (the corners of the patch), on an
+  edge two, on a corner one;
+* :class:`Capsule` — a segment swept by a sphere: its two end spheres, so a capsule lying
+  on the plane has a two-point patch and one standing on an end a single point.
+
+Only the contacts whose gap at the step's midpoint is within the engine's ``gap_tol`` enter
+the step problem; a corner in the air costs one gap evaluation per step. Four coplanar rigid
+contacts under a resting body make the normal impulses non-unique (any split of the weight
+with the same total force and moment is a solution: the Delassus matrix is singular); the
+step's prox iteration converges to one of them and its residual is measured as for every
+other step, and the motion, which depends only on the total wrench, is the same for all.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from itertools import product
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nsmb.spatial.model import Frame, FreeBody, PointContact
+
+Array = NDArray[np.float64]
+
+__all__ = ["Box", "Capsule", "plane_contacts"]
+
+
+def _positive(name: str, value: float, *, allow_zero: bool = False) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v) or v < 0.0 or (v == 0.0 and not allow_zero):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ValueError(f"{name} must be a finite number {bound}, got {value!r}")
+    return v
+
+
+def _frame(frame: Frame) -> Frame:
+    if not isinstance(frame, Frame):
+        raise ValueError(f"frame must be a nsmb.spatial.Frame, got {frame!r}")
+    return frame
+
+
+def _on_frame(frame: Frame, local: Array) -> Frame:
+    """The frame at ``local`` (coordinates in ``frame``) with ``frame``'s orientation."""
+    R = np.eye(3) if frame.rotation is None else np.asarray(frame.rotation)
+    return Frame(frame.owner, frame.index, frame.link,
+                 np.asarray(frame.position) + R @ np.asarray(local), frame.rotation)
+
+
+@dataclass(frozen=True)
+class Box:
+    """A cuboid of half extents ``(a, b, c)`` centred at the origin of ``frame``, along its
+    axes; ``radius > 0`` rounds its edges (the box of half extents ``(a, b, c)`` swept by a
+    sphere of that radius, so its outer size is ``2 (a + r, b + r, c + r)``).
+
+    Parameters
+    ----------
+    frame : Frame
+        The box's frame (for a free body usually ``Frame.body(i)``).
+    half_extents : (3,) array_like
+        ``(a, b, c)`` in m, each ``> 0``.
+    radius : float
+        Edge rounding in m, ``>= 0``.
+    """
+
+    frame: Frame
+    half_extents: Array
+    radius: float = 0.0
+
+    def __post_init__(self) -> None:
+        _frame(self.frame)
+        try:
+            e = np.array(self.half_extents, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError):
+            raise ValueError(f"half_extents must be 3 numbers > 0, got "
+                             f"{self.half_extents!r}") from None
+        if e.shape != (3,) or not np.all(np.isfinite(e)) or np.any(e <= 0.0):
+            raise ValueError(f"half_extents must be 3 finite numbers > 0, got "
+                             f"{self.half_extents!r}")
+        e.setflags(write=False)
+        object.__setattr__(self, "half_extents", e)
+        object.__setattr__(self, "radius", _positive("radius", self.radius, allow_zero=True))
+
+    def spheres(self) -> list[tuple[Frame, float]]:
+        """The corner spheres ``(frame, radius)``, in the order of the signs
+        ``(±a, ±b, ±c)`` with ``-`` first (x slowest)."""
+        return [(_on_frame(self.frame, np.array(s) * self.half_extents), self.radius)
+                for s in product((-1.0, 1.0), repeat=3)]
+
+    def body(self, mass: float, name: str = "box") -> FreeBody:
+        """A free body of uniform density filling the (sharp-edged) box:
+        ``I = m/3 diag(b² + c², a² + c², a² + b²)``."""
+        a, b, c = self.half_extents
+        m = _positive("mass", mass)
+        return FreeBody(m, m / 3.0 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b]),
+                        name)
+
+
+@dataclass(frozen=True)
+class Capsule:
+    """A segment from ``-half_length`` to ``+half_length`` along ``axis`` of ``frame``,
+    swept by a sphere of ``radius``.
+
+    Parameters
+    ----------
+    frame : Frame
+    half_length : float
+        Half the segment's length in m, ``> 0``.
+    radius : float
+        The sweeping sphere's radius in m, ``> 0``.
+    axis : int
+        The frame axis the segment lies along (0, 1 or 2).
+    """
+
+    frame: Frame
+    half_length: float
+    radius: float
+    axis: int = 2
+
+    def __post_init__(self) -> None:
+        _frame(self.frame)
+        object.__setattr__(self, "half_length", _positive("half_length", self.half_length))
+        object.__setattr__(self, "radius", _positive("radius", self.radius))
+        if isinstance(self.axis, bool) or self.axis not in (0, 1, 2):
+            raise ValueError(f"axis must be 0, 1 or 2, got {self.axis!r}")
+
+    def spheres(self) -> list[tuple[Frame, float]]:
+        """The two end spheres ``(frame, radius)``, the ``-`` end first."""
+        out = []
+        for s in (-1.0, 1.0):
+            p = np.zeros(3)
+            p[self.axis] = s * self.half_length
+            out.append((_on_frame(self.frame, p), self.radius))
+        return out
+
+
+def plane_contacts(shape: Box | Capsule, plane_point: ArrayLike, plane_normal: ArrayLike, *,
+                   mu: float = 0.0, e_N: float = 0.0, e_T: float = 0.0, k: float = math.inf,
+                   d: float = 0.0, name: str = "shape") -> tuple[PointContact, ...]:
+    """The contacts of ``shape`` with the world plane through ``plane_point`` with outward
+    unit normal ``plane_normal``: one :class:`PointContact` per sphere of the shape, named
+    ``name[i]``, all with the same law (``mu``, ``e_N``, ``e_T``, ``k``, ``d`` as in
+    :class:`PointContact`).
+
+    Examples
+    --------
+    >>> from nsmb.spatial import Frame, SpatialModel
+    >>> box = Box(Frame.body(0), (0.1, 0.05, 0.02))
+    >>> model = SpatialModel(bodies=(box.body(1.0),),
+    ...                      contacts=plane_contacts(box, (0, 0, 0), (0, 0, 1), mu=0.5))
+    >>> len(model.contacts)
+    8
+    """
+    if not isinstance(shape, Box | Capsule):
+        raise ValueError(f"shape must be a Box or a Capsule, got {shape!r}")
+    return tuple(PointContact(f, r, plane_point, plane_normal, mu=mu, e_N=e_N, e_T=e_T,
+                              name=f"{name}[{i}]", k=k, d=d)
+                 for i, (f, r) in enumerate(shape.spheres()))

@@ -1,0 +1,153 @@
+"""Boxes and capsules on planes (nsmb.spatial.shapes): multi-point contact patches of the
+spatial step against analytic answers.
+
+A box resting on a face has four closed contacts and neither creeps nor rotates over 10 s
+(drift at round-off, total normal impulse = m g h per step to the solver tolerance); on an
+incline it stays below tan θ = μ and slides above it with a = g (sin θ − μ cos θ); a capsule
+lying across an incline rolls with a = g sin θ / (1 + I/(m r²)) on its two end contacts or,
+on a slippery plane, slides with the Coulomb acceleration; a box dropped on an edge comes to
+rest on a face, having lost energy (flat to round-off with the position projection;
+without it, sunk by at most one step's approach).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from nsmb.spatial import Frame, FreeBody, SpatialModel, simulate
+from nsmb.spatial.shapes import Box, Capsule, plane_contacts
+
+G = 9.81
+BOX = Box(Frame.body(0), (0.1, 0.05, 0.02))
+MASS = 2.0
+TOL = 1e-9  # the step problems' natural-map residual tolerance (impulses, N s)
+
+
+def _incline(deg):
+    th = math.radians(deg)
+    n = np.array([-math.sin(th), 0.0, math.cos(th)])
+    down = np.array([-math.cos(th), 0.0, -math.sin(th)])
+    q = Rotation.from_rotvec([0.0, -th, 0.0]).as_quat()  # body z along n
+    return th, n, down, (q[3], q[0], q[1], q[2])
+
+
+def test_box_resting_on_a_face_has_four_contacts_and_neither_creeps_nor_rotates():
+    m = SpatialModel(bodies=(BOX.body(MASS),),
+                     contacts=plane_contacts(BOX, (0, 0, 0), (0, 0, 1), mu=0.5))
+    h = 1e-3
+    r = simulate(m, m.state(body_x=[(0, 0, 0.02)]), h=h, t_final=10.0, tol=TOL)
+    assert r.status == "ok" and r.unconverged_steps == 0 and r.residual.max() <= TOL
+    assert np.all(r.n_active == 4)
+    assert np.all(r.lambda_n[:, 1::2] == 0.0)  # the four top corners never touch
+    # the total normal impulse carries the weight to the tolerance of each step's solve
+    assert np.abs(r.lambda_n.sum(axis=1) - MASS * G * h).max() <= TOL
+    # no creep, no rotation: the step's velocities are the solve's residual, which the next
+    # step removes again (measured 3e-13 m and 2e-12 over 10 000 steps)
+    assert np.abs(r.q[:, :3] - r.q[0, :3]).max() < 1e-10
+    assert np.abs(r.q[:, 3:7] - r.q[0, 3:7]).max() < 1e-10
+    # no tangential load: the friction impulses sum to zero (each corner's alone is not
+    # determined: a self-equilibrated set within the cones is as much a solution)
+    assert np.abs(r.lambda_t.sum(axis=1)).max() < TOL
+
+
+@pytest.mark.parametrize("deg", [25.0, 28.0, 35.0])
+def test_box_on_an_incline_slides_exactly_when_tan_theta_exceeds_mu(deg):
+    mu = 0.5  # tan θ = μ at 26.57°
+    th, n, down, quat = _incline(deg)
+    m = SpatialModel(bodies=(BOX.body(MASS),), contacts=plane_contacts(BOX, (0, 0, 0), n, mu=mu))
+    r = simulate(m, m.state(body_x=[0.02 * n], body_quat=[quat]), h=1e-3, t_final=1.0, tol=TOL)
+    assert r.status == "ok" and r.unconverged_steps == 0 and np.all(r.n_active == 4)
+    s = (r.q[:, :3] - 0.02 * n) @ down
+    assert np.abs(r.q[:, :3] @ n - 0.02).max() < 1e-11  # stays on its face
+    if math.tan(th) < mu:
+        assert np.abs(s).max() < 1e-10
+    else:  # a constant force: the midpoint steps give s = a t²/2 exactly
+        a = G * (math.sin(th) - mu * math.cos(th))
+        np.testing.assert_allclose(s, 0.5 * a * r.t ** 2, rtol=1e-9, atol=1e-11)
+        # each sliding corner's friction is μ times its normal impulse
+        np.testing.assert_allclose(np.linalg.norm(r.lambda_t, axis=2)[:, 0::2],
+                                   mu * r.lambda_n[:, 0::2], rtol=1e-9, atol=1e-15)
+
+
+@pytest.mark.parametrize("mu, rolls", [(0.5, True), (0.05, False)])
+def test_capsule_across_an_incline_rolls_or_slides(mu, rolls):
+    radius, half = 0.05, 0.1
+    cap = Capsule(Frame.body(0), half, radius, axis=1)  # axis horizontal, across the slope
+    i_axis = 0.5 * 1.0 * radius ** 2  # a solid cylinder about its axis
+    i_cross = 1.0 * (half ** 2 / 3 + radius ** 2 / 4)
+    body = FreeBody(1.0, np.diag([i_cross, i_axis, i_cross]))
+    th, n, down, _ = _incline(30.0 if not rolls else 20.0)
+    m = SpatialModel(bodies=(body,), contacts=plane_contacts(cap, (0, 0, 0), n, mu=mu))
+    r = simulate(m, m.state(body_x=[radius * n]), h=1e-3, t_final=0.5, tol=TOL)
+    assert r.status == "ok" and r.unconverged_steps == 0 and np.all(r.n_active == 2)
+    s = (r.q[:, :3] - radius * n) @ down
+    if rolls:  # no slip at either end: a = g sin θ / (1 + I/(m r²))
+        a = G * math.sin(th) / (1.0 + i_axis / radius ** 2)
+        assert np.abs(r.gamma_t).max() < 1e-8
+        assert np.all(np.linalg.norm(r.lambda_t, axis=2) <= mu * r.lambda_n + 1e-15)
+    else:
+        a = G * (math.sin(th) - mu * math.cos(th))
+        assert np.abs(r.gamma_t).max() > 0.1
+    np.testing.assert_allclose(s, 0.5 * a * r.t ** 2, rtol=1e-9, atol=1e-11)
+
+
+@pytest.mark.parametrize("projection", [False, True])
+def test_box_dropped_on_an_edge_comes_to_rest_on_a_face_losing_energy(projection):
+    m = SpatialModel(bodies=(BOX.body(MASS),),
+                     contacts=plane_contacts(BOX, (0, 0, 0), (0, 0, 1), mu=0.8))
+    tilt = Rotation.from_rotvec([0.4, 0.0, 0.0]).as_quat()
+    z0 = 0.05 * math.sin(0.4) + 0.02 * math.cos(0.4) + 0.01  # the lowest edge 1 cm up
+    h = 1e-3
+    r = simulate(m, m.state(body_x=[(0, 0, z0)], body_quat=[(tilt[3], *tilt[:3])]), h=h,
+                 t_final=2.0, tol=TOL, projection=projection)
+    assert r.status == "ok" and r.unconverged_steps == 0
+    # the patches in order: none (falling), the lower edge (2), then the face (4), for good
+    changes = np.flatnonzero(np.diff(r.n_active))
+    assert [int(r.n_active[i + 1]) for i in changes] == [2, 4]
+    assert np.abs(r.u[-1]).max() < 1e-12  # at rest
+    R = Rotation.from_quat(np.c_[r.q[:, 4:7], r.q[:, 3]])
+    tilt_end = np.linalg.norm(R[-1].as_rotvec())
+    inertia = BOX.body(MASS).inertia
+    omega = r.u[:, 3:6]  # body-frame angular velocity
+    energy = (0.5 * MASS * np.sum(r.u[:, :3] ** 2, axis=1)
+              + 0.5 * np.einsum("ki,ij,kj->k", omega, inertia, omega) + MASS * G * r.q[:, 2])
+    drop = z0 - 0.02
+    if projection:  # the projection closes every active gap: flat on the face, at z = c
+        assert tilt_end < 1e-10 and r.q[-1, 2] == pytest.approx(0.02, abs=1e-10)
+        assert r.gap[-1].min() > -1e-12
+    else:
+        # velocity-level contact: a corner enters the problem once its midpoint gap closes,
+        # so it may penetrate by one step's approach, h times its speed, which the energy
+        # bounds: |v| <= sqrt(2 g Δz), |ω| <= sqrt(2 m g Δz / I_min), corner radius 0.114 m
+        v_max = math.sqrt(2 * G * drop)
+        w_max = math.sqrt(2 * MASS * G * drop / np.linalg.eigvalsh(inertia)[0])
+        depth = -r.gap.min()
+        assert 0.0 < depth <= h * (v_max + w_max * np.linalg.norm(BOX.half_extents))
+    # in the air (no rotation yet) the midpoint step keeps the energy to round-off; a step
+    # with contact changes it by ½ (γ_E + γ_A)·Λ (γ at q_M), which e_N = 0 and friction make
+    # a loss overall but not at every step of a rotating body (γ_A of a closing corner may
+    # point out of the plane): at rest the box has lost more than half the drop
+    air = slice(0, int(np.argmax(r.n_active > 0)))
+    assert np.abs(energy[air] - energy[0]).max() < 1e-13
+    assert energy[-1] < energy[0] - 0.5 * MASS * G * drop
+
+
+def test_bad_shapes_are_refused_naming_the_parameter():
+    with pytest.raises(ValueError, match="half_extents"):
+        Box(Frame.body(0), (0.1, -0.05, 0.02))
+    with pytest.raises(ValueError, match="half_extents"):
+        Box(Frame.body(0), (0.1, 0.05))
+    with pytest.raises(ValueError, match="radius"):
+        Box(Frame.body(0), (0.1, 0.05, 0.02), radius=-1)
+    with pytest.raises(ValueError, match="axis"):
+        Capsule(Frame.body(0), 0.1, 0.05, axis=3)
+    with pytest.raises(ValueError, match="half_length"):
+        Capsule(Frame.body(0), 0.0, 0.05)
+    with pytest.raises(ValueError, match="frame"):
+        Box("body", (0.1, 0.1, 0.1))
+    with pytest.raises(ValueError, match="shape"):
+        plane_contacts("box", (0, 0, 0), (0, 0, 1))
