@@ -29,22 +29,11 @@ from itertools import product
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from nsmb.spatial.model import Frame, FreeBody, PointContact
+from nsmb.spatial.model import Frame, FreeBody, PointContact, _pos
 
 Array = NDArray[np.float64]
 
 __all__ = ["Box", "Capsule", "plane_contacts"]
-
-
-def _positive(name: str, value: float, *, allow_zero: bool = False) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(v) or v < 0.0 or (v == 0.0 and not allow_zero):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{name} must be a finite number {bound}, got {value!r}")
-    return v
 
 
 def _frame(frame: Frame) -> Frame:
@@ -92,7 +81,7 @@ class Box:
                              f"{self.half_extents!r}")
         e.setflags(write=False)
         object.__setattr__(self, "half_extents", e)
-        object.__setattr__(self, "radius", _positive("radius", self.radius, allow_zero=True))
+        object.__setattr__(self, "radius", _pos("radius", self.radius, allow_zero=True))
 
     def spheres(self) -> list[tuple[Frame, float]]:
         """The corner spheres ``(frame, radius)``, in the order of the signs
@@ -104,7 +93,7 @@ class Box:
         """A free body of uniform density filling the (sharp-edged) box:
         ``I = m/3 diag(b² + c², a² + c², a² + b²)``."""
         a, b, c = self.half_extents
-        m = _positive("mass", mass)
+        m = _pos("mass", mass)
         return FreeBody(m, m / 3.0 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b]),
                         name)
 
@@ -132,8 +121,8 @@ class Capsule:
 
     def __post_init__(self) -> None:
         _frame(self.frame)
-        object.__setattr__(self, "half_length", _positive("half_length", self.half_length))
-        object.__setattr__(self, "radius", _positive("radius", self.radius))
+        object.__setattr__(self, "half_length", _pos("half_length", self.half_length))
+        object.__setattr__(self, "radius", _pos("radius", self.radius))
         if isinstance(self.axis, bool) or self.axis not in (0, 1, 2):
             raise ValueError(f"axis must be 0, 1 or 2, got {self.axis!r}")
 
