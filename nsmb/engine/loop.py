@@ -225,7 +225,7 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                 if nb > 0:
                     spatial.weld_rows(fm, FP, FR, FJ, gB, WB, np.bool_(True))
                 if nc > 0:
-                    spatial.contact_rows(fm, FP, FJ, gaps, WN, WT1, WT2)
+                    spatial.contact_rows(fm, FP, FR, FJ, gaps, WN, WT1, WT2)
             else:
                 if reuse:
                     gaps[:] = gN2

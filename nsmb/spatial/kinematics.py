@@ -317,23 +317,43 @@ def weld_rows(fl, FP, FR, FJ, gB, WB, with_rows):
 
 
 @njit(cache=True)
-def contact_rows(fl, FP, FJ, gaps, WN, WT1, WT2):
-    """Gaps and rows ``[n; t_1; t_2]·J_P`` of every sphere–plane point contact, with the
-    contact point ``P = c − r n`` on the sphere (``v_P = v_c + ω × (−r n)``)."""
+def contact_rows(fl, FP, FR, FJ, gaps, WN, WT1, WT2):
+    """Gaps and rows ``[n; t_1; t_2]·(J_P − J_Q)`` of every sphere–plane point contact, with
+    the contact point ``P = c − r n`` on the sphere (``v_P = v_c + ω × (−r n)``) and ``Q``
+    the plane's material point at ``P``: fixed for a world plane (``J_Q = 0``), on the
+    plane's frame ``p`` otherwise (``v_Q = v_p + ω_p × (P − o_p)``; ``n``, ``t_1``, ``t_2``
+    and the plane's point rotated and moved with it)."""
     nu = FJ.shape[2]
     for i in range(fl.ct_fr.shape[0]):
         f = fl.ct_fr[i]
-        n = fl.ct_n[i]
-        t1 = fl.ct_t1[i]
-        t2 = fl.ct_t2[i]
+        pf = fl.ct_pf[i]
+        n0, n1, n2 = fl.ct_n[i, 0], fl.ct_n[i, 1], fl.ct_n[i, 2]
+        s0, s1, s2 = fl.ct_t1[i, 0], fl.ct_t1[i, 1], fl.ct_t1[i, 2]
+        b0, b1, b2 = fl.ct_t2[i, 0], fl.ct_t2[i, 1], fl.ct_t2[i, 2]
+        p0, p1, p2 = fl.ct_p0[i, 0], fl.ct_p0[i, 1], fl.ct_p0[i, 2]
+        if pf >= 0:  # the plane's axes and point in the world
+            R = FR[pf]
+            n0, n1, n2 = (R[0, 0] * n0 + R[0, 1] * n1 + R[0, 2] * n2,
+                          R[1, 0] * n0 + R[1, 1] * n1 + R[1, 2] * n2,
+                          R[2, 0] * n0 + R[2, 1] * n1 + R[2, 2] * n2)
+            s0, s1, s2 = (R[0, 0] * s0 + R[0, 1] * s1 + R[0, 2] * s2,
+                          R[1, 0] * s0 + R[1, 1] * s1 + R[1, 2] * s2,
+                          R[2, 0] * s0 + R[2, 1] * s1 + R[2, 2] * s2)
+            b0, b1, b2 = (R[0, 0] * b0 + R[0, 1] * b1 + R[0, 2] * b2,
+                          R[1, 0] * b0 + R[1, 1] * b1 + R[1, 2] * b2,
+                          R[2, 0] * b0 + R[2, 1] * b1 + R[2, 2] * b2)
+            p0, p1, p2 = (FP[pf, 0] + R[0, 0] * p0 + R[0, 1] * p1 + R[0, 2] * p2,
+                          FP[pf, 1] + R[1, 0] * p0 + R[1, 1] * p1 + R[1, 2] * p2,
+                          FP[pf, 2] + R[2, 0] * p0 + R[2, 1] * p1 + R[2, 2] * p2)
         r = fl.ct_r[i]
         gap = -r
-        for k in range(3):
-            gap += n[k] * (FP[f, k] - fl.ct_p0[i, k])
+        gap += n0 * (FP[f, 0] - p0)
+        gap += n1 * (FP[f, 1] - p1)
+        gap += n2 * (FP[f, 2] - p2)
         gaps[i] = gap
-        d0 = -r * n[0]
-        d1 = -r * n[1]
-        d2 = -r * n[2]
+        d0 = -r * n0
+        d1 = -r * n1
+        d2 = -r * n2
         for j in range(nu):
             w0 = FJ[f, 3, j]
             w1 = FJ[f, 4, j]
@@ -341,6 +361,17 @@ def contact_rows(fl, FP, FJ, gaps, WN, WT1, WT2):
             v0 = FJ[f, 0, j] + w1 * d2 - w2 * d1
             v1 = FJ[f, 1, j] + w2 * d0 - w0 * d2
             v2 = FJ[f, 2, j] + w0 * d1 - w1 * d0
-            WN[i, j] = n[0] * v0 + n[1] * v1 + n[2] * v2
-            WT1[i, j] = t1[0] * v0 + t1[1] * v1 + t1[2] * v2
-            WT2[i, j] = t2[0] * v0 + t2[1] * v1 + t2[2] * v2
+            if pf >= 0:  # minus the plane's point under P: v_p + ω_p × (P − o_p)
+                e0 = FP[f, 0] + d0 - FP[pf, 0]
+                e1 = FP[f, 1] + d1 - FP[pf, 1]
+                e2 = FP[f, 2] + d2 - FP[pf, 2]
+                a0 = FJ[pf, 3, j]
+                a1 = FJ[pf, 4, j]
+                a2 = FJ[pf, 5, j]
+                v0 -= FJ[pf, 0, j] + a1 * e2 - a2 * e1
+                v1 -= FJ[pf, 1, j] + a2 * e0 - a0 * e2
+                v2 -= FJ[pf, 2, j] + a0 * e1 - a1 * e0
+            WN[i, j] = n0 * v0 + n1 * v1 + n2 * v2
+            WT1[i, j] = s0 * v0 + s1 * v1 + s2 * v2
+            WT2[i, j] = b0 * v0 + b1 * v1 + b2 * v2
+

@@ -246,6 +246,12 @@ class PointContact:
         Coulomb coefficient (D.11), ``>= 0``.
     e_N, e_T : float
         Newton normal and tangential restitution (D.14), (D.18), in ``[0, 1]``.
+    plane_frame : Frame, optional
+        The frame the plane is fixed to (a free body's face, a finger pad on a chain link);
+        ``plane_point`` and ``plane_normal`` are then in that frame's coordinates, and the
+        rows are the relative velocity of the sphere's contact point and the plane's
+        material point under it, ``[n; t_1; t_2]·(v_P − v_plane(P))``, so the impulse acts
+        on both (a box on a box, a box between two fingers). ``None``: a world plane.
     k, d : float
         Normal stiffness (N/m) and damping (N s/m) of a *compliant* (Kelvin–Voigt, (3.119))
         contact — the planar :class:`nsmb.model.Contact`'s design. ``k = inf`` (default) is
@@ -267,6 +273,7 @@ class PointContact:
     name: str = "contact"
     k: float = math.inf
     d: float = 0.0
+    plane_frame: Frame | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "radius", _pos("radius", self.radius, allow_zero=True))
@@ -296,6 +303,9 @@ class PointContact:
         object.__setattr__(self, "d", d)
         if math.isinf(k) and d != 0.0:
             raise ValueError(f"d must be 0 for a rigid contact (k = inf), got {self.d!r}")
+        if self.plane_frame is not None and not isinstance(self.plane_frame, Frame):
+            raise ValueError(f"plane_frame must be a nsmb.spatial.Frame or None, got "
+                             f"{self.plane_frame!r}")
         if not math.isinf(k) and self.e_N != 0.0:
             raise ValueError(f"e_N must be 0 for a compliant contact (k = {k!r}): its "
                              f"restitution comes from the damping d, got {self.e_N!r}")
@@ -362,6 +372,7 @@ class FlatSpatial(NamedTuple):
     kv_d: Array
     kv_clamp: NDArray[np.int64]
     ct_fr: NDArray[np.int64]
+    ct_pf: NDArray[np.int64]  # the plane's frame, -1: the world (p0, n, t1, t2 in its axes)
     ct_r: Array
     ct_p0: Array
     ct_n: Array
@@ -484,6 +495,8 @@ class SpatialModel:
             yield f"kelvin_voigt[{i}].sphere", k.sphere
         for i, c in enumerate(self.contacts):
             yield f"contacts[{i}].sphere", c.sphere
+            if c.plane_frame is not None:
+                yield f"contacts[{i}].plane_frame", c.plane_frame
 
     def _check_frame(self, where: str, fr: Frame) -> None:
         if fr.owner == "chain":
@@ -585,6 +598,7 @@ class SpatialModel:
         wd_b = [fidx(w.b) for w in self.welds]
         kv_fr = [fidx(k.sphere) for k in self.kelvin_voigt]
         ct_fr = [fidx(c.sphere) for c in self.contacts]
+        ct_pf = [-1 if c.plane_frame is None else fidx(c.plane_frame) for c in self.contacts]
         fr_kind, fr_idx, fr_link, fr_pos, fr_rot = [], [], [], [], []
         for fr in frames:
             kind = _OWNERS[fr.owner]
@@ -631,7 +645,7 @@ class SpatialModel:
             kv_n=_floats([k.plane_normal for k in kv], (len(kv), 3)),
             kv_k=_floats([k.stiffness for k in kv], -1), kv_d=_floats([k.damping for k in kv], -1),
             kv_clamp=_ints([1 if k.clamp else 0 for k in kv]),
-            ct_fr=_ints(ct_fr), ct_r=_floats([c.radius for c in ct], -1),
+            ct_fr=_ints(ct_fr), ct_pf=_ints(ct_pf), ct_r=_floats([c.radius for c in ct], -1),
             ct_p0=_floats([c.plane_point for c in ct], (len(ct), 3)),
             ct_n=_floats([c.plane_normal for c in ct], (len(ct), 3)),
             ct_t1=_floats([t[0] for t in tang], (len(ct), 3)),

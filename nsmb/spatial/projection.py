@@ -232,7 +232,7 @@ def project(fl, w, pw, q_E, u_E, half, na, nb, lam, tol, max_newton, welds):
             advance(fl, q_E, u_E, half, pw.qN)
             chain_fk(fl, pw.qN, w.Tbuf, w.qbuf)
             frames_at(fl, pw.qN, w.Tbuf, w.FP, w.FR, w.FJ, np.bool_(True))
-            contact_rows(fl, w.FP, w.FJ, pw.gN2, pw.WN2, pw.WT1b, pw.WT2b)
+            contact_rows(fl, w.FP, w.FR, w.FJ, pw.gN2, pw.WN2, pw.WT1b, pw.WT2b)
             for a in range(n_p):
                 gp[a] = pw.gN2[pw.prow[a]]
             res = projection_residual(gp[:n_p], n_ld, Pacc[nb:m])

@@ -1,5 +1,5 @@
 """Boxes and capsules on planes (nsmb.spatial.shapes): multi-point contact patches of the
-spatial step against analytic answers.
+spatial step against analytic answers, on world planes and on planes fixed to a moving body.
 
 A box resting on a face has four closed contacts and neither creeps nor rotates over 10 s
 (drift at round-off, total normal impulse = m g h per step to the solver tolerance); on an
@@ -136,6 +136,51 @@ def test_box_dropped_on_an_edge_comes_to_rest_on_a_face_losing_energy(projection
     assert energy[-1] < energy[0] - 0.5 * MASS * G * drop
 
 
+LOW = Box(Frame.body(0), (0.2, 0.2, 0.05))  # a plate on the ground
+TOP = Box(Frame.body(1), (0.1, 0.05, 0.02))  # a box on the plate's top face
+M_LOW, M_TOP = 5.0, 2.0
+
+
+def _stack(mu_top, mu_ground=0.0):
+    ground = plane_contacts(LOW, (0, 0, 0), (0, 0, 1), mu=mu_ground, name="low")
+    on_low = plane_contacts(TOP, (0, 0, 0.05), (0, 0, 1), mu=mu_top, name="top",
+                            plane_frame=Frame.body(0))
+    return SpatialModel(bodies=(LOW.body(M_LOW), TOP.body(M_TOP)), contacts=ground + on_low)
+
+
+def test_box_resting_on_a_box_neither_creeps_nor_rotates():
+    m = _stack(0.5, 0.5)
+    h = 1e-3
+    r = simulate(m, m.state(body_x=[(0, 0, 0.05), (0.05, 0, 0.12)]), h=h, t_final=10.0, tol=TOL)
+    assert r.status == "ok" and r.unconverged_steps == 0 and np.all(r.n_active == 8)
+    assert np.abs(r.q - r.q[0]).max() < 1e-10  # both boxes: positions and quaternions
+    # the ground carries both boxes, the plate's face the top one
+    assert np.abs(r.lambda_n[:, :8].sum(axis=1) - (M_LOW + M_TOP) * G * h).max() <= 2 * TOL
+    assert np.abs(r.lambda_n[:, 8:].sum(axis=1) - M_TOP * G * h).max() <= TOL
+
+
+@pytest.mark.parametrize("force", [10.0, 50.0])
+def test_box_on_a_pushed_plate_sticks_or_slips_as_coulomb_says(force):
+    """A plate on frictionless ground pushed by ``force``; the box on it (μ = 0.5) moves with
+    it while ``F/(m_1 + m_2) <= μ g`` and slips otherwise, at ``μ g`` while the plate
+    accelerates at ``(F − μ m_2 g)/m_1``: the friction rows of a plane on a moving body."""
+    mu = 0.5
+    m = _stack(mu)
+    tau = np.zeros(m.n_u)
+    tau[0] = force  # along x on the plate's centre
+    r = simulate(m, m.state(body_x=[(0, 0, 0.05), (0.0, 0, 0.12)]), h=1e-3, t_final=0.5,
+                 tau=tau, tol=TOL)
+    assert r.status == "ok" and r.unconverged_steps == 0 and np.all(r.n_active == 8)
+    if force / (M_LOW + M_TOP) <= mu * G:
+        a_low = a_top = force / (M_LOW + M_TOP)
+        assert np.abs(r.gamma_t[:, 8:]).max() < 1e-9  # no slip on the plate
+    else:
+        a_top, a_low = mu * G, (force - mu * M_TOP * G) / M_LOW
+    # constant accelerations: x = a t²/2; the solves' tolerance leaves 1e-9 relative
+    np.testing.assert_allclose(r.q[:, 0], 0.5 * a_low * r.t ** 2, rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(r.q[:, 7], 0.5 * a_top * r.t ** 2, rtol=1e-8, atol=1e-12)
+
+
 def test_bad_shapes_are_refused_naming_the_parameter():
     with pytest.raises(ValueError, match="half_extents"):
         Box(Frame.body(0), (0.1, -0.05, 0.02))
@@ -151,3 +196,8 @@ def test_bad_shapes_are_refused_naming_the_parameter():
         Box("body", (0.1, 0.1, 0.1))
     with pytest.raises(ValueError, match="shape"):
         plane_contacts("box", (0, 0, 0), (0, 0, 1))
+    with pytest.raises(ValueError, match="plane_frame"):
+        plane_contacts(BOX, (0, 0, 0), (0, 0, 1), plane_frame="body 0")
+    with pytest.raises(ValueError, match="plane_frame"):  # a body the model does not have
+        SpatialModel(bodies=(BOX.body(1.0),),
+                     contacts=plane_contacts(BOX, (0, 0, 0), (0, 0, 1), plane_frame=Frame.body(3)))
