@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from nsmb.model import INACTIVE_GAP
 from nsmb.robots.friction import joint_friction_kernel
 from nsmb.robots.kernels import (
     JOINT_WIDTH,
@@ -350,6 +351,16 @@ def contact_rows(fl, FP, FR, FJ, gaps, WN, WT1, WT2):
         gap += n0 * (FP[f, 0] - p0)
         gap += n1 * (FP[f, 1] - p1)
         gap += n2 * (FP[f, 2] - p2)
+        fc = fl.ct_face[i]
+        if fc[0] < np.inf or fc[1] < np.inf or fc[2] < np.inf:  # a bounded face
+            c0, c1, c2 = FP[f, 0] - p0, FP[f, 1] - p1, FP[f, 2] - p2
+            if pf >= 0:  # in the plane frame's axes: Rᵀ (c − p_0)
+                R = FR[pf]
+                c0, c1, c2 = (R[0, 0] * c0 + R[1, 0] * c1 + R[2, 0] * c2,
+                              R[0, 1] * c0 + R[1, 1] * c1 + R[2, 1] * c2,
+                              R[0, 2] * c0 + R[1, 2] * c1 + R[2, 2] * c2)
+            if abs(c0) > fc[0] or abs(c1) > fc[1] or abs(c2) > fc[2]:
+                gap = INACTIVE_GAP
         gaps[i] = gap
         d0 = -r * n0
         d1 = -r * n1

@@ -252,6 +252,13 @@ class PointContact:
         rows are the relative velocity of the sphere's contact point and the plane's
         material point under it, ``[n; t_1; t_2]·(v_P − v_plane(P))``, so the impulse acts
         on both (a box on a box, a box between two fingers). ``None``: a world plane.
+    face : (3,) array_like, optional
+        Bounds the plane to a face: the contact exists only while the sphere's centre lies
+        within ``±face[k]`` of ``plane_point`` along each axis ``k`` of the plane's frame
+        (the world's for a world plane; ``math.inf`` leaves an axis unbounded, as the
+        normal's own axis should be). Outside, its gap is
+        :data:`nsmb.model.INACTIVE_GAP` and it never enters the step problem (a pad that
+        slides past a box's edge lets go of its corners). ``None``: the unbounded plane.
     k, d : float
         Normal stiffness (N/m) and damping (N s/m) of a *compliant* (Kelvin–Voigt, (3.119))
         contact — the planar :class:`nsmb.model.Contact`'s design. ``k = inf`` (default) is
@@ -274,6 +281,7 @@ class PointContact:
     k: float = math.inf
     d: float = 0.0
     plane_frame: Frame | None = None
+    face: Array | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "radius", _pos("radius", self.radius, allow_zero=True))
@@ -303,6 +311,17 @@ class PointContact:
         object.__setattr__(self, "d", d)
         if math.isinf(k) and d != 0.0:
             raise ValueError(f"d must be 0 for a rigid contact (k = inf), got {self.d!r}")
+        if self.face is not None:
+            try:
+                fc = np.array(self.face, dtype=np.float64).reshape(-1)
+            except (TypeError, ValueError):
+                raise ValueError(f"face must be 3 numbers > 0 (math.inf: unbounded), got "
+                                 f"{self.face!r}") from None
+            if fc.shape != (3,) or np.any(np.isnan(fc)) or np.any(fc <= 0.0):
+                raise ValueError(f"face must be 3 numbers > 0 (math.inf: unbounded), got "
+                                 f"{self.face!r}")
+            fc.setflags(write=False)
+            object.__setattr__(self, "face", fc)
         if self.plane_frame is not None and not isinstance(self.plane_frame, Frame):
             raise ValueError(f"plane_frame must be a nsmb.spatial.Frame or None, got "
                              f"{self.plane_frame!r}")
@@ -373,6 +392,7 @@ class FlatSpatial(NamedTuple):
     kv_clamp: NDArray[np.int64]
     ct_fr: NDArray[np.int64]
     ct_pf: NDArray[np.int64]  # the plane's frame, -1: the world (p0, n, t1, t2 in its axes)
+    ct_face: Array  # (n_c, 3) half extents of the plane's face in its frame's axes (inf: none)
     ct_r: Array
     ct_p0: Array
     ct_n: Array
@@ -645,7 +665,10 @@ class SpatialModel:
             kv_n=_floats([k.plane_normal for k in kv], (len(kv), 3)),
             kv_k=_floats([k.stiffness for k in kv], -1), kv_d=_floats([k.damping for k in kv], -1),
             kv_clamp=_ints([1 if k.clamp else 0 for k in kv]),
-            ct_fr=_ints(ct_fr), ct_pf=_ints(ct_pf), ct_r=_floats([c.radius for c in ct], -1),
+            ct_fr=_ints(ct_fr), ct_pf=_ints(ct_pf),
+            ct_face=_floats([np.full(3, np.inf) if c.face is None else c.face for c in ct],
+                            (len(ct), 3)),
+            ct_r=_floats([c.radius for c in ct], -1),
             ct_p0=_floats([c.plane_point for c in ct], (len(ct), 3)),
             ct_n=_floats([c.plane_normal for c in ct], (len(ct), 3)),
             ct_t1=_floats([t[0] for t in tang], (len(ct), 3)),

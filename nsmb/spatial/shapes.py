@@ -138,13 +138,16 @@ class Capsule:
 
 def plane_contacts(shape: Box | Capsule, plane_point: ArrayLike, plane_normal: ArrayLike, *,
                    mu: float = 0.0, e_N: float = 0.0, e_T: float = 0.0, k: float = math.inf,
-                   d: float = 0.0, name: str = "shape",
-                   plane_frame: Frame | None = None) -> tuple[PointContact, ...]:
+                   d: float = 0.0, name: str = "shape", plane_frame: Frame | None = None,
+                   face: ArrayLike | None = None) -> tuple[PointContact, ...]:
     """The contacts of ``shape`` with the plane through ``plane_point`` with outward unit
     normal ``plane_normal``: one :class:`PointContact` per sphere of the shape, named
     ``name[i]``, all with the same law (``mu``, ``e_N``, ``e_T``, ``k``, ``d`` as in
     :class:`PointContact`). The plane is the world's, or fixed to ``plane_frame`` (a face of
-    another body, a finger pad on a chain link; point and normal in that frame's axes).
+    another body, a finger pad on a chain link; point and normal in that frame's axes), and
+    unbounded, or bounded to ``face`` (half extents about ``plane_point`` in the plane
+    frame's axes, ``math.inf`` for the normal's axis: the corners touch only while above
+    the face).
 
     Examples
     --------
@@ -158,5 +161,6 @@ def plane_contacts(shape: Box | Capsule, plane_point: ArrayLike, plane_normal: A
     if not isinstance(shape, Box | Capsule):
         raise ValueError(f"shape must be a Box or a Capsule, got {shape!r}")
     return tuple(PointContact(f, r, plane_point, plane_normal, mu=mu, e_N=e_N, e_T=e_T,
-                              name=f"{name}[{i}]", k=k, d=d, plane_frame=plane_frame)
+                              name=f"{name}[{i}]", k=k, d=d, plane_frame=plane_frame,
+                              face=face)
                  for i, (f, r) in enumerate(shape.spheres()))

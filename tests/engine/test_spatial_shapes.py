@@ -181,6 +181,32 @@ def test_box_on_a_pushed_plate_sticks_or_slips_as_coulomb_says(force):
     np.testing.assert_allclose(r.q[:, 7], 0.5 * a_top * r.t ** 2, rtol=1e-8, atol=1e-12)
 
 
+def test_a_sphere_leaves_a_bounded_face_at_its_edge_and_falls():
+    """A frictionless sphere sliding at 1 m/s on a face bounded to |x| <= 0.5 m: the contact
+    holds it (z constant) until its centre passes the edge at t = 0.5 s; from then on the
+    contact reports INACTIVE_GAP and the sphere falls freely (the midpoint step is exact for
+    constant gravity, from the last supported step on)."""
+    from nsmb.model import INACTIVE_GAP
+    from nsmb.spatial import PointContact
+
+    r0 = 0.05
+    ct = PointContact(Frame.body(0), r0, (0, 0, 0), (0, 0, 1), face=(0.5, math.inf, math.inf))
+    m = SpatialModel(bodies=(FreeBody.solid_sphere(1.0, r0),), contacts=(ct,))
+    s0 = m.state(body_x=[(0.0, 0.0, r0)], body_v=[(1.0, 0.0, 0.0)])
+    h = 1e-3
+    r = simulate(m, s0, h=h, t_final=0.8, tol=TOL)
+    assert r.status == "ok" and r.unconverged_steps == 0
+    x_mid = r.q[:-1, 0] + 0.5 * h * r.u[:-1, 0]
+    on = x_mid <= 0.5
+    assert np.all(r.gap[~on, 0] == INACTIVE_GAP) and np.all(r.gap[on, 0] < 1e-12)
+    np.testing.assert_allclose(r.q[:, 0], r.t, atol=1e-12)  # no friction: x = v0 t
+    k = int(np.flatnonzero(~on)[0])  # the first step off the face
+    t_off = r.t[k]
+    assert np.abs(r.q[: k + 1, 2] - r0).max() < 1e-12
+    fall = r.t[k:] - t_off
+    np.testing.assert_allclose(r.q[k:, 2], r0 - 0.5 * G * fall ** 2, atol=1e-12)
+
+
 def test_bad_shapes_are_refused_naming_the_parameter():
     with pytest.raises(ValueError, match="half_extents"):
         Box(Frame.body(0), (0.1, -0.05, 0.02))
@@ -198,6 +224,8 @@ def test_bad_shapes_are_refused_naming_the_parameter():
         plane_contacts("box", (0, 0, 0), (0, 0, 1))
     with pytest.raises(ValueError, match="plane_frame"):
         plane_contacts(BOX, (0, 0, 0), (0, 0, 1), plane_frame="body 0")
+    with pytest.raises(ValueError, match="face"):
+        plane_contacts(BOX, (0, 0, 0), (0, 0, 1), face=(0.1, -1.0, math.inf))
     with pytest.raises(ValueError, match="plane_frame"):  # a body the model does not have
         SpatialModel(bodies=(BOX.body(1.0),),
                      contacts=plane_contacts(BOX, (0, 0, 0), (0, 0, 1), plane_frame=Frame.body(3)))

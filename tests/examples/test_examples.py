@@ -197,3 +197,63 @@ def test_box_tower_rests_carrying_the_weights_then_falls_after_the_hit(tmp_path)
     assert E[-1] < 0.25 * E[k_hit]
     visual = json.loads((out / "visual.json").read_text())
     assert len(visual["contacts"]) == len(traj.contact_labels)
+
+
+def _grasp_columns(labels, side):
+    return [k for k, lab in enumerate(labels) if lab.startswith(side + "[")]
+
+
+def test_grasp_3d_holds_and_lifts_the_box_through_the_cli(tmp_path):
+    """``grasp_3d.py`` with its defaults (μ = 0.5, F = 5 N: the pads can carry
+    2 μ F = 5 N, more than m (g + a_max) = 3.42 N): the box leaves the floor and rises with
+    the fingers, each pad pressing a four-corner patch with the squeeze force; every step's
+    problem converged; the replay geometry is written."""
+    from nsmb.trajectory import Trajectory
+
+    out = tmp_path / "r"
+    r = _run("examples/grasp_3d.py", "--out", str(out), "--quiet")
+    assert r.returncode == 0, r.stderr
+    traj = Trajectory.load(out / "trajectory.npz")
+    ex = _example("grasp_3d")
+    p = dict(ex.DEFAULTS)
+    s = ex.summarize(traj, p)
+    assert s["held"] and s["friction_capacity_ratio"] > 1.0
+    assert abs(s["pad_slip_m"]) < 1e-8 and s["box_rise_m"] > 0.99 * p["lift"]
+    assert np.all(np.asarray(traj.status) == 0) and s["max_residual"] <= 1e-9
+    labels, LN = traj.contact_labels, np.asarray(traj.lambda_n)
+    h = float(traj.t[1] - traj.t[0])
+    lifted = np.asarray(traj.q)[1:, 2] > p["half"] + 1e-3
+    for side in ("left", "right"):
+        pad = LN[lifted][:, _grasp_columns(labels, side)]
+        assert np.all((pad > 0).sum(axis=1) == 4)  # the pad's four face corners
+        # force control along the grasp axis, and the fingers do not move along it while
+        # they hold: each pad presses with the squeeze force (solver tolerance: 1e-9 N s
+        # on 5e-3 N s)
+        np.testing.assert_allclose(pad.sum(axis=1), p["squeeze"] * h, rtol=1e-6)
+    assert np.all(LN[lifted][:, _grasp_columns(labels, "floor")] == 0)  # off the floor
+    assert json.loads((out / "visual.json").read_text())["bodies"]
+
+
+def test_grasp_3d_slips_when_the_squeeze_is_too_weak():
+    """F = 2 N: 2 μ F = 2 N < m g = 2.94 N. The box stays on the floor while the pads slide
+    up its faces at their Coulomb bound, so the floor carries the weight less μ times the
+    pads' normal impulses, ``m g h − μ Σ Λ_N,pad`` per step (to the solver tolerance); the
+    pads' corners then pass the box's top edge and let go (the bounded faces)."""
+    ex = _example("grasp_3d")
+    p = dict(ex.DEFAULTS, squeeze=2.0)
+    traj = ex.run(p, h=1e-3, t_final=1.2)
+    s = ex.summarize(traj, p)
+    assert not s["held"] and abs(s["box_rise_m"]) < 1e-9 and s["pad_slip_m"] > 0.99 * p["lift"]
+    assert np.all(np.asarray(traj.status) == 0)
+    h = float(traj.t[1] - traj.t[0])
+    LN = np.asarray(traj.lambda_n)
+    labels = traj.contact_labels
+    pads = _grasp_columns(labels, "left") + _grasp_columns(labels, "right")
+    vz = np.array([ex.lift_path(p, tk)[1] for tk in np.asarray(traj.t)[1:]])
+    sliding = (vz > 0.05) & ((LN[:, pads] > 0).sum(axis=1) > 0)
+    assert sliding.sum() > 100
+    floor = LN[sliding][:, _grasp_columns(labels, "floor")].sum(axis=1)
+    np.testing.assert_allclose(floor, p["m_box"] * p["g"] * h
+                               - p["mu"] * LN[sliding][:, pads].sum(axis=1), rtol=0, atol=1e-9)
+    closed = (LN[:, pads] > 0).sum(axis=1)
+    assert closed.max() == 8 and closed[-1] == 0  # 4 + 4 corners, then none: let go
