@@ -177,6 +177,7 @@ def visual(traj):
     """The replay geometry: the box and the two pads as spatial boxes, the floor."""
     from nsmb.viz import scene as sc
     from nsmb.viz import shapes as sh
+    from nsmb.viz.from_model import spatial_contacts
 
     p = {**DEFAULTS, **(traj.metadata.get("parameters") or {})}
     a = float(p["half"])
@@ -190,7 +191,11 @@ def visual(traj):
     bodies.append(sc.VisualBody("floor", (sc.Visual(sh.Ground(0.4, 0.4, 0.01, spatial=True),
                                                     0x999999, opacity=0.6),),
                                 sc.FixedPose(np.eye(4)), frame_camera=False))
-    return sc.VisualScene("grasp-3d", tuple(bodies), (), planar=False,
+    model = model_and_state(p)[0]
+    contacts = spatial_contacts(model, {("body", 0): "box", ("body", 1): "left finger",
+                                        ("body", 2): "right finger"})
+    return sc.VisualScene("grasp-3d", tuple(bodies), contacts, planar=False,
+                          contact_names=tuple(c.name.replace("/", "|") for c in model.contacts),
                           camera_dir=(1.0, 1.4, 0.8))
 
 

@@ -220,3 +220,45 @@ def run_visual(traj, name: str | None = None) -> sc.VisualScene:
     idx = np.unique(np.linspace(0, len(q) - 1, min(50, len(q))).astype(int))
     meta = getattr(traj, "metadata", {}) or {}
     return visual_scene(model, q[idx], name=name or meta.get("problem", model.name))
+
+
+def spatial_contacts(model: Any, names: dict[tuple[str, int], str]
+                     ) -> tuple[sc.PointPlaneContact, ...]:
+    """The replay contacts of a :class:`nsmb.spatial.SpatialModel`'s point contacts, in its
+    order (one per contact column of a run), for a scene that draws the model's frames
+    itself.
+
+    ``names`` maps a frame's owner, ``("body", j)`` or ``("chain", i)``, to the visual body
+    drawn at that owner's frame (a chain's at its **tool** frame: ``Frame.chain(i)``, the
+    only chain frame a contact may use here). A contact's sphere centre is the frame's
+    position in its owner; the plane is the world's or its frame's owner's, with its point
+    and normal moved into the owner's axes.
+    """
+    from nsmb.spatial.model import Frame
+
+    def owner(fr: Frame) -> str:
+        if fr.owner == "chain" and fr.link != -1:
+            raise ValueError(f"spatial_contacts: chain frames other than the tool "
+                             f"(link -1) are not drawn, got link {fr.link}")
+        try:
+            return names[(fr.owner, fr.index)]
+        except KeyError:
+            raise ValueError(f"names has no visual body for the frame owner "
+                             f"{(fr.owner, fr.index)!r}") from None
+
+    out = []
+    for c in model.contacts:
+        pf = c.plane_frame
+        p0, n = np.asarray(c.plane_point, float), np.asarray(c.plane_normal, float)
+        b = None
+        if pf is not None and pf.owner != "world":
+            R = np.eye(3) if pf.rotation is None else np.asarray(pf.rotation)
+            p0, n, b = np.asarray(pf.position) + R @ p0, R @ n, owner(pf)
+        elif pf is not None:  # a frame fixed in the world
+            R = np.eye(3) if pf.rotation is None else np.asarray(pf.rotation)
+            p0, n = np.asarray(pf.position) + R @ p0, R @ n
+        out.append(sc.PointPlaneContact(owner(c.sphere), b,
+                                        tuple(float(x) for x in c.sphere.position),
+                                        tuple(float(x) for x in p0),
+                                        tuple(float(x) for x in n), float(c.radius)))
+    return tuple(out)

@@ -165,6 +165,19 @@ class JointPose:
         _idx("JointPose.index", self.index, nq)
 
 
+def _chain_frame(joints: F64, base: F64, q_index, frame: int, kind: str, tool, q) -> F64:
+    """Frame ``frame`` of the chain (times ``tool``), or the ``"segment"`` frame from its
+    origin towards the next frame's origin (:class:`SerialChainPose`, :class:`ChainPose`)."""
+    from nsmb.robots.kernels import serial_fk
+
+    T = np.empty((joints.shape[0] + 1, 4, 4))
+    serial_fk(joints, base, np.asarray(q, dtype=np.float64)[list(q_index)], T)
+    if kind == "frame":
+        return T[frame] @ tool if tool is not None else T[frame]
+    p0, p1 = T[frame, :3, 3], T[frame + 1, :3, 3]
+    return from_rp(align_z(p1 - p0), p0)
+
+
 @dataclass(frozen=True, eq=False)
 class SerialChainPose:
     """A frame of a Denavit–Hartenberg serial chain, as data (serializable).
@@ -215,20 +228,72 @@ class SerialChainPose:
             object.__setattr__(self, "tool", tool)
 
     def pose(self, q: F64) -> F64:
-        from nsmb.robots.kernels import serial_fk
         from nsmb.robots.serial import dh_joints
 
         dh = self.dh
         joints = np.array(dh_joints(dh[:, 0], dh[:, 1], dh[:, 2], dh[:, 3], self.modified))
-        T = np.empty((dh.shape[0] + 1, 4, 4))
-        serial_fk(joints, self.base, np.asarray(q, dtype=np.float64)[list(self.q_index)], T)
-        if self.kind == "frame":
-            return T[self.frame] @ self.tool if self.tool is not None else T[self.frame]
-        p0, p1 = T[self.frame, :3, 3], T[self.frame + 1, :3, 3]
-        return from_rp(align_z(p1 - p0), p0)
+        return _chain_frame(joints, self.base, self.q_index, self.frame, self.kind, self.tool, q)
 
     def check(self, nq: int) -> None:
         _idx("SerialChainPose.q_index", list(self.q_index), nq)
+
+
+@dataclass(frozen=True, eq=False)
+class ChainPose:
+    """A frame of any :class:`~nsmb.robots.SerialChain` (DH, placements or URDF), as data.
+
+    ``joints`` is the chain's joint table (:attr:`SerialChain.joints`), ``base`` its 4×4
+    base frame, ``q[q_index[j]]`` joint ``j``; ``frame``, ``kind`` and ``tool`` as in
+    :class:`SerialChainPose` (frames of :func:`nsmb.robots.kernels.serial_fk`).
+    """
+
+    joints: F64
+    base: F64
+    q_index: tuple[int, ...]
+    frame: int
+    kind: str = "frame"
+    tool: F64 | None = None
+
+    def __post_init__(self):
+        from nsmb.robots.serial import JOINT_WIDTH
+
+        joints = np.array(self.joints, dtype=np.float64)
+        if joints.ndim != 2 or joints.shape[1] != JOINT_WIDTH:
+            raise ValueError(f"ChainPose.joints must be (n, {JOINT_WIDTH}), got shape "
+                             f"{joints.shape}")
+        base = np.array(self.base, dtype=np.float64)
+        if base.shape != (4, 4):
+            raise ValueError(f"ChainPose.base must be 4x4, got shape {base.shape}")
+        n = joints.shape[0]
+        if len(self.q_index) != n:
+            raise ValueError(f"ChainPose.q_index has {len(self.q_index)} entries for {n} joints")
+        if self.kind not in ("frame", "segment"):
+            raise ValueError(f"ChainPose.kind must be 'frame' or 'segment', got {self.kind!r}")
+        top = n - 1 if self.kind == "segment" else n
+        if not 0 <= self.frame <= top:
+            raise ValueError(f"ChainPose.frame must be in [0, {top}] for kind {self.kind!r}, "
+                             f"got {self.frame}")
+        object.__setattr__(self, "joints", joints)
+        object.__setattr__(self, "base", base)
+        object.__setattr__(self, "q_index", tuple(int(i) for i in self.q_index))
+        if self.tool is not None:
+            tool = np.array(self.tool, dtype=np.float64)
+            if tool.shape != (4, 4):
+                raise ValueError(f"ChainPose.tool must be 4x4, got shape {tool.shape}")
+            object.__setattr__(self, "tool", tool)
+
+    @classmethod
+    def of(cls, chain, q_index, frame: int, kind: str = "frame", tool: bool = False):
+        """The pose of ``chain``'s frame ``frame`` (with its tool transform if ``tool``)."""
+        return cls(chain.joints, chain.base, tuple(q_index), frame, kind,
+                   chain.tool if tool else None)
+
+    def pose(self, q: F64) -> F64:
+        return _chain_frame(self.joints, self.base, self.q_index, self.frame, self.kind,
+                            self.tool, q)
+
+    def check(self, nq: int) -> None:
+        _idx("ChainPose.q_index", list(self.q_index), nq)
 
 
 @dataclass(frozen=True, eq=False)
@@ -245,7 +310,7 @@ class FunctionPose:
 
 
 PoseSource = (FixedPose | PlanarPose | PlanarChainPose | SpatialPose | JointPose
-              | SerialChainPose | FunctionPose)
+              | SerialChainPose | ChainPose | FunctionPose)
 
 
 # --------------------------------------------------------------------------- bodies

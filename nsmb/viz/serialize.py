@@ -19,7 +19,8 @@ from nsmb.viz import shapes as sh
 _SHAPES = {c.__name__: c for c in (sh.Sphere, sh.Disk, sh.Box, sh.Link, sh.Ground, sh.Capsule,
                                    sh.Arrow)}
 _SOURCES = {c.__name__: c for c in (sc.FixedPose, sc.PlanarPose, sc.PlanarChainPose,
-                                    sc.SpatialPose, sc.JointPose, sc.SerialChainPose)}
+                                    sc.SpatialPose, sc.JointPose, sc.SerialChainPose,
+                                    sc.ChainPose)}
 _CONTACTS = {c.__name__: c for c in (sc.PointPlaneContact, sc.CircleCircleContact,
                                      sc.PointPolygonContact)}
 

@@ -231,7 +231,8 @@ def test_grasp_3d_holds_and_lifts_the_box_through_the_cli(tmp_path):
         # on 5e-3 N s)
         np.testing.assert_allclose(pad.sum(axis=1), p["squeeze"] * h, rtol=1e-6)
     assert np.all(LN[lifted][:, _grasp_columns(labels, "floor")] == 0)  # off the floor
-    assert json.loads((out / "visual.json").read_text())["bodies"]
+    visual = json.loads((out / "visual.json").read_text())
+    assert visual["bodies"] and len(visual["contacts"]) == len(traj.contact_labels)
 
 
 def test_grasp_3d_slips_when_the_squeeze_is_too_weak():
@@ -257,3 +258,44 @@ def test_grasp_3d_slips_when_the_squeeze_is_too_weak():
                                - p["mu"] * LN[sliding][:, pads].sum(axis=1), rtol=0, atol=1e-9)
     closed = (LN[:, pads] > 0).sum(axis=1)
     assert closed.max() == 8 and closed[-1] == 0  # 4 + 4 corners, then none: let go
+
+
+def test_urdf_push_slides_the_box_with_the_tables_friction_then_glides(tmp_path):
+    """``urdf_push.py``: the arm of ``examples/pusher.urdf`` pushes the 1 kg box at 0.1 m/s
+    for 0.1 m (μ_table = 0.3, frictionless tool). Pushed, the box moves at the tool's speed
+    without turning and the tool's mean normal force is the table's friction μ m g; after
+    the tool stops the box glides ``v²/(2 μ g)`` and rests; every step converged."""
+    from nsmb.trajectory import Trajectory
+
+    out = tmp_path / "r"
+    r = _run("examples/urdf_push.py", "--out", str(out), "--quiet")
+    assert r.returncode == 0, r.stderr
+    traj = Trajectory.load(out / "trajectory.npz")
+    ex = _example("urdf_push")
+    p = dict(ex.DEFAULTS)
+    s = ex.summarize(traj, p)
+    assert np.all(np.asarray(traj.status) == 0) and s["max_residual"] <= 1e-9
+    mu, m, g, v = p["mu_table"], p["m_box"], p["g"], p["speed"]
+    # the mean over the middle half of the push; the box's speed ripples with the arm's PD
+    # (±0.3 % of the force), which averages out to 4e-4 relative (measured)
+    assert s["push_force_N"] == pytest.approx(mu * m * g, rel=2e-3)
+    # the glide is one constant deceleration μ g: the midpoint steps reproduce v²/(2 μ g)
+    # up to the last step's fraction (4e-6 relative measured)
+    assert s["glide_m"] == pytest.approx(v ** 2 / (2 * mu * g), rel=1e-4)
+    assert s["box_rotation_rad"] < 1e-8
+    t, u = np.asarray(traj.t), np.asarray(traj.u)
+    dur = p["push"] / v
+    pushed = (t > p["t_push"] + 0.25 * dur) & (t < p["t_push"] + dur)
+    # the box moves with the tool: the PD's transient after the contact decays over the
+    # push (0.6 % a quarter into it, 1e-5 at its end, measured)
+    assert np.abs(u[pushed, 3] - v).max() < 1e-2 * v
+    assert abs(u[np.flatnonzero(pushed)[-1], 3] - v) < 1e-4 * v
+    assert np.abs(u[-1, 3:]).max() < 1e-9  # the box at rest at the end (the arm settles)
+    # the replay draws the arm from its joint table and every contact column
+    from nsmb.viz.serialize import load_scene
+
+    scene = load_scene(out / "visual.json")
+    assert len(scene.contacts) == len(traj.contact_labels)
+    tool = next(b for b in scene.bodies if b.name == "tool")
+    np.testing.assert_allclose(tool.source.pose(traj.q[-1])[:3, 3],
+                               ex.ee_pose(ex.arm(p), traj.q[-1, :3])[:3, 3], atol=1e-12)
