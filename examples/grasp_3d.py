@@ -42,8 +42,8 @@ from nsmb.spatial import (
     plane_contacts,
     simulate,
 )
-from nsmb.spatial.simulate import as_trajectory
 from nsmb.studies.base import Scene
+from nsmb.trajectory import from_spatial
 
 #: every parameter with its default; ``--set key=value`` is parsed by the default's type
 DEFAULTS = {"m_box": 0.3, "half": 0.03, "mu": 0.5, "mu_floor": 0.5, "squeeze": 5.0,
@@ -153,7 +153,7 @@ def run(params: dict, *, h: float, t_final: float, solver: str = "prox",
     model, s0, start = model_and_state(params)
     res = simulate(model, s0, h=h, t_final=t_final, controller=Fingers(params, start),
                    solver=solver)
-    traj = as_trajectory(res, model, {"problem": "grasp-3d"})
+    traj = from_spatial(res, model, {"problem": "grasp-3d"})
     traj.visual = visual
     return traj
 

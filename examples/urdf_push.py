@@ -45,8 +45,8 @@ from nsmb.spatial import (
     plane_contacts,
     simulate,
 )
-from nsmb.spatial.simulate import as_trajectory
 from nsmb.studies.base import Scene
+from nsmb.trajectory import from_spatial
 
 URDF = Path(__file__).with_name("pusher.urdf")
 
@@ -149,7 +149,7 @@ def run(params: dict, *, h: float, t_final: float, solver: str = "prox",
     model, s0, chain = model_and_state(params)
     res = simulate(model, s0, h=h, t_final=t_final, controller=CartesianPD(params, chain),
                    solver=solver)
-    traj = as_trajectory(res, model, {"problem": "urdf-push"})
+    traj = from_spatial(res, model, {"problem": "urdf-push"})
     traj.visual = visual
     return traj
 

@@ -30,12 +30,15 @@ import json
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from nsmb.outdir import atomic_path, write_json
+
+if TYPE_CHECKING:
+    from nsmb.spatial import SpatialModel, SpatialResult
 
 METHOD_NAMES = ("none", "prox", "lemke", "external")
 ARRAYS = ("t", "q", "u", "lambda_n", "lambda_t", "gap", "gamma_n", "gamma_t", "gamma_n_pre",
@@ -282,3 +285,38 @@ def _jsonable(o: Any) -> Any:
     if isinstance(o, np.ndarray):
         return o.tolist()
     return repr(o)
+
+
+def from_spatial(res: SpatialResult, model: SpatialModel,
+                 metadata: dict | None = None) -> Trajectory:
+    """A :class:`nsmb.spatial.SpatialResult` as an engine :class:`Trajectory` (what
+    ``nsmb run`` writes and ``nsmb replay`` reads), for a scene file whose ``run`` simulates
+    a spatial model.
+
+    Per contact (labelled by :attr:`PointContact.name`): ``lambda_n``, ``gap``, ``gamma_n``
+    as recorded, ``lambda_t`` / ``gamma_t`` with the two tangents of each contact side by
+    side (``(n, 2 n_c)``). The spatial step records no pre-step normal velocity, so
+    ``gamma_n_pre`` is NaN and the event log has closings, openings and stick/slip
+    transitions but no impacts. ``residual``, ``iterations``, ``method`` and ``status`` are
+    the per-step solver records; ``metadata`` gains ``h``, the timing and the status.
+    """
+    from nsmb.events import detect_events
+
+    n = res.steps
+    nc = len(model.contacts)
+    labels = [c.name for c in model.contacts]
+    lt = np.asarray(res.lambda_t).reshape(n, 2 * nc)
+    gt = np.asarray(res.gamma_t).reshape(n, 2 * nc)
+    pre = np.full((n, nc), np.nan)
+    ok = res.status == "ok"
+    meta = {"h": float(res.t[1] - res.t[0]) if n else 0.0, "loop_wall_s": res.loop_wall_s,
+            "us_per_step": res.us_per_step, "compile_s": res.meta.get("compile_s"),
+            "sim_steps": n, "status": res.status, "stopped_early": None if ok else res.status,
+            **(metadata or {})}
+    events = detect_events(res.t, res.lambda_n, res.gamma_n, gt, np.zeros((n, nc)), labels)
+    return Trajectory(
+        t=res.t, q=res.q, u=res.u, lambda_n=res.lambda_n, lambda_t=lt, gap=res.gap,
+        gamma_n=res.gamma_n, gamma_t=gt, gamma_n_pre=pre, lambda_b=res.lambda_b,
+        kv_force=res.kv_force, residual=res.residual, iterations=res.iterations,
+        method=res.method, status=res.step_status, n_active=res.n_active, events=events,
+        metadata=meta, contact_labels=labels, lambda_f=res.lambda_f)

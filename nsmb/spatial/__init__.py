@@ -22,7 +22,7 @@ from nsmb.spatial.model import (
     SpatialState,
     Weld,
 )
-from nsmb.spatial.shapes import Box, Capsule, plane_contacts
+from nsmb.spatial.shapes import Box, Capsule, ConvexHull, plane_contacts
 from nsmb.spatial.simulate import (
     SPATIAL_SOLVERS,
     SpatialResult,
@@ -35,6 +35,7 @@ __all__ = [
     "SPATIAL_SOLVERS",
     "Box",
     "Capsule",
+    "ConvexHull",
     "Frame",
     "FreeBody",
     "KelvinVoigtContact",

@@ -10,7 +10,9 @@ then a contact patch of several points, each with its own normal and friction im
   so a box resting on a face has four closed contacts (the corners of the patch), on an
   edge two, on a corner one;
 * :class:`Capsule` — a segment swept by a sphere: its two end spheres, so a capsule lying
-  on the plane has a two-point patch and one standing on an end a single point.
+  on the plane has a two-point patch and one standing on an end a single point;
+* :class:`ConvexHull` — a convex polyhedron (the hull of any mesh trimesh reads): its
+  vertices, so a resting face is the patch of its corners.
 
 Only the contacts whose gap at the step's midpoint is within the engine's ``gap_tol`` enter
 the step problem; a corner in the air costs one gap evaluation per step. Four coplanar rigid
@@ -33,7 +35,7 @@ from nsmb.spatial.model import Frame, FreeBody, PointContact, _pos
 
 Array = NDArray[np.float64]
 
-__all__ = ["Box", "Capsule", "plane_contacts"]
+__all__ = ["Box", "Capsule", "ConvexHull", "plane_contacts"]
 
 
 def _frame(frame: Frame) -> Frame:
@@ -136,9 +138,84 @@ class Capsule:
         return out
 
 
-def plane_contacts(shape: Box | Capsule, plane_point: ArrayLike, plane_normal: ArrayLike, *,
-                   mu: float = 0.0, e_N: float = 0.0, e_T: float = 0.0, k: float = math.inf,
-                   d: float = 0.0, name: str = "shape", plane_frame: Frame | None = None,
+@dataclass(frozen=True)
+class ConvexHull:
+    """A convex polyhedron on ``frame``, given by its vertices (frame coordinates, m): its
+    contact with a plane is one point per vertex (``radius`` rounds them), so a resting face
+    is a patch of its corners, as for a :class:`Box`.
+
+    :meth:`from_mesh` takes any mesh (a file trimesh reads, or a ``trimesh.Trimesh``) and
+    keeps the vertices of its convex hull, moved so that the hull's centre of mass is the
+    frame's origin (the body frame of a :class:`~nsmb.spatial.model.FreeBody` is its
+    centre of mass); :meth:`body` gives the uniform-density free body of the hull.
+    """
+
+    frame: Frame
+    vertices: Array
+    radius: float = 0.0
+
+    def __post_init__(self) -> None:
+        _frame(self.frame)
+        try:
+            v = np.array(self.vertices, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"vertices must be an (n, 3) array, got {self.vertices!r}") from None
+        if v.ndim != 2 or v.shape[1] != 3 or v.shape[0] < 4 or not np.all(np.isfinite(v)):
+            raise ValueError(f"vertices must be a finite (n, 3) array with n >= 4, got shape "
+                             f"{v.shape}")
+        v.setflags(write=False)
+        object.__setattr__(self, "vertices", v)
+        object.__setattr__(self, "radius", _pos("radius", self.radius, allow_zero=True))
+
+    @classmethod
+    def from_mesh(cls, frame: Frame, mesh, *, scale: float = 1.0,
+                  radius: float = 0.0) -> ConvexHull:
+        """The convex hull of ``mesh`` (a path trimesh loads, or a ``trimesh.Trimesh``),
+        scaled by ``scale`` and centred on its centre of mass."""
+        hull = _hull(mesh, scale)
+        return cls(frame, np.asarray(hull.vertices) - np.asarray(hull.center_mass), radius)
+
+    def spheres(self) -> list[tuple[Frame, float]]:
+        """One sphere ``(frame, radius)`` per vertex, in the vertices' order."""
+        return [(_on_frame(self.frame, v), self.radius) for v in self.vertices]
+
+    def body(self, mass: float, name: str = "hull") -> FreeBody:
+        """The free body of uniform density filling the hull (inertia about its centre of
+        mass, which :meth:`from_mesh` puts at the frame's origin)."""
+        hull = _hull(self.vertices, 1.0)
+        m = _pos("mass", mass)
+        off = np.asarray(hull.center_mass)
+        if np.linalg.norm(off) > 1e-9 * max(1.0, float(np.abs(self.vertices).max())):
+            raise ValueError(f"the hull's centre of mass is at {off.tolist()}, not the frame's "
+                             f"origin: build it with ConvexHull.from_mesh")
+        return FreeBody(m, m * np.asarray(hull.moment_inertia) / float(hull.mass), name)
+
+
+def _hull(mesh, scale: float):
+    """The convex hull (a ``trimesh.Trimesh``) of a mesh, a mesh file or a vertex array."""
+    import trimesh
+
+    if not isinstance(mesh, np.ndarray | trimesh.Trimesh):
+        try:
+            mesh = trimesh.load(mesh, force="mesh")
+        except Exception as exc:  # trimesh raises many kinds for unreadable files
+            raise ValueError(f"mesh {mesh!r} could not be read: {exc}") from None
+    # trimesh divides by the volume of a flat hull (refused below)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        m = (trimesh.Trimesh(vertices=mesh) if isinstance(mesh, np.ndarray) else mesh).convex_hull
+        if scale != 1.0:
+            m = m.copy()
+            m.apply_scale(_pos("scale", scale))
+        volume = float(m.volume)
+    if not volume > 0.0:
+        raise ValueError("the mesh has no volume (a flat or degenerate hull)")
+    return m
+
+
+def plane_contacts(shape: Box | Capsule | ConvexHull, plane_point: ArrayLike,
+                   plane_normal: ArrayLike, *, mu: float = 0.0, e_N: float = 0.0,
+                   e_T: float = 0.0, k: float = math.inf, d: float = 0.0,
+                   name: str = "shape", plane_frame: Frame | None = None,
                    face: ArrayLike | None = None) -> tuple[PointContact, ...]:
     """The contacts of ``shape`` with the plane through ``plane_point`` with outward unit
     normal ``plane_normal``: one :class:`PointContact` per sphere of the shape, named
@@ -158,8 +235,8 @@ def plane_contacts(shape: Box | Capsule, plane_point: ArrayLike, plane_normal: A
     >>> len(model.contacts)
     8
     """
-    if not isinstance(shape, Box | Capsule):
-        raise ValueError(f"shape must be a Box or a Capsule, got {shape!r}")
+    if not isinstance(shape, Box | Capsule | ConvexHull):
+        raise ValueError(f"shape must be a Box, a Capsule or a ConvexHull, got {shape!r}")
     return tuple(PointContact(f, r, plane_point, plane_normal, mu=mu, e_N=e_N, e_T=e_T,
                               name=f"{name}[{i}]", k=k, d=d, plane_frame=plane_frame,
                               face=face)

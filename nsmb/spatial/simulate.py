@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,9 +32,6 @@ from nsmb.runlimits import check_memory
 from nsmb.spatial import step as _step
 from nsmb.spatial.model import SpatialModel, SpatialState
 from nsmb.spatial.projection import make_proj_work
-
-if TYPE_CHECKING:
-    from nsmb.trajectory import Trajectory
 
 Array = NDArray[np.float64]
 
@@ -113,41 +110,6 @@ class SpatialResult:
     @property
     def us_per_step(self) -> float:
         return 1e6 * self.loop_wall_s / max(self.steps, 1)
-
-
-def as_trajectory(res: SpatialResult, model: SpatialModel,
-                  metadata: dict | None = None) -> Trajectory:
-    """``res`` as an engine :class:`~nsmb.trajectory.Trajectory` (what ``nsmb run`` writes
-    and ``nsmb replay`` reads), for a scene file whose ``run`` simulates a spatial model.
-
-    Per contact (labelled by :attr:`PointContact.name`): ``lambda_n``, ``gap``, ``gamma_n``
-    as recorded, ``lambda_t`` / ``gamma_t`` with the two tangents of each contact side by
-    side (``(n, 2 n_c)``). The spatial step records no pre-step normal velocity, so
-    ``gamma_n_pre`` is NaN and the event log has closings, openings and stick/slip
-    transitions but no impacts. ``residual``, ``iterations``, ``method`` and ``status`` are
-    the per-step solver records; ``metadata`` gains ``h``, the timing and the status.
-    """
-    from nsmb.events import detect_events
-    from nsmb.trajectory import Trajectory
-
-    n = res.steps
-    nc = len(model.contacts)
-    labels = [c.name for c in model.contacts]
-    lt = np.asarray(res.lambda_t).reshape(n, 2 * nc)
-    gt = np.asarray(res.gamma_t).reshape(n, 2 * nc)
-    pre = np.full((n, nc), np.nan)
-    ok = res.status == "ok"
-    meta = {"h": float(res.t[1] - res.t[0]) if n else 0.0, "loop_wall_s": res.loop_wall_s,
-            "us_per_step": res.us_per_step, "compile_s": res.meta.get("compile_s"),
-            "sim_steps": n, "status": res.status, "stopped_early": None if ok else res.status,
-            **(metadata or {})}
-    events = detect_events(res.t, res.lambda_n, res.gamma_n, gt, np.zeros((n, nc)), labels)
-    return Trajectory(
-        t=res.t, q=res.q, u=res.u, lambda_n=res.lambda_n, lambda_t=lt, gap=res.gap,
-        gamma_n=res.gamma_n, gamma_t=gt, gamma_n_pre=pre, lambda_b=res.lambda_b,
-        kv_force=res.kv_force, residual=res.residual, iterations=res.iterations,
-        method=res.method, status=res.step_status, n_active=res.n_active, events=events,
-        metadata=meta, contact_labels=labels, lambda_f=res.lambda_f)
 
 
 def _positive(name: str, v: Any, *, allow_zero: bool = False) -> float:

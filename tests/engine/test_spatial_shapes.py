@@ -207,6 +207,56 @@ def test_a_sphere_leaves_a_bounded_face_at_its_edge_and_falls():
     np.testing.assert_allclose(r.q[k:, 2], r0 - 0.5 * G * fall ** 2, atol=1e-12)
 
 
+def test_a_box_mesh_hull_is_the_box():
+    """The convex hull of trimesh's box mesh has the Box's inertia (uniform density) and,
+    on the 28° incline, slides exactly as the Box does (the same eight corners, in another
+    order: the same motion to round-off)."""
+    import trimesh
+
+    from nsmb.spatial import ConvexHull
+
+    hull = ConvexHull.from_mesh(Frame.body(0), trimesh.creation.box(extents=(0.2, 0.1, 0.04)))
+    assert len(hull.vertices) == 8
+    np.testing.assert_allclose(hull.body(MASS).inertia, BOX.body(MASS).inertia,
+                               rtol=1e-12, atol=1e-18)
+    th, n, down, quat = _incline(28.0)
+    runs = []
+    for shape in (BOX, hull):
+        m = SpatialModel(bodies=(shape.body(MASS) if shape is BOX else hull.body(MASS),),
+                         contacts=plane_contacts(shape, (0, 0, 0), n, mu=0.5))
+        runs.append(simulate(m, m.state(body_x=[0.02 * n], body_quat=[quat]), h=1e-3,
+                             t_final=0.5, tol=TOL))
+    assert all(r.unconverged_steps == 0 for r in runs)
+    np.testing.assert_allclose(runs[1].q, runs[0].q, rtol=0, atol=1e-12)
+
+
+def test_an_icosahedron_rests_on_a_face_with_three_contacts():
+    """A regular icosahedron (trimesh's, scaled to 5 cm circumradius) dropped flat on a face
+    rests on that face's three corners, each carrying a third of the weight."""
+    import trimesh
+
+    from nsmb.spatial import ConvexHull
+
+    ico = trimesh.creation.icosahedron()
+    ico.apply_scale(0.05)
+    n_face = ico.face_normals[0]
+    R = Rotation.align_vectors([(0, 0, -1)], [n_face])[0]  # that face down
+    ico.apply_transform(np.block([[R.as_matrix(), np.zeros((3, 1))], [np.zeros((1, 3)), 1]]))
+    hull = ConvexHull.from_mesh(Frame.body(0), ico)
+    depth = -hull.vertices[:, 2].min()
+    m = SpatialModel(bodies=(hull.body(1.0),),
+                     contacts=plane_contacts(hull, (0, 0, 0), (0, 0, 1), mu=0.5))
+    h = 1e-3
+    r = simulate(m, m.state(body_x=[(0, 0, depth)]), h=h, t_final=2.0, tol=TOL)
+    assert r.status == "ok" and r.unconverged_steps == 0 and np.all(r.n_active == 3)
+    bottom = np.flatnonzero(np.abs(hull.vertices[:, 2] + depth) < 1e-12)
+    assert len(bottom) == 3 and set(np.flatnonzero(r.lambda_n[-1])) == set(bottom)
+    # three corners of an equilateral triangle around the centre of mass: a statically
+    # determinate split, m g h / 3 each (to the solver tolerance)
+    np.testing.assert_allclose(r.lambda_n[-1, bottom], G * h / 3, rtol=0, atol=TOL)
+    assert np.abs(r.q - r.q[0]).max() < 1e-10
+
+
 def test_bad_shapes_are_refused_naming_the_parameter():
     with pytest.raises(ValueError, match="half_extents"):
         Box(Frame.body(0), (0.1, -0.05, 0.02))
@@ -222,6 +272,15 @@ def test_bad_shapes_are_refused_naming_the_parameter():
         Box("body", (0.1, 0.1, 0.1))
     with pytest.raises(ValueError, match="shape"):
         plane_contacts("box", (0, 0, 0), (0, 0, 1))
+    from nsmb.spatial import ConvexHull
+
+    with pytest.raises(ValueError, match="vertices"):
+        ConvexHull(Frame.body(0), np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="could not be read"):
+        ConvexHull.from_mesh(Frame.body(0), "no-such-mesh.stl")
+    with pytest.raises(ValueError, match="no volume"):
+        ConvexHull.from_mesh(Frame.body(0), np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0],
+                                                      [1, 1, 0.0]]))
     with pytest.raises(ValueError, match="plane_frame"):
         plane_contacts(BOX, (0, 0, 0), (0, 0, 1), plane_frame="body 0")
     with pytest.raises(ValueError, match="face"):
