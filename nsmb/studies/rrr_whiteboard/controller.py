@@ -103,15 +103,17 @@ class ButterworthFilter:
 
 def circle_profile(t0: float, duration: float) -> tuple[JerkLimitedProfile, JerkLimitedProfile]:
     """The two passes ``ς: 0 → π`` and ``π → 0`` of the half circle, each lasting
-    ``duration / 2``, as App. G profiles.
+    ``duration / 2``, as App. G profiles (``duration >= 4.02`` s, else ``ValueError``).
 
     The thesis gives only the total duration. The App. G ratios ``v̄/ā = 1`` s and
     ``ā/j̄ = 0.005`` s are kept, so that a pass of ``T = π/v̄ + 1.005`` s has
     ``v̄ = π / (T − 1.005)`` (App. G, total ``T = D/v̄ + v̄/ā + ā/j̄``).
     """
     tp = 0.5 * float(duration)
-    if not (math.isfinite(tp) and tp > 1.005 + 1e-9):
-        raise ValueError(f"duration must exceed 2 x 1.005 s, got {duration!r}")
+    # the cruise phase must exist: π/v̄ >= v̄/ā + ā/j̄ = 1.005 s, i.e. a pass >= 2.01 s
+    if not (math.isfinite(tp) and tp >= 2.01):
+        raise ValueError(f"duration must be >= 4.02 s (two passes of >= 2.01 s), "
+                         f"got {duration!r}")
     v = math.pi / (tp - 1.005)
     a, j = v, v / 0.005
     p1 = JerkLimitedProfile(t0, 0.0, math.pi, v, a, j)

@@ -1,0 +1,53 @@
+"""Pieces of the whiteboard controller (nsmb.studies.rrr_whiteboard.controller)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from nsmb.studies.rrr_whiteboard.controller import ButterworthFilter, Timeline, circle_profile
+
+
+def test_butterworth_matches_scipy_and_has_its_gain():
+    ts = 5e-4
+    f = ButterworthFilter(4, 50.0, ts, 3)
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=(2000, 3))
+    y = np.array([f(xi) for xi in x])
+    # the sample-by-sample DF2T against scipy's own sosfilt on the same coefficients
+    b, a = signal.butter(4, 50.0, fs=1.0 / ts)
+    assert np.allclose(y, signal.lfilter(b, a, x, axis=0), atol=1e-12)
+    # unit DC gain and -3 dB at the (pre-warped) cut-off
+    w, hresp = signal.sosfreqz(f.sos, worN=[0.0, 50.0], fs=1.0 / ts)
+    assert abs(hresp[0]) == pytest.approx(1.0, abs=1e-12)
+    assert abs(hresp[1]) == pytest.approx(1 / math.sqrt(2), abs=1e-9)
+    with pytest.raises(ValueError, match="cutoff"):
+        ButterworthFilter(4, 1500.0, ts, 3)
+
+
+@pytest.mark.parametrize("total", [12.254, 8.958])
+def test_circle_passes_have_the_stated_durations(total):
+    p1, p2 = circle_profile(18.0, total)
+    assert p1.duration == pytest.approx(total / 2, abs=1e-12)
+    assert p2.t0 + p2.duration == pytest.approx(18.0 + total, abs=1e-12)
+    s_end, v_end, *_ = p2.evaluate(18.0 + total)
+    assert abs(s_end) < 1e-12 and abs(v_end) < 1e-12
+    s_mid, *_ = p1.evaluate(18.0 + total / 2)
+    assert s_mid == pytest.approx(math.pi, abs=1e-12)
+
+
+def test_timeline_validation():
+    with pytest.raises(ValueError, match="t_hic"):
+        Timeline(t_hic=5.0)
+    with pytest.raises(ValueError, match="radius"):
+        Timeline(radius=-1.0)
+    assert Timeline().t_end == pytest.approx(44.5)
+
+
+def test_circle_too_short_is_refused():
+    with pytest.raises(ValueError, match="duration"):
+        circle_profile(0.0, 4.0)
+    assert circle_profile(0.0, 4.02)[0].duration == pytest.approx(2.01, abs=1e-12)
