@@ -49,6 +49,7 @@ SCENES: dict[str, str] = {
     "teleop-contact": "nsmb.studies.teleop.contact",
     "disk-pile": "nsmb.studies.disk_pile.scene",
     "compare-grasps": "nsmb.studies.compare_grasps.scene",
+    "rrr-whiteboard": "nsmb.studies.rrr_whiteboard.scene",
 }
 #: the registered modules, in registry order
 SCENE_MODULES: list[str] = list(SCENES.values())

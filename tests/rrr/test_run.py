@@ -127,3 +127,27 @@ def test_sequence_and_outputs(with_friction):
     s = summary(r)
     md = table(s, title="short")
     assert "contact time" in md and f"{s['contact_time_s']:.3f}" in md
+
+
+def test_scene_writes_the_study_outputs(with_friction, tmp_path):
+    import json
+
+    from nsmb.studies import get_scene
+    from nsmb.studies.base import parse_overrides
+    from nsmb.studies.rrr_whiteboard.scene import to_trajectory
+
+    scene = get_scene("rrr-whiteboard")
+    p = parse_overrides(scene, ["joint_friction=0", "fast=true", "mu=0.3"])
+    assert p == {"joint_friction": 0.0, "fast": True, "mu": 0.3}
+    assert WhiteboardConfig(fast=True).timeline.d_circle == pytest.approx(8.958)
+    with pytest.raises(ValueError, match="joint_friction"):
+        WhiteboardConfig(joint_friction=-1.0)
+    out = to_trajectory(with_friction).write_dir(tmp_path / "run")
+    s = json.loads((out / "summary.json").read_text())
+    assert s["contact_time_s"] == pytest.approx(summary(with_friction)["contact_time_s"])
+    assert "| drawn circle radius (m) |" in (out / "table.md").read_text()
+    for f in ("whiteboard_circle.png", "whiteboard_forces.png", "whiteboard_log.npz",
+              "trajectory.npz", "stats.json"):
+        assert (out / f).is_file()
+    st = json.loads((out / "stats.json").read_text())
+    assert st["unconverged_steps"] == 0

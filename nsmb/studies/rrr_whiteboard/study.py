@@ -117,7 +117,6 @@ def build(cfg: WhiteboardConfig):
     jf = cfg.joint_friction * np.asarray(_arm.JOINT_FRICTION)
     model = _arm.whiteboard_model(mu=cfg.mu, joint_friction=jf, stiffness=cfg.stiffness,
                                   damping=cfg.damping)
-    chain = model.chains[0]
     n = int(round(cfg.duration / cfg.h)) + 1
     ctl = WhiteboardController(
         _arm.rrr_arm(), _arm.CONFIGURATIONS, _arm.A4, np.array(model.contacts[0].tangents()),
@@ -125,7 +124,6 @@ def build(cfg: WhiteboardConfig):
         gains_force=gains(0.0), tau_max=_arm.TORQUE_LIMITS, filter_cutoff=cfg.filter_cutoff,
         n_log=n)
     state0 = model.state(chain_q=[np.array(_arm.CONFIGURATIONS["A"])], chain_u=[np.zeros(3)])
-    del chain
     return model, ctl, state0
 
 
@@ -134,7 +132,12 @@ def run(cfg: WhiteboardConfig | None = None) -> WhiteboardRun:
     from nsmb.spatial import simulate
 
     cfg = WhiteboardConfig() if cfg is None else cfg
+    from nsmb.control.base import Sensors
+
     model, ctl, state0 = build(cfg)
+    # one call loads the controller's compiled kernels outside the engine's timed loop;
+    # simulate() resets the controller before the first step
+    ctl(0.5 * cfg.h, state0.q.copy(), state0.u.copy(), Sensors(h=cfg.h))
     res = simulate(model, state0, h=cfg.h, t_final=cfg.duration, controller=ctl)
     if res.status != "ok":
         raise FloatingPointError(f"whiteboard run failed: {res.status}")
@@ -174,6 +177,8 @@ def summary(r: WhiteboardRun) -> dict[str, Any]:
     * ``circle_radius_m`` / ``circle_centre_m``: circle fitted to the drawn path (the probe
       centre's ``(p_x, p_z)`` while in contact during the first pass); ``circle_rms_m``: its
       RMS distance from the reference half circle.
+
+    A figure whose phase the run does not reach (a shortened ``t_final``) is ``None``.
     """
     cfg, res, lg = r.config, r.res, r.log
     tl = cfg.timeline
@@ -188,12 +193,18 @@ def summary(r: WhiteboardRun) -> dict[str, Any]:
         sel = (t >= t0) & (t < t1)
         return a[sel].mean(axis=0) if sel.any() else np.full(a.shape[1:], np.nan)
 
-    fn_contact = float(mean(F[:, 1], tl.t_circle - 1.0, tl.t_circle))
-    fn_rest = float(mean(F[:, 1], tl.t_push - 2.0, tl.t_push))
-    ft_rest = mean(F[:, [0, 2]], tl.t_push - 2.0, tl.t_push)
+    def or_none(x):
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        if np.any(np.isnan(x)):
+            return None
+        return float(x[0]) if x.size == 1 else x.tolist()
+
+    fn_contact = or_none(mean(F[:, 1], tl.t_circle - 1.0, tl.t_circle))
+    fn_rest = or_none(mean(F[:, 1], tl.t_push - 2.0, tl.t_push))
+    ft_rest = or_none(mean(F[:, [0, 2]], tl.t_push - 2.0, tl.t_push))
     t_end_move = tl.t_move1 + tl.d_move1 + tl.d_move2
     k_end = int(np.searchsorted(t, t_end_move))
-    err = np.abs(lg["q_d"][k_end] - lg["q"][k_end])
+    err = (np.abs(lg["q_d"][k_end] - lg["q"][k_end]).tolist() if k_end < len(t) else None)
     t_mid = tl.t_circle + 0.5 * tl.d_circle
     in_pass = (t >= tl.t_circle) & (t < t_mid)
     # contact per sample: the engine's impulse of the step the sample belongs to
@@ -207,16 +218,16 @@ def summary(r: WhiteboardRun) -> dict[str, Any]:
         centre = c.tolist()
         c_ref = lg["r_d"][sel][0, 1:] + np.array([0.0, tl.radius])
         rms = float(np.sqrt(np.mean((np.hypot(x - c_ref[0], z - c_ref[1]) - tl.radius) ** 2)))
-    contact_frac_circle = float(touching[(t >= tl.t_circle) & (t < tl.t_circle + tl.d_circle)]
-                                .mean())
+    on_circle = (t >= tl.t_circle) & (t < tl.t_circle + tl.d_circle)
+    contact_frac_circle = float(touching[on_circle].mean()) if on_circle.any() else None
     sat = np.any(lg["tau"] != lg["tau_cmd"], axis=1)
     n = res.steps
     return {
         "contact_time_s": t_contact,
         "normal_force_after_contact_N": fn_contact,
         "normal_force_rest_N": fn_rest,
-        "tangential_force_rest_N": ft_rest.tolist(),
-        "joint_error_end_of_motion_rad": err.tolist(),
+        "tangential_force_rest_N": ft_rest,
+        "joint_error_end_of_motion_rad": err,
         "circle_radius_m": radius,
         "circle_centre_m": centre,
         "circle_rms_m": rms,
