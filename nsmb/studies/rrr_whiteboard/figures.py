@@ -86,6 +86,10 @@ def save_figures(r, out: str | Path) -> list[Path]:
         ax[i].plot(t, lg["F"][:, i], lw=0.8, label="50 Hz Butterworth")
         ax[i].set_ylabel(rf"$f_{nm}$ [N]")
         marks(ax[i])
+        if i != 1:  # the raw impact spike would hide the filtered force
+            lo, hi = np.nanmin(lg["F"][:, i]), np.nanmax(lg["F"][:, i])
+            pad = 0.2 * max(hi - lo, 1.0)
+            ax[i].set_ylim(lo - pad, hi + pad)
     ax[1].plot(t, lg["f_d"][:, 0], "k--", lw=0.7, label=r"$f_{d,n}$")
     ax[1].set_ylim(-20, 15)
     ax[0].legend(fontsize=8, ncol=2)
