@@ -78,5 +78,9 @@ def test_model_rows_and_bad_input():
         arm.whiteboard_model(mu=-0.1)
     with pytest.raises(ValueError, match="joint_friction"):
         arm.whiteboard_model(joint_friction=(1.0, -1.0, 0.0))
+    with pytest.raises(ValueError, match="stiffness"):
+        arm.whiteboard_model(stiffness=0.0)
+    with pytest.raises(ValueError, match="damping"):
+        arm.whiteboard_model(damping=10.0)
     with pytest.raises(ValueError, match="masses"):
         arm.rrr_arm(masses=(1.0, 0.0, 1.0))

@@ -145,7 +145,8 @@ def test_scene_writes_the_study_outputs(with_friction, tmp_path):
     out = to_trajectory(with_friction).write_dir(tmp_path / "run")
     s = json.loads((out / "summary.json").read_text())
     assert s["contact_time_s"] == pytest.approx(summary(with_friction)["contact_time_s"])
-    assert "| drawn circle radius (m) |" in (out / "table.md").read_text()
+    md = (out / "table.md").read_text()
+    assert "| drawn circle radius (m; thesis: the reference R) |" in md
     for f in ("whiteboard_circle.png", "whiteboard_forces.png", "whiteboard_log.npz",
               "trajectory.npz", "stats.json"):
         assert (out / f).is_file()

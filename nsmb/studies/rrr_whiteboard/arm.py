@@ -172,7 +172,7 @@ def whiteboard_model(*, mu: float = 0.2, joint_friction: ArrayLike | float = JOI
     ------
     ValueError
         Naming the parameter: ``mu < 0``, a negative or non-finite joint friction, a
-        non-positive stiffness, damping on a rigid contact.
+        non-positive stiffness, a negative damping or damping on a rigid contact.
     """
     from nsmb.spatial import Frame, PointContact, SpatialModel
 
@@ -182,6 +182,18 @@ def whiteboard_model(*, mu: float = 0.2, joint_friction: ArrayLike | float = JOI
     jf = np.broadcast_to(np.asarray(joint_friction, dtype=np.float64), (3,)).astype(float)
     if not np.all(np.isfinite(jf)) or np.any(jf < 0.0):
         raise ValueError(f"joint_friction must be finite and >= 0 (N m), got {joint_friction!r}")
+    try:
+        stiffness, damping = float(stiffness), float(damping)
+    except (TypeError, ValueError):
+        raise ValueError(f"stiffness and damping must be numbers, got {stiffness!r}, "
+                         f"{damping!r}") from None
+    if not stiffness > 0.0:
+        raise ValueError(f"stiffness must be > 0 (inf for a rigid contact), got {stiffness!r}")
+    if not (math.isfinite(damping) and damping >= 0.0):
+        raise ValueError(f"damping must be a finite number >= 0, got {damping!r}")
+    if math.isinf(stiffness) and damping != 0.0:
+        raise ValueError(f"damping must be 0 for a rigid contact (stiffness = inf), "
+                         f"got {damping!r}")
     chain = rrr_arm() if chain is None else chain
     probe = PointContact(Frame.chain(0), probe_radius, (0.0, -A4, 0.0), (0.0, 1.0, 0.0),
                          mu=mu, k=stiffness, d=damping, name="probe/whiteboard")

@@ -26,7 +26,9 @@ second-order sections, direct form II transposed (:class:`ButterworthFilter`).
 
 The torques are saturated at the actuator limits after either law. The controller runs at
 the samples ``t_k = k T_s`` (:class:`nsmb.control.base.SampleClock`) and holds its output in
-between; on the engine's step ``h = T_s`` it runs once per step.
+between; on the engine's step ``h = T_s`` it runs once per step. A sample evaluates the
+references at ``t_k`` on the measurement of the call that runs it, which the engine takes
+at the step's midpoint, half a step after ``t_k``.
 """
 
 from __future__ import annotations

@@ -94,4 +94,4 @@ SCENE = Scene(
     description="direct-drive RRR arm drawing a half circle on a whiteboard with FT-HIC "
                 "(thesis §2.8; --set fast=true: App. B.2)",
     defaults=_DEFAULTS, run=_run, h=5e-4, t_final=WhiteboardConfig().duration,
-    options=("h", "t_final", "progress"))
+    options=("h", "t_final"))

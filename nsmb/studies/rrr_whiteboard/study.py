@@ -252,7 +252,7 @@ _ROWS = (
     ("normal_force_rest_N", "normal force at rest after the circle (N)", "{:.2f}"),
     ("tangential_force_rest_N", "tangential forces at rest (f_x, f_z) (N)", "{:.2f}"),
     ("joint_error_end_of_motion_rad", "joint errors at the end of the moves (rad)", "{:.2g}"),
-    ("circle_radius_m", "drawn circle radius (m)", "{:.4f}"),
+    ("circle_radius_m", "drawn circle radius (m; thesis: the reference R)", "{:.4f}"),
 )
 
 
