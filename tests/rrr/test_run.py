@@ -17,8 +17,8 @@ from nsmb.studies.rrr_whiteboard import arm
 from nsmb.studies.rrr_whiteboard.controller import Timeline
 from nsmb.studies.rrr_whiteboard.study import WhiteboardConfig, run, summary, table
 
-SHORT = Timeline(t_move1=0.2, d_move1=1.0, d_move2=0.5, t_hic=1.8, t_force=2.3, t_circle=3.3,
-                 d_circle=5.0, t_push=8.5, d_push=0.5, t_back=9.0, back_duration=1.0)
+SHORT = Timeline(t_move1=0.2, d_move1=1.0, d_move2=0.5, t_hic=1.8, t_force=2.3, t_circle=3.8,
+                 d_circle=4.5, t_push=8.5, d_push=0.5, t_back=9.0, back_duration=1.0)
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +28,14 @@ def frictionless():
 
 @pytest.fixture(scope="module")
 def with_friction():
-    return run(WhiteboardConfig(timeline=SHORT))
+    # light joint friction (a quarter of the default levels): the arm reaches the set-point
+    return run(WhiteboardConfig(timeline=SHORT, joint_friction=0.25))
+
+
+@pytest.fixture(scope="module")
+def sticking():
+    # the default levels, up to the first contact and a little after
+    return run(WhiteboardConfig(timeline=SHORT, t_final=SHORT.t_circle))
 
 
 def predicted_contact_time(r_n0: float) -> float:
@@ -72,7 +79,7 @@ def test_drawn_radius(frictionless, with_friction):
         assert s["circle_rms_m"] < 2e-3
 
 
-def _check_complementarity(r):
+def _check_complementarity(r, *, circle: bool = True):
     res, model = r.res, r.model
     h = r.config.h
     tol = 1e-8  # 10 x the step problems' natural-map tolerance (1e-9), impulses in N s
@@ -91,7 +98,7 @@ def _check_complementarity(r):
     nt, ngt = np.linalg.norm(lt, axis=1), np.linalg.norm(gt, axis=1)
     assert np.all(nt <= mu * ln + tol)
     slide = act & (ngt > 1e-4)
-    assert slide.sum() > 1000
+    assert slide.sum() > (1000 if circle else 0)
     dirn = -gt[slide] / ngt[slide, None]
     assert np.all(np.abs(lt[slide] - mu * ln[slide, None] * dirn) <= tol)
     # joint friction rows: −Λ_F ∈ h τ_c Sign(u_E)
@@ -110,9 +117,10 @@ def _check_complementarity(r):
     return act.sum()
 
 
-def test_every_step_is_complementary(frictionless, with_friction):
+def test_every_step_is_complementary(frictionless, with_friction, sticking):
     for r in (frictionless, with_friction):
         assert _check_complementarity(r) > 1000  # the contact phase is covered
+    assert _check_complementarity(sticking, circle=False) > 100  # contact after the approach
 
 
 def test_sequence_and_outputs(with_friction):
@@ -152,3 +160,17 @@ def test_scene_writes_the_study_outputs(with_friction, tmp_path):
         assert (out / f).is_file()
     st = json.loads((out / "stats.json").read_text())
     assert st["unconverged_steps"] == 0
+
+
+def test_default_friction_slows_the_approach(sticking, frictionless):
+    # the free-space push of (2.56) at θ_C asks for |τ| ≈ (4.9, 2.4, 2.6) N m (arm.py), about
+    # the default levels (6, 4, 2) N m: joint 1 sticks throughout, the others slide with
+    # little net torque, and the probe arrives much later than without friction
+    s, s0 = summary(sticking), summary(frictionless)
+    assert s["contact_time_s"] > s0["contact_time_s"] + 0.5
+    res = sticking.res
+    steps = (res.t[1:] > SHORT.t_force) & (res.t[1:] < s["contact_time_s"])
+    uE = res.u[1:][steps]
+    assert np.all(np.abs(uE[:, 0]) <= 1e-6)
+    assert np.all(np.abs(res.lambda_f[steps, 0]) < sticking.config.h * 6.0)
+    assert np.max(np.abs(uE[:, 2])) > 0.01

@@ -37,9 +37,15 @@ Signorini–Coulomb :class:`nsmb.spatial.PointContact` with friction coefficient
 with a finite stiffness, the compliant (Kelvin–Voigt) variant of the same class, which keeps
 the Coulomb friction.
 
-Joint friction. The thesis reports stick-slip joint friction (§2.8.1) without values. Each
-joint carries a set-valued Coulomb row ``−τ_f,i ∈ τ_c,i Sign(θ̇_i)``
-(:attr:`nsmb.spatial.SpatialModel.joint_coulomb`), default :data:`JOINT_FRICTION` (N m).
+Joint friction. The thesis reports stick-slip joint friction (§2.8.1) without values, and an
+approach to the board that took about 1.2 s where the nominal model predicts about 0.1 s:
+friction dominated it. Each joint carries a set-valued Coulomb row
+``−τ_f,i ∈ τ_c,i Sign(θ̇_i)`` (:attr:`nsmb.spatial.SpatialModel.joint_coulomb`), default
+:data:`JOINT_FRICTION` = (6, 4, 2) N m, 10–13 % of the nominal torques. The levels are chosen
+against that report: FT-HIC's free-space push at ``θ_C`` (``f_d,n = −10`` N) asks for the
+joint torques ``M̂ 𝕁⁻¹ u ≈ (4.9, −2.4, 2.6)`` N m, about the size of these levels, so joint 1
+sticks, joints 2 and 3 slide against their friction with little net torque left, and the
+probe takes about 1 s to reach the board (``docs/rrr-whiteboard.md``).
 """
 
 from __future__ import annotations
@@ -67,8 +73,9 @@ A4 = 0.426
 PROBE_RADIUS = 0.005
 #: nominal torques of the three Dynaserv DM motors (N m), §2.8.1
 TORQUE_LIMITS = (60.0, 30.0, 15.0)
-#: default set-valued Coulomb level per joint (N m): chosen, the thesis gives none
-JOINT_FRICTION = (1.5, 1.0, 0.5)
+#: default set-valued Coulomb level per joint (N m): chosen (module docstring), the thesis
+#: gives none
+JOINT_FRICTION = (6.0, 4.0, 2.0)
 
 _PI = math.pi
 #: the known configurations of §2.8.2

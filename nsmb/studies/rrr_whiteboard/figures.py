@@ -117,8 +117,15 @@ def save_figures(r, out: str | Path) -> list[Path]:
         ax[1, j].plot(t, lg["r_d"][:, 1 + j] - lg["r_e"][:, 1 + j], lw=0.7)
         ax[1, j].set_ylabel(rf"$e_{nm}$ [m]")
         ax[1, j].set_xlabel("t [s]")
-        for a in ax[:, j]:
+        win = (t >= tl.t_hic) & (t <= tl.t_back)
+        for a, ys in ((ax[0, j], (lg["r_d"][win, 1 + j], lg["r_e"][win, 1 + j])),
+                      (ax[1, j], (lg["r_d"][win, 1 + j] - lg["r_e"][win, 1 + j],))):
             a.set_xlim(tl.t_hic, tl.t_back)
+            y = np.concatenate(ys)
+            if y.size:
+                lo, hi = float(np.nanmin(y)), float(np.nanmax(y))
+                pad = 0.1 * max(hi - lo, 1e-4)
+                a.set_ylim(lo - pad, hi + pad)
             marks(a)
     ax[0, 0].legend(fontsize=8)
     fig.suptitle("Tangential tracking (FT-HIC phases)")
