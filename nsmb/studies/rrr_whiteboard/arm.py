@@ -24,7 +24,7 @@ Inertia. The masses and inertias of ref. [81] are not in the thesis either. The 
 :data:`LINK_MASSES` etc. are chosen for a direct-drive arm of this size: each distal motor
 is a mass on its parent link (the elbow motor at the end of link 2), link 3 is an aluminium
 arm carrying the F/T sensor and the probe. With them, the gravity torque of joint 2 is at
-most 17.9 N m (arm stretched horizontally) and that of joint 3 at most 5.2 N m, below the
+most 17.9 N m (arm stretched horizontally) and that of joint 3 at most 5.1 N m, below the
 nominal torques 60, 30 and 15 N m of the Dynaserv DM motors (§2.8.1); along the
 experiment's moves (2.110) the inverse-dynamics torques stay below 60 % of the limits
 (``tests/studies/test_rrr_whiteboard.py``).
@@ -38,8 +38,8 @@ with a finite stiffness, the compliant (Kelvin–Voigt) variant of the same clas
 the Coulomb friction.
 
 Joint friction. The thesis reports stick-slip joint friction (§2.8.1) without values, and an
-approach to the board that took about 1.2 s where the nominal model predicts about 0.1 s:
-friction dominated it. Each joint carries a set-valued Coulomb row
+approach to the board that took about 1.2 s where the frictionless closed loop needs about
+0.14 s: friction dominated it. Each joint carries a set-valued Coulomb row
 ``−τ_f,i ∈ τ_c,i Sign(θ̇_i)`` (:attr:`nsmb.spatial.SpatialModel.joint_coulomb`), default
 :data:`JOINT_FRICTION` = (6, 4, 2) N m, 10–13 % of the nominal torques. The levels are chosen
 against that report: FT-HIC's free-space push at ``θ_C`` (``f_d,n = −10`` N) asks for the
