@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 
 from nsmb.studies.rrr_whiteboard import arm
 from nsmb.studies.rrr_whiteboard.controller import Timeline
-from nsmb.studies.rrr_whiteboard.study import WhiteboardConfig, run, summary, table
+from nsmb.studies.rrr_whiteboard.study import WhiteboardConfig, comparison, run, summary, table
 
 SHORT = Timeline(t_move1=0.2, d_move1=1.0, d_move2=0.5, t_hic=1.8, t_force=2.3, t_circle=3.8,
                  d_circle=4.5, t_push=8.5, d_push=0.5, t_back=9.0, back_duration=1.0)
@@ -174,3 +174,12 @@ def test_default_friction_slows_the_approach(sticking, frictionless):
     assert np.all(np.abs(uE[:, 0]) <= 1e-6)
     assert np.all(np.abs(res.lambda_f[steps, 0]) < sticking.config.h * 6.0)
     assert np.max(np.abs(uE[:, 2])) > 0.01
+
+
+def test_comparison_has_one_column_per_run(frictionless, with_friction):
+    s0, s1 = summary(frictionless), summary(with_friction)
+    md = comparison({"none": s0, "light": s1})
+    head, rule, *rows = md.strip().splitlines()
+    assert head.count("|") == 5 and rule.count("---") == 4
+    contact = next(r for r in rows if r.startswith("| contact time"))
+    assert f"{s0['contact_time_s']:.3f}" in contact and f"{s1['contact_time_s']:.3f}" in contact

@@ -26,7 +26,8 @@ from nsmb.studies.rrr_whiteboard.controller import (
 
 Array = NDArray[np.float64]
 
-__all__ = ["THESIS", "WhiteboardConfig", "WhiteboardRun", "run", "summary", "table"]
+__all__ = ["THESIS", "WhiteboardConfig", "WhiteboardRun", "comparison", "run", "summary",
+           "table"]
 
 #: App. B.2's circle duration (s)
 FAST_CIRCLE = 8.958
@@ -273,4 +274,29 @@ def table(s: dict[str, Any], *, title: str = "") -> str:
     lines.append("")
     lines.append(f"{s['steps']} steps, {s['us_per_step']:.1f} µs/step, real-time factor "
                  f"{s['real_time_factor']:.2f}, {s['unconverged_steps']} unconverged steps.")
+    return "\n".join(lines) + "\n"
+
+
+def comparison(summaries: dict[str, dict[str, Any]]) -> str:
+    """Markdown table: the :data:`THESIS` figures and one column per run (``{label:
+    summary}``, :func:`summary`), plus the path's RMS distance from the reference circle."""
+    def fmt(v: Any, f: str) -> str:
+        if v is None:
+            return "–"
+        if isinstance(v, list | tuple):
+            return ", ".join(f.format(x) for x in v)
+        return f.format(v)
+
+    labels = list(summaries)
+    lines = ["| quantity | thesis §2.8.2 | " + " | ".join(labels) + " |",
+             "|---|---|" + "---|" * len(labels)]
+    for key, label, f in _ROWS:
+        cells = [fmt(summaries[k].get(key), f) for k in labels]
+        lines.append(f"| {label} | {fmt(THESIS[key], f)} | " + " | ".join(cells) + " |")
+    cells = [fmt(summaries[k].get("circle_rms_m"), "{:.2g}") for k in labels]
+    lines.append("| RMS distance of the path from the reference circle (m) | – | "
+                 + " | ".join(cells) + " |")
+    cells = [f"{summaries[k]['us_per_step']:.0f}, {summaries[k]['real_time_factor']:.2f}"
+             for k in labels]
+    lines.append("| µs/step, real-time factor | – | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
