@@ -56,6 +56,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nsmb.robots import SerialChain
+from nsmb.spatial import SpatialModel
 
 Array = NDArray[np.float64]
 
@@ -156,7 +157,8 @@ def rrr_arm(*, masses: ArrayLike = LINK_MASSES, name: str = "rrr") -> SerialChai
 
 def whiteboard_model(*, mu: float = 0.2, joint_friction: ArrayLike | float = JOINT_FRICTION,
                      stiffness: float = math.inf, damping: float = 0.0,
-                     probe_radius: float = PROBE_RADIUS, chain: SerialChain | None = None):
+                     probe_radius: float = PROBE_RADIUS, chain: SerialChain | None = None
+                     ) -> SpatialModel:
     """The arm, the probe and the whiteboard as a :class:`nsmb.spatial.SpatialModel`.
 
     Parameters
@@ -181,7 +183,7 @@ def whiteboard_model(*, mu: float = 0.2, joint_friction: ArrayLike | float = JOI
         Naming the parameter: ``mu < 0``, a negative or non-finite joint friction, a
         non-positive stiffness, a negative damping or damping on a rigid contact.
     """
-    from nsmb.spatial import Frame, PointContact, SpatialModel
+    from nsmb.spatial import Frame, PointContact
 
     mu = float(mu)
     if not (math.isfinite(mu) and mu >= 0.0):

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from nsmb.studies.rrr_whiteboard import arm as _arm
+from nsmb.studies.rrr_whiteboard.study import WhiteboardRun
 
 __all__ = ["save_figures"]
 
@@ -33,7 +34,7 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def save_figures(r, out: str | Path) -> list[Path]:
+def save_figures(r: WhiteboardRun, out: str | Path) -> list[Path]:
     """Write the figures of a :class:`~nsmb.studies.rrr_whiteboard.study.WhiteboardRun`
     into ``out``; returns their paths."""
     import matplotlib
@@ -48,7 +49,7 @@ def save_figures(r, out: str | Path) -> list[Path]:
     events = (tl.t_hic, tl.t_force, tl.t_circle, tl.t_circle + tl.d_circle, tl.t_push,
               tl.t_back)
 
-    def marks(ax):
+    def marks(ax) -> None:
         for te in events:
             ax.axvline(te, color="0.8", lw=0.6, zorder=0)
 

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nsmb.control.ft_impedance import ImpedanceGains
+from nsmb.spatial import SpatialModel, SpatialState
 from nsmb.studies.rrr_whiteboard import arm as _arm
 from nsmb.studies.rrr_whiteboard.controller import (
     PHASE_FORCE,
@@ -113,8 +114,8 @@ class WhiteboardRun:
         return int(self.res.steps)
 
 
-def build(cfg: WhiteboardConfig):
-    """``(model, controller, state0)`` of ``cfg``."""
+def build(cfg: WhiteboardConfig) -> tuple[SpatialModel, WhiteboardController, SpatialState]:
+    """``(model, controller, state0)`` of ``cfg``: the arm at rest at ``θ_A``."""
     jf = cfg.joint_friction * np.asarray(_arm.JOINT_FRICTION)
     model = _arm.whiteboard_model(mu=cfg.mu, joint_friction=jf, stiffness=cfg.stiffness,
                                   damping=cfg.damping)
@@ -194,7 +195,7 @@ def summary(r: WhiteboardRun) -> dict[str, Any]:
         sel = (t >= t0) & (t < t1)
         return a[sel].mean(axis=0) if sel.any() else np.full(a.shape[1:], np.nan)
 
-    def or_none(x):
+    def or_none(x: Any) -> float | list | None:
         x = np.atleast_1d(np.asarray(x, dtype=float))
         if np.any(np.isnan(x)):
             return None
