@@ -51,3 +51,33 @@ def test_circle_too_short_is_refused():
     with pytest.raises(ValueError, match="duration"):
         circle_profile(0.0, 4.0)
     assert circle_profile(0.0, 4.02)[0].duration == pytest.approx(2.01, abs=1e-12)
+
+
+def test_encoder_measurement_quantises_and_differentiates():
+    from nsmb.control.ft_impedance import ImpedanceGains
+    from nsmb.studies.rrr_whiteboard import arm
+    from nsmb.studies.rrr_whiteboard.controller import ENCODER_STEP, WhiteboardController
+
+    g = ImpedanceGains(alpha1=0.8)
+    ts = 5e-4
+    c = WhiteboardController(arm.rrr_arm(), arm.CONFIGURATIONS, arm.A4, np.eye(3)[[2, 0]],
+                             Timeline(), period=ts, kp=900.0, kv=60.0, gains_hold=g,
+                             gains_force=g, tau_max=arm.TORQUE_LIMITS, encoder=True)
+    w = np.array([0.5, -0.2, 0.05])
+    q0 = np.array(arm.CONFIGURATIONS["C"])
+    n = 600
+    qs, us = [], []
+    for k in range(n):
+        q = q0 + w * k * ts
+        qm, um = c.measure(q, np.zeros(3))
+        assert np.all(np.abs(qm - q) <= 0.5 * ENCODER_STEP + 1e-15)
+        qs.append(qm)
+        us.append(um)
+    us = np.array(us)
+    # unit DC gain: over the last 0.1 s the filtered differences average to the telescoped
+    # difference of the quantised angles, w to within 2 encoder steps / 0.1 s, plus as much
+    # again for the filter's settled delay shifting the window by a few samples
+    last = slice(n - 200, n)
+    assert np.allclose(us[last].mean(axis=0), w, atol=4 * ENCODER_STEP / 0.1)
+    c.reset()
+    assert np.all(c.measure(q0, np.ones(3))[1] == 0.0)  # first sample after a reset: at rest

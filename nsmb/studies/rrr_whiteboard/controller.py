@@ -24,6 +24,10 @@ through a 4th-order Butterworth low-pass at 50 Hz (§2.8.1). It is designed with
 ``T_s`` by the bilinear transform with the cut-off pre-warped, and run sample by sample in
 second-order sections, direct form II transposed (:class:`ButterworthFilter`).
 
+Joint angles and velocities are the engine's by default; with ``encoder=True`` they are
+measured as in the experiment (quantised angles, velocities by differencing through an 80 Hz
+Butterworth, :meth:`WhiteboardController.measure`).
+
 The torques are saturated at the actuator limits after either law. The controller runs at
 the samples ``t_k = k T_s`` (:class:`nsmb.control.base.SampleClock`) and holds its output in
 between; on the engine's step ``h = T_s`` it runs once per step. A sample evaluates the
@@ -171,6 +175,11 @@ class Timeline:
         return self.t_back + self.back_duration
 
 
+#: encoder resolution (rad): 655360 pulses per revolution (§2.8.1)
+ENCODER_STEP = 2.0 * math.pi / 655360
+#: cut-off of the velocity filter (Hz), §2.8.1
+VELOCITY_CUTOFF = 80.0
+
 #: phase codes of the log
 PHASE_JOINT, PHASE_HOLD, PHASE_FORCE, PHASE_PUSH, PHASE_RELEASE, PHASE_BACK = range(6)
 
@@ -200,6 +209,10 @@ class WhiteboardController:
         Symmetric torque limits (N m).
     filter_cutoff : float
         Force-sensor low-pass cut-off (Hz); ``0`` reads the force unfiltered.
+    encoder : bool
+        Measure as the experiment does (§2.8.1): joint angles quantised to the encoders'
+        655360 pulses per revolution and velocities by differencing them, filtered by a
+        4th-order Butterworth at 80 Hz. ``False`` (default): the engine's ``(q, u)``.
     n_log : int
         Rows preallocated for the log (one per sample).
     """
@@ -207,7 +220,8 @@ class WhiteboardController:
     def __init__(self, model: SerialChain, theta: dict, a4: float, tangents: ArrayLike,
                  timeline: Timeline, *, period: float, kp: float, kv: float,
                  gains_hold: ImpedanceGains, gains_force: ImpedanceGains,
-                 tau_max: ArrayLike, filter_cutoff: float = 50.0, n_log: int = 0) -> None:
+                 tau_max: ArrayLike, filter_cutoff: float = 50.0, encoder: bool = False,
+                 n_log: int = 0) -> None:
         for nm, v in (("kp", kp), ("kv", kv)):
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{nm} must be a finite number > 0, got {v!r}")
@@ -225,6 +239,9 @@ class WhiteboardController:
         self.circle = circle_profile(timeline.t_circle, timeline.d_circle)
         self.filter = (ButterworthFilter(4, filter_cutoff, self.period, 3)
                        if filter_cutoff > 0 else None)
+        self.encoder = bool(encoder)
+        self.vel_filter = (ButterworthFilter(4, VELOCITY_CUTOFF, self.period, 3)
+                           if self.encoder else None)
         self.clock = SampleClock(self.period)
         self.Jr = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
         self.n_log = int(n_log)
@@ -239,6 +256,9 @@ class WhiteboardController:
         self.clock.reset()
         if self.filter is not None:
             self.filter.reset()
+        if self.vel_filter is not None:
+            self.vel_filter.reset()
+        self.q_enc_prev: Array | None = None
         self.tau = np.zeros(3)
         self.r_set: Array | None = None      # task set-point latched at t_hic
         self.rn_release: float | None = None  # normal set-point latched at the release
@@ -296,8 +316,20 @@ class WhiteboardController:
             self._sample(k * self.period, q, u, F_raw)
         return self.tau
 
+    def measure(self, q: Array, u: Array) -> tuple[Array, Array]:
+        """The joint measurement of one sample: ``(q, u)`` itself, or with ``encoder`` the
+        quantised angles and their filtered backward difference (zero velocity at the first
+        sample)."""
+        if not self.encoder:
+            return q, u
+        q_m = np.round(q / ENCODER_STEP) * ENCODER_STEP
+        prev = q_m if self.q_enc_prev is None else self.q_enc_prev
+        self.q_enc_prev = q_m
+        return q_m, self.vel_filter((q_m - prev) / self.period)
+
     def _sample(self, t: float, q: Array, u: Array, F_raw: Array) -> None:
         tl = self.tl
+        q, u = self.measure(q, u)
         F = self.filter(F_raw) if self.filter is not None else F_raw
         M, b = mass_bias(self.model, q, u)
         p = ee_pose(self.model, q)[:3, 3]
