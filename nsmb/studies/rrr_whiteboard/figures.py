@@ -1,16 +1,17 @@
 """Thesis-style figures of the whiteboard run (after Figs. 2.11–2.17 of §2.8.2).
 
-* ``whiteboard_joints.png`` — joint references (2.110) and errors during the joint-space phases
-  (Fig. 2.11);
-* ``whiteboard_torques.png`` — commanded joint torques and the limits (Fig. 2.12);
-* ``whiteboard_forces.png`` — filtered F/T force of the probe on the board, ``f_x, f_y, f_z``, with
-  the raw (unfiltered) reading behind it and the normal set-point (Figs. 2.13, 2.15);
-* ``whiteboard_normal_position.png`` — ``r_e,n = p_y + a4`` and the probe radius at which it touches
-  (Fig. 2.14);
-* ``whiteboard_tangential.png`` — ``p_x``, ``p_z`` against the half-circle reference and the errors
-  (Fig. 2.16);
-* ``whiteboard_circle.png`` — the drawn path in the ``(p_x, p_z)`` plane while touching, against the
-  reference half circle (Fig. 2.17).
+* ``whiteboard_joints.png`` — joint references (2.110) and errors during the joint-space
+  phases (Fig. 2.11);
+* ``whiteboard_torques.png`` — joint torques and the limits (Fig. 2.12);
+* ``whiteboard_forces.png`` — filtered F/T force of the probe on the board, ``f_x, f_y, f_z``,
+  with the raw (unfiltered) reading behind it and the normal set-point (tangential: Fig.
+  2.13, normal: Fig. 2.14);
+* ``whiteboard_tangential.png`` — ``p_x``, ``p_z`` against the half-circle reference and the
+  errors (Fig. 2.15);
+* ``whiteboard_normal_position.png`` — ``r_e,n = p_y + a4`` and the probe radius at which it
+  touches (Fig. 2.16);
+* ``whiteboard_circle.png`` — the drawn path in the ``(p_x, p_z)`` plane while touching,
+  against the reference half circle (Fig. 2.17).
 """
 
 from __future__ import annotations
