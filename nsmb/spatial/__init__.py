@@ -22,7 +22,15 @@ from nsmb.spatial.model import (
     SpatialState,
     Weld,
 )
-from nsmb.spatial.shapes import Box, Capsule, ConvexHull, plane_contacts
+from nsmb.spatial.shapes import (
+    Box,
+    Capsule,
+    ConvexHull,
+    Sphere,
+    chain_plane_contacts,
+    collision_shapes,
+    plane_contacts,
+)
 from nsmb.spatial.simulate import (
     SPATIAL_SOLVERS,
     SpatialResult,
@@ -43,9 +51,12 @@ __all__ = [
     "SpatialModel",
     "SpatialResult",
     "SpatialState",
+    "Sphere",
     "StopSimulation",
     "Weld",
+    "chain_plane_contacts",
     "check_solver",
+    "collision_shapes",
     "plane_contacts",
     "simulate",
 ]

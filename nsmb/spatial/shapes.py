@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from itertools import product
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -35,7 +36,8 @@ from nsmb.spatial.model import Frame, FreeBody, PointContact, _pos
 
 Array = NDArray[np.float64]
 
-__all__ = ["Box", "Capsule", "ConvexHull", "plane_contacts"]
+__all__ = ["Box", "Capsule", "ConvexHull", "Sphere", "chain_plane_contacts", "collision_shapes",
+           "plane_contacts"]
 
 
 def _frame(frame: Frame) -> Frame:
@@ -98,6 +100,22 @@ class Box:
         m = _pos("mass", mass)
         return FreeBody(m, m / 3.0 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b]),
                         name)
+
+
+@dataclass(frozen=True)
+class Sphere:
+    """A sphere of ``radius`` centred at the origin of ``frame`` (one point contact)."""
+
+    frame: Frame
+    radius: float
+
+    def __post_init__(self) -> None:
+        _frame(self.frame)
+        object.__setattr__(self, "radius", _pos("radius", self.radius))
+
+    def spheres(self) -> list[tuple[Frame, float]]:
+        """The sphere itself."""
+        return [(self.frame, self.radius)]
 
 
 @dataclass(frozen=True)
@@ -168,12 +186,15 @@ class ConvexHull:
         object.__setattr__(self, "radius", _pos("radius", self.radius, allow_zero=True))
 
     @classmethod
-    def from_mesh(cls, frame: Frame, mesh, *, scale: float = 1.0,
-                  radius: float = 0.0) -> ConvexHull:
+    def from_mesh(cls, frame: Frame, mesh, *, scale: ArrayLike = 1.0, radius: float = 0.0,
+                  center: bool = True) -> ConvexHull:
         """The convex hull of ``mesh`` (a path trimesh loads, or a ``trimesh.Trimesh``),
-        scaled by ``scale`` and centred on its centre of mass."""
+        scaled by ``scale`` (one factor or one per axis) and, with ``center``, moved so
+        that its centre of mass is the frame's origin (``center=False`` keeps the mesh's
+        own coordinates: a robot link's collision mesh in its link frame)."""
         hull = _hull(mesh, scale)
-        return cls(frame, np.asarray(hull.vertices) - np.asarray(hull.center_mass), radius)
+        v = np.asarray(hull.vertices)
+        return cls(frame, v - np.asarray(hull.center_mass) if center else v, radius)
 
     def spheres(self) -> list[tuple[Frame, float]]:
         """One sphere ``(frame, radius)`` per vertex, in the vertices' order."""
@@ -191,7 +212,7 @@ class ConvexHull:
         return FreeBody(m, m * np.asarray(hull.moment_inertia) / float(hull.mass), name)
 
 
-def _hull(mesh, scale: float):
+def _hull(mesh, scale: ArrayLike):
     """The convex hull (a ``trimesh.Trimesh``) of a mesh, a mesh file or a vertex array."""
     import trimesh
 
@@ -203,16 +224,19 @@ def _hull(mesh, scale: float):
     # trimesh divides by the volume of a flat hull (refused below)
     with np.errstate(divide="ignore", invalid="ignore"):
         m = (trimesh.Trimesh(vertices=mesh) if isinstance(mesh, np.ndarray) else mesh).convex_hull
-        if scale != 1.0:
+        sc = np.broadcast_to(np.asarray(scale, dtype=np.float64), (3,))
+        if not (np.all(np.isfinite(sc)) and np.all(sc > 0.0)):
+            raise ValueError(f"scale must be one or three numbers > 0, got {scale!r}")
+        if np.any(sc != 1.0):
             m = m.copy()
-            m.apply_scale(_pos("scale", scale))
+            m.apply_transform(np.diag([*sc, 1.0]))
         volume = float(m.volume)
     if not volume > 0.0:
         raise ValueError("the mesh has no volume (a flat or degenerate hull)")
     return m
 
 
-def plane_contacts(shape: Box | Capsule | ConvexHull, plane_point: ArrayLike,
+def plane_contacts(shape: Shape, plane_point: ArrayLike,
                    plane_normal: ArrayLike, *, mu: float = 0.0, e_N: float = 0.0,
                    e_T: float = 0.0, k: float = math.inf, d: float = 0.0,
                    name: str = "shape", plane_frame: Frame | None = None,
@@ -235,9 +259,97 @@ def plane_contacts(shape: Box | Capsule | ConvexHull, plane_point: ArrayLike,
     >>> len(model.contacts)
     8
     """
-    if not isinstance(shape, Box | Capsule | ConvexHull):
-        raise ValueError(f"shape must be a Box, a Capsule or a ConvexHull, got {shape!r}")
+    if not isinstance(shape, Sphere | Box | Capsule | ConvexHull):
+        raise ValueError(f"shape must be a Sphere, a Box, a Capsule or a ConvexHull, got "
+                         f"{shape!r}")
     return tuple(PointContact(f, r, plane_point, plane_normal, mu=mu, e_N=e_N, e_T=e_T,
                               name=f"{name}[{i}]", k=k, d=d, plane_frame=plane_frame,
                               face=face)
                  for i, (f, r) in enumerate(shape.spheres()))
+
+
+Shape = Sphere | Box | Capsule | ConvexHull
+
+
+def collision_shapes(chain, index: int, *, mesh_dir: str | Path | None = None,
+                     cylinder_sections: int = 16) -> list[Shape]:
+    """The collision primitives of a URDF chain (:attr:`SerialChain.collision`, from
+    :func:`nsmb.robots.load_urdf`) as shapes on the frames of chain ``index`` of a model.
+
+    A primitive of chain frame ``k >= 1`` is on ``Frame.chain(index, k - 1, ...)`` at its
+    pose; one of the base frame (``k = 0``) on the world frame at ``chain.base`` times its
+    pose. ``sphere`` → :class:`Sphere`; ``box`` → :class:`Box`; ``cylinder`` → the
+    :class:`ConvexHull` of a prism of ``cylinder_sections`` sides inscribed in it (its two
+    rims' points); ``mesh`` → the :class:`ConvexHull` of the mesh file (``package://`` and
+    relative URIs resolved under ``mesh_dir``, :func:`_mesh_path`), in the link's
+    coordinates.
+    """
+    import trimesh
+
+    shapes_of = getattr(chain, "collision", None)
+    if not shapes_of:
+        raise ValueError("the chain has no collision primitives (load it with "
+                         "nsmb.robots.load_urdf from a file with <collision> elements)")
+    if isinstance(cylinder_sections, bool) or int(cylinder_sections) < 3:
+        raise ValueError(f"cylinder_sections must be an integer >= 3, got "
+                         f"{cylinder_sections!r}")
+    out: list[Shape] = []
+    for k, prims in enumerate(shapes_of):
+        for c in prims:
+            pose = np.asarray(c.pose, dtype=np.float64)
+            if k == 0:
+                pose = np.asarray(chain.base) @ pose
+                frame = Frame.world(pose[:3, 3], pose[:3, :3])
+            else:
+                frame = Frame.chain(int(index), k - 1, pose[:3, 3], pose[:3, :3])
+            if c.kind == "sphere":
+                out.append(Sphere(frame, c.size[0]))
+            elif c.kind == "box":
+                out.append(Box(frame, 0.5 * np.asarray(c.size)))
+            elif c.kind == "cylinder":
+                cyl = trimesh.creation.cylinder(radius=c.size[0], height=c.size[1],
+                                                sections=int(cylinder_sections))
+                out.append(ConvexHull.from_mesh(frame, cyl, center=False))
+            elif c.kind == "mesh":
+                out.append(ConvexHull.from_mesh(frame, _mesh_path(c.filename, mesh_dir),
+                                                scale=c.size, center=False))
+            else:
+                raise ValueError(f"unknown collision primitive {c.kind!r} of link {c.link!r}")
+    return out
+
+
+def _mesh_path(uri: str, mesh_dir: str | Path | None) -> Path:
+    """A mesh URI of a URDF file as a path: ``file://`` as is; ``package://pkg/a/b.stl`` and
+    relative names under ``mesh_dir`` (the working directory by default), trying the whole
+    name, then without its leading components one by one (``a/b.stl``, ``b.stl``), so
+    ``mesh_dir`` may be the package's directory or any directory inside it."""
+    if uri.startswith("file://"):
+        return Path(uri[len("file://"):])
+    rest = uri[len("package://"):] if uri.startswith("package://") else uri
+    parts = Path(rest).parts
+    base = Path(mesh_dir) if mesh_dir is not None else Path.cwd()
+    for i in range(len(parts)):
+        p = base.joinpath(*parts[i:])
+        if p.is_file():
+            return p
+    raise ValueError(f"collision mesh {uri!r} not found under {str(base)!r} (pass mesh_dir)")
+
+
+def chain_plane_contacts(chain, index: int, plane_point: ArrayLike, plane_normal: ArrayLike,
+                         *, mesh_dir: str | Path | None = None, name: str | None = None,
+                         **law) -> tuple[PointContact, ...]:
+    """Every collision primitive of chain ``index`` against one plane
+    (:func:`collision_shapes`, then :func:`plane_contacts` with the contact law ``law``:
+    ``mu``, ``e_N``, ``e_T``, ``k``, ``d``, ``plane_frame``, ``face``), named
+    ``name/link[i]`` (``name``: the chain's name)."""
+    label = name or getattr(chain, "name", "") or f"chain{index}"
+    out: list[PointContact] = []
+    links = getattr(chain, "link_names", None)
+    shapes = collision_shapes(chain, index, mesh_dir=mesh_dir)
+    for j, shape in enumerate(shapes):
+        f = shape.frame
+        link = (links[f.link + 1] if links and f.owner == "chain" else
+                "base" if f.owner == "world" else str(f.link))
+        out += plane_contacts(shape, plane_point, plane_normal, name=f"{label}/{link}#{j}",
+                              **law)
+    return tuple(out)
