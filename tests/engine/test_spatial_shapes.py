@@ -257,6 +257,35 @@ def test_an_icosahedron_rests_on_a_face_with_three_contacts():
     assert np.abs(r.q - r.q[0]).max() < 1e-10
 
 
+def test_a_sphere_launched_without_spin_rolls_at_five_sevenths_after_two_v0_over_seven_mu_g():
+    """A solid sphere launched at v0 without spin on a rough plane slides, friction μ m g
+    slowing it (x = v0 t − μ g t²/2) and spinning it up, until it rolls at t* = 2 v0/(7 μ g);
+    then it rolls at 5/7 v0 for good. The angular momentum about the contact line is
+    conserved through the slip (friction acts at the contact point), so the rolling speed is
+    exactly 5/7 v0 whatever the step; the rolling starts within the step containing t*."""
+    from nsmb.spatial import PointContact
+
+    r0, v0, mu = 0.1, 2.0, 0.3
+    ct = PointContact(Frame.body(0), r0, (0, 0, 0), (0, 0, 1), mu=mu)
+    m = SpatialModel(bodies=(FreeBody.solid_sphere(1.0, r0),), contacts=(ct,))
+    h = 1e-3
+    r = simulate(m, m.state(body_x=[(0, 0, r0)], body_v=[(v0, 0, 0)]), h=h, t_final=0.5,
+                 tol=TOL)
+    assert r.status == "ok" and r.unconverged_steps == 0
+    t_star = 2 * v0 / (7 * mu * G)
+    slide = r.t < t_star - h
+    np.testing.assert_allclose(r.q[slide, 0], v0 * r.t[slide] - 0.5 * mu * G * r.t[slide] ** 2,
+                               rtol=0, atol=1e-12)
+    rolling = r.t > t_star + h
+    np.testing.assert_allclose(r.u[rolling, 0], 5.0 / 7.0 * v0, rtol=0, atol=1e-12)
+    # rolling without slip: v = ω r (ω about y, body axes = world axes for a spin about y
+    # from the identity; the contact point's velocity is v − ω_y r)
+    slip = r.u[:, 0] - r.u[:, 4] * r0
+    assert np.abs(slip[rolling]).max() < 1e-12
+    k = int(np.argmax(np.abs(slip) < 1e-12))  # the first rolling state
+    assert t_star <= r.t[k] < t_star + h
+
+
 def test_bad_shapes_are_refused_naming_the_parameter():
     with pytest.raises(ValueError, match="half_extents"):
         Box(Frame.body(0), (0.1, -0.05, 0.02))
