@@ -20,6 +20,7 @@ from nsmb.spatial.model import (
     PointContact,
     SpatialModel,
     SpatialState,
+    SphereContact,
     Weld,
 )
 from nsmb.spatial.shapes import (
@@ -52,6 +53,7 @@ __all__ = [
     "SpatialResult",
     "SpatialState",
     "Sphere",
+    "SphereContact",
     "StopSimulation",
     "Weld",
     "chain_plane_contacts",

@@ -317,6 +317,21 @@ def weld_rows(fl, FP, FR, FJ, gB, WB, with_rows):
                     WB[6 * w + r, j] = FJ[b, r, j] - FJ[a, r, j]
 
 
+@njit(cache=True, inline="always")
+def _tangent(n0, n1, n2):
+    """``t_1 = (e × n)/|e × n|`` with ``e`` the axis least aligned with ``n``
+    (:meth:`nsmb.spatial.model.PointContact.tangents`)."""
+    a0, a1, a2 = abs(n0), abs(n1), abs(n2)
+    if a0 <= a1 and a0 <= a2:  # e = x
+        t0, t1, t2 = 0.0, -n2, n1
+    elif a1 <= a2:  # e = y
+        t0, t1, t2 = n2, 0.0, -n0
+    else:  # e = z
+        t0, t1, t2 = -n1, n0, 0.0
+    nt = np.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+    return t0 / nt, t1 / nt, t2 / nt
+
+
 @njit(cache=True)
 def contact_rows(fl, FP, FR, FJ, gaps, WN, WT1, WT2):
     """Gaps and rows ``[n; t_1; t_2]·(J_P − J_Q)`` of every sphere–plane point contact, with
@@ -332,7 +347,7 @@ def contact_rows(fl, FP, FR, FJ, gaps, WN, WT1, WT2):
         s0, s1, s2 = fl.ct_t1[i, 0], fl.ct_t1[i, 1], fl.ct_t1[i, 2]
         b0, b1, b2 = fl.ct_t2[i, 0], fl.ct_t2[i, 1], fl.ct_t2[i, 2]
         p0, p1, p2 = fl.ct_p0[i, 0], fl.ct_p0[i, 1], fl.ct_p0[i, 2]
-        if pf >= 0:  # the plane's axes and point in the world
+        if pf >= 0 and fl.ct_pair[i] == 0:  # the plane's axes and point in the world
             R = FR[pf]
             n0, n1, n2 = (R[0, 0] * n0 + R[0, 1] * n1 + R[0, 2] * n2,
                           R[1, 0] * n0 + R[1, 1] * n1 + R[1, 2] * n2,
@@ -347,10 +362,28 @@ def contact_rows(fl, FP, FR, FJ, gaps, WN, WT1, WT2):
                           FP[pf, 1] + R[1, 0] * p0 + R[1, 1] * p1 + R[1, 2] * p2,
                           FP[pf, 2] + R[2, 0] * p0 + R[2, 1] * p1 + R[2, 2] * p2)
         r = fl.ct_r[i]
-        gap = -r
-        gap += n0 * (FP[f, 0] - p0)
-        gap += n1 * (FP[f, 1] - p1)
-        gap += n2 * (FP[f, 2] - p2)
+        pair = fl.ct_pair[i] == 1
+        if pair:  # sphere–sphere: n from b's centre to a's, tangents from n
+            x0 = FP[f, 0] - FP[pf, 0]
+            x1 = FP[f, 1] - FP[pf, 1]
+            x2 = FP[f, 2] - FP[pf, 2]
+            dist = np.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+            if dist > 0.0:
+                n0, n1, n2 = x0 / dist, x1 / dist, x2 / dist
+            else:  # coincident centres: any direction is as good
+                n0, n1, n2 = 0.0, 0.0, 1.0
+            s0, s1, s2 = _tangent(n0, n1, n2)
+            b0 = n1 * s2 - n2 * s1
+            b1 = n2 * s0 - n0 * s2
+            b2 = n0 * s1 - n1 * s0
+            gap = dist - r - fl.ct_r2[i]
+            p0, p1, p2 = (FP[pf, 0] + fl.ct_r2[i] * n0, FP[pf, 1] + fl.ct_r2[i] * n1,
+                          FP[pf, 2] + fl.ct_r2[i] * n2)  # Q, b's contact point
+        else:
+            gap = -r
+            gap += n0 * (FP[f, 0] - p0)
+            gap += n1 * (FP[f, 1] - p1)
+            gap += n2 * (FP[f, 2] - p2)
         fc = fl.ct_face[i]
         if fc[0] < np.inf or fc[1] < np.inf or fc[2] < np.inf:  # a bounded face
             c0, c1, c2 = FP[f, 0] - p0, FP[f, 1] - p1, FP[f, 2] - p2
@@ -372,10 +405,15 @@ def contact_rows(fl, FP, FR, FJ, gaps, WN, WT1, WT2):
             v0 = FJ[f, 0, j] + w1 * d2 - w2 * d1
             v1 = FJ[f, 1, j] + w2 * d0 - w0 * d2
             v2 = FJ[f, 2, j] + w0 * d1 - w1 * d0
-            if pf >= 0:  # minus the plane's point under P: v_p + ω_p × (P − o_p)
-                e0 = FP[f, 0] + d0 - FP[pf, 0]
-                e1 = FP[f, 1] + d1 - FP[pf, 1]
-                e2 = FP[f, 2] + d2 - FP[pf, 2]
+            if pf >= 0:  # minus the velocity of b's point: v_p + ω_p × (X − o_p)
+                if pair:  # X = Q = c_b + r_b n
+                    e0 = p0 - FP[pf, 0]
+                    e1 = p1 - FP[pf, 1]
+                    e2 = p2 - FP[pf, 2]
+                else:  # X = the plane's material point under P
+                    e0 = FP[f, 0] + d0 - FP[pf, 0]
+                    e1 = FP[f, 1] + d1 - FP[pf, 1]
+                    e2 = FP[f, 2] + d2 - FP[pf, 2]
                 a0 = FJ[pf, 3, j]
                 a1 = FJ[pf, 4, j]
                 a2 = FJ[pf, 5, j]

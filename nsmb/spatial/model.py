@@ -343,6 +343,48 @@ class PointContact:
         return t1, np.cross(n, t1)
 
 
+@dataclass(frozen=True)
+class SphereContact:
+    """Unilateral frictional contact between two spheres (Signorini–Coulomb, dim 3), rigid
+    or compliant: the sphere of ``radius_a`` centred at frame ``a``'s origin and the one of
+    ``radius_b`` at ``b``'s (a free body, a chain link, or the world: a fixed ball).
+
+    Gap ``g = |c_a − c_b| − r_a − r_b``; normal ``n = (c_a − c_b)/|c_a − c_b|`` (from ``b``
+    into ``a``); tangents ``t_1``, ``t_2`` from ``n`` as in :meth:`PointContact.tangents`,
+    re-evaluated at every step's midpoint; rows ``[n; t_1; t_2]·(v_P − v_Q)`` with the
+    contact points ``P = c_a − r_a n`` on ``a`` and ``Q = c_b + r_b n`` on ``b``. The law's
+    parameters are those of :class:`PointContact`.
+    """
+
+    a: Frame
+    radius_a: float
+    b: Frame
+    radius_b: float
+    mu: float = 0.0
+    e_N: float = 0.0
+    e_T: float = 0.0
+    name: str = "spheres"
+    k: float = math.inf
+    d: float = 0.0
+
+    def __post_init__(self) -> None:
+        for nm in ("a", "b"):
+            if not isinstance(getattr(self, nm), Frame):
+                raise ValueError(f"{nm} must be a nsmb.spatial.Frame, got {getattr(self, nm)!r}")
+        for nm in ("radius_a", "radius_b"):
+            object.__setattr__(self, nm, _pos(nm, getattr(self, nm), allow_zero=True))
+        # the law: validated as a PointContact's (one place for its rules)
+        PointContact(self.a, 0.0, (0, 0, 0), (0, 0, 1), mu=self.mu, e_N=self.e_N,
+                     e_T=self.e_T, k=self.k, d=self.d)
+        for nm in ("mu", "e_N", "e_T", "k", "d"):
+            object.__setattr__(self, nm, float(getattr(self, nm)))
+
+    @property
+    def compliant(self) -> bool:
+        """True for a Kelvin–Voigt contact (finite ``k``)."""
+        return not math.isinf(self.k)
+
+
 @dataclass
 class SpatialState:
     """Mutable state ``(t, q, u)`` in the layout of :meth:`SpatialModel.layout`."""
@@ -393,6 +435,8 @@ class FlatSpatial(NamedTuple):
     ct_fr: NDArray[np.int64]
     ct_pf: NDArray[np.int64]  # the plane's frame, -1: the world (p0, n, t1, t2 in its axes)
     ct_face: Array  # (n_c, 3) half extents of the plane's face in its frame's axes (inf: none)
+    ct_pair: NDArray[np.int64]  # 1: sphere–sphere (ct_pf the other sphere's frame), 0: plane
+    ct_r2: Array  # the other sphere's radius (sphere–sphere)
     ct_r: Array
     ct_p0: Array
     ct_n: Array
@@ -445,7 +489,7 @@ class SpatialModel:
     bodies: tuple[FreeBody, ...] = ()
     welds: tuple[Weld, ...] = ()
     kelvin_voigt: tuple[KelvinVoigtContact, ...] = ()
-    contacts: tuple[PointContact, ...] = ()
+    contacts: tuple[PointContact | SphereContact, ...] = ()
     gravity: Array = field(default_factory=lambda: np.array([0.0, 0.0, -9.81]))
     name: str = "spatial"
     joint_coulomb: tuple[tuple[float, ...] | None, ...] = ()
@@ -453,12 +497,13 @@ class SpatialModel:
     def __post_init__(self) -> None:
         s = object.__setattr__
         for nm, typ in (("chains", SerialChain), ("bodies", FreeBody), ("welds", Weld),
-                        ("kelvin_voigt", KelvinVoigtContact), ("contacts", PointContact)):
+                        ("kelvin_voigt", KelvinVoigtContact),
+                        ("contacts", PointContact | SphereContact)):
             items = tuple(getattr(self, nm))
             for i, it in enumerate(items):
                 if not isinstance(it, typ):
-                    raise ValueError(f"{nm}[{i}] must be a {typ.__name__}, got "
-                                     f"{type(it).__name__}")
+                    kind = getattr(typ, "__name__", "PointContact or a SphereContact")
+                    raise ValueError(f"{nm}[{i}] must be a {kind}, got {type(it).__name__}")
             s(self, nm, items)
         s(self, "gravity", _vec("gravity", self.gravity, 3))
         for i, c in enumerate(self.chains):
@@ -514,6 +559,10 @@ class SpatialModel:
         for i, k in enumerate(self.kelvin_voigt):
             yield f"kelvin_voigt[{i}].sphere", k.sphere
         for i, c in enumerate(self.contacts):
+            if isinstance(c, SphereContact):
+                yield f"contacts[{i}].a", c.a
+                yield f"contacts[{i}].b", c.b
+                continue
             yield f"contacts[{i}].sphere", c.sphere
             if c.plane_frame is not None:
                 yield f"contacts[{i}].plane_frame", c.plane_frame
@@ -617,8 +666,11 @@ class SpatialModel:
         wd_a = [fidx(w.a) for w in self.welds]
         wd_b = [fidx(w.b) for w in self.welds]
         kv_fr = [fidx(k.sphere) for k in self.kelvin_voigt]
-        ct_fr = [fidx(c.sphere) for c in self.contacts]
-        ct_pf = [-1 if c.plane_frame is None else fidx(c.plane_frame) for c in self.contacts]
+        pair = [isinstance(c, SphereContact) for c in self.contacts]
+        ct_fr = [fidx(c.a) if p else fidx(c.sphere) for c, p in zip(self.contacts, pair,
+                                                                     strict=True)]
+        ct_pf = [fidx(c.b) if p else -1 if c.plane_frame is None else fidx(c.plane_frame)
+                 for c, p in zip(self.contacts, pair, strict=True)]
         fr_kind, fr_idx, fr_link, fr_pos, fr_rot = [], [], [], [], []
         for fr in frames:
             kind = _OWNERS[fr.owner]
@@ -641,7 +693,8 @@ class SpatialModel:
                 if tc > 0.0:
                     jf_dof.append(lay["chains"][i][1].start + j)
                     jf_tau.append(tc)
-        tang = [c.tangents() for c in ct]
+        tang = [(np.zeros(3), np.zeros(3)) if p else c.tangents()
+                for c, p in zip(ct, pair, strict=True)]
         return FlatSpatial(
             n_q=int(self.n_q), n_u=int(self.n_u), gravity=_floats(self.gravity, 3),
             ch_n=_ints(ch_n), ch_qo=_ints([s[0].start for s in lay["chains"]]),
@@ -666,11 +719,16 @@ class SpatialModel:
             kv_k=_floats([k.stiffness for k in kv], -1), kv_d=_floats([k.damping for k in kv], -1),
             kv_clamp=_ints([1 if k.clamp else 0 for k in kv]),
             ct_fr=_ints(ct_fr), ct_pf=_ints(ct_pf),
-            ct_face=_floats([np.full(3, np.inf) if c.face is None else c.face for c in ct],
-                            (len(ct), 3)),
-            ct_r=_floats([c.radius for c in ct], -1),
-            ct_p0=_floats([c.plane_point for c in ct], (len(ct), 3)),
-            ct_n=_floats([c.plane_normal for c in ct], (len(ct), 3)),
+            ct_pair=_ints([1 if p else 0 for p in pair]),
+            ct_face=_floats([np.full(3, np.inf) if p or c.face is None else c.face
+                             for c, p in zip(ct, pair, strict=True)], (len(ct), 3)),
+            ct_r=_floats([c.radius_a if p else c.radius for c, p in zip(ct, pair, strict=True)],
+                         -1),
+            ct_r2=_floats([c.radius_b if p else 0.0 for c, p in zip(ct, pair, strict=True)], -1),
+            ct_p0=_floats([np.zeros(3) if p else c.plane_point
+                           for c, p in zip(ct, pair, strict=True)], (len(ct), 3)),
+            ct_n=_floats([np.zeros(3) if p else c.plane_normal
+                          for c, p in zip(ct, pair, strict=True)], (len(ct), 3)),
             ct_t1=_floats([t[0] for t in tang], (len(ct), 3)),
             ct_t2=_floats([t[1] for t in tang], (len(ct), 3)),
             ct_mu=_floats([c.mu for c in ct], -1), ct_eN=_floats([c.e_N for c in ct], -1),

@@ -222,17 +222,18 @@ def run_visual(traj, name: str | None = None) -> sc.VisualScene:
     return visual_scene(model, q[idx], name=name or meta.get("problem", model.name))
 
 
-def spatial_contacts(model: Any, names: dict[tuple[str, int], str]
-                     ) -> tuple[sc.PointPlaneContact, ...]:
+def spatial_contacts(model: Any, names: dict[tuple[str, int], str]) -> tuple:
     """The replay contacts of a :class:`nsmb.spatial.SpatialModel`'s point contacts, in its
     order (one per contact column of a run), for a scene that draws the model's frames
     itself.
 
     ``names`` maps a frame's owner, ``("body", j)`` or ``("chain", i)``, to the visual body
     drawn at that owner's frame (a chain's at its **tool** frame: ``Frame.chain(i)``, the
-    only chain frame a contact may use here). A contact's sphere centre is the frame's
-    position in its owner; the plane is the world's or its frame's owner's, with its point
-    and normal moved into the owner's axes.
+    only chain frame a contact may use here). A sphere–plane contact is a
+    :class:`~nsmb.viz.scene.PointPlaneContact` (the sphere's centre is the frame's position
+    in its owner; the plane is the world's or its frame's owner's, with its point and normal
+    moved into the owner's axes); a sphere–sphere contact a
+    :class:`~nsmb.viz.scene.CircleCircleContact`.
     """
     from nsmb.spatial.model import Frame
 
@@ -246,8 +247,16 @@ def spatial_contacts(model: Any, names: dict[tuple[str, int], str]
             raise ValueError(f"names has no visual body for the frame owner "
                              f"{(fr.owner, fr.index)!r}") from None
 
+    from nsmb.spatial.model import SphereContact
+
     out = []
     for c in model.contacts:
+        if isinstance(c, SphereContact):  # centres in their owners' frames
+            b = None if c.b.owner == "world" else owner(c.b)
+            out.append(sc.CircleCircleContact(
+                owner(c.a), b, tuple(float(x) for x in c.a.position), float(c.radius_a),
+                tuple(float(x) for x in c.b.position), float(c.radius_b)))
+            continue
         pf = c.plane_frame
         p0, n = np.asarray(c.plane_point, float), np.asarray(c.plane_normal, float)
         b = None
