@@ -203,11 +203,33 @@ def _grasp_columns(labels, side):
     return [k for k, lab in enumerate(labels) if lab.startswith(side + "[")]
 
 
+def _complementarity(traj, p) -> tuple[int, int]:
+    """Signorini–Coulomb complementarity (e_N = 0) at every step and contact of a grasp_3d
+    run: Λ_N >= 0, the impulse in its cone, a closed contact (Λ_N > 0) neither approaching
+    nor separating after the step, a sliding one (|γ_T| > 0) on its cone's rim. Bounds: the
+    solver's tolerance, 1e-9 in the natural-map residual (impulses of 1e-3 N s, velocities
+    through a Delassus diagonal of ~10 1/kg). Returns the closed and the sliding counts."""
+    labels = traj.contact_labels
+    LN = np.asarray(traj.lambda_n)
+    LT = np.linalg.norm(np.asarray(traj.lambda_t).reshape(len(LN), -1, 2), axis=2)
+    GN = np.asarray(traj.gamma_n)
+    GT = np.linalg.norm(np.asarray(traj.gamma_t).reshape(len(LN), -1, 2), axis=2)
+    mu = np.array([p["mu_floor"] if lab.startswith("floor") else p["mu"] for lab in labels])
+    assert LN.min() >= 0.0
+    assert np.all(LT <= mu * LN + 1e-9)
+    closed = LN > 1e-9
+    assert np.abs(GN[closed]).max() < 1e-7
+    sliding = closed & (GT > 1e-6)
+    np.testing.assert_allclose(LT[sliding], (mu * LN)[sliding], rtol=1e-6, atol=1e-9)
+    return int(closed.sum()), int(sliding.sum())
+
+
 def test_grasp_3d_holds_and_lifts_the_box_through_the_cli(tmp_path):
     """``grasp_3d.py`` with its defaults (μ = 0.5, F = 5 N: the pads can carry
     2 μ F = 5 N, more than m (g + a_max) = 3.42 N): the box leaves the floor and rises with
     the fingers, each pad pressing a four-corner patch with the squeeze force; every step's
-    problem converged; the replay geometry is written."""
+    problem converged and is complementary, nothing slipping; the replay geometry is
+    written."""
     from nsmb.trajectory import Trajectory
 
     out = tmp_path / "r"
@@ -231,6 +253,7 @@ def test_grasp_3d_holds_and_lifts_the_box_through_the_cli(tmp_path):
         # on 5e-3 N s)
         np.testing.assert_allclose(pad.sum(axis=1), p["squeeze"] * h, rtol=1e-6)
     assert np.all(LN[lifted][:, _grasp_columns(labels, "floor")] == 0)  # off the floor
+    assert _complementarity(traj, p)[1] == 0  # nothing slips while it holds
     visual = json.loads((out / "visual.json").read_text())
     assert visual["bodies"] and len(visual["contacts"]) == len(traj.contact_labels)
 
@@ -258,6 +281,7 @@ def test_grasp_3d_slips_when_the_squeeze_is_too_weak():
                                - p["mu"] * LN[sliding][:, pads].sum(axis=1), rtol=0, atol=1e-9)
     closed = (LN[:, pads] > 0).sum(axis=1)
     assert closed.max() == 8 and closed[-1] == 0  # 4 + 4 corners, then none: let go
+    assert _complementarity(traj, p)[1] > 100  # the pads' corners slide on their cones
 
 
 def test_urdf_push_slides_the_box_with_the_tables_friction_then_glides(tmp_path):
