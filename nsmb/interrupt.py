@@ -59,11 +59,12 @@ def in_llvm() -> bool:
     ffi = sys.modules.get("llvmlite.binding.ffi")
     if ffi is None:
         return False
-    lock = getattr(getattr(ffi.lib, "_lock", None), "_lock", None)
+    # a module still being imported may not have ``lib`` yet (a signal during that import)
+    lock = getattr(getattr(getattr(ffi, "lib", None), "_lock", None), "_lock", None)
     owned = getattr(lock, "_is_owned", None)
     if owned is None:
-        cl = sys.modules.get("numba.core.compiler_lock")
-        return cl is not None and bool(cl.global_compiler_lock.is_locked())
+        lock = getattr(sys.modules.get("numba.core.compiler_lock"), "global_compiler_lock", None)
+        return lock is not None and bool(lock.is_locked())
     return bool(owned())
 
 
