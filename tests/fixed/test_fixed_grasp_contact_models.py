@@ -29,6 +29,17 @@ def runs():
     return out
 
 
+@pytest.fixture(scope="module")
+def saved(runs, tmp_path_factory):
+    """The run directories of ``kv`` and ``row`` written by ``save_trajectory`` (what
+    ``nsmb run`` writes); the tests only read them, so each is written once."""
+    from nsmb.studies.fixed_grasp.scene import save_trajectory
+
+    root = tmp_path_factory.mktemp("saved")
+    return {name: save_trajectory(runs[name][0], root / name, runs[name][2])
+            for name in ("kv", "row")}
+
+
 def test_frictionless_row_reproduces_the_explicit_thesis_force(runs):
     kv, s_kv, _ = runs["kv"]
     row, s_row, p = runs["row0"]
@@ -56,17 +67,19 @@ def test_frictional_row_respects_coulomb_and_the_object_balance(runs):
     assert res.h_ext[res.sigma == 0, :].max() == 0.0  # no force while separated
 
 
-def test_trajectory_file_carries_the_rows_tangential_impulse(runs):
-    from nsmb.studies.fixed_grasp.replay import as_trajectory
+def test_trajectory_file_carries_the_rows_tangential_impulse(runs, saved):
+    from nsmb.trajectory import Trajectory
 
+    # the file save_trajectory writes: as_trajectory(res, z_env, 0.1, {"problem":
+    # "fixed-grasp", "parameters": p}), written and read back
     res, _, p = runs["row"]
-    tr = as_trajectory(res, p["z_env"], 0.1, {"problem": "fixed-grasp", "parameters": p})
+    tr = Trajectory.load(saved["row"] / "trajectory.npz")
     ln, lt = tr.lambda_n[:, 0], np.linalg.norm(tr.lambda_t, axis=1)
     assert lt.max() / (2 * H) > 0.1  # the plane carries a tangential load (N; record_every=2)
     assert np.all(lt <= p["mu_env"] * ln * (1 + 1e-6) + 1e-15)  # inside the Coulomb cone
     assert np.all(lt[ln == 0.0] == 0.0)
-    kv, _, pk = runs["kv"]  # the thesis's explicit force has no friction
-    assert np.abs(as_trajectory(kv, pk["z_env"], 0.1, {}).lambda_t).max() == 0.0
+    # the thesis's explicit force has no friction
+    assert np.abs(Trajectory.load(saved["kv"] / "trajectory.npz").lambda_t).max() == 0.0
 
 
 @pytest.mark.parametrize("name", ["row", "rigid"])
@@ -107,13 +120,12 @@ def test_per_step_impulses_satisfy_the_contact_law(runs, name):
     assert np.all(np.sum(lt[slip] * gt[slip], axis=1) < 0.0)
 
 
-def test_trajectory_intervals_are_the_sums_of_the_steps(runs, tmp_path):
-    from nsmb.studies.fixed_grasp.scene import save_trajectory
+def test_trajectory_intervals_are_the_sums_of_the_steps(runs, saved):
     from nsmb.trajectory import Trajectory
 
     for name in ("kv", "row"):
         res, _, p = runs[name]
-        out = save_trajectory(res, tmp_path / name, p)
+        out = saved[name]
         tr = Trajectory.load(out / "trajectory.npz")
         with np.load(out / "contact_steps.npz") as z:
             s = {k: z[k] for k in z.files}
@@ -191,21 +203,21 @@ def test_comparison_script_rows(tmp_path):
         main(["--out", str(tmp_path), "--set", "mu=1"])
 
 
-def test_trajectory_weld_impulses_close_the_objects_momentum(runs, tmp_path):
+def test_trajectory_weld_impulses_close_the_objects_momentum(runs, saved):
     # trajectory.npz's lambda_b per interval is the sum of the interval's weld impulses: with
     # the interval's contact impulse and gravity it is the change of the object's linear
     # momentum, m Δv = Σ_k (f_1 + f_2 + Λ_c)_k + m g Δt (each step's balance is exact, the
     # velocity update applies the solved impulses; measured 9e-17 N s; one recorded step's
     # wrench × the interval misses by 3e-5 N s of ≤ 9e-5)
     from nsmb.studies.fixed_grasp.engine_closure import spatial_model
-    from nsmb.studies.fixed_grasp.scene import build, save_trajectory
+    from nsmb.studies.fixed_grasp.scene import build
     from nsmb.trajectory import Trajectory
 
     for name in ("kv", "row"):
         res, _, p = runs[name]
         system = build(**{k: p[k] for k in ("contact", "mu_env")})[0]
         model, _ = spatial_model(system, p["contact"], p["mu_env"])
-        tr = Trajectory.load(save_trajectory(res, tmp_path / name, p) / "trajectory.npz")
+        tr = Trajectory.load(saved[name] / "trajectory.npz")
         dt = np.diff(tr.t)
         assert tr.lambda_b.shape == (len(dt), 12) and np.allclose(dt, 2 * H)
         P = tr.lambda_b[:, 0:3] + tr.lambda_b[:, 6:9] + system.obj.mass * np.outer(
@@ -218,16 +230,19 @@ def test_trajectory_weld_impulses_close_the_objects_momentum(runs, tmp_path):
         np.testing.assert_allclose(dp, P, rtol=0, atol=1e-14)
 
 
-def test_trajectory_weld_impulses_are_the_per_step_record():
+def test_trajectory_weld_impulses_are_the_per_step_record(runs, saved):
     # the same run recorded at every step: each interval is one step, whose recorded wrench
     # h = Λ_B/h (force and moment per arm) gives lambda_b = h·h_rec; recorded every 2 steps,
-    # the interval's lambda_b is the sum of the two steps' (moments included)
+    # the interval's lambda_b is the sum of the two steps' (moments included). The run
+    # recorded every 2 steps is the module's "kv" run (the same simulate call) and its
+    # lambda_b that of its trajectory file (as_trajectory's, written and read back)
     from nsmb.studies.fixed_grasp.replay import as_trajectory
+    from nsmb.trajectory import Trajectory
 
     r1, p1 = simulate(h=H, t_final=T, record_every=1)
-    r2, p2 = simulate(h=H, t_final=T, record_every=2)
+    r2 = runs["kv"][0]
     lb1 = as_trajectory(r1, p1["z_env"], 0.1, {}).lambda_b
-    lb2 = as_trajectory(r2, p2["z_env"], 0.1, {}).lambda_b
+    lb2 = Trajectory.load(saved["kv"] / "trajectory.npz").lambda_b
     assert r1.steps == r2.steps == 2 * len(lb2) == len(lb1)
     np.testing.assert_allclose(lb1, H * r1.h[:-1], rtol=1e-12, atol=1e-20)
     np.testing.assert_allclose(lb2, lb1[0::2] + lb1[1::2], rtol=0, atol=1e-15)
