@@ -195,20 +195,17 @@ def test_problem_script_runs(tmp_path):
     assert json.loads((out / "summary.json").read_text())["status"] == "ok"
 
 
-def test_cli_run_fixed_grasp(tmp_path):
-    import subprocess
-    import sys
-    from pathlib import Path
+def test_cli_run_fixed_grasp(tmp_path, capsys):
+    # in process (nsmb.cli.main returns the exit status): what is tested is the command's
+    # arguments, exit status, JSON line and files, not the process start-up
+    from nsmb.cli import main
 
-    root = Path(__file__).resolve().parents[2]
     out = tmp_path / "cli"
-    r = subprocess.run(
-        [sys.executable, "-m", "nsmb", "run", "fixed-grasp", "--out", str(out), "--t-final",
-         "0.01", "--set", "record_every=20", "--set", "tau_f=0.002", "--json"],
-        cwd=root, capture_output=True, text=True, timeout=300,
-    )  # fmt: skip
-    assert r.returncode == 0, r.stderr
-    st = json.loads(r.stdout.strip().splitlines()[-1])
+    status = main(["run", "fixed-grasp", "--out", str(out), "--t-final", "0.01", "--set",
+                   "record_every=20", "--set", "tau_f=0.002", "--json"])
+    r = capsys.readouterr()
+    assert status == 0, r.err
+    st = json.loads(r.out.strip().splitlines()[-1])
     assert st["steps"] == 100 and st["unconverged_steps"] == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["params"]["tau_f"] == 0.002
@@ -216,11 +213,8 @@ def test_cli_run_fixed_grasp(tmp_path):
 
     tr = Trajectory.load(out / "trajectory.npz")
     assert tr.metadata["problem"] == "fixed-grasp"
-    bad = subprocess.run(
-        [sys.executable, "-m", "nsmb", "run", "fixed-grasp", "--out", str(out), "--set",
-         "stiffnes=1"], cwd=root, capture_output=True, text=True, timeout=300,
-    )  # fmt: skip
-    assert bad.returncode == 2 and "stiffnes" in bad.stderr
+    status = main(["run", "fixed-grasp", "--out", str(out), "--set", "stiffnes=1"])
+    assert status == 2 and "stiffnes" in capsys.readouterr().err
 
 
 def test_cli_solver_is_honoured_in_process(tmp_path, capsys):
