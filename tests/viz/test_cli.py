@@ -25,19 +25,30 @@ def _run(args, env=None, timeout=120):
                           timeout=timeout, env=env)
 
 
-def test_replay_writes_html_and_gif(ball_dir, tmp_path):
+def _main(args, capsys) -> subprocess.CompletedProcess:
+    """``nsmb ARGS`` in process (:func:`nsmb.cli.main`), for tests of the command's outputs
+    and exit status rather than of the process: the same result fields as :func:`_run`."""
+    from nsmb.cli import main
+
+    capsys.readouterr()
+    status = main(args)
+    out, err = capsys.readouterr()
+    return subprocess.CompletedProcess(["nsmb", *args], status, out, err)
+
+
+def test_replay_writes_html_and_gif(ball_dir, tmp_path, capsys):
     pytest.importorskip("meshcat")
     html, gif = tmp_path / "r.html", tmp_path / "r.gif"
-    p = _run(["replay", str(ball_dir), "--html", str(html), "--gif", str(gif), "--fps", "6",
-              "--speed", "0.5"])
+    p = _main(["replay", str(ball_dir), "--html", str(html), "--gif", str(gif), "--fps", "6",
+               "--speed", "0.5"], capsys)
     assert p.returncode == 0, p.stderr
     assert "13 frames" in p.stdout
     assert html.stat().st_size > 500_000 and gif.stat().st_size > 1000
 
 
-def test_default_output_is_replay_html_next_to_the_trajectory(ball_dir):
+def test_default_output_is_replay_html_next_to_the_trajectory(ball_dir, capsys):
     pytest.importorskip("meshcat")
-    p = _run(["replay", str(ball_dir / "trajectory.npz"), "--fps", "5"])
+    p = _main(["replay", str(ball_dir / "trajectory.npz"), "--fps", "5"], capsys)
     assert p.returncode == 0, p.stderr
     assert (ball_dir / "replay.html").is_file()
 
@@ -51,10 +62,10 @@ def test_bad_options_are_rejected(ball_dir, args, needle):
     assert p.returncode == 2 and needle in p.stderr
 
 
-def test_bad_paths_and_intervals_give_clear_errors(ball_dir, tmp_path):
-    p = _run(["replay", str(tmp_path / "missing")])
+def test_bad_paths_and_intervals_give_clear_errors(ball_dir, tmp_path, capsys):
+    p = _main(["replay", str(tmp_path / "missing")], capsys)
     assert p.returncode == 2 and "run directory" in p.stderr
-    p = _run(["replay", str(ball_dir), "--t-start", "5"])
+    p = _main(["replay", str(ball_dir), "--t-start", "5"], capsys)
     assert p.returncode == 2 and "t_start" in p.stderr
 
 
@@ -102,10 +113,10 @@ def test_live_serves_on_localhost_and_shuts_the_server_down(ball_dir):
 
 
 @pytest.mark.skipif(not (ROOT / "nsmb" / "cli.py").is_file(), reason="engine CLI not present")
-def test_run_with_html_writes_the_replay_next_to_the_trajectory(tmp_path):
+def test_run_with_html_writes_the_replay_next_to_the_trajectory(tmp_path, capsys):
     pytest.importorskip("meshcat")
     out = tmp_path / "ball"
-    p = _run(["run", "bouncing-ball", "--out", str(out), "--t-final", "0.2", "--html"])
+    p = _main(["run", "bouncing-ball", "--out", str(out), "--t-final", "0.2", "--html"], capsys)
     assert p.returncode == 0, p.stderr
     assert (out / "trajectory.npz").is_file() and (out / "replay.html").is_file()
     assert "replay.html" in p.stdout
