@@ -39,6 +39,18 @@ def _nsmb(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
                           text=True, timeout=600, env=_env())
 
 
+def _main(capsys, *args: str) -> subprocess.CompletedProcess:
+    """``nsmb ARGS`` in process (:func:`nsmb.cli.main`, output from ``capsys``), for tests of
+    the command's messages, exit status and files rather than of the process; the same
+    ``returncode``/``stdout``/``stderr`` fields as :func:`_nsmb`."""
+    from nsmb.cli import main
+
+    capsys.readouterr()
+    status = main(list(args))
+    out, err = capsys.readouterr()
+    return subprocess.CompletedProcess(["nsmb", *args], status, out, err)
+
+
 def _env() -> dict[str, str]:
     import os
 
@@ -59,54 +71,56 @@ def _env() -> dict[str, str]:
     ("from nsmb.studies.base import Scene\nSCENE = Scene('x', 'd', {})\n",
      ["neither a build nor a run"]),
 ])
-def test_a_faulty_scene_file_is_one_line_naming_it_and_exit_2(tmp_path, body, words):
+def test_a_faulty_scene_file_is_one_line_naming_it_and_exit_2(tmp_path, capsys, body, words):
     path = tmp_path / "my_scene.py"
     if body is not None:
         path.write_text(body)
-    r = _nsmb("run", str(path), "--out", str(tmp_path / "out"))
+    r = _main(capsys, "run", str(path), "--out", str(tmp_path / "out"))
     assert_one_line_error(r, "nsmb: error: scene file", str(path), *words)
     assert not (tmp_path / "out").exists()  # nothing written
 
 
-def test_not_a_py_file_and_plain_names_keep_their_meaning(tmp_path):
+def test_not_a_py_file_and_plain_names_keep_their_meaning(tmp_path, capsys, monkeypatch):
     txt = tmp_path / "scene.txt"
     txt.write_text("SCENE = 1\n")
-    assert_one_line_error(_nsmb("run", str(txt), "--out", str(tmp_path / "o")),
+    assert_one_line_error(_main(capsys, "run", str(txt), "--out", str(tmp_path / "o")),
                           str(txt), "is not a .py file")
-    assert_one_line_error(_nsmb("run", str(tmp_path), "--out", str(tmp_path / "o")),
+    assert_one_line_error(_main(capsys, "run", str(tmp_path), "--out", str(tmp_path / "o")),
                           "is not a .py file")
     # a name without a separator or .py ending is a built-in problem, never a file
     (tmp_path / "block-incline").write_text("raise SystemExit(9)\n")
-    assert_one_line_error(_nsmb("run", "no-such-problem", "--out", str(tmp_path / "o"),
-                                cwd=tmp_path), "unknown problem 'no-such-problem'")
+    monkeypatch.chdir(tmp_path)
+    assert_one_line_error(_main(capsys, "run", "no-such-problem", "--out", str(tmp_path / "o")),
+                          "unknown problem 'no-such-problem'")
 
 
-def test_set_on_a_scene_file_is_checked_against_its_defaults(tmp_path):
+def test_set_on_a_scene_file_is_checked_against_its_defaults(tmp_path, capsys):
     out = tmp_path / "o"
-    assert_one_line_error(_nsmb("run", str(EXAMPLE), "--out", str(out), "--set", "nope=1"),
-                          "unknown parameter 'nope'", "incline-stop", "valid keys")
-    assert_one_line_error(_nsmb("run", str(EXAMPLE), "--out", str(out), "--set", "mu=abc"),
-                          "mu")
-    assert_one_line_error(_nsmb("run", str(EXAMPLE), "--out", str(out), "--set",
+    assert_one_line_error(_main(capsys, "run", str(EXAMPLE), "--out", str(out), "--set",
+                                "nope=1"), "unknown parameter 'nope'", "incline-stop",
+                          "valid keys")
+    assert_one_line_error(_main(capsys, "run", str(EXAMPLE), "--out", str(out), "--set",
+                                "mu=abc"), "mu")
+    assert_one_line_error(_main(capsys, "run", str(EXAMPLE), "--out", str(out), "--set",
                                 "theta_deg=95"), "theta_deg must lie in [0, 90), got 95.0")
 
 
-def test_a_scene_file_run_summary_names_the_file_and_its_docs_page(tmp_path):
+def test_a_scene_file_run_summary_names_the_file_and_its_docs_page(tmp_path, capsys):
     """The end-of-run summary of a file scene names the file (not only its stem) and sends
     the reader to the page on scene files."""
-    r = _nsmb("run", str(EXAMPLE), "--out", str(tmp_path / "o"), "--t-final", "0.05")
+    r = _main(capsys, "run", str(EXAMPLE), "--out", str(tmp_path / "o"), "--t-final", "0.05")
     assert r.returncode == 0, r.stderr
     assert r.stdout.splitlines()[0].startswith(f"nsmb: {EXAMPLE} -> ")
     assert "read: docs/own-system.md" in r.stdout
 
 
-def test_problems_dir_lists_scene_files_and_notes_the_others(tmp_path):
+def test_problems_dir_lists_scene_files_and_notes_the_others(tmp_path, capsys):
     shutil.copy(EXAMPLE, tmp_path / "incline_stop.py")
     (tmp_path / "rest_disk.py").write_text(UNNAMED)
     (tmp_path / "helpers.py").write_text("def f():\n    return 1\n")
     (tmp_path / "broken.py").write_text("raise ValueError('not today')\n")
     (tmp_path / "notes.txt").write_text("not python\n")
-    r = _nsmb("problems", str(tmp_path))
+    r = _main(capsys, "problems", str(tmp_path))
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
     assert lines[0].split()[0] == "incline-stop" and "end stop" in lines[0]
@@ -119,14 +133,15 @@ def test_problems_dir_lists_scene_files_and_notes_the_others(tmp_path):
     assert "broken.py" in notes[0] and "ValueError: not today" in notes[0]
     assert "helpers.py" in notes[1] and "defines no SCENE" in notes[1]
     # the built-in listing is unchanged and a directory that is not one is exit 2
-    assert _nsmb("problems").stdout.splitlines()[0].split()[0] == "block-incline"
-    assert_one_line_error(_nsmb("problems", str(tmp_path / "missing")),
+    assert _main(capsys, "problems").stdout.splitlines()[0].split()[0] == "block-incline"
+    assert_one_line_error(_main(capsys, "problems", str(tmp_path / "missing")),
                           "is not a directory")
 
 
-def test_a_scene_file_run_replays_from_its_saved_files_alone(tmp_path):
+def test_a_scene_file_run_replays_from_its_saved_files_alone(tmp_path, capsys):
     """Run a copy of the example, delete the file, replay the directory (visual.json holds
-    the planar box and both obstacles); ``--record-every`` works as for built-in scenes."""
+    the planar box and both obstacles); ``--record-every`` works as for built-in scenes.
+    The replay runs in a process of its own, which has never imported the scene file."""
     pytest.importorskip("meshcat")
     from nsmb.trajectory import Trajectory
 
@@ -134,8 +149,8 @@ def test_a_scene_file_run_replays_from_its_saved_files_alone(tmp_path):
     scene.parent.mkdir()
     shutil.copy(EXAMPLE, scene)
     out = tmp_path / "run"
-    r = _nsmb("run", str(scene), "--out", str(out), "--t-final", "0.8", "--record-every", "10",
-              "--json")
+    r = _main(capsys, "run", str(scene), "--out", str(out), "--t-final", "0.8",
+              "--record-every", "10", "--json")
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["steps"] == 800
     traj = Trajectory.load(out / "trajectory.npz")
@@ -149,13 +164,14 @@ def test_a_scene_file_run_replays_from_its_saved_files_alone(tmp_path):
         assert f'"box|incline#{k}"' in html and f'"box|stop#{k}"' in html
 
 
-def test_sweep_over_a_scene_file_uses_its_summarize(tmp_path):
+def test_sweep_over_a_scene_file_uses_its_summarize(tmp_path, capsys, monkeypatch):
     """Two grid points: μ = 0.3 slides onto the stop at t*, μ = 0.7 (> tan 30°) sticks."""
     from nsmb.sweep import read_csv
 
     out = tmp_path / "sw"
-    r = _nsmb("sweep", "examples/incline_stop.py", "--grid", "mu=0.3,0.7", "--out", str(out),
-              "--workers", "1", "--t-final", "1.0", "--no-progress")
+    monkeypatch.chdir(ROOT)  # the scene file's path is relative to the checkout
+    r = _main(capsys, "sweep", "examples/incline_stop.py", "--grid", "mu=0.3,0.7", "--out",
+              str(out), "--workers", "1", "--t-final", "1.0", "--no-progress")
     assert r.returncode == 0, r.stderr
     rows = read_csv(out / "sweep.csv")
     assert [r["mu"] for r in rows] == [0.3, 0.7]
