@@ -55,20 +55,24 @@ def test_teleop_robots_parts():
     assert {"fig4_17", "fig4_18"} <= set(res.figures)
 
 
-def test_teleop_robots_cli(tmp_path):
-    """``nsmb run teleop-robots`` through the engine's registry and CLI."""
+def test_teleop_robots_cli(tmp_path, capsys):
+    """``nsmb run teleop-robots`` through the engine's registry and CLI (:func:`nsmb.cli.main`
+    in process: the command, its exit status and files are tested, not a process start-up)."""
+    from nsmb.cli import main
+
     out = tmp_path / "tr"
-    cmd = [sys.executable, "-m", "nsmb", "run", "teleop-robots", "--out", str(out), "--set",
-           "part=robustness", "--set", "eps=0.03"]
-    subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, timeout=300)
+    status = main(["run", "teleop-robots", "--out", str(out), "--set", "part=robustness",
+                   "--set", "eps=0.03"])
+    assert status == 0, capsys.readouterr().err
     s = json.loads((out / "summary.json").read_text())
     assert s["robustness"]["fig4_14 n=3 T0=0.15"]["min_beta_over_la"] == pytest.approx(1.90,
                                                                                        abs=0.01)
     assert (out / "trajectory.npz").exists() and (out / "fig4_14.png").exists()
-    r = subprocess.run([sys.executable, "-m", "nsmb", "problems"], cwd=ROOT, check=True,
-                       capture_output=True, text=True, timeout=120)
+    capsys.readouterr()
+    assert main(["problems"]) == 0
+    listing = capsys.readouterr().out
     for name in ("teleop-delay", "teleop-robots", "teleop-contact"):
-        assert name in r.stdout
+        assert name in listing
 
 
 def test_bad_sets():
