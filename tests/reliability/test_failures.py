@@ -3,9 +3,23 @@
 from __future__ import annotations
 
 import json
+import subprocess
 
 from nsmb.cli import _parser
 from tests.reliability.helpers import assert_one_line_error, nsmb, strict_load
+
+
+def in_process(capsys, *args: str) -> subprocess.CompletedProcess:
+    """``nsmb ARGS`` through :func:`nsmb.cli.main` in this process (output from ``capsys``),
+    with the ``nsmb()`` helper's result fields: for the refusals, which end in one error line
+    and exit 2 before anything runs. The runs whose exit status 3 a shell sees keep their own
+    process."""
+    from nsmb.cli import main
+
+    capsys.readouterr()
+    status = main(list(args))
+    out, err = capsys.readouterr()
+    return subprocess.CompletedProcess(["nsmb", *args], status, out, err)
 
 
 def test_non_finite_state_stops_the_run_flagged(tmp_path):
@@ -38,24 +52,25 @@ def test_clean_run_exits_0(short_ball):
     assert st["unconverged_steps"] == 0 and st["stopped_early"] is None
 
 
-def test_options_a_scene_does_not_use_are_refused(tmp_path):
-    r = nsmb("run", "teleop-delay", "--h", "0.5", "--solver", "nonsense", "--out",
-             str(tmp_path / "a"))
+def test_options_a_scene_does_not_use_are_refused(tmp_path, capsys):
+    r = in_process(capsys, "run", "teleop-delay", "--h", "0.5", "--solver", "nonsense", "--out",
+                   str(tmp_path / "a"))
     assert_one_line_error(r, "teleop-delay", "--h", "--solver")
-    r = nsmb("run", "ft-impedance-setpoint", "--solver", "nonsense", "--out",
-             str(tmp_path / "b"))
+    r = in_process(capsys, "run", "ft-impedance-setpoint", "--solver", "nonsense", "--out",
+                   str(tmp_path / "b"))
     assert_one_line_error(r, "--solver", "--t-final")
 
 
-def test_step_longer_than_the_run_is_refused(tmp_path):
-    r = nsmb("run", "bouncing-ball", "--h", "1", "--t-final", "0.05", "--out", str(tmp_path))
+def test_step_longer_than_the_run_is_refused(tmp_path, capsys):
+    r = in_process(capsys, "run", "bouncing-ball", "--h", "1", "--t-final", "0.05", "--out",
+                   str(tmp_path))
     assert_one_line_error(r, "h = 1", "t_final = 0.05")
     assert not (tmp_path / "trajectory.npz").exists()
 
 
-def test_impossible_allocations_are_refused_with_the_estimate(tmp_path):
+def test_impossible_allocations_are_refused_with_the_estimate(tmp_path, capsys):
     for args in (("--t-final", "1e9"), ("--h", "1e-300")):
-        r = nsmb("run", "bouncing-ball", *args, "--out", str(tmp_path / "x"), timeout=120)
+        r = in_process(capsys, "run", "bouncing-ball", *args, "--out", str(tmp_path / "x"))
         assert_one_line_error(r, "would need", "bound")
 
 
