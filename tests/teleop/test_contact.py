@@ -22,6 +22,12 @@ def rigid():
             (("plain", dict(mode="plain")), ("impact", {}), ("sat", dict(dhat_max=0.01)))}
 
 
+@pytest.fixture(scope="module")
+def compliant():
+    """IMPACT pushing the explicit Kelvin–Voigt wall (surface=compliant), 8 s; read-only."""
+    return _run(surface="compliant")[0]
+
+
 def test_free_motion_reproduces_the_linear_loop():
     """Check 12 on the engine: no contact → the arm's tip follows the linear IMPACT loop of the
     identified slave (4.55) to O(h) (1.9e-6 m at h = 5e-4 s)."""
@@ -91,8 +97,8 @@ def test_saturation_bounds_the_windup(rigid):
 
 
 @pytest.mark.slow
-def test_compliant_wall_windup_and_freeze():
-    imp, _ = _run(surface="compliant")
+def test_compliant_wall_windup_and_freeze(compliant):
+    imp = compliant
     frz, _ = _run(surface="compliant", freeze_force=0.2)
     assert imp.summary["force_growth_N_per_s_last_s"] > 5e-3
     assert imp.summary["penetration_m"] > 0.0  # Kelvin–Voigt: force ↔ penetration
@@ -104,12 +110,12 @@ def test_compliant_wall_windup_and_freeze():
 
 
 @pytest.mark.slow
-def test_the_two_kelvin_voigt_walls_agree_and_friction_acts_on_the_compliant_rows():
+def test_the_two_kelvin_voigt_walls_agree_and_friction_acts_on_the_compliant_rows(compliant):
     """The explicit smooth force (surface=compliant) and the compliant rows of the step
     problem (surface=compliant-coulomb, μ = 0) are two discretisations of one wall: measured
     max force 2.372 vs 2.361 N (0.8 %), end penetration equal to 6e-9 m. With μ = 0.5 the
     tangential impulse stays in the cone at every step."""
-    a, _ = _run(surface="compliant")
+    a = compliant
     b, _ = _run(surface="compliant-coulomb")
     fa, fb = a.signals["log/f_e"], b.signals["log/f_e"]
     assert np.abs(fa - fb).max() < 0.02 * fa.max()
