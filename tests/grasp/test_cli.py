@@ -2,20 +2,28 @@
 
 import json
 import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
-
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def _run(*args):
-    return subprocess.run([sys.executable, "-m", "nsmb", "run", *args], cwd=ROOT,
-                          capture_output=True, text=True, timeout=600)
+import pytest
 
 
-def test_run_nonfixed_grasp_writes_trajectory_events_stats_and_figures(tmp_path):
+@pytest.fixture
+def _run(capsys):
+    """``nsmb run ARGS`` through :func:`nsmb.cli.main` in this process (output from
+    ``capsys``); returns ``returncode``, ``stdout`` and ``stderr`` as a subprocess would. The
+    tests check the command's files and exit status, not a process start-up."""
+    from nsmb.cli import main
+
+    def run(*args: str) -> subprocess.CompletedProcess:
+        capsys.readouterr()
+        status = main(["run", *args])
+        out, err = capsys.readouterr()
+        return subprocess.CompletedProcess(["nsmb", "run", *args], status, out, err)
+
+    return run
+
+
+def test_run_nonfixed_grasp_writes_trajectory_events_stats_and_figures(tmp_path, _run):
     out = tmp_path / "s1"
     r = _run("nonfixed-grasp", "--out", str(out), "--t-final", "0.02")
     assert r.returncode == 0, r.stderr
@@ -33,7 +41,7 @@ def test_run_nonfixed_grasp_writes_trajectory_events_stats_and_figures(tmp_path)
     assert rep["acceptance"]["residual_max"] <= 1e-8
 
 
-def test_run_impact_scene_with_settings_and_zoom(tmp_path):
+def test_run_impact_scene_with_settings_and_zoom(tmp_path, _run):
     out = tmp_path / "s2"
     r = _run("nonfixed-grasp-impact", "--out", str(out), "--t-final", "0.06",
              "--set", "mu=0.4", "--set", "l1=0.31")
@@ -47,7 +55,7 @@ def test_run_impact_scene_with_settings_and_zoom(tmp_path):
     assert any(e.get("impact") for e in rep["transitions"])
 
 
-def test_kelvin_voigt_variant_and_bad_input(tmp_path):
+def test_kelvin_voigt_variant_and_bad_input(tmp_path, _run):
     out = tmp_path / "kv"
     r = _run("nonfixed-grasp", "--out", str(out), "--t-final", "0.01",
              "--set", "contact=kelvin-voigt", "--set", "k=1e6", "--set", "b=630")
