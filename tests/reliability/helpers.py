@@ -16,6 +16,20 @@ def nsmb(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=timeout)
 
 
+def in_process(capsys, *args: str) -> subprocess.CompletedProcess:
+    """``nsmb ARGS`` through :func:`nsmb.cli.main` in this process, its output taken from
+    pytest's ``capsys``: the ``returncode``, ``stdout`` and ``stderr`` of :func:`nsmb`'s result,
+    without a process start-up (numba, matplotlib). For tests of a command's messages, exit
+    status and files; signals, the status a shell sees on interpreter exit and process-level
+    imports need :func:`nsmb`."""
+    from nsmb.cli import main
+
+    capsys.readouterr()
+    status = main(list(args))
+    out, err = capsys.readouterr()
+    return subprocess.CompletedProcess(["nsmb", *args], status, out, err)
+
+
 def popen(*args: str, env: dict[str, str] | None = None) -> subprocess.Popen:
     """``python -m nsmb ARGS`` started in the background (stdout/stderr piped)."""
     return subprocess.Popen([sys.executable, "-m", "nsmb", *args], cwd=ROOT, env=env,

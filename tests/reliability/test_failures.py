@@ -3,23 +3,9 @@
 from __future__ import annotations
 
 import json
-import subprocess
 
 from nsmb.cli import _parser
-from tests.reliability.helpers import assert_one_line_error, nsmb, strict_load
-
-
-def in_process(capsys, *args: str) -> subprocess.CompletedProcess:
-    """``nsmb ARGS`` through :func:`nsmb.cli.main` in this process (output from ``capsys``),
-    with the ``nsmb()`` helper's result fields: for the refusals, which end in one error line
-    and exit 2 before anything runs. The runs whose exit status 3 a shell sees keep their own
-    process."""
-    from nsmb.cli import main
-
-    capsys.readouterr()
-    status = main(list(args))
-    out, err = capsys.readouterr()
-    return subprocess.CompletedProcess(["nsmb", *args], status, out, err)
+from tests.reliability.helpers import assert_one_line_error, in_process, nsmb, strict_load
 
 
 def test_non_finite_state_stops_the_run_flagged(tmp_path):

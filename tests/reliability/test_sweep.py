@@ -3,27 +3,13 @@
 from __future__ import annotations
 
 import json
-import subprocess
 
 from nsmb.sweep.runner import TIMING_COLUMNS, _run_loky, make_tasks
 from nsmb.sweep.table import physics_view, read_csv
-from tests.reliability.helpers import crash_on_second
+from tests.reliability.helpers import crash_on_second, in_process
 
 GRID = ("--grid", "e=0.2,0.5,0.8")
 SHORT = ("--h", "1e-3", "--t-final", "0.2", "--no-progress", "--workers", "1")
-
-
-def in_process(capsys, *args: str) -> subprocess.CompletedProcess:
-    """``nsmb ARGS`` through :func:`nsmb.cli.main` in this process (output from ``capsys``),
-    with :func:`tests.reliability.helpers.nsmb`'s result fields; for the sweeps whose exit
-    status, JSON line and files are tested, not a process of their own (with ``--workers 1``
-    the grid points run in the calling process either way)."""
-    from nsmb.cli import main
-
-    capsys.readouterr()
-    status = main(list(args))
-    out, err = capsys.readouterr()
-    return subprocess.CompletedProcess(["nsmb", *args], status, out, err)
 
 
 def test_dying_worker_fails_only_its_task():
