@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from nsmb.studies import get_scene, run_scene
-from tests.reliability.helpers import assert_one_line_error, nsmb, strict_load
+from tests.reliability.helpers import assert_one_line_error, in_process, strict_load
 
 CONTACT = ("lambda_n", "lambda_t", "gap", "gamma_n", "gamma_t", "gamma_n_pre", "lambda_b",
            "kv_force")
@@ -60,10 +60,10 @@ def test_decimated_controlled_grasp_keeps_time_and_flags():
     _check_decimated(full, dec, 50)
 
 
-def test_decimated_run_writes_n_and_the_verdict(tmp_path):
+def test_decimated_run_writes_n_and_the_verdict(tmp_path, capsys):
     out = tmp_path / "run"
-    r = nsmb("run", "bouncing-ball", "--out", str(out), "--t-final", "0.3", "--record-every",
-             "25", "--quiet")
+    r = in_process(capsys, "run", "bouncing-ball", "--out", str(out), "--t-final", "0.3",
+                   "--record-every", "25", "--quiet")
     assert r.returncode == 0, r.stderr
     st = strict_load(out / "stats.json")
     assert st["record_every"] == 25 and st["steps"] == 3000 and st["unconverged_steps"] == 0
@@ -75,29 +75,33 @@ def test_decimated_run_writes_n_and_the_verdict(tmp_path):
 
 
 @pytest.mark.parametrize("bad", ["0", "-3", "1.5", "ten", ""])
-def test_bad_record_every_is_one_line_exit_2(tmp_path, bad):
-    r = nsmb("run", "bouncing-ball", "--out", str(tmp_path / "r"), f"--record-every={bad}")
+def test_bad_record_every_is_one_line_exit_2(tmp_path, capsys, bad):
+    r = in_process(capsys, "run", "bouncing-ball", "--out", str(tmp_path / "r"),
+                   f"--record-every={bad}")
     assert_one_line_error(r, "--record-every", repr(bad))
     assert not (tmp_path / "r").exists()
 
 
-def test_problem_with_its_own_loop_refuses_record_every(tmp_path):
-    r = nsmb("run", "nonfixed-grasp", "--out", str(tmp_path / "a"), "--record-every", "10")
+def test_problem_with_its_own_loop_refuses_record_every(tmp_path, capsys):
+    r = in_process(capsys, "run", "nonfixed-grasp", "--out", str(tmp_path / "a"),
+                   "--record-every", "10")
     assert_one_line_error(r, "--record-every", "nonfixed-grasp")
-    r = nsmb("run", "disk-pile", "--out", str(tmp_path / "b"), "--record-every", "10")
+    r = in_process(capsys, "run", "disk-pile", "--out", str(tmp_path / "b"),
+                   "--record-every", "10")
     assert_one_line_error(r, "--record-every", "--set record_every=N")
 
 
-def test_memory_bound_honours_record_every(tmp_path):
+def test_memory_bound_honours_record_every(tmp_path, capsys):
     # 1e4 steps of the ball: ~1.4 MB stored in full, ~0.4 MB storing every 100th state
     env = {"NSMB_MAX_TRAJECTORY_BYTES": "800000"}
     old = {k: os.environ.get(k) for k in env}
     os.environ.update(env)
     try:
-        r = nsmb("run", "bouncing-ball", "--out", str(tmp_path / "full"), "--t-final", "1")
+        r = in_process(capsys, "run", "bouncing-ball", "--out", str(tmp_path / "full"),
+                       "--t-final", "1")
         assert_one_line_error(r, "would need", "--record-every")
-        r = nsmb("run", "bouncing-ball", "--out", str(tmp_path / "dec"), "--t-final", "1",
-                 "--record-every", "100", "--quiet")
+        r = in_process(capsys, "run", "bouncing-ball", "--out", str(tmp_path / "dec"),
+                       "--t-final", "1", "--record-every", "100", "--quiet")
         assert r.returncode == 0, r.stderr
     finally:
         for k, v in old.items():
