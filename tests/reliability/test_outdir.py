@@ -11,23 +11,24 @@ import pytest
 
 from nsmb.outdir import MANIFEST, OutputError, RunDir, atomic_path
 from nsmb.trajectory import Trajectory
-from tests.reliability.helpers import assert_one_line_error, nsmb
+from tests.reliability.helpers import assert_one_line_error, in_process
 
 
-def test_out_that_is_a_file_is_refused_before_simulating(tmp_path):
+def test_out_that_is_a_file_is_refused_before_simulating(tmp_path, capsys):
     f = tmp_path / "some_existing_file"
     f.write_text("keep me")
     t0 = time.perf_counter()
     # nonfixed-grasp takes minutes to simulate: the check must come first
-    r = nsmb("run", "nonfixed-grasp", "--out", str(f), timeout=120)
+    r = in_process(capsys, "run", "nonfixed-grasp", "--out", str(f))
     assert time.perf_counter() - t0 < 60
     assert_one_line_error(r, "--out", "is a file")
     assert f.read_text() == "keep me"
 
 
-def test_foreign_non_empty_directory_is_refused(tmp_path):
+def test_foreign_non_empty_directory_is_refused(tmp_path, capsys):
     (tmp_path / "notes.txt").write_text("mine")
-    r = nsmb("run", "bouncing-ball", "--out", str(tmp_path), "--h", "1e-3", "--t-final", "0.1")
+    r = in_process(capsys, "run", "bouncing-ball", "--out", str(tmp_path), "--h", "1e-3",
+                   "--t-final", "0.1")
     assert_one_line_error(r, "not empty", MANIFEST, "notes.txt")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
 
@@ -84,16 +85,16 @@ def test_write_failure_reports_one_line_and_keeps_the_earlier_run(short_ball, mo
     assert {p.name: p.read_bytes() for p in short_ball.iterdir()} == before
 
 
-def test_rerun_replaces_every_file_of_the_earlier_run(tmp_path):
+def test_rerun_replaces_every_file_of_the_earlier_run(tmp_path, capsys):
     """An earlier run's visual.json (r = 0.3) and a file only it wrote do not survive."""
     out = tmp_path / "run"
-    r = nsmb("run", "bouncing-ball", "--out", str(out), "--h", "1e-3", "--t-final", "0.2",
-             "--set", "r=0.3")
+    r = in_process(capsys, "run", "bouncing-ball", "--out", str(out), "--h", "1e-3", "--t-final",
+                   "0.2", "--set", "r=0.3")
     assert r.returncode == 0, r.stderr
     (out / "fig_old.png").write_bytes(b"old figure")
     RunDir(out, None).add("fig_old.png")  # as if that run had written it
-    r = nsmb("run", "bouncing-ball", "--out", str(out), "--h", "1e-3", "--t-final", "0.2",
-             "--set", "r=0.1")
+    r = in_process(capsys, "run", "bouncing-ball", "--out", str(out), "--h", "1e-3", "--t-final",
+                   "0.2", "--set", "r=0.1")
     assert r.returncode == 0, r.stderr
     assert not (out / "fig_old.png").exists()
     visual = (out / "visual.json").read_text()
