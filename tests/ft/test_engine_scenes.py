@@ -1,16 +1,11 @@
 """``nsmb run ft-impedance-*``: the registry entries and the engine-layout trajectory."""
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 
 from nsmb.studies import get_scene, run_scene
 from nsmb.trajectory import Trajectory
-
-ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_registry_and_trajectory_layout(tmp_path):
@@ -39,16 +34,17 @@ def test_registry_and_trajectory_layout(tmp_path):
         assert (out / f).stat().st_size > 0
 
 
-def test_cli_run(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "nsmb", "run", "ft-impedance-tracking", "--out",
-                        str(tmp_path), "--set", "controller=linear", "--set", "uncertainty=0.5",
-                        "--t-final", "0.2"], cwd=ROOT, capture_output=True, text=True,
-                       timeout=600)
-    assert r.returncode == 0, r.stderr
+def test_cli_run(tmp_path, capsys):
+    # nsmb.cli.main in process: the command's overrides, files and exit statuses are tested
+    from nsmb.cli import main
+
+    status = main(["run", "ft-impedance-tracking", "--out", str(tmp_path), "--set",
+                   "controller=linear", "--set", "uncertainty=0.5", "--t-final", "0.2"])
+    assert status == 0, capsys.readouterr().err
     st = json.loads((tmp_path / "stats.json").read_text())
     assert st["steps"] == 400 and st["unconverged_steps"] == 0
     assert (tmp_path / "metrics.md").exists()
-    r = subprocess.run([sys.executable, "-m", "nsmb", "run", "ft-impedance-tracking", "--out",
-                        str(tmp_path), "--set", "controller=pid"], cwd=ROOT,
-                       capture_output=True, text=True, timeout=600)
-    assert r.returncode == 2 and "controller" in r.stderr
+    capsys.readouterr()
+    status = main(["run", "ft-impedance-tracking", "--out", str(tmp_path), "--set",
+                   "controller=pid"])
+    assert status == 2 and "controller" in capsys.readouterr().err
