@@ -8,27 +8,32 @@ until friction stops it, the disk launched rolling, Newton's cradle with a faste
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from nsmb.cli import main
 from nsmb.studies import resolve_scene
 from nsmb.trajectory import Trajectory
 
-ROOT = Path(__file__).resolve().parents[2]
 G0 = 9.81
 
 
-def _run(tmp_path: Path, name: str, *sets: str, t_final: float) -> Trajectory:
-    out = tmp_path / name
-    r = subprocess.run([sys.executable, "-m", "nsmb", "run", name, "--out", str(out),
-                        "--t-final", str(t_final), "--quiet", "--set", *sets], cwd=ROOT,
-                       capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
-    return Trajectory.load(out / "trajectory.npz")
+@pytest.fixture
+def _run(capsys):
+    """``nsmb run NAME --out DIR --t-final T --quiet --set SETS`` through :func:`nsmb.cli.main`
+    in this process (the command line's parsing of the keys is what is tested, not a process
+    start-up); the trajectory it wrote."""
+
+    def run(tmp_path: Path, name: str, *sets: str, t_final: float) -> Trajectory:
+        out = tmp_path / name
+        status = main(["run", name, "--out", str(out), "--t-final", str(t_final), "--quiet",
+                       "--set", *sets])
+        assert status == 0, capsys.readouterr().err
+        return Trajectory.load(out / "trajectory.npz")
+
+    return run
 
 
 def _params(name: str, **kw) -> dict:
@@ -39,17 +44,16 @@ def _params(name: str, **kw) -> dict:
 
 @pytest.mark.parametrize("name", ["bouncing-ball", "block-incline", "disk-incline",
                                   "newtons-cradle"])
-def test_nsmb_problems_lists_v0(name):
-    r = subprocess.run([sys.executable, "-m", "nsmb", "problems"], cwd=ROOT,
-                       capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
-    lines = r.stdout.splitlines()
+def test_nsmb_problems_lists_v0(name, capsys):
+    capsys.readouterr()
+    assert main(["problems"]) == 0
+    lines = capsys.readouterr().out.splitlines()
     i = next(k for k, line in enumerate(lines) if line.startswith(name + " "))
     assert "v0=" in lines[i + 1]
     assert resolve_scene(name).defaults["v0"] == (1.0 if name == "newtons-cradle" else 0.0)
 
 
-def test_bouncing_ball_thrown_up_flies_and_bounces_as_analytic(tmp_path):
+def test_bouncing_ball_thrown_up_flies_and_bounces_as_analytic(tmp_path, _run):
     v0 = 2.0
     tr = _run(tmp_path, "bouncing-ball", f"v0={v0}", t_final=1.5)
     p = _params("bouncing-ball", v0=v0)
@@ -74,7 +78,7 @@ def test_bouncing_ball_thrown_up_flies_and_bounces_as_analytic(tmp_path):
                                                      abs=2 * v1 * 1e-4)
 
 
-def test_block_launched_down_a_rough_slope_stops_where_friction_says(tmp_path):
+def test_block_launched_down_a_rough_slope_stops_where_friction_says(tmp_path, _run):
     v0 = 1.0
     tr = _run(tmp_path, "block-incline", f"v0={v0}", t_final=1.5)
     p = _params("block-incline", v0=v0)
@@ -94,7 +98,7 @@ def test_block_launched_down_a_rough_slope_stops_where_friction_says(tmp_path):
     assert np.abs(tr.q[:, 0] - ana["block.x"]).max() < 2e-6
 
 
-def test_disk_launched_rolling_keeps_rolling_as_analytic(tmp_path):
+def test_disk_launched_rolling_keeps_rolling_as_analytic(tmp_path, _run):
     v0 = 1.5
     tr = _run(tmp_path, "disk-incline", f"v0={v0}", t_final=1.0)
     p = _params("disk-incline", v0=v0)
@@ -110,7 +114,7 @@ def test_disk_launched_rolling_keeps_rolling_as_analytic(tmp_path):
     assert tr.u[-1, 2] * p["r"] == pytest.approx(speed, rel=1e-6)  # no slip
 
 
-def test_newtons_cradle_with_gaps_hands_v0_to_the_last_ball(tmp_path):
+def test_newtons_cradle_with_gaps_hands_v0_to_the_last_ball(tmp_path, _run):
     v0 = 2.5
     tr = _run(tmp_path, "newtons-cradle", f"v0={v0}", "gap=0.001", t_final=0.2)
     assert tr.u[0, 0] == v0
