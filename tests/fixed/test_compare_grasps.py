@@ -1,9 +1,6 @@
 """Fixed (welded) vs non-fixed (contact) grasp of the planar disk: physics of both and the sweep."""
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -111,15 +108,14 @@ def test_bad_input():
         sweep(())
 
 
-def test_cli_compare_grasps(tmp_path):
-    root = Path(__file__).resolve().parents[2]
+def test_cli_compare_grasps(tmp_path, capsys):
+    # nsmb.cli.main in process: the command's --set, exit status and files are tested
+    from nsmb.cli import main
+
     out = tmp_path / "cmp"
-    r = subprocess.run(
-        [sys.executable, "-m", "nsmb", "run", "compare-grasps", "--out", str(out), "--t-final",
-         "0.25", "--set", "steps=(0.0, 0.1)"],
-        cwd=root, capture_output=True, text=True, timeout=600,
-    )  # fmt: skip
-    assert r.returncode == 0, r.stderr
+    status = main(["run", "compare-grasps", "--out", str(out), "--t-final", "0.25", "--set",
+                   "steps=(0.0, 0.1)"])
+    assert status == 0, capsys.readouterr().err
     files = ("compare_table.md", "compare_table.csv", "compare_summary.json",
              "fig_compare_grasps.png", "trajectory.npz", "pair_1_fixed/trajectory.npz")
     for f in files:
