@@ -262,20 +262,22 @@ _ROWS = (
 )
 
 
+def _fmt(v: Any, f: str) -> str:
+    """A table cell: ``–`` for a figure a run did not reach, a list joined by commas."""
+    if v is None:
+        return "–"
+    if isinstance(v, list | tuple):
+        return ", ".join(f.format(x) for x in v)
+    return f.format(v)
+
+
 def table(s: dict[str, Any], *, title: str = "") -> str:
     """Markdown table of :data:`THESIS` beside the simulated figures of ``s``
     (:func:`summary`)."""
-    def fmt(v: Any, f: str) -> str:
-        if v is None:
-            return "–"
-        if isinstance(v, list | tuple):
-            return ", ".join(f.format(x) for x in v)
-        return f.format(v)
-
     lines = ([f"### {title}", ""] if title else []) + [
         "| quantity | thesis (§2.8.2) | simulated |", "|---|---|---|"]
     for key, label, f in _ROWS:
-        lines.append(f"| {label} | {fmt(THESIS[key], f)} | {fmt(s.get(key), f)} |")
+        lines.append(f"| {label} | {_fmt(THESIS[key], f)} | {_fmt(s.get(key), f)} |")
     lines.append("")
     lines.append(f"{s['steps']} steps, {s['us_per_step']:.1f} µs/step, real-time factor "
                  f"{s['real_time_factor']:.2f}, {s['unconverged_steps']} unconverged steps.")
@@ -285,20 +287,13 @@ def table(s: dict[str, Any], *, title: str = "") -> str:
 def comparison(summaries: dict[str, dict[str, Any]]) -> str:
     """Markdown table: the :data:`THESIS` figures and one column per run (``{label:
     summary}``, :func:`summary`), plus the path's RMS distance from the reference circle."""
-    def fmt(v: Any, f: str) -> str:
-        if v is None:
-            return "–"
-        if isinstance(v, list | tuple):
-            return ", ".join(f.format(x) for x in v)
-        return f.format(v)
-
     labels = list(summaries)
     lines = ["| quantity | thesis §2.8.2 | " + " | ".join(labels) + " |",
              "|---|---|" + "---|" * len(labels)]
     for key, label, f in _ROWS:
-        cells = [fmt(summaries[k].get(key), f) for k in labels]
-        lines.append(f"| {label} | {fmt(THESIS[key], f)} | " + " | ".join(cells) + " |")
-    cells = [fmt(summaries[k].get("circle_rms_m"), "{:.2g}") for k in labels]
+        cells = [_fmt(summaries[k].get(key), f) for k in labels]
+        lines.append(f"| {label} | {_fmt(THESIS[key], f)} | " + " | ".join(cells) + " |")
+    cells = [_fmt(summaries[k].get("circle_rms_m"), "{:.2g}") for k in labels]
     lines.append("| RMS distance of the path from the reference circle (m) | – | "
                  + " | ".join(cells) + " |")
     cells = [f"{summaries[k]['us_per_step']:.0f}, {summaries[k]['real_time_factor']:.2f}"
