@@ -19,8 +19,7 @@ excluded; the best of ``--repeat`` runs is reported, the machine is shared):
   (``numba.objmode`` + the call) that the compiled law does not pay;
 * ``engine alone, environment as a compliant row`` — the floor with
   ``contact=kelvin-voigt-coulomb`` (μ = 0.3; the arms fall, the object never touches: the
-  rows' cost only shows in the scene rows of docs/fixed-grasp.md);
-* ``accel`` — the acceleration-level Cholesky + Baumgarte loop (``closure=accel``).
+  rows' cost only shows in the scene rows of docs/fixed-grasp.md).
 """
 
 from __future__ import annotations
@@ -76,7 +75,6 @@ def main(argv: list[str] | None = None) -> int:
         "engine + no-op Python controller": lambda T: _engine_alone(a.h, min(T, 0.02), True),
         "engine alone, env. compliant row": lambda T: _engine_alone(
             a.h, min(T, 0.02), contact="kelvin-voigt-coulomb"),
-        "accel (closure=accel)": lambda T: _scene(a.h, T, closure="accel"),
     }
     out = {}
     for name, f in rows.items():

@@ -1,8 +1,9 @@
-"""Shared fixtures of the fixed-grasp tests: the §9.2 arm pair."""
+"""Shared fixtures of the fixed-grasp tests: the §9.2 arm pair as the
+plain-DH oracle (``oracle_dh_arm.py``)."""
 
 import pytest
 
-from nsmb.studies.fixed_grasp.setup import dh_arm_pair
+from tests.fixed.oracle_dh_arm import dh_arm_pair
 
 
 @pytest.fixture(scope="session")

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from nsmb.control.cascade_tuning import ee_inertia
-from nsmb.studies.fixed_grasp.dh_arm import cooperative_arm
 from nsmb.studies.fixed_grasp.setup import Q1_TILTED as Q1
+from tests.fixed.oracle_dh_arm import cooperative_arm
 
 rng = np.random.default_rng(4)
 

@@ -6,20 +6,62 @@ import numpy as np
 import pytest
 
 from nsmb.control.base import Sensors
+from nsmb.model import Weld
 from nsmb.studies.compare_grasps.scene import (
     DC_TOL,
     SLIP_TOL,
+    _tip,
     breakdown,
     build_model,
     grasp_forces,
     run_pair,
     sweep,
-    weld_forces_acceleration_level,
 )
 from nsmb.studies.nonfixed_grasp.control import grasp_controller
-from nsmb.studies.nonfixed_grasp.params import s1_params
+from nsmb.studies.nonfixed_grasp.params import ARM_JOINTS, s1_params
 
 T_FINAL = 0.35
+
+
+
+def weld_forces_acceleration_level(p, model, q, u, tau) -> np.ndarray:
+    """Constraint forces of the welded model from the acceleration-level closed-chain solve
+    (Cholesky, Baumgarte-stabilised).
+
+    Independent of the engine's step: ``M`` and ``h`` from the closed-form model of
+    :mod:`nsmb.studies.nonfixed_grasp.kinematics`, the constraint ``g_B(q)`` from the scene's
+    fingertip kinematics ``_tip`` (rows as the engine orders them: (x, y) of p_arm − p_disk per
+    weld, then φ_arm − φ_disk − angle), ``W = ∂g_B/∂qᵀ`` and ``Ẇᵀu`` by central differences, and
+    ``(Wᵀ M⁻¹ W) λ = −Ẇᵀ u − Wᵀ M⁻¹ h``. Returns λ (forces on the arms, N and N m).
+    """
+    from nsmb.studies.nonfixed_grasp.kinematics import mass_matrix, smooth_forces
+
+    cons = model.constraints
+
+    def g(qq):
+        out = []
+        c, phi = qq[2:4], qq[4]
+        Rm = np.array([[np.cos(phi), -np.sin(phi)], [np.sin(phi), np.cos(phi)]])
+        for con, (i1, i2), base in zip(cons, ARM_JOINTS, (p.base1, p.base3), strict=True):
+            out.extend(_tip(p, base, qq[i1], qq[i2]) - (c + Rm @ np.asarray(con.b_point)))
+        for con, (i1, i2) in zip(cons, ARM_JOINTS, strict=True):
+            if isinstance(con, Weld):
+                out.append(qq[i1] + qq[i2] - phi - con.angle)
+        return np.array(out)
+
+    def jac(qq, eps=1e-6):
+        return np.column_stack([(g(qq + eps * e) - g(qq - eps * e)) / (2 * eps)
+                                for e in np.eye(len(qq))])  # fmt: skip
+
+    q, u = np.asarray(q, float), np.asarray(u, float)
+    WT = jac(q)
+    eps = 1e-6
+    WdTu = (jac(q + eps * u) - jac(q - eps * u)) / (2 * eps) @ u
+    M = mass_matrix(p, q)
+    hv = smooth_forces(p, q, u, np.asarray(tau, float))
+    Minv_W = np.linalg.solve(M, WT.T)
+    A = WT @ Minv_W
+    return np.linalg.solve(A, -WdTu - WT @ np.linalg.solve(M, hv))
 
 
 @pytest.fixture(scope="module")

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from nsmb.control.cascade_tuning import lemma35_W
-from nsmb.studies.fixed_grasp.closed_chain import simulate_joint_space
 from nsmb.studies.fixed_grasp.engine_closure import simulate_engine, spatial_model
 from nsmb.studies.fixed_grasp.scene import build, simulate
+from tests.fixed.oracle_accel import simulate_joint_space
 
 
 def _pair(h, t_final=0.1):
@@ -72,12 +72,8 @@ def test_solver_choice_is_honoured():
     np.testing.assert_allclose(c.chi_o, a.chi_o, atol=1e-10)
     with pytest.raises(ValueError, match="planar-only"):
         simulate(solver="lemke", t_final=0.001)
-    with pytest.raises(ValueError, match="closure='accel'"):
-        simulate(solver="clarabel", closure="accel", t_final=0.001)
     with pytest.raises(ValueError, match="closure"):
-        build(closure="baumgarte")
-    with pytest.raises(ValueError, match="arms='robots'"):
-        build(arms="dh")
+        build(closure="accel")  # the acceleration-level solve is the tests' oracle only
     with pytest.raises(ValueError, match="bilateral_beta"):
         build(bilateral_beta=1.5)
 

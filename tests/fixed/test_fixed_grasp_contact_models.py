@@ -181,8 +181,7 @@ def test_contact_option_is_parsed_and_checked():
     for over, word in (({"contact": "soft"}, "contact must be one of"),
                        ({"contact": "rigid", "mu_env": -1.0}, "mu_env"),
                        ({"contact": "rigid", "mu_env": "x"}, "mu_env"),
-                       ({"mu_env": 0.3}, "frictionless"),
-                       ({"contact": "rigid", "closure": "accel"}, "closure='engine'")):
+                       ({"mu_env": 0.3}, "frictionless")):
         with pytest.raises(ValueError, match=word):
             build(**over)
 

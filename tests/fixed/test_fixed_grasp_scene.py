@@ -3,8 +3,9 @@
 One full 1 s run (h = 1e-4, the thesis gains, the default engine closure: welds solved in the
 Moreau step problem) is shared by the module; tolerances are this project's (the thesis gives no
 error
-magnitudes) unless stated. ``closure=accel`` (Cholesky + Baumgarte) is checked against it in
-test_engine_closure.py (B12) and here by a shorter run.
+magnitudes) unless stated. The acceleration-level oracle (Cholesky + Baumgarte,
+``tests/fixed/oracle_accel.py``) is checked against it in test_engine_closure.py (B12) and here
+by a shorter run.
 """
 
 import json
@@ -12,8 +13,8 @@ import json
 import numpy as np
 import pytest
 
-from nsmb.studies.fixed_grasp.closed_chain import simulate_joint_space, simulate_task_space
 from nsmb.studies.fixed_grasp.scene import build, errors, run, simulate, summarize
+from tests.fixed.oracle_accel import simulate_joint_space, simulate_task_space
 
 
 @pytest.fixture(scope="module")
@@ -103,10 +104,10 @@ def test_B7_lemma35_det_W_along_the_run(full_run):
     assert w["at_max_dR"]["dR_norm"] > 1e-4
 
 
-def test_accel_closure_still_runs():
-    res, p = simulate(closure="accel", t_final=0.05, record_every=10)
-    assert p["closure"] == "accel" and res.status == "ok"
-    assert res.meta.get("compile_s") is None  # a Python loop: nothing compiled is timed
+def test_accel_oracle_closes_the_chain():
+    system, ctrl, _, _ = build()
+    res = simulate_joint_space(system, ctrl, h=1e-4, t_final=0.05, record_every=10)
+    assert res.status == "ok"
     assert res.e_p.max() < 1e-6 and len(res.step_residual) == 0
 
 

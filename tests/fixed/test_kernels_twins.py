@@ -3,10 +3,11 @@
 import numpy as np
 
 from nsmb.control.cooperative import CascadeController
-from nsmb.studies.fixed_grasp.closed_chain import FixedGraspSystem, simulate_joint_space
 from nsmb.studies.fixed_grasp.object import KelvinVoigtPlane, SphereObject
 from nsmb.studies.fixed_grasp.setup import CHI_O0, R_O0, initial_joints
+from nsmb.studies.fixed_grasp.system import FixedGraspSystem
 from nsmb.studies.fixed_grasp.task import FixedGraspTask
+from tests.fixed.oracle_accel import simulate_joint_space
 
 
 def _run(arm_pair, use_kernel, t_final=0.01):

@@ -122,8 +122,6 @@ def test_fixed_grasp_closed_chain_through_the_scene_option():
     assert e1["projection_unconverged_steps"] == 0 and e1["unconverged_steps"] == 0
     # the closure error is position-only: the object's motion agrees to its size
     assert np.abs(np.asarray(proj.chi_o) - np.asarray(plain.chi_o)).max() < 1e-5
-    with pytest.raises(ValueError, match="closure='engine'"):
-        fixed_grasp(closure="accel", projection=True, t_final=0.01)
 
 
 def test_cli_projection_option(tmp_path):

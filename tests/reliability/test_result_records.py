@@ -129,36 +129,6 @@ def test_ft_record_absent_solver_and_friction_count_in_stats():
     assert st["compile_s"] is None  # the Python loop compiles nothing
 
 
-def test_task_space_closed_chain_stops_on_non_finite():
-    """The reduced task-space loop stops at a NaN task command with a flagged status."""
-    from nsmb.studies.fixed_grasp.closed_chain import simulate_task_space
-    from nsmb.studies.fixed_grasp.scene import build
-
-    system, ctrl, _, _ = build()
-
-    class Poisoned:
-        """The real controller, whose task command turns NaN from the 5th call on."""
-
-        def __init__(self, inner):
-            self._inner, self._calls = inner, 0
-
-        def __getattr__(self, name):
-            return getattr(self._inner, name)
-
-        def __call__(self, *args):
-            out = self._inner(*args)
-            self._calls += 1
-            if self._calls >= 5:
-                for u in self._inner.log.u_task:
-                    u[:] = np.nan
-            return out
-
-    res = simulate_task_space(system, Poisoned(ctrl), h=1e-4, t_final=0.01, record_every=1)
-    assert res.status.startswith("non-finite at t=0.0004"), res.status
-    assert res.steps == 4
-    assert np.all(np.isfinite(res.chi_o)) and np.all(np.isfinite(res.h_I))
-
-
 def test_ft_task_space_loop_stops_on_non_finite():
     """The decoupled FT task-space loop (N1) stops when its state overflows, and rejects a
     non-finite initial state by name."""

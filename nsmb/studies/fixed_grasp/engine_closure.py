@@ -15,8 +15,8 @@ mean weld wrench ``h = Λ_B / h`` — the wrench end-effector ``i`` applies to t
 convention of (3.3), (3.9):
 ``Λ_B`` acts on the weld's object-side frame, at the grasp point) — through
 ``τ_f ḣ_s = h − h_s`` (a first-order F/T sensor, which breaks the algebraic loop of the
-``J_iᵀ h_i`` feed-forward of (3.42)), discretised exactly as the acceleration-level loop of
-:mod:`nsmb.studies.fixed_grasp.closed_chain` does.
+``J_iᵀ h_i`` feed-forward of (3.42)), discretised as ``h_s ← h_s + min(h/τ_f, 1)(h − h_s)``
+per step.
 """
 
 from __future__ import annotations
@@ -45,13 +45,13 @@ from nsmb.spatial import (
 )
 from nsmb.spatial.kinematics import quat_to_rot
 from nsmb.spatial.step import CompiledLaw
-from nsmb.studies.fixed_grasp.closed_chain import (
+from nsmb.studies.fixed_grasp.contact_steps import contact_steps
+from nsmb.studies.fixed_grasp.system import (
     FixedGraspResult,
     FixedGraspSystem,
-    _Recorder,
+    Recorder,
     initial_sensor_wrench,
 )
-from nsmb.studies.fixed_grasp.contact_steps import contact_steps
 
 Array = NDArray[np.float64]
 
@@ -111,7 +111,7 @@ def spatial_model(system: FixedGraspSystem, contact: str = "kelvin-voigt",
         chain = getattr(arm, "chain", None)
         if chain is None:
             raise ValueError(f"arms[{i}] ({type(arm).__name__}) has no SerialChain; the engine "
-                             "closure needs the robots-room arms (arms='robots')")
+                             "closure needs nsmb.robots SerialChain arms")
         chains.append(chain)
     obj = system.obj
     body = FreeBody(obj.mass, obj.inertia_body, name="object")
@@ -444,7 +444,7 @@ def simulate_engine(system: FixedGraspSystem, controller: CascadeController, *,
     (qs, us), = model.layout()["bodies"]
     n_arm = adapter.n_arm
     idx = list(range(0, n, record_every)) + [n]
-    rec = _Recorder(len(idx), n_arm, 6 * len(system.arms))
+    rec = Recorder(len(idx), n_arm, 6 * len(system.arms))
     env = system.env
     ps_loc = [w.b.position for w in model.welds]
     ne = np.zeros(len(idx))

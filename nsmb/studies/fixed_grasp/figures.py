@@ -9,7 +9,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from nsmb.studies.fixed_grasp.closed_chain import FixedGraspResult  # noqa: E402
+from nsmb.studies.fixed_grasp.system import FixedGraspResult  # noqa: E402
 
 T_CONTACT = 0.5
 _XYZ = ("x", "y", "z")

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from nsmb.studies.fixed_grasp.closed_chain import FixedGraspResult
 from nsmb.studies.fixed_grasp.contact_steps import interval_sums
+from nsmb.studies.fixed_grasp.system import FixedGraspResult
 
 _SEGMENTS = ((1, 2), (3, 4), (5, 6))  # frame-origin pairs with nonzero length (a2, d4, d6)
 _SEG_NAMES = ("upper", "fore", "hand")

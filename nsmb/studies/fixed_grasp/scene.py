@@ -4,20 +4,17 @@
 (z_env = 0.4 m, s_env = 1e4 N/m, b_env = 1 N s/m) while squeezed with 5 N; from the contact at
 ≈ 0.5 s a 5 N contact force is commanded. Cascade controller of §3.3 with the thesis gains.
 
-``closure="engine"`` (default): the closed chain is integrated by the spatial Moreau engine
-(:mod:`nsmb.spatial`): two 6-row welds between the arms' grasp frames and the sphere, the
-Kelvin–Voigt surface as the engine's compliant contact, one ``contact.ContactProblem`` per step
-solved exactly by Cholesky on its predicted active set (``--solver cholesky``, the default; prox
-where that is not the solution; ``--solver`` picks among the spatial methods), drift removed on
-velocity level and measured every step. ``closure="accel"``: the acceleration-level constrained
-dynamics (Cholesky + Baumgarte, the thesis's "procedure presented in [23]" made explicit;
-``form`` joint-space or reduced task-space), kept as the independent cross-check. The engine is the
-default because it treats the closure as bilateral constraints of the same step problem as
-contacts, its
-closure drift is ~400× smaller (1.4e-10 m vs 5.7e-8 m over the 1 s run at h = 1e-4, no
-Baumgarte gain) and it reproduces the settling figures of the accel solve (docs/fixed-grasp.md).
+The closed chain is integrated by the spatial Moreau engine (:mod:`nsmb.spatial`): two
+6-row welds between the arms' grasp frames and the sphere, the Kelvin–Voigt surface as the
+engine's compliant contact, one ``contact.ContactProblem`` per step solved exactly by Cholesky
+on its predicted active set (``--solver cholesky``, the default; prox where that is not the
+solution; ``--solver`` picks among the spatial methods), drift removed on velocity level and
+measured every step. The tests hold it against an independent acceleration-level solve of the
+closed chain (Cholesky + Baumgarte, the thesis's "procedure presented in [23]" made explicit):
+same settling figures, closure drift ~400× smaller (1.4e-10 m vs 5.7e-8 m over the 1 s run at
+h = 1e-4; docs/fixed-grasp.md).
 
-``contact`` (engine closure) picks the environment model of (3.119): ``"kelvin-voigt"``
+``contact`` picks the environment model of (3.119): ``"kelvin-voigt"``
 (default: the thesis's explicit, frictionless, linear spring–damper force),
 ``"kelvin-voigt-coulomb"`` (the same ``s_env``, ``b_env`` as an implicit compliant row of the
 step problem, ``max(0, s_env δ + b_env δ̇)`` at the step's end, with Coulomb friction
@@ -27,7 +24,7 @@ only (the rows never pull). The controller's environment model (``h_ext,c`` (3.1
 commanded height for 5 N) keeps
 ``s_env`` in every case.
 
-``projection=on`` (engine closure): the spatial engine's position projection
+``projection=on``: the spatial engine's position projection
 (:mod:`nsmb.spatial.projection`) — welds closed at position level (``bilateral_beta`` then
 defaults to 0) or, with ``projection_welds=hold``, only a rigid environment contact projected.
 Without it ``bilateral_beta`` defaults to 0.5, the gain that is deadbeat at the midpoints
@@ -46,14 +43,10 @@ from nsmb.control.cooperative import CascadeController, CascadeGains
 from nsmb.grasp.so3 import euler_zyx_from_R
 from nsmb.outdir import write_json
 from nsmb.spatial.simulate import BETA_DEFAULT
-from nsmb.studies.fixed_grasp.closed_chain import (
-    FixedGraspResult,
-    FixedGraspSystem,
-    simulate_joint_space,
-    simulate_task_space,
-)
+from nsmb.studies.fixed_grasp.arm_adapters import robots_arm_pair
 from nsmb.studies.fixed_grasp.object import KelvinVoigtPlane, SphereObject
-from nsmb.studies.fixed_grasp.setup import CHI_O0, R_O0, dh_arm_pair, initial_joints
+from nsmb.studies.fixed_grasp.setup import CHI_O0, R_O0, initial_joints
+from nsmb.studies.fixed_grasp.system import FixedGraspResult, FixedGraspSystem
 from nsmb.studies.fixed_grasp.task import FixedGraspTask
 
 NAME = "fixed-grasp"
@@ -62,7 +55,6 @@ DEFAULTS: dict[str, Any] = {
     "t_final": 1.0,
     "record_every": 10,
     "tau_f": 1e-3,
-    "baumgarte": 200.0,
     "z_env": 0.4,
     "s_env": 1e4,
     "b_env": 1.0,
@@ -72,9 +64,6 @@ DEFAULTS: dict[str, Any] = {
     "theta_deg": 30.0,
     "grasp": "tilted",
     "internal_force_sign": "normative",
-    "arms": "robots",
-    "form": "joint-space",
-    "closure": "engine",
     "bilateral_beta": None,  # auto: 0.5 (deadbeat midpoints); 0 when projection=on closes welds
     "compiled": True,
     "tol": 0.0,
@@ -102,22 +91,9 @@ def _params(overrides: dict[str, Any]) -> dict[str, Any]:
             p[k] = _as_bool(k, v)
         else:
             p[k] = type(DEFAULTS[k])(v)
-    for k in ("arms", "form", "closure"):
-        allowed = {"arms": ("robots", "dh"), "form": ("joint-space", "task-space"),
-                   "closure": ("engine", "accel")}[k]
-        if p[k] not in allowed:
-            raise ValueError(f"{k} must be one of {allowed}, got {p[k]!r}")
-    if p["closure"] == "engine" and p["arms"] != "robots":
-        raise ValueError(f"closure='engine' needs arms='robots' (SerialChain models), got "
-                         f"arms={p['arms']!r}")
-    if p["closure"] == "engine" and p["form"] != "joint-space":
-        raise ValueError(f"form={p['form']!r} applies to closure='accel' only")
     from nsmb.studies.fixed_grasp.engine_closure import check_env_contact
 
     p["mu_env"] = check_env_contact(p["contact"], p["mu_env"])
-    if p["closure"] == "accel" and p["contact"] != "kelvin-voigt":
-        raise ValueError(f"contact={p['contact']!r} needs closure='engine' (the accel solve "
-                         "has the explicit Kelvin–Voigt force only)")
     if not (np.isfinite(p["tol"]) and p["tol"] >= 0.0):
         raise ValueError(f"tol must be >= 0 (0: auto), got {p['tol']!r}")
     if p["projection_welds"] not in ("close", "hold"):
@@ -131,9 +107,6 @@ def _params(overrides: dict[str, Any]) -> dict[str, Any]:
     except (TypeError, ValueError):
         raise ValueError(f"bilateral_beta must be a number in [0, 1] or auto, got "
                          f"{p['bilateral_beta']!r}") from None
-    if p["projection"] and p["closure"] != "engine":
-        raise ValueError("projection=on needs closure='engine' (the spatial engine's position "
-                         "projection; the accel solve has no velocity step to project after)")
     if not 0.0 <= p["bilateral_beta"] <= 1.0:
         raise ValueError(f"bilateral_beta must be in [0, 1], got {p['bilateral_beta']!r}")
     return p
@@ -153,12 +126,7 @@ def build(**overrides: Any) -> tuple[FixedGraspSystem, CascadeController, FixedG
     """System, controller and task of §3.4.1 with this project's choices for
     what the thesis does not give (arms, placement, grasp, trajectory); ``overrides`` by name."""
     p = _params(overrides)
-    if p["arms"] == "robots":
-        from nsmb.studies.fixed_grasp.arm_adapters import robots_arm_pair
-
-        arms = robots_arm_pair()
-    else:
-        arms = dh_arm_pair()
+    arms = robots_arm_pair()
     obj = SphereObject()
     env = KelvinVoigtPlane(
         z_env=p["z_env"], stiffness=p["s_env"], damping=p["b_env"], radius=obj.radius,
@@ -170,7 +138,7 @@ def build(**overrides: Any) -> tuple[FixedGraspSystem, CascadeController, FixedG
     )  # fmt: skip
     q0 = initial_joints(p["grasp"])
     system = FixedGraspSystem(
-        tuple(arms), obj, env, q0, CHI_O0, R_O0, baumgarte=p["baumgarte"], tau_f=p["tau_f"]
+        tuple(arms), obj, env, q0, CHI_O0, R_O0, tau_f=p["tau_f"]
     )
     ctrl = CascadeController(
         arms, q0, CHI_O0, R_O0, task.commanded, task.squeeze, gains=CascadeGains(),
@@ -182,30 +150,22 @@ def build(**overrides: Any) -> tuple[FixedGraspSystem, CascadeController, FixedG
 def simulate(solver: str = "cholesky", **overrides: Any) -> tuple[FixedGraspResult, dict]:
     """Run the scene; returns the recorded result and the parameters used.
 
-    ``solver`` is the per-step method of the engine closure: ``"cholesky"`` (default: every
-    step solved exactly on its predicted active set, prox where that is not the solution,
+    ``solver`` is the per-step method: ``"cholesky"`` (default: every step solved exactly on
+    its predicted active set, prox where that is not the solution,
     :func:`nsmb.spatial.step.direct_solve`), ``"prox"``, ``"clarabel"``,
-    ``"clarabel-desaxce"``; planar-only methods raise ``ValueError``. The accel closure is a
-    Cholesky solve of its own and accepts only ``"cholesky"``.
+    ``"clarabel-desaxce"``; planar-only methods raise ``ValueError``.
     """
+    from nsmb.spatial import check_solver
+    from nsmb.studies.fixed_grasp.engine_closure import simulate_engine
+
     system, ctrl, task, p = build(**overrides)
     kw = {"h": p["h"], "t_final": p["t_final"], "record_every": p["record_every"]}
-    if p["closure"] == "engine":
-        from nsmb.spatial import check_solver
-        from nsmb.studies.fixed_grasp.engine_closure import simulate_engine
-
-        tol = p["tol"] or max(AUTO_TOL_REF[0] * (p["h"] / AUTO_TOL_REF[1]) ** 2, 1e-13)
-        res = simulate_engine(system, ctrl, solver=check_solver(solver), tol=tol,
-                              beta=p["bilateral_beta"], task=task if p["compiled"] else None,
-                              contact=p["contact"], mu_env=p["mu_env"],
-                              projection=p["projection"],
-                              projection_welds=p["projection_welds"], **kw)
-    else:
-        if solver != "cholesky":
-            raise ValueError(f"solver={solver!r}: closure='accel' is the Cholesky solve of spec "
-                             "§7 and takes no contact solver; use closure='engine'")
-        sim = simulate_joint_space if p["form"] == "joint-space" else simulate_task_space
-        res = sim(system, ctrl, **kw)
+    tol = p["tol"] or max(AUTO_TOL_REF[0] * (p["h"] / AUTO_TOL_REF[1]) ** 2, 1e-13)
+    res = simulate_engine(system, ctrl, solver=check_solver(solver), tol=tol,
+                          beta=p["bilateral_beta"], task=task if p["compiled"] else None,
+                          contact=p["contact"], mu_env=p["mu_env"],
+                          projection=p["projection"],
+                          projection_welds=p["projection_welds"], **kw)
     p = dict(p, solver=solver)
     res.meta.update(
         params=p,
@@ -355,8 +315,7 @@ def run(out: str | Path, **overrides: Any) -> dict:
 def _cli_run(params: dict, *, h: float, t_final: float, solver: str, progress: bool):
     """``nsmb run fixed-grasp``: simulate and return a Trajectory whose ``write_dir`` also
     writes the figures, ``summary.json`` and the replay files. ``solver`` is the engine
-    closure's per-step method (a ``ValueError`` for planar-only methods, or with
-    ``closure=accel``)."""
+    per-step method (a ``ValueError`` for planar-only methods)."""
     res, p = simulate(solver=solver, h=h, t_final=t_final, **params)
     return _RunTrajectory.wrap(res, p)
 

@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from nsmb.studies.fixed_grasp.dh_arm import DHArm, cooperative_arm
-
 BASES = (np.array([0.0, -0.40, 0.60]), np.array([0.0, 0.40, 0.60]))
 CHI_O0 = np.array([0.35, 0.0, 0.55])
 R_O0 = np.eye(3)
@@ -16,12 +14,6 @@ Q2_TILTED = np.array([-0.532039, 0.720918, -0.019059, 1.395765, 0.965561, 2.3984
 # untilted variant (approach along ±y): rank Γ = 2 structurally (Lemma 3.5's assumption fails)
 Q1_UNTILTED = np.array([0.519146, 0.63694, -0.020239, -1.13458, 1.279765, -2.589831])
 Q2_UNTILTED = Q1_UNTILTED * np.array([-1, 1, 1, -1, 1, -1])
-
-
-def dh_arm_pair() -> tuple[DHArm, DHArm]:
-    """The two §9.2 arms as plain DH models (numba kernels of
-    :mod:`nsmb.studies.fixed_grasp.dh_arm`)."""
-    return cooperative_arm(BASES[0]), cooperative_arm(BASES[1])
 
 
 def initial_joints(grasp: str = "tilted") -> tuple[np.ndarray, np.ndarray]:

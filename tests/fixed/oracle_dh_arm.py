@@ -1,4 +1,4 @@
-"""Plain-numpy standard-DH revolute arm: kinematics, J̇q̇ and dynamics by Newton–Euler.
+"""Oracle: a plain standard-DH revolute arm: kinematics, J̇q̇ and dynamics by Newton–Euler.
 
 A small, independent implementation of what the fixed grasp needs from an arm (thesis (3.1)–(3.5)),
 used to cross-check the robot models of ``nsmb.robots`` and as their stand-in where those are not
@@ -231,3 +231,12 @@ def cooperative_arm(base: Array, gravity: Array | None = None) -> DHArm:
     )
     g = np.array([0.0, 0.0, -9.81]) if gravity is None else np.asarray(gravity, dtype=float)
     return DHArm(dh, masses, coms, inertias, np.asarray(base, dtype=float), g)
+
+
+def dh_arm_pair() -> tuple[DHArm, DHArm]:
+    """The fixed grasp's two arms (bases :data:`nsmb.studies.fixed_grasp.setup.BASES`) as plain
+    DH models, the independent twin of :func:`nsmb.studies.fixed_grasp.arm_adapters.
+    robots_arm_pair`."""
+    from nsmb.studies.fixed_grasp.setup import BASES
+
+    return cooperative_arm(BASES[0]), cooperative_arm(BASES[1])

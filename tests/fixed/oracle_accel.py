@@ -1,6 +1,8 @@
-"""Closed-chain dynamics of n arms rigidly grasping one object (the thesis's "procedure presented
-in [23]"
-made explicit: an acceleration-level constraint solve).
+"""Oracle: the closed chain of n arms rigidly grasping one object at the acceleration level.
+
+The thesis's "procedure presented in [23]" made explicit, independent of the engine's
+velocity-level weld rows: the tests compare the engine closure
+(:func:`nsmb.studies.fixed_grasp.engine_closure.simulate_engine`) with it.
 
 Joint-space form: the 6n grasp wrenches ``h`` (applied to the object) are solved at the
 acceleration level from the differentiated closure (3.11),
@@ -17,164 +19,30 @@ Reduced task-space form (for check B12): with exact inverse dynamics the closed 
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
+from numba import njit
 from numpy.typing import NDArray
 
 from nsmb.control.base import Sensors
 from nsmb.control.cooperative import CascadeController
-from nsmb.grasp.arm import ArmModel
-from nsmb.grasp.kinematics import J_oi, J_oi_dot, decompose, grasp_pinv_T
-from nsmb.grasp.so3 import cross, exp_so3, orthonormalize, rot_error
-from nsmb.studies.fixed_grasp.kernels import constrained_step
-from nsmb.studies.fixed_grasp.object import GRAVITY, KelvinVoigtPlane, SphereObject
+from nsmb.grasp.kinematics import J_oi, J_oi_dot, decompose
+from nsmb.grasp.so3 import cross, exp_so3, orthonormalize
+from nsmb.studies.fixed_grasp.system import (
+    FixedGraspResult,
+    FixedGraspSystem,
+    Recorder,
+    closure_errors,
+    initial_sensor_wrench,
+)
 
 Array = NDArray[np.float64]
 
-
-@dataclass(frozen=True)
-class FixedGraspSystem:
-    """Arms + grasped object + optional compliant environment (frozen description)."""
-
-    arms: tuple[ArmModel, ...]
-    obj: SphereObject
-    env: KelvinVoigtPlane | None
-    q0: tuple[Array, ...]
-    chi_o0: Array
-    R_o0: Array
-    baumgarte: float = 200.0
-    tau_f: float = 1e-3
-    gravity: Array = field(default_factory=lambda: GRAVITY.copy())
-
-    def __post_init__(self) -> None:
-        if not (np.isfinite(self.baumgarte) and self.baumgarte >= 0):
-            raise ValueError(f"baumgarte must be >= 0, got {self.baumgarte}")
-        if not (np.isfinite(self.tau_f) and self.tau_f > 0):
-            raise ValueError(f"tau_f must be > 0, got {self.tau_f}")
-        if len(self.arms) != len(self.q0):
-            raise ValueError(f"{len(self.arms)} arms but {len(self.q0)} initial configurations")
-
-    def grasp_constants(self) -> tuple[list[Array], list[Array]]:
-        """p_i^i (stick in the ee frame) and R^o_i = R_o(0)ᵀ R_i(0) from the initial pose."""
-        p_loc, R_oi = [], []
-        for arm, q in zip(self.arms, self.q0, strict=True):
-            ev = arm.evaluate(q, np.zeros(arm.n_joints))
-            p_loc.append(ev.R.T @ (self.chi_o0 - ev.chi))
-            R_oi.append(self.R_o0.T @ ev.R)
-        return p_loc, R_oi
-
-
-@dataclass
-class FixedGraspResult:
-    """Recorded signals (every ``record_every`` steps, plus the initial state).
-
-    Wrenches are stacked per arm (6 each), applied to the object, world frame. ``e_p``/``e_R`` are
-    the max-norm closure errors over the arms. ``status`` is ``"ok"`` or names the failure.
-    ``step_residual``, ``step_iterations``, ``step_unconverged`` (one per recorded interval:
-    the worst step inside it), ``step_method`` (the method of the interval's step with the
-    largest residual, in the codes of :class:`nsmb.trajectory.Trajectory`),
-    ``interval_lambda_b`` (one per recorded interval: the sum of its steps' weld impulses
-    on the object, N s, in the layout of ``h``) and ``contact_steps`` (every step's
-    environment contact) are filled by the engine closure
-    (:func:`nsmb.studies.fixed_grasp.engine_closure.simulate_engine`) and empty (``None``)
-    otherwise.
-    """
-
-    t: Array
-    q: Array
-    u: Array
-    chi_o: Array
-    R_o: Array
-    nu_o: Array
-    h: Array
-    h_s: Array
-    h_I: Array
-    h_Iid: Array
-    h_ext: Array
-    h_ext_c: Array
-    sigma: Array
-    x_oc: Array
-    x_od: Array
-    e_p: Array
-    e_R: Array
-    newton_euler_residual: Array
-    status: str = "ok"
-    steps: int = 0
-    loop_wall_s: float = 0.0
-    meta: dict = field(default_factory=dict)
-    step_residual: Array = field(default_factory=lambda: np.zeros(0))
-    step_iterations: Array = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-    step_method: Array = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-    step_unconverged: Array = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-    #: engine closure: the weld impulses of each recorded interval, Σ over its steps
-    interval_lambda_b: Array = field(default_factory=lambda: np.zeros((0, 0)))
-    #: engine closure: the environment contact at every step
-    #: (:mod:`nsmb.studies.fixed_grasp.contact_steps`); ``None`` otherwise
-    contact_steps: dict | None = None
-
-    def save(self, path: str) -> None:
-        """Write every array and the metadata to one ``.npz``."""
-        arrays = {k: v for k, v in self.__dict__.items() if isinstance(v, np.ndarray)}
-        np.savez(path, status=self.status, steps=self.steps, loop_wall_s=self.loop_wall_s, **arrays)
-
-
-class _Recorder:
-    def __init__(self, n_rec: int, n_q: int, n_h: int) -> None:
-        z = np.zeros
-        self.d = {
-            "t": z(n_rec),
-            "q": z((n_rec, n_q)),
-            "u": z((n_rec, n_q)),
-            "chi_o": z((n_rec, 3)),
-            "R_o": z((n_rec, 3, 3)),
-            "nu_o": z((n_rec, 6)),
-            "h": z((n_rec, n_h)),
-            "h_s": z((n_rec, n_h)),
-            "h_I": z((n_rec, n_h)),
-            "h_Iid": z((n_rec, n_h)),
-            "h_ext": z((n_rec, 6)),
-            "h_ext_c": z((n_rec, 6)),
-            "sigma": z(n_rec),
-            "x_oc": z((n_rec, 6)),
-            "x_od": z((n_rec, 6)),
-            "e_p": z(n_rec),
-            "e_R": z(n_rec),
-            "newton_euler_residual": z(n_rec),
-        }
-        self.k = 0
-
-    def put(self, **kw) -> None:
-        for key, val in kw.items():
-            self.d[key][self.k] = val
-        self.k += 1
-
-    def result(self, **kw) -> FixedGraspResult:
-        d = {k: v[: self.k] for k, v in self.d.items()}
-        return FixedGraspResult(**d, **kw)
-
-
-def closure_errors(
-    chis: Sequence[Array],
-    Rs: Sequence[Array],
-    chi_o: Array,
-    R_o: Array,
-    p_loc: Sequence[Array],
-    R_oi: Sequence[Array],
-) -> Array:
-    """Stacked e = [e_p,i; e_R,i]: end-effector pose minus object-implied pose.
-
-    ``e_p,i = χ_i + R_i p_i^i − χ_o``; ``e_R,i = ½ Σ_c c_(i,o) × c_i`` with R_(i,o) = R_o R^o_i,
-    so that ė ≈ J q̇ − J_o ν_o.
-    """
-    e = []
-    for chi, R, pl, Roi in zip(chis, Rs, p_loc, R_oi, strict=True):
-        e.append(chi + R @ pl - chi_o)
-        e.append(rot_error(R_o @ Roi, R))
-    return np.concatenate(e)
-
+#: the Baumgarte gain α of the acceleration-level closure (s⁻¹)
+BAUMGARTE = 200.0
 
 def _hext(system: FixedGraspSystem, chi_o: Array, nu_o: Array) -> tuple[Array, float]:
     if system.env is None:
@@ -188,10 +56,6 @@ def _commanded_hext(system: FixedGraspSystem, ctrl: CascadeController) -> Array:
     return system.env.commanded_wrench(ctrl.log.x_oc[2], ctrl.log.xd_oc[2])
 
 
-def initial_sensor_wrench(system: FixedGraspSystem, ps: Sequence[Array]) -> Array:
-    """h_s(0) = (J_oᵀ)^# [−m_o g; 0] — the static weight share."""
-    return grasp_pinv_T(ps) @ np.concatenate([-system.obj.mass * system.gravity, np.zeros(3)])
-
 
 def simulate_joint_space(
     system: FixedGraspSystem,
@@ -202,14 +66,13 @@ def simulate_joint_space(
     record_every: int = 10,
     blowup: float = 1e4,
     use_kernel: bool = True,
+    baumgarte: float = BAUMGARTE,
 ) -> FixedGraspResult:
     """Integrate the joint-space closed chain with the cascade controller.
 
     Stops early with ``status = "diverged at t=…"`` if a grasp wrench exceeds ``blowup`` or turns
     non-finite; ``status = "singular"`` if the Delassus-type matrix A loses positive definiteness.
     """
-    import time
-
     solve_fn = constrained_kernel if use_kernel else constrained_numpy
     if not (np.isfinite(h) and h > 0):
         raise ValueError(f"h must be > 0, got {h}")
@@ -234,11 +97,13 @@ def simulate_joint_space(
     ps0 = [system.R_o0 @ Roi @ pl for Roi, pl in zip(R_oi, p_loc, strict=True)]
     h_s = initial_sensor_wrench(system, ps0)
     h_act = h_s.copy()
-    alpha = system.baumgarte
+    if not (np.isfinite(baumgarte) and baumgarte >= 0):
+        raise ValueError(f"baumgarte must be >= 0, got {baumgarte}")
+    alpha = baumgarte
     beta = min(h / system.tau_f, 1.0)
     controller.reset()
     n_steps = int(round(t_final / h))
-    rec = _Recorder(n_steps // record_every + 2, nq, 6 * n)
+    rec = Recorder(n_steps // record_every + 2, nq, 6 * n)
     status = "ok"
     sensors = Sensors(h=h, extra={})
     t0 = time.perf_counter()
@@ -251,33 +116,15 @@ def simulate_joint_space(
         if k == n_steps:
             # final record only (controller logs refreshed to time t)
             _refresh_log(controller, t)
-            _record(
-                rec,
-                system,
-                controller,
-                t,
-                q,
-                u,
-                chi_o,
-                R_o,
-                nu_o,
-                h_act,
-                h_s,
-                h_ext,
-                sig,
-                evals,
-                ps,
-                p_loc,
-                R_oi,
-                None,
-            )
+            _record(rec, system, controller, t, q, u, chi_o, R_o, nu_o, h_act, h_s, h_ext, sig,
+                    evals, ps, p_loc, R_oi, None)
             break
         sensors.extra["wrench"] = h_s
         sensors.extra["arm_eval"] = evals
         tau = controller(t, q, u, sensors)
         taus = [tau[s] for s in sl]
         h_act, qdd_l, nud_o, piv = solve_fn(
-            system, evals, taus, u, sl, chi_o, R_o, nu_o, p_loc, R_oi, h_ext
+            system, evals, taus, u, sl, chi_o, R_o, nu_o, p_loc, R_oi, h_ext, alpha
         )
         if not piv > 0:
             status = f"singular constraint matrix at t={t:.6g}"
@@ -287,26 +134,8 @@ def simulate_joint_space(
             break
         qdd = np.concatenate(qdd_l)
         if k % record_every == 0:
-            _record(
-                rec,
-                system,
-                controller,
-                t,
-                q,
-                u,
-                chi_o,
-                R_o,
-                nu_o,
-                h_act,
-                h_s,
-                h_ext,
-                sig,
-                evals,
-                ps,
-                p_loc,
-                R_oi,
-                nud_o,
-            )
+            _record(rec, system, controller, t, q, u, chi_o, R_o, nu_o, h_act, h_s, h_ext, sig,
+                    evals, ps, p_loc, R_oi, nud_o)
         # sensors and semi-implicit Euler
         h_s = h_s + beta * (h_act - h_s)
         u = u + h * qdd
@@ -356,8 +185,6 @@ def simulate_task_space(
     Stops early with ``status = "non-finite at t=…"`` when the object acceleration or a grasp
     wrench is not finite (the last record is the step before).
     """
-    import time
-
     if not (np.isfinite(h) and h > 0):
         raise ValueError(f"h must be > 0, got {h}")
     arms = system.arms
@@ -374,7 +201,7 @@ def simulate_task_space(
     beta = min(h / system.tau_f, 1.0)
     controller.reset()
     n_steps = int(round(t_final / h))
-    rec = _Recorder(n_steps // record_every + 2, 6 * n, 6 * n)
+    rec = Recorder(n_steps // record_every + 2, 6 * n, 6 * n)
     sensors = Sensors(h=h, extra={})
     status = "ok"
     t0 = time.perf_counter()
@@ -431,9 +258,9 @@ def simulate_task_space(
                       meta={"h": h, "t_final": t_final, "form": "task-space"})  # fmt: skip
 
 
-def constrained_numpy(system, evals, taus, u, sl, chi_o, R_o, nu_o, p_loc, R_oi, h_ext):
-    """Plain-numpy twin of :func:`nsmb.studies.fixed_grasp.kernels.constrained_step`."""
-    alpha = system.baumgarte
+def constrained_numpy(system, evals, taus, u, sl, chi_o, R_o, nu_o, p_loc, R_oi, h_ext,
+                      alpha=BAUMGARTE):
+    """Plain-numpy twin of :func:`constrained_step` (Baumgarte gain ``alpha``)."""
     ps = [R_o @ Roi @ pl for Roi, pl in zip(R_oi, p_loc, strict=True)]
     M_o = system.obj.mass_matrix(R_o)
     w_o = system.obj.free_wrench(R_o, nu_o[3:], h_ext, system.gravity)
@@ -463,7 +290,8 @@ def constrained_numpy(system, evals, taus, u, sl, chi_o, R_o, nu_o, p_loc, R_oi,
     return h_act, qdd, nud_o, piv
 
 
-def constrained_kernel(system, evals, taus, u, sl, chi_o, R_o, nu_o, p_loc, R_oi, h_ext):
+def constrained_kernel(system, evals, taus, u, sl, chi_o, R_o, nu_o, p_loc, R_oi, h_ext,
+                       alpha=BAUMGARTE):
     """Numba path of the acceleration-level solve (same outputs as :func:`constrained_numpy`)."""
     n = len(evals)
     h_out, qdd, nud, e = np.zeros(6 * n), np.zeros((n, 6)), np.zeros(6), np.zeros(6 * n)
@@ -472,7 +300,7 @@ def constrained_kernel(system, evals, taus, u, sl, chi_o, R_o, nu_o, p_loc, R_oi
         np.array([ev.J for ev in evals]), np.array([ev.Jdqd for ev in evals]),
         np.array(taus), np.array([u[s] for s in sl]), np.array([ev.chi for ev in evals]),
         np.array([ev.R for ev in evals]), chi_o, R_o, nu_o, np.array(p_loc), np.array(R_oi),
-        system.obj.inertia_body, system.obj.mass, system.gravity, h_ext, system.baumgarte,
+        system.obj.inertia_body, system.obj.mass, system.gravity, h_ext, alpha,
         h_out, qdd, nud, e,
     )  # fmt: skip
     return h_out, list(qdd), nud, piv
@@ -555,3 +383,103 @@ def newton_euler_residual(
     dP = m * a
     dH = cross(chi_o, m * a) + Iw @ wd + cross(w, Iw @ w)
     return float(max(np.max(np.abs(dP - F)), np.max(np.abs(dH - Mom))))
+
+@njit(cache=True)
+def _cross(a, b):
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
+@njit(cache=True)
+def _skew(x):
+    return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
+
+
+@njit(cache=True)
+def _rot_error(Ra, Rt):
+    out = np.zeros(3)
+    for k in range(3):
+        out += 0.5 * _cross(Ra[:, k].copy(), Rt[:, k].copy())
+    return out
+
+
+@njit(cache=True)
+def constrained_step(
+    Ms, bs, Js, Jdqds, taus, qds, chis, Rs, chi_o, R_o, nu_o, p_local, R_oi, I_body, m_o, g,
+    h_ext, alpha, h_out, qdd_out, nud_out, e_out,
+):  # fmt: skip
+    """Acceleration-level closed-chain solve (joint-space form, Baumgarte-stabilized).
+
+    ``(J M⁻¹ Jᵀ + J_o M_o⁻¹ J_oᵀ) h = J M⁻¹(τ − b) + J̇q̇ − J̇_o ν_o − J_o M_o⁻¹ w_o + 2α ė + α² e``
+    by Cholesky; then ``q̈ = M⁻¹(τ − b − Jᵀ h)``, ``ν̇_o = M_o⁻¹(J_oᵀ h + w_o)``; ``e_out`` gets the
+    closure error e (end-effector pose minus object-implied pose). Returns the smallest Cholesky
+    pivot of A (≤ 0: singular).
+    """
+    n = Ms.shape[0]
+    m = 6 * n
+    w = nu_o[3:].copy()
+    Iw = R_o @ I_body @ R_o.T
+    Mo_inv = np.zeros((6, 6))
+    for k in range(3):
+        Mo_inv[k, k] = 1.0 / m_o
+    Mo_inv[3:, 3:] = np.linalg.inv(Iw)
+    w_o = np.zeros(6)
+    w_o[:3] = m_o * g - h_ext[:3]
+    w_o[3:] = -_cross(w, Iw @ w) - h_ext[3:]
+    Jo = np.zeros((m, 6))
+    rhs = np.zeros(m)
+    A = np.zeros((m, m))
+    MinvJT = np.zeros((n, 6, 6))
+    Minv_f = np.zeros((n, 6))
+    for i in range(n):
+        p = R_o @ (R_oi[i] @ p_local[i])
+        Jo[6 * i : 6 * i + 6, :] = np.eye(6)
+        Jo[6 * i : 6 * i + 3, 3:] = _skew(p)
+        jd = _cross(_cross(w, p), w)
+        Li = np.linalg.cholesky(Ms[i])
+        X = np.linalg.solve(Li.T, np.linalg.solve(Li, Js[i].T))
+        y = np.linalg.solve(Li.T, np.linalg.solve(Li, taus[i] - bs[i]))
+        MinvJT[i] = X
+        Minv_f[i] = y
+        A[6 * i : 6 * i + 6, 6 * i : 6 * i + 6] += Js[i] @ X
+        tw = Js[i] @ qds[i]
+        # closure error and its velocity counterpart
+        ep = chis[i] + Rs[i] @ p_local[i] - chi_o
+        eR = _rot_error(R_o @ R_oi[i], Rs[i])
+        ev = tw.copy()
+        ev[:3] -= nu_o[:3] + _cross(p, w)
+        ev[3:] -= w
+        for k in range(3):
+            e_out[6 * i + k] = ep[k]
+            e_out[6 * i + 3 + k] = eR[k]
+        r = Js[i] @ y + Jdqds[i] + 2.0 * alpha * ev
+        r[:3] -= jd
+        for k in range(6):
+            rhs[6 * i + k] += r[k] + alpha * alpha * e_out[6 * i + k]
+    A += Jo @ Mo_inv @ Jo.T
+    rhs -= Jo @ (Mo_inv @ w_o)
+    A = 0.5 * (A + A.T)
+    # Cholesky with pivot monitoring
+    Lc = np.zeros((m, m))
+    piv = np.inf
+    for j in range(m):
+        s = A[j, j]
+        for k in range(j):
+            s -= Lc[j, k] * Lc[j, k]
+        piv = min(piv, s)
+        if s <= 0.0:
+            return s
+        Lc[j, j] = np.sqrt(s)
+        for i2 in range(j + 1, m):
+            t = A[i2, j]
+            for k in range(j):
+                t -= Lc[i2, k] * Lc[j, k]
+            Lc[i2, j] = t / Lc[j, j]
+    y2 = np.linalg.solve(Lc, rhs)
+    hh = np.linalg.solve(Lc.T, y2)
+    h_out[:] = hh
+    for i in range(n):
+        qdd_out[i] = Minv_f[i] - MinvJT[i] @ hh[6 * i : 6 * i + 6]
+    nud_out[:] = Mo_inv @ (Jo.T @ hh + w_o)
+    return piv
