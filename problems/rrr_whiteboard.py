@@ -2,9 +2,9 @@
 
 Runs ``nsmb run rrr-whiteboard`` for the default model and the variants of
 ``docs/rrr-whiteboard.md`` (light and no joint friction, App. B.2's fast circle, a compliant
-board, no F/T filter), each into ``OUT/<label>/`` (every file ``nsmb run`` writes), and writes
-``OUT/comparison.md``: the thesis's figures beside every run's. ``--set`` assignments apply
-to every run.
+board, no F/T filter, actuator gains 10 % off with and without joint friction), each into
+``OUT/<label>/`` (every file ``nsmb run`` writes), and writes ``OUT/comparison.md``: the
+thesis's figures beside every run's. ``--set`` assignments apply to every run.
 
 Usage::
 
@@ -29,6 +29,12 @@ VARIANTS: dict[str, dict[str, str]] = {
     "fast=true": {"fast": "true"},
     "stiffness=2e4 damping=200": {"stiffness": "2e4", "damping": "200"},
     "filter_cutoff=0": {"filter_cutoff": "0"},
+    "actuator_gain=0.9,0.9,0.9": {"actuator_gain": "0.9,0.9,0.9"},
+    "actuator_gain=1.1,1.1,1.1": {"actuator_gain": "1.1,1.1,1.1"},
+    "joint_friction=0 actuator_gain=0.9,0.9,0.9": {"joint_friction": "0",
+                                                   "actuator_gain": "0.9,0.9,0.9"},
+    "joint_friction=0 actuator_gain=1.1,1.1,1.1": {"joint_friction": "0",
+                                                   "actuator_gain": "1.1,1.1,1.1"},
 }
 
 

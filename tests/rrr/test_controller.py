@@ -81,3 +81,36 @@ def test_encoder_measurement_quantises_and_differentiates():
     assert np.allclose(us[last].mean(axis=0), w, atol=4 * ENCODER_STEP / 0.1)
     c.reset()
     assert np.all(c.measure(q0, np.ones(3))[1] == 0.0)  # first sample after a reset: at rest
+
+
+def test_actuator_gain_scales_the_applied_torque():
+    """The arm receives ``g ⊙ τ`` of the controller's (saturated) torque, sample by sample;
+    the controller's own law and log are those of the exact-gain run (it assumes (2.109))."""
+    from nsmb.control.base import Sensors
+    from nsmb.control.ft_impedance import ImpedanceGains
+    from nsmb.studies.rrr_whiteboard import arm
+    from nsmb.studies.rrr_whiteboard.controller import WhiteboardController
+
+    g = ImpedanceGains(alpha1=0.8)
+    ts = 5e-4
+
+    def ctl(gain):
+        return WhiteboardController(arm.rrr_arm(), arm.CONFIGURATIONS, arm.A4,
+                                    np.eye(3)[[2, 0]], Timeline(), period=ts, kp=900.0,
+                                    kv=60.0, gains_hold=g, gains_force=g,
+                                    tau_max=arm.TORQUE_LIMITS, actuator_gain=gain, n_log=40)
+
+    gain = np.array([0.9, 1.1, 0.95])
+    exact, off = ctl((1.0, 1.0, 1.0)), ctl(gain)
+    q0 = np.array(arm.CONFIGURATIONS["A"])
+    u = np.array([0.1, -0.2, 0.3])
+    for k in range(40):
+        t = (k + 0.5) * ts
+        q = q0 + u * t
+        a, b = exact(t, q, u, Sensors(h=ts)), off(t, q, u, Sensors(h=ts))
+        assert np.abs(a).max() > 1.0  # the gravity torques of the arm
+        np.testing.assert_array_equal(b, gain * a)
+    np.testing.assert_array_equal(off.log["tau"], exact.log["tau"])
+    for bad in ((1.0, 1.0), (1.0, 0.0, 1.0), (1.0, float("nan"), 1.0)):
+        with pytest.raises(ValueError, match="actuator_gain"):
+            ctl(bad)

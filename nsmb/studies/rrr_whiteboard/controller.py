@@ -28,7 +28,11 @@ Joint angles and velocities are the engine's by default; with ``encoder=True`` t
 measured as in the experiment (quantised angles, velocities by differencing through an 80 Hz
 Butterworth, :meth:`WhiteboardController.measure`).
 
-The torques are saturated at the actuator limits after either law. The controller runs at
+The torques are saturated at the actuator limits after either law. The actuators turn the
+command into torque through the gains (2.109), ``τ_i = k_i^τu u_i``, which the controller
+takes as exact; ``actuator_gain`` ``g`` is the true gain relative to that nominal one, so the
+arm receives ``g ⊙ τ`` (``g = 1`` by default; the thesis suspects an inaccurate gain behind
+the settled normal force of −1.5 N instead of −10 N). The controller runs at
 the samples ``t_k = k T_s`` (:class:`nsmb.control.base.SampleClock`) and holds its output in
 between; on the engine's step ``h = T_s`` it runs once per step. A sample evaluates the
 references at ``t_k`` on the measurement of the call that runs it, which the engine takes
@@ -213,6 +217,9 @@ class WhiteboardController:
         Measure as the experiment does (§2.8.1): joint angles quantised to the encoders'
         655360 pulses per revolution and velocities by differencing them, filtered by a
         4th-order Butterworth at 80 Hz. ``False`` (default): the engine's ``(q, u)``.
+    actuator_gain : (3,) array_like
+        True actuator gain relative to the nominal (2.109) per joint, ``> 0``: the arm
+        receives ``actuator_gain ⊙ τ``; the log's ``tau`` is the controller's ``τ``.
     n_log : int
         Rows preallocated for the log (one per sample).
     """
@@ -221,12 +228,16 @@ class WhiteboardController:
                  timeline: Timeline, *, period: float, kp: float, kv: float,
                  gains_hold: ImpedanceGains, gains_force: ImpedanceGains,
                  tau_max: ArrayLike, filter_cutoff: float = 50.0, encoder: bool = False,
-                 n_log: int = 0) -> None:
+                 actuator_gain: ArrayLike = (1.0, 1.0, 1.0), n_log: int = 0) -> None:
         for nm, v in (("kp", kp), ("kv", kv)):
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{nm} must be a finite number > 0, got {v!r}")
         if not (math.isfinite(filter_cutoff) and filter_cutoff >= 0):
             raise ValueError(f"filter_cutoff must be >= 0 (Hz), got {filter_cutoff!r}")
+        g = np.asarray(actuator_gain, dtype=np.float64)
+        if g.shape != (3,) or not (np.all(np.isfinite(g)) and np.all(g > 0)):
+            raise ValueError(f"actuator_gain must be 3 finite numbers > 0, got {actuator_gain!r}")
+        self.actuator_gain = g
         self.model = model
         self.theta = {k: np.asarray(theta[k], dtype=np.float64) for k in ("A", "B", "C")}
         self.a4 = float(a4)
@@ -372,7 +383,7 @@ class WhiteboardController:
             qdd = np.linalg.solve(Jbb, self._u6[:3] - self.Jr @ Jdu)
             tau_cmd = M @ qdd + b + J.T @ F            # (2.45) without τ̂_f
         tau = np.clip(tau_cmd, -self.tau_max, self.tau_max)
-        self.tau = tau
+        self.tau = self.actuator_gain * tau
         k = self.k_log
         if k < self.n_log:
             lg = self.log

@@ -60,6 +60,9 @@ class WhiteboardConfig:
     encoder : bool
         Joint angles quantised to the encoders' resolution and velocities from their
         80 Hz-filtered differences (§2.8.1), instead of the engine's exact ``(q, u)``.
+    actuator_gain : tuple of 3 float
+        True actuator gains relative to the nominal (2.109) that the controller uses
+        (``(1, 1, 1)``: exact); the arm receives ``actuator_gain ⊙ τ``.
     h : float
         Step = controller sample time ``T_s`` (s), §2.8.1.
     t_final : float
@@ -75,6 +78,7 @@ class WhiteboardConfig:
     kv: float = 60.0
     filter_cutoff: float = 50.0
     encoder: bool = False
+    actuator_gain: tuple[float, float, float] = (1.0, 1.0, 1.0)
     h: float = 5e-4
     t_final: float | None = None
     timeline: Timeline = field(default_factory=Timeline)
@@ -128,7 +132,7 @@ def build(cfg: WhiteboardConfig) -> tuple[SpatialModel, WhiteboardController, Sp
         _arm.rrr_arm(), _arm.CONFIGURATIONS, _arm.A4, np.array(model.contacts[0].tangents()),
         cfg.timeline, period=cfg.h, kp=cfg.kp, kv=cfg.kv, gains_hold=gains(1100.0),
         gains_force=gains(0.0), tau_max=_arm.TORQUE_LIMITS, filter_cutoff=cfg.filter_cutoff,
-        encoder=cfg.encoder, n_log=n)
+        encoder=cfg.encoder, actuator_gain=cfg.actuator_gain, n_log=n)
     state0 = model.state(chain_q=[np.array(_arm.CONFIGURATIONS["A"])], chain_u=[np.zeros(3)])
     return model, ctl, state0
 
