@@ -201,3 +201,48 @@ def visual(traj):
 
 SCENE = Scene("grasp-3d", "two fingers squeeze a box and lift it (3D, Coulomb patches)",
               DEFAULTS, run=run, h=1e-3, t_final=1.2)
+
+
+def plot(traj, params: dict, path: str) -> None:
+    """The figure of a run: the box's and the fingers' rise (top), and the floor's and the
+    pads' normal forces against the box's weight (bottom; mean force of each step, ``Λ/h``)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t, q = np.asarray(traj.t), np.asarray(traj.q)
+    h = float(t[1] - t[0])
+    LN = np.asarray(traj.lambda_n) / h
+    labels = list(traj.contact_labels)
+
+    def total(prefix: str) -> np.ndarray:
+        return LN[:, [i for i, c in enumerate(labels) if c.startswith(prefix + "[")]].sum(axis=1)
+
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    ax.plot(t, 1e3 * (q[:, 2] - q[0, 2]), label="box")
+    ax.plot(t, 1e3 * 0.5 * (q[:, 9] + q[:, 16] - q[0, 9] - q[0, 16]), "--", label="fingers")
+    ax.set_ylabel("rise (mm)")
+    ax.legend(fontsize=8)
+    ax2.plot(t[1:], total("floor"), label="floor, normal")
+    ax2.plot(t[1:], total("left"), label="left pad, normal")
+    ax2.plot(t[1:], total("right"), ":", label="right pad, normal")
+    ax2.axhline(float(params["m_box"]) * float(params["g"]), color="k", lw=0.8, ls="--",
+                label="m g")
+    ax2.set_xlabel("t (s)")
+    ax2.set_ylabel("force (N)")
+    ax2.legend(fontsize=8, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    import sys
+
+    from nsmb.trajectory import Trajectory
+
+    if len(sys.argv) != 3:
+        raise SystemExit("usage: python examples/grasp_3d.py RUN_DIR FIGURE.png")
+    tr = Trajectory.load(f"{sys.argv[1]}/trajectory.npz")
+    plot(tr, {**DEFAULTS, **(tr.metadata.get("parameters") or {})}, sys.argv[2])

@@ -203,3 +203,44 @@ def visual(traj):
 
 SCENE = Scene("urdf-push", "a URDF arm pushes a box across a table (3D, Coulomb)",
               DEFAULTS, run=run, h=1e-3, t_final=1.8)
+
+
+def plot(traj, params: dict, path: str) -> None:
+    """The figure of a run: the tool's and the box's ``x`` (top), and the tool's normal force
+    on the box against the table friction ``μ_table m g`` it must overcome (bottom; mean
+    force of each step, ``Λ/h``)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t, q = np.asarray(traj.t), np.asarray(traj.q)
+    h = float(t[1] - t[0])
+    chain = arm(params)
+    tool = np.array([ee_pose(chain, qk[:3])[0, 3] for qk in q])
+    col = list(traj.contact_labels).index("tool/box")
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    ax.plot(t, q[:, 3], label="box centre")
+    ax.plot(t, tool, "--", label="tool centre")
+    ax.set_ylabel("x (m)")
+    ax.legend(fontsize=8)
+    ax2.plot(t[1:], np.asarray(traj.lambda_n)[:, col] / h, label="tool on box, normal")
+    ax2.axhline(float(params["mu_table"]) * float(params["m_box"]) * float(params["g"]),
+                color="k", lw=0.8, ls="--", label="μ_table m g")
+    ax2.set_xlabel("t (s)")
+    ax2.set_ylabel("force (N)")
+    ax2.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    import sys
+
+    from nsmb.trajectory import Trajectory
+
+    if len(sys.argv) != 3:
+        raise SystemExit("usage: python examples/urdf_push.py RUN_DIR FIGURE.png")
+    tr = Trajectory.load(f"{sys.argv[1]}/trajectory.npz")
+    plot(tr, {**DEFAULTS, **(tr.metadata.get("parameters") or {})}, sys.argv[2])

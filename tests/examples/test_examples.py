@@ -256,6 +256,8 @@ def test_grasp_3d_holds_and_lifts_the_box_through_the_cli(tmp_path):
     assert _complementarity(traj, p)[1] == 0  # nothing slips while it holds
     visual = json.loads((out / "visual.json").read_text())
     assert visual["bodies"] and len(visual["contacts"]) == len(traj.contact_labels)
+    ex.plot(traj, p, str(tmp_path / "grasp.png"))  # the docs figure's command
+    assert (tmp_path / "grasp.png").stat().st_size > 10_000
 
 
 def test_grasp_3d_slips_when_the_squeeze_is_too_weak():
@@ -323,3 +325,5 @@ def test_urdf_push_slides_the_box_with_the_tables_friction_then_glides(tmp_path)
     tool = next(b for b in scene.bodies if b.name == "tool")
     np.testing.assert_allclose(tool.source.pose(traj.q[-1])[:3, 3],
                                ex.ee_pose(ex.arm(p), traj.q[-1, :3])[:3, 3], atol=1e-12)
+    ex.plot(traj, p, str(tmp_path / "push.png"))  # the docs figure's command
+    assert (tmp_path / "push.png").stat().st_size > 10_000
