@@ -103,6 +103,89 @@ class Box:
 
 
 @dataclass(frozen=True)
+class Polygon:
+    """A convex polygon with ``vertices`` ``(x, y)`` in the body frame, whose origin is the
+    body's centre of mass.
+
+    The vertices are stored counter-clockwise (a clockwise list is reversed). Contacts are
+    those of :class:`Box`, which is the rectangle case: vertex–surface contacts at the
+    corners against obstacles (radius 0), vertex–edge contacts against another body's
+    polygon, circle–edge contacts against its disks (:class:`Contact`).
+    :meth:`mass_properties` gives a uniform lamina's centroid and inertia, and
+    :meth:`centered` moves the vertices so that the centroid is the origin.
+    """
+
+    vertices: tuple[tuple[float, float], ...]
+
+    def __post_init__(self) -> None:
+        try:
+            v = np.asarray(self.vertices, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"Polygon.vertices must be (x, y) pairs, got "
+                             f"{self.vertices!r}") from None
+        if v.ndim != 2 or v.shape[1] != 2 or len(v) < 3 or not np.all(np.isfinite(v)):
+            raise ValueError(f"Polygon.vertices must be at least 3 finite (x, y) pairs, got "
+                             f"{self.vertices!r}")
+        e = np.roll(v, -1, axis=0) - v
+        turn = e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0]
+        scale = float(np.max(np.abs(v))) ** 2
+        if np.all(turn < 0):
+            v = v[::-1]
+        elif not np.all(turn > 0):
+            k = int(np.argmin(np.abs(turn)) if np.any(np.abs(turn) <= 1e-12 * scale)
+                    else np.argmin(turn * np.sign(turn.sum())))
+            raise ValueError(f"Polygon.vertices must be a strictly convex polygon: the turn at "
+                             f"vertex {(k + 1) % len(v)} ({v[(k + 1) % len(v)].tolist()}) "
+                             "has the wrong sign or is straight")
+        if abs(float(np.sum(turn))) <= 1e-12 * scale:
+            raise ValueError("Polygon.vertices enclose no area")
+        # every turn left and the edges wind once: convex (a star would wind twice)
+        ang = np.arctan2(e[:, 1], e[:, 0])
+        wind = np.sum(np.mod(np.diff(np.append(ang, ang[0])) + np.pi, 2 * np.pi) - np.pi)
+        if abs(abs(wind) - 2 * np.pi) > 1e-6:
+            raise ValueError("Polygon.vertices must be a strictly convex polygon: its edges "
+                             f"wind {abs(wind) / (2 * np.pi):.3g} times")
+        object.__setattr__(self, "vertices", tuple((float(x), float(y)) for x, y in v))
+
+    @classmethod
+    def regular(cls, n: int, circumradius: float, angle: float = 0.0) -> Polygon:
+        """The regular ``n``-gon of ``circumradius`` (m) centred on the origin, its first
+        vertex at ``angle`` (rad) from local x."""
+        if isinstance(n, bool) or int(n) != n or n < 3:
+            raise ValueError(f"n must be an integer >= 3, got {n!r}")
+        r = _check_pos("circumradius", circumradius)
+        a = float(angle) + 2 * np.pi * np.arange(int(n)) / int(n)
+        return cls(tuple(zip(r * np.cos(a), r * np.sin(a), strict=True)))
+
+    def mass_properties(self, mass: float) -> tuple[tuple[float, float], float]:
+        """``(centroid, inertia)`` of a uniform lamina of ``mass`` (kg) with this outline: the
+        centroid in the body frame and the moment of inertia about it (kg m²)."""
+        m = _check_pos("mass", mass)
+        v = np.asarray(self.vertices)
+        x, y = v[:, 0], v[:, 1]
+        xn, yn = np.roll(x, -1), np.roll(y, -1)
+        cr = x * yn - xn * y
+        area = 0.5 * cr.sum()
+        cx = ((x + xn) * cr).sum() / (6 * area)
+        cy = ((y + yn) * cr).sum() / (6 * area)
+        j_origin = (cr * (x * x + x * xn + xn * xn + y * y + y * yn + yn * yn)).sum() / 12
+        return (float(cx), float(cy)), float(m * (j_origin / area - cx * cx - cy * cy))
+
+    def centered(self) -> Polygon:
+        """The same outline with its centroid (a uniform lamina's centre of mass) at the
+        origin."""
+        (cx, cy), _ = self.mass_properties(1.0)
+        return Polygon(tuple((x - cx, y - cy) for x, y in self.vertices))
+
+    def points(self) -> list[tuple[tuple[float, float], float]]:
+        return [((x, y), 0.0) for x, y in self.vertices]
+
+    def is_polygon(self) -> bool:
+        """True: the corners of :meth:`points` are a convex polygon, counter-clockwise."""
+        return True
+
+
+@dataclass(frozen=True)
 class Segment:
     """A segment of half length ``half_length`` along local x, thickened by ``radius``
     (a capsule; ``radius = 0`` is a thin rod). Contacts act at its two end circles."""
@@ -119,7 +202,7 @@ class Segment:
         return [((-a, 0.0), self.radius), ((a, 0.0), self.radius)]
 
 
-Shape = Disk | Box | Segment
+Shape = Disk | Box | Polygon | Segment
 
 
 # --------------------------------------------------------------------------- bodies
@@ -133,7 +216,7 @@ class RigidBody:
         Unique name, used by contacts and constraints.
     mass, inertia : float
         Mass (kg) and centroidal moment of inertia (kg m²); ``M = diag(m, m, I)`` (3.33).
-    shape : Disk | Box | Segment | None
+    shape : Disk | Box | Polygon | Segment | None
         Contact geometry (``None``: no contact features).
     """
 

@@ -68,6 +68,8 @@ def _size(model) -> float:
             s.append(2.0 * float(getattr(shp, "radius", 0.0) or 0.0))
             s.append(2.0 * float(getattr(shp, "half_width", 0.0)))
             s.append(2.0 * float(getattr(shp, "half_length", 0.0)))
+            if hasattr(shp, "vertices"):
+                s.append(2.0 * float(np.linalg.norm(np.asarray(shp.vertices), axis=1).max()))
     s = [v for v in s if v > 0]
     return max(s) if s else 0.2
 
@@ -114,6 +116,8 @@ def visual_scene(model: Any, q_samples: np.ndarray | None = None, name: str | No
                 vis = sc.Visual(sh.Disk(shp.radius, depth), color)
             elif kind == "Box":
                 vis = sc.Visual(sh.Box((2 * shp.half_width, 2 * shp.half_height, depth)), color)
+            elif kind == "Polygon":
+                vis = sc.Visual(sh.Prism(shp.vertices, depth), color)
             elif kind == "Segment":
                 w = max(2.0 * shp.radius, 0.05 * shp.half_length)
                 vis = sc.Visual(sh.Link(2 * shp.half_length, w, 0.5 * depth), color,

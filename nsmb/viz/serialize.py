@@ -17,7 +17,7 @@ from nsmb.viz import scene as sc
 from nsmb.viz import shapes as sh
 
 _SHAPES = {c.__name__: c for c in (sh.Sphere, sh.Disk, sh.Box, sh.Link, sh.Ground, sh.Capsule,
-                                   sh.Arrow)}
+                                   sh.Arrow, sh.Prism)}
 _SOURCES = {c.__name__: c for c in (sc.FixedPose, sc.PlanarPose, sc.PlanarChainPose,
                                     sc.SpatialPose, sc.JointPose, sc.SerialChainPose,
                                     sc.ChainPose)}

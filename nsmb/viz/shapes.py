@@ -319,6 +319,43 @@ class Arrow:
         return self.length
 
 
-Shape = Sphere | Disk | Box | Link | Ground | Capsule | Arrow
+@dataclass(frozen=True)
+class Prism:
+    """Convex polygon ``vertices`` (body frame, x–y) extruded ``depth`` along z, centred on
+    z = 0: the drawing of a planar :class:`nsmb.model.Polygon`."""
 
-__all__ = ["Arrow", "Box", "Capsule", "Disk", "Ground", "Link", "Outline", "Shape", "Sphere"]
+    vertices: tuple[tuple[float, float], ...]
+    depth: float
+
+    def __post_init__(self):
+        v = np.asarray(self.vertices, dtype=float)
+        if v.ndim != 2 or v.shape[1] != 2 or len(v) < 3 or not np.all(np.isfinite(v)):
+            raise ValueError(f"vertices must be at least 3 finite (x, y) pairs, got "
+                             f"{self.vertices!r}")
+        object.__setattr__(self, "vertices", tuple((float(x), float(y)) for x, y in v))
+        _positive("depth", self.depth)
+
+    def bounds(self) -> F64:
+        v = np.asarray(self.vertices)
+        d = 0.5 * self.depth
+        return np.array([[*v.min(axis=0), -d], [*v.max(axis=0), d]])
+
+    def mesh(self) -> trimesh.Trimesh:
+        import trimesh
+
+        v = np.asarray(self.vertices)
+        d = 0.5 * self.depth
+        pts = np.vstack([np.column_stack([v, np.full(len(v), z)]) for z in (-d, d)])
+        return trimesh.convex.convex_hull(pts)
+
+    def outline(self) -> Outline:
+        return Outline(np.asarray(self.vertices, dtype=float))
+
+    def extent(self) -> float:
+        return float(np.linalg.norm(np.asarray(self.vertices), axis=1).max())
+
+
+Shape = Sphere | Disk | Box | Link | Ground | Capsule | Arrow | Prism
+
+__all__ = ["Arrow", "Box", "Capsule", "Disk", "Ground", "Link", "Outline", "Prism", "Shape",
+           "Sphere"]
