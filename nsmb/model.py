@@ -329,22 +329,43 @@ Body = RigidBody | ChainBody
 class HalfPlane:
     """The half-plane ``{x : n·(x - p(t)) <= 0}``; ``normal`` is its outward normal.
 
-    ``velocity`` ``v`` is the prescribed velocity of its material: the plane moves as
-    ``p(t) = point + v t`` (only the normal part ``n·v`` moves the boundary: a moving wall)
-    and its surface slides at the tangential part (a conveyor belt). A contact on it sees
-    the relative velocity ``γ = Wᵀu − (n·v, t·v)`` (``t = (−n_y, n_x)``), entering the step
-    problem as the known term of ``c`` (rigid rows: ``c = (W^T u_free − v) + e (W^T u_A − v)``).
-    Default ``(0, 0)``: fixed.
+    Its material moves on the prescribed path
+
+        ``p(t) = point + v t + a sin(ω t + φ)``,  ``ṗ(t) = v + a ω cos(ω t + φ)``
+
+    (``velocity`` ``v``, ``amplitude`` ``a``, ``angular_frequency`` ``ω`` in rad/s, ``phase``
+    ``φ``): only the normal part ``n·ṗ`` moves the boundary (a moving wall, a table shaken
+    up and down) and its surface slides at the tangential part (a conveyor belt, a table
+    shaken sideways). A contact on it sees the relative velocity ``γ = Wᵀu − (n·ṗ, t·ṗ)``
+    (``t = (−n_y, n_x)``), entering the step problem as the known term of ``c`` (rigid rows:
+    ``c = (W^T u_free − v_E) + e (W^T u_A − v_A)``), with the boundary at ``p(t_M)``. The
+    plane's velocities are its secants over the midpoint steps, ``v_E = (p(t_M + h) −
+    p(t_M))/h`` and ``v_A = (p(t_M) − p(t_M − h))/h`` (``ṗ`` at the step's ends to
+    ``O(h²)``; ``v`` itself without an amplitude): a body resting on the plane then moves
+    from midpoint to midpoint exactly as the boundary does. Defaults: fixed. The replay
+    draws a half-plane at its rest position.
     """
 
     name: str
     point: tuple[float, float] = (0.0, 0.0)
     normal: tuple[float, float] = (0.0, 1.0)
     velocity: tuple[float, float] = (0.0, 0.0)
+    amplitude: tuple[float, float] = (0.0, 0.0)
+    angular_frequency: float = 0.0
+    phase: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "point", _vec2(f"{self.name}.point", self.point))
         object.__setattr__(self, "velocity", _vec2(f"{self.name}.velocity", self.velocity))
+        object.__setattr__(self, "amplitude", _vec2(f"{self.name}.amplitude", self.amplitude))
+        for nm in ("angular_frequency", "phase"):
+            v = getattr(self, nm)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ValueError(f"{self.name}.{nm} must be a finite number, got {v!r}")
+            object.__setattr__(self, nm, float(v))
+        if self.amplitude != (0.0, 0.0) and self.angular_frequency <= 0.0:
+            raise ValueError(f"{self.name}.angular_frequency must be > 0 with an amplitude, "
+                             f"got {self.angular_frequency!r}")
         n = np.asarray(_vec2(f"{self.name}.normal", self.normal))
         nn = float(np.linalg.norm(n))
         if nn == 0.0:
@@ -668,6 +689,10 @@ class FlatModel(NamedTuple):
     hp_vel: NDArray[np.float64]
     ct_vN: NDArray[np.float64]
     ct_vT: NDArray[np.float64]
+    #: harmonic part of each half-plane's path (:class:`HalfPlane`): amplitude (n_hp, 2) and
+    #: ``(ω, φ)`` (n_hp, 2)
+    hp_amp: NDArray[np.float64]
+    hp_wave: NDArray[np.float64]
     #: springs (:class:`Spring`): the two points (rows of ``pt_*``), ``k``, ``d``, rest length
     sp_a: NDArray[np.int64]
     sp_b: NDArray[np.int64]
@@ -905,13 +930,15 @@ class Model:
                                  f"gravity {self.gravity!r} (chains use the model's gravity)")
             ch_base[i] = _vec2(f"{b.name}.chain.base", b.chain.base)
 
-        hp_point, hp_normal, hp_vel = [], [], []
+        hp_point, hp_normal, hp_vel, hp_amp, hp_wave = [], [], [], [], []
         obstacle_ref: dict[str, tuple[str, int]] = {}
         for o in self.obstacles:
             if isinstance(o, HalfPlane):
                 hp_point.append(o.point)
                 hp_normal.append(o.normal)
                 hp_vel.append(o.velocity)
+                hp_amp.append(o.amplitude)
+                hp_wave.append((o.angular_frequency, o.phase))
                 obstacle_ref[o.name] = ("plane", len(hp_point) - 1)
             elif isinstance(o, FixedCircle):
                 obstacle_ref[o.name] = ("point", add_point(-1, o.center, o.radius))
@@ -988,10 +1015,11 @@ class Model:
         kv_kind, kv_a, kv_b, kv_k, kv_d, kv_labels, kv_pg = [], [], [], [], [], [], []
         for c in self.compliant:
             for kind, p, q, label, vpg, role in pairs(c.a, c.b, "compliant contact"):
-                if kind == 0 and hp_vel[q] != (0.0, 0.0):
-                    raise ValueError(f"compliant contact {c.a}/{c.b}: b={c.b!r} has a "
-                                     f"velocity {hp_vel[q]!r}; a CompliantContact needs a fixed "
-                                     "obstacle (use Contact(..., k=..., d=...))")
+                if kind == 0 and (hp_vel[q] != (0.0, 0.0) or hp_amp[q] != (0.0, 0.0)):
+                    raise ValueError(f"compliant contact {c.a}/{c.b}: b={c.b!r} moves "
+                                     f"(velocity {hp_vel[q]!r}, amplitude {hp_amp[q]!r}); a "
+                                     "CompliantContact needs a fixed obstacle (use "
+                                     "Contact(..., k=..., d=...))")
                 kv_pg.append((vpg, role))
                 kv_kind.append(kind)
                 kv_a.append(p)
@@ -1059,7 +1087,8 @@ class Model:
             fr_kind=_i(fr_kind), fr_owner=_i(fr_owner), fr_link=_i(fr_link),
             pt_frame=_i(pt_frame), pt_local=_f(pt_local, 2), pt_radius=_f(pt_radius),
             hp_point=_f(hp_point, 2), hp_normal=_f(hp_normal, 2),
-            hp_vel=_f(hp_vel, 2), ct_vN=_f(ct_vN), ct_vT=_f(ct_vT),
+            hp_vel=_f(hp_vel, 2), ct_vN=_f(ct_vN), ct_vT=_f(ct_vT), hp_amp=_f(hp_amp, 2),
+            hp_wave=_f(hp_wave, 2),
             ct_kind=_i(ct_kind), ct_a=_i(ct_a), ct_b=_i(ct_b),
             ct_mu=_f(ct_mu), ct_eN=_f(ct_eN), ct_eT=_f(ct_eT), ct_k=_f(ct_k), ct_d=_f(ct_d),
             kv_kind=_i(kv_kind), kv_a=_i(kv_a), kv_b=_i(kv_b), kv_k=_f(kv_k), kv_d=_f(kv_d),

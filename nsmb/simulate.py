@@ -360,9 +360,10 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     nu, nc = fm.n_u, model.n_contacts
     nb, nkv = model.n_bilateral, fm.kv_kind.shape[0]
     nf = fm.jf_dof.shape[0]
-    if projection and np.any(fm.hp_vel != 0.0):
+    if projection and (np.any(fm.hp_vel != 0.0) or np.any(fm.hp_amp != 0.0)):
         raise ValueError("projection=True needs fixed half-planes (the position projection "
-                         "uses their rest position), got a HalfPlane with a velocity")
+                         "uses their rest position), got a HalfPlane with a velocity or an "
+                         "amplitude")
     # stored: Q, U per stored state, 6 contact arrays, LB, KV, LF per stored step; every
     # step: RES and 4 integer arrays (and the projection's 2)
     n_rec = -(-n // every)

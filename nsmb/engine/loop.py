@@ -115,13 +115,24 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
             n_ch = ch_off.shape[0]
             n_kv = fm.kv_kind.shape[0]
             n_sp = fm.sp_a.shape[0]
-            # prescribed half-plane motion: the boundary at t_M, p(t_M) = p0 + v t_M
+            # prescribed half-plane motion: the boundary at t_M,
+            # p(t_M) = p0 + v t_M + a sin(ω t_M + φ), and the contacts' n·ṗ, t·ṗ
             moving = False
-            for i in range(fm.hp_vel.shape[0]):
-                if fm.hp_vel[i, 0] != 0.0 or fm.hp_vel[i, 1] != 0.0:
+            waving = False
+            hp_vel, hp_amp, hp_wave = fm.hp_vel, fm.hp_amp, fm.hp_wave
+            for i in range(hp_vel.shape[0]):
+                if hp_vel[i, 0] != 0.0 or hp_vel[i, 1] != 0.0:
                     moving = True
+                if hp_amp[i, 0] != 0.0 or hp_amp[i, 1] != 0.0:
+                    moving = True
+                    waving = True
             hp_now = hp_point.copy() if moving else hp_point
-            ct_vN, ct_vT = fm.ct_vN, fm.ct_vT
+            # waving planes: the boundary's secant velocities over the step, (p(t_M + h) −
+            # p(t_M))/h (to u_E) and (p(t_M) − p(t_M − h))/h (to u_A)
+            ct_vN = fm.ct_vN.copy() if waving else fm.ct_vN
+            ct_vT = fm.ct_vT.copy() if waving else fm.ct_vT
+            ct_vNA = fm.ct_vN.copy() if waving else fm.ct_vN
+            ct_vTA = fm.ct_vT.copy() if waving else fm.ct_vT
             n_js = fm.js_dof.shape[0]
         # set-valued joint friction: box rows W_F = e_i, bounds h τ_c (the last rows)
         jf_dof, jf_tau, box, warmF, LF = fm.jf_dof, fm.jf_tau, w.box, w.warmF, rec.LF
@@ -233,9 +244,31 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                     WT1[:, :] = WT2b
                 else:
                     if moving:
+                        tm = t_A + half
                         for i in range(hp_now.shape[0]):
-                            hp_now[i, 0] = hp_point[i, 0] + fm.hp_vel[i, 0] * (t_A + half)
-                            hp_now[i, 1] = hp_point[i, 1] + fm.hp_vel[i, 1] * (t_A + half)
+                            hp_now[i, 0] = hp_point[i, 0] + hp_vel[i, 0] * tm
+                            hp_now[i, 1] = hp_point[i, 1] + hp_vel[i, 1] * tm
+                            if waving:
+                                sw = np.sin(hp_wave[i, 0] * tm + hp_wave[i, 1])
+                                hp_now[i, 0] += hp_amp[i, 0] * sw
+                                hp_now[i, 1] += hp_amp[i, 1] * sw
+                        if waving:
+                            for i in range(ct_kind.shape[0]):
+                                if ct_kind[i] == 0:
+                                    ib = ct_b[i]
+                                    om, ph = hp_wave[ib, 0], hp_wave[ib, 1]
+                                    s0 = np.sin(om * tm + ph)
+                                    dE = (np.sin(om * (tm + h) + ph) - s0) / h
+                                    dA = (s0 - np.sin(om * (tm - h) + ph)) / h
+                                    nx, ny = hp_normal[ib, 0], hp_normal[ib, 1]
+                                    vx = hp_vel[ib, 0] + hp_amp[ib, 0] * dE
+                                    vy = hp_vel[ib, 1] + hp_amp[ib, 1] * dE
+                                    ct_vN[i] = nx * vx + ny * vy
+                                    ct_vT[i] = -ny * vx + nx * vy
+                                    vx = hp_vel[ib, 0] + hp_amp[ib, 0] * dA
+                                    vy = hp_vel[ib, 1] + hp_amp[ib, 1] * dA
+                                    ct_vNA[i] = nx * vx + ny * vy
+                                    ct_vTA[i] = -ny * vx + nx * vy
                     planar.all_contacts(ct_kind, ct_a, ct_b, ct_pg, pt_frame, pt_local,
                                         pt_radius, hp_now, hp_normal, pg, pose, J, gaps,
                                         WN, WT1, sc)
@@ -278,7 +311,14 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                         # the relative velocity γ = W^T u − v of the contacts on moving planes
                         for a in range(na):
                             i = act[a]
-                            if ct_kind[i] == 0:
+                            if ct_kind[i] == 0 and waving:
+                                # c = (W^T u_free − v_E) + e (W^T u_A − v_A)
+                                if ct_k[i] < np.inf:
+                                    cvec[nb + a] -= ct_vN[i]
+                                else:
+                                    cvec[nb + a] -= ct_vN[i] + ct_eN[i] * ct_vNA[i]
+                                cvec[nb + na + a] -= ct_vT[i] + ct_eT[i] * ct_vTA[i]
+                            elif ct_kind[i] == 0:
                                 if ct_k[i] < np.inf:
                                     cvec[nb + a] -= ct_vN[i]
                                 else:
