@@ -19,6 +19,7 @@ from nsmb.engine.options import (
     CTRL_COMPILED,
     CTRL_PYTHON,
     LAW_CASCADE,
+    LAW_FTHIC,
     LAW_NONE,
     METHOD_EXTERNAL,
     METHOD_NONE,
@@ -64,16 +65,18 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
     Coulomb cones; planar: frames, planar chains, pins, Coulomb disks); ``LU``: θ-method
     with state-dependent forces (``M_hat``, LU factors; planar); ``PROJ``: the position
     projection; ``PY``: the ``numba.objmode`` hooks (Python controller / solver); ``LAW``:
-    the spatial compiled law (``LAW_NONE``, ``LAW_CASCADE``). All are closure constants, so
-    numba prunes the branches a run does not take before typing and their kernels (the other
-    family's above all) are neither compiled nor linked. Every specialisation executes the
-    same floating-point operations as the others on the paths they share.
+    the spatial compiled law (``LAW_NONE``, ``LAW_CASCADE``, ``LAW_FTHIC``). All are closure
+    constants, so numba prunes the branches a run does not take before typing and their
+    kernels (the other family's above all) are neither compiled nor linked. Every
+    specialisation executes the same floating-point operations as the others on the paths
+    they share.
     """
     _bind_family(SPATIAL)
     PLANAR = not SPATIAL  # noqa: N806 (compile-time constants)
     NT = 2 if SPATIAL else 1  # noqa: N806 tangent rows per contact
     SYM = not LU  # noqa: N806 G is symmetric unless M_hat is
     CASCADE = SPATIAL and LAW == LAW_CASCADE  # noqa: N806
+    FTHIC = SPATIAL and LAW == LAW_FTHIC  # noqa: N806
 
     def loop(fm, w, pw, opts, rec, k0, k1, t0, ctrl, kb):
         """One specialisation of :func:`run_steps` (same arguments)."""
@@ -168,6 +171,12 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                     return k
             elif PLANAR and mode == CTRL_COMPILED:
                 planar.eval_law(law, t_A + half, qM, u_A, ctrl.fp, ctrl.ip, tau)
+            elif FTHIC:
+                # its references are tabulated at t_A + h/2 (row kk)
+                big = spatial.fthic_law(kk, qM, u_A, tau, ctrl.data)
+                if not big <= ctrl.data.par[2]:
+                    STAT[k] = STATUS_STOPPED
+                    return k
             # 2. M, h at the midpoint, u_free = u_A + h M^{-1} h_M
             if SPATIAL:
                 spatial.chain_fk(fm, qM, w.Tbuf, w.qbuf)

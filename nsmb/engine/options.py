@@ -13,8 +13,8 @@ from typing import Any, NamedTuple, get_type_hints
 import numpy as np
 
 __all__ = [
-    "CTRL_COMPILED", "CTRL_NONE", "CTRL_PYTHON", "LAW_CASCADE", "LAW_NONE", "METHOD_DIRECT",
-    "METHOD_EXTERNAL", "METHOD_LEMKE", "METHOD_NONE", "METHOD_PROX", "Records",
+    "CTRL_COMPILED", "CTRL_NONE", "CTRL_PYTHON", "LAW_CASCADE", "LAW_FTHIC", "LAW_NONE",
+    "METHOD_DIRECT", "METHOD_EXTERNAL", "METHOD_LEMKE", "METHOD_NONE", "METHOD_PROX", "Records",
     "SCHEME_MIDPOINT", "SCHEME_THETA", "SOLVER_CAPTURE", "SOLVER_CHOLESKY", "SOLVER_EXTERNAL",
     "SOLVER_LEMKE", "SOLVER_PROX", "STATUS_NONFINITE", "STATUS_NOT_SPD", "STATUS_OK",
     "STATUS_PROJECTION", "STATUS_STOPPED", "STATUS_UNCONVERGED", "StepControl", "StepOptions",
@@ -58,6 +58,8 @@ STATUS_STOPPED = 5
 LAW_NONE = 0
 #: :func:`nsmb.control.cascade_law.cascade_law` (data: its ``CascadeLaw``)
 LAW_CASCADE = 1
+#: :func:`nsmb.control.fthic_law.fthic_law` (data: its ``FTHICLaw``)
+LAW_FTHIC = 2
 
 
 class StepOptions(NamedTuple):
@@ -117,7 +119,8 @@ class StepControl(NamedTuple):
     #: the planar compiled law's integer data (``ControlLaw.ip``; None: unused)
     ip: Any = None
     #: the spatial compiled law's data (its NamedTuple of arrays, e.g. a
-    #: :class:`nsmb.control.cascade_law.CascadeLaw`; ``data.par[2]`` is its stop threshold;
+    #: :class:`nsmb.control.cascade_law.CascadeLaw` or
+    #: :class:`nsmb.control.fthic_law.FTHICLaw`; ``data.par[2]`` is its stop threshold;
     #: None: unused)
     data: Any = None
     #: the Python controller's stop flag (int64, length 1; None: a controller that never

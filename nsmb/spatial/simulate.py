@@ -209,7 +209,8 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
     law : CompiledLaw, optional
         A compiled control law evaluated inside the loop instead of a Python ``controller``
         (same arguments ``(t_M, q_M, u_A)``, zero-order hold; no interpreter per step), e.g.
-        the fixed grasp's cascade (:func:`nsmb.control.cascade_law.cascade_law`). When
+        the fixed grasp's cascade (:func:`nsmb.control.cascade_law.cascade_law`) or FT-HIC
+        (:func:`nsmb.control.fthic_law.fthic_law`). When
         it returns more than its threshold the run ends with ``status = "stopped at t=…"``.
     """
     if not isinstance(model, SpatialModel):
@@ -247,7 +248,8 @@ def simulate(model: SpatialModel, state0: SpatialState, *, h: float, t_final: fl
     if controller is not None and not callable(controller):
         raise ValueError(f"controller must be callable, got {type(controller).__name__}")
     if law is not None:
-        if not isinstance(law, _step.CompiledLaw) or law.kind not in (engine.LAW_CASCADE,):
+        if not isinstance(law, _step.CompiledLaw) or law.kind not in (engine.LAW_CASCADE,
+                                                                 engine.LAW_FTHIC):
             raise ValueError(f"law must be a CompiledLaw of a known kind, got {law!r:.80}")
         if controller is not None or tau is not None:
             raise ValueError("law and controller/tau are exclusive; give one")

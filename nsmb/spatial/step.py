@@ -61,6 +61,7 @@ from contact.kernels import (
     prox_spatial_box,
 )
 from nsmb.control.cascade_law import cascade_law
+from nsmb.control.fthic_law import fthic_law
 from nsmb.dense import (
     cholesky_range,
     cholesky_solve_range,
@@ -90,7 +91,8 @@ from nsmb.spatial.projection import project, weld_error
 #: module's types
 __all__ = [
     "CompiledLaw", "Work", "advance", "cascade_law", "chain_dynamics", "chain_fk",
-    "contact_rows", "delassus_blocks", "frames_at", "free_velocity", "make_work", "project",
+    "contact_rows", "delassus_blocks", "frames_at", "free_velocity", "fthic_law", "make_work",
+    "project",
     "record_tangents", "smooth_dynamics", "solve_problem", "solve_rows", "weld_error",
     "weld_rows",
 ]
@@ -98,8 +100,9 @@ __all__ = [
 
 class CompiledLaw(NamedTuple):
     """A compiled control law for :func:`nsmb.engine.run_steps`: its ``kind``
-    (:data:`nsmb.engine.LAW_CASCADE`) and its ``data`` (the law's NamedTuple of arrays;
-    ``data.par[2]`` is its stop threshold and ``data.out[0]`` the value it last returned)."""
+    (:data:`nsmb.engine.LAW_CASCADE`, :data:`nsmb.engine.LAW_FTHIC`) and its ``data`` (the
+    law's NamedTuple of arrays; ``data.par[2]`` is its stop threshold and ``data.out[0]``
+    the value it last returned)."""
 
     kind: int
     data: Any
