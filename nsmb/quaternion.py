@@ -152,8 +152,8 @@ def quat_from_rot(R: ArrayLike, prev: ArrayLike | None = None) -> Array:
 def quat_from_rot_into(R, prev, out):
     """Shepperd's method into ``out`` (4,), sign chosen so that ``out·prev >= 0`` (numba).
 
-    The kernel behind :func:`quat_from_rot`, shared with the compiled closed loop of
-    :mod:`nsmb.studies.ft_impedance.compiled`; ``R`` is not checked here.
+    The kernel behind :func:`quat_from_rot`, shared with the compiled FT-HIC law
+    :func:`nsmb.control.fthic_law.fthic_law`; ``R`` is not checked here.
     """
     tr = R[0, 0] + R[1, 1] + R[2, 2]
     k = 0

@@ -13,10 +13,10 @@ Usage::
 
 ``force_term`` is the linear baseline's force term in every variant: ``single`` (default,
 ``K_f e_f`` of (2.47)) or ``double`` (``2 K_f e_f``, (2.56) at α = 1).
-Variants: ``base`` (the thesis-like default: semi-implicit Euler, h = 0.5 ms, ZOH controller,
-set-valued friction); ``double`` (linear baseline ``2 K_f e_f``); ``h1e-4``;
-``no-saturation``; ``no-friction``; ``smooth`` (``tanh(1000 θ̇)`` friction, semi-implicit);
-``smooth-rk4`` (the same friction, RK4 at h = 0.1 ms, continuous-time controller; 3 seeds).
+Variants: ``base`` (the studies' default: the engine's midpoint step, h = 0.5 ms, ZOH
+controller, set-valued friction); ``double`` (linear baseline ``2 K_f e_f``); ``h1e-4``;
+``no-saturation``; ``no-friction``; ``smooth`` (``tanh(1000 θ̇)`` friction); ``smooth-h1e-4``
+(the same friction at h = 0.1 ms; 3 seeds).
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ except ModuleNotFoundError:
 import numpy as np  # noqa: E402
 
 from nsmb.robots import JointFriction  # noqa: E402
-from nsmb.studies.ft_impedance.compiled import simulate_arm_compiled  # noqa: E402
+from nsmb.studies.ft_impedance.engine import simulate_arm_engine  # noqa: E402
 from nsmb.studies.ft_impedance.report import metrics  # noqa: E402
 from nsmb.studies.ft_impedance.study import FTImpedanceConfig, build  # noqa: E402
 
@@ -44,7 +44,7 @@ VARIANTS = {
     "no-saturation": ({"saturation": "off"}, {}, 0.0, None),
     "no-friction": ({"friction": "off"}, {}, 0.0, None),
     "smooth": ({}, {}, 1000.0, None),
-    "smooth-rk4": ({"scheme": "rk4", "h": 1e-4}, {}, 1000.0, 3),
+    "smooth-h1e-4": ({"h": 1e-4}, {}, 1000.0, 3),
 }
 
 
@@ -56,8 +56,7 @@ def _one(ctl: str, seed: int, common: dict, lin_only: dict, smoothing: float) ->
         f = plant.friction
         plant = plant.replace(friction=JointFriction(f.viscous, f.coulomb, f.offset,
                                                      smoothing=smoothing))
-    r = simulate_arm_compiled(plant, wall, ctrl, q0, t_final=cfg.duration, h=cfg.h,
-                              scheme=cfg.scheme)
+    r = simulate_arm_engine(plant, wall, ctrl, q0, t_final=cfg.duration, h=cfg.h)
     m = metrics(r)
     ef = np.abs(r.f_d - r.f_n)
     out = {"max_force": m["max_force"], "iae_force": m["iae_force"],

@@ -11,7 +11,7 @@ draws and writes, into ``OUT``:
   ``G⁻¹(Ξ_n)`` of the force law);
 * ``robustness.md`` — thesis §2.6 on seed 0: ``max ‖Ξ̃‖`` against the bound (2.90);
 * ``study1_uncertain.md`` — study 1 (contact transition) summary over the same seeds;
-* ``nominal.md`` — App. B.1 (exact model): settling times in the accurate mode;
+* ``nominal.md`` — App. B.1 (exact model): settling times at h = 50 µs;
 * thesis-style figures of seed 0 (``tracking-<controller>-*.png``, ``setpoint-*.png``).
 
 Usage::
@@ -204,8 +204,7 @@ def study1_summary(ens: list[dict], out: Path) -> str:
 
 def nominal(out: Path) -> str:
     lines = ["| quantity | linear | FT |", "|---|---|---|"]
-    res = {c: run(FTImpedanceConfig(controller=c, scheme="rk4", h=5e-5, t_final=3.5, every=4))
-           for c in CTLS}
+    res = {c: run(FTImpedanceConfig(controller=c, h=5e-5, t_final=3.5, every=4)) for c in CTLS}
 
     def below(r, e, tol):
         e = np.abs(e) if e.ndim == 1 else np.abs(e).max(axis=1)

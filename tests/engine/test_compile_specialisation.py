@@ -59,7 +59,7 @@ def test_planar_loop_refers_only_to_the_kernels_of_its_features(lu, proj, py):
     assert {"planar.solve_problem", "planar.eval_law", "right_hand_side"} <= names
 
 
-@pytest.mark.parametrize("law", [engine.LAW_NONE, engine.LAW_CASCADE])
+@pytest.mark.parametrize("law", [engine.LAW_NONE, engine.LAW_CASCADE, engine.LAW_FTHIC])
 @pytest.mark.parametrize("proj", [False, True])
 @pytest.mark.parametrize("py", [False, True])
 def test_spatial_loop_refers_only_to_the_kernels_of_its_features(proj, py, law):
@@ -69,6 +69,7 @@ def test_spatial_loop_refers_only_to_the_kernels_of_its_features(proj, py, law):
     assert ("call_controller" in names) == py
     assert ("call_solver" in names) == py
     assert ("spatial.cascade_law" in names) == (law == engine.LAW_CASCADE)
+    assert ("spatial.fthic_law" in names) == (law == engine.LAW_FTHIC)
     assert {"spatial.solve_problem", "spatial.smooth_dynamics", "right_hand_side"} <= names
 
 

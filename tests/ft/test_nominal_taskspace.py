@@ -2,7 +2,7 @@
 convergence, force tracking, the Lyapunov monitor, the linear reduction), study 1 / App. B.1.
 
 The loop integrated here is (2.46) ``v̇ = u`` with the compiled FT-HIC law and the compliant
-wall fed back as a measured force (see :mod:`nsmb.studies.ft_impedance.taskspace`); the
+wall fed back as a measured force (the oracle ``tests/ft/oracle_taskspace.py``); the
 full-Puma run is checked against it in ``test_puma_closed_loop.py``.
 """
 
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from nsmb.control.ft_impedance import ImpedanceGains
-from nsmb.studies.ft_impedance.taskspace import simulate_taskspace
+from tests.ft.oracle_taskspace import simulate_taskspace
 
 FT = ImpedanceGains.finite_time()
 # the reference settling and contact table of this decoupled loop was derived for the normal

@@ -14,17 +14,15 @@ import pytest
 from scipy.optimize import brentq
 
 from nsmb.robots import JointFriction
-from nsmb.studies.ft_impedance.compiled import simulate_arm_compiled
+from nsmb.studies.ft_impedance.engine import simulate_arm_engine
 from nsmb.studies.ft_impedance.robust import robustness, xi_from_models
-from nsmb.studies.ft_impedance.study import FTImpedanceConfig, build
+from nsmb.studies.ft_impedance.study import FTImpedanceConfig, build, run
 
 
 def _run(study="tracking", t_final=5.0, **kw):
     cfg = FTImpedanceConfig(study=study, t_final=t_final, **kw)
     plant, wall, ctrl, q0 = build(cfg)
-    res = simulate_arm_compiled(plant, wall, ctrl, q0, t_final=cfg.duration, h=cfg.h,
-                                scheme=cfg.scheme)
-    return res, plant, ctrl, cfg
+    return run(cfg), plant, ctrl, cfg
 
 
 @pytest.fixture(scope="module")
@@ -42,15 +40,17 @@ def _G(e, ctl, ft):
 
 
 def test_logged_xi_is_2_71_from_the_models():
-    """RK4 (pointwise θ̈) with smooth friction: v̇ − u equals (2.71) to round-off."""
+    """Smooth friction on the engine: every force of the step is explicit at ``(q_M, u_A)``,
+    so the step's mean acceleration ``(u_E − u_A)/h`` is the pointwise ``θ̈`` there and
+    the logged ``v̇ − u`` equals (2.71) from the two models to round-off."""
     cfg = FTImpedanceConfig(study="tracking", controller="finite-time", uncertainty=0.5,
-                            seed=1, scheme="rk4", t_final=0.3)
+                            seed=1, t_final=0.3)
     plant, wall, ctrl, q0 = build(cfg)
     f = plant.friction
     plant = plant.replace(friction=JointFriction(f.viscous, f.coulomb, f.offset,
                                                  smoothing=200.0))
-    res = simulate_arm_compiled(plant, wall, ctrl, q0, t_final=cfg.duration, h=cfg.h,
-                                scheme="rk4")
+    res = simulate_arm_engine(plant, wall, ctrl, q0, t_final=cfg.duration, h=cfg.h)
+    assert res.meta["joint_coulomb"] == ()  # smooth: no box rows
     assert not res.saturated.any()
     model = ctrl.model.chain
     for k in range(0, len(res.t), 60):
@@ -61,7 +61,13 @@ def test_logged_xi_is_2_71_from_the_models():
 
 
 def test_nominal_xi_vanishes_in_the_thesis_mode():
+    """App. B.1 (exact model, no friction, no saturation) on the engine: the law decouples
+    the arm exactly, ``Ξ = 0`` to round-off, in study 2 and through study 1's contact
+    transition (the engine's wall force and the sensor's are the same number)."""
     res = _run(controller="finite-time", t_final=1.0)[0]
+    assert res.xi.max() < 1e-9 and res.xi_tilde.max() < 1e-9
+    res = _run(study="setpoint", controller="finite-time", t_final=1.0)[0]
+    assert res.f_n.min() < -100 and (res.f_n == 0).any()  # free motion and contact
     assert res.xi.max() < 1e-9 and res.xi_tilde.max() < 1e-9
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from nsmb.studies.ft_impedance.plant import CompliantWall, perturbed_chain
+from nsmb.studies.ft_impedance.arm import CompliantWall, perturbed_chain
 from nsmb.studies.ft_impedance.report import ROWS
 from nsmb.studies.ft_impedance.study import FTImpedanceConfig, build, run_scene
 
@@ -79,7 +79,8 @@ def test_run_scene_writes_figures_and_table(tmp_path):
     stats = json.loads((tmp_path / "stats.json").read_text())
     assert stats["steps"] == 1000 and stats["guard_count"] == 0
     z = np.load(tmp_path / "trajectory.npz")
-    assert z["q"].shape == (1001, 6)
+    # one row per step (its midpoint), the step boundaries' states beside them
+    assert z["q"].shape == (1000, 6) and z["q_steps"].shape == (1001, 6)
     with pytest.raises(ValueError, match="unknown scene"):
         run_scene("ft-impedance-nothing", tmp_path)
     from problems._ft_impedance import main
@@ -98,18 +99,32 @@ def test_problem_script_cli(tmp_path):
     assert "Max ‖τ‖" in r.stdout
 
 
-@pytest.mark.parametrize("compiled", [False, True])
-def test_both_loops_reject_bad_run_arguments(compiled):
-    from nsmb.studies.ft_impedance.compiled import simulate_arm_compiled
-    from nsmb.studies.ft_impedance.plant import simulate_arm
+@pytest.mark.parametrize("law", [False, True])
+def test_engine_rejects_bad_run_arguments(law):
+    from nsmb.studies.ft_impedance.engine import simulate_arm_engine
 
-    sim = simulate_arm_compiled if compiled else simulate_arm
     chain, wall, ctl, q0 = build(FTImpedanceConfig(t_final=0.01))[:4]
     for kw, match in ((dict(q0=q0[:5]), "q0 and u0 must have shape"),
                       (dict(q0=np.full(6, np.nan)), "q0 and u0 must be finite"),
                       (dict(q0=q0, h=0.0), "h must be finite"),
-                      (dict(q0=q0, scheme="euler"), "scheme must be"),
-                      (dict(q0=q0, every=0), "every must be")):
-        args = dict(t_final=0.01, h=1e-3) | kw
+                      (dict(q0=q0, t_final=-1.0), "t_final must be finite")):
+        args = dict(t_final=0.01, h=1e-3, law=law) | kw
         with pytest.raises(ValueError, match=match):
-            sim(chain, wall, ctl, args.pop("q0"), **args)
+            simulate_arm_engine(chain, wall, ctl, args.pop("q0"), **args)
+    with pytest.raises(ValueError, match="loop must be one of"):
+        FTImpedanceConfig(loop="compiled")
+
+
+def test_compiled_law_rejects_a_controller_it_does_not_implement():
+    """The law has ``τ̂_f = 0`` and the plant's kinematics: anything else is refused by name."""
+    from nsmb.robots import puma560
+    from nsmb.studies.ft_impedance.arm import SerialArmModel
+    from nsmb.studies.ft_impedance.engine import fthic_data
+
+    chain, wall, ctl, _ = build(FTImpedanceConfig(t_final=0.01))[:4]
+    ctl.model = SerialArmModel(puma560(friction=True), compensate_friction=True)
+    with pytest.raises(ValueError, match="compensate_friction"):
+        fthic_data(chain, wall, ctl, n=10, h=1e-3)
+    ctl.model = SerialArmModel(chain.replace(armature=chain.armature * 2))
+    with pytest.raises(ValueError, match="share kinematics and armature"):
+        fthic_data(chain, wall, ctl, n=10, h=1e-3)

@@ -113,7 +113,7 @@ def test_ft_record_absent_solver_and_friction_count_in_stats():
     from nsmb.studies.ft_impedance.scene import to_trajectory
     from nsmb.studies.ft_impedance.study import FTImpedanceConfig, run
 
-    cfg = FTImpedanceConfig(study="setpoint", t_final=0.01, loop="python",
+    cfg = FTImpedanceConfig(study="setpoint", t_final=0.01, loop="spatial",
                             uncertainty=0.5, controller="linear")
     res = run(cfg)
     tr = to_trajectory(res, cfg)
@@ -126,7 +126,7 @@ def test_ft_record_absent_solver_and_friction_count_in_stats():
     tr3 = to_trajectory(dataclasses.replace(res, friction_unconverged=3), cfg)
     assert tr3.stats()["unconverged_steps"] == 3 and tr3.n_unconverged == 3
     assert st["loop_wall_s"] == res.wall_s > 0
-    assert st["compile_s"] is None  # the Python loop compiles nothing
+    assert st["compile_s"] == res.meta["compile_s"] >= 0  # the engine loop's load
 
 
 def test_ft_task_space_loop_stops_on_non_finite():
@@ -135,7 +135,7 @@ def test_ft_task_space_loop_stops_on_non_finite():
     import pytest
 
     from nsmb.control.ft_impedance import ImpedanceGains
-    from nsmb.studies.ft_impedance.taskspace import simulate_taskspace
+    from tests.ft.oracle_taskspace import simulate_taskspace
 
     g = ImpedanceGains.linear()
     with pytest.raises(FloatingPointError, match="diverged at step 1 "):

@@ -155,7 +155,8 @@ def test_disk_pile_without_an_engine_model_is_replayed(tmp_path, decode):
 @pytest.mark.skipif(not _registered("nsmb.studies.ft_impedance.setpoint"),
                     reason="ft-impedance scenes not registered")
 def test_ft_impedance_arm_and_wall_match_the_recorded_gap(tmp_path, decode):
-    """The Puma 560 replay's tool-to-wall gap equals the run's recorded gap n·p_e + a4."""
+    """The Puma 560 replay's tool-to-wall gap equals the run's recorded gap n·p_e + a4 at
+    the step midpoints q_M = q + h/2 u (the engine's midpoint step)."""
     pytest.importorskip("meshcat")
     from nsmb.studies import run_scene
 
@@ -163,8 +164,10 @@ def test_ft_impedance_arm_and_wall_match_the_recorded_gap(tmp_path, decode):
     data = load_replay(d)
     scene = resolve_scene(data)
     assert not scene.planar and scene.n_contacts == data.n_contacts == 1
+    h = 5e-4
     for k in range(0, data.n_steps, 10):
-        np.testing.assert_allclose(scene.gaps(data.q[k]), data.gap[k], atol=1e-12)
+        q_m = data.q[k] + 0.5 * h * data.u[k]
+        np.testing.assert_allclose(scene.gaps(q_m), data.gap[k], atol=1e-12)
     res = replay(d, html=tmp_path / "ft.html", gif=tmp_path / "ft.gif", fps=30)
     assert res["gif_frames"] == res["n_frames"]  # spatial GIF: the orthographic projection
     cmds = decode((tmp_path / "ft.html").read_text())

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nsmb.studies.ft_impedance.plant import ArmRun
+from nsmb.studies.ft_impedance.result import ArmRun
 
 __all__ = ["metrics", "write_metrics", "save_figures", "THESIS_TABLE_2_1", "ROWS"]
 

@@ -262,7 +262,7 @@ def robustness(res, plant: SerialChain, model: SerialChain, controller, k_e: flo
         ``saturated`` (arrays over the used samples) and ``bounds`` (the
         :class:`WorkspaceBounds` as a dict), ``summary`` (scalars for the run outputs).
     """
-    from nsmb.studies.ft_impedance.compiled import reference_table
+    from nsmb.control.fthic_law import reference_table
 
     if stride < 1:
         raise ValueError(f"stride must be >= 1, got {stride}")

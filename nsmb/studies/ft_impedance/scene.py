@@ -1,15 +1,15 @@
 """The FT-HIC scenes behind the engine's registry (``nsmb run ft-impedance-...``).
 
-:func:`scene` builds a :class:`nsmb.studies.base.Scene` whose ``run`` simulates the Puma +
-wall loop (:mod:`nsmb.studies.ft_impedance.study`) and returns an :class:`FTTrajectory`: an engine
+:func:`scene` builds a :class:`nsmb.studies.base.Scene` whose ``run`` simulates the Puma + wall
+loop (:mod:`nsmb.studies.ft_impedance.study`) and returns an :class:`FTTrajectory`: an engine
 :class:`~nsmb.trajectory.Trajectory` with the wall as one compliant contact (``gap``,
-``kv_force``, impulses ``Λ_N = −f_r,n h``), whose ``write_dir`` also writes the thesis-style
-figures, the Table 2.1 metrics (CSV, Markdown), ``config.json`` and the controller-side
-arrays (``ft_impedance.npz``). The wall is a force law, not a contact problem: the per-step
-contact-solver record (``residual``, ``iterations``, ``method``, ``status``) is ``None``;
-what the loop does solve, the set-valued joint friction, is counted in ``stats.json``
-(``unconverged_steps`` = ``friction_unconverged_steps``: steps whose friction Gauss–Seidel
-missed its tolerance).
+``kv_force``, impulses ``Λ_N = h × kv_force``, from the engine's per-step records), whose
+``write_dir`` also writes the thesis-style figures, the Table 2.1 metrics (CSV, Markdown),
+``config.json`` and the controller-side arrays (``ft_impedance.npz``). The wall is a force law,
+not a contact problem: the per-step contact-solver record (``residual``, ``iterations``,
+``method``, ``status``) is ``None``; what the step does solve, the set-valued joint friction
+rows, is counted in ``stats.json`` (``unconverged_steps`` = ``friction_unconverged_steps``:
+steps whose problem missed its tolerance).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import numpy as np
 
 from nsmb.events import detect_events
 from nsmb.studies.base import Scene
-from nsmb.studies.ft_impedance.plant import ArmRun
+from nsmb.studies.ft_impedance.result import ArmRun
 from nsmb.studies.ft_impedance.study import FTImpedanceConfig, run
 from nsmb.studies.ft_impedance.visual import ft_impedance_visual
 from nsmb.trajectory import Trajectory
@@ -71,35 +71,38 @@ class FTTrajectory(Trajectory):
 
 
 def to_trajectory(res: ArmRun, cfg: FTImpedanceConfig) -> FTTrajectory:
-    """Map a recorded run (``every = 1``) onto the engine's trajectory layout."""
+    """Map an engine run (``every = 1``) onto the engine's trajectory layout: the states at
+    the step boundaries, the wall's gap at ``q_M``, its force and normal velocity per step."""
     from nsmb.studies.ft_impedance.report import metrics
 
     if cfg.every != 1:
         raise ValueError(f"every must be 1 for an engine trajectory, got {cfg.every}")
     h = cfg.h
-    n = len(res.t) - 1
-    gap = (res.r_e[:, 0] - 0.6 + cfg.a4)[:, None]        # n·p + a4 of the true wall
-    f = np.maximum(-res.f_n, 0.0)[:, None]                # force on the robot along n
-    vn = np.diff(gap[:, 0]) / h
-    gamma_n = vn[:, None]
+    q, u = res.meta["q_steps"], res.meta["u_steps"]
+    n = len(q) - 1
+    gap = np.asarray(res.meta["gap"], dtype=float)[:, None]   # n·p(q_M) + a4 of the wall
+    f = np.asarray(res.meta["kv_force"], dtype=float)[:, None]  # the engine's wall force
+    gamma_n = np.asarray(res.meta["gamma_n"])[:, None]        # n·J(q_M) u_E
     gamma_pre = np.vstack(([[0.0]], gamma_n[:-1]))
-    lam = f[:-1] * h
+    lam = f * h
     zeros = np.zeros((n, 1))
     meta: dict[str, Any] = {
         "h": h, "loop_wall_s": res.wall_s, "us_per_step": 1e6 * res.wall_s / max(n, 1),
-        "compile_s": res.meta.get("compile_s"),  # the compiled loop's; None for the others
-        "integrator": cfg.scheme, "loop": cfg.loop, "guard_count": res.guard_count,
+        "compile_s": res.meta.get("compile_s"), "integrator": res.meta.get("integrator"),
+        "loop": cfg.loop, "guard_count": res.guard_count,
         "friction_unconverged": res.friction_unconverged, "table_2_1": metrics(res),
     }
     return FTTrajectory(
-        t=res.t, q=res.q, u=res.u, lambda_n=lam, lambda_t=zeros.copy(), gap=gap[:-1],
+        t=h * np.arange(n + 1), q=q, u=u, lambda_n=lam, lambda_t=zeros.copy(), gap=gap,
         gamma_n=gamma_n, gamma_t=zeros.copy(), gamma_n_pre=gamma_pre,
-        lambda_b=np.zeros((n, 0)), kv_force=f[:-1], residual=None, iterations=None,
-        method=None, status=None, n_active=(f[:-1, 0] > 0).astype(np.int64),
+        lambda_b=np.zeros((n, 0)), kv_force=f, residual=None, iterations=None,
+        method=None, status=None, n_active=(f[:, 0] > 0).astype(np.int64),
         # contact closing/opening only: a compliant wall has no impacts
         # (no Zeno behaviour, Sec. 2.7)
-        events=detect_events(res.t, lam, gamma_n, zeros, np.zeros_like(gamma_pre), ["wall"]),
-        metadata=meta, contact_labels=["wall"], arm=res, config=cfg)
+        events=detect_events(h * np.arange(n + 1), lam, gamma_n, zeros,
+                             np.zeros_like(gamma_pre), ["wall"]),
+        metadata=meta, contact_labels=["wall"], arm=res, config=cfg,
+        lambda_f=res.meta.get("lambda_f"))
 
 
 _SKIP = {"study", "h", "t_final"}

@@ -32,14 +32,9 @@ from nsmb.quaternion import quat_normalize, rot_from_quat
 from nsmb.references import Study2Reference
 from nsmb.robots import SerialChain, puma560
 from nsmb.robots.dynamics import fk, jacobian
-from nsmb.studies.ft_impedance.compiled import simulate_arm_compiled
-from nsmb.studies.ft_impedance.plant import (
-    ArmRun,
-    CompliantWall,
-    SerialArmModel,
-    perturbed_chain,
-    simulate_arm,
-)
+from nsmb.studies.ft_impedance.arm import CompliantWall, SerialArmModel, perturbed_chain
+from nsmb.studies.ft_impedance.engine import simulate_arm_engine
+from nsmb.studies.ft_impedance.result import ArmRun
 
 Array = NDArray[np.float64]
 
@@ -64,10 +59,9 @@ class FTImpedanceConfig:
         Seed of the perturbation draw.
     friction, saturation : {"auto", "on", "off"}
         Plant joint friction / torque saturation; ``auto`` = on iff ``uncertainty > 0``.
-    scheme : {"semi-implicit", "rk4"}
-        Fixed-step integrator (see :mod:`nsmb.studies.ft_impedance.plant`).
     h : float
-        Step (s); the thesis uses 5e-4 (semi-implicit Euler, ZOH controller).
+        Step of the engine's midpoint step (s), with the controller held over each step
+        (zero-order hold); the thesis uses 5e-4.
     t_final : float
         Horizon (s); 0 = the study default (5 s setpoint, 20 s tracking).
     k_e, a4 : float
@@ -79,13 +73,15 @@ class FTImpedanceConfig:
         "the exponential powers in the feedback terms of (2.47) and (2.53) to α1 = 1") or
         ``2 K_f e_f`` ((2.56) at α1 = 1). The finite-time law always uses (2.56).
     every : int
-        Record every ``every``-th step.
-    loop : {"compiled", "python", "spatial"}
-        The numba closed loop (default), the Python loop through the controller
-        interface (identical to round-off; ``tests/ft`` compares them), or the generic
-        spatial Moreau step of :mod:`nsmb.spatial` with the wall as a Kelvin–Voigt contact
-        (:mod:`nsmb.studies.ft_impedance.spatial`; set-valued joint Coulomb friction as
-        box rows of the step problem, one row per step at its midpoint).
+        Keep every ``every``-th row of the result (``nsmb run`` needs 1).
+    loop : {"engine", "spatial"}
+        Where the controller runs on the engine's spatial Moreau step
+        (:mod:`nsmb.studies.ft_impedance.engine`: the wall a Kelvin–Voigt contact, the
+        set-valued joint Coulomb friction box rows of the step problem, one row per step at
+        its midpoint): ``engine`` (default), the compiled law in the loop
+        (:func:`nsmb.control.fthic_law.fthic_law`); ``spatial``, the controller object
+        through the engine's Python hook (the same law, equal to round-off; ``tests/ft``
+        compares them).
     """
 
     study: str = "setpoint"
@@ -94,7 +90,6 @@ class FTImpedanceConfig:
     seed: int = 0
     friction: str = "auto"
     saturation: str = "auto"
-    scheme: str = "semi-implicit"
     h: float = 5e-4
     t_final: float = 0.0
     k_e: float = 1e5
@@ -102,13 +97,12 @@ class FTImpedanceConfig:
     alpha1: float = 0.4
     force_term: str = "single"
     every: int = 1
-    loop: str = "compiled"
+    loop: str = "engine"
 
     def __post_init__(self) -> None:
         choices = {"study": ("setpoint", "tracking"), "controller": ("finite-time", "linear"),
                    "friction": ("auto", "on", "off"), "saturation": ("auto", "on", "off"),
-                   "scheme": ("semi-implicit", "rk4"), "force_term": ("single", "double"),
-                   "loop": ("compiled", "python", "spatial")}
+                   "force_term": ("single", "double"), "loop": ("engine", "spatial")}
         for key, allowed in choices.items():
             if getattr(self, key) not in allowed:
                 raise ValueError(f"{key} must be one of {allowed}, got {getattr(self, key)!r}")
@@ -246,14 +240,12 @@ def build(cfg: FTImpedanceConfig):
 
 
 def run(cfg: FTImpedanceConfig) -> ArmRun:
-    """Simulate one configuration."""
+    """Simulate one configuration on the engine (:func:`simulate_arm_engine`)."""
     plant, wall, ctrl, q0 = build(cfg)
-    if cfg.loop == "spatial":
-        from nsmb.studies.ft_impedance.spatial import simulate_arm_spatial as sim
-    else:
-        sim = simulate_arm_compiled if cfg.loop == "compiled" else simulate_arm
-    res = sim(plant, wall, ctrl, q0, t_final=cfg.duration, h=cfg.h, scheme=cfg.scheme,
-              every=cfg.every)
+    res = simulate_arm_engine(plant, wall, ctrl, q0, t_final=cfg.duration, h=cfg.h,
+                              law=cfg.loop == "engine")
+    if cfg.every > 1:
+        res = res.every(cfg.every)
     res.meta["tau_max"] = None if ctrl.tau_max is None else ctrl.tau_max.tolist()
     res.meta.update(asdict(cfg))
     return res

@@ -1,4 +1,4 @@
-"""The decoupled (task-space) closed loop of FT-HIC (2.46).
+"""Oracle: the decoupled (task-space) closed loop of FT-HIC (2.46).
 
 With an exact model and no saturation, the inverse-dynamics law (2.45) turns the arm
 into ``v̇ = u`` (2.46): a double integrator in the task coordinates, ``r̈_e = u_r`` and
@@ -23,21 +23,11 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from nsmb.control.ft_impedance import ImpedanceGains, task_law
+from nsmb.control.fthic_law import quat_error_into as _qerr
 
 Array = NDArray[np.float64]
 
 __all__ = ["TaskspaceResult", "simulate_taskspace"]
-
-
-@njit(cache=True)
-def _qerr(qd, qe, out):
-    # q_d ⊗ q_e*
-    a0, a1, a2, a3 = qd[0], qd[1], qd[2], qd[3]
-    b0, b1, b2, b3 = qe[0], -qe[1], -qe[2], -qe[3]
-    out[0] = a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3
-    out[1] = a0 * b1 + b0 * a1 + a2 * b3 - a3 * b2
-    out[2] = a0 * b2 + b0 * a2 + a3 * b1 - a1 * b3
-    out[3] = a0 * b3 + b0 * a3 + a1 * b2 - a2 * b1
 
 
 @njit(cache=True)
