@@ -13,7 +13,7 @@ interface, with the study's wall sensor in front of it:
   the force the end-effector exerts on the wall, which the engine's Kelvin–Voigt contact
   applies at the same ``(q_M, u_A)``;
 * the sign-continuous ``q_e`` (:func:`nsmb.quaternion.quat_from_rot_into`), ``q_de = q_d ⊗
-  q_e*`` (2.23), the task law (2.56), (2.53) (:func:`nsmb.control.ft_impedance.task_law`,
+  q_e*`` ((2.25)–(2.26)), the task law (2.56), (2.53) (:func:`nsmb.control.ft_impedance.task_law`,
   with its ``η_de`` guard), the joint torque (2.45) and the symmetric saturation;
 * the references from a table on the step midpoints ``t_k + h/2`` (:func:`reference_table`).
 
@@ -73,7 +73,8 @@ def reference_table(reference: Any, times: Array) -> Array:
 
 @njit(cache=True)
 def quat_error_into(qd, qe, out):
-    """``q_de = q_d ⊗ q_e*`` (2.23) into ``out`` (4,)."""
+    """``q_de = q_d ⊗ q_e*`` (its parts (2.25)–(2.26)) into ``out`` (4,); the compiled twin of
+    :func:`nsmb.quaternion.quat_error`."""
     a0, a1, a2, a3 = qd[0], qd[1], qd[2], qd[3]
     b0, b1, b2, b3 = qe[0], -qe[1], -qe[2], -qe[3]
     out[0] = a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3

@@ -130,3 +130,17 @@ def test_error_rates_match_finite_differences():
         qq = q_de(t)
         w_back = 2 * E_inv_T(qq[0], qq[1:]) @ (0.5 * E_mat(qq[0], qq[1:]) @ wd_of(t) - eps_dot)
         np.testing.assert_allclose(w_back, we_of(t), rtol=1e-9, atol=1e-10)
+
+
+def test_compiled_quaternion_error_is_the_numpy_one():
+    """The engine law's ``q_d ⊗ q_e*`` (:func:`nsmb.control.fthic_law.quat_error_into`)
+    equals :func:`nsmb.quaternion.quat_error` to round-off (products of unit-norm terms:
+    1e-15)."""
+    from nsmb.control.fthic_law import quat_error_into
+
+    rng = np.random.default_rng(7)
+    out = np.empty(4)
+    for _ in range(200):
+        qd, qe = quat_normalize(rng.normal(size=4)), quat_normalize(rng.normal(size=4))
+        quat_error_into(qd, qe, out)
+        np.testing.assert_allclose(out, quat_error(qd, qe), rtol=0, atol=1e-15)
