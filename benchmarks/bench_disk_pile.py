@@ -2,7 +2,7 @@
 
 nsmb's ``disk-pile`` (sparse grid broad phase + warm-started NSGS, optionally
 Anderson-accelerated with ``--aa-mem``, and an exact natural-map-residual stop,
-:mod:`nsmb.studies.disk_pile.step`) beside the pymunk peer
+:mod:`nsmb.engine.sparse`) beside the pymunk peer
 (``benchmarks/peers/pymunk_disk_pile.py``, same box and start grid) when pymunk is installed,
 and the Siconos peer (``benchmarks/peers/siconos_disk_pile.py``, Debian's
 ``/usr/bin/python3``) for the sizes given to ``--siconos``. Compile time is measured apart

@@ -3,7 +3,7 @@
 For each saved step (``DiskPile.step_data()`` dumps; default: the two regression fixtures in
 ``tests/sweep/fixtures``) prints
 
-* plain NSGS (``nsmb.studies.disk_pile.kernels.pgs``, the scene's solver) from the step's warm
+* plain NSGS (``nsmb.engine.sparse.pgs``, the scene's solver) from the step's warm
   start: sweeps to the natural-map residual ``tol`` and wall time;
 * the ADMM of :mod:`benchmarks.solvers.admm` from the same warm start: iterations,
   factorisations (one SuperLU of ``a M + W W^T`` per ``rho``), the scene's residual at the
@@ -36,8 +36,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks.solvers import admm as D  # noqa: E402
-from nsmb.studies.disk_pile import kernels as K  # noqa: E402
-from nsmb.studies.disk_pile.scene import DEFAULTS, DiskPile  # noqa: E402
+from nsmb.engine import sparse as K  # noqa: E402
+from nsmb.studies.disk_pile.scene import DEFAULTS, DiskPile, body_data  # noqa: E402
 
 FIXTURES = ROOT / "tests" / "sweep" / "fixtures"
 
@@ -50,8 +50,8 @@ def nsgs(d: dict, lam0: np.ndarray | None, tol: float, sweeps: int):
     u = (d["fx"].copy(), d["fy"].copy(), d["fw"].copy())
     t0 = time.perf_counter()
     its, _, res = K.pgs(nc, d["ca"], d["cb"], d["nx"], d["ny"], d["gpre"], ln, lt, d["fx"],
-                        d["fy"], d["fw"], *u, float(d["m"]), float(d["inertia"]),
-                        float(d["r"]), float(d["mu"]), float(d["e"]), tol, sweeps, 1.0)
+                        d["fy"], d["fw"], *u, body_data(d), float(d["mu"]), float(d["e"]),
+                        tol, sweeps, 1.0)
     return np.concatenate([ln, lt]), int(its), float(res), time.perf_counter() - t0
 
 

@@ -2,7 +2,7 @@
 
 For each saved step (default: the two regression fixtures in ``tests/sweep/fixtures``) prints
 
-1. the exact natural-map residual of plain NSGS (``nsmb.studies.disk_pile.kernels.pgs``) after
+1. the exact natural-map residual of plain NSGS (``nsmb.engine.sparse.pgs``) after
    1, 10, 100, 1000, 10 000, ... sweeps — a fast drop to a plateau just above ``tol``, a long
    flat stretch, then a fall to round-off;
 2. the contacts whose impulses change most between the plateau (``--plateau`` sweeps) and the
@@ -30,15 +30,16 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from contact.kernels import lemke_planar  # noqa: E402
-from nsmb.studies.disk_pile import kernels as K  # noqa: E402
+from nsmb.engine import sparse as K  # noqa: E402
+from nsmb.studies.disk_pile.scene import body_data  # noqa: E402
 
 FIXTURES = ROOT / "tests" / "sweep" / "fixtures"
 
 
 def _pgs(d, ln, lt, u, tol, sweeps):
     return K.pgs(int(d["nc"]), d["ca"], d["cb"], d["nx"], d["ny"], d["gpre"], ln, lt, d["fx"],
-                 d["fy"], d["fw"], *u, float(d["m"]), float(d["inertia"]), float(d["r"]),
-                 float(d["mu"]), float(d["e"]), tol, sweeps, 1.0)
+                 d["fy"], d["fw"], *u, body_data(d), float(d["mu"]), float(d["e"]), tol,
+                 sweeps, 1.0)
 
 
 def residual_history(d, tol, caps=(1, 10, 100, 1000, 10_000, 100_000)):
@@ -69,7 +70,7 @@ def plateau_changes(d, plateau, tol, top=6):
 
 def corner_block_sweeps(d, tol, max_sweeps=200_000):
     """Sweeps of NSGS + an exact joint solve of each corner disk's contacts after every sweep."""
-    nc, m, inertia, r = int(d["nc"]), float(d["m"]), float(d["inertia"]), float(d["r"])
+    nc, bd = int(d["nc"]), body_data(d)
     mu, e = float(d["mu"]), float(d["e"])
     ca, cb = d["ca"][:nc], d["cb"][:nc]
     walls = {b: int(np.sum((ca == b) & (cb < 0))) for b in np.unique(ca)}
@@ -77,14 +78,13 @@ def corner_block_sweeps(d, tol, max_sweeps=200_000):
     ln, lt = d["ln"].copy(), d["lt"].copy()
     ux, uy, uw = d["fx"].copy(), d["fy"].copy(), d["fw"].copy()
     args = (nc, d["ca"], d["cb"], d["nx"], d["ny"], d["gpre"])
-    K.rebuild_velocity(*args[:5], ln, lt, d["fx"], d["fy"], d["fw"], ux, uy, uw, 1 / m,
-                       r / inertia)
+    K.rebuild_velocity(*args[:5], ln, lt, d["fx"], d["fy"], d["fw"], ux, uy, uw, bd)
     for it in range(1, max_sweeps + 1):
-        K.sweep(*args, ln, lt, ux, uy, uw, 1 / m, r / inertia, r, mu, e, 1.0)
+        K.sweep(*args, ln, lt, ux, uy, uw, bd, mu, e, 1.0)
         for blk in blocks:
             k = blk.size
             G_b, xi_b = K.dense_problem(k, ca[blk], cb[blk], d["nx"][blk], d["ny"][blk],
-                                        d["gpre"][blk], ux, uy, uw, m, inertia, r, e)
+                                        d["gpre"][blk], ux, uy, uw, bd, e)
             lam = np.concatenate([ln[blk], lt[blk]])
             sol = lam.copy()
             _, st = lemke_planar(G_b, xi_b - G_b @ lam, np.full(k, mu), 0, sol,
@@ -92,9 +92,9 @@ def corner_block_sweeps(d, tol, max_sweeps=200_000):
             if st == 0:
                 for j, c in enumerate(blk):
                     K._apply(c, sol[j] - ln[c], sol[k + j] - lt[c], d["ca"], d["cb"],
-                             d["nx"], d["ny"], ux, uy, uw, 1 / m, r / inertia)
+                             d["nx"], d["ny"], ux, uy, uw, bd)
                     ln[c], lt[c] = sol[j], sol[k + j]
-        if it % 10 == 0 and K.residual(*args, ln, lt, ux, uy, uw, r, mu, e) <= tol:
+        if it % 10 == 0 and K.residual(*args, ln, lt, ux, uy, uw, bd, mu, e) <= tol:
             return it, len(blocks)
     return max_sweeps, len(blocks)
 

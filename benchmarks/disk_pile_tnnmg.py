@@ -5,7 +5,7 @@ For each saved step (``DiskPile.step_data()`` dumps; default: the two regression
 ``tests/sweep/fixtures``; ``benchmarks/disk_pile_admm.py --make-dumps DIR`` writes N = 1000
 steps) prints, from the step's warm start to the scene's natural-map residual ``tol``:
 
-* plain NSGS (``nsmb.studies.disk_pile.kernels.pgs``, the scene's solver): sweeps, residual,
+* plain NSGS (``nsmb.engine.sparse.pgs``, the scene's solver): sweeps, residual,
   wall ms;
 * TNNMG: outer (Tresca) problems, iterations (= sweeps), truncated corrections, sparse
   solves (SuperLU factorisations of the body-space KKT matrix), residual, wall ms (of which
@@ -34,8 +34,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks.solvers import tnnmg as T  # noqa: E402
-from nsmb.studies.disk_pile import kernels as K  # noqa: E402
-from nsmb.studies.disk_pile.scene import DEFAULTS  # noqa: E402
+from nsmb.engine import sparse as K  # noqa: E402
+from nsmb.studies.disk_pile.scene import DEFAULTS, body_data  # noqa: E402
 
 FIXTURES = ROOT / "tests" / "sweep" / "fixtures"
 
@@ -47,8 +47,8 @@ def nsgs(d: dict, tol: float, sweeps: int) -> tuple[int, float, float]:
     u = (d["fx"].copy(), d["fy"].copy(), d["fw"].copy())
     t0 = time.perf_counter()
     its, _, res = K.pgs(nc, d["ca"], d["cb"], d["nx"], d["ny"], d["gpre"], ln, lt, d["fx"],
-                        d["fy"], d["fw"], *u, float(d["m"]), float(d["inertia"]),
-                        float(d["r"]), float(d["mu"]), float(d["e"]), tol, sweeps, 1.0)
+                        d["fy"], d["fw"], *u, body_data(d), float(d["mu"]), float(d["e"]),
+                        tol, sweeps, 1.0)
     return int(its), float(res), time.perf_counter() - t0
 
 

@@ -465,6 +465,58 @@ class Contact:
 
 
 @dataclass(frozen=True)
+class ContactGroup:
+    """Many-body contact: every pair of the rigid disks ``bodies`` and each disk against each
+    half-plane ``planes`` is a candidate contact, found per step by a grid broad phase (no
+    list of pairs) and solved on the engine's sparse path (:mod:`nsmb.engine.sparse`).
+
+    A contact's normal points from the partner into the disk (as :class:`Contact`); it is in
+    the step's index set when ``g_N(q_M) <= 0`` (thesis (D.12)), with Coulomb friction
+    ``mu`` (D.17) and Newton restitution ``e`` (D.16, normal only). A model with a group holds
+    rigid bodies and half-planes only (no other interactions).
+
+    Parameters
+    ----------
+    bodies : tuple of str
+        Names of :class:`RigidBody` bodies with a :class:`Disk` shape (at least one).
+    planes : tuple of str
+        Names of fixed :class:`HalfPlane` obstacles.
+    mu : float
+        Coulomb coefficient, >= 0.
+    e : float
+        Newton restitution, in [0, 1].
+    grid : (x_min, y_min, x_max, y_max), optional
+        Region of the broad phase's grid (m); default the disks' bounding box at the start.
+        A disk outside it is binned into the nearest edge cell: still found, at more cost.
+    """
+
+    bodies: tuple[str, ...]
+    planes: tuple[str, ...] = ()
+    mu: float = 0.0
+    e: float = 0.0
+    grid: tuple[float, float, float, float] | None = None
+
+    def __post_init__(self) -> None:
+        for f in ("bodies", "planes"):
+            v = getattr(self, f)
+            if isinstance(v, str) or not all(isinstance(x, str) for x in v):
+                raise ValueError(f"ContactGroup {f} must be a tuple of names, got {v!r}")
+            object.__setattr__(self, f, tuple(v))
+        if not self.bodies or len(set(self.bodies)) != len(self.bodies):
+            raise ValueError(f"ContactGroup bodies must be distinct names, at least one, got "
+                             f"{self.bodies!r}")
+        object.__setattr__(self, "mu", _check_nonneg("ContactGroup mu", self.mu))
+        object.__setattr__(self, "e", _check_unit("ContactGroup e", self.e))
+        if self.grid is not None:
+            g = np.asarray(self.grid, dtype=float).reshape(-1)
+            if g.shape != (4,) or not np.all(np.isfinite(g)) or not (g[2] > g[0]
+                                                                     and g[3] > g[1]):
+                raise ValueError(f"ContactGroup grid must be finite (x_min, y_min, x_max, "
+                                 f"y_max) with max > min, got {self.grid!r}")
+            object.__setattr__(self, "grid", tuple(float(x) for x in g))
+
+
+@dataclass(frozen=True)
 class CompliantContact:
     """A Kelvin–Voigt contact: normal force ``max(0, k δ + d δ̇)`` on the penetration
     ``δ = -g_N`` (a smooth force in the step, added to ``h``), between ``a`` and ``b``
@@ -709,6 +761,14 @@ class FlatModel(NamedTuple):
     pg: NDArray[np.int64]
     ct_pg: NDArray[np.int64]
     kv_pg: NDArray[np.int64]
+    #: the contact group (:class:`ContactGroup`; empty without one): each disk's coordinate
+    #: offset and ``(1/m, 1/I, r/I, r)``, the half-planes' points and normals, and
+    #: ``(mu, e, x_min, y_min, x_max, y_max)`` of the grid (NaN: the disks' bounding box)
+    cg_off: NDArray[np.int64]
+    cg_bd: NDArray[np.float64]
+    cg_pp: NDArray[np.float64]
+    cg_pn: NDArray[np.float64]
+    cg_par: NDArray[np.float64]
 
 
 def _i(a: list) -> NDArray[np.int64]:
@@ -737,6 +797,9 @@ class Model:
     forces : tuple of Spring | JointSpring
         Force elements, compiled into the smooth forces ``h(q, u)`` (and, by the
         θ-method's differences, into its Jacobians).
+    group : ContactGroup, optional
+        Many-body contact among rigid disks and half-planes, run on the engine's sparse
+        path; the model then has rigid bodies and half-planes only.
     gravity : (float, float)
         Gravitational acceleration vector (m/s²), default ``(0, -9.81)``.
     name : str
@@ -751,6 +814,7 @@ class Model:
     forces: tuple[ForceElement, ...] = ()
     gravity: tuple[float, float] = (0.0, -9.81)
     name: str = ""
+    group: ContactGroup | None = None
     _flat: Any = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -1101,7 +1165,50 @@ class Model:
             pg=np.asarray(pg_rows, dtype=np.int64).reshape(-1, 3),
             ct_pg=np.asarray(ct_pg, dtype=np.int64).reshape(-1, 2),
             kv_pg=np.asarray(kv_pg, dtype=np.int64).reshape(-1, 2),
+            **self._flat_group(),
         )
+
+    def _flat_group(self) -> dict[str, NDArray]:
+        """The ``cg_*`` arrays of :class:`FlatModel` (validates the group)."""
+        g = self.group
+        if g is None:
+            return {"cg_off": _i([]), "cg_bd": _f([], 4), "cg_pp": _f([], 2),
+                    "cg_pn": _f([], 2), "cg_par": _f([])}
+        if not isinstance(g, ContactGroup):
+            raise ValueError(f"group must be a ContactGroup, got {type(g).__name__}")
+        for f in ("contacts", "compliant", "constraints", "forces"):
+            if getattr(self, f):
+                raise ValueError(f"a model with a ContactGroup (the sparse path) has rigid "
+                                 f"bodies and half-planes only, got {f}={getattr(self, f)!r}")
+        for b in self.bodies:
+            if not isinstance(b, RigidBody):
+                raise ValueError(f"the sparse path of a ContactGroup needs rigid bodies, got "
+                                 f"the {type(b).__name__} {b.name!r}")
+        off, bd, pp, pn = [], [], [], []
+        starts = np.cumsum([0] + [b.n_dof for b in self.bodies])
+        by_name = {b.name: (b, int(o)) for b, o in zip(self.bodies, starts, strict=False)}
+        for name in g.bodies:
+            b, start = by_name.get(name, (None, 0))
+            if b is None or not isinstance(b.shape, Disk):
+                raise ValueError(f"ContactGroup bodies must be RigidBody names with a Disk "
+                                 f"shape, got {name!r}")
+            r = b.shape.radius
+            if not r > 0.0:
+                raise ValueError(f"ContactGroup bodies need a disk radius > 0, got {name!r} "
+                                 f"with radius {r!r}")
+            off.append(start)
+            bd.append((1.0 / b.mass, 1.0 / b.inertia, r / b.inertia, r))
+        planes = {o.name: o for o in self.obstacles if isinstance(o, HalfPlane)}
+        for name in g.planes:
+            o = planes.get(name)
+            if o is None or o.velocity != (0.0, 0.0):
+                raise ValueError(f"ContactGroup planes must be names of fixed HalfPlanes, "
+                                 f"got {name!r}")
+            pp.append(o.point)
+            pn.append(o.normal)
+        box = g.grid if g.grid is not None else (math.nan,) * 4
+        return {"cg_off": _i(off), "cg_bd": _f(bd, 4), "cg_pp": _f(pp, 2), "cg_pn": _f(pn, 2),
+                "cg_par": _f([g.mu, g.e, *box])}
 
     # ----------------------------------------------------------------- convenience
     def validate_state(self, state: State) -> None:

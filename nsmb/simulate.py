@@ -84,7 +84,7 @@ class _Record:
     _SOLVER = ("RES", "ITS", "METH", "STAT", "NACT")
 
     def __init__(self, n: int, every: int, nu: int, nc: int, nb: int, nkv: int,
-                 projection: bool, nf: int = 0) -> None:
+                 projection: bool, nf: int = 0, sparse: bool = False) -> None:
         self.n, self.every, self.projection, self.kb = n, every, projection, 0
         z = np.zeros
         self.RES = z(n)
@@ -96,6 +96,7 @@ class _Record:
         for name in self._CONTACT:
             setattr(self, name, z((m, nc)))
         self.LB, self.KV, self.LF = z((m, nb)), z((m, nkv)), z((m, nf))
+        self.PEN = z(n) if sparse else None  # the contact group's largest penetration
         self.nf = nf
         self.window: int | None = None
         if every == 1:
@@ -107,6 +108,7 @@ class _Record:
                       PRES=z(wn if projection else 1),
                       PITS=np.zeros(wn if projection else 1, np.int64),
                       **{k: np.zeros(wn, np.int64) for k in ("ITS", "METH", "STAT", "NACT")})
+        self.w.update({"PEN": z(wn)} if sparse else {})
         self.min_gap = np.inf
         self.state_min = np.full(nc, np.inf)
         self.state_arg = np.full(nc, -1, dtype=np.int64)
@@ -125,7 +127,8 @@ class _Record:
         if self.every == 1:
             return Records(self.Q, self.U, self.LN, self.LT, self.LB, self.GAP, self.GN,
                            self.GT, self.GNPRE, self.KV, self.RES, self.ITS, self.METH,
-                           self.STAT, self.NACT, self.PRES, self.PITS, LF=self.LF)
+                           self.STAT, self.NACT, self.PRES, self.PITS, LF=self.LF,
+                           PEN=self.PEN)
         return Records(self.wQ, self.wU, **self.w)
 
     def state_u(self, k: int) -> np.ndarray:
@@ -143,6 +146,8 @@ class _Record:
             getattr(self, name)[done:last] = w[name][:b]
         if self.projection:
             self.PRES[done:last], self.PITS[done:last] = w["PRES"][:b], w["PITS"][:b]
+        if self.PEN is not None:
+            self.PEN[done:last] = w["PEN"][:b]
         ks = np.arange(-(-done // N) * N, last, N)  # stored steps
         for name in (*self._CONTACT, "LB", "KV", "LF"):
             getattr(self, name)[ks // N] = w[name][ks - done]
@@ -233,7 +238,8 @@ def _check_inputs(model: Model, state0: State, h: float, t_final: float, solver:
         raise ValueError("controller must have reset() and __call__(t, q, u, sensors) or be "
                          f"an nsmb.actuation.ControlLaw, got {type(controller).__name__}")
     model.validate_state(state0)
-    M0 = flat_mass_matrix(model.flatten(), state0.q)
+    # a contact group: rigid bodies only, masses and inertias checked > 0 (no dense M)
+    M0 = flat_mass_matrix(model.flatten(), state0.q) if model.group is None else np.eye(1)
     ev = np.linalg.eigvalsh(0.5 * (M0 + M0.T))
     if not (np.allclose(M0, M0.T) and ev.size and ev.min() > 0.0):
         raise ValueError(f"mass matrix M(q0) is not symmetric positive definite: "
@@ -254,7 +260,8 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
              slip_tol: float = 1e-6, impact_tol: float = 1e-6,
              gap_tol: float = 1e-9, compiled_controller: bool = True,
              projection: bool = False, projection_tol: float = 1e-10,
-             projection_max_iter: int = 5, record_every: int = 1) -> Trajectory:
+             projection_max_iter: int = 5, record_every: int = 1,
+             sparse_options: dict | None = None) -> Trajectory:
     """Integrate ``model`` from ``state0`` with Moreau's scheme (thesis (3.39)–(3.41)).
 
     Parameters
@@ -337,6 +344,16 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
         is not detected (it needs every step's contact arrays): ``events`` is empty and
         ``metadata["events_detected"]`` is False. The stored states are bit for bit those
         of the full run.
+    sparse_options : dict, optional
+        A model with a :class:`nsmb.model.ContactGroup` runs on the engine's sparse path
+        (:mod:`nsmb.engine.sparse`; ``tol`` and ``max_iter`` are its NSGS stop and sweep cap,
+        ``solver`` must be ``"prox"``, no projection); its settings ``omega`` (relaxation,
+        default 1), ``aa_mem`` (Anderson memory, 0 = plain NSGS), ``aa_start`` (plain sweeps
+        before the acceleration, 20) and ``lemke_max`` (largest index set for the dense
+        Lemke fallback, 150; -1 = none). The group's contacts have no columns in the
+        per-contact arrays (they appear and vanish); ``n_active`` counts them per step,
+        ``metadata["max_penetration"]`` is the largest ``max(0, −g_N(q_M))`` of the run and
+        ``["final_penetration"]`` that of its last step.
 
     Returns
     -------
@@ -355,6 +372,7 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
                          f"{projection_max_iter!r}")
     projection_max_iter = int(projection_max_iter)
     every = check_record_every(record_every)
+    sp = _sparse_settings(model, sparse_options, solver, projection)
     h = float(h)
     fm = model.flatten()
     nu, nc = fm.n_u, model.n_contacts
@@ -370,7 +388,12 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     check_memory(n_rec + 1, 8 * (2 * nu + 6 * nc + nb + nkv + nf),
                  per_step=(n, 8 * (5 + (2 if projection else 0))))
     w = make_work(fm)
-    rec = _Record(n, every, nu, nc, nb, nkv, projection, nf)
+    pw = None
+    if sp is not None:
+        from nsmb.engine.sparse import make_sparse_work
+
+        pw = make_sparse_work(fm, state0.q, sp["aa_mem"], gap_tol=max(gap_tol, 0.0))
+    rec = _Record(n, every, nu, nc, nb, nkv, projection, nf, sparse=pw is not None)
     Q, U = rec.Q, rec.U
     Q[0], U[0] = state0.q, state0.u
     STAT = rec.STAT
@@ -420,10 +443,12 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     opts = StepOptions(h=h, solver=solver_i, tol=tol, max_iter=max_iter, beta=bilateral_beta,
                        gap_tol=gap_tol, proj=projection, proj_tol=projection_tol,
                        proj_iter=projection_max_iter, scheme=scheme_i, theta=theta,
-                       stdep=stdep, max_pivots=mp)
+                       stdep=stdep, max_pivots=mp,
+                       **({} if sp is None else {k: sp[k] for k in ("omega", "aa_start",
+                                                                    "lemke_max")}))
     sctrl = StepControl(mode=ctrl, tau=tau, law=law_kind, fp=law_fp, ip=law_ip)
     with Ticker(COMPILE_MESSAGE, enabled=progress) as tk:
-        _warm_up(fm, opts, sctrl, state0)
+        _warm_up(fm, opts, sctrl, state0, pw)
     compile_s = tk.seconds
     ext = _external_solver(solver, tol) if solver_i == SOLVER_EXTERNAL else None
     batches = interrupt.Batches(n, max_size=rec.window)
@@ -443,17 +468,17 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
                 k1 = batches.next(done)
                 r0, r1, kb = rec.rows(done, k1)
                 t_s = time.perf_counter()
-                last = kb + run_steps(fm, w, opts, rec.arrays(), r0, r1, t0, sctrl, kb)
+                last = kb + run_steps(fm, w, opts, rec.arrays(), r0, r1, t0, sctrl, kb, pw)
                 wall += time.perf_counter() - t_s
                 batches.measured(k1 - done)
                 rec.take(done, last, fm)
                 bar.update(last)
-                if last < k1:
-                    stop = f"mass matrix not positive definite at step {last}"
-                    n = last
-                    break
                 if last > 0 and STAT[last - 1] == 2:
                     stop = f"non-finite state after step {last - 1}"
+                    n = last
+                    break
+                if last < k1:
+                    stop = f"mass matrix not positive definite at step {last}"
                     n = last
                     break
                 done = k1
@@ -487,6 +512,10 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
     }
     if nf:
         meta.update(n_joint_friction=nf, joint_friction_dofs=model.joint_friction_dofs)
+    if sp is not None:
+        pen = rec.PEN[:n_done] if n_done else np.zeros(1)
+        meta.update(sparse_options=sp, max_penetration=float(pen.max()),
+                    final_penetration=float(pen[-1]))
     if every > 1:
         meta.update(rec.gap_minima(), events_detected=False)
     p_res = p_its = None
@@ -527,14 +556,47 @@ def _scratch_records(fm, w, state) -> Records:
                    iz(), LF=z((1, fm.jf_dof.shape[0])))
 
 
-def _warm_up(fm, opts: StepOptions, ctrl: StepControl, state0: State) -> None:
+def _warm_up(fm, opts: StepOptions, ctrl: StepControl, state0: State, pw=None) -> None:
     """Compile / load the cached kernels on scratch arrays so that is not timed.
 
     Runs zero steps (``k0 = k1``), so no controller or Python solver is called.
     """
     w = make_work(fm)
     scratch = ctrl._replace(tau=np.zeros(fm.n_u))
-    run_steps(fm, w, opts, _scratch_records(fm, w, state0), 0, 0, state0.t, scratch)
+    rec = _scratch_records(fm, w, state0)
+    if pw is not None:
+        rec = rec._replace(PEN=np.zeros(1))
+    run_steps(fm, w, opts, rec, 0, 0, state0.t, scratch, pw=pw)
+
+
+#: the sparse path's settings (``simulate(sparse_options=...)``) and their defaults
+SPARSE_DEFAULTS = {"omega": 1.0, "aa_mem": 0, "aa_start": 20, "lemke_max": 150}
+
+
+def _sparse_settings(model: Model, options: dict | None, solver: str,
+                     projection: bool) -> dict | None:
+    """The validated sparse-path settings of a model with a contact group (else None)."""
+    if model.group is None:
+        if options is not None:
+            raise ValueError(f"sparse_options needs a model with a ContactGroup, got "
+                             f"{options!r}")
+        return None
+    if solver != "prox":
+        raise ValueError(f"solver must be 'prox' for a model with a ContactGroup (the sparse "
+                         f"path's NSGS), got {solver!r}")
+    if projection:
+        raise ValueError("projection must be False for a model with a ContactGroup, got True")
+    out = dict(SPARSE_DEFAULTS)
+    for key, v in (options or {}).items():
+        if key not in out:
+            raise ValueError(f"sparse_options key must be one of {sorted(out)}, got {key!r}")
+        lo = {"aa_mem": 0, "aa_start": 0, "lemke_max": -1}.get(key)
+        if (lo is None and not math.isfinite(float(v))) or (lo is not None and (
+                isinstance(v, bool) or not isinstance(v, int | np.integer) or v < lo)):
+            raise ValueError(f"sparse_options {key} must be "
+                             f"{'finite' if lo is None else f'an integer >= {lo}'}, got {v!r}")
+        out[key] = int(v) if lo is not None else float(v)
+    return out
 
 
 def _external_solver(method: str, tol: float):

@@ -176,15 +176,17 @@ def make_work(fm: FlatModel) -> Work:
     nmax = fm.ch_len.shape[1]
     nfr = fm.jf_dof.shape[0]
     m = nb + 2 * nc + nfr
+    # the sparse path (a contact group) has no dense n_u x n_u arrays
+    nd = 0 if fm.cg_off.shape[0] else nu
     z = np.zeros
     return Work(
-        pose=z((nf, 3)), J=z((nf, 3, nu)), M=z((nu, nu)), L=z((nu, nu)), hv=z(nu),
+        pose=z((nf, 3)), J=z((nf, 3, nd)), M=z((nd, nd)), L=z((nd, nd)), hv=z(nu),
         ufree=z(nu), qM=z(nu), gaps=z(nc), WN=z((nc, nu)), WT=z((nc, nu)), gB=z(nb),
         WB=z((nb, nu)), act=np.zeros(nc, dtype=np.int64), Wa=z((m, nu)), Y=z((m, nu)),
         Gbuf=z(m * m), c=z(m), lam=z(m), lam2=z(m), xi=z(m), mu_a=z(nc), kv_f=z(nkv),
-        warmN=z(nc), warmT=z((nc, 1)), warmB=z(nb), K=z((nu, nu)), C=z((nu, nu)),
-        Mhat=z((nu, nu)), piv=np.zeros(nu, dtype=np.int64), qP=z(nu), uP=z(nu), hP=z(nu),
-        hQ=z(nu), kvP=z(nkv), pose2=z((nf, 3)), J2=z((nf, 3, nu)), wN=z(nu), wT=z(nu),
+        warmN=z(nc), warmT=z((nc, 1)), warmB=z(nb), K=z((nd, nd)), C=z((nd, nd)),
+        Mhat=z((nd, nd)), piv=np.zeros(nu, dtype=np.int64), qP=z(nu), uP=z(nu), hP=z(nu),
+        hQ=z(nu), kvP=z(nkv), pose2=z((nf, 3)), J2=z((nf, 3, nd)), wN=z(nu), wT=z(nu),
         sc=z((8, max(nu, 2))), cs=z((nmax + 1, 8)),
         qN=z(nu), gN2=z(nc), WN2=z((nc, nu)), WT2=z((nc, nu)), gB2=z(nb), WB2=z((nb, nu)),
         prow=np.zeros(nc, dtype=np.int64), Wp=z((nb + nc, nu)), Yp=z((nb + nc, nu)),

@@ -15,8 +15,8 @@ while the solver record (``residual``, ``iterations``, ``method``, ``status``,
 ``n_active``) keeps all n steps.
 Runs with ``simulate(..., projection=True)`` add ``projection_residual`` (n, m) and
 ``projection_iterations`` (n) (``None`` otherwise, and then not in the file); status 4 marks
-a step whose position projection missed its tolerance, status 5 a ``disk-pile`` step whose
-contact buffer overflowed. A model with set-valued joint friction
+a step whose position projection missed its tolerance, status 6 a step whose
+contact group found more contacts than its buffer holds. A model with set-valued joint friction
 (:attr:`nsmb.model.ChainBody.joint_coulomb`) adds ``lambda_f`` (n × n_joint_friction, the
 joint friction impulses of each step, N m s; not in the file otherwise). A scene that
 solves no per-step contact problem leaves what it does not measure (:data:`UNMEASURED`:

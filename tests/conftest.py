@@ -3,7 +3,7 @@
 On an empty numba cache (a fresh clone, CI) the workers start their first test files at the
 same moment, and a kernel that test files on both workers reach while it is still compiling
 is compiled by both: the contact solvers, the planar engine loop, the fixed grasp's spatial
-loop, the disk-pile step and the plain spatial loop are each used by files that run on both
+loop, the sparse loop (disk-pile) and the plain spatial loop are each used by files that run on both
 workers. Here the workers, before their first test, compile :data:`FAMILIES` between them by
 running a few steps through the public API: each takes the next family no worker has taken
 yet (costliest first, so the shares come out about even), and when none is left waits until
@@ -39,7 +39,7 @@ def _warm_planar() -> None:
 
 
 def _warm_disk_pile() -> None:
-    """The disk-pile scene's own step loop and solvers."""
+    """The engine's sparse loop (disk-pile's contact group) and its solvers."""
     from nsmb.studies import run_scene
 
     run_scene("disk-pile", {"n": 10}, t_final=0.01)

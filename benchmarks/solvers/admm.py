@@ -15,7 +15,7 @@ simulation: a unified and efficient approach"): with ``a = mu_prox + tau rho``
 ``G``) and multiplied/divided by ``(L / mu_prox)^0.05`` whenever the primal and dual
 residuals differ by more than 10x. The stop is the scene's own: the natural-map residual
 (``rho = 1``) of ``y`` on the velocities ``u_free + M^-1 W y``
-(:func:`~nsmb.studies.disk_pile.kernels.residual`), ``<= tol``.
+(:func:`~nsmb.engine.sparse.residual`), ``<= tol``.
 
 ``(G + a I)^-1`` is never formed: by Woodbury in body space
 ``(G + a I)^-1 = (1/a) (I - W^T (a M + W W^T)^-1 W)`` (``M`` diagonal for disks), so each
@@ -39,7 +39,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spl
 from numba import njit
 
-from nsmb.studies.disk_pile import kernels as K
+from nsmb.engine import sparse as K
+from nsmb.studies.disk_pile.scene import body_data
 
 CONVERGED, MAX_ITER, NONFINITE, REFACTOR = 0, 1, 2, 3
 
@@ -139,7 +140,7 @@ def _proj_cone(nc, mu, v, out):
 
 @njit(cache=True)
 def _nat_res(nc, mu, lam, xi):
-    """Natural-map residual (``rho = 1``), as :func:`nsmb.studies.disk_pile.kernels.residual`."""
+    """Natural-map residual (``rho = 1``), as :func:`nsmb.engine.sparse.residual`."""
     res = 0.0
     for c in range(nc):
         res = K.law_residual(res, lam[c], lam[nc + c], xi[c], xi[nc + c], mu)
@@ -262,7 +263,7 @@ def solve_step(d: dict[str, Any], *, lam0: np.ndarray | None = None, tol: float 
     Starts from ``lam0`` (``[lam_N..., lam_T...]``; default the dict's warm start
     ``ln, lt``). Returns ``lam``, ``iterations``, ``factorizations``, ``status`` (0 converged,
     1 max iterations, 2 non-finite), ``residual`` (the scene's
-    :func:`~nsmb.studies.disk_pile.kernels.residual` on velocities rebuilt from ``lam``),
+    :func:`~nsmb.engine.sparse.residual` on velocities rebuilt from ``lam``),
     ``u`` (``(ux, uy, uw)`` after the step), ``rho``, ``factor_s`` and ``iterate_s`` (wall
     time of the factorisations and of the compiled iterations) and ``lu_nnz``.
     """
@@ -319,10 +320,10 @@ def solve_step(d: dict[str, Any], *, lam0: np.ndarray | None = None, tol: float 
     # the scene's residual on velocities rebuilt from scratch
     ln, lt = y[:nc].copy(), y[nc:].copy()
     ux, uy, uw = d["fx"].copy(), d["fy"].copy(), d["fw"].copy()
-    r, mm, inertia = float(d["r"]), float(d["m"]), float(d["inertia"])
+    bd = body_data(d)
     K.rebuild_velocity(nc, d["ca"], d["cb"], d["nx"], d["ny"], ln, lt, d["fx"], d["fy"],
-                       d["fw"], ux, uy, uw, 1.0 / mm, r / inertia)
-    res = K.residual(nc, d["ca"], d["cb"], d["nx"], d["ny"], d["gpre"], ln, lt, ux, uy, uw, r,
+                       d["fw"], ux, uy, uw, bd)
+    res = K.residual(nc, d["ca"], d["cb"], d["nx"], d["ny"], d["gpre"], ln, lt, ux, uy, uw, bd,
                      mu, float(d["e"])) if nc else 0.0
     status = CONVERGED if res <= tol else (NONFINITE if not np.isfinite(res) else MAX_ITER)
     return {"lam": y, "iterations": its, "factorizations": fac.count, "status": status,

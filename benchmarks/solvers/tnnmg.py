@@ -21,7 +21,7 @@ minimization problems") with an exact linear correction in place of the multigri
 
 J decreases monotonically inside a Tresca solve; the stop is the scene's own natural-map
 residual (``rho = 1``) of the Coulomb law on velocities rebuilt from scratch
-(:func:`~nsmb.studies.disk_pile.kernels.residual`), ``<= tol``. The result lies in the Tresca box
+(:func:`~nsmb.engine.sparse.residual`), ``<= tol``. The result lies in the Tresca box
 of the last mixed bound ``s``, so ``|lam_T|`` may exceed ``mu lam_N`` by at most that
 residual (it is one of its terms), unlike NSGS's iterates, which are in the cone.
 
@@ -42,24 +42,26 @@ import scipy.sparse.linalg as spl
 from numba import njit
 
 from benchmarks.solvers import admm as D
-from nsmb.studies.disk_pile import kernels as K
+from nsmb.engine import sparse as K
+from nsmb.studies.disk_pile.scene import body_data
 
 CONVERGED, MAX_ITER, NONFINITE = 0, 1, 2
 
 
 @njit(cache=True)
-def tresca_sweep(nc, ca, cb, nx, ny, gpre, ln, lt, s, ux, uy, uw, inv_m, r_inv_i, r, e):
+def tresca_sweep(nc, ca, cb, nx, ny, gpre, ln, lt, s, ux, uy, uw, bd, e):
     """One bottom-up Gauss–Seidel sweep on the Tresca problem (bound ``s[c]`` per contact):
-    :func:`nsmb.studies.disk_pile.kernels.sweep` with ``omega = 1`` and ``s`` in place of
-    ``mu lam_N``."""
-    gnn_pair = 2.0 * inv_m
-    gtt_pair = 2.0 * inv_m + 2.0 * r * r_inv_i
+    :func:`nsmb.engine.sparse.sweep` with ``omega = 1`` and ``s`` in place of
+    ``mu lam_N`` (``bd``: the per-disk ``1/m, 1/I, r/I, r``)."""
     for c in range(nc):
-        gn, gt = K._rel_vel(c, ca, cb, nx, ny, ux, uy, uw, r)
-        if cb[c] >= 0:
-            inn, itt = 1.0 / gnn_pair, 1.0 / gtt_pair
-        else:
-            inn, itt = 1.0 / inv_m, 1.0 / (inv_m + r * r_inv_i)
+        gn, gt = K._rel_vel(c, ca, cb, nx, ny, ux, uy, uw, bd)
+        a, b = ca[c], cb[c]
+        gnn = bd[a, 0]
+        gtt = bd[a, 0] + bd[a, 3] * bd[a, 2]
+        if b >= 0:
+            gnn += bd[b, 0]
+            gtt += bd[b, 0] + bd[b, 3] * bd[b, 2]
+        inn, itt = 1.0 / gnn, 1.0 / gtt
         newn = ln[c] - inn * (gn + e * gpre[c])
         if newn < 0.0:
             newn = 0.0
@@ -71,16 +73,16 @@ def tresca_sweep(nc, ca, cb, nx, ny, gpre, ln, lt, s, ux, uy, uw, inv_m, r_inv_i
         dn = newn - ln[c]
         dt = newt - lt[c]
         if dn != 0.0 or dt != 0.0:
-            K._apply(c, dn, dt, ca, cb, nx, ny, ux, uy, uw, inv_m, r_inv_i)
+            K._apply(c, dn, dt, ca, cb, nx, ny, ux, uy, uw, bd)
             ln[c] = newn
             lt[c] = newt
 
 
 @njit(cache=True)
-def contact_velocity(nc, ca, cb, nx, ny, gpre, ux, uy, uw, r, e, xi):
+def contact_velocity(nc, ca, cb, nx, ny, gpre, ux, uy, uw, bd, e, xi):
     """``xi = [gamma_N + e gamma_N^A ..., gamma_T ...]`` (``= G lam + c``) from the velocities."""
     for c in range(nc):
-        gn, gt = K._rel_vel(c, ca, cb, nx, ny, ux, uy, uw, r)
+        gn, gt = K._rel_vel(c, ca, cb, nx, ny, ux, uy, uw, bd)
         xi[c] = gn + e * gpre[c]
         xi[nc + c] = gt
 
@@ -109,8 +111,7 @@ class _Step:
         self.W = Wt.T.tocsc()
         self.minv = 1.0 / self.mdiag
         self.r, self.e, self.mu = float(d["r"]), float(d["e"]), float(d["mu"])
-        self.inv_m = 1.0 / float(d["m"])
-        self.r_inv_i = self.r / float(d["inertia"])
+        self.bd = body_data(d)
         self.geo = (self.nc, d["ca"], d["cb"], d["nx"], d["ny"], d["gpre"])
         self.u = (d["fx"].copy(), d["fy"].copy(), d["fw"].copy())
         self.xi = np.zeros(2 * self.nc)
@@ -121,8 +122,8 @@ class _Step:
         """Velocities from scratch and ``xi`` at ``(ln, lt)``."""
         d = self.d
         K.rebuild_velocity(self.nc, d["ca"], d["cb"], d["nx"], d["ny"], ln, lt, d["fx"],
-                           d["fy"], d["fw"], *self.u, self.inv_m, self.r_inv_i)
-        contact_velocity(*self.geo, *self.u, self.r, self.e, self.xi)
+                           d["fy"], d["fw"], *self.u, self.bd)
+        contact_velocity(*self.geo, *self.u, self.bd, self.e, self.xi)
 
     def energy(self, ln: np.ndarray, lt: np.ndarray) -> float:
         """``J = 1/2 lam^T G lam + c^T lam`` (``G lam = xi - c`` at the refreshed ``xi``)."""
@@ -130,7 +131,7 @@ class _Step:
         return float(0.5 * lam @ (self.xi - self.c) + self.c @ lam)
 
     def coulomb_residual(self, ln: np.ndarray, lt: np.ndarray) -> float:
-        return K.residual(*self.geo, ln, lt, *self.u, self.r, self.mu, self.e)
+        return K.residual(*self.geo, ln, lt, *self.u, self.bd, self.mu, self.e)
 
     def newton(self, F: np.ndarray, reg: float) -> np.ndarray:
         """``d_F = -(G_FF + reg I)^-1 xi_F`` through the body-space KKT matrix."""
@@ -189,7 +190,7 @@ def _tresca_tnnmg(st: _Step, ln: np.ndarray, lt: np.ndarray, s: np.ndarray, tol:
     its = corr = 0
     tr = np.inf
     for _ in range(max_inner):
-        tresca_sweep(*st.geo, ln, lt, s, *st.u, st.inv_m, st.r_inv_i, st.r, st.e)
+        tresca_sweep(*st.geo, ln, lt, s, *st.u, st.bd, st.e)
         its += 1
         st.refresh(ln, lt)
         if energy is not None:

@@ -48,31 +48,37 @@ from nsmb.engine.rows import (
 from nsmb.hooks import call_controller, call_solver, call_solver_box
 
 #: the family kernel modules, imported by the first loop of their family (a planar run
-#: imports no spatial code)
+#: imports no spatial code), and the sparse path's (:mod:`nsmb.engine.sparse`)
 planar: Any = None
 spatial: Any = None
+sparse: Any = None
 
 
-def _bind_family(is_spatial: bool) -> None:
+def _bind_family(is_spatial: bool, is_sparse: bool = False) -> None:
     module = "nsmb.spatial.step" if is_spatial else "nsmb.stepping"
     globals()["spatial" if is_spatial else "planar"] = importlib.import_module(module)
+    if is_sparse:
+        globals()["sparse"] = importlib.import_module("nsmb.engine.sparse")
 
 
-def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa: N803
+def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int,  # noqa: N803
+               SPARSE: bool = False):  # noqa: N803
     """Compile-time specialisation of the loop (see :func:`run_steps`).
 
     ``SPATIAL``: the family (spatial: free bodies with quaternions, DH chains, welds,
     Coulomb cones; planar: frames, planar chains, pins, Coulomb disks); ``LU``: θ-method
     with state-dependent forces (``M_hat``, LU factors; planar); ``PROJ``: the position
     projection; ``PY``: the ``numba.objmode`` hooks (Python controller / solver); ``LAW``:
-    the spatial compiled law (``LAW_NONE``, ``LAW_CASCADE``, ``LAW_FTHIC``). All are closure
-    constants, so numba prunes the branches a run does not take before typing and their
-    kernels (the other family's above all) are neither compiled nor linked. Every
-    specialisation executes the same floating-point operations as the others on the paths
-    they share.
+    the spatial compiled law (``LAW_NONE``, ``LAW_CASCADE``, ``LAW_FTHIC``); ``SPARSE``: the planar model's
+    contact group on the sparse path (:mod:`nsmb.engine.sparse`: ``pw`` is its
+    ``SparseWork``; rigid bodies only, no dense rows). All are closure constants, so
+    numba prunes the branches a run does not take before typing and their kernels (the other
+    family's above all) are neither compiled nor linked. Every specialisation executes the
+    same floating-point operations as the others on the paths they share.
     """
-    _bind_family(SPATIAL)
+    _bind_family(SPATIAL, SPARSE)
     PLANAR = not SPATIAL  # noqa: N806 (compile-time constants)
+    DENSE = not SPARSE  # noqa: N806 the dense per-step problem (rows, G, its solvers)
     NT = 2 if SPATIAL else 1  # noqa: N806 tangent rows per contact
     SYM = not LU  # noqa: N806 G is symmetric unless M_hat is
     CASCADE = SPATIAL and LAW == LAW_CASCADE  # noqa: N806
@@ -137,6 +143,10 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
             ct_vNA = fm.ct_vN.copy() if waving else fm.ct_vN
             ct_vTA = fm.ct_vT.copy() if waving else fm.ct_vT
             n_js = fm.js_dof.shape[0]
+            if SPARSE:
+                cg_off, cg_bd, cg_pp, cg_pn = fm.cg_off, fm.cg_bd, fm.cg_pp, fm.cg_pn
+                cg_mu, cg_e, PEN = fm.cg_par[0], fm.cg_par[1], rec.PEN
+                omega, aa_start, lemke_max = opts.omega, opts.aa_start, opts.lemke_max
         # set-valued joint friction: box rows W_F = e_i, bounds h τ_c (the last rows)
         jf_dof, jf_tau, box, warmF, LF = fm.jf_dof, fm.jf_tau, w.box, w.warmF, rec.LF
         nf = jf_dof.shape[0]
@@ -178,7 +188,14 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                     STAT[k] = STATUS_STOPPED
                     return k
             # 2. M, h at the midpoint, u_free = u_A + h M^{-1} h_M
-            if SPATIAL:
+            if SPARSE:
+                # rigid bodies, M = diag(m, m, I): u_free = u_A + h (g + M^{-1} tau)
+                for i in range(rb_off.shape[0]):
+                    o = rb_off[i]
+                    ufree[o] = u_A[o] + h * (gravity[0] + tau[o] / rb_mass[i])
+                    ufree[o + 1] = u_A[o + 1] + h * (gravity[1] + tau[o + 1] / rb_mass[i])
+                    ufree[o + 2] = u_A[o + 2] + h * (tau[o + 2] / rb_inertia[i])
+            elif SPATIAL:
                 spatial.chain_fk(fm, qM, w.Tbuf, w.qbuf)
                 # np.bool_: a plain bool argument, so frames_at / weld_rows compile once (a
                 # literal True and a literal False are two numba types)
@@ -246,7 +263,7 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                     spatial.weld_rows(fm, FP, FR, FJ, gB, WB, np.bool_(True))
                 if nc > 0:
                     spatial.contact_rows(fm, FP, FR, FJ, gaps, WN, WT1, WT2)
-            else:
+            elif DENSE:
                 if reuse:
                     gaps[:] = gN2
                     WN[:, :] = WN2
@@ -285,14 +302,23 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
                 if nb > 0:
                     planar.bilateral_kinematics(pt_frame, pt_local, pt_radius, pin_a, pin_b,
                                                 ang_a, ang_b, ang_val, pose, J, gB, WB, sc)
-            na = active_set(gaps, warmN, ct_k, gap_tol, proj, proj_tol, act)
+            na = 0
+            if DENSE:
+                na = active_set(gaps, warmN, ct_k, gap_tol, proj, proj_tol, act)
             mc = nb + (1 + NT) * na  # the contact rows; the joint friction rows follow
             m = mc + nf
             meth = METHOD_NONE
             it = 0
             res = 0.0
             st = STATUS_OK
-            if m > 0:
+            nact = na
+            if SPARSE:
+                # 3.-5. the group: broad phase at q_M, sparse NSGS, u_E (docs: engine.sparse)
+                nact, pen, it, res, st, meth = sparse.step(
+                    cg_off, cg_bd, cg_pp, cg_pn, cg_mu, cg_e, pw, qM, u_A, u_E, gap_tol, tol,
+                    max_iter, omega, aa_start, lemke_max)
+                PEN[k] = pen
+            if DENSE and m > 0:
                 # 4.-5. the per-step problem xi = G Lambda + c, rows [bilateral, normals,
                 # tangents, joint friction]
                 assemble(WB, WN, WT1, WT2, NT, act, na, nb, ct_mu, Wa, mu_a)
@@ -384,13 +410,15 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
             ITS[k] = it
             RES[k] = res
             STAT[k] = st
-            NACT[k] = na
+            NACT[k] = nact
             record_normals(k, warmB, warmN, gaps, WN, u_E, kv_f, LB, LN, GAP, GN, KV)
             if SPATIAL:
                 spatial.record_tangents(k, warmT, WT1, WT2, u_E, LT, GT)
             else:
                 planar.record_tangents(k, warmT, WT1, WN, u_A, u_E, LT, GT, GNPRE)
             finite = all_finite(q_E, u_E)
+            if SPARSE and st == STATUS_NONFINITE:
+                finite = False
             if PROJ and finite:
                 if SPATIAL:
                     n_p, p_it, p_res = spatial.project(fm, w, pw, q_E, u_E, half, na, nb, lam,
@@ -424,24 +452,25 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int):  # noqa
 
     # one numba cache index per family: loading an index unpickles the argument types of every
     # specialisation in it, which would import the other family's modules
-    loop.__qualname__ = f"{'spatial' if SPATIAL else 'planar'}_loop"
+    # (and one for the sparse path, whose work type lives in nsmb.engine.sparse)
+    loop.__qualname__ = f"{'spatial' if SPATIAL else 'sparse' if SPARSE else 'planar'}_loop"
     return njit(cache=True)(loop)
 
 
-_LOOPS: dict[tuple[bool, bool, bool, bool, int], object] = {}
+_LOOPS: dict[tuple[bool, bool, bool, bool, int, bool], object] = {}
 
 
-def loop_key(spatial: bool, opts: StepOptions, ctrl: StepControl
-             ) -> tuple[bool, bool, bool, bool, int]:
-    """The specialisation ``(SPATIAL, LU, PROJ, PY, LAW)`` of the loop a run with these
-    settings uses."""
+def loop_key(spatial: bool, opts: StepOptions, ctrl: StepControl, sparse: bool = False
+             ) -> tuple[bool, bool, bool, bool, int, bool]:
+    """The specialisation ``(SPATIAL, LU, PROJ, PY, LAW, SPARSE)`` of the loop a run with
+    these settings uses (``sparse``: a planar model with a contact group)."""
     lu = bool(not spatial and opts.scheme == SCHEME_THETA and opts.stdep)
     py = bool(ctrl.mode == CTRL_PYTHON or opts.solver >= SOLVER_EXTERNAL)
     law = int(ctrl.law) if spatial and ctrl.mode == CTRL_COMPILED else LAW_NONE
-    return bool(spatial), lu, bool(opts.proj), py, law
+    return bool(spatial), lu, bool(opts.proj), py, law, bool(sparse and not spatial)
 
 
-def compiled_loop(key: tuple[bool, bool, bool, bool, int]):
+def compiled_loop(key: tuple[bool, bool, bool, bool, int, bool]):
     """The numba dispatcher of specialisation ``key`` (created on first use, compiled on its
     first call or loaded from numba's cache)."""
     loop = _LOOPS.get(key)
@@ -454,6 +483,8 @@ def compiled_loop(key: tuple[bool, bool, bool, bool, int]):
 _NO_WORK = np.zeros(1)
 #: ``rec.LF`` of a planar run without joint friction rows (never written)
 _NO_LF = np.zeros((1, 0))
+#: ``rec.PEN`` of a run without a contact group (never written)
+_NO_PEN = np.zeros(1)
 
 
 def run_steps(fm: Any, w: Any, opts: StepOptions, rec: Any, k0: int, k1: int, t0: float,
@@ -486,7 +517,8 @@ def run_steps(fm: Any, w: Any, opts: StepOptions, rec: Any, k0: int, k1: int, t0
         law get step ``kb + k``.
     pw
         The spatial projection's work arrays (:func:`nsmb.spatial.projection.make_proj_work`;
-        placeholders when ``opts.proj`` is False); None for the planar family.
+        placeholders when ``opts.proj`` is False); for a planar model with a contact group
+        its sparse work (:func:`nsmb.engine.sparse.make_sparse_work`); None otherwise.
 
     Returns
     -------
@@ -497,10 +529,17 @@ def run_steps(fm: Any, w: Any, opts: StepOptions, rec: Any, k0: int, k1: int, t0
 
     Notes
     -----
-    The specialisation (:func:`loop_key`) follows from the family and the settings.
+    The specialisation (:func:`loop_key`) follows from the family, the model's contact
+    group and the settings.
     """
     opts, ctrl = normalized_options(opts), normalized_control(ctrl)
-    key = loop_key(bool(type(w).SPATIAL), opts, ctrl)
+    spatial = bool(type(w).SPATIAL)
+    sparse = not spatial and fm.cg_off.shape[0] > 0
+    key = loop_key(spatial, opts, ctrl, sparse)
+    if sparse:
+        _check_sparse(pw, opts, rec)
+    elif rec.PEN is None:
+        rec = rec._replace(PEN=_NO_PEN)
     if rec.LF is None:
         if fm.jf_dof.shape[0]:
             raise ValueError(f"rec.LF must be an array of shape ({rec.STAT.shape[0]}, "
@@ -509,3 +548,20 @@ def run_steps(fm: Any, w: Any, opts: StepOptions, rec: Any, k0: int, k1: int, t0
         rec = rec._replace(LF=_NO_LF)
     return compiled_loop(key)(fm, w, _NO_WORK if pw is None else pw, opts, rec, int(k0),
                               int(k1), float(t0), ctrl, int(kb))
+
+
+def _check_sparse(pw: Any, opts: StepOptions, rec: Any) -> None:
+    """``ValueError`` for a contact group run without its work or records, or with a setting
+    the sparse path does not have (position projection, a Python solver)."""
+    sparse = type(pw).__name__ == "SparseWork"
+    for ok, what, got in ((sparse, "pw must be the model's SparseWork "
+                           "(nsmb.engine.sparse.make_sparse_work)", type(pw).__name__),
+                          (not opts.proj, "opts.proj must be False", opts.proj),
+                          (not sparse or opts.gap_tol <= pw.gf[3], "opts.gap_tol must be <= "
+                           "make_sparse_work's gap_tol (the grid's margin)", opts.gap_tol),
+                          (opts.solver < SOLVER_EXTERNAL, "opts.solver must be compiled",
+                           opts.solver),
+                          (rec.PEN is not None and rec.PEN.shape == rec.STAT.shape,
+                           f"rec.PEN must have shape {rec.STAT.shape}", rec.PEN)):
+        if not ok:
+            raise ValueError(f"{what} for a model with a contact group, got {got!r}")

@@ -17,7 +17,8 @@ __all__ = [
     "METHOD_DIRECT", "METHOD_EXTERNAL", "METHOD_LEMKE", "METHOD_NONE", "METHOD_PROX", "Records",
     "SCHEME_MIDPOINT", "SCHEME_THETA", "SOLVER_CAPTURE", "SOLVER_CHOLESKY", "SOLVER_EXTERNAL",
     "SOLVER_LEMKE", "SOLVER_PROX", "STATUS_NONFINITE", "STATUS_NOT_SPD", "STATUS_OK",
-    "STATUS_PROJECTION", "STATUS_STOPPED", "STATUS_UNCONVERGED", "StepControl", "StepOptions",
+    "STATUS_OVERFLOW", "STATUS_PROJECTION", "STATUS_STOPPED", "STATUS_UNCONVERGED",
+    "StepControl", "StepOptions",
 ]
 
 SCHEME_MIDPOINT = 0
@@ -53,6 +54,9 @@ STATUS_PROJECTION = 4
 #: 5: the controller or the compiled law stopped the run before this step (the step is not
 #: in the result)
 STATUS_STOPPED = 5
+#: 6: a contact group's step found more contacts than its buffer holds (the step solved the
+#: first ones only; flagged, the run goes on)
+STATUS_OVERFLOW = 6
 #: compiled control laws of the spatial family evaluated in the loop (``StepControl.law``
 #: with ``CTRL_COMPILED``); the planar family's laws are :mod:`nsmb.actuation`'s kinds
 LAW_NONE = 0
@@ -98,6 +102,11 @@ class StepOptions(NamedTuple):
     max_pivots: int = 50
     #: welds in the spatial projection: closed (0) or held to first order (1)
     proj_welds: int = 0
+    #: contact group (sparse path, ``max_iter`` its sweeps): NSGS relaxation, plain sweeps
+    #: before the Anderson acceleration, largest index set for the Lemke fallback (-1: none)
+    omega: float = 1.0
+    aa_start: int = 20
+    lemke_max: int = 150
 
 
 class StepControl(NamedTuple):
@@ -187,6 +196,9 @@ class Records(NamedTuple):
     #: velocity ``U[k + 1, jf_dof]`` at the step's end. None: no such rows (the loop then
     #: writes a placeholder)
     LF: Any = None
+    #: contact group: the largest penetration ``max(0, −g_N(q_M))`` of the step's group
+    #: contacts (m; steps). None: no group (the loop then writes a placeholder)
+    PEN: Any = None
 
 
 OPTION_TYPES = tuple(get_type_hints(StepOptions).values())

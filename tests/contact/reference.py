@@ -119,7 +119,7 @@ def disk_pile_problem(path):
     """``(G, c, mu)`` of a saved disk-pile step (``tests/sweep/fixtures/disk_pile_hard_n*.npz``).
 
     Rebuilt with dense numpy from the contact normals, independently of nsmb (same
-    convention as ``nsmb.studies.disk_pile.scene.problem_from_step_data``): per contact ``k``
+    convention as ``tests.sweep.step_checks.problem_from_step_data``): per contact ``k``
     between bodies ``a`` (sign +1) and ``b`` (sign -1, ``b < 0`` is a wall), the rows of
     ``Wᵀ`` are ``W_N = ±(n_x, n_y, 0)`` and ``W_T = (±t_x, ±t_y, -r)`` with
     ``t = (-n_y, n_x)``; ``G = Wᵀ M⁻¹ W``, ``c = Wᵀ u_free + e [γ_N^A; 0]``.

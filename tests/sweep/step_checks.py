@@ -1,12 +1,52 @@
 """Checks shared by the disk-pile step-solver tests (NSGS, ADMM, TNNMG) on saved step data
-(``DiskPile.step_data()`` dumps, ``tests/sweep/fixtures``): the contact law on the
-independently assembled dense problem, and the body velocities against ``contact``'s Lemke."""
+(``DiskPile.step_data()`` dumps, ``tests/sweep/fixtures``): the step's dense problem assembled
+with scipy, independently of the engine's sparse kernels, the contact law on it, and the body
+velocities against ``contact``'s Lemke."""
 
 import numpy as np
+import scipy.sparse as sp
 
 import contact
 from contact.kernels import natural_map_residual_planar
-from nsmb.studies.disk_pile.scene import problem_from_step_data
+
+
+def problem_from_step_data(d):
+    """Dense ``contact.ContactProblem`` of a :meth:`DiskPile.step_data` dict.
+
+    Assembled with scipy from the contact normals: ``W^T`` rows ``W_N = (n, 0)``,
+    ``W_T = (t, -r)`` with ``t = (-n_y, n_x)`` (sign -1 on the second disk's translation),
+    ``G = W^T M^{-1} W``, ``c = W^T u_free + e [gamma_N^A; 0]``, in ``contact``'s ordering
+    ``[normals..., tangents...]``.
+    """
+    nc = int(d["nc"])
+    n = d["fx"].shape[0]
+    rr = float(d["r"])
+    rows, cols, vals = [], [], []
+    for c in range(nc):
+        a, b = int(d["ca"][c]), int(d["cb"][c])
+        nx_, ny_ = float(d["nx"][c]), float(d["ny"][c])
+        tx, ty = -ny_, nx_
+        for body, sgn in ((a, 1.0), (b, -1.0)):
+            if body < 0:
+                continue
+            rows += [c, c, nc + c, nc + c, nc + c]
+            cols += [3 * body, 3 * body + 1, 3 * body, 3 * body + 1, 3 * body + 2]
+            vals += [sgn * nx_, sgn * ny_, sgn * tx, sgn * ty, -rr]
+    Wt = sp.csr_matrix((vals, (rows, cols)), shape=(2 * nc, 3 * n))
+    minv = np.tile([1.0 / float(d["m"]), 1.0 / float(d["m"]), 1.0 / float(d["inertia"])], n)
+    G = (Wt @ sp.diags(minv) @ Wt.T).toarray()
+    ufree = np.empty(3 * n)
+    ufree[0::3], ufree[1::3], ufree[2::3] = d["fx"], d["fy"], d["fw"]
+    cvec = Wt @ ufree
+    cvec[:nc] += float(d["e"]) * np.asarray(d["gpre"])
+    return contact.ContactProblem.planar(G, cvec, np.full(nc, float(d["mu"])))
+
+
+def contact_problem(pile):
+    """The next step's problem of ``pile`` (a ``DiskPile``): ``(problem, nc)`` from its
+    :meth:`step_data`."""
+    d = pile.step_data()
+    return problem_from_step_data(d), d["nc"]
 
 
 def body_velocities(d, lam):

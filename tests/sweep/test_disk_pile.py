@@ -7,12 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import nsmb.studies.disk_pile.aa as A
-import nsmb.studies.disk_pile.kernels as K
+import nsmb.engine.sparse as S
 from contact.kernels import natural_map_residual_planar
+from nsmb.model import ContactGroup, Disk, HalfPlane, Model, RigidBody
 from nsmb.studies import run_scene
-from nsmb.studies.disk_pile.scene import DEFAULTS, DiskPile, initial_positions
-from tests.sweep.step_checks import assert_solves_step_like_lemke
+from nsmb.studies.disk_pile.scene import DEFAULTS, DiskPile, body_data, initial_positions
+from tests.sweep.step_checks import assert_solves_step_like_lemke, contact_problem
 
 
 @pytest.fixture(scope="module")
@@ -53,27 +53,39 @@ def test_start_matches_pymunk_peer_grid():
         assert xy[i, 1] == 2 * r + row * 2.4 * r + 0.2
 
 
-def test_broad_phase_equals_all_pairs():
+@pytest.mark.parametrize("unequal", [False, True])
+def test_broad_phase_equals_all_pairs(unequal):
+    """Equal disks, and radii drawn in [r/2, r] (the grid cell is the largest diameter)."""
     rng = np.random.default_rng(3)
     n, r, half_w = 300, 0.05, 1.0
     xm = rng.uniform(-half_w + 0.02, half_w - 0.02, n)
     ym = rng.uniform(0.01, 1.5, n)
-    ws = K.make_workspace(n, 2 * half_w, 1.0, r)  # grid lower than the disks: top row clamps
-    ncx, ncy = ws["grid"]
-    nc = K.detect(xm, ym, n, r, half_w, ncx, ncy, ws["cell_of"], ws["cell_start"],
-                  ws["cursor"], ws["order"], ws["ca"], ws["cb"], ws["nx"], ws["ny"], ws["gap"])
-    got = set(zip(ws["ca"][:nc].tolist(), ws["cb"][:nc].tolist(), strict=True))
+    rad = rng.uniform(0.5 * r, r, n) if unequal else np.full(n, r)
+    rad[0] = r
+    planes = (HalfPlane("floor"), HalfPlane("left", (-half_w, 0.0), (1.0, 0.0)),
+              HalfPlane("right", (half_w, 0.0), (-1.0, 0.0)))
+    bodies = tuple(RigidBody(f"d{i}", 1.0, 1.0, Disk(rad[i])) for i in range(n))
+    # grid lower than the disks: the top row clamps
+    fm = Model(bodies, planes, group=ContactGroup(tuple(b.name for b in bodies),
+                                                  ("floor", "left", "right"),
+                                                  grid=(-half_w, 0.0, half_w, 1.0))).flatten()
+    ws = S.make_sparse_work(fm, np.zeros(3 * n))
+    nc = S.detect(xm, ym, n, fm.cg_bd, fm.cg_pp, fm.cg_pn, 0.0, ws.gf[0], ws.gf[1], ws.gf[2],
+                  ws.gi[0], ws.gi[1], ws.cell_of, ws.cell_start, ws.cursor, ws.order, ws.ca,
+                  ws.cb, ws.nx, ws.ny, ws.gap)
+    got = set(zip(ws.ca[:nc].tolist(), ws.cb[:nc].tolist(), strict=True))
     assert len(got) == nc  # no pair twice
     d = np.hypot(xm[:, None] - xm[None], ym[:, None] - ym[None])
-    want = {(i, j) for i in range(n) for j in range(i + 1, n) if d[i, j] < 2 * r}
-    want |= {(i, K.FLOOR) for i in range(n) if ym[i] - r <= 0}
-    want |= {(i, K.LEFT) for i in range(n) if xm[i] + half_w - r <= 0}
-    want |= {(i, K.RIGHT) for i in range(n) if half_w - xm[i] - r <= 0}
+    want = {(i, j) for i in range(n) for j in range(i + 1, n) if d[i, j] < rad[i] + rad[j]}
+    want |= {(i, -1) for i in range(n) if ym[i] - rad[i] <= 0}
+    want |= {(i, -2) for i in range(n) if xm[i] + half_w - rad[i] <= 0}
+    want |= {(i, -3) for i in range(n) if half_w - xm[i] - rad[i] <= 0}
     assert got == want
+    assert len(want) > (200 if unequal else 400)  # a dense test, not an empty one
     for c in range(nc):
-        a, b = ws["ca"][c], ws["cb"][c]
+        a, b = ws.ca[c], ws.cb[c]
         if b >= 0:
-            np.testing.assert_allclose(ws["gap"][c], d[a, b] - 2 * r, atol=1e-14)
+            np.testing.assert_allclose(ws.gap[c], d[a, b] - rad[a] - rad[b], atol=1e-14)
 
 
 def test_compiled_step_solves_contacts_dense_problem():
@@ -83,12 +95,12 @@ def test_compiled_step_solves_contacts_dense_problem():
         pile.step(1)
         if pile._one["nc"][0] >= 8:
             break
-    prob, nc = pile.contact_problem()
+    prob, nc = contact_problem(pile)
     assert nc >= 8
     pile.step(1)
     assert pile._one["st"][0] == 0
-    ws = pile.ws
-    lam = np.concatenate([ws["ln"][:nc], ws["lt"][:nc]])
+    ws = pile.sw
+    lam = np.concatenate([ws.ln[:nc], ws.lt[:nc]])
     xi = np.zeros(2 * nc)
     res = natural_map_residual_planar(prob.G, prob.c, prob.mu, 0, lam, xi)
     assert res <= p["tol"]
@@ -127,12 +139,14 @@ def test_hard_step_converges_and_agrees_with_lemke(name, aa_mem):
     ln, lt = d["ln"].copy(), d["lt"].copy()
     ux, uy, uw = np.zeros(n), np.zeros(n), np.zeros(n)
     args = (nc, d["ca"], d["cb"], d["nx"], d["ny"], d["gpre"], ln, lt, d["fx"], d["fy"],
-            d["fw"], ux, uy, uw, float(d["m"]), float(d["inertia"]), float(d["r"]),
-            float(d["mu"]), float(d["e"]), tol, DEFAULTS["max_iter"], DEFAULTS["omega"])
+            d["fw"], ux, uy, uw, body_data(d), float(d["mu"]), float(d["e"]), tol,
+            DEFAULTS["max_iter"], DEFAULTS["omega"])
     if aa_mem == 0:
-        its, st, res = K.pgs(*args)
+        its, st, res = S.pgs(*args)
     else:
-        w = A.make_aa_workspace(nc, aa_mem)
-        its, st, res = A.nsgs_aa(*args, DEFAULTS["aa_start"], *(w[k] for k in A.AA_KEYS))
-    assert st == K.CONVERGED and res <= tol, (its, st, res)
+        m2, z = 2 * nc, np.zeros
+        its, st, res = S.nsgs_aa(*args, DEFAULTS["aa_start"], z(m2), z(m2), z(m2),
+                                 z((aa_mem, m2)), z((aa_mem, m2)), z((aa_mem, aa_mem)),
+                                 z((aa_mem, aa_mem)), z(aa_mem), z(aa_mem))
+    assert st == S.CONVERGED and res <= tol, (its, st, res)
     assert_solves_step_like_lemke(d, np.concatenate([ln, lt]), res, ux, tol, uy=uy)

@@ -10,6 +10,7 @@ from contact.kernels import natural_map_residual_planar
 from nsmb.studies import run_scene
 from nsmb.studies.disk_pile.scene import DEFAULTS, DiskPile
 from nsmb.summary import run_summary
+from tests.sweep.step_checks import contact_problem
 
 TOL = DEFAULTS["tol"]
 
@@ -28,14 +29,14 @@ def test_recorded_residual_is_the_steps_natural_map_residual():
     seen = {"reached": 0, "converged": 0}
     checked = 0
     for _ in range(150):
-        prob, nc = pile.contact_problem()
+        prob, nc = contact_problem(pile)
         pile.step(1)
         assert one["nc"][0] == nc
         assert one["its"][0] <= k
         assert one["lemke"][0] == 0
         if nc == 0:
             continue
-        lam = np.concatenate([pile.ws["ln"][:nc], pile.ws["lt"][:nc]])
+        lam = np.concatenate([pile.sw.ln[:nc], pile.sw.lt[:nc]])
         res = natural_map_residual_planar(prob.G, prob.c, prob.mu, 0, lam, np.zeros(2 * nc))
         np.testing.assert_allclose(one["res"][0], res, rtol=1e-9, atol=1e-13)
         assert one["st"][0] == (1 if res > TOL else 0)

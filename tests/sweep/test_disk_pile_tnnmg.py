@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from benchmarks.solvers import tnnmg as T
-from nsmb.studies.disk_pile.scene import DEFAULTS, problem_from_step_data
-from tests.sweep.step_checks import assert_solves_step_like_lemke
+from nsmb.studies.disk_pile.scene import DEFAULTS
+from tests.sweep.step_checks import assert_solves_step_like_lemke, problem_from_step_data
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
 

@@ -1,2 +1,2 @@
-"""A pile of disks in a box (``disk-pile``): the sparse Moreau step, its kernels and the
-Anderson-accelerated Gauss–Seidel."""
+"""A pile of disks in a box (``disk-pile``): an engine model with a contact group, run on the
+engine's sparse path (:mod:`nsmb.engine.sparse`)."""

@@ -1,9 +1,8 @@
 """Replay geometry of ``disk-pile`` (``visual.json``, :mod:`nsmb.viz.serialize`).
 
-The pile runs its own sparse step, not an engine ``Model`` that
-:func:`nsmb.viz.from_model.visual_scene` could draw, so its registry entry
-(:attr:`nsmb.studies.base.Scene.visual`) names :func:`disk_pile_visual`, called when the run is
-written; ``nsmb replay DIR`` then needs only the saved files.
+The pile's trajectory carries no model (its per-contact arrays have no columns), so its
+registry entry (:attr:`nsmb.studies.base.Scene.visual`) names :func:`disk_pile_visual`, called
+when the run is written; ``nsmb replay DIR`` then needs only the saved files.
 """
 
 from __future__ import annotations
