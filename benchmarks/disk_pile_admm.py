@@ -51,7 +51,7 @@ def nsgs(d: dict, lam0: np.ndarray | None, tol: float, sweeps: int):
     t0 = time.perf_counter()
     its, _, res = K.pgs(nc, d["ca"], d["cb"], d["nx"], d["ny"], d["gpre"], ln, lt, d["fx"],
                         d["fy"], d["fw"], *u, body_data(d), float(d["mu"]), float(d["e"]),
-                        tol, sweeps, 1.0)
+                        tol, sweeps, 1.0, np.zeros((nc, 2)))
     return np.concatenate([ln, lt]), int(its), float(res), time.perf_counter() - t0
 
 

@@ -39,7 +39,7 @@ FIXTURES = ROOT / "tests" / "sweep" / "fixtures"
 def _pgs(d, ln, lt, u, tol, sweeps):
     return K.pgs(int(d["nc"]), d["ca"], d["cb"], d["nx"], d["ny"], d["gpre"], ln, lt, d["fx"],
                  d["fy"], d["fw"], *u, body_data(d), float(d["mu"]), float(d["e"]), tol,
-                 sweeps, 1.0)
+                 sweeps, 1.0, np.zeros((int(d["nc"]), 2)))
 
 
 def residual_history(d, tol, caps=(1, 10, 100, 1000, 10_000, 100_000)):
@@ -79,8 +79,10 @@ def corner_block_sweeps(d, tol, max_sweeps=200_000):
     ux, uy, uw = d["fx"].copy(), d["fy"].copy(), d["fw"].copy()
     args = (nc, d["ca"], d["cb"], d["nx"], d["ny"], d["gpre"])
     K.rebuild_velocity(*args[:5], ln, lt, d["fx"], d["fy"], d["fw"], ux, uy, uw, bd)
+    dg = np.zeros((nc, 2))
+    K.local_inverse(nc, d["ca"], d["cb"], bd, 1.0, dg)
     for it in range(1, max_sweeps + 1):
-        K.sweep(*args, ln, lt, ux, uy, uw, bd, mu, e, 1.0)
+        K.sweep(*args, ln, lt, ux, uy, uw, bd, mu, e, dg)
         for blk in blocks:
             k = blk.size
             G_b, xi_b = K.dense_problem(k, ca[blk], cb[blk], d["nx"][blk], d["ny"][blk],

@@ -346,14 +346,12 @@ def simulate(model: Model, state0: State, *, h: float, t_final: float,
         of the full run.
     sparse_options : dict, optional
         A model with a :class:`nsmb.model.ContactGroup` runs on the engine's sparse path
-        (:mod:`nsmb.engine.sparse`; ``tol`` and ``max_iter`` are its NSGS stop and sweep cap,
-        ``solver`` must be ``"prox"``, no projection); its settings ``omega`` (relaxation,
-        default 1), ``aa_mem`` (Anderson memory, 0 = plain NSGS), ``aa_start`` (plain sweeps
-        before the acceleration, 20) and ``lemke_max`` (largest index set for the dense
-        Lemke fallback, 150; -1 = none). The group's contacts have no columns in the
-        per-contact arrays (they appear and vanish); ``n_active`` counts them per step,
-        ``metadata["max_penetration"]`` is the largest ``max(0, −g_N(q_M))`` of the run and
-        ``["final_penetration"]`` that of its last step.
+        (``tol``, ``max_iter``: its NSGS stop and sweep cap; ``solver="prox"``, no projection;
+        docs/engine.md): ``omega`` (relaxation, 1), ``aa_mem`` (Anderson memory, 0),
+        ``aa_start`` (plain sweeps first, 20), ``lemke_max`` (largest index set for Lemke,
+        150; -1: none). Its contacts have no columns (``n_active`` counts them);
+        ``metadata["max_penetration"]``, ``["final_penetration"]``: the largest
+        ``max(0, −g_N(q_M))`` of the run and of its last step.
 
     Returns
     -------

@@ -62,7 +62,7 @@ def _bind_family(is_spatial: bool, is_sparse: bool = False) -> None:
 
 
 def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int,  # noqa: N803
-               SPARSE: bool = False):  # noqa: N803
+               SPARSE: int = 0):  # noqa: N803
     """Compile-time specialisation of the loop (see :func:`run_steps`).
 
     ``SPATIAL``: the family (spatial: free bodies with quaternions, DH chains, welds,
@@ -71,11 +71,15 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int,  # noqa:
     projection; ``PY``: the ``numba.objmode`` hooks (Python controller / solver); ``LAW``:
     the spatial compiled law (``LAW_NONE``, ``LAW_CASCADE``, ``LAW_FTHIC``); ``SPARSE``: the planar model's
     contact group on the sparse path (:mod:`nsmb.engine.sparse`: ``pw`` is its
-    ``SparseWork``; rigid bodies only, no dense rows). All are closure constants, so
-    numba prunes the branches a run does not take before typing and their kernels (the other
-    family's above all) are neither compiled nor linked. Every specialisation executes the
-    same floating-point operations as the others on the paths they share.
+    ``SparseWork``; rigid bodies only, no dense rows), 1 for equal disks (their properties
+    as scalars), 2 for disks of different size or mass, 0 without a group. All are closure
+    constants, so numba prunes the branches a run does not take before typing and their
+    kernels (the other family's above all) are neither compiled nor linked. Every
+    specialisation executes the same floating-point operations as the others on the paths
+    they share.
     """
+    EQUAL = SPARSE == 1  # noqa: N806
+    SPARSE = SPARSE > 0  # noqa: N806
     _bind_family(SPATIAL, SPARSE)
     PLANAR = not SPATIAL  # noqa: N806 (compile-time constants)
     DENSE = not SPARSE  # noqa: N806 the dense per-step problem (rows, G, its solvers)
@@ -144,7 +148,11 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int,  # noqa:
             ct_vTA = fm.ct_vT.copy() if waving else fm.ct_vT
             n_js = fm.js_dof.shape[0]
             if SPARSE:
-                cg_off, cg_bd, cg_pp, cg_pn = fm.cg_off, fm.cg_bd, fm.cg_pp, fm.cg_pn
+                cg_off, cg_pp, cg_pn = fm.cg_off, fm.cg_pp, fm.cg_pn
+                if EQUAL:  # one disk's properties, as scalars (nsmb.engine.sparse)
+                    cg_bd = (fm.cg_bd[0, 0], fm.cg_bd[0, 1], fm.cg_bd[0, 2], fm.cg_bd[0, 3])
+                else:
+                    cg_bd = fm.cg_bd
                 cg_mu, cg_e, PEN = fm.cg_par[0], fm.cg_par[1], rec.PEN
                 omega, aa_start, lemke_max = opts.omega, opts.aa_start, opts.lemke_max
         # set-valued joint friction: box rows W_F = e_i, bounds h τ_c (the last rows)
@@ -457,20 +465,21 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int,  # noqa:
     return njit(cache=True)(loop)
 
 
-_LOOPS: dict[tuple[bool, bool, bool, bool, int, bool], object] = {}
+_LOOPS: dict[tuple[bool, bool, bool, bool, int, int], object] = {}
 
 
-def loop_key(spatial: bool, opts: StepOptions, ctrl: StepControl, sparse: bool = False
-             ) -> tuple[bool, bool, bool, bool, int, bool]:
+def loop_key(spatial: bool, opts: StepOptions, ctrl: StepControl, sparse: int = 0
+             ) -> tuple[bool, bool, bool, bool, int, int]:
     """The specialisation ``(SPATIAL, LU, PROJ, PY, LAW, SPARSE)`` of the loop a run with
-    these settings uses (``sparse``: a planar model with a contact group)."""
+    these settings uses (``sparse``: a planar model's contact group, 1 of equal disks, 2 of
+    unequal ones, 0 none)."""
     lu = bool(not spatial and opts.scheme == SCHEME_THETA and opts.stdep)
     py = bool(ctrl.mode == CTRL_PYTHON or opts.solver >= SOLVER_EXTERNAL)
     law = int(ctrl.law) if spatial and ctrl.mode == CTRL_COMPILED else LAW_NONE
-    return bool(spatial), lu, bool(opts.proj), py, law, bool(sparse and not spatial)
+    return bool(spatial), lu, bool(opts.proj), py, law, 0 if spatial else int(sparse)
 
 
-def compiled_loop(key: tuple[bool, bool, bool, bool, int, bool]):
+def compiled_loop(key: tuple[bool, bool, bool, bool, int, int]):
     """The numba dispatcher of specialisation ``key`` (created on first use, compiled on its
     first call or loaded from numba's cache)."""
     loop = _LOOPS.get(key)
@@ -534,7 +543,7 @@ def run_steps(fm: Any, w: Any, opts: StepOptions, rec: Any, k0: int, k1: int, t0
     """
     opts, ctrl = normalized_options(opts), normalized_control(ctrl)
     spatial = bool(type(w).SPATIAL)
-    sparse = not spatial and fm.cg_off.shape[0] > 0
+    sparse = 0 if spatial or fm.cg_off.shape[0] == 0 else 1 + bool(np.any(fm.cg_bd != fm.cg_bd[0]))
     key = loop_key(spatial, opts, ctrl, sparse)
     if sparse:
         _check_sparse(pw, opts, rec)
@@ -552,16 +561,15 @@ def run_steps(fm: Any, w: Any, opts: StepOptions, rec: Any, k0: int, k1: int, t0
 
 def _check_sparse(pw: Any, opts: StepOptions, rec: Any) -> None:
     """``ValueError`` for a contact group run without its work or records, or with a setting
-    the sparse path does not have (position projection, a Python solver)."""
-    sparse = type(pw).__name__ == "SparseWork"
-    for ok, what, got in ((sparse, "pw must be the model's SparseWork "
-                           "(nsmb.engine.sparse.make_sparse_work)", type(pw).__name__),
-                          (not opts.proj, "opts.proj must be False", opts.proj),
-                          (not sparse or opts.gap_tol <= pw.gf[3], "opts.gap_tol must be <= "
-                           "make_sparse_work's gap_tol (the grid's margin)", opts.gap_tol),
-                          (opts.solver < SOLVER_EXTERNAL, "opts.solver must be compiled",
-                           opts.solver),
-                          (rec.PEN is not None and rec.PEN.shape == rec.STAT.shape,
-                           f"rec.PEN must have shape {rec.STAT.shape}", rec.PEN)):
+    the sparse path does not have."""
+    sw = type(pw).__name__ == "SparseWork"
+    for ok, what, got in (
+            (sw, "pw must be its SparseWork (make_sparse_work)", type(pw).__name__),
+            (not opts.proj, "opts.proj must be False", opts.proj),
+            (not sw or opts.gap_tol <= pw.gf[3], "opts.gap_tol must be <= the work's",
+             opts.gap_tol),
+            (opts.solver < SOLVER_EXTERNAL, "opts.solver must be compiled", opts.solver),
+            (rec.PEN is not None and rec.PEN.shape == rec.STAT.shape,
+             f"rec.PEN must have shape {rec.STAT.shape}", rec.PEN)):
         if not ok:
             raise ValueError(f"{what} for a model with a contact group, got {got!r}")

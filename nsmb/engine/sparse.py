@@ -15,8 +15,10 @@ stopped only when the **exact** natural-map residual (``ρ = 1``, velocities reb
 scratch) is ``<= tol``; a small index set left unconverged goes to the dense Lemke fallback.
 Per step O(N + contacts · sweeps), no N × N array, no allocation but the fallback's.
 
-``bd`` (n, 4): ``1/m, 1/I, r/I, r`` per disk. A contact ``(a, b)``, ``a < b``, has its normal
-from ``b`` to ``a``; ``b = -1 - j`` is the group's half-plane ``j``.
+``bd`` (n, 4): ``1/m, 1/I, r/I, r`` per disk, or the tuple of the four for a group of equal
+disks: the kernels compile for each (:func:`_p`), and equal disks keep them in registers
+(the per-disk loads make a sweep about 3 times slower). A contact ``(a, b)``, ``a < b``, has
+its normal from ``b`` to ``a``; ``b = -1 - j`` is the group's half-plane ``j``.
 """
 
 from __future__ import annotations
@@ -24,7 +26,8 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from contact.kernels import lemke_planar
 from nsmb.engine.options import (
@@ -47,15 +50,16 @@ _BUDGET = 2000  # accelerated iterations before falling back to plain NSGS
 
 #: the fields of :class:`SparseWork`
 SPARSE_FIELDS = ("gf gi cell_of cell_start cursor order xm ym ux uy uw fx fy fw ca cb nx ny gap "
-                 "gpre ln lt slot_b slot_n slot_t slot_c aa_x aa_g aa_f aa_dg aa_df aa_h aa_l "
-                 "aa_b aa_gam").split()
+                 "gpre ln lt dg slot_b slot_n slot_t slot_c aa_x aa_g aa_f aa_dg aa_df aa_h "
+                 "aa_l aa_b aa_gam").split()
 SparseWork = NamedTuple("SparseWork", [(f, np.ndarray) for f in SPARSE_FIELDS])
 SparseWork.__doc__ = """Every array of the sparse step, allocated once (:func:`make_sparse_work`).
 
 ``gf = (x0, y0, cell, largest gap_tol)``, ``gi = (ncx, ncy)``: the broad-phase grid;
 ``cell_of .. order``: its counting sort; ``xm, ym``: the disks' midpoints; ``ux, uy, uw``,
 ``fx, fy, fw``: their velocities and free velocities; ``ca, cb, nx, ny, gap, gpre, ln, lt``
-(capacity): the step's contacts, ``γ_N^A`` and impulses; ``slot_*``: each disk's pairs and
+(capacity): the step's contacts, ``γ_N^A``, impulses and ``dg`` (capacity, 2) the sweeps'
+``ω / G_NN, ω / G_TT``; ``slot_*``: each disk's pairs and
 impulses of the previous step (the warm start); ``aa_*``: the Anderson buffers (first
 dimension the memory, 0 = plain NSGS).
 """
@@ -63,20 +67,16 @@ dimension the memory, 0 = plain NSGS).
 
 def make_sparse_work(fm, q: np.ndarray, aa_mem: int = 0, capacity: int | None = None,
                      gap_tol: float = 0.0) -> SparseWork:
-    """The sparse work of flat model ``fm`` (a model with a contact group) at state ``q``,
-    for runs with activation gaps up to ``gap_tol`` (the grid's cell: ``2 r_max + gap_tol``).
-
-    The grid covers the group's ``grid`` box (:class:`nsmb.model.ContactGroup`), by default
-    the disks' bounding box at ``q``; a disk outside it is binned into the nearest edge cell
-    (still found, only tested against more disks). ``capacity``: contacts per step at most
-    (default ``8 n + 8``; a step finding more is flagged, status ``STATUS_OVERFLOW``).
-    """
+    """The sparse work of flat model ``fm`` (with a contact group) at state ``q``: the grid
+    (cell ``2 r_max + gap_tol``, the largest activation gap of the runs) covers the group's
+    ``grid`` box, by default the disks' bounding box at ``q`` (a disk outside is binned into
+    the nearest edge cell); ``capacity``: contacts per step (default ``8 n + 8``; a step
+    finding more is flagged, ``STATUS_OVERFLOW``)."""
     n = fm.cg_off.shape[0]
-    if n == 0:
-        raise ValueError("fm must have a contact group (Model(group=ContactGroup(...))), got "
-                         "a model without one")
-    if isinstance(aa_mem, bool) or not isinstance(aa_mem, int | np.integer) or aa_mem < 0:
-        raise ValueError(f"aa_mem must be an integer >= 0, got {aa_mem!r}")
+    if n == 0 or isinstance(aa_mem, bool) or not isinstance(aa_mem, int | np.integer) \
+            or aa_mem < 0:
+        raise ValueError(f"fm must have a contact group and aa_mem be an integer >= 0, got "
+                         f"{n} group disks and aa_mem={aa_mem!r}")
     rad = fm.cg_bd[:, 3]
     cs = 2.0 * float(rad.max()) + float(gap_tol)
     x0, y0, x1, y1 = (float(v) for v in fm.cg_par[2:6])
@@ -94,29 +94,35 @@ def make_sparse_work(fm, q: np.ndarray, aa_mem: int = 0, capacity: int | None = 
         cell_of=z(n, i), cell_start=z(ncx * ncy + 1, i), cursor=z(ncx * ncy + 1, i),
         order=z(n, i), xm=z(n), ym=z(n), ux=z(n), uy=z(n), uw=z(n), fx=z(n), fy=z(n),
         fw=z(n), ca=z(cap, i), cb=z(cap, i), nx=z(cap), ny=z(cap), gap=z(cap), gpre=z(cap),
-        ln=z(cap), lt=z(cap), slot_b=np.full((n, SLOTS), -(2 ** 62), i),
+        ln=z(cap), lt=z(cap), dg=z((cap, 2)), slot_b=np.full((n, SLOTS), -(2 ** 62), i),
         slot_n=z((n, SLOTS)), slot_t=z((n, SLOTS)), slot_c=z(n, i),
         aa_x=z(m2, f), aa_g=z(m2, f), aa_f=z(m2, f), aa_dg=z((aa_mem, m2)),
         aa_df=z((aa_mem, m2)), aa_h=z((aa_mem, aa_mem)), aa_l=z((aa_mem, aa_mem)),
         aa_b=z(aa_mem), aa_gam=z(aa_mem))
 
 
+def _p(bd, a, k):
+    """Property ``k`` of disk ``a``: ``bd[a, k]``, or ``bd[k]`` for equal disks (a tuple)."""
+
+
+@overload(_p, inline="always", prefer_literal=True)
+def _p_compiled(bd, a, k):
+    if isinstance(bd, types.BaseTuple):
+        kv = k.literal_value  # a constant index: the tuple's field, no load
+        return lambda bd, a, k: bd[kv]
+    return lambda bd, a, k: bd[a, k]
+
+
 # --------------------------------------------------------------------------- the step
 @njit(cache=True)
 def step(off, bd, pl_p, pl_n, mu, e, sw, qM, u_A, u_E, gap_tol, tol, max_iter, omega, k0,
          lemke_max):
-    """Steps 3.–5. of the midpoint step for the group: contacts at ``q_M``, solve, ``u_E``.
-
-    ``u_E`` holds ``u_free`` of every body on entry; on return the group's disks have
-    ``u_E = u_free + M⁻¹ W Λ``. ``off``: the coordinate offset of each disk; ``pl_p, pl_n``:
-    the group's half-planes (points, outward normals); ``mu``, ``e``: the group's Coulomb
-    coefficient and Newton restitution; ``gap_tol``: a contact is in the index set when
-    ``g_N(q_M) <= gap_tol``;
-    ``max_iter`` sweeps at most (plain NSGS, or ``k0`` plain sweeps then Anderson with the
-    memory of ``sw.aa_dg``); an unconverged step with at most ``lemke_max`` contacts goes to
-    the dense Lemke fallback. Returns ``(contacts, largest penetration max(0, -g_N(q_M)),
-    sweeps, residual, status, method)``.
-    """
+    """Steps 3.–5. of the midpoint step for the group: the index set ``g_N(q_M) <= gap_tol``
+    (``off``: each disk's coordinate offset; ``pl_p, pl_n``: the planes' points and normals),
+    ``max_iter`` sweeps at most (plain NSGS, or ``k0`` plain ones then Anderson), the Lemke
+    fallback for at most ``lemke_max`` contacts, ``u_E = u_free + M⁻¹ W Λ`` (``u_E`` holds
+    ``u_free`` on entry). Returns ``(contacts, largest max(0, -g_N(q_M)), sweeps, residual,
+    status, method)``."""
     n = off.shape[0]
     xm, ym, ux, uy, uw, fx, fy, fw = sw.xm, sw.ym, sw.ux, sw.uy, sw.uw, sw.fx, sw.fy, sw.fw
     ca, cb, nx, ny, gap, gpre, ln, lt = sw.ca, sw.cb, sw.nx, sw.ny, sw.gap, sw.gpre, sw.ln, sw.lt
@@ -146,11 +152,11 @@ def step(off, bd, pl_p, pl_n, mu, e, sw, qM, u_A, u_E, gap_tol, tol, max_iter, o
     _warm(nc, ca, cb, ln, lt, sw.slot_b, sw.slot_n, sw.slot_t, sw.slot_c)
     if sw.aa_dg.shape[0] == 0:
         its, st, res = pgs(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, bd, mu,
-                           e, tol, max_iter, omega)
+                           e, tol, max_iter, omega, sw.dg)
     else:
         its, st, res = nsgs_aa(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, bd,
                                mu, e, tol, max_iter, omega, k0, sw.aa_x, sw.aa_g, sw.aa_f,
-                               sw.aa_dg, sw.aa_df, sw.aa_h, sw.aa_l, sw.aa_b, sw.aa_gam)
+                               sw.aa_dg, sw.aa_df, sw.aa_h, sw.aa_l, sw.aa_b, sw.aa_gam, sw.dg)
     meth = METHOD_PROX
     if st == MAX_ITER and nc <= lemke_max:
         st, res = lemke_fallback(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, bd,
@@ -210,7 +216,7 @@ def detect(xm, ym, n, bd, pl_p, pl_n, gap_tol, x0, y0, cs, ncx, ncy, cell_of, ce
     k = 0
     for s in range(n):
         i = order[s]
-        ri = bd[i, 3]
+        ri = _p(bd, i, 3)
         for j in range(n_pl):
             g = (pl_n[j, 0] * (xm[i] - pl_p[j, 0]) + pl_n[j, 1] * (ym[i] - pl_p[j, 1])) - ri
             if g <= gap_tol:
@@ -244,7 +250,7 @@ def detect(xm, ym, n, bd, pl_p, pl_n, gap_tol, x0, y0, cs, ncx, ncy, cell_of, ce
                 dx = xm[a] - xm[b]
                 dy = ym[a] - ym[b]
                 d2 = dx * dx + dy * dy
-                rab = ri + bd[j, 3]
+                rab = ri + _p(bd, j, 3)
                 rg = rab + gap_tol
                 if d2 < rg * rg and d2 > 0.0:
                     d = np.sqrt(d2)
@@ -266,11 +272,11 @@ def _rel_vel(c, ca, cb, nx, ny, ux, uy, uw, bd):
     b = cb[c]
     tx = -ny[c]
     ty = nx[c]
-    ra = bd[a, 3]
+    ra = _p(bd, a, 3)
     if b >= 0:
         dvx = ux[a] - ux[b]
         dvy = uy[a] - uy[b]
-        rb = bd[b, 3]
+        rb = _p(bd, b, 3)
         if ra == rb:
             return nx[c] * dvx + ny[c] * dvy, tx * dvx + ty * dvy - ra * (uw[a] + uw[b])
         return nx[c] * dvx + ny[c] * dvy, tx * dvx + ty * dvy - (ra * uw[a] + rb * uw[b])
@@ -284,13 +290,13 @@ def _apply(c, dn, dt, ca, cb, nx, ny, ux, uy, uw, bd):
     b = cb[c]
     px = nx[c] * dn - ny[c] * dt
     py = ny[c] * dn + nx[c] * dt
-    ux[a] += bd[a, 0] * px
-    uy[a] += bd[a, 0] * py
-    uw[a] -= bd[a, 2] * dt
+    ux[a] += _p(bd, a, 0) * px
+    uy[a] += _p(bd, a, 0) * py
+    uw[a] -= _p(bd, a, 2) * dt
     if b >= 0:
-        ux[b] -= bd[b, 0] * px
-        uy[b] -= bd[b, 0] * py
-        uw[b] -= bd[b, 2] * dt
+        ux[b] -= _p(bd, b, 0) * px
+        uy[b] -= _p(bd, b, 0) * py
+        uw[b] -= _p(bd, b, 2) * dt
 
 
 @njit(cache=True)
@@ -344,24 +350,32 @@ def law_residual(res, lam_n, lam_t, xi_n, xi_t, mu):
 
 
 @njit(cache=True)
-def sweep(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, bd, mu, e, omega):
-    """One NSGS sweep in contact order (exact local solves, relaxation ``omega``); returns
-    the largest impulse change."""
+def local_inverse(nc, ca, cb, bd, omega, dg):
+    """``dg[c] = (ω / G_NN, ω / G_TT)`` of each contact's diagonal block (:func:`sweep`)."""
+    for c in range(nc):
+        a = ca[c]
+        b = cb[c]
+        gnn = _p(bd, a, 0)
+        gtt = _p(bd, a, 0) + _p(bd, a, 3) * _p(bd, a, 2)
+        if b >= 0:
+            gnn += _p(bd, b, 0)
+            gtt += _p(bd, b, 0) + _p(bd, b, 3) * _p(bd, b, 2)
+        dg[c, 0] = omega / gnn
+        dg[c, 1] = omega / gtt
+
+
+@njit(cache=True)
+def sweep(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, bd, mu, e, dg):
+    """One NSGS sweep in contact order (exact local solves, ``dg`` of
+    :func:`local_inverse`); returns the largest impulse change."""
     delta = 0.0
     for c in range(nc):
         gn, gt = _rel_vel(c, ca, cb, nx, ny, ux, uy, uw, bd)
-        a = ca[c]
-        b = cb[c]
-        gnn = bd[a, 0]
-        gtt = bd[a, 0] + bd[a, 3] * bd[a, 2]
-        if b >= 0:
-            gnn += bd[b, 0]
-            gtt += bd[b, 0] + bd[b, 3] * bd[b, 2]
-        newn = ln[c] - (omega / gnn) * (gn + e * gpre[c])
+        newn = ln[c] - dg[c, 0] * (gn + e * gpre[c])
         if newn < 0.0:
             newn = 0.0
         bnd = mu * newn
-        newt = lt[c] - (omega / gtt) * gt
+        newt = lt[c] - dg[c, 1] * gt
         if newt > bnd:
             newt = bnd
         elif newt < -bnd:
@@ -380,7 +394,7 @@ def sweep(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, bd, mu, e, omega):
 
 @njit(cache=True)
 def pgs(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, bd, mu, e, tol, max_iter,
-        omega):
+        omega, dg):
     """Plain NSGS from the warm start ``ln, lt`` with the exact-residual stop.
 
     Why plain: the hexagonal pile is hyperstatic (``G`` rank deficient); a relaxation-halving
@@ -388,11 +402,13 @@ def pgs(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, bd, mu, e, tol
     measured (Siconos' 2-D NSGS needs as many sweeps on the same dense problem). When the
     largest impulse change of a sweep is ``< tol`` (at most every ``it/8`` sweeps) the exact
     residual is checked, and confirmed on velocities rebuilt from scratch.
-    Returns ``(sweeps, status, residual)``.
+    ``dg`` (at least ``(nc, 2)``): scratch for :func:`local_inverse`. Returns ``(sweeps,
+    status, residual)``.
     """
     rebuild_velocity(nc, ca, cb, nx, ny, ln, lt, fx, fy, fw, ux, uy, uw, bd)
     if nc == 0:
         return 0, CONVERGED, 0.0
+    local_inverse(nc, ca, cb, bd, omega, dg)
     res = residual(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, bd, mu, e)
     if res <= tol:
         return 0, CONVERGED, res
@@ -400,7 +416,7 @@ def pgs(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, bd, mu, e, tol
     next_check = 1
     while it < max_iter:
         it += 1
-        delta = sweep(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, bd, mu, e, omega)
+        delta = sweep(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, bd, mu, e, dg)
         if not np.isfinite(delta):
             return it, NONFINITE, np.inf
         if delta < tol and it >= next_check:
@@ -453,7 +469,7 @@ def _solve_gamma(k, H, L, b, gam):
 
 @njit(cache=True)
 def nsgs_aa(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, bd, mu, e, tol,
-            max_iter, omega, k0, aa_x, aa_g, aa_f, aa_dg, aa_df, aa_h, aa_l, aa_b, aa_gam):
+            max_iter, omega, k0, aa_x, aa_g, aa_f, aa_dg, aa_df, aa_h, aa_l, aa_b, aa_gam, dg):
     """NSGS (``k0`` plain sweeps) then Anderson-accelerated NSGS, exact-residual stop.
 
     On the hyperstatic pile plain NSGS converges, once the contacts stick, by a slow drift
@@ -473,11 +489,12 @@ def nsgs_aa(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, bd, mu, e,
     res = residual(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, bd, mu, e)
     if res <= tol:
         return 0, CONVERGED, res
+    local_inverse(nc, ca, cb, bd, omega, dg)
     it = 0
     # plain NSGS first: most steps converge in a few warm-started sweeps
     while it < max_iter and it < k0:
         it += 1
-        delta = sweep(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, bd, mu, e, omega)
+        delta = sweep(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, bd, mu, e, dg)
         if not np.isfinite(delta):
             return it, NONFINITE, np.inf
         if delta < tol:
@@ -493,7 +510,7 @@ def nsgs_aa(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, bd, mu, e,
     while it < max_iter:
         if it >= k0 + _BUDGET:  # robust tail: plain NSGS converged on every step measured
             its, st, res = pgs(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, bd,
-                               mu, e, tol, max_iter - it, omega)
+                               mu, e, tol, max_iter - it, omega, dg)
             return it + its, st, res
         rebuild_velocity(nc, ca, cb, nx, ny, ln, lt, fx, fy, fw, ux, uy, uw, bd)
         res = residual(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, bd, mu, e)
@@ -521,7 +538,7 @@ def nsgs_aa(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, bd, mu, e,
             for c in range(nc):
                 aa_x[2 * c] = ln[c]
                 aa_x[2 * c + 1] = lt[c]
-            delta = sweep(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, bd, mu, e, omega)
+            delta = sweep(nc, ca, cb, nx, ny, gpre, ln, lt, ux, uy, uw, bd, mu, e, dg)
             if not np.isfinite(delta):
                 return it, NONFINITE, np.inf
             # new difference column dG = g - g_last, dF = f - f_last at the ring head
@@ -586,7 +603,7 @@ def nsgs_aa(nc, ca, cb, nx, ny, gpre, ln, lt, fx, fy, fw, ux, uy, uw, bd, mu, e,
 def _jrow(c, body, ca, cb, nx, ny, bd):
     """Rows ``(W_N, W_T)`` of contact ``c`` restricted to ``body`` (3 entries each)."""
     sg = 1.0 if ca[c] == body else -1.0
-    return (sg * nx[c], sg * ny[c], 0.0), (-sg * ny[c], sg * nx[c], -bd[body, 3])
+    return (sg * nx[c], sg * ny[c], 0.0), (-sg * ny[c], sg * nx[c], -_p(bd, body, 3))
 
 
 @njit(cache=True)
@@ -607,7 +624,7 @@ def dense_problem(nc, ca, cb, nx, ny, gpre, fx, fy, fw, bd, e):
             for body in (ca[c], cb[c]):
                 if body < 0 or (body != ca[d] and body != cb[d]):
                     continue
-                mi = (bd[body, 0], bd[body, 0], bd[body, 1])
+                mi = (_p(bd, body, 0), _p(bd, body, 0), _p(bd, body, 1))
                 nc_, tc = _jrow(c, body, ca, cb, nx, ny, bd)
                 nd, td = _jrow(d, body, ca, cb, nx, ny, bd)
                 for ii in range(3):

@@ -49,7 +49,7 @@ def _referenced(dispatcher) -> set[str]:
 @pytest.mark.parametrize("proj", [False, True])
 @pytest.mark.parametrize("py", [False, True])
 def test_planar_loop_refers_only_to_the_kernels_of_its_features(lu, proj, py):
-    names = _referenced(engine.compiled_loop((False, lu, proj, py, engine.LAW_NONE, False)))
+    names = _referenced(engine.compiled_loop((False, lu, proj, py, engine.LAW_NONE, 0)))
     assert "spatial" not in names and not any(n.startswith("spatial.") for n in names)
     assert ("planar.theta_free_velocity" in names) == lu
     assert ("planar.lu_solve" in names) == lu
@@ -62,9 +62,11 @@ def test_planar_loop_refers_only_to_the_kernels_of_its_features(lu, proj, py):
 
 
 @pytest.mark.parametrize("py", [False, True])
-def test_sparse_loop_refers_to_the_sparse_step_and_no_dense_rows(py):
-    """The contact-group specialisation: the sparse step, none of the dense assembly."""
-    names = _referenced(engine.compiled_loop((False, False, False, py, engine.LAW_NONE, True)))
+@pytest.mark.parametrize("sparse", [1, 2])
+def test_sparse_loop_refers_to_the_sparse_step_and_no_dense_rows(py, sparse):
+    """The contact-group specialisations: the sparse step, none of the dense assembly."""
+    names = _referenced(engine.compiled_loop((False, False, False, py, engine.LAW_NONE,
+                                              sparse)))
     assert "sparse.step" in names
     assert not {"planar.compute_frames", "planar.mass_matrix", "planar.all_contacts",
                 "planar.delassus", "planar.solve_problem", "active_set"} & names
@@ -75,7 +77,7 @@ def test_sparse_loop_refers_to_the_sparse_step_and_no_dense_rows(py):
 @pytest.mark.parametrize("proj", [False, True])
 @pytest.mark.parametrize("py", [False, True])
 def test_spatial_loop_refers_only_to_the_kernels_of_its_features(proj, py, law):
-    names = _referenced(engine.compiled_loop((True, False, proj, py, law, False)))
+    names = _referenced(engine.compiled_loop((True, False, proj, py, law, 0)))
     assert "planar" not in names and not any(n.startswith("planar.") for n in names)
     assert ("spatial.project" in names) == proj
     assert ("call_controller" in names) == py
@@ -86,7 +88,7 @@ def test_spatial_loop_refers_only_to_the_kernels_of_its_features(proj, py, law):
 
 
 def _key(spatial=False, scheme=engine.SCHEME_MIDPOINT, stdep=False, proj=False,
-         mode=engine.CTRL_NONE, solver=engine.SOLVER_PROX, law=0, sparse=False):
+         mode=engine.CTRL_NONE, solver=engine.SOLVER_PROX, law=0, sparse=0):
     opts = engine.StepOptions(h=1e-3, solver=solver, tol=1e-9, max_iter=10, beta=0.5,
                               gap_tol=1e-9, proj=proj, scheme=scheme, stdep=stdep)
     return engine.loop_key(spatial, opts, engine.StepControl(mode=mode, tau=None, law=law),
@@ -95,19 +97,20 @@ def _key(spatial=False, scheme=engine.SCHEME_MIDPOINT, stdep=False, proj=False,
 
 def test_planar_key_follows_the_run_settings():
     th = engine.SCHEME_THETA
-    assert _key(stdep=True) == (False, False, False, False, 0, False)
+    assert _key(stdep=True) == (False, False, False, False, 0, 0)
     assert _key(stdep=True, mode=engine.CTRL_COMPILED, solver=engine.SOLVER_LEMKE,
-                law=3) == (False, False, False, False, 0, False)  # planar laws: evaluated by kind
-    assert _key(scheme=th) == (False, False, False, False, 0, False)  # M_hat = M: no LU
-    assert _key(scheme=th, stdep=True) == (False, True, False, False, 0, False)
-    assert _key(proj=True) == (False, False, True, False, 0, False)
-    assert _key(mode=engine.CTRL_PYTHON) == (False, False, False, True, 0, False)
-    assert _key(solver=engine.SOLVER_EXTERNAL) == (False, False, False, True, 0, False)
-    assert _key(solver=engine.SOLVER_CAPTURE) == (False, False, False, True, 0, False)
-    assert _key(sparse=True) == (False, False, False, False, 0, True)
-    assert _key(True, sparse=True) == (True, False, False, False, 0, False)
-    assert engine.compiled_loop((False, False, True, False, 0, False)) is engine.compiled_loop(
-        (False, False, True, False, 0, False))
+                law=3) == (False, False, False, False, 0, 0)  # planar laws: evaluated by kind
+    assert _key(scheme=th) == (False, False, False, False, 0, 0)  # M_hat = M: no LU
+    assert _key(scheme=th, stdep=True) == (False, True, False, False, 0, 0)
+    assert _key(proj=True) == (False, False, True, False, 0, 0)
+    assert _key(mode=engine.CTRL_PYTHON) == (False, False, False, True, 0, 0)
+    assert _key(solver=engine.SOLVER_EXTERNAL) == (False, False, False, True, 0, 0)
+    assert _key(solver=engine.SOLVER_CAPTURE) == (False, False, False, True, 0, 0)
+    assert _key(sparse=1) == (False, False, False, False, 0, 1)
+    assert _key(sparse=2) == (False, False, False, False, 0, 2)
+    assert _key(True, sparse=2) == (True, False, False, False, 0, 0)
+    assert engine.compiled_loop((False, False, True, False, 0, 0)) is engine.compiled_loop(
+        (False, False, True, False, 0, 0))
 
 
 def test_planar_options_of_other_python_types_reuse_the_signature():
@@ -135,13 +138,13 @@ def test_planar_options_of_other_python_types_reuse_the_signature():
 
 def test_spatial_key_follows_the_run_settings():
     cascade = engine.LAW_CASCADE
-    assert _key(True) == (True, False, False, False, 0, False)
+    assert _key(True) == (True, False, False, False, 0, 0)
     assert _key(True, solver=engine.SOLVER_CHOLESKY, proj=True) == (True, False, True, False, 0,
                                                                     False)
-    assert _key(True, mode=engine.CTRL_PYTHON) == (True, False, False, True, 0, False)
-    assert _key(True, solver=engine.SOLVER_EXTERNAL) == (True, False, False, True, 0, False)
+    assert _key(True, mode=engine.CTRL_PYTHON) == (True, False, False, True, 0, 0)
+    assert _key(True, solver=engine.SOLVER_EXTERNAL) == (True, False, False, True, 0, 0)
     assert _key(True, mode=engine.CTRL_COMPILED, law=cascade) == (True, False, False, False,
-                                                                  cascade, False)
+                                                                  cascade, 0)
     # the θ-method's LU specialisation is the planar family's
     assert _key(True, scheme=engine.SCHEME_THETA, stdep=True) == (True, False, False, False, 0,
                                                                   False)

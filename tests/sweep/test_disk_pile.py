@@ -136,17 +136,30 @@ def test_hard_step_converges_and_agrees_with_lemke(name, aa_mem):
     d = dict(np.load(FIXTURES / name))
     nc, n = int(d["nc"]), d["fx"].shape[0]
     tol = DEFAULTS["tol"]
-    ln, lt = d["ln"].copy(), d["lt"].copy()
-    ux, uy, uw = np.zeros(n), np.zeros(n), np.zeros(n)
-    args = (nc, d["ca"], d["cb"], d["nx"], d["ny"], d["gpre"], ln, lt, d["fx"], d["fy"],
-            d["fw"], ux, uy, uw, body_data(d), float(d["mu"]), float(d["e"]), tol,
-            DEFAULTS["max_iter"], DEFAULTS["omega"])
-    if aa_mem == 0:
-        its, st, res = S.pgs(*args)
-    else:
+
+    def solve(bd):
+        """The solver on copies, with per-disk data ``bd`` (an array, or the equal disks'
+        tuple: the specialisation the scene runs)."""
+        ln, lt = d["ln"].copy(), d["lt"].copy()
+        ux, uy, uw = np.zeros(n), np.zeros(n), np.zeros(n)
+        args = (nc, d["ca"], d["cb"], d["nx"], d["ny"], d["gpre"], ln, lt, d["fx"], d["fy"],
+                d["fw"], ux, uy, uw, bd, float(d["mu"]), float(d["e"]), tol,
+                DEFAULTS["max_iter"], DEFAULTS["omega"])
         m2, z = 2 * nc, np.zeros
-        its, st, res = S.nsgs_aa(*args, DEFAULTS["aa_start"], z(m2), z(m2), z(m2),
-                                 z((aa_mem, m2)), z((aa_mem, m2)), z((aa_mem, aa_mem)),
-                                 z((aa_mem, aa_mem)), z(aa_mem), z(aa_mem))
+        if aa_mem == 0:
+            out = S.pgs(*args, z((nc, 2)))
+        else:
+            out = S.nsgs_aa(*args, DEFAULTS["aa_start"], z(m2), z(m2), z(m2), z((aa_mem, m2)),
+                            z((aa_mem, m2)), z((aa_mem, aa_mem)), z((aa_mem, aa_mem)),
+                            z(aa_mem), z(aa_mem), z((nc, 2)))
+        return out, ln, lt, ux, uy
+
+    bd = body_data(d)
+    (its, st, res), ln, lt, ux, uy = solve(bd)
+    # the equal-disk specialisation executes the same operations: the same bits
+    same = solve(tuple(bd[0]))
+    assert same[0] == (its, st, res)
+    for a, b in zip(same[1:], (ln, lt, ux, uy), strict=True):
+        np.testing.assert_array_equal(a, b)
     assert st == S.CONVERGED and res <= tol, (its, st, res)
     assert_solves_step_like_lemke(d, np.concatenate([ln, lt]), res, ux, tol, uy=uy)
