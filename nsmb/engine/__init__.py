@@ -34,13 +34,16 @@ The θ-method (planar family) uses the same rows and the iteration matrix
 
 The family seam
 ---------------
-:func:`run_steps` compiles one loop per specialisation ``(SPATIAL, LU, PROJ, PY, LAW)``
-(:func:`nsmb.engine.loop.loop_key`); the shared blocks (:mod:`nsmb.engine.rows`: active set,
-rows, right-hand side, impulses, warm starts, records, finite check) are written once, and
-the family-specific parts are kernels of the family's module, selected by the closure
-constant ``SPATIAL`` (numba prunes the other family's branch before typing, so a planar run
-neither imports nor compiles spatial code). A family — planar (:mod:`nsmb.stepping`) and
-spatial (:mod:`nsmb.spatial.step`) today, a URDF tree next — provides:
+:func:`run_steps` compiles one loop per specialisation ``(SPATIAL, LU, PROJ, PY, LAW,
+SPARSE)`` (:func:`nsmb.engine.loop.loop_key`; ``SPARSE``: a planar model's
+:class:`nsmb.model.ContactGroup`, whose steps 3.–5. are the sparse path of
+:mod:`nsmb.engine.sparse` in place of the dense rows); the shared blocks
+(:mod:`nsmb.engine.rows`: active set, rows, right-hand side, impulses, warm starts, records,
+finite check) are written once, and the family-specific parts are kernels of the family's
+module, selected by the closure constant ``SPATIAL`` (numba prunes the other family's branch
+before typing, so a planar run neither imports nor compiles spatial code). A family —
+planar (:mod:`nsmb.stepping`) and spatial (:mod:`nsmb.spatial.step`) today, a URDF tree
+next — provides:
 
 * a flat model with the contact parameters ``ct_mu, ct_eN, ct_eT, ct_k, ct_d``;
 * a ``Work`` NamedTuple with a class attribute ``SPATIAL`` and the shared arrays (``qM, M, L,

@@ -155,6 +155,7 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int,  # noqa:
                     cg_bd = fm.cg_bd
                 cg_mu, cg_e, PEN = fm.cg_par[0], fm.cg_par[1], rec.PEN
                 omega, aa_start, lemke_max = opts.omega, opts.aa_start, opts.lemke_max
+                rb_im, rb_ii = 1.0 / rb_mass, 1.0 / rb_inertia  # once per call, not per step
         # set-valued joint friction: box rows W_F = e_i, bounds h τ_c (the last rows)
         jf_dof, jf_tau, box, warmF, LF = fm.jf_dof, fm.jf_tau, w.box, w.warmF, rec.LF
         nf = jf_dof.shape[0]
@@ -197,12 +198,12 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int,  # noqa:
                     return k
             # 2. M, h at the midpoint, u_free = u_A + h M^{-1} h_M
             if SPARSE:
-                # rigid bodies, M = diag(m, m, I): u_free = u_A + h (g + M^{-1} tau)
+                # rigid bodies, M = diag(m, m, I): u_E = u_free = u_A + h (g + M^{-1} tau)
                 for i in range(rb_off.shape[0]):
                     o = rb_off[i]
-                    ufree[o] = u_A[o] + h * (gravity[0] + tau[o] / rb_mass[i])
-                    ufree[o + 1] = u_A[o + 1] + h * (gravity[1] + tau[o + 1] / rb_mass[i])
-                    ufree[o + 2] = u_A[o + 2] + h * (tau[o + 2] / rb_inertia[i])
+                    u_E[o] = u_A[o] + h * (gravity[0] + tau[o] * rb_im[i])
+                    u_E[o + 1] = u_A[o + 1] + h * (gravity[1] + tau[o + 1] * rb_im[i])
+                    u_E[o + 2] = u_A[o + 2] + h * (tau[o + 2] * rb_ii[i])
             elif SPATIAL:
                 spatial.chain_fk(fm, qM, w.Tbuf, w.qbuf)
                 # np.bool_: a plain bool argument, so frames_at / weld_rows compile once (a
@@ -263,8 +264,9 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int,  # noqa:
                     planar.mass_solve(rb_off, ch_off, ch_n, M, L, ufree)
                 for j in range(nu):
                     ufree[j] += u_A[j]
-            for j in range(nu):
-                u_E[j] = ufree[j]
+            if DENSE:  # (the sparse path writes u_free into u_E itself)
+                for j in range(nu):
+                    u_E[j] = ufree[j]
             # 3. rows at q_M: bilateral, contacts, active set by gap prediction
             if SPATIAL:
                 if nb > 0:
