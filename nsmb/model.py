@@ -1201,7 +1201,7 @@ class Model:
         planes = {o.name: o for o in self.obstacles if isinstance(o, HalfPlane)}
         for name in g.planes:
             o = planes.get(name)
-            if o is None or o.velocity != (0.0, 0.0):
+            if o is None or o.velocity != (0.0, 0.0) or o.amplitude != (0.0, 0.0):
                 raise ValueError(f"ContactGroup planes must be names of fixed HalfPlanes, "
                                  f"got {name!r}")
             pp.append(o.point)

@@ -69,8 +69,8 @@ def _make_loop(SPATIAL: bool, LU: bool, PROJ: bool, PY: bool, LAW: int,  # noqa:
     Coulomb cones; planar: frames, planar chains, pins, Coulomb disks); ``LU``: θ-method
     with state-dependent forces (``M_hat``, LU factors; planar); ``PROJ``: the position
     projection; ``PY``: the ``numba.objmode`` hooks (Python controller / solver); ``LAW``:
-    the spatial compiled law (``LAW_NONE``, ``LAW_CASCADE``, ``LAW_FTHIC``); ``SPARSE``: the planar model's
-    contact group on the sparse path (:mod:`nsmb.engine.sparse`: ``pw`` is its
+    the spatial compiled law (``LAW_NONE``, ``LAW_CASCADE``, ``LAW_FTHIC``); ``SPARSE``: the
+    planar model's contact group on the sparse path (:mod:`nsmb.engine.sparse`: ``pw`` is its
     ``SparseWork``; rigid bodies only, no dense rows), 1 for equal disks (their properties
     as scalars), 2 for disks of different size or mass, 0 without a group. All are closure
     constants, so numba prunes the branches a run does not take before typing and their

@@ -247,6 +247,9 @@ def test_group_members_are_checked_against_the_model():
     with pytest.raises(ValueError, match="fixed HalfPlanes.*'belt'"):
         Model(disks, (HalfPlane("belt", velocity=(1.0, 0.0)),),
               group=ContactGroup(("d0",), ("belt",)))
+    with pytest.raises(ValueError, match="fixed HalfPlanes.*'table'"):
+        Model(disks, (HalfPlane("table", amplitude=(0.0, 0.01), angular_frequency=20.0),),
+              group=ContactGroup(("d0",), ("table",)))
     with pytest.raises(ValueError, match="contacts="):
         Model(disks, PLANES, contacts=(Contact("d0", "floor"),),
               group=ContactGroup(("d0", "d1")))
